@@ -1,0 +1,516 @@
+//! The low-dimensional NMPC (paper, section 3).
+//!
+//! At each decision instant `t_k` the controller measures `x = (xi, eta)`, predicts
+//! `eta(t_{k+1}) = F(eta(t_k), p, xi_f)` by integrating the unactuated dynamics
+//! `eta' = (theta', Z(xi_ref, eta, v_ref))` along the family's reference (exact tracking
+//! assumed), and picks `p_k = argmin over |p_i| <= p_bound of ||F - eta_f||^2_Q`, with
+//! the stroke and force limits added as exact-penalty residuals along the prediction.
+//! Over `[t_k, t_{k+1}]` it tracks the chosen reference with
+//! `v = s_ref'' + kd (s_ref' - s') + kp (s_ref - s)` and `F = Psi(x, v)` on its own model.
+//!
+//! The optimiser is a projected Levenberg-Marquardt (Gauss-Newton with damping and an
+//! active set on the box) on the residual `Q^(1/2) (F - eta_f)`; the Jacobian `dF/dp`
+//! comes from forward sensitivity equations integrated with the prediction, so each
+//! iteration costs one prediction. For `np = 1` it is a safeguarded scalar Newton
+//! method on the interval. Everything lives in fixed-size arrays: no allocation.
+
+use crate::control::Target;
+use crate::family::{RefPoint, TrajectoryFamily, MAX_PARAMS};
+use crate::integrate::rk4_step;
+use crate::model::{eta, xi, State, UnderactuatedSystem, Vec2};
+use nalgebra::{SMatrix, SVector};
+use std::time::Instant;
+
+type Vec3 = SVector<f64, MAX_PARAMS>;
+type Mat3 = SMatrix<f64, MAX_PARAMS, MAX_PARAMS>;
+
+/// Weight of the stroke-limit residual (per metre of violation).
+const STROKE_WEIGHT: f64 = 1e3;
+/// Weight of the force-limit residual (per newton of violation).
+const FORCE_WEIGHT: f64 = 10.0;
+
+/// Settings of the NMPC (the `[controller]` table of a preset, resolved).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NmpcConfig {
+    /// Decision period `tau_c` (s).
+    pub tau_c: f64,
+    /// Number of free trajectory parameters `np`.
+    pub n_params: usize,
+    /// Half-width of the parameter box: `|p_i| <= p_bound`.
+    pub p_bound: f64,
+    /// Diagonal of the weight `Q` on `eta - eta_f`.
+    pub q: [f64; 2],
+    /// Target sequence `(xi_f, eta_f)_1..m`, one per interval, cycled.
+    pub targets: Vec<Target>,
+    /// Tracking stiffness `kp` (1/s^2).
+    pub kp: f64,
+    /// Tracking damping `kd` (1/s).
+    pub kd: f64,
+    /// RK4 steps of each prediction over `tau_c`.
+    pub prediction_steps: usize,
+    /// Most optimiser iterations per decision.
+    pub max_iterations: usize,
+    /// Stroke limit the predicted `s_ref` must respect (m).
+    pub slide_limit: f64,
+    /// Force limit the predicted force must respect, and the saturation of `F` (N).
+    pub force_limit: f64,
+    /// Room kept between the predicted stroke and `slide_limit` for tracking error (m).
+    pub stroke_margin: f64,
+}
+
+impl Default for NmpcConfig {
+    fn default() -> Self {
+        Self {
+            tau_c: 0.5,
+            n_params: 1,
+            p_bound: 0.3,
+            q: [1.0, 0.1],
+            targets: vec![Target::ORIGIN],
+            kp: 400.0,
+            kd: 40.0,
+            prediction_steps: 40,
+            max_iterations: 30,
+            slide_limit: 0.15,
+            force_limit: 10.0,
+            stroke_margin: 0.005,
+        }
+    }
+}
+
+/// How a decision's optimisation ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolveStatus {
+    /// The step or the projected gradient fell below tolerance.
+    Converged,
+    /// No damped step decreased the cost further (a minimiser to working precision).
+    Stalled,
+    /// `max_iterations` was reached.
+    MaxIterations,
+}
+
+/// What one decision did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DecisionReport {
+    /// The chosen parameters `p_k` (entries past `n_params` are zero).
+    pub p: [f64; MAX_PARAMS],
+    /// Number of parameters in use.
+    pub n_params: usize,
+    /// Cost `||F - eta_f||^2_Q` plus constraint penalty at `p_k`.
+    pub cost: f64,
+    /// Optimiser iterations.
+    pub iterations: usize,
+    /// Predictions evaluated.
+    pub evaluations: usize,
+    /// How the optimisation ended.
+    pub status: SolveStatus,
+    /// Predicted `eta(t_{k+1})`.
+    pub predicted_eta: [f64; 2],
+    /// Index of the target aimed at.
+    pub target: usize,
+    /// Largest predicted `|s_ref|` (m).
+    pub max_abs_s_pred: f64,
+    /// Largest predicted `|F|` (N).
+    pub max_abs_force_pred: f64,
+    /// Wall time of the decision (microseconds).
+    pub solve_us: f64,
+}
+
+/// A prediction over one interval and its derivatives with respect to `p`.
+#[derive(Clone, Copy, Debug)]
+pub struct Prediction {
+    /// Predicted `eta(t_{k+1})`.
+    pub eta: Vec2,
+    /// `d eta(t_{k+1}) / dp` (columns past `n_params` are zero).
+    pub sensitivity: SMatrix<f64, 2, MAX_PARAMS>,
+    /// Total cost (tracking of `eta_f` plus constraint penalties).
+    pub cost: f64,
+    /// Gradient of the cost.
+    pub grad: Vec3,
+    /// Gauss-Newton approximation of the cost's Hessian.
+    pub hess: Mat3,
+    /// Largest `|s_ref|` along the prediction.
+    pub max_abs_s: f64,
+    /// Largest `|F|` along the prediction.
+    pub max_abs_force: f64,
+}
+
+/// The plan in force between two decisions.
+#[derive(Clone, Copy, Debug)]
+struct Plan {
+    t0: f64,
+    xi0: Vec2,
+    xi_f: Vec2,
+    p: [f64; MAX_PARAMS],
+}
+
+/// The low-dimensional NMPC over a controller model `M`.
+pub struct Nmpc<M: UnderactuatedSystem> {
+    /// The controller's own model of the plant.
+    pub model: M,
+    /// The trajectory family.
+    pub family: Box<dyn TrajectoryFamily>,
+    /// Settings.
+    pub config: NmpcConfig,
+    plan: Plan,
+    decisions: u64,
+    warm: [f64; MAX_PARAMS],
+}
+
+impl<M: UnderactuatedSystem> Nmpc<M> {
+    /// A controller over `model` with `family` and `config` (validated by the preset layer).
+    pub fn new(model: M, family: Box<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
+        Self {
+            model,
+            family,
+            config,
+            plan: Plan {
+                t0: 0.0,
+                xi0: Vec2::zeros(),
+                xi_f: Vec2::zeros(),
+                p: [0.0; MAX_PARAMS],
+            },
+            decisions: 0,
+            warm: [0.0; MAX_PARAMS],
+        }
+    }
+
+    /// Number of decisions taken so far.
+    pub fn decisions(&self) -> u64 {
+        self.decisions
+    }
+
+    /// The target the next decision aims at.
+    pub fn next_target(&self) -> usize {
+        (self.decisions % self.config.targets.len() as u64) as usize
+    }
+
+    /// Predict `eta(t + tau_c)` and its sensitivities from state `x` for parameters `p`,
+    /// with the cost for `target`. Allocates nothing.
+    pub fn predict(&self, x: &State, target: &Target, p: &[f64]) -> Prediction {
+        let cfg = &self.config;
+        let np = self.family.n_params();
+        let n = cfg.prediction_steps.max(1);
+        let h = cfg.tau_c / n as f64;
+        let (xi0, xi_f) = (xi(x), target.xi());
+        let stroke = cfg.slide_limit - cfg.stroke_margin;
+
+        // Augmented state y = (theta, omega, S_theta[0..3], S_omega[0..3]).
+        let mut y = SVector::<f64, 8>::zeros();
+        y[0] = x[2];
+        y[1] = x[3];
+
+        let mut grad = Vec3::zeros();
+        let mut hess = Mat3::zeros();
+        let mut penalty = 0.0;
+        let mut max_abs_s: f64 = 0.0;
+        let mut max_abs_force: f64 = 0.0;
+
+        let mut dref = [RefPoint::default(); MAX_PARAMS];
+        let eval_ref = |tau: f64, d: &mut [RefPoint; MAX_PARAMS]| {
+            self.family
+                .eval_with_sensitivity(&xi0, &xi_f, &p[..np], cfg.tau_c, tau, d)
+        };
+        let mut r0 = eval_ref(0.0, &mut dref);
+        let mut d0 = dref;
+
+        for i in 0..n {
+            let tau = i as f64 * h;
+            let mut dmid = [RefPoint::default(); MAX_PARAMS];
+            let rmid = eval_ref(tau + 0.5 * h, &mut dmid);
+            let mut d1 = [RefPoint::default(); MAX_PARAMS];
+            let r1 = eval_ref(tau + h, &mut d1);
+
+            // Constraints at the node that starts this step.
+            self.constrain(
+                &r0,
+                &d0,
+                &y,
+                np,
+                stroke,
+                &mut penalty,
+                &mut grad,
+                &mut hess,
+                &mut max_abs_s,
+                &mut max_abs_force,
+            );
+
+            let mut stage = 0usize;
+            y = rk4_step(&y, h, |ys| {
+                let (r, d) = match stage {
+                    0 => (&r0, &d0),
+                    1 | 2 => (&rmid, &dmid),
+                    _ => (&r1, &d1),
+                };
+                stage += 1;
+                let xs = State::new(r.pos, r.vel, ys[0], ys[1]);
+                let (z, j) = self.model.unactuated_acceleration_jacobian(&xs, r.acc);
+                let mut dy = SVector::<f64, 8>::zeros();
+                dy[0] = ys[1];
+                dy[1] = z;
+                for k in 0..np {
+                    dy[2 + k] = ys[5 + k];
+                    dy[5 + k] = j[2] * ys[2 + k]
+                        + j[3] * ys[5 + k]
+                        + j[0] * d[k].pos
+                        + j[1] * d[k].vel
+                        + j[4] * d[k].acc;
+                }
+                dy
+            });
+            r0 = r1;
+            d0 = d1;
+        }
+        self.constrain(
+            &r0,
+            &d0,
+            &y,
+            np,
+            stroke,
+            &mut penalty,
+            &mut grad,
+            &mut hess,
+            &mut max_abs_s,
+            &mut max_abs_force,
+        );
+
+        let eta_end = Vec2::new(y[0], y[1]);
+        let mut sens = SMatrix::<f64, 2, MAX_PARAMS>::zeros();
+        for k in 0..np {
+            sens[(0, k)] = y[2 + k];
+            sens[(1, k)] = y[5 + k];
+        }
+        let r = eta_end - target.eta();
+        let (q0, q1) = (cfg.q[0], cfg.q[1]);
+        let cost = q0 * r[0] * r[0] + q1 * r[1] * r[1] + penalty;
+        for a in 0..np {
+            grad[a] += 2.0 * (q0 * r[0] * sens[(0, a)] + q1 * r[1] * sens[(1, a)]);
+            for b in 0..np {
+                hess[(a, b)] += 2.0
+                    * (q0 * sens[(0, a)] * sens[(0, b)] + q1 * sens[(1, a)] * sens[(1, b)]);
+            }
+        }
+        Prediction {
+            eta: eta_end,
+            sensitivity: sens,
+            cost,
+            grad,
+            hess,
+            max_abs_s,
+            max_abs_force,
+        }
+    }
+
+    /// Add the stroke and force residuals of one node of the prediction.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn constrain(
+        &self,
+        r: &RefPoint,
+        d: &[RefPoint; MAX_PARAMS],
+        y: &SVector<f64, 8>,
+        np: usize,
+        stroke: f64,
+        penalty: &mut f64,
+        grad: &mut Vec3,
+        hess: &mut Mat3,
+        max_abs_s: &mut f64,
+        max_abs_force: &mut f64,
+    ) {
+        *max_abs_s = max_abs_s.max(r.pos.abs());
+        let excess = r.pos.abs() - stroke;
+        if excess > 0.0 {
+            let sign = r.pos.signum();
+            let w = STROKE_WEIGHT;
+            *penalty += w * w * excess * excess;
+            for a in 0..np {
+                let ga = w * sign * d[a].pos;
+                grad[a] += 2.0 * w * excess * ga;
+                for b in 0..np {
+                    hess[(a, b)] += 2.0 * ga * w * sign * d[b].pos;
+                }
+            }
+        }
+        let x = State::new(r.pos, r.vel, y[0], y[1]);
+        let force = self.model.pfl_input(&x, r.acc);
+        *max_abs_force = max_abs_force.max(force.abs());
+        let excess = force.abs() - self.config.force_limit;
+        if excess > 0.0 {
+            // Rare: the force's gradient by central differences on the model.
+            let sign = force.signum();
+            let w = FORCE_WEIGHT;
+            *penalty += w * w * excess * excess;
+            let mut dpsi = [0.0; 5];
+            for (i, dd) in dpsi.iter_mut().enumerate() {
+                let hh = 1e-6 * (1.0 + if i < 4 { x[i].abs() } else { r.acc.abs() });
+                let (mut xp, mut xm, mut vp, mut vm) = (x, x, r.acc, r.acc);
+                if i < 4 {
+                    xp[i] += hh;
+                    xm[i] -= hh;
+                } else {
+                    vp += hh;
+                    vm -= hh;
+                }
+                *dd = (self.model.pfl_input(&xp, vp) - self.model.pfl_input(&xm, vm)) / (2.0 * hh);
+            }
+            let mut g = [0.0; MAX_PARAMS];
+            for (a, ga) in g.iter_mut().enumerate().take(np) {
+                *ga = w
+                    * sign
+                    * (dpsi[0] * d[a].pos
+                        + dpsi[1] * d[a].vel
+                        + dpsi[2] * y[2 + a]
+                        + dpsi[3] * y[5 + a]
+                        + dpsi[4] * d[a].acc);
+            }
+            for a in 0..np {
+                grad[a] += 2.0 * w * excess * g[a];
+                for b in 0..np {
+                    hess[(a, b)] += 2.0 * g[a] * g[b];
+                }
+            }
+        }
+    }
+
+    /// Solve for `p` from state `x` towards `target`, starting from `warm`.
+    pub fn optimize(&self, x: &State, target: &Target, warm: &[f64]) -> DecisionReport {
+        let np = self.family.n_params();
+        let bound = self.config.p_bound;
+        let mut p = [0.0; MAX_PARAMS];
+        for k in 0..np {
+            p[k] = warm.get(k).copied().unwrap_or(0.0).clamp(-bound, bound);
+        }
+        let mut cur = self.predict(x, target, &p[..np]);
+        let mut evaluations = 1;
+        let mut iterations = 0;
+        let mut lambda = 1e-6;
+        let mut status = SolveStatus::MaxIterations;
+
+        while iterations < self.config.max_iterations {
+            iterations += 1;
+            // Active set: a bound is held when the gradient pushes outward.
+            let mut free = [false; MAX_PARAMS];
+            let mut pg: f64 = 0.0;
+            for k in 0..np {
+                let at_lo = p[k] <= -bound && cur.grad[k] > 0.0;
+                let at_hi = p[k] >= bound && cur.grad[k] < 0.0;
+                free[k] = !(at_lo || at_hi);
+                if free[k] {
+                    pg = pg.max(cur.grad[k].abs());
+                }
+            }
+            if pg <= 1e-15 || cur.cost <= 1e-30 {
+                status = SolveStatus::Converged;
+                break;
+            }
+            let mut accepted = None;
+            while lambda <= 1e10 {
+                let mut a = Mat3::identity();
+                let mut g = Vec3::zeros();
+                for i in 0..np {
+                    if !free[i] {
+                        continue;
+                    }
+                    g[i] = cur.grad[i];
+                    for j in 0..np {
+                        if free[j] {
+                            a[(i, j)] = cur.hess[(i, j)];
+                        }
+                    }
+                    a[(i, i)] = cur.hess[(i, i)] * (1.0 + lambda) + 1e-12 * (1.0 + lambda);
+                }
+                let Some(chol) = a.cholesky() else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                let step = chol.solve(&(-g));
+                let mut trial = p;
+                for k in 0..np {
+                    trial[k] = (p[k] + step[k]).clamp(-bound, bound);
+                }
+                let next = self.predict(x, target, &trial[..np]);
+                evaluations += 1;
+                if next.cost < cur.cost {
+                    lambda = (lambda * 0.2).max(1e-9);
+                    accepted = Some((trial, next));
+                    break;
+                }
+                lambda *= 10.0;
+            }
+            let Some((trial, next)) = accepted else {
+                status = SolveStatus::Stalled;
+                break;
+            };
+            let moved = (0..np).map(|k| (trial[k] - p[k]).abs()).fold(0.0, f64::max);
+            let decrease = cur.cost - next.cost;
+            p = trial;
+            cur = next;
+            if moved <= 1e-12 * (1.0 + bound) || decrease <= 1e-15 * cur.cost {
+                status = SolveStatus::Converged;
+                break;
+            }
+        }
+        DecisionReport {
+            p,
+            n_params: np,
+            cost: cur.cost,
+            iterations,
+            evaluations,
+            status,
+            predicted_eta: [cur.eta[0], cur.eta[1]],
+            target: 0,
+            max_abs_s_pred: cur.max_abs_s,
+            max_abs_force_pred: cur.max_abs_force,
+            solve_us: 0.0,
+        }
+    }
+
+    /// Take the decision at `t_k = t` from the measured state `x` and start tracking it.
+    pub fn decide(&mut self, x: &State, t: f64) -> DecisionReport {
+        let start = Instant::now();
+        let target_index = self.next_target();
+        let target = self.config.targets[target_index];
+        let mut report = self.optimize(x, &target, &self.warm);
+        report.target = target_index;
+        report.solve_us = start.elapsed().as_secs_f64() * 1e6;
+        self.warm = report.p;
+        self.plan = Plan {
+            t0: t,
+            xi0: xi(x),
+            xi_f: target.xi(),
+            p: report.p,
+        };
+        self.decisions += 1;
+        report
+    }
+
+    /// The reference in force at time `t` (held at its end past `t_k + tau_c`).
+    pub fn reference(&self, t: f64) -> RefPoint {
+        let np = self.family.n_params();
+        let tau = (t - self.plan.t0).clamp(0.0, self.config.tau_c);
+        self.family.eval(
+            &self.plan.xi0,
+            &self.plan.xi_f,
+            &self.plan.p[..np],
+            self.config.tau_c,
+            tau,
+        )
+    }
+
+    /// Tracking force at `t` for the measured state `x`, saturated at `force_limit`.
+    pub fn force(&self, x: &State, t: f64) -> f64 {
+        let r = self.reference(t);
+        let v = r.acc + self.config.kd * (r.vel - x[1]) + self.config.kp * (r.pos - x[0]);
+        let f = self.model.pfl_input(x, v);
+        let lim = self.config.force_limit;
+        if f.is_finite() {
+            f.clamp(-lim, lim)
+        } else {
+            0.0
+        }
+    }
+
+    /// `eta` of a state (re-exported for analyses).
+    pub fn eta_of(x: &State) -> Vec2 {
+        eta(x)
+    }
+}

@@ -1,0 +1,115 @@
+//! The default family: a cubic Hermite join plus up to three bumps.
+//!
+//! With `o = tau / tau_c` and `x = 2 o - 1`:
+//!
+//! ```text
+//! s_ref = h00 s0 + h10 tau_c s0' + h01 s_f + h11 tau_c s_f'
+//!         + p1 b(o) + p2 3 b(o) x + p3 b(o) (3 x^2 - 1)
+//! b(o)  = 16 o^2 (1 - o)^2
+//! ```
+//!
+//! `b` and its first derivative vanish at both ends, so every `p` gives an admissible
+//! trajectory. The third bump is pendulab's own: `b` times the second Legendre
+//! polynomial in `x` (scaled to `3x^2 - 1`), so the three bumps are even, odd and even
+//! with two sign changes, each of peak magnitude near 1.
+
+use super::{RefPoint, TrajectoryFamily, MAX_PARAMS};
+use crate::model::Vec2;
+
+/// The `hermite-bump` family with `np` in `1..=3`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HermiteBump {
+    n_params: usize,
+}
+
+impl HermiteBump {
+    /// The family with `n_params` bumps, or `None` outside `1..=3`.
+    pub fn new(n_params: usize) -> Option<Self> {
+        (1..=MAX_PARAMS)
+            .contains(&n_params)
+            .then_some(Self { n_params })
+    }
+
+    /// The bumps and their first and second derivatives in `o` at `o`.
+    #[inline]
+    fn bumps(o: f64) -> [[f64; 3]; MAX_PARAMS] {
+        let o2 = o * o;
+        let b = 16.0 * (o2 - 2.0 * o2 * o + o2 * o2);
+        let b1 = 16.0 * (2.0 * o - 6.0 * o2 + 4.0 * o2 * o);
+        let b2 = 16.0 * (2.0 - 12.0 * o + 12.0 * o2);
+        let x = 2.0 * o - 1.0;
+        // 3 b x
+        let f2 = [3.0 * b * x, 3.0 * (b1 * x + 2.0 * b), 3.0 * (b2 * x + 4.0 * b1)];
+        // b c with c = 3 x^2 - 1, c' = 12 x, c'' = 24 (derivatives in o)
+        let (c, c1, c2) = (3.0 * x * x - 1.0, 12.0 * x, 24.0);
+        let f3 = [b * c, b1 * c + b * c1, b2 * c + 2.0 * b1 * c1 + b * c2];
+        [[b, b1, b2], f2, f3]
+    }
+
+    /// The Hermite join at `o` (value and first two derivatives in `o`).
+    #[inline]
+    fn hermite(xi0: &Vec2, xi_f: &Vec2, tau_c: f64, o: f64) -> [f64; 3] {
+        let o2 = o * o;
+        let o3 = o2 * o;
+        let (a, b, c, d) = (xi0[0], tau_c * xi0[1], xi_f[0], tau_c * xi_f[1]);
+        let pos = (2.0 * o3 - 3.0 * o2 + 1.0) * a
+            + (o3 - 2.0 * o2 + o) * b
+            + (-2.0 * o3 + 3.0 * o2) * c
+            + (o3 - o2) * d;
+        let vel = (6.0 * o2 - 6.0 * o) * a
+            + (3.0 * o2 - 4.0 * o + 1.0) * b
+            + (-6.0 * o2 + 6.0 * o) * c
+            + (3.0 * o2 - 2.0 * o) * d;
+        let acc = (12.0 * o - 6.0) * a
+            + (6.0 * o - 4.0) * b
+            + (-12.0 * o + 6.0) * c
+            + (6.0 * o - 2.0) * d;
+        [pos, vel, acc]
+    }
+}
+
+impl TrajectoryFamily for HermiteBump {
+    fn name(&self) -> &'static str {
+        "hermite-bump"
+    }
+
+    fn n_params(&self) -> usize {
+        self.n_params
+    }
+
+    fn eval(&self, xi0: &Vec2, xi_f: &Vec2, p: &[f64], tau_c: f64, tau: f64) -> RefPoint {
+        let mut dp = [RefPoint::default(); MAX_PARAMS];
+        self.eval_with_sensitivity(xi0, xi_f, p, tau_c, tau, &mut dp)
+    }
+
+    fn eval_with_sensitivity(
+        &self,
+        xi0: &Vec2,
+        xi_f: &Vec2,
+        p: &[f64],
+        tau_c: f64,
+        tau: f64,
+        dp: &mut [RefPoint],
+    ) -> RefPoint {
+        let o = tau / tau_c;
+        let inv = 1.0 / tau_c;
+        let [mut pos, mut vel, mut acc] = Self::hermite(xi0, xi_f, tau_c, o);
+        let bumps = Self::bumps(o);
+        for i in 0..self.n_params.min(p.len()) {
+            let [f, f1, f2] = bumps[i];
+            pos += p[i] * f;
+            vel += p[i] * f1;
+            acc += p[i] * f2;
+            dp[i] = RefPoint {
+                pos: f,
+                vel: f1 * inv,
+                acc: f2 * inv * inv,
+            };
+        }
+        RefPoint {
+            pos,
+            vel: vel * inv,
+            acc: acc * inv * inv,
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! P-families of admissible trajectories (paper, Definition 1).
+//!
+//! A family maps `(xi0, p, tau)` to a reference for the actuated coordinate that starts
+//! at the measured `xi0` at `tau = 0` and reaches the target `xi_f` at `tau = tau_c`,
+//! for every `p` in the parameter box. Its second derivative is the reference input
+//! `v_ref` of the linearised actuated dynamics `q_a'' = v`.
+
+mod hermite_bump;
+
+pub use hermite_bump::HermiteBump;
+
+use crate::model::Vec2;
+
+/// Most free parameters any family here has (buffers are sized by it).
+pub const MAX_PARAMS: usize = 3;
+
+/// The reference at one instant: position, velocity and acceleration of `q_a`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RefPoint {
+    /// `s_ref`.
+    pub pos: f64,
+    /// `s_ref'`.
+    pub vel: f64,
+    /// `s_ref''` (= `v_ref`).
+    pub acc: f64,
+}
+
+/// A P-family of admissible trajectories for a one-actuator system.
+pub trait TrajectoryFamily: Send + Sync {
+    /// The family's name as used in presets, e.g. "hermite-bump".
+    fn name(&self) -> &'static str;
+
+    /// Number of free parameters `np` (at most [`MAX_PARAMS`]).
+    fn n_params(&self) -> usize;
+
+    /// The reference at `tau` in `[0, tau_c]` joining `xi0` to `xi_f` with parameters `p`.
+    fn eval(&self, xi0: &Vec2, xi_f: &Vec2, p: &[f64], tau_c: f64, tau: f64) -> RefPoint;
+
+    /// The reference and its derivative with respect to each `p_i` (written to `dp`).
+    ///
+    /// The default uses central differences; families linear in `p` override it.
+    fn eval_with_sensitivity(
+        &self,
+        xi0: &Vec2,
+        xi_f: &Vec2,
+        p: &[f64],
+        tau_c: f64,
+        tau: f64,
+        dp: &mut [RefPoint],
+    ) -> RefPoint {
+        let mut pp = [0.0; MAX_PARAMS];
+        let n = p.len();
+        pp[..n].copy_from_slice(p);
+        for i in 0..n {
+            let h = 1e-6 * (1.0 + p[i].abs());
+            pp[i] = p[i] + h;
+            let a = self.eval(xi0, xi_f, &pp[..n], tau_c, tau);
+            pp[i] = p[i] - h;
+            let b = self.eval(xi0, xi_f, &pp[..n], tau_c, tau);
+            pp[i] = p[i];
+            dp[i] = RefPoint {
+                pos: (a.pos - b.pos) / (2.0 * h),
+                vel: (a.vel - b.vel) / (2.0 * h),
+                acc: (a.acc - b.acc) / (2.0 * h),
+            };
+        }
+        self.eval(xi0, xi_f, p, tau_c, tau)
+    }
+}
+
+/// The families a preset can name.
+pub const FAMILY_NAMES: &[&str] = &["hermite-bump"];
+
+/// The family of the given name with `n_params` free parameters, if it exists.
+pub fn by_name(name: &str, n_params: usize) -> Option<Box<dyn TrajectoryFamily>> {
+    match name {
+        "hermite-bump" => HermiteBump::new(n_params).map(|f| Box::new(f) as _),
+        _ => None,
+    }
+}

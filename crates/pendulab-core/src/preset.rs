@@ -390,6 +390,16 @@ pub fn shipped(name: &str) -> Option<&'static ShippedPreset> {
     SHIPPED.iter().find(|p| p.name == name)
 }
 
+/// The first line of a parser message (the rest repeats the path).
+fn first_line(message: &str) -> String {
+    message
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .trim_end()
+        .to_string()
+}
+
 /// Line number (1-based) of byte offset `at` in `text`.
 fn line_of(text: &str, at: usize) -> usize {
     text[..at.min(text.len())].matches('\n').count() + 1
@@ -402,17 +412,17 @@ impl Preset {
         source_name: &str,
         overrides: &[String],
     ) -> Result<Self, PresetError> {
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            PresetError::Syntax {
-                source_name: source_name.into(),
-                message: e.to_string().trim_end().to_string(),
-            }
-        })?;
+        let mut table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| PresetError::Syntax {
+                    source_name: source_name.into(),
+                    message: e.to_string().trim_end().to_string(),
+                })?;
         for spec in overrides {
             apply_override(&mut table, spec)?;
         }
-        let preset: Preset = serde_path_to_error::deserialize(toml::Value::Table(table))
-            .map_err(|e| {
+        let preset: Preset =
+            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
                 let field = e.path().to_string();
                 // The line, from the text itself when the fault is in the file.
                 let line = toml::from_str::<Preset>(text)
@@ -423,7 +433,7 @@ impl Preset {
                     source_name: source_name.into(),
                     field,
                     line,
-                    message: e.into_inner().to_string().trim_end().to_string(),
+                    message: first_line(&e.into_inner().to_string()),
                 }
             })?;
         preset.validate()?;
@@ -439,7 +449,11 @@ impl Preset {
             Ok(text) => Self::from_toml(&text, name_or_path, overrides),
             Err(e) => Err(PresetError::Unknown {
                 name: name_or_path.into(),
-                shipped: SHIPPED.iter().map(|p| p.name).collect::<Vec<_>>().join(", "),
+                shipped: SHIPPED
+                    .iter()
+                    .map(|p| p.name)
+                    .collect::<Vec<_>>()
+                    .join(", "),
                 reason: e.to_string(),
             }),
         }
@@ -455,16 +469,40 @@ impl Preset {
         let p = &self.plant;
         positive("plant.m1", p.m1, "a mass must be positive")?;
         positive("plant.m2", p.m2, "a mass must be positive")?;
-        positive("plant.l0", p.l0, "a length from the pivot to the slide must be positive")?;
+        positive(
+            "plant.l0",
+            p.l0,
+            "a length from the pivot to the slide must be positive",
+        )?;
         finite("plant.lc", p.lc)?;
         positive("plant.j1", p.j1, "an inertia must be positive")?;
         positive("plant.j2", p.j2, "an inertia must be positive")?;
         positive("plant.g", p.g, "gravity must be positive")?;
-        non_negative("plant.friction_s", p.friction_s, "friction cannot be negative")?;
-        non_negative("plant.friction_theta", p.friction_theta, "friction cannot be negative")?;
-        positive("plant.slide_limit", p.slide_limit, "the slide travel must be positive")?;
-        positive("plant.force_limit", p.force_limit, "the force limit must be positive")?;
-        positive("plant.angle_limit", p.angle_limit, "the fall angle must be positive")?;
+        non_negative(
+            "plant.friction_s",
+            p.friction_s,
+            "friction cannot be negative",
+        )?;
+        non_negative(
+            "plant.friction_theta",
+            p.friction_theta,
+            "friction cannot be negative",
+        )?;
+        positive(
+            "plant.slide_limit",
+            p.slide_limit,
+            "the slide travel must be positive",
+        )?;
+        positive(
+            "plant.force_limit",
+            p.force_limit,
+            "the force limit must be positive",
+        )?;
+        positive(
+            "plant.angle_limit",
+            p.angle_limit,
+            "the fall angle must be positive",
+        )?;
         rule(
             "plant.angle_limit",
             p.angle_limit,
@@ -480,22 +518,39 @@ impl Preset {
                 } else if name == "lc" {
                     finite(&field, v)?;
                 } else {
-                    positive(&field, v, "masses, lengths, inertias and gravity must be positive")?;
+                    positive(
+                        &field,
+                        v,
+                        "masses, lengths, inertias and gravity must be positive",
+                    )?;
                 }
             }
         }
 
         let s = &self.simulation;
         positive("simulation.dt", s.dt, "the plant step must be positive")?;
-        rule("simulation.dt", s.dt, s.dt <= 0.05, "the plant step must be at most 0.05 s")?;
-        positive("simulation.duration", s.duration, "the duration must be positive")?;
+        rule(
+            "simulation.dt",
+            s.dt,
+            s.dt <= 0.05,
+            "the plant step must be at most 0.05 s",
+        )?;
+        positive(
+            "simulation.duration",
+            s.duration,
+            "the duration must be positive",
+        )?;
         rule(
             "simulation.duration",
             s.duration,
             s.duration / s.dt <= 1e9,
             "at most 1e9 plant steps (duration / dt)",
         )?;
-        positive("simulation.tolerance", s.tolerance, "the convergence tolerance must be positive")?;
+        positive(
+            "simulation.tolerance",
+            s.tolerance,
+            "the convergence tolerance must be positive",
+        )?;
 
         let c = &self.controller;
         positive("controller.tau_c", c.tau_c, "tau_c must be positive")?;
@@ -503,21 +558,30 @@ impl Preset {
             "controller.tau_c",
             c.tau_c,
             c.tau_c > 2.0 * s.dt,
-            &format!("tau_c must be more than two plant steps (2 dt = {} s)", 2.0 * s.dt),
+            &format!(
+                "tau_c must be more than two plant steps (2 dt = {} s)",
+                2.0 * s.dt
+            ),
         )?;
         let ratio = c.tau_c / s.dt;
         rule(
             "controller.tau_c",
             c.tau_c,
             (ratio - ratio.round()).abs() <= 1e-6 * ratio.max(1.0),
-            &format!("tau_c must be a whole number of plant steps (dt = {} s)", s.dt),
+            &format!(
+                "tau_c must be a whole number of plant steps (dt = {} s)",
+                s.dt
+            ),
         )?;
         if c.kind == ControllerKind::Nmpc {
             if !FAMILY_NAMES.contains(&c.family.as_str()) {
                 return Err(invalid(
                     "controller.family",
                     format!("{:?}", c.family),
-                    format!("unknown trajectory family; known: {}", FAMILY_NAMES.join(", ")),
+                    format!(
+                        "unknown trajectory family; known: {}",
+                        FAMILY_NAMES.join(", ")
+                    ),
                 ));
             }
             if !(1..=MAX_PARAMS).contains(&c.n_params) {
@@ -527,7 +591,11 @@ impl Preset {
                     format!("np must be between 1 and {MAX_PARAMS}"),
                 ));
             }
-            positive("controller.p_bound", c.p_bound, "the parameter box must have positive width")?;
+            positive(
+                "controller.p_bound",
+                c.p_bound,
+                "the parameter box must have positive width",
+            )?;
             for (i, q) in c.q.iter().enumerate() {
                 positive(
                     &format!("controller.q[{i}]"),
@@ -576,7 +644,11 @@ impl Preset {
                     "must be between 1 and 1000".into(),
                 ));
             }
-            non_negative("controller.stroke_margin", c.stroke_margin, "cannot be negative")?;
+            non_negative(
+                "controller.stroke_margin",
+                c.stroke_margin,
+                "cannot be negative",
+            )?;
             rule(
                 "controller.stroke_margin",
                 c.stroke_margin,
@@ -743,7 +815,9 @@ pub fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), PresetE
         .ok_or_else(|| err("expected KEY=VALUE, e.g. plant.m2=1.7".into()))?;
     let (key, raw) = (key.trim(), raw.trim());
     if key.is_empty() || key.split('.').any(str::is_empty) {
-        return Err(err("the key must be a dotted path such as controller.tau_c".into()));
+        return Err(err(
+            "the key must be a dotted path such as controller.tau_c".into(),
+        ));
     }
     // A TOML literal if it parses as one (numbers, booleans, arrays, inline tables),
     // otherwise a bare string (so `controller.kind=none` works).
@@ -770,7 +844,10 @@ pub fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), PresetE
         if next_is_index {
             let idx: usize = segments[i + 1].parse().expect("checked above");
             let toml::Value::Array(arr) = entry else {
-                return Err(err(format!("`{}` is not an array", segments[..=i].join("."))));
+                return Err(err(format!(
+                    "`{}` is not an array",
+                    segments[..=i].join(".")
+                )));
             };
             if idx > arr.len() {
                 return Err(err(format!(
@@ -787,13 +864,19 @@ pub fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), PresetE
                 return Ok(());
             }
             let toml::Value::Table(t) = &mut arr[idx] else {
-                return Err(err(format!("`{}` is not a table", segments[..=i + 1].join("."))));
+                return Err(err(format!(
+                    "`{}` is not a table",
+                    segments[..=i + 1].join(".")
+                )));
             };
             // Continue below the indexed element: skip the index segment.
             return apply_rest(t, &segments[i + 2..], value, spec);
         }
         let toml::Value::Table(t) = entry else {
-            return Err(err(format!("`{}` is not a table", segments[..=i].join("."))));
+            return Err(err(format!(
+                "`{}` is not a table",
+                segments[..=i].join(".")
+            )));
         };
         node = t;
     }

@@ -246,7 +246,11 @@ impl<P: UnderactuatedSystem> Simulation<P> {
     }
 
     /// Replace the NMPC's settings and family at the next decision instant.
-    pub fn set_pending_controller(&mut self, config: NmpcConfig, family: Box<dyn TrajectoryFamily>) {
+    pub fn set_pending_controller(
+        &mut self,
+        config: NmpcConfig,
+        family: Box<dyn TrajectoryFamily>,
+    ) {
         self.section_q = config.q;
         self.section_targets = config.targets.clone();
         self.pending = Some((config, family));
@@ -395,8 +399,8 @@ pub struct Summary {
     pub decision_us_median: f64,
     /// Longest decision (microseconds).
     pub decision_us_max: f64,
-    /// Final `||eta(t_k) - eta_f||_Q`.
-    pub final_eta_error_q: f64,
+    /// Final `||eta(t_k) - eta_f||_Q` (none if no section point was recorded).
+    pub final_eta_error_q: Option<f64>,
 }
 
 impl Summary {
@@ -417,7 +421,9 @@ impl Summary {
         let sec = &records.section;
         let converged = !status.is_failure()
             && sec.len() > m
-            && sec[sec.len() - m..].iter().all(|p| p.eta_error_q < tolerance);
+            && sec[sec.len() - m..]
+                .iter()
+                .all(|p| p.eta_error_q < tolerance);
         let mut times: Vec<f64> = sec
             .iter()
             .filter_map(|p| p.decision.map(|d| d.solve_us))
@@ -430,9 +436,8 @@ impl Summary {
         } else {
             0.5 * (times[times.len() / 2 - 1] + times[times.len() / 2])
         };
-        let fold = |f: fn(&TrajectorySample) -> f64| {
-            records.trajectory.iter().map(f).fold(0.0, f64::max)
-        };
+        let fold =
+            |f: fn(&TrajectorySample) -> f64| records.trajectory.iter().map(f).fold(0.0, f64::max);
         let fs = sim.state();
         let final_state = [fs[0], fs[1], fs[2], fs[3]];
         Self {
@@ -448,7 +453,7 @@ impl Summary {
             max_abs_theta: fold(|s| s.state[2].abs()).max(fs[2].abs()),
             decision_us_median: median,
             decision_us_max: times.last().copied().unwrap_or(0.0),
-            final_eta_error_q: sec.last().map_or(f64::NAN, |p| p.eta_error_q),
+            final_eta_error_q: sec.last().map(|p| p.eta_error_q),
         }
     }
 }

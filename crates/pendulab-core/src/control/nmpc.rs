@@ -25,9 +25,29 @@ type Vec3 = SVector<f64, MAX_PARAMS>;
 type Mat3 = SMatrix<f64, MAX_PARAMS, MAX_PARAMS>;
 
 /// Weight of the stroke-limit residual (per metre of violation).
-const STROKE_WEIGHT: f64 = 1e3;
+const STROKE_WEIGHT: f64 = 1e4;
+/// The optimiser stops when its next step is below `rtol |p| + STEP_ATOL`. The scalar
+/// method (np = 1) uses `STEP_RTOL_SCALAR` on a smooth cost: `J` is then nearly quadratic
+/// and an error of 1e-4 in `p` costs 1e-8 of `J`. Levenberg-Marquardt (np >= 2, whose
+/// cost reaches 0 in dead-beat use) and any solve with an active limit penalty (whose
+/// kinks slow convergence) use `STEP_RTOL`.
+const STEP_RTOL_SCALAR: f64 = 1e-4;
+/// Relative step tolerance of the general case.
+const STEP_RTOL: f64 = 1e-7;
+/// Absolute part of the step tolerance (m).
+const STEP_ATOL: f64 = 1e-15;
 /// Weight of the force-limit residual (per newton of violation).
 const FORCE_WEIGHT: f64 = 10.0;
+
+/// The scalar method's relative step tolerance at a prediction.
+#[inline]
+fn scalar_rtol(pred: &Prediction) -> f64 {
+    if pred.penalty > 0.0 {
+        STEP_RTOL
+    } else {
+        STEP_RTOL_SCALAR
+    }
+}
 
 /// Settings of the NMPC (the `[controller]` table of a preset, resolved).
 #[derive(Clone, Debug, PartialEq)]
@@ -124,6 +144,8 @@ pub struct Prediction {
     pub sensitivity: SMatrix<f64, 2, MAX_PARAMS>,
     /// Total cost (tracking of `eta_f` plus constraint penalties).
     pub cost: f64,
+    /// The constraint penalties' part of the cost (0 when no limit is violated).
+    pub penalty: f64,
     /// Gradient of the cost.
     pub grad: Vec3,
     /// Gauss-Newton approximation of the cost's Hessian.
@@ -187,6 +209,28 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
     /// Predict `eta(t + tau_c)` and its sensitivities from state `x` for parameters `p`,
     /// with the cost for `target`. Allocates nothing.
     pub fn predict(&self, x: &State, target: &Target, p: &[f64]) -> Prediction {
+        self.predict_weighted(x, target, p, 1.0)
+    }
+
+    /// [`Self::predict`] with the constraint weights scaled by `weight` (penalty continuation).
+    fn predict_weighted(&self, x: &State, target: &Target, p: &[f64], weight: f64) -> Prediction {
+        // The augmented state is sized to np so no lane of the RK4 is wasted.
+        match self.family.n_params() {
+            1 => self.predict_sized::<4>(x, target, p, weight),
+            2 => self.predict_sized::<6>(x, target, p, weight),
+            _ => self.predict_sized::<8>(x, target, p, weight),
+        }
+    }
+
+    /// The prediction with an augmented state of `NA = 2 + 2 np` entries:
+    /// `(theta, theta', d theta/dp_1..np, d theta'/dp_1..np)`.
+    fn predict_sized<const NA: usize>(
+        &self,
+        x: &State,
+        target: &Target,
+        p: &[f64],
+        weight: f64,
+    ) -> Prediction {
         let cfg = &self.config;
         let np = self.family.n_params();
         let n = cfg.prediction_steps.max(1);
@@ -194,8 +238,7 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         let (xi0, xi_f) = (xi(x), target.xi());
         let stroke = cfg.slide_limit - cfg.stroke_margin;
 
-        // Augmented state y = (theta, omega, S_theta[0..3], S_omega[0..3]).
-        let mut y = SVector::<f64, 8>::zeros();
+        let mut y = SVector::<f64, NA>::zeros();
         y[0] = x[2];
         y[1] = x[3];
 
@@ -220,20 +263,8 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
             let mut d1 = [RefPoint::default(); MAX_PARAMS];
             let r1 = eval_ref(tau + h, &mut d1);
 
-            // Constraints at the node that starts this step.
-            self.constrain(
-                &r0,
-                &d0,
-                &y,
-                np,
-                stroke,
-                &mut penalty,
-                &mut grad,
-                &mut hess,
-                &mut max_abs_s,
-                &mut max_abs_force,
-            );
-
+            let y_node = y;
+            let mut z_node = 0.0;
             let mut stage = 0usize;
             y = rk4_step(&y, h, |ys| {
                 let (r, d) = match stage {
@@ -241,31 +272,52 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
                     1 | 2 => (&rmid, &dmid),
                     _ => (&r1, &d1),
                 };
-                stage += 1;
                 let xs = State::new(r.pos, r.vel, ys[0], ys[1]);
                 let (z, j) = self.model.unactuated_acceleration_jacobian(&xs, r.acc);
-                let mut dy = SVector::<f64, 8>::zeros();
+                if stage == 0 {
+                    z_node = z;
+                }
+                stage += 1;
+                let mut dy = SVector::<f64, NA>::zeros();
                 dy[0] = ys[1];
                 dy[1] = z;
                 for k in 0..np {
-                    dy[2 + k] = ys[5 + k];
-                    dy[5 + k] = j[2] * ys[2 + k]
-                        + j[3] * ys[5 + k]
+                    dy[2 + k] = ys[2 + np + k];
+                    dy[2 + np + k] = j[2] * ys[2 + k]
+                        + j[3] * ys[2 + np + k]
                         + j[0] * d[k].pos
                         + j[1] * d[k].vel
                         + j[4] * d[k].acc;
                 }
                 dy
             });
+            // Constraints at the node that started this step (its Z is stage 1's).
+            self.constrain(
+                &r0,
+                &d0,
+                &y_node,
+                z_node,
+                np,
+                (stroke, weight),
+                &mut penalty,
+                &mut grad,
+                &mut hess,
+                &mut max_abs_s,
+                &mut max_abs_force,
+            );
             r0 = r1;
             d0 = d1;
         }
+        let z_end = self
+            .model
+            .unactuated_acceleration(&State::new(r0.pos, r0.vel, y[0], y[1]), r0.acc);
         self.constrain(
             &r0,
             &d0,
             &y,
+            z_end,
             np,
-            stroke,
+            (stroke, weight),
             &mut penalty,
             &mut grad,
             &mut hess,
@@ -277,7 +329,7 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         let mut sens = SMatrix::<f64, 2, MAX_PARAMS>::zeros();
         for k in 0..np {
             sens[(0, k)] = y[2 + k];
-            sens[(1, k)] = y[5 + k];
+            sens[(1, k)] = y[2 + np + k];
         }
         let r = eta_end - target.eta();
         let (q0, q1) = (cfg.q[0], cfg.q[1]);
@@ -285,14 +337,15 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         for a in 0..np {
             grad[a] += 2.0 * (q0 * r[0] * sens[(0, a)] + q1 * r[1] * sens[(1, a)]);
             for b in 0..np {
-                hess[(a, b)] += 2.0
-                    * (q0 * sens[(0, a)] * sens[(0, b)] + q1 * sens[(1, a)] * sens[(1, b)]);
+                hess[(a, b)] +=
+                    2.0 * (q0 * sens[(0, a)] * sens[(0, b)] + q1 * sens[(1, a)] * sens[(1, b)]);
             }
         }
         Prediction {
             eta: eta_end,
             sensitivity: sens,
             cost,
+            penalty,
             grad,
             hess,
             max_abs_s,
@@ -303,13 +356,14 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
     /// Add the stroke and force residuals of one node of the prediction.
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn constrain(
+    fn constrain<const NA: usize>(
         &self,
         r: &RefPoint,
         d: &[RefPoint; MAX_PARAMS],
-        y: &SVector<f64, 8>,
+        y: &SVector<f64, NA>,
+        z: f64,
         np: usize,
-        stroke: f64,
+        (stroke, weight): (f64, f64),
         penalty: &mut f64,
         grad: &mut Vec3,
         hess: &mut Mat3,
@@ -320,7 +374,7 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         let excess = r.pos.abs() - stroke;
         if excess > 0.0 {
             let sign = r.pos.signum();
-            let w = STROKE_WEIGHT;
+            let w = STROKE_WEIGHT * weight;
             *penalty += w * w * excess * excess;
             for a in 0..np {
                 let ga = w * sign * d[a].pos;
@@ -331,13 +385,13 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
             }
         }
         let x = State::new(r.pos, r.vel, y[0], y[1]);
-        let force = self.model.pfl_input(&x, r.acc);
+        let force = self.model.input_for(&x, r.acc, z);
         *max_abs_force = max_abs_force.max(force.abs());
         let excess = force.abs() - self.config.force_limit;
         if excess > 0.0 {
             // Rare: the force's gradient by central differences on the model.
             let sign = force.signum();
-            let w = FORCE_WEIGHT;
+            let w = FORCE_WEIGHT * weight;
             *penalty += w * w * excess * excess;
             let mut dpsi = [0.0; 5];
             for (i, dd) in dpsi.iter_mut().enumerate() {
@@ -359,7 +413,7 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
                     * (dpsi[0] * d[a].pos
                         + dpsi[1] * d[a].vel
                         + dpsi[2] * y[2 + a]
-                        + dpsi[3] * y[5 + a]
+                        + dpsi[3] * y[2 + np + a]
                         + dpsi[4] * d[a].acc);
             }
             for a in 0..np {
@@ -372,6 +426,11 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
     }
 
     /// Solve for `p` from state `x` towards `target`, starting from `warm`.
+    ///
+    /// The constraint penalties are raised in stages (x1e-3, x1e-2, x1e-1, x1) from the
+    /// previous stage's solution, so the iterate follows the floor of the valley the
+    /// limits make instead of sticking to a steep wall; a stage whose solution violates
+    /// no limit is final, so unconstrained decisions pay for one stage only.
     pub fn optimize(&self, x: &State, target: &Target, warm: &[f64]) -> DecisionReport {
         let np = self.family.n_params();
         let bound = self.config.p_bound;
@@ -379,12 +438,54 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         for k in 0..np {
             p[k] = warm.get(k).copied().unwrap_or(0.0).clamp(-bound, bound);
         }
-        let mut cur = self.predict(x, target, &p[..np]);
-        let mut evaluations = 1;
+        let (mut evaluations, mut iterations) = (0, 0);
+        let mut result = None;
+        for weight in [1e-3, 1e-2, 1e-1, 1.0] {
+            let start = self.predict_weighted(x, target, &p[..np], weight);
+            let (sp, pred, status, it, ev) = self.solve_stage(x, target, p, start, weight);
+            p = sp;
+            iterations += it;
+            evaluations += ev + 1;
+            // Without violation the weight does not matter: this is the final answer.
+            if weight == 1.0 || pred.penalty == 0.0 {
+                result = Some((pred, status));
+                break;
+            }
+        }
+        let (final_pred, status) = result.expect("the last stage always ends the loop");
+        DecisionReport {
+            p,
+            n_params: np,
+            cost: final_pred.cost,
+            iterations,
+            evaluations,
+            status,
+            predicted_eta: [final_pred.eta[0], final_pred.eta[1]],
+            target: 0,
+            max_abs_s_pred: final_pred.max_abs_s,
+            max_abs_force_pred: final_pred.max_abs_force,
+            solve_us: 0.0,
+        }
+    }
+
+    /// One projected Levenberg-Marquardt solve at a fixed penalty weight.
+    fn solve_stage(
+        &self,
+        x: &State,
+        target: &Target,
+        mut p: [f64; MAX_PARAMS],
+        mut cur: Prediction,
+        weight: f64,
+    ) -> ([f64; MAX_PARAMS], Prediction, SolveStatus, usize, usize) {
+        let np = self.family.n_params();
+        if np == 1 {
+            return self.solve_scalar(x, target, p, cur, weight);
+        }
+        let bound = self.config.p_bound;
+        let mut evaluations = 0;
         let mut iterations = 0;
         let mut lambda = 1e-6;
         let mut status = SolveStatus::MaxIterations;
-
         while iterations < self.config.max_iterations {
             iterations += 1;
             // Active set: a bound is held when the gradient pushes outward.
@@ -423,11 +524,17 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
                     continue;
                 };
                 let step = chol.solve(&(-g));
+                let p_size = (0..np).map(|k| p[k].abs()).fold(0.0, f64::max);
+                if lambda <= 1e-6 && step.amax() <= STEP_RTOL * p_size + STEP_ATOL {
+                    // An undamped step below tolerance: p is the minimiser to within it.
+                    status = SolveStatus::Converged;
+                    break;
+                }
                 let mut trial = p;
                 for k in 0..np {
                     trial[k] = (p[k] + step[k]).clamp(-bound, bound);
                 }
-                let next = self.predict(x, target, &trial[..np]);
+                let next = self.predict_weighted(x, target, &trial[..np], weight);
                 evaluations += 1;
                 if next.cost < cur.cost {
                     lambda = (lambda * 0.2).max(1e-9);
@@ -435,6 +542,9 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
                     break;
                 }
                 lambda *= 10.0;
+            }
+            if status == SolveStatus::Converged {
+                break;
             }
             let Some((trial, next)) = accepted else {
                 status = SolveStatus::Stalled;
@@ -444,24 +554,79 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
             let decrease = cur.cost - next.cost;
             p = trial;
             cur = next;
-            if moved <= 1e-12 * (1.0 + bound) || decrease <= 1e-15 * cur.cost {
+            let p_size = (0..np).map(|k| p[k].abs()).fold(0.0, f64::max);
+            if moved <= STEP_RTOL * p_size + STEP_ATOL || decrease <= 1e-15 * cur.cost {
                 status = SolveStatus::Converged;
                 break;
             }
         }
-        DecisionReport {
-            p,
-            n_params: np,
-            cost: cur.cost,
-            iterations,
-            evaluations,
-            status,
-            predicted_eta: [cur.eta[0], cur.eta[1]],
-            target: 0,
-            max_abs_s_pred: cur.max_abs_s,
-            max_abs_force_pred: cur.max_abs_force,
-            solve_us: 0.0,
+        (p, cur, status, iterations, evaluations)
+    }
+
+    /// The `np = 1` solve: a safeguarded secant method on `J'(p) = 0`, whose first step is
+    /// Gauss-Newton, kept inside a bracket that always holds a minimiser of `J` on the
+    /// interval (`J' < 0` at its left end, `> 0` at its right end), bisecting whenever
+    /// the secant step would leave it. Converges superlinearly.
+    fn solve_scalar(
+        &self,
+        x: &State,
+        target: &Target,
+        mut p: [f64; MAX_PARAMS],
+        mut cur: Prediction,
+        weight: f64,
+    ) -> ([f64; MAX_PARAMS], Prediction, SolveStatus, usize, usize) {
+        let bound = self.config.p_bound;
+        let (mut left, mut right) = (-bound, bound);
+        let mut prev: Option<(f64, f64)> = None;
+        let mut evaluations = 0;
+        let mut iterations = 0;
+        let mut status = SolveStatus::MaxIterations;
+        while iterations < self.config.max_iterations {
+            let g = cur.grad[0];
+            if g == 0.0 || (p[0] <= -bound && g > 0.0) || (p[0] >= bound && g < 0.0) {
+                status = SolveStatus::Converged;
+                break;
+            }
+            if g < 0.0 {
+                left = p[0];
+            } else {
+                right = p[0];
+            }
+            if right - left <= scalar_rtol(&cur) * p[0].abs() + STEP_ATOL {
+                status = SolveStatus::Converged;
+                break;
+            }
+            iterations += 1;
+            let curvature = match prev {
+                Some((pp, gp)) if pp != p[0] && (g - gp) / (p[0] - pp) > 0.0 => {
+                    (g - gp) / (p[0] - pp)
+                }
+                _ => cur.hess[(0, 0)],
+            };
+            let mut trial = if curvature > 0.0 {
+                p[0] - g / curvature
+            } else {
+                f64::NAN
+            };
+            if !(trial > left && trial < right) {
+                trial = 0.5 * (left + right);
+            } else if (trial - p[0]).abs() <= scalar_rtol(&cur) * p[0].abs() + STEP_ATOL {
+                // The next step is below tolerance: p is the minimiser to within it.
+                status = SolveStatus::Converged;
+                break;
+            }
+            let next = self.predict_weighted(x, target, &[trial], weight);
+            evaluations += 1;
+            let moved = (trial - p[0]).abs();
+            prev = Some((p[0], g));
+            p[0] = trial;
+            cur = next;
+            if moved <= scalar_rtol(&cur) * p[0].abs() + STEP_ATOL {
+                status = SolveStatus::Converged;
+                break;
+            }
         }
+        (p, cur, status, iterations, evaluations)
     }
 
     /// Take the decision at `t_k = t` from the measured state `x` and start tracking it.

@@ -30,16 +30,23 @@ impl HermiteBump {
             .then_some(Self { n_params })
     }
 
-    /// The bumps and their first and second derivatives in `o` at `o`.
+    /// The first `n` bumps and their first and second derivatives in `o` at `o`.
     #[inline]
-    fn bumps(o: f64) -> [[f64; 3]; MAX_PARAMS] {
+    fn bumps(o: f64, n: usize) -> [[f64; 3]; MAX_PARAMS] {
         let o2 = o * o;
         let b = 16.0 * (o2 - 2.0 * o2 * o + o2 * o2);
         let b1 = 16.0 * (2.0 * o - 6.0 * o2 + 4.0 * o2 * o);
         let b2 = 16.0 * (2.0 - 12.0 * o + 12.0 * o2);
+        if n == 1 {
+            return [[b, b1, b2], [0.0; 3], [0.0; 3]];
+        }
         let x = 2.0 * o - 1.0;
         // 3 b x
-        let f2 = [3.0 * b * x, 3.0 * (b1 * x + 2.0 * b), 3.0 * (b2 * x + 4.0 * b1)];
+        let f2 = [
+            3.0 * b * x,
+            3.0 * (b1 * x + 2.0 * b),
+            3.0 * (b2 * x + 4.0 * b1),
+        ];
         // b c with c = 3 x^2 - 1, c' = 12 x, c'' = 24 (derivatives in o)
         let (c, c1, c2) = (3.0 * x * x - 1.0, 12.0 * x, 24.0);
         let f3 = [b * c, b1 * c + b * c1, b2 * c + 2.0 * b1 * c1 + b * c2];
@@ -94,8 +101,9 @@ impl TrajectoryFamily for HermiteBump {
         let o = tau / tau_c;
         let inv = 1.0 / tau_c;
         let [mut pos, mut vel, mut acc] = Self::hermite(xi0, xi_f, tau_c, o);
-        let bumps = Self::bumps(o);
-        for i in 0..self.n_params.min(p.len()) {
+        let n = self.n_params.min(p.len());
+        let bumps = Self::bumps(o, n);
+        for i in 0..n {
             let [f, f1, f2] = bumps[i];
             pos += p[i] * f;
             vel += p[i] * f1;

@@ -74,14 +74,40 @@ impl Ecp505Params {
 /// The ECP 505 model with the exact Lagrange equations of the model notes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ecp505 {
-    /// Physical parameters.
-    pub params: Ecp505Params,
+    params: Ecp505Params,
+    /// Products of parameters used in every evaluation, computed once.
+    k: Derived,
+}
+
+/// Parameter products the hot paths use.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Derived {
+    /// `(m1 l0 + m2 lc) g`
+    ag: f64,
+    /// `m1 g`
+    m1g: f64,
+    /// `m1 l0`
+    m1l0: f64,
+    /// `J0(0) = J1 + J2 + m2 lc^2 + m1 l0^2`
+    j00: f64,
 }
 
 impl Ecp505 {
     /// A model with the given parameters.
     pub fn new(params: Ecp505Params) -> Self {
-        Self { params }
+        let p = &params;
+        let k = Derived {
+            ag: (p.m1 * p.l0 + p.m2 * p.lc) * p.g,
+            m1g: p.m1 * p.g,
+            m1l0: p.m1 * p.l0,
+            j00: p.j0(0.0),
+        };
+        Self { params, k }
+    }
+
+    /// The physical parameters.
+    pub fn params(&self) -> &Ecp505Params {
+        &self.params
     }
 
     /// The nominal ECP 505.
@@ -138,10 +164,9 @@ impl UnderactuatedSystem for Ecp505 {
         let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
         let (sn, cs) = th.sin_cos();
         let h1 = -p.m1 * s * td * td - p.m1 * p.g * sn + p.friction_s * sd;
-        let h2 = 2.0 * p.m1 * s * sd * td
-            - (p.m1 * p.l0 + p.m2 * p.lc) * p.g * sn
-            - p.m1 * p.g * s * cs
-            + p.friction_theta * td;
+        let h2 =
+            2.0 * p.m1 * s * sd * td - (p.m1 * p.l0 + p.m2 * p.lc) * p.g * sn - p.m1 * p.g * s * cs
+                + p.friction_theta * td;
         let (b1, b2) = (u + ext[0] - h1, ext[1] - h2);
         let (m11, m12, m22) = (p.m1, p.m1 * p.l0, p.j0(s));
         let det = m11 * m22 - m12 * m12;
@@ -153,31 +178,27 @@ impl UnderactuatedSystem for Ecp505 {
     }
 
     fn unactuated_acceleration_jacobian(&self, x: &State, v: f64) -> (f64, ZJacobian) {
-        let p = &self.params;
+        let (p, k) = (&self.params, &self.k);
         let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
         let (sn, cs) = th.sin_cos();
-        let a = p.m1 * p.l0 + p.m2 * p.lc;
-        let inv_j0 = 1.0 / p.j0(s);
-        let num = a * p.g * sn + p.m1 * p.g * s * cs
-            - 2.0 * p.m1 * s * sd * td
-            - p.friction_theta * td
-            - p.m1 * p.l0 * v;
+        let inv_j0 = 1.0 / (k.j00 + p.m1 * s * s);
+        let two_m1 = 2.0 * p.m1;
+        let num =
+            k.ag * sn + k.m1g * s * cs - two_m1 * s * sd * td - p.friction_theta * td - k.m1l0 * v;
         let z = num * inv_j0;
         let jac = [
-            (p.m1 * p.g * cs - 2.0 * p.m1 * sd * td) * inv_j0 - z * 2.0 * p.m1 * s * inv_j0,
-            -2.0 * p.m1 * s * td * inv_j0,
-            (a * p.g * cs - p.m1 * p.g * s * sn) * inv_j0,
-            (-2.0 * p.m1 * s * sd - p.friction_theta) * inv_j0,
-            -p.m1 * p.l0 * inv_j0,
+            (k.m1g * cs - two_m1 * sd * td - z * two_m1 * s) * inv_j0,
+            -two_m1 * s * td * inv_j0,
+            (k.ag * cs - k.m1g * s * sn) * inv_j0,
+            (-two_m1 * s * sd - p.friction_theta) * inv_j0,
+            -k.m1l0 * inv_j0,
         ];
         (z, jac)
     }
 
-    fn pfl_input(&self, x: &State, v: f64) -> f64 {
+    fn input_for(&self, x: &State, v: f64, z: f64) -> f64 {
         let p = &self.params;
         let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
-        let z = self.unactuated_acceleration(x, v);
-        p.m1 * v + p.m1 * p.l0 * z - p.m1 * s * td * td - p.m1 * p.g * th.sin()
-            + p.friction_s * sd
+        p.m1 * v + p.m1 * p.l0 * z - p.m1 * s * td * td - p.m1 * p.g * th.sin() + p.friction_s * sd
     }
 }

@@ -140,10 +140,15 @@ pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
     /// The collocated partial feedback linearisation `u = Psi(x, v)`: the input that gives
     /// `q_a'' = v` exactly.
     fn pfl_input(&self, x: &State, v: f64) -> f64 {
+        self.input_for(x, v, self.unactuated_acceleration(x, v))
+    }
+
+    /// The input that gives `q_a'' = v` when `z = Z(x, v)` is already known (the
+    /// actuated row of the equations of motion).
+    fn input_for(&self, x: &State, v: f64, z: f64) -> f64 {
         let (q, qd) = (coordinates(x), velocities(x));
         let m = self.mass_matrix(&q);
         let h = self.bias(&q, &qd);
-        let z = -(m[(1, 0)] * v + h[1]) / m[(1, 1)];
         m[(0, 0)] * v + m[(0, 1)] * z + h[0]
     }
 }

@@ -1,0 +1,59 @@
+//! Speed of the core: one NMPC decision, one prediction, one plant step, a whole run.
+//!
+//! `cargo bench -p pendulab-core --bench core`
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use pendulab_core::control::Target;
+use pendulab_core::integrate::rk4_step;
+use pendulab_core::model::{Ecp505, State, UnderactuatedSystem, Vec2};
+use pendulab_core::preset::Preset;
+use pendulab_core::simulation::Records;
+use pendulab_core::Controller;
+use std::hint::black_box;
+
+fn decision(c: &mut Criterion) {
+    for np in [1usize, 2] {
+        let preset =
+            Preset::load("ecp505-stabilize", &[format!("controller.n_params={np}")]).unwrap();
+        let Controller::Nmpc(ctl) = preset.build_controller() else {
+            unreachable!()
+        };
+        let x = State::new(0.0, 0.0, 0.1, 0.0);
+        let warm = [0.0; 3];
+        c.bench_function(&format!("nmpc decision np={np} (theta = 0.1 rad)"), |b| {
+            b.iter(|| ctl.optimize(black_box(&x), &Target::ORIGIN, &warm[..np]))
+        });
+        c.bench_function(&format!("prediction with sensitivities np={np}"), |b| {
+            b.iter(|| ctl.predict(black_box(&x), &Target::ORIGIN, &[0.01, 0.0][..np]))
+        });
+    }
+}
+
+fn plant_step(c: &mut Criterion) {
+    let model = Ecp505::nominal();
+    let x = State::new(0.01, 0.02, 0.1, -0.2);
+    let ext = Vec2::zeros();
+    c.bench_function("plant RK4 step", |b| {
+        b.iter(|| {
+            rk4_step(black_box(&x), 1e-3, |y| {
+                model.state_derivative(y, 0.3, &ext)
+            })
+        })
+    });
+}
+
+fn closed_loop(c: &mut Criterion) {
+    let preset = Preset::load("ecp505-stabilize", &["initial.theta=0.1".into()]).unwrap();
+    let mut records = Records::with_capacity(10_001, 21);
+    c.bench_function("10 s closed loop (10,000 steps, 20 decisions)", |b| {
+        b.iter(|| {
+            records.clear();
+            let mut sim = preset.build();
+            sim.run_to_end(&mut records, |_| {});
+            black_box(sim.state())
+        })
+    });
+}
+
+criterion_group!(benches, decision, plant_step, closed_loop);
+criterion_main!(benches);

@@ -1,0 +1,441 @@
+//! The NMPC: prediction, optimisation, and the closed loops of the shipped presets.
+
+use pendulab_core::control::{Controller, Nmpc, NmpcConfig, Target};
+use pendulab_core::family::HermiteBump;
+use pendulab_core::integrate::rk4_step;
+use pendulab_core::model::{Ecp505, State, UnderactuatedSystem, Vec2};
+use pendulab_core::preset::Preset;
+use pendulab_core::simulation::{Records, RunStatus};
+use pendulab_core::Simulation;
+
+fn nmpc(np: usize, prediction_steps: usize) -> Nmpc<Ecp505> {
+    Nmpc::new(
+        Ecp505::nominal(),
+        Box::new(HermiteBump::new(np).unwrap()),
+        NmpcConfig {
+            n_params: np,
+            prediction_steps,
+            ..NmpcConfig::default()
+        },
+    )
+}
+
+fn run(name: &str, sets: &[&str]) -> (Preset, Simulation<Ecp505>, Records) {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let preset = Preset::load(name, &sets).unwrap();
+    let mut sim = preset.build();
+    let mut rec = Records::default();
+    sim.run_to_end(&mut rec, |_| {});
+    (preset, sim, rec)
+}
+
+/// Integrate the real closed loop of plant + PFL with the force re-evaluated at every
+/// RK4 stage (continuous exact tracking of `s_ref`), independently of the predictor.
+fn exact_tracking(
+    model: &Ecp505,
+    ctl: &Nmpc<Ecp505>,
+    x0: &State,
+    target: &Target,
+    p: &[f64],
+) -> State {
+    let fam = HermiteBump::new(p.len()).unwrap();
+    use pendulab_core::family::TrajectoryFamily;
+    let tau_c = ctl.config.tau_c;
+    let n = 20_000;
+    let h = tau_c / n as f64;
+    let mut x = *x0;
+    for i in 0..n {
+        let t0 = i as f64 * h;
+        let mut stage = 0;
+        x = rk4_step(&x, h, |y| {
+            let tau = t0 + [0.0, 0.5, 0.5, 1.0][stage] * h;
+            stage += 1;
+            let r = fam.eval(&Vec2::new(x0[0], x0[1]), &target.xi(), p, tau_c, tau);
+            let u = model.pfl_input(y, r.acc);
+            model.state_derivative(y, u, &Vec2::zeros())
+        });
+    }
+    x
+}
+
+#[test]
+fn prediction_matches_the_plant_under_exact_tracking() {
+    let model = Ecp505::nominal();
+    for np in 1..=3 {
+        let ctl = nmpc(np, 400);
+        let target = Target::ORIGIN;
+        for (x0, p) in [
+            (State::new(0.0, 0.0, 0.1, 0.0), [0.02, -0.01, 0.005]),
+            (State::new(0.03, -0.1, -0.2, 0.4), [-0.05, 0.03, 0.0]),
+        ] {
+            let pred = ctl.predict(&x0, &target, &p[..np]);
+            let x1 = exact_tracking(&model, &ctl, &x0, &target, &p[..np]);
+            // The slide ends on its target and eta where the predictor said.
+            assert!(
+                x1[0].abs() < 1e-9 && x1[1].abs() < 1e-9,
+                "xi(tau_c) = {:?}",
+                (x1[0], x1[1])
+            );
+            assert!(
+                (pred.eta[0] - x1[2]).abs() < 1e-7,
+                "theta {} vs {}",
+                pred.eta[0],
+                x1[2]
+            );
+            assert!(
+                (pred.eta[1] - x1[3]).abs() < 1e-6,
+                "theta' {} vs {}",
+                pred.eta[1],
+                x1[3]
+            );
+        }
+    }
+}
+
+#[test]
+fn sensitivities_match_finite_differences() {
+    for np in 1..=3 {
+        let ctl = nmpc(np, 40);
+        let x0 = State::new(0.01, 0.05, 0.15, -0.3);
+        let p = [0.03, -0.02, 0.01];
+        let pred = ctl.predict(&x0, &Target::ORIGIN, &p[..np]);
+        for k in 0..np {
+            let h = 1e-6;
+            let mut pp = p;
+            pp[k] += h;
+            let a = ctl.predict(&x0, &Target::ORIGIN, &pp[..np]).eta;
+            pp[k] -= 2.0 * h;
+            let b = ctl.predict(&x0, &Target::ORIGIN, &pp[..np]).eta;
+            let fd = (a - b) / (2.0 * h);
+            for r in 0..2 {
+                let s = pred.sensitivity[(r, k)];
+                assert!(
+                    (s - fd[r]).abs() < 1e-6 * (1.0 + s.abs()),
+                    "np {np} d eta{r}/dp{k}: {s} vs {}",
+                    fd[r]
+                );
+            }
+        }
+    }
+}
+
+/// Deterministic pseudo-random states near the upright.
+fn sample_states(n: usize) -> Vec<State> {
+    let mut rng = pendulab_core::rng::Rng::new(42);
+    (0..n)
+        .map(|_| {
+            State::new(
+                0.06 * (2.0 * rng.uniform() - 1.0),
+                0.2 * (2.0 * rng.uniform() - 1.0),
+                0.35 * (2.0 * rng.uniform() - 1.0),
+                1.0 * (2.0 * rng.uniform() - 1.0),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn np1_optimiser_finds_the_minimiser_on_the_box() {
+    let ctl = nmpc(1, 40);
+    let bound = ctl.config.p_bound;
+    for x in sample_states(25) {
+        let report = ctl.optimize(&x, &Target::ORIGIN, &[0.0]);
+        assert!(report.p[0].abs() <= bound);
+        // Dense grid of the whole box.
+        let n = 3001;
+        let grid_min = (0..n)
+            .map(|i| -bound + 2.0 * bound * i as f64 / (n - 1) as f64)
+            .map(|p| ctl.predict(&x, &Target::ORIGIN, &[p]).cost)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            report.cost <= grid_min + 1e-9 * (1.0 + grid_min),
+            "state {x:?}: optimiser {} at p = {} vs grid {}",
+            report.cost,
+            report.p[0],
+            grid_min
+        );
+    }
+}
+
+#[test]
+fn np2_optimiser_finds_the_minimiser_on_the_box() {
+    let ctl = nmpc(2, 40);
+    let bound = ctl.config.p_bound;
+    for x in sample_states(8) {
+        let report = ctl.optimize(&x, &Target::ORIGIN, &[0.0, 0.0]);
+        let n = 121;
+        let mut grid_min = f64::INFINITY;
+        for i in 0..n {
+            for j in 0..n {
+                let p1 = -bound + 2.0 * bound * i as f64 / (n - 1) as f64;
+                let p2 = -bound + 2.0 * bound * j as f64 / (n - 1) as f64;
+                grid_min = grid_min.min(ctl.predict(&x, &Target::ORIGIN, &[p1, p2]).cost);
+            }
+        }
+        assert!(
+            report.cost <= grid_min + 1e-9,
+            "{x:?}: {} vs grid {grid_min}",
+            report.cost
+        );
+    }
+}
+
+#[test]
+fn optimiser_is_deterministic_and_warm_start_saves_work() {
+    let ctl = nmpc(2, 40);
+    let x = State::new(0.0, 0.0, 0.1, 0.0);
+    let a = ctl.optimize(&x, &Target::ORIGIN, &[0.0, 0.0]);
+    let b = ctl.optimize(&x, &Target::ORIGIN, &[0.0, 0.0]);
+    assert_eq!(a.p, b.p);
+    assert_eq!(a.cost, b.cost);
+    let warm = ctl.optimize(&x, &Target::ORIGIN, &a.p[..2]);
+    assert!(
+        warm.evaluations < a.evaluations,
+        "{} vs {}",
+        warm.evaluations,
+        a.evaluations
+    );
+    assert!((warm.p[0] - a.p[0]).abs() < 1e-9 && (warm.p[1] - a.p[1]).abs() < 1e-9);
+}
+
+#[test]
+fn stroke_limit_is_respected_along_the_prediction() {
+    // A big tilt wants a big stroke: the optimum must stay inside slide_limit - margin.
+    let ctl = nmpc(1, 40);
+    let x = State::new(0.0, 0.0, 0.3, 1.2);
+    let free = Nmpc::new(
+        Ecp505::nominal(),
+        Box::new(HermiteBump::new(1).unwrap()),
+        NmpcConfig {
+            slide_limit: 10.0,
+            ..NmpcConfig::default()
+        },
+    );
+    let unconstrained = free.optimize(&x, &Target::ORIGIN, &[0.0]);
+    assert!(
+        unconstrained.max_abs_s_pred > 0.15,
+        "the case must need the limit: {}",
+        unconstrained.max_abs_s_pred
+    );
+    let r = ctl.optimize(&x, &Target::ORIGIN, &[0.0]);
+    let stroke = ctl.config.slide_limit - ctl.config.stroke_margin;
+    assert!(
+        r.max_abs_s_pred <= stroke + 1e-6,
+        "{} > {stroke}",
+        r.max_abs_s_pred
+    );
+}
+
+#[test]
+fn stabilise_preset_converges_monotonically_on_the_section() {
+    let (preset, sim, rec) = run("ecp505-stabilize", &[]);
+    assert_eq!(sim.status(), RunStatus::Completed);
+    assert_eq!(preset.controller.n_params, 1);
+    assert_eq!(rec.section[0].state[2], 0.3);
+    let settled = rec
+        .section
+        .iter()
+        .find(|p| p.state[2].abs() < 1e-3)
+        .expect("theta(t_k) gets below 1e-3 rad");
+    assert!(settled.t <= 5.0, "settled at {}", settled.t);
+    for w in rec.section.windows(2) {
+        assert!(
+            w[1].eta_error_q < w[0].eta_error_q,
+            "not monotone at k = {}",
+            w[1].k
+        );
+    }
+}
+
+#[test]
+fn deadbeat_with_np2_reaches_the_upright_in_four_decisions() {
+    let (_, _, rec) = run("ecp505-deadbeat", &["initial.theta=0.1"]);
+    assert_eq!(rec.section[0].state[2], 0.1);
+    assert!(
+        rec.section[..=4].iter().any(|p| p.state[2].abs() < 1e-6),
+        "{:?}",
+        rec.section[..=4]
+            .iter()
+            .map(|p| p.state[2])
+            .collect::<Vec<_>>()
+    );
+    assert!(rec.section[4].state[2].abs() < 1e-6);
+}
+
+#[test]
+fn robust_preset_balances_a_lighter_slide_than_modelled() {
+    let (preset, sim, rec) = run("ecp505-robust", &[]);
+    assert_eq!(preset.plant.m1, 0.18);
+    assert_eq!(preset.controller_model().params().m1, 0.2);
+    assert_eq!(sim.status(), RunStatus::Completed);
+    let settled = rec
+        .section
+        .iter()
+        .find(|p| p.state[2].abs() < 1e-3)
+        .expect("settles");
+    assert!(settled.t <= 5.0);
+    // And the model error is real: with the true m1 the loop behaves differently.
+    let (_, _, exact) = run("ecp505-robust", &["model.m1=0.18"]);
+    assert_ne!(exact.section[2].state, rec.section[2].state);
+}
+
+#[test]
+fn limit_cycle_section_converges_to_its_target_sequence() {
+    let (preset, sim, rec) = run("ecp505-limit-cycle", &[]);
+    assert_eq!(sim.status(), RunStatus::Completed);
+    let targets = &preset.controller.targets;
+    assert!(targets.len() >= 2);
+    let q = preset.controller.q;
+    let size = targets
+        .iter()
+        .map(|t| (q[0] * t.eta_f[0].powi(2) + q[1] * t.eta_f[1].powi(2)).sqrt())
+        .fold(0.0, f64::max);
+    assert!(size > 0.1, "the cycle must be visible");
+    let m = targets.len();
+    // After a few cycles every section point sits on the target its interval aimed at.
+    for p in rec.section.iter().skip(2 * m) {
+        assert!(
+            p.eta_error_q < 0.02 * size,
+            "k = {}: error {} vs size {size}",
+            p.k,
+            p.eta_error_q
+        );
+    }
+    // The oscillation is real: consecutive section points differ by the targets' spread.
+    let last = &rec.section[rec.section.len() - 2..];
+    assert!((last[0].state[3] - last[1].state[3]).abs() > 0.5);
+}
+
+#[test]
+fn no_shipped_preset_exceeds_its_slide_or_force_limit() {
+    for shipped in pendulab_core::preset::SHIPPED {
+        let (preset, sim, rec) = run(shipped.name, &[]);
+        let lim = preset.plant.limits();
+        let closed_loop = preset.controller.kind == pendulab_core::preset::ControllerKind::Nmpc;
+        for s in &rec.trajectory {
+            assert!(
+                s.force.abs() <= lim.force_limit,
+                "{}: force {}",
+                shipped.name,
+                s.force
+            );
+            if closed_loop {
+                assert!(
+                    s.state[0].abs() < lim.slide_limit,
+                    "{}: s = {}",
+                    shipped.name,
+                    s.state[0]
+                );
+            }
+        }
+        if closed_loop {
+            assert_eq!(sim.status(), RunStatus::Completed, "{}", shipped.name);
+        }
+    }
+}
+
+#[test]
+fn open_loop_runs_end_on_a_limit_with_their_status() {
+    let (_, sim, rec) = run("ecp505-open-loop", &[]);
+    assert!(matches!(
+        sim.status(),
+        RunStatus::SlideLimit { .. } | RunStatus::Fell { .. }
+    ));
+    assert!(rec.trajectory.iter().all(|s| s.force == 0.0));
+    assert!(rec.section.iter().all(|p| p.decision.is_none()));
+    // With the slide far from its stops the pendulum falls instead.
+    let (_, sim, _) = run("ecp505-open-loop", &["plant.slide_limit=100.0"]);
+    assert!(
+        matches!(sim.status(), RunStatus::Fell { .. }),
+        "{:?}",
+        sim.status()
+    );
+}
+
+#[test]
+fn controller_changes_take_effect_at_the_next_decision_instant() {
+    let preset = Preset::load("ecp505-stabilize", &[]).unwrap();
+    let mut sim = preset.build();
+    let mut rec = Records::default();
+    sim.run_until(0.2, &mut rec);
+    let mut cfg = preset.nmpc_config();
+    cfg.tau_c = 0.3;
+    sim.set_pending_controller(cfg, Box::new(HermiteBump::new(1).unwrap()));
+    assert_eq!(
+        sim.controller.tau_c(),
+        0.5,
+        "not before the decision instant"
+    );
+    sim.run_until(2.0, &mut rec);
+    let times: Vec<f64> = rec
+        .section
+        .iter()
+        .map(|p| (p.t * 1000.0).round() / 1000.0)
+        .collect();
+    assert_eq!(times[..5], [0.0, 0.5, 0.8, 1.1, 1.4]);
+    if let Controller::Nmpc(n) = &sim.controller {
+        assert_eq!(n.config.tau_c, 0.3);
+    }
+}
+
+#[test]
+fn diverging_plant_stops_without_non_finite_output() {
+    // A nonsensical force limit and no travel or angle limit lets the state blow up.
+    let (_, sim, rec) = run(
+        "ecp505-open-loop",
+        &[
+            "plant.slide_limit=1e300",
+            "plant.angle_limit=3.14159",
+            "initial.theta_dot=1e150",
+            "simulation.duration=5",
+        ],
+    );
+    assert!(
+        matches!(
+            sim.status(),
+            RunStatus::Diverged { .. } | RunStatus::Completed
+        ),
+        "{:?}",
+        sim.status()
+    );
+    assert!(sim.state().iter().all(|v| v.is_finite()));
+    assert!(rec
+        .trajectory
+        .iter()
+        .all(|s| s.state.iter().all(|v| v.is_finite()) && s.force.is_finite()));
+}
+
+#[test]
+fn noisy_runs_are_reproducible_for_a_seed() {
+    let sets = [
+        "disturbance.0.kind=force_noise",
+        "disturbance.0.magnitude=0.05",
+        "disturbance.0.length=0",
+        "disturbance.1.kind=sensor_noise",
+        "disturbance.1.std=[1e-4, 1e-3, 1e-4, 1e-3]",
+        "disturbance.1.length=0",
+    ];
+    let (_, _, a) = run("ecp505-stabilize", &sets);
+    let (_, _, b) = run("ecp505-stabilize", &sets);
+    let mut other: Vec<&str> = sets.to_vec();
+    other.push("simulation.seed=2");
+    let (_, _, c) = run("ecp505-stabilize", &other);
+    assert_eq!(a.trajectory, b.trajectory);
+    assert_ne!(a.trajectory, c.trajectory);
+    // Noise does act: the force differs from the noiseless run.
+    let (_, _, clean) = run("ecp505-stabilize", &[]);
+    assert_ne!(a.trajectory[10].force, clean.trajectory[10].force);
+}
+
+#[test]
+fn impulse_disturbances_are_rejected() {
+    let (preset, sim, rec) = run("ecp505-disturbance", &[]);
+    assert_eq!(sim.status(), RunStatus::Completed);
+    let d0 = preset.disturbances[0];
+    // The impulse moved the pendulum, and the loop brought it back.
+    let during = rec.trajectory.iter().find(|s| s.t > d0.at + 0.3).unwrap();
+    assert!(during.state[2].abs() > 0.05);
+    let impulse = rec.trajectory.iter().filter(|s| s.torque != 0.0).count();
+    assert_eq!(impulse, 100, "two 50 ms impulses at 1 ms steps");
+    assert!(rec.section.last().unwrap().eta_error_q < 1e-3);
+}

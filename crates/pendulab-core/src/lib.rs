@@ -14,6 +14,9 @@
 //! - [`simulation`]: plant + controller + disturbances, stepped as plain data.
 //! - [`preset`]: the TOML preset schema, its validation and the shipped presets.
 
+// Index loops mirror the maths (p_i, S_ij) more plainly than iterator chains here.
+#![allow(clippy::needless_range_loop)]
+
 pub mod control;
 pub mod disturbance;
 pub mod family;

@@ -156,7 +156,14 @@ pub struct Simulation<P: UnderactuatedSystem> {
     status: RunStatus,
     section_q: [f64; 2],
     section_targets: Vec<Target>,
-    pending: Option<(NmpcConfig, Box<dyn TrajectoryFamily>)>,
+    pending: Option<PendingController<P>>,
+}
+
+/// A controller change waiting for the next decision instant.
+struct PendingController<P> {
+    model: Option<P>,
+    config: NmpcConfig,
+    family: Box<dyn TrajectoryFamily>,
 }
 
 impl<P: UnderactuatedSystem> Simulation<P> {
@@ -245,15 +252,19 @@ impl<P: UnderactuatedSystem> Simulation<P> {
         self.next_decision
     }
 
-    /// Replace the NMPC's settings and family at the next decision instant.
+    /// Replace the NMPC's settings and family (and its model, if given) at the next
+    /// decision instant.
     pub fn set_pending_controller(
         &mut self,
+        model: Option<P>,
         config: NmpcConfig,
         family: Box<dyn TrajectoryFamily>,
     ) {
-        self.section_q = config.q;
-        self.section_targets = config.targets.clone();
-        self.pending = Some((config, family));
+        self.pending = Some(PendingController {
+            model,
+            config,
+            family,
+        });
     }
 
     /// Is a controller change waiting for the next decision instant?
@@ -294,10 +305,15 @@ impl<P: UnderactuatedSystem> Simulation<P> {
         let measured = self.disturbances.measure(&self.state, t);
 
         if self.step_index == self.next_decision {
-            if let Some((config, family)) = self.pending.take() {
+            if let Some(change) = self.pending.take() {
+                self.section_q = change.config.q;
+                self.section_targets = change.config.targets.clone();
                 if let Controller::Nmpc(n) = &mut self.controller {
-                    n.config = config;
-                    n.family = family;
+                    n.config = change.config;
+                    n.family = change.family;
+                    if let Some(model) = change.model {
+                        n.model = model;
+                    }
                 }
             }
             let decision = self.controller.decide(&measured, t);

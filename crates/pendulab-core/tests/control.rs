@@ -360,7 +360,7 @@ fn controller_changes_take_effect_at_the_next_decision_instant() {
     sim.run_until(0.2, &mut rec);
     let mut cfg = preset.nmpc_config();
     cfg.tau_c = 0.3;
-    sim.set_pending_controller(cfg, Box::new(HermiteBump::new(1).unwrap()));
+    sim.set_pending_controller(None, cfg, Box::new(HermiteBump::new(1).unwrap()));
     assert_eq!(
         sim.controller.tau_c(),
         0.5,

@@ -1,0 +1,249 @@
+//! `pendulab run` end to end: files, reproducibility, and bad input (exit status 2).
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn pendulab(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn run_writes_trajectory_section_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = pendulab(&["run", "ecp505-stabilize", "--out", "res"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("res");
+    let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let mut lines = traj.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("t,s,s_dot,theta,theta_dot,force"));
+    assert_eq!(lines.count(), 10_000);
+    let section = std::fs::read_to_string(out.join("section.csv")).unwrap();
+    let mut lines = section.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("k,t,s,s_dot,theta,theta_dot,p1,cost,iterations,solve_us"));
+    assert_eq!(lines.count(), 20);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "completed");
+    assert_eq!(summary["converged"], true);
+    assert_eq!(summary["decisions"], 20);
+    assert_eq!(summary["final_state"].as_array().unwrap().len(), 4);
+    for key in [
+        "max_abs_s",
+        "max_abs_force",
+        "max_abs_theta",
+        "decision_us_median",
+        "decision_us_max",
+    ] {
+        assert!(summary[key].as_f64().unwrap() > 0.0, "{key}");
+    }
+    assert!(summary["final_state"][2].as_f64().unwrap().abs() < 1e-6);
+    // No temporary file is left behind.
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 3, "{names:?}");
+}
+
+#[test]
+fn np2_section_has_two_parameter_columns_and_open_loop_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = pendulab(
+        &["run", "ecp505-deadbeat", "--duration", "2", "--out", "a"],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = std::fs::read_to_string(dir.path().join("a/section.csv")).unwrap();
+    assert!(
+        s.starts_with("k,t,s,s_dot,theta,theta_dot,p1,p2,cost,"),
+        "{s}"
+    );
+    assert_eq!(s.lines().count(), 1 + 4);
+    let o = pendulab(&["run", "ecp505-open-loop", "--out", "b"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = std::fs::read_to_string(dir.path().join("b/summary.json")).unwrap();
+    assert!(summary.contains("\"status\": \"slide_limit\""), "{summary}");
+}
+
+#[test]
+fn same_preset_and_seed_give_byte_identical_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let noisy = [
+        "--set",
+        "disturbance.0.kind=force_noise",
+        "--set",
+        "disturbance.0.magnitude=0.05",
+        "--set",
+        "disturbance.0.length=0",
+    ];
+    for out in ["one", "two"] {
+        let mut args = vec!["run", "ecp505-stabilize", "--no-timing", "--out", out];
+        args.extend_from_slice(&noisy);
+        let o = pendulab(&args, dir.path());
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    for file in ["trajectory.csv", "section.csv", "summary.json"] {
+        let a = std::fs::read(dir.path().join("one").join(file)).unwrap();
+        let b = std::fs::read(dir.path().join("two").join(file)).unwrap();
+        assert!(a == b, "{file} differs between identical runs");
+    }
+    let mut args = vec![
+        "run",
+        "ecp505-stabilize",
+        "--no-timing",
+        "--out",
+        "three",
+        "--set",
+        "simulation.seed=9",
+    ];
+    args.extend_from_slice(&noisy);
+    assert!(pendulab(&args, dir.path()).status.success());
+    let a = std::fs::read(dir.path().join("one/trajectory.csv")).unwrap();
+    let c = std::fs::read(dir.path().join("three/trajectory.csv")).unwrap();
+    assert_ne!(a, c, "another seed, other noise");
+}
+
+#[test]
+fn bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("a-file"), b"not a folder").unwrap();
+    std::fs::write(
+        dir.path().join("broken.toml"),
+        b"name = \"x\"\n[plant]\nm1 = 0.2\nmass = 1\n",
+    )
+    .unwrap();
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["run", "no-such-preset"],
+            &["unknown preset", "no-such-preset", "ecp505-stabilize"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--set", "plant.m3=1"],
+            &["plant.m3", "unknown field"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--set", "plant.m1=heavy"],
+            &["plant.m1", "invalid type"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--set", "plant.m1=-0.2"],
+            &["plant.m1", "-0.2", "mass must be positive"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--set", "plant.j2=0"],
+            &["plant.j2", "inertia"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--set", "controller.tau_c=0.002"],
+            &["controller.tau_c", "0.002", "two plant steps"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--set", "simulation.dt=0"],
+            &["simulation.dt", "positive"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--set", "controller.q=[1.0,0.0]"],
+            &["controller.q[1]", "positive definite"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--set", "controller.n_params=5"],
+            &["controller.n_params", "5", "between 1 and 3"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--set", "plant.g=nan"],
+            &["plant.g", "NaN", "finite"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--set", "initial.theta_dot=-inf"],
+            &["initial.theta_dot", "inf", "finite"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--duration", "-1"],
+            &["--duration", "positive"],
+        ),
+        (
+            &["run", "ecp505-stabilize", "--duration", "abc"],
+            &["--duration", "not a number"],
+        ),
+        (
+            &["run", "broken.toml"],
+            &["broken.toml", "line 4", "plant.mass", "unknown field"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let mut args = args.to_vec();
+        args.extend_from_slice(&["--out", "never"]);
+        let o = pendulab(&args, dir.path());
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{args:?}: {err:?} lacks {n:?}");
+        }
+        assert_eq!(err.trim().lines().count(), 1, "one clear line: {err}");
+        assert!(
+            !dir.path().join("never").exists(),
+            "{args:?} wrote something"
+        );
+    }
+    // An output folder that cannot be made.
+    let o = pendulab(
+        &["run", "ecp505-stabilize", "--out", "a-file/sub"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("a-file/sub"));
+}
+
+#[test]
+fn a_failed_run_leaves_earlier_results_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("summary.json"), b"earlier").unwrap();
+    let o = pendulab(
+        &[
+            "run",
+            "ecp505-stabilize",
+            "--set",
+            "plant.m1=0",
+            "--out",
+            "res",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), b"earlier");
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
+}
+
+#[test]
+fn presets_command_lists_the_shipped_presets() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = pendulab(&["presets"], dir.path());
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    for name in [
+        "ecp505-stabilize",
+        "ecp505-deadbeat",
+        "ecp505-robust",
+        "ecp505-disturbance",
+        "ecp505-limit-cycle",
+        "ecp505-open-loop",
+    ] {
+        assert!(text.contains(name), "{text}");
+    }
+}

@@ -189,10 +189,10 @@ impl History {
         let level = &series.levels[k - 1];
         let (b0, b1) = (i0 >> k, (i1 - 1) >> k);
         let mut out = Vec::with_capacity(2 * (b1 - b0 + 1));
-        for b in b0..=b1.min(level.len() - 1) {
+        let last = b1.min(level.len() - 1);
+        for (b, &(lo, hi)) in level.iter().enumerate().take(last + 1).skip(b0) {
             let start = (b << k).max(i0);
             let end = ((b << k) + (1 << k) - 1).min(i1 - 1);
-            let (lo, hi) = level[b];
             out.push([self.t[start], lo as f64]);
             out.push([self.t[end], hi as f64]);
         }

@@ -61,6 +61,8 @@ pub struct PendulabApp {
     pub message: Option<(String, bool)>,
     recent: Vec<PathBuf>,
     dragging: bool,
+    /// Show wall-clock solve times (off in headless renders, which must be reproducible).
+    show_timing: bool,
 }
 
 impl PendulabApp {
@@ -85,6 +87,7 @@ impl PendulabApp {
             message: None,
             recent: Vec::new(),
             dragging: false,
+            show_timing: true,
         }
     }
 
@@ -124,6 +127,7 @@ impl PendulabApp {
     pub fn headless(preset: Preset, label: &str) -> Self {
         let link = SimLink::inline(preset.clone());
         let mut app = Self::with_link(preset, label.to_string(), link);
+        app.show_timing = false;
         app.absorb();
         app
     }
@@ -132,6 +136,19 @@ impl PendulabApp {
     pub fn advance(&mut self, seconds: f64) {
         self.link.advance_inline(seconds);
         self.absorb();
+    }
+
+    /// The inline worker (headless app only), to inspect the simulation in tests.
+    pub fn inline_worker(&self) -> Option<&worker::Worker> {
+        match &self.link {
+            SimLink::Inline { worker, .. } => Some(worker),
+            SimLink::Thread { .. } => None,
+        }
+    }
+
+    /// Show the whole run in the plots.
+    pub fn set_window_all(&mut self) {
+        self.window = Window::All;
     }
 
     /// Send a command to the simulation.
@@ -198,9 +215,10 @@ impl PendulabApp {
                 .rev()
             {
                 if s.state.iter().all(|v| v.is_finite()) {
+                    // The trail follows the top of the pendulum rod.
                     self.trail.push_back(scene::slide_centre(
                         self.preset.plant.l0,
-                        s.state[0],
+                        0.0,
                         s.state[2],
                     ));
                 }
@@ -225,7 +243,17 @@ impl PendulabApp {
     fn converged(&self) -> bool {
         let m = self.preset.controller.targets.len().max(1);
         let sec = &self.history.section;
+        // The section has settled and the pendulum is near the target now too.
+        let Some(t) = self.preset.controller.targets.get((sec.len() + m - 1) % m) else {
+            return false;
+        };
+        let q = self.preset.controller.q;
+        let now = (q[0] * (self.state[2] - t.eta_f[0]).powi(2)
+            + q[1] * (self.state[3] - t.eta_f[1]).powi(2))
+        .sqrt();
+        let near = m > 1 || now < 10.0 * self.preset.simulation.tolerance;
         self.preset.controller.kind == ControllerKind::Nmpc
+            && near
             && sec.len() > m
             && sec[sec.len() - m..]
                 .iter()
@@ -552,12 +580,16 @@ impl PendulabApp {
             ));
             ui.end_row();
             ui.label("solve time");
-            ui.monospace(format!(
-                "{:.1} us (median {:.1}, max {:.1})",
-                last.solve_us,
-                median,
-                times[times.len() - 1]
-            ));
+            if self.show_timing {
+                ui.monospace(format!(
+                    "{:.1} us (median {:.1}, max {:.1})",
+                    last.solve_us,
+                    median,
+                    times[times.len() - 1]
+                ));
+            } else {
+                ui.monospace("not shown in headless renders");
+            }
             ui.end_row();
             ui.label("decisions");
             ui.monospace(format!("{}", decisions.len()));

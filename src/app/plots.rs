@@ -132,8 +132,8 @@ pub fn time_plots(ui: &mut Ui, history: &History, preset: &Preset, now: f64, win
     let mut cost = Vec::new();
     for s in in_range {
         if let Some(dec) = s.decision {
-            for i in 0..dec.n_params {
-                ps[i].push([s.t, dec.p[i]]);
+            for (series, p) in ps.iter_mut().zip(dec.p).take(dec.n_params) {
+                series.push([s.t, p]);
             }
             if dec.cost > 0.0 && dec.cost.is_finite() {
                 cost.push([s.t, dec.cost.log10()]);

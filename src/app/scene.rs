@@ -153,7 +153,16 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
         );
     }
 
-    // Trail of the slide centre, fading with age.
+    // The sliding rod with its brass end weights.
+    let (a, b) = (perp(s - ROD_LENGTH / 2.0), perp(s + ROD_LENGTH / 2.0));
+    painter.line_segment([a, b], Stroke::new(px(0.008).max(2.5), fg));
+    for end in [a, b] {
+        painter.circle(end, px(0.022).max(5.0), brass, Stroke::new(1.0, fg));
+    }
+    let centre = perp(s);
+    painter.circle(centre, px(0.01).max(3.0), fg, Stroke::NONE);
+
+    // Trail of the rod's top, fading with age (drawn over the bearing).
     let n = input.trail.len();
     for (i, w) in input.trail.windows(2).enumerate() {
         let alpha = ((i as f32 / n as f32) * 160.0) as u8;
@@ -166,31 +175,24 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
         );
     }
 
-    // The sliding rod with its brass end weights.
-    let (a, b) = (perp(s - ROD_LENGTH / 2.0), perp(s + ROD_LENGTH / 2.0));
-    painter.line_segment([a, b], Stroke::new(px(0.008).max(2.5), fg));
-    for end in [a, b] {
-        painter.circle(end, px(0.022).max(5.0), brass, Stroke::new(1.0, fg));
-    }
-    let centre = perp(s);
-    painter.circle(centre, px(0.01).max(3.0), fg, Stroke::NONE);
-
     // The force on the slide, to scale with the force limit; red at the limit.
     let frac = (input.force / p.force_limit).clamp(-1.0, 1.0);
     if frac.abs() > 1e-3 {
         let dir = Vec2::new(cs as f32, sn as f32); // along +s on screen (y flipped)
-        let len = px(0.12) * frac as f32;
+                                                   // At least 12 px long so small forces still show their direction.
+        let len = (px(0.2) * frac.abs() as f32).max(12.0) * frac.signum() as f32;
         let at_limit = input.force.abs() >= 0.98 * p.force_limit;
         let color = if at_limit {
             Color32::from_rgb(230, 50, 50)
         } else {
             Color32::from_rgb(240, 150, 40)
         };
-        let start = centre - normal * 1.6;
+        // Drawn beside the rod, on the pivot side, so it does not hide the slide.
+        let start = centre - normal * 2.2;
         painter.arrow(start, dir * len, Stroke::new(3.0, color));
         painter.text(
-            start + dir * len + Vec2::new(0.0, -12.0),
-            Align2::CENTER_BOTTOM,
+            start - normal * 0.8,
+            Align2::CENTER_TOP,
             format!("F = {:+.2} N", input.force),
             FontId::proportional(12.0),
             color,
@@ -205,6 +207,37 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
             Color32::from_rgb(230, 80, 160),
         );
     }
+
+    // Names of the parts, for readers new to the machine.
+    let label_font = FontId::proportional(11.0);
+    painter.text(
+        pivot + Vec2::new(px(0.03) + 6.0, 0.0),
+        Align2::LEFT_CENTER,
+        "pivot",
+        label_font.clone(),
+        faint,
+    );
+    painter.text(
+        along(p.l0 * 0.55) + Vec2::new(10.0, 0.0),
+        Align2::LEFT_CENTER,
+        "pendulum, theta (unactuated)",
+        label_font.clone(),
+        faint,
+    );
+    painter.text(
+        perp(p.slide_limit) + Vec2::new(10.0, -14.0),
+        Align2::LEFT_BOTTOM,
+        "sliding rod, s (actuated by F)",
+        label_font.clone(),
+        faint,
+    );
+    painter.text(
+        cw + Vec2::new(px(0.03) + 8.0, 8.0),
+        Align2::LEFT_TOP,
+        "counterweights at lc",
+        label_font,
+        faint,
+    );
 
     // Labels.
     painter.text(

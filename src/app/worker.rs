@@ -165,6 +165,8 @@ impl Worker {
                 self.out.clear();
                 self.reset = true;
                 self.error = None;
+                // A reset run waits at t = 0 for Play.
+                self.playing = false;
             }
             Command::Speed(s) => self.speed = s,
             Command::Plant(plant) => {

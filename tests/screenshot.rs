@@ -1,0 +1,118 @@
+//! `pendulab screenshot`: a PNG of the right size that is not blank, and bad arguments.
+
+use std::process::Command;
+
+fn pendulab(args: &[&str], cwd: &std::path::Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn screenshot_writes_a_png_of_the_requested_size_with_content() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = pendulab(
+        &[
+            "screenshot",
+            "ecp505-stabilize",
+            "--time",
+            "0.4",
+            "--out",
+            "shot.png",
+            "--size",
+            "900x600",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(dir.path().join("shot.png")).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (900, 600));
+    // Not blank: many distinct colours, and both dark background and bright text.
+    let mut colours = std::collections::HashSet::new();
+    for p in img.pixels() {
+        colours.insert(p.0);
+    }
+    assert!(colours.len() > 200, "{} colours", colours.len());
+    let lum = |p: &image::Rgba<u8>| p.0[0] as u32 + p.0[1] as u32 + p.0[2] as u32;
+    assert!(img.pixels().any(|p| lum(p) < 120) && img.pixels().any(|p| lum(p) > 600));
+}
+
+#[test]
+fn screenshot_bad_arguments_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, needle) in [
+        (
+            vec![
+                "screenshot",
+                "ecp505-stabilize",
+                "--time",
+                "-1",
+                "--out",
+                "a.png",
+            ],
+            "--time",
+        ),
+        (
+            vec![
+                "screenshot",
+                "ecp505-stabilize",
+                "--time",
+                "x",
+                "--out",
+                "a.png",
+            ],
+            "not a number",
+        ),
+        (
+            vec![
+                "screenshot",
+                "ecp505-stabilize",
+                "--time",
+                "1",
+                "--out",
+                "a.png",
+                "--size",
+                "big",
+            ],
+            "--size",
+        ),
+        (
+            vec![
+                "screenshot",
+                "ecp505-stabilize",
+                "--time",
+                "1",
+                "--out",
+                "a.jpg",
+            ],
+            ".png",
+        ),
+        (
+            vec![
+                "screenshot",
+                "ecp505-stabilize",
+                "--time",
+                "1",
+                "--out",
+                "nowhere/a.png",
+            ],
+            "does not exist",
+        ),
+        (
+            vec!["screenshot", "nope", "--time", "1", "--out", "a.png"],
+            "unknown preset",
+        ),
+        (
+            vec!["screenshot", "ecp505-stabilize", "--out", "a.png"],
+            "--time",
+        ),
+    ] {
+        let o = pendulab(&args, dir.path());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!dir.path().join("a.png").exists());
+    }
+}

@@ -29,6 +29,8 @@ pub enum Command {
     Run(RunArgs),
     /// Render the app's window after simulating to a time, into a PNG, without a display.
     Screenshot(ScreenshotArgs),
+    /// Stability and robustness studies: contraction, return-map, basin, robustness, disturbance.
+    Analyze(crate::analyze::AnalyzeArgs),
     /// List the shipped presets.
     Presets,
 }
@@ -87,6 +89,7 @@ pub fn main() -> ExitCode {
         None => crate::app::run_native(),
         Some(Command::Run(args)) => run(args),
         Some(Command::Screenshot(args)) => crate::screenshot::run(args),
+        Some(Command::Analyze(args)) => crate::analyze::run(args),
         Some(Command::Presets) => {
             for p in SHIPPED {
                 let preset =

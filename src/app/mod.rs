@@ -4,6 +4,7 @@
 //! worker's [`worker::Batch`]es fill the [`history::History`], and the views (scene,
 //! plots, section, solver panel) only read it.
 
+pub mod analysis;
 pub mod history;
 pub mod params;
 pub mod plots;
@@ -385,6 +386,7 @@ impl PendulabApp {
         let records = pendulab_core::simulation::Records {
             trajectory: Vec::new(),
             section: self.history.section.clone(),
+            skip_trajectory: true,
         };
         let np = match self.preset.controller.kind {
             ControllerKind::Nmpc => self.preset.controller.n_params,

@@ -17,6 +17,7 @@
 // Index loops mirror the maths (p_i, S_ij) more plainly than iterator chains here.
 #![allow(clippy::needless_range_loop)]
 
+pub mod analysis;
 pub mod control;
 pub mod disturbance;
 pub mod family;

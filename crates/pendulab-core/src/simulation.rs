@@ -113,10 +113,23 @@ pub struct SectionPoint {
 /// What a run has produced so far.
 #[derive(Clone, Debug, Default)]
 pub struct Records {
-    /// Every plant step.
+    /// Every plant step (unless `skip_trajectory`).
     pub trajectory: Vec<TrajectorySample>,
     /// Every decision instant.
     pub section: Vec<SectionPoint>,
+    /// Record the section only (analyses that run thousands of loops).
+    pub skip_trajectory: bool,
+}
+
+/// Largest magnitudes seen over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Peaks {
+    /// Largest `|s|` (m).
+    pub s: f64,
+    /// Largest `|F|` (N).
+    pub force: f64,
+    /// Largest `|theta|` (rad).
+    pub theta: f64,
 }
 
 impl Records {
@@ -125,6 +138,7 @@ impl Records {
         Self {
             trajectory: Vec::with_capacity(steps),
             section: Vec::with_capacity(decisions),
+            skip_trajectory: false,
         }
     }
 
@@ -157,6 +171,7 @@ pub struct Simulation<P: UnderactuatedSystem> {
     section_q: [f64; 2],
     section_targets: Vec<Target>,
     pending: Option<PendingController<P>>,
+    peaks: Peaks,
 }
 
 /// A controller change waiting for the next decision instant.
@@ -201,7 +216,17 @@ impl<P: UnderactuatedSystem> Simulation<P> {
                 section_targets
             },
             pending: None,
+            peaks: Peaks {
+                s: initial[0].abs(),
+                force: 0.0,
+                theta: initial[2].abs(),
+            },
         }
+    }
+
+    /// Largest `|s|`, `|F|` and `|theta|` so far.
+    pub fn peaks(&self) -> Peaks {
+        self.peaks
     }
 
     /// Current time (s).
@@ -333,17 +358,20 @@ impl<P: UnderactuatedSystem> Simulation<P> {
         let force = (self.controller.force(&measured, t) + self.disturbances.force_noise(t))
             .clamp(-lim, lim);
         let torque = self.disturbances.torque(t) + self.user_torque;
-        let s_ref = self
-            .controller
-            .reference(t)
-            .map_or(self.state[0], |r| r.pos);
-        out.trajectory.push(TrajectorySample {
-            t,
-            state: self.state,
-            force,
-            s_ref,
-            torque,
-        });
+        if !out.skip_trajectory {
+            let s_ref = self
+                .controller
+                .reference(t)
+                .map_or(self.state[0], |r| r.pos);
+            out.trajectory.push(TrajectorySample {
+                t,
+                state: self.state,
+                force,
+                s_ref,
+                torque,
+            });
+        }
+        self.peaks.force = self.peaks.force.max(force.abs());
 
         let ext = Vec2::new(0.0, torque);
         let plant = &self.plant;
@@ -357,6 +385,8 @@ impl<P: UnderactuatedSystem> Simulation<P> {
             return;
         }
         self.state = next;
+        self.peaks.s = self.peaks.s.max(next[0].abs());
+        self.peaks.theta = self.peaks.theta.max(next[2].abs());
         if next[2].abs() > self.limits.angle_limit {
             self.status = RunStatus::Fell { t: t_next };
         } else if next[0].abs() >= self.limits.slide_limit {
@@ -452,8 +482,6 @@ impl Summary {
         } else {
             0.5 * (times[times.len() / 2 - 1] + times[times.len() / 2])
         };
-        let fold =
-            |f: fn(&TrajectorySample) -> f64| records.trajectory.iter().map(f).fold(0.0, f64::max);
         let fs = sim.state();
         let final_state = [fs[0], fs[1], fs[2], fs[3]];
         Self {
@@ -464,9 +492,9 @@ impl Summary {
             decisions: times.len(),
             final_time: sim.time(),
             final_state,
-            max_abs_s: fold(|s| s.state[0].abs()).max(fs[0].abs()),
-            max_abs_force: fold(|s| s.force.abs()),
-            max_abs_theta: fold(|s| s.state[2].abs()).max(fs[2].abs()),
+            max_abs_s: sim.peaks.s,
+            max_abs_force: sim.peaks.force,
+            max_abs_theta: sim.peaks.theta,
             decision_us_median: median,
             decision_us_max: times.last().copied().unwrap_or(0.0),
             final_eta_error_q: sec.last().map(|p| p.eta_error_q),

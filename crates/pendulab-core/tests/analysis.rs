@@ -1,0 +1,241 @@
+//! The analyses: contraction test, basin, robustness, disturbance margins, threads, cancel.
+
+use pendulab_core::analysis::*;
+use pendulab_core::preset::Preset;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+fn quiet() -> (AtomicBool, impl Fn(usize, usize) + Sync) {
+    (AtomicBool::new(false), |_, _| {})
+}
+
+fn preset(sets: &[&str]) -> Preset {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Preset::load("ecp505-stabilize", &sets).unwrap()
+}
+
+const SMALL: ContractionOptions = ContractionOptions {
+    k0: 2,
+    radii: 4,
+    r_max: 0.02,
+    angles: 16,
+};
+
+#[test]
+fn stabilise_preset_contracts_on_a_small_radius() {
+    let (cancel, report) = quiet();
+    let progress = Progress {
+        cancel: &cancel,
+        report: &report,
+    };
+    let r = contraction(&preset(&[]), SMALL, &progress).unwrap();
+    let mu = r.mu.unwrap();
+    assert!(mu < 1.0, "mu = {mu}");
+    assert_eq!(r.rho, Some(0.02));
+    for row in &r.rows {
+        assert!(row.psi.unwrap() < row.r, "Psi({}) = {:?}", row.r, row.psi);
+        assert!(row.psi.unwrap() <= mu * row.r * (1.0 + 1e-12));
+    }
+    // The sup is the sup: no sampled point of the ellipse exceeds it.
+    let q = [1.0, 0.1];
+    let r0 = r.rows[0].r;
+    for k in 0..64 {
+        let a = k as f64 / 64.0 * std::f64::consts::TAU;
+        let eta = [(r0 / q[0]).sqrt() * a.cos(), (r0 / q[1]).sqrt() * a.sin()];
+        let e = section_map(&preset(&[]), eta, 2).unwrap();
+        let v = q[0] * e[0] * e[0] + q[1] * e[1] * e[1];
+        assert!(
+            v <= r.rows[0].psi.unwrap() * (1.0 + 1e-9),
+            "angle {a}: {v} > Psi"
+        );
+    }
+}
+
+#[test]
+fn a_failing_setup_reports_no_contraction() {
+    let (cancel, report) = quiet();
+    let progress = Progress {
+        cancel: &cancel,
+        report: &report,
+    };
+    // The controller believes the pendulum is a third heavier than it is.
+    let r = contraction(&preset(&["model.m2=2.4"]), SMALL, &progress).unwrap();
+    assert!(r.rho.is_none(), "rho = {:?}", r.rho);
+    assert!(r.mu.is_none_or(|mu| mu >= 1.0), "mu = {:?}", r.mu);
+}
+
+#[test]
+fn basin_holds_a_neighbourhood_of_the_origin_and_is_symmetric() {
+    let (cancel, report) = quiet();
+    let progress = Progress {
+        cancel: &cancel,
+        report: &report,
+    };
+    let opts = BasinOptions {
+        n_theta: 9,
+        n_theta_dot: 7,
+        theta_max: 0.8,
+        theta_dot_max: 3.0,
+        s0: 0.0,
+        decisions: 12,
+    };
+    let g = basin(&preset(&[]), opts, &progress).unwrap();
+    assert_eq!(g.cells.len(), 63);
+    // The centre and its neighbours converge.
+    for (i, j) in [(4, 3), (3, 3), (5, 3), (4, 2), (4, 4)] {
+        assert_eq!(
+            g.cell(i, j).result.outcome,
+            Outcome::Converged,
+            "cell {i},{j}"
+        );
+    }
+    // Not everything converges at these ranges: the map has an edge.
+    assert!(g.converged_fraction() < 1.0);
+    for c in &g.cells {
+        let m = g.cell(8 - c.i, 6 - c.j);
+        assert_eq!(
+            c.result.outcome, m.result.outcome,
+            "({}, {}) vs its mirror",
+            c.x, c.y
+        );
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_number_of_threads() {
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let (cancel, report) = quiet();
+            let progress = Progress {
+                cancel: &cancel,
+                report: &report,
+            };
+            let opts = BasinOptions {
+                n_theta: 5,
+                n_theta_dot: 5,
+                decisions: 6,
+                ..BasinOptions::default()
+            };
+            let b = basin(&preset(&[]), opts, &progress).unwrap();
+            let mc = monte_carlo(
+                &preset(&[]),
+                &["m2".into(), "lc".into()],
+                20.0,
+                6,
+                7,
+                &progress,
+            )
+            .unwrap();
+            (b, mc)
+        })
+    };
+    assert_eq!(run(1), run(2));
+}
+
+#[test]
+fn cancel_stops_promptly() {
+    let cancel = AtomicBool::new(false);
+    let done = AtomicUsize::new(0);
+    let report = |d: usize, _n: usize| {
+        done.fetch_max(d, Ordering::Relaxed);
+        if d >= 5 {
+            cancel.store(true, Ordering::Relaxed);
+        }
+    };
+    let progress = Progress {
+        cancel: &cancel,
+        report: &report,
+    };
+    let opts = BasinOptions {
+        n_theta: 30,
+        n_theta_dot: 30,
+        ..BasinOptions::default()
+    };
+    let r = basin(&preset(&[]), opts, &progress);
+    assert_eq!(r, Err(AnalysisError::Cancelled));
+    assert!(
+        done.load(Ordering::Relaxed) < 20,
+        "{} runs after cancel",
+        done.load(Ordering::Relaxed)
+    );
+}
+
+#[test]
+fn zero_error_cell_reproduces_the_nominal_run_exactly() {
+    let (cancel, report) = quiet();
+    let progress = Progress {
+        cancel: &cancel,
+        report: &report,
+    };
+    let p = preset(&["simulation.duration=5"]);
+    let opts = RobustnessGridOptions {
+        x: "m2".into(),
+        y: "lc".into(),
+        span_percent: 30.0,
+        n: 3,
+    };
+    let g = robustness_grid(&p, &opts, &progress).unwrap();
+    let centre = g.cell(1, 1);
+    assert_eq!((centre.x, centre.y), (0.0, 0.0));
+    assert_eq!(centre.result, run_case(&p, 5.0));
+    // And the errors are real: the corners differ.
+    assert_ne!(g.cell(0, 0).result, centre.result);
+    // The controller kept its nominal model while the plant moved.
+    let off = perturbed(&p, &["m2"], &[10.0]);
+    assert!((off.plant.m2 - 1.98).abs() < 1e-12);
+    assert_eq!(off.controller_model().params().m2, 1.8);
+}
+
+#[test]
+fn disturbance_margins_grow_to_a_limit() {
+    let (cancel, report) = quiet();
+    let progress = Progress {
+        cancel: &cancel,
+        report: &report,
+    };
+    let opts = DisturbanceOptions {
+        max_magnitude: 2.0,
+        magnitudes: 8,
+        phases: 2,
+        ..DisturbanceOptions::default()
+    };
+    let m = disturbance(&preset(&["initial.theta=0.0"]), opts, &progress).unwrap();
+    assert_eq!(m.len(), 2);
+    for margin in &m {
+        assert!(margin.max_recovered >= 0.25, "{margin:?}");
+        assert!(
+            margin.max_recovered < 2.0,
+            "some impulse must be too much: {margin:?}"
+        );
+    }
+}
+
+#[test]
+fn bad_options_are_refused() {
+    let (cancel, report) = quiet();
+    let progress = Progress {
+        cancel: &cancel,
+        report: &report,
+    };
+    let bad = ContractionOptions { k0: 0, ..SMALL };
+    assert!(matches!(
+        contraction(&preset(&[]), bad, &progress),
+        Err(AnalysisError::Invalid { .. })
+    ));
+    let opts = RobustnessGridOptions {
+        x: "mass".into(),
+        y: "lc".into(),
+        span_percent: 10.0,
+        n: 3,
+    };
+    let e = robustness_grid(&preset(&[]), &opts, &progress).unwrap_err();
+    assert!(
+        e.to_string().contains("mass") && e.to_string().contains("m1"),
+        "{e}"
+    );
+    let open = Preset::load("ecp505-open-loop", &[]).unwrap();
+    assert!(basin(&open, BasinOptions::default(), &progress).is_err());
+}

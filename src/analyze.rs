@@ -44,7 +44,7 @@ pub enum AnalyzeKind {
         #[arg(long, default_value_t = 256)]
         angles: usize,
         /// Largest radius r = ||eta - eta_f||^2_Q.
-        #[arg(long, default_value_t = 0.05)]
+        #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
         r_max: f64,
     },
     /// The one-step return map of the preset's own run.
@@ -64,10 +64,10 @@ pub enum AnalyzeKind {
         #[arg(long, default_value_t = 41)]
         n: usize,
         /// theta0 spans +-theta_max (rad).
-        #[arg(long, default_value_t = 0.6)]
+        #[arg(long, default_value_t = 0.6, allow_hyphen_values = true)]
         theta_max: f64,
         /// theta0' spans +-theta_dot_max (rad/s).
-        #[arg(long, default_value_t = 2.0)]
+        #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
         theta_dot_max: f64,
         /// Initial slide position (m).
         #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
@@ -89,7 +89,7 @@ pub enum AnalyzeKind {
         #[arg(long, default_value = "lc")]
         y: String,
         /// Errors span +-span percent.
-        #[arg(long, default_value_t = 30.0)]
+        #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
         span: f64,
         /// Cells along each axis of the grid.
         #[arg(long, default_value_t = 21)]
@@ -111,7 +111,7 @@ pub enum AnalyzeKind {
         #[command(flatten)]
         out: OutArgs,
         /// Largest impulse tried (N m).
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
         max_magnitude: f64,
         /// Magnitudes on the grid.
         #[arg(long, default_value_t = 20)]

@@ -246,3 +246,60 @@ fn snapshot_poincare_section_of_the_limit_cycle() {
     h.run();
     h.snapshot("poincare_limit_cycle");
 }
+
+#[test]
+fn analysis_tab_runs_a_study_in_the_background_and_loads_a_cell() {
+    let mut h = harness(app("ecp505-stabilize"));
+    h.get_by_label("Analysis").click();
+    h.run();
+    assert!(h.state().analysis_shown);
+    {
+        let tab = &mut h.state_mut().analysis;
+        tab.kind = pendulab::app::analysis_tab::Kind::Basin;
+        tab.basin.n_theta = 5;
+        tab.basin.n_theta_dot = 5;
+        tab.basin.decisions = 8;
+    }
+    h.run();
+    h.get_by_label("Run").click();
+    h.step();
+    h.step();
+    assert!(h.state().analysis.running() || h.state().analysis.result.is_some());
+    h.state_mut().analysis.wait();
+    h.run();
+    let tab = &h.state().analysis;
+    let Some((pendulab::app::analysis::AnalysisResult::Basin(g), _)) = &tab.result else {
+        panic!("a basin result: {:?}", tab.message)
+    };
+    assert_eq!(g.cells.len(), 25);
+    h.get_by_label_contains("click a cell to load it");
+    // A cell becomes a live run from that initial state.
+    let case = h.state().analysis.case(4, 0).unwrap();
+    assert_eq!((case.initial.theta, case.initial.theta_dot), (0.6, -2.0));
+}
+
+#[test]
+fn analysis_cancel_keeps_the_previous_result() {
+    let mut h = harness(app("ecp505-stabilize"));
+    h.get_by_label("Analysis").click();
+    h.run();
+    h.state_mut().analysis.kind = pendulab::app::analysis_tab::Kind::Basin;
+    h.state_mut().analysis.basin.n_theta = 200;
+    h.state_mut().analysis.basin.n_theta_dot = 200;
+    h.run();
+    h.get_by_label("Run").click();
+    h.step();
+    h.step();
+    h.get_by_label("Cancel").click();
+    h.step();
+    h.state_mut().analysis.wait();
+    h.run();
+    assert!(h.state().analysis.result.is_none());
+    assert!(h
+        .state()
+        .analysis
+        .message
+        .as_deref()
+        .unwrap_or("")
+        .contains("cancelled"));
+}

@@ -5,6 +5,7 @@
 //! plots, section, solver panel) only read it.
 
 pub mod analysis;
+pub mod analysis_tab;
 pub mod history;
 pub mod params;
 pub mod plots;
@@ -64,6 +65,10 @@ pub struct PendulabApp {
     dragging: bool,
     /// Show wall-clock solve times (off in headless renders, which must be reproducible).
     show_timing: bool,
+    /// The Analysis tab.
+    pub analysis: analysis_tab::AnalysisTab,
+    /// Is the Analysis tab shown (instead of the live scene and plots)?
+    pub analysis_shown: bool,
 }
 
 impl PendulabApp {
@@ -89,6 +94,8 @@ impl PendulabApp {
             recent: Vec::new(),
             dragging: false,
             show_timing: true,
+            analysis: Default::default(),
+            analysis_shown: false,
         }
     }
 
@@ -678,6 +685,9 @@ impl eframe::App for PendulabApp {
         });
         egui::CentralPanel::default().show(ui, |ui| {
             ui.horizontal(|ui| {
+                ui.selectable_value(&mut self.analysis_shown, false, "Live");
+                ui.selectable_value(&mut self.analysis_shown, true, "Analysis");
+                ui.separator();
                 ui.strong(&self.preset.name);
                 ui.separator();
                 let kick = self.params.kick;
@@ -702,6 +712,16 @@ impl eframe::App for PendulabApp {
                     });
                 }
             });
+            if self.analysis_shown {
+                let preset = self.preset.clone();
+                if let Some(case) = self.analysis.ui(ui, &preset) {
+                    // A clicked cell becomes the live run.
+                    self.preset_label = "analysis case".into();
+                    self.reset_to(case);
+                    self.analysis_shown = false;
+                }
+                return;
+            }
             let scene_h = (ui.available_height() * 0.42).max(180.0);
             let (rect, _) = ui.allocate_exact_size(
                 egui::vec2(ui.available_width(), scene_h),

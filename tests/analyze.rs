@@ -1,0 +1,132 @@
+//! `pendulab analyze`: files and key figures, and bad options (exit status 2).
+
+use std::process::Command;
+
+fn pendulab(args: &[&str], cwd: &std::path::Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+fn summary(dir: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn contraction_and_basin_write_csv_png_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = pendulab(
+        &[
+            "analyze",
+            "contraction",
+            "ecp505-stabilize",
+            "--radii",
+            "4",
+            "--angles",
+            "16",
+            "--r-max",
+            "0.02",
+            "--out",
+            "c",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&dir.path().join("c"));
+    assert_eq!(s["k0"], 2);
+    assert!(s["mu"].as_f64().unwrap() < 1.0);
+    assert_eq!(s["rho"].as_f64(), Some(0.02));
+    assert!(s["note"].as_str().unwrap().contains("not a proof"));
+    let csv = std::fs::read_to_string(dir.path().join("c/results.csv")).unwrap();
+    assert!(csv.starts_with("r,psi,ratio,worst_angle"));
+    assert_eq!(csv.lines().count(), 5);
+    let png = image::open(dir.path().join("c/plot.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (900, 640));
+
+    // A failing setup: no rho, written as null.
+    let o = pendulab(
+        &[
+            "analyze",
+            "contraction",
+            "ecp505-stabilize",
+            "--set",
+            "model.m2=2.4",
+            "--radii",
+            "3",
+            "--angles",
+            "8",
+            "--r-max",
+            "0.02",
+            "--out",
+            "f",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success());
+    assert!(summary(&dir.path().join("f"))["rho"].is_null());
+
+    let o = pendulab(
+        &[
+            "analyze",
+            "basin",
+            "ecp505-stabilize",
+            "--n",
+            "5",
+            "--decisions",
+            "8",
+            "--out",
+            "b",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&dir.path().join("b"));
+    let f = s["converged_fraction"].as_f64().unwrap();
+    assert!(f > 0.0 && f <= 1.0);
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("b/results.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        26
+    );
+}
+
+#[test]
+fn bad_analysis_options_exit_2_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, needle) in [
+        (
+            vec!["analyze", "contraction", "ecp505-stabilize", "--k0", "0"],
+            "k0",
+        ),
+        (
+            vec!["analyze", "robustness", "ecp505-stabilize", "--x", "mass"],
+            "mass",
+        ),
+        (
+            vec!["analyze", "basin", "ecp505-stabilize", "--theta-max", "-1"],
+            "theta_max",
+        ),
+        (
+            vec!["analyze", "basin", "ecp505-open-loop"],
+            "controller.kind",
+        ),
+        (vec!["analyze", "basin", "nope"], "unknown preset"),
+        (vec!["analyze", "nonsense", "ecp505-stabilize"], "nonsense"),
+    ] {
+        let mut args = args.clone();
+        args.extend_from_slice(&["--out", "never"]);
+        let o = pendulab(&args, dir.path());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        let written = dir.path().join("never");
+        assert!(
+            !written.exists() || std::fs::read_dir(&written).unwrap().count() == 0,
+            "{args:?} wrote files"
+        );
+    }
+}

@@ -101,27 +101,17 @@ impl PendulabApp {
 
     /// The app on a background simulation thread, restoring the last session.
     pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
-        let mut preset = default_preset();
-        let mut label = SHIPPED[0].name.to_string();
-        let mut restored = None;
-        if let Some(storage) = cc.storage {
-            if let Some(text) = storage.get_string(STORAGE_KEY) {
-                match serde_json::from_str::<Persisted>(&text) {
-                    Ok(p) => match Preset::from_toml(&p.preset_toml, "stored session", &[]) {
-                        Ok(stored) => {
-                            preset = stored;
-                            label = p.preset_label.clone();
-                            restored = Some(p);
-                        }
-                        Err(e) => log::warn!("ignoring the stored session's preset: {e}"),
-                    },
-                    Err(e) => log::warn!("ignoring the stored session: {e}"),
-                }
-            }
-        }
+        let restored = cc
+            .storage
+            .and_then(|st| st.get_string(STORAGE_KEY))
+            .and_then(|text| restore(&text));
+        let (preset, label) = match &restored {
+            Some((p, stored)) => (p.clone(), stored.preset_label.clone()),
+            None => (default_preset(), SHIPPED[0].name.to_string()),
+        };
         let link = SimLink::spawn(preset.clone(), cc.egui_ctx.clone());
         let mut app = Self::with_link(preset, label, link);
-        if let Some(p) = restored {
+        if let Some((_, p)) = restored {
             app.speed = p.speed;
             app.window = p.window;
             app.recent = p.recent;
@@ -622,6 +612,24 @@ impl PendulabApp {
     }
 }
 
+/// The stored session, if it still parses (otherwise a log line, and `None`).
+fn restore(text: &str) -> Option<(Preset, Persisted)> {
+    let stored = match serde_json::from_str::<Persisted>(text) {
+        Ok(p) => p,
+        Err(e) => {
+            log::warn!("ignoring the stored session: {e}");
+            return None;
+        }
+    };
+    match Preset::from_toml(&stored.preset_toml, "stored session", &[]) {
+        Ok(preset) => Some((preset, stored)),
+        Err(e) => {
+            log::warn!("ignoring the stored session's preset: {e}");
+            None
+        }
+    }
+}
+
 /// The default preset (the first shipped one).
 pub fn default_preset() -> Preset {
     Preset::from_toml(SHIPPED[0].text, SHIPPED[0].name, &[]).expect("shipped presets are valid")
@@ -772,4 +780,29 @@ pub fn run_native() -> anyhow::Result<()> {
         Box::new(|cc| Ok(Box::new(PendulabApp::new(cc)))),
     )
     .map_err(|e| anyhow::anyhow!("the app could not start: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_session_round_trips_and_garbage_is_ignored() {
+        let mut app =
+            PendulabApp::headless(Preset::load("ecp505-robust", &[]).unwrap(), "ecp505-robust");
+        app.speed = Speed::Times(2.0);
+        app.window = Window::Last(30);
+        let text = app.save_state();
+        let (preset, stored) = restore(&text).expect("a saved session restores");
+        assert_eq!(preset, app.preset);
+        assert_eq!(stored.speed, Speed::Times(2.0));
+        assert_eq!(stored.window, Window::Last(30));
+        assert!(restore("not json").is_none());
+        let broken = text.replace("m1 = 0.18", "m1 = -1.0");
+        assert_ne!(broken, text);
+        assert!(
+            restore(&broken).is_none(),
+            "an invalid stored preset is refused"
+        );
+    }
 }

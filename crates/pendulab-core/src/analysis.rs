@@ -127,6 +127,12 @@ pub struct CaseResult {
 /// Run one closed loop of `preset` (not re-validated: analyses place states anywhere)
 /// for `duration` and classify it.
 pub fn run_case(preset: &Preset, duration: f64) -> CaseResult {
+    let (sim, rec) = simulate(preset, duration);
+    classify(preset, &sim, &rec)
+}
+
+/// Run `preset` for `duration`, recording the section only.
+fn simulate(preset: &Preset, duration: f64) -> (Simulation<Ecp505>, Records) {
     let mut sim = preset.build();
     sim.set_duration(duration);
     let mut rec = Records {
@@ -134,7 +140,7 @@ pub fn run_case(preset: &Preset, duration: f64) -> CaseResult {
         ..Records::default()
     };
     sim.run_to_end(&mut rec, |_| {});
-    classify(preset, &sim, &rec)
+    (sim, rec)
 }
 
 fn classify(preset: &Preset, sim: &Simulation<Ecp505>, rec: &Records) -> CaseResult {
@@ -270,14 +276,7 @@ pub fn section_map(preset: &Preset, eta: [f64; 2], k0: usize) -> Option<[f64; 2]
     p.initial.theta = eta[0];
     p.initial.theta_dot = eta[1];
     p.disturbances.clear();
-    let mut sim = p.build();
-    let duration = k0 as f64 * p.controller.tau_c;
-    sim.set_duration(duration);
-    let mut rec = Records {
-        skip_trajectory: true,
-        ..Records::default()
-    };
-    sim.run_to_end(&mut rec, |_| {});
+    let (sim, _) = simulate(&p, k0 as f64 * p.controller.tau_c);
     (sim.status() == RunStatus::Completed).then(|| {
         let x: State = sim.state();
         [x[2], x[3]]
@@ -409,12 +408,7 @@ pub struct ReturnPoint {
 /// The one-step return map of the preset's own run.
 pub fn return_map(preset: &Preset) -> Result<Vec<ReturnPoint>, AnalysisError> {
     ensure_nmpc(preset)?;
-    let mut sim = preset.build();
-    let mut rec = Records {
-        skip_trajectory: true,
-        ..Records::default()
-    };
-    sim.run_to_end(&mut rec, |_| {});
+    let (_, rec) = simulate(preset, preset.simulation.duration);
     Ok(rec
         .section
         .windows(2)

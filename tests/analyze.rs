@@ -130,3 +130,34 @@ fn bad_analysis_options_exit_2_and_write_nothing() {
         );
     }
 }
+
+#[test]
+fn an_interrupted_study_leaves_no_partial_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args([
+            "analyze",
+            "basin",
+            "ecp505-stabilize",
+            "--n",
+            "400",
+            "--out",
+            "cut",
+        ])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the study must still be running"
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let out = dir.path().join("cut");
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .map(|d| d.flatten().map(|e| e.file_name()).collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "files left behind: {left:?}");
+}

@@ -225,6 +225,10 @@ proptest! {
         for i in 0..5 {
             prop_assert!((ja[i] - jb[i]).abs() <= 1e-5 * (1.0 + ja[i].abs()), "d/dx{}: {} vs {}", i, ja[i], jb[i]);
         }
+        let (zc, jc, uc) = model.unactuated_jacobian_and_input(&x, v);
+        prop_assert_eq!(zc, za);
+        prop_assert_eq!(jc, ja);
+        prop_assert!((uc - fb).abs() <= 1e-9 * (1.0 + fb.abs()));
     }
 
     #[test]

@@ -264,7 +264,7 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
             let r1 = eval_ref(tau + h, &mut d1);
 
             let y_node = y;
-            let mut z_node = 0.0;
+            let mut u_node = 0.0;
             let mut stage = 0usize;
             y = rk4_step(&y, h, |ys| {
                 let (r, d) = match stage {
@@ -273,10 +273,14 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
                     _ => (&r1, &d1),
                 };
                 let xs = State::new(r.pos, r.vel, ys[0], ys[1]);
-                let (z, j) = self.model.unactuated_acceleration_jacobian(&xs, r.acc);
-                if stage == 0 {
-                    z_node = z;
-                }
+                // Stage 1 sits on the node: take the input there from the same evaluation.
+                let (z, j) = if stage == 0 {
+                    let (z, j, u) = self.model.unactuated_jacobian_and_input(&xs, r.acc);
+                    u_node = u;
+                    (z, j)
+                } else {
+                    self.model.unactuated_acceleration_jacobian(&xs, r.acc)
+                };
                 stage += 1;
                 let mut dy = SVector::<f64, NA>::zeros();
                 dy[0] = ys[1];
@@ -291,12 +295,12 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
                 }
                 dy
             });
-            // Constraints at the node that started this step (its Z is stage 1's).
+            // Constraints at the node that started this step.
             self.constrain(
                 &r0,
                 &d0,
                 &y_node,
-                z_node,
+                u_node,
                 np,
                 (stroke, weight),
                 &mut penalty,
@@ -308,14 +312,14 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
             r0 = r1;
             d0 = d1;
         }
-        let z_end = self
+        let (_, _, u_end) = self
             .model
-            .unactuated_acceleration(&State::new(r0.pos, r0.vel, y[0], y[1]), r0.acc);
+            .unactuated_jacobian_and_input(&State::new(r0.pos, r0.vel, y[0], y[1]), r0.acc);
         self.constrain(
             &r0,
             &d0,
             &y,
-            z_end,
+            u_end,
             np,
             (stroke, weight),
             &mut penalty,
@@ -361,7 +365,7 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         r: &RefPoint,
         d: &[RefPoint; MAX_PARAMS],
         y: &SVector<f64, NA>,
-        z: f64,
+        force: f64,
         np: usize,
         (stroke, weight): (f64, f64),
         penalty: &mut f64,
@@ -385,7 +389,6 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
             }
         }
         let x = State::new(r.pos, r.vel, y[0], y[1]);
-        let force = self.model.input_for(&x, r.acc, z);
         *max_abs_force = max_abs_force.max(force.abs());
         let excess = force.abs() - self.config.force_limit;
         if excess > 0.0 {

@@ -178,6 +178,11 @@ impl UnderactuatedSystem for Ecp505 {
     }
 
     fn unactuated_acceleration_jacobian(&self, x: &State, v: f64) -> (f64, ZJacobian) {
+        let (z, jac, _) = self.unactuated_jacobian_and_input(x, v);
+        (z, jac)
+    }
+
+    fn unactuated_jacobian_and_input(&self, x: &State, v: f64) -> (f64, ZJacobian, f64) {
         let (p, k) = (&self.params, &self.k);
         let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
         let (sn, cs) = th.sin_cos();
@@ -193,7 +198,9 @@ impl UnderactuatedSystem for Ecp505 {
             (-two_m1 * s * sd - p.friction_theta) * inv_j0,
             -k.m1l0 * inv_j0,
         ];
-        (z, jac)
+        // The actuated row of the equations of motion, with the same sin(theta).
+        let u = p.m1 * v + k.m1l0 * z - p.m1 * s * td * td - k.m1g * sn + p.friction_s * sd;
+        (z, jac, u)
     }
 
     fn input_for(&self, x: &State, v: f64, z: f64) -> f64 {

@@ -137,6 +137,13 @@ pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
         (z, jac)
     }
 
+    /// `Z`, its partial derivatives and the input `Psi(x, v)` from one evaluation (the
+    /// prediction needs all three at each node).
+    fn unactuated_jacobian_and_input(&self, x: &State, v: f64) -> (f64, ZJacobian, f64) {
+        let (z, jac) = self.unactuated_acceleration_jacobian(x, v);
+        (z, jac, self.input_for(x, v, z))
+    }
+
     /// The collocated partial feedback linearisation `u = Psi(x, v)`: the input that gives
     /// `q_a'' = v` exactly.
     fn pfl_input(&self, x: &State, v: f64) -> f64 {

@@ -303,3 +303,19 @@ fn analysis_cancel_keeps_the_previous_result() {
         .unwrap_or("")
         .contains("cancelled"));
 }
+
+#[test]
+fn snapshot_analysis_tab_with_a_basin() {
+    let mut a = app("ecp505-stabilize");
+    a.analysis_shown = true;
+    a.analysis.kind = pendulab::app::analysis_tab::Kind::Basin;
+    a.analysis.basin.n_theta = 15;
+    a.analysis.basin.n_theta_dot = 15;
+    a.analysis.basin.decisions = 10;
+    let preset = a.preset.clone();
+    a.analysis.start(&preset, &egui::Context::default());
+    a.analysis.wait();
+    let mut h = wgpu_harness(a);
+    h.run();
+    h.snapshot("analysis_basin");
+}

@@ -49,10 +49,11 @@ fn outcome_value(c: &pendulab_core::analysis::CaseResult) -> f64 {
 fn cell_colour(v: f64, t_max: f64) -> Color32 {
     if v >= 0.0 {
         let f = (v / t_max.max(1e-9)).clamp(0.0, 1.0) as f32;
+        // Bright green when fast, towards dark teal when slow (clear of the failure hues).
         Color32::from_rgb(
-            (40.0 + 150.0 * f) as u8,
-            (200.0 - 60.0 * f) as u8,
-            (90.0 - 40.0 * f) as u8,
+            (60.0 - 30.0 * f) as u8,
+            (205.0 - 95.0 * f) as u8,
+            (90.0 + 60.0 * f) as u8,
         )
     } else if v > -1.5 {
         Color32::from_rgb(150, 150, 150)

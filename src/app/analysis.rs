@@ -34,6 +34,23 @@ fn opt(v: Option<f64>) -> String {
         .map_or(String::new(), |x| x.to_string())
 }
 
+/// CSV columns of one closed-loop case.
+const CASE_HEADER: &str =
+    "outcome,settling_time,contraction_rate,max_abs_s,max_abs_force,final_error";
+
+/// The [`CASE_HEADER`] fields of a case.
+fn case_fields(r: &pendulab_core::analysis::CaseResult) -> String {
+    format!(
+        "{},{},{},{},{},{}",
+        r.outcome.name(),
+        opt(r.settling_time),
+        opt(r.contraction_rate),
+        r.max_abs_s,
+        r.max_abs_force,
+        opt(Some(r.final_error))
+    )
+}
+
 fn outcome_value(c: &pendulab_core::analysis::CaseResult) -> f64 {
     // Converged cells carry their settling time; failures negative codes.
     match c.outcome {
@@ -104,43 +121,26 @@ impl AnalysisResult {
             Self::Basin(g) | Self::Robustness(g) => {
                 let x = g.x_name.replace(',', ";");
                 let y = g.y_name.replace(',', ";");
-                let _ = writeln!(s, "i,j,{x},{y},outcome,settling_time,contraction_rate,max_abs_s,max_abs_force,final_error");
+                let _ = writeln!(s, "i,j,{x},{y},{CASE_HEADER}");
                 for c in &g.cells {
-                    let r = &c.result;
                     let _ = writeln!(
                         s,
-                        "{},{},{},{},{},{},{},{},{},{}",
+                        "{},{},{},{},{}",
                         c.i,
                         c.j,
                         c.x,
                         c.y,
-                        r.outcome.name(),
-                        opt(r.settling_time),
-                        opt(r.contraction_rate),
-                        r.max_abs_s,
-                        r.max_abs_force,
-                        opt(Some(r.final_error))
+                        case_fields(&c.result)
                     );
                 }
             }
             Self::MonteCarlo(names, samples) => {
                 let cols: Vec<String> =
                     names.iter().map(|n| format!("{n}_error_percent")).collect();
-                let _ = writeln!(s, "sample,{},outcome,settling_time,contraction_rate,max_abs_s,max_abs_force,final_error", cols.join(","));
+                let _ = writeln!(s, "sample,{},{CASE_HEADER}", cols.join(","));
                 for (k, smp) in samples.iter().enumerate() {
                     let e: Vec<String> = smp.errors.iter().map(|v| v.to_string()).collect();
-                    let r = &smp.result;
-                    let _ = writeln!(
-                        s,
-                        "{k},{},{},{},{},{},{},{}",
-                        e.join(","),
-                        r.outcome.name(),
-                        opt(r.settling_time),
-                        opt(r.contraction_rate),
-                        r.max_abs_s,
-                        r.max_abs_force,
-                        opt(Some(r.final_error))
-                    );
+                    let _ = writeln!(s, "{k},{},{}", e.join(","), case_fields(&smp.result));
                 }
             }
             Self::Disturbance(margins) => {

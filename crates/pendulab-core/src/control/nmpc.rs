@@ -156,6 +156,27 @@ pub struct Prediction {
     pub max_abs_force: f64,
 }
 
+/// The limit residuals accumulated along one prediction.
+struct LimitResiduals {
+    penalty: f64,
+    grad: Vec3,
+    hess: Mat3,
+    max_abs_s: f64,
+    max_abs_force: f64,
+}
+
+impl LimitResiduals {
+    fn new() -> Self {
+        Self {
+            penalty: 0.0,
+            grad: Vec3::zeros(),
+            hess: Mat3::zeros(),
+            max_abs_s: 0.0,
+            max_abs_force: 0.0,
+        }
+    }
+}
+
 /// The plan in force between two decisions.
 #[derive(Clone, Copy, Debug)]
 struct Plan {
@@ -242,11 +263,7 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         y[0] = x[2];
         y[1] = x[3];
 
-        let mut grad = Vec3::zeros();
-        let mut hess = Mat3::zeros();
-        let mut penalty = 0.0;
-        let mut max_abs_s: f64 = 0.0;
-        let mut max_abs_force: f64 = 0.0;
+        let mut lim = LimitResiduals::new();
 
         let mut dref = [RefPoint::default(); MAX_PARAMS];
         let eval_ref = |tau: f64, d: &mut [RefPoint; MAX_PARAMS]| {
@@ -296,38 +313,14 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
                 dy
             });
             // Constraints at the node that started this step.
-            self.constrain(
-                &r0,
-                &d0,
-                &y_node,
-                u_node,
-                np,
-                (stroke, weight),
-                &mut penalty,
-                &mut grad,
-                &mut hess,
-                &mut max_abs_s,
-                &mut max_abs_force,
-            );
+            self.constrain(&mut lim, (&r0, &d0, &y_node, u_node), np, (stroke, weight));
             r0 = r1;
             d0 = d1;
         }
         let (_, _, u_end) = self
             .model
             .unactuated_jacobian_and_input(&State::new(r0.pos, r0.vel, y[0], y[1]), r0.acc);
-        self.constrain(
-            &r0,
-            &d0,
-            &y,
-            u_end,
-            np,
-            (stroke, weight),
-            &mut penalty,
-            &mut grad,
-            &mut hess,
-            &mut max_abs_s,
-            &mut max_abs_force,
-        );
+        self.constrain(&mut lim, (&r0, &d0, &y, u_end), np, (stroke, weight));
 
         let eta_end = Vec2::new(y[0], y[1]);
         let mut sens = SMatrix::<f64, 2, MAX_PARAMS>::zeros();
@@ -337,6 +330,13 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         }
         let r = eta_end - target.eta();
         let (q0, q1) = (cfg.q[0], cfg.q[1]);
+        let LimitResiduals {
+            penalty,
+            mut grad,
+            mut hess,
+            max_abs_s,
+            max_abs_force,
+        } = lim;
         let cost = q0 * r[0] * r[0] + q1 * r[1] * r[1] + penalty;
         for a in 0..np {
             grad[a] += 2.0 * (q0 * r[0] * sens[(0, a)] + q1 * r[1] * sens[(1, a)]);
@@ -357,23 +357,23 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         }
     }
 
-    /// Add the stroke and force residuals of one node of the prediction.
-    #[allow(clippy::too_many_arguments)]
+    /// Add the stroke and force residuals of one node `(s_ref, d s_ref / dp, y, F)` of
+    /// the prediction.
     #[inline]
     fn constrain<const NA: usize>(
         &self,
-        r: &RefPoint,
-        d: &[RefPoint; MAX_PARAMS],
-        y: &SVector<f64, NA>,
-        force: f64,
+        lim: &mut LimitResiduals,
+        (r, d, y, force): (&RefPoint, &[RefPoint; MAX_PARAMS], &SVector<f64, NA>, f64),
         np: usize,
         (stroke, weight): (f64, f64),
-        penalty: &mut f64,
-        grad: &mut Vec3,
-        hess: &mut Mat3,
-        max_abs_s: &mut f64,
-        max_abs_force: &mut f64,
     ) {
+        let LimitResiduals {
+            penalty,
+            grad,
+            hess,
+            max_abs_s,
+            max_abs_force,
+        } = lim;
         *max_abs_s = max_abs_s.max(r.pos.abs());
         let excess = r.pos.abs() - stroke;
         if excess > 0.0 {

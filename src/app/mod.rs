@@ -62,7 +62,6 @@ pub struct PendulabApp {
     /// The last message to the user (text, is it an error).
     pub message: Option<(String, bool)>,
     recent: Vec<PathBuf>,
-    dragging: bool,
     /// Show wall-clock solve times (off in headless renders, which must be reproducible).
     show_timing: bool,
     /// The Analysis tab.
@@ -92,7 +91,6 @@ impl PendulabApp {
             trail: VecDeque::new(),
             message: None,
             recent: Vec::new(),
-            dragging: false,
             show_timing: true,
             analysis: Default::default(),
             analysis_shown: false,
@@ -155,11 +153,6 @@ impl PendulabApp {
             self.preset = (**p).clone();
         }
         self.link.send(cmd);
-    }
-
-    /// The controller's decision period as the simulation has it.
-    pub fn decisions(&self) -> usize {
-        self.history.section.len()
     }
 
     /// Apply a preset's text (Open... or a shipped preset); on error show it and change nothing.
@@ -749,7 +742,6 @@ impl eframe::App for PendulabApp {
                 },
             );
             if let Some(t) = out.drag_torque {
-                self.dragging = t != 0.0;
                 self.link.send(Command::UserTorque(t));
             }
             plots::time_plots(ui, &self.history, &self.preset, self.time, self.window);

@@ -64,11 +64,8 @@ pub fn time_plots(ui: &mut Ui, history: &History, preset: &Preset, now: f64, win
     let height = ((ui.available_height() - 24.0) / 4.0).max(60.0);
     let columns = (ui.available_width() as usize).max(100);
     let d = |c| history.decimated(c, range.0, range.1, columns);
-    let reset_x = |plot_ui: &mut egui_plot::PlotUi<'_>| {
-        let b = plot_ui.plot_bounds();
-        plot_ui.set_plot_bounds_x(range.0..=range.1);
-        let _ = b;
-    };
+    let reset_x =
+        |plot_ui: &mut egui_plot::PlotUi<'_>| plot_ui.set_plot_bounds_x(range.0..=range.1);
 
     time_plot("theta", height, range).show(ui, |p| {
         reset_x(p);

@@ -17,7 +17,7 @@
 use crate::control::Target;
 use crate::family::{RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::integrate::rk4_step;
-use crate::model::{eta, xi, State, UnderactuatedSystem, Vec2};
+use crate::model::{xi, State, UnderactuatedSystem, Vec2};
 use nalgebra::{SMatrix, SVector};
 use std::time::Instant;
 
@@ -154,6 +154,15 @@ pub struct Prediction {
     pub max_abs_s: f64,
     /// Largest `|F|` along the prediction.
     pub max_abs_force: f64,
+}
+
+/// What one optimiser stage ended with.
+struct StageResult {
+    p: [f64; MAX_PARAMS],
+    prediction: Prediction,
+    status: SolveStatus,
+    iterations: usize,
+    evaluations: usize,
 }
 
 /// The limit residuals accumulated along one prediction.
@@ -445,13 +454,13 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         let mut result = None;
         for weight in [1e-3, 1e-2, 1e-1, 1.0] {
             let start = self.predict_weighted(x, target, &p[..np], weight);
-            let (sp, pred, status, it, ev) = self.solve_stage(x, target, p, start, weight);
-            p = sp;
-            iterations += it;
-            evaluations += ev + 1;
+            let stage = self.solve_stage(x, target, p, start, weight);
+            p = stage.p;
+            iterations += stage.iterations;
+            evaluations += stage.evaluations + 1;
             // Without violation the weight does not matter: this is the final answer.
-            if weight == 1.0 || pred.penalty == 0.0 {
-                result = Some((pred, status));
+            if weight == 1.0 || stage.prediction.penalty == 0.0 {
+                result = Some((stage.prediction, stage.status));
                 break;
             }
         }
@@ -479,7 +488,7 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         mut p: [f64; MAX_PARAMS],
         mut cur: Prediction,
         weight: f64,
-    ) -> ([f64; MAX_PARAMS], Prediction, SolveStatus, usize, usize) {
+    ) -> StageResult {
         let np = self.family.n_params();
         if np == 1 {
             return self.solve_scalar(x, target, p, cur, weight);
@@ -563,7 +572,13 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
                 break;
             }
         }
-        (p, cur, status, iterations, evaluations)
+        StageResult {
+            p,
+            prediction: cur,
+            status,
+            iterations,
+            evaluations,
+        }
     }
 
     /// The `np = 1` solve: a safeguarded secant method on `J'(p) = 0`, whose first step is
@@ -577,7 +592,7 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         mut p: [f64; MAX_PARAMS],
         mut cur: Prediction,
         weight: f64,
-    ) -> ([f64; MAX_PARAMS], Prediction, SolveStatus, usize, usize) {
+    ) -> StageResult {
         let bound = self.config.p_bound;
         let (mut left, mut right) = (-bound, bound);
         let mut prev: Option<(f64, f64)> = None;
@@ -629,7 +644,13 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
                 break;
             }
         }
-        (p, cur, status, iterations, evaluations)
+        StageResult {
+            p,
+            prediction: cur,
+            status,
+            iterations,
+            evaluations,
+        }
     }
 
     /// Take the decision at `t_k = t` from the measured state `x` and start tracking it.
@@ -675,10 +696,5 @@ impl<M: UnderactuatedSystem> Nmpc<M> {
         } else {
             0.0
         }
-    }
-
-    /// `eta` of a state (re-exported for analyses).
-    pub fn eta_of(x: &State) -> Vec2 {
-        eta(x)
     }
 }

@@ -18,24 +18,33 @@ fn main() {
     };
     let mut sim = preset.build();
     let mut rec = Records::default();
-    sim.run_to_end(&mut rec, |_| {});
-    println!("k      t        s         s'        theta       theta'      p1        cost      it  |eta-eta_f|_Q");
+    sim.run_to_end(&mut rec, |_| true);
+    let names = preset.machine.state_names();
+    println!(
+        "  k      t  {}  p  cost  predictions  max|u|_pred  |eta-eta_f|_Q",
+        names.join("  ")
+    );
     for p in &rec.section {
         let d = p.decision;
+        let x: Vec<String> = p.state.as_slice()[..names.len()]
+            .iter()
+            .map(|v| format!("{v:+.3e}"))
+            .collect();
+        let ps: Vec<String> = d
+            .map(|d| d.p[..d.n_params].iter().map(|v| format!("{v:+.4}")).collect())
+            .unwrap_or_default();
         println!(
-            "{:3} {:6.2} {:9.5} {:9.5} {:11.3e} {:11.3e} {:9.5} {:9.2e} {:3} {:9.2e}",
+            "{:3} {:6.2}  {}  [{}]  {:8.2e}  {:2}  {:8.3}  {:9.2e}",
             p.k,
             p.t,
-            p.state[0],
-            p.state[1],
-            p.state[2],
-            p.state[3],
-            d.map_or(0.0, |d| d.p[0]),
+            x.join(" "),
+            ps.join(" "),
             d.map_or(0.0, |d| d.cost),
-            d.map_or(0, |d| d.iterations),
+            d.map_or(0, |d| d.evaluations),
+            d.map_or(0.0, |d| d.max_abs_input_pred),
             p.eta_error_q
         );
     }
-    let s = Summary::new(&sim, &rec, preset.simulation.tolerance);
+    let s = Summary::new(&sim, preset.simulation.tolerance);
     println!("{s:?}");
 }

@@ -1,5 +1,5 @@
-//! External disturbances: torque impulses and steps on the pendulum, seeded noise on
-//! the actuator force and on the measured state.
+//! External disturbances: torque impulses and steps on the first unactuated joint,
+//! seeded noise on the input and on the measured state.
 
 use crate::model::State;
 use crate::rng::Rng;
@@ -9,20 +9,22 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DisturbanceKind {
-    /// A torque pulse of `magnitude` N m on the pendulum over `[at, at + length]`.
+    /// A torque pulse of `magnitude` N m on the first unactuated joint over
+    /// `[at, at + length]`.
     Impulse,
-    /// A constant torque of `magnitude` N m on the pendulum from `at` (for `length`, or
-    /// to the end if `length` is 0).
+    /// A constant torque of `magnitude` N m on the first unactuated joint from `at` (for
+    /// `length`, or to the end if `length` is 0).
     Step,
-    /// Gaussian noise of standard deviation `magnitude` N added to the force each step.
+    /// Gaussian noise of standard deviation `magnitude` (N or N m) added to the input
+    /// each step.
     ForceNoise,
-    /// Gaussian noise on the measured state, standard deviations `std` (or `magnitude`
-    /// for all four components).
+    /// Gaussian noise on the measured state, standard deviations `std` (one per state
+    /// entry, CSV order) or `magnitude` for every entry.
     SensorNoise,
 }
 
 /// One disturbance (a `[[disturbance]]` table of a preset).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Disturbance {
     /// Which kind.
@@ -33,12 +35,13 @@ pub struct Disturbance {
     /// Duration (s); 0 means "to the end of the run" for steps and noise.
     #[serde(default = "default_length")]
     pub length: f64,
-    /// Torque (N m), force standard deviation (N), or sensor standard deviation.
+    /// Torque (N m), input noise standard deviation (N or N m), or sensor standard
+    /// deviation.
     #[serde(default)]
     pub magnitude: f64,
-    /// Sensor noise standard deviations for `(s, s', theta, theta')`.
+    /// Sensor noise only: standard deviations of each state entry (CSV order).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub std: Option<[f64; 4]>,
+    pub std: Option<Vec<f64>>,
 }
 
 fn default_length() -> f64 {
@@ -70,7 +73,7 @@ impl Disturbances {
         }
     }
 
-    /// External torque on the unactuated joint at `t` (N m).
+    /// External torque on the first unactuated joint at `t` (N m).
     pub fn torque(&self, t: f64) -> f64 {
         self.list
             .iter()
@@ -80,7 +83,7 @@ impl Disturbances {
             .sum()
     }
 
-    /// Force noise at `t` (N); draws from the generator only while a noise source is active.
+    /// Input noise at `t`; draws from the generator only while a noise source is active.
     pub fn force_noise(&mut self, t: f64) -> f64 {
         let mut f = 0.0;
         for d in &self.list {
@@ -91,14 +94,14 @@ impl Disturbances {
         f
     }
 
-    /// The state as the sensors report it at `t`.
-    pub fn measure(&mut self, x: &State, t: f64) -> State {
+    /// The state as the sensors report it at `t` (noise on the first `n` entries).
+    pub fn measure(&mut self, x: &State, t: f64, n: usize) -> State {
         let mut m = *x;
         for d in &self.list {
             if d.kind == DisturbanceKind::SensorNoise && d.active(t) {
-                let std = d.std.unwrap_or([d.magnitude; 4]);
-                for (i, s) in std.iter().enumerate() {
-                    if *s > 0.0 {
+                for i in 0..n {
+                    let s = d.std.as_ref().map_or(d.magnitude, |v| v.get(i).copied().unwrap_or(0.0));
+                    if s > 0.0 {
                         m[i] += s * self.rng.normal();
                     }
                 }

@@ -1,18 +1,22 @@
 //! pendulab-core: the simulation and control core of pendulab.
 //!
 //! Data flows one way: a [`preset::Preset`] builds a [`simulation::Simulation`],
-//! whose steps produce [`simulation::Records`] that front ends (CLI, GUI, analyses)
-//! only read. Nothing here knows about a GUI.
+//! whose steps hand records to a [`simulation::RecordSink`] that front ends (CLI, GUI,
+//! analyses) only read. Nothing here knows about a GUI.
 //!
-//! - [`model`]: under-actuated Lagrangian plants behind [`model::UnderactuatedSystem`];
-//!   the ECP 505 is [`model::Ecp505`].
-//! - [`integrate`]: the fixed-step RK4 integrator.
+//! - [`machine`]: each machine as data ([`machine::MachineSpec`]): coordinates,
+//!   parameters with units and ranges, limits, input, how to draw it;
+//! - [`model`]: their Lagrangian equations behind [`model::UnderactuatedSystem`], with
+//!   the partial feedback linearisation and its exact Jacobian ([`real`]'s dual numbers);
+//! - [`integrate`]: the fixed-step RK4 integrator;
 //! - [`family`]: P-families of admissible trajectories behind [`family::TrajectoryFamily`];
-//!   the default is [`family::HermiteBump`].
-//! - [`control`]: the low-dimensional NMPC of Chemori & Alamir ([`control::Nmpc`]).
-//! - [`disturbance`]: impulses, steps and seeded noise.
-//! - [`simulation`]: plant + controller + disturbances, stepped as plain data.
-//! - [`preset`]: the TOML preset schema, its validation and the shipped presets.
+//!   the default is [`family::HermiteBump`];
+//! - [`control`]: the low-dimensional NMPC of Chemori & Alamir ([`control::Nmpc`]);
+//! - [`disturbance`]: impulses, steps and seeded noise;
+//! - [`simulation`]: plant + controller + disturbances, stepped as plain data;
+//! - [`stats`]: the convergence rule and the median every front end shares;
+//! - [`preset`]: the TOML preset schema, its validation and the shipped presets;
+//! - [`analysis`]: the stability and robustness studies.
 
 // Index loops mirror the maths (p_i, S_ij) more plainly than iterator chains here.
 #![allow(clippy::needless_range_loop)]
@@ -22,13 +26,17 @@ pub mod control;
 pub mod disturbance;
 pub mod family;
 pub mod integrate;
+pub mod machine;
 pub mod model;
 pub mod preset;
+pub mod real;
 pub mod rng;
 pub mod simulation;
+pub mod stats;
 
 pub use control::{Controller, DecisionReport, Nmpc, NmpcConfig, SolveStatus, Target};
 pub use family::{HermiteBump, RefPoint, TrajectoryFamily};
-pub use model::{Ecp505, Ecp505Params, Mat2, State, UnderactuatedSystem, Vec2};
+pub use machine::MachineSpec;
+pub use model::{Ecp505, Ecp505Params, Model, State, UnderactuatedSystem, Vec2};
 pub use preset::{Preset, PresetError};
 pub use simulation::{Limits, Records, RunStatus, SectionPoint, Simulation, TrajectorySample};

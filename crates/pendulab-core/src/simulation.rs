@@ -1,56 +1,90 @@
 //! A closed-loop run as plain data: `Simulation::step` advances plant, controller and
-//! disturbances by one plant step and appends what happened to [`Records`].
+//! disturbances by one plant step and hands what happened to a [`RecordSink`] (kept in
+//! memory by [`Records`], or streamed to files by a front end).
 
-use crate::control::{Controller, DecisionReport, NmpcConfig, Target};
+use crate::control::{q_norm, Controller, DecisionReport, NmpcConfig, NmpcSnapshot, Target};
 use crate::disturbance::{Disturbance, DisturbanceKind, Disturbances};
 use crate::family::TrajectoryFamily;
 use crate::integrate::rk4_step;
-use crate::model::{State, UnderactuatedSystem, Vec2};
-use serde::Serialize;
+use crate::model::{eta, Model, State, Vec3, MAX_ETA, MAX_UNACTUATED};
+use crate::stats;
+use std::collections::VecDeque;
+
+/// What the actuated coordinate's limit bounds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BoundKind {
+    /// `|q_a|` (a stroke or a track).
+    Stroke,
+    /// `|q_a'|` (a wheel's speed).
+    Speed,
+}
+
+/// The limit on the actuated coordinate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActuatedBound {
+    /// Position or speed.
+    pub kind: BoundKind,
+    /// The limit's name (`slide_limit`, `track_limit`, `speed_limit`): the status of a
+    /// run that reaches it.
+    pub name: &'static str,
+    /// The bound.
+    pub value: f64,
+}
 
 /// Physical limits of the machine.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limits {
-    /// Slide travel `|s| <= slide_limit` (m): the limit switches end the run there.
-    pub slide_limit: f64,
-    /// Actuator force `|F| <= force_limit` (N).
-    pub force_limit: f64,
-    /// The run counts as fallen beyond `|theta| > angle_limit` (rad).
-    pub angle_limit: f64,
+    /// The actuated coordinate's limit, if any: reaching it ends the run.
+    pub actuated: Option<ActuatedBound>,
+    /// The input `|u| <= input` is saturated there.
+    pub input: f64,
+    /// The run counts as fallen beyond `|q_na| > angle` on an unactuated angle.
+    pub angle: f64,
+    /// Does the angle limit end the run (off when a controller may swing through)?
+    pub angles_bounded: bool,
 }
 
 impl Default for Limits {
     fn default() -> Self {
         Self {
-            slide_limit: 0.15,
-            force_limit: 10.0,
-            angle_limit: 1.0,
+            actuated: Some(ActuatedBound {
+                kind: BoundKind::Stroke,
+                name: "slide_limit",
+                value: 0.15,
+            }),
+            input: 10.0,
+            angle: 1.0,
+            angles_bounded: true,
         }
     }
 }
 
 /// How a run stands or ended.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-#[serde(tag = "status", rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum RunStatus {
     /// Still going.
     Running,
     /// Reached its duration.
     Completed,
-    /// `|theta|` passed the angle limit at `t`.
+    /// An unactuated angle passed the angle limit at `t`.
     Fell {
         /// Time of the fall (s).
         t: f64,
     },
-    /// The slide reached its travel limit at `t` and the drive shut down.
-    SlideLimit {
-        /// Time the limit switch tripped (s).
+    /// The actuated coordinate reached its limit at `t` and the drive shut down.
+    Limit {
+        /// Time the limit was reached (s).
         t: f64,
+        /// Which limit (`slide_limit`, `track_limit`, `speed_limit`).
+        name: &'static str,
     },
-    /// The state stopped being finite at `t`; the last finite state is kept.
+    /// The run could not go on at `t`: the state stopped being finite, or the
+    /// controller produced no finite decision or input. The last finite state is kept.
     Diverged {
         /// Time of divergence (s).
         t: f64,
+        /// Why.
+        reason: &'static str,
     },
 }
 
@@ -61,7 +95,7 @@ impl RunStatus {
             Self::Running => "running",
             Self::Completed => "completed",
             Self::Fell { .. } => "fell",
-            Self::SlideLimit { .. } => "slide_limit",
+            Self::Limit { name, .. } => name,
             Self::Diverged { .. } => "diverged",
         }
     }
@@ -75,8 +109,16 @@ impl RunStatus {
     pub fn is_failure(&self) -> bool {
         matches!(
             self,
-            Self::Fell { .. } | Self::SlideLimit { .. } | Self::Diverged { .. }
+            Self::Fell { .. } | Self::Limit { .. } | Self::Diverged { .. }
         )
+    }
+
+    /// When the run ended early, if it did.
+    pub fn ended_at(&self) -> Option<f64> {
+        match self {
+            Self::Fell { t } | Self::Limit { t, .. } | Self::Diverged { t, .. } => Some(*t),
+            _ => None,
+        }
     }
 }
 
@@ -85,14 +127,14 @@ impl RunStatus {
 pub struct TrajectorySample {
     /// Time (s).
     pub t: f64,
-    /// State `(s, s', theta, theta')`.
+    /// State (CSV order).
     pub state: State,
-    /// Actuator force applied (N).
-    pub force: f64,
-    /// The tracked reference `s_ref` (equals `s` in open loop).
-    pub s_ref: f64,
-    /// External torque on the pendulum (N m).
-    pub torque: f64,
+    /// The input applied (N or N m).
+    pub input: f64,
+    /// The tracked reference for `q_a` (equals `q_a` in open loop).
+    pub reference: f64,
+    /// External torque on the first unactuated joint (N m).
+    pub push: f64,
 }
 
 /// One point of the Poincare section: the state at a decision instant `t_k`.
@@ -110,7 +152,19 @@ pub struct SectionPoint {
     pub decision: Option<DecisionReport>,
 }
 
-/// What a run has produced so far.
+/// Where a run's samples and section points go.
+pub trait RecordSink {
+    /// Does this sink keep trajectory samples (analyses keep the section only)?
+    fn wants_trajectory(&self) -> bool {
+        true
+    }
+    /// One plant step.
+    fn sample(&mut self, sample: &TrajectorySample);
+    /// One decision instant.
+    fn section(&mut self, point: &SectionPoint);
+}
+
+/// What a run has produced, held in memory.
 #[derive(Clone, Debug, Default)]
 pub struct Records {
     /// Every plant step (unless `skip_trajectory`).
@@ -119,17 +173,6 @@ pub struct Records {
     pub section: Vec<SectionPoint>,
     /// Record the section only (analyses that run thousands of loops).
     pub skip_trajectory: bool,
-}
-
-/// Largest magnitudes seen over a run.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Peaks {
-    /// Largest `|s|` (m).
-    pub s: f64,
-    /// Largest `|F|` (N).
-    pub force: f64,
-    /// Largest `|theta|` (rad).
-    pub theta: f64,
 }
 
 impl Records {
@@ -142,6 +185,14 @@ impl Records {
         }
     }
 
+    /// Records of the section only.
+    pub fn section_only() -> Self {
+        Self {
+            skip_trajectory: true,
+            ..Self::default()
+        }
+    }
+
     /// Forget everything recorded (keeping the buffers).
     pub fn clear(&mut self) {
         self.trajectory.clear();
@@ -149,14 +200,110 @@ impl Records {
     }
 }
 
-/// A closed-loop (or open-loop) run of plant `P`.
-pub struct Simulation<P: UnderactuatedSystem> {
+impl RecordSink for Records {
+    fn wants_trajectory(&self) -> bool {
+        !self.skip_trajectory
+    }
+    fn sample(&mut self, sample: &TrajectorySample) {
+        self.trajectory.push(*sample);
+    }
+    fn section(&mut self, point: &SectionPoint) {
+        self.section.push(*point);
+    }
+}
+
+/// A sink that keeps nothing (the run's summary figures are kept by the simulation).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Discard;
+
+impl RecordSink for Discard {
+    fn wants_trajectory(&self) -> bool {
+        false
+    }
+    fn sample(&mut self, _: &TrajectorySample) {}
+    fn section(&mut self, _: &SectionPoint) {}
+}
+
+/// Largest magnitudes seen over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Peaks {
+    /// Largest `|q_a|`.
+    pub actuated: f64,
+    /// Largest `|u|`.
+    pub input: f64,
+    /// Largest `|q_na_i|` of each unactuated coordinate.
+    pub unactuated: [f64; MAX_UNACTUATED],
+}
+
+/// Figures of a run kept as it goes, so its summary needs no stored records: memory
+/// grows with the decisions only (eight bytes each).
+#[derive(Clone, Debug, Default)]
+struct RunStats {
+    solve_us: Vec<f64>,
+    recent_errors: VecDeque<f64>,
+    last_error: Option<f64>,
+}
+
+/// How the section is scored: `||eta - eta_f||_Q` against the target of the interval
+/// that ends at each `t_k`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SectionRule {
+    /// `Q` per entry of eta.
+    pub q: [f64; MAX_ETA],
+    /// Entries of eta.
+    pub n_eta: usize,
+    /// The target sequence.
+    pub targets: Vec<Target>,
+}
+
+/// Everything a simulation is made of (see [`Simulation::new`]).
+pub struct Setup {
     /// The plant as it really is.
-    pub plant: P,
+    pub plant: Box<dyn Model>,
+    /// Its limits.
+    pub limits: Limits,
+    /// The controller.
+    pub controller: Controller,
+    /// Scheduled disturbances and noise.
+    pub disturbances: Vec<Disturbance>,
+    /// Seed of all noise.
+    pub seed: u64,
+    /// Initial state.
+    pub initial: State,
+    /// Plant step (s).
+    pub dt: f64,
+    /// Run length (s).
+    pub duration: f64,
+    /// How the section is scored.
+    pub section: SectionRule,
+}
+
+/// A controller change waiting for the next decision instant.
+struct PendingController {
+    model: Option<Vec<f64>>,
+    config: NmpcConfig,
+    family: Box<dyn TrajectoryFamily>,
+}
+
+/// Where a run stands, for a branch started from it (see [`Simulation::checkpoint`]).
+#[derive(Clone, Debug)]
+pub struct Checkpoint {
+    step_index: u64,
+    state: State,
+    next_decision: u64,
+    section_index: u64,
+    disturbances: Disturbances,
+    controller: Option<NmpcSnapshot>,
+}
+
+/// A closed-loop (or open-loop) run.
+pub struct Simulation {
+    /// The plant as it really is.
+    pub plant: Box<dyn Model>,
     /// Its limits.
     pub limits: Limits,
     /// The controller (with its own model of the plant).
-    pub controller: Controller<P>,
+    pub controller: Controller,
     /// Scheduled disturbances and noise.
     pub disturbances: Disturbances,
     /// A torque applied by the user (GUI drag), N m, held until changed.
@@ -168,63 +315,59 @@ pub struct Simulation<P: UnderactuatedSystem> {
     next_decision: u64,
     section_index: u64,
     status: RunStatus,
-    section_q: [f64; 2],
-    section_targets: Vec<Target>,
-    pending: Option<PendingController<P>>,
+    rule: SectionRule,
+    pending: Option<PendingController>,
     peaks: Peaks,
+    stats: RunStats,
 }
 
-/// A controller change waiting for the next decision instant.
-struct PendingController<P> {
-    model: Option<P>,
-    config: NmpcConfig,
-    family: Box<dyn TrajectoryFamily>,
-}
-
-impl<P: UnderactuatedSystem> Simulation<P> {
-    /// A run from `initial` with plant step `dt` for `duration` seconds.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        plant: P,
-        limits: Limits,
-        controller: Controller<P>,
-        disturbances: Vec<Disturbance>,
-        seed: u64,
-        initial: State,
-        dt: f64,
-        duration: f64,
-        section_q: [f64; 2],
-        section_targets: Vec<Target>,
-    ) -> Self {
+impl Simulation {
+    /// A run from `setup.initial` with plant step `dt` for `duration` seconds.
+    pub fn new(setup: Setup) -> Self {
+        let x = setup.initial;
+        let dof = setup.plant.dof();
+        let mut peaks = Peaks {
+            actuated: x[0].abs(),
+            ..Peaks::default()
+        };
+        for i in 0..dof - 1 {
+            peaks.unactuated[i] = x[2 + 2 * i].abs();
+        }
+        let tau = setup.controller.tau_c();
+        let decisions = if setup.duration.is_finite() {
+            ((setup.duration / tau).ceil() as usize + 2).min(1 << 20)
+        } else {
+            1024
+        };
+        let mut rule = setup.section;
+        if rule.targets.is_empty() {
+            rule.targets.push(Target::origin(rule.n_eta));
+        }
         Self {
-            plant,
-            limits,
-            controller,
-            disturbances: Disturbances::new(disturbances, seed),
+            plant: setup.plant,
+            limits: setup.limits,
+            controller: setup.controller,
+            disturbances: Disturbances::new(setup.disturbances, setup.seed),
             user_torque: 0.0,
-            dt,
-            duration,
-            state: initial,
+            dt: setup.dt,
+            duration: setup.duration,
+            state: x,
             step_index: 0,
             next_decision: 0,
             section_index: 0,
             status: RunStatus::Running,
-            section_q,
-            section_targets: if section_targets.is_empty() {
-                vec![Target::ORIGIN]
-            } else {
-                section_targets
+            stats: RunStats {
+                solve_us: Vec::with_capacity(decisions),
+                recent_errors: VecDeque::with_capacity(rule.targets.len() + 1),
+                last_error: None,
             },
+            rule,
             pending: None,
-            peaks: Peaks {
-                s: initial[0].abs(),
-                force: 0.0,
-                theta: initial[2].abs(),
-            },
+            peaks,
         }
     }
 
-    /// Largest `|s|`, `|F|` and `|theta|` so far.
+    /// Largest magnitudes so far.
     pub fn peaks(&self) -> Peaks {
         self.peaks
     }
@@ -267,6 +410,11 @@ impl<P: UnderactuatedSystem> Simulation<P> {
         self.status
     }
 
+    /// How the section is scored.
+    pub fn section_rule(&self) -> &SectionRule {
+        &self.rule
+    }
+
     /// Plant steps between decision instants for the controller in force.
     pub fn steps_per_decision(&self) -> u64 {
         ((self.controller.tau_c() / self.dt).round() as u64).max(1)
@@ -277,11 +425,11 @@ impl<P: UnderactuatedSystem> Simulation<P> {
         self.next_decision
     }
 
-    /// Replace the NMPC's settings and family (and its model, if given) at the next
-    /// decision instant.
+    /// Replace the NMPC's settings and family (and its model, given its parameters) at
+    /// the next decision instant.
     pub fn set_pending_controller(
         &mut self,
-        model: Option<P>,
+        model: Option<Vec<f64>>,
         config: NmpcConfig,
         family: Box<dyn TrajectoryFamily>,
     ) {
@@ -297,7 +445,7 @@ impl<P: UnderactuatedSystem> Simulation<P> {
         self.pending.is_some()
     }
 
-    /// Schedule a torque impulse on the pendulum starting now.
+    /// Schedule a torque impulse on the first unactuated joint starting now.
     pub fn kick(&mut self, magnitude: f64, length: f64) {
         self.disturbances.list.push(Disturbance {
             kind: DisturbanceKind::Impulse,
@@ -308,103 +456,172 @@ impl<P: UnderactuatedSystem> Simulation<P> {
         });
     }
 
+    /// Where the run stands now: enough to continue from here exactly as this run would.
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            step_index: self.step_index,
+            state: self.state,
+            next_decision: self.next_decision,
+            section_index: self.section_index,
+            disturbances: self.disturbances.clone(),
+            controller: self.controller.nmpc().map(|n| n.snapshot()),
+        }
+    }
+
+    /// Continue from a checkpoint of a run of the same settings.
+    pub fn restore(&mut self, c: &Checkpoint) {
+        self.step_index = c.step_index;
+        self.state = c.state;
+        self.next_decision = c.next_decision;
+        self.section_index = c.section_index;
+        self.disturbances = c.disturbances.clone();
+        if let (Controller::Nmpc(n), Some(s)) = (&mut self.controller, c.controller) {
+            n.restore(s);
+        }
+        self.status = RunStatus::Running;
+    }
+
     /// `||eta - eta_f||_Q` of the section point `k` (target reached at the end of the
     /// interval before it).
     fn section_error(&self, x: &State, k: u64) -> f64 {
-        let m = self.section_targets.len() as u64;
-        let target = self.section_targets[((k + m - 1) % m) as usize];
-        let e = Vec2::new(x[2], x[3]) - target.eta();
-        (self.section_q[0] * e[0] * e[0] + self.section_q[1] * e[1] * e[1]).sqrt()
+        let m = self.rule.targets.len() as u64;
+        let target = self.rule.targets[((k + m - 1) % m) as usize];
+        q_norm(&self.rule.q, &(eta(x) - target.eta()), self.rule.n_eta)
     }
 
-    /// Advance one plant step, appending its sample (and section point) to `out`.
-    pub fn step(&mut self, out: &mut Records) {
+    fn end(&mut self, status: RunStatus) {
+        self.status = status;
+    }
+
+    /// Advance one plant step, handing its sample (and section point) to `out`.
+    pub fn step<S: RecordSink + ?Sized>(&mut self, out: &mut S) {
         if self.status.is_finished() {
             return;
         }
         let t = self.time();
         if t >= self.duration - 0.5 * self.dt {
-            self.status = RunStatus::Completed;
+            self.end(RunStatus::Completed);
             return;
         }
-        let measured = self.disturbances.measure(&self.state, t);
+        let measured = self
+            .disturbances
+            .measure(&self.state, t, 2 * self.plant.dof());
 
         if self.step_index == self.next_decision {
             if let Some(change) = self.pending.take() {
-                self.section_q = change.config.q;
-                self.section_targets = change.config.targets.clone();
+                self.rule.q = change.config.q;
+                self.rule.targets = change.config.targets.clone();
                 if let Controller::Nmpc(n) = &mut self.controller {
-                    n.config = change.config;
-                    n.family = change.family;
-                    if let Some(model) = change.model {
-                        n.model = model;
-                    }
+                    n.replace(change.model.as_deref(), change.config, change.family);
                 }
             }
             let decision = self.controller.decide(&measured, t);
+            if decision.is_some_and(|d| !d.is_finite()) {
+                self.end(RunStatus::Diverged {
+                    t,
+                    reason: "the NMPC found no finite decision: every prediction overflowed",
+                });
+                return;
+            }
             let k = self.section_index;
-            out.section.push(SectionPoint {
+            let error = self.section_error(&self.state, k);
+            out.section(&SectionPoint {
                 k,
                 t,
                 state: self.state,
-                eta_error_q: self.section_error(&self.state, k),
+                eta_error_q: error,
                 decision,
             });
+            if let Some(d) = decision {
+                self.stats.solve_us.push(d.solve_us);
+            }
+            let errs = &mut self.stats.recent_errors;
+            if errs.len() > self.rule.targets.len() {
+                errs.pop_front();
+            }
+            errs.push_back(error);
+            self.stats.last_error = Some(error);
             self.section_index += 1;
             self.next_decision = self.step_index + self.steps_per_decision();
         }
 
-        let lim = self.limits.force_limit;
-        let force = (self.controller.force(&measured, t) + self.disturbances.force_noise(t))
-            .clamp(-lim, lim);
-        let torque = self.disturbances.torque(t) + self.user_torque;
-        if !out.skip_trajectory {
-            let s_ref = self
+        let demand = self.controller.input(&measured, t);
+        if !demand.is_finite() {
+            self.end(RunStatus::Diverged {
+                t,
+                reason: "the controller's input is not finite",
+            });
+            return;
+        }
+        let lim = self.limits.input;
+        let input = (demand + self.disturbances.force_noise(t)).clamp(-lim, lim);
+        let push = self.disturbances.torque(t) + self.user_torque;
+        if out.wants_trajectory() {
+            let reference = self
                 .controller
                 .reference(t)
                 .map_or(self.state[0], |r| r.pos);
-            out.trajectory.push(TrajectorySample {
+            out.sample(&TrajectorySample {
                 t,
                 state: self.state,
-                force,
-                s_ref,
-                torque,
+                input,
+                reference,
+                push,
             });
         }
-        self.peaks.force = self.peaks.force.max(force.abs());
+        self.peaks.input = self.peaks.input.max(input.abs());
 
-        let ext = Vec2::new(0.0, torque);
+        let ext = Vec3::new(0.0, push, 0.0);
         let plant = &self.plant;
-        let next = rk4_step(&self.state, self.dt, |x| {
-            plant.state_derivative(x, force, &ext)
-        });
+        let next = rk4_step(&self.state, self.dt, |x| plant.derivative(x, input, &ext));
         self.step_index += 1;
         let t_next = self.time();
         if !next.iter().all(|v| v.is_finite()) {
-            self.status = RunStatus::Diverged { t: t_next };
+            self.end(RunStatus::Diverged {
+                t: t_next,
+                reason: "the plant's state stopped being finite",
+            });
             return;
         }
         self.state = next;
-        self.peaks.s = self.peaks.s.max(next[0].abs());
-        self.peaks.theta = self.peaks.theta.max(next[2].abs());
-        if next[2].abs() > self.limits.angle_limit {
-            self.status = RunStatus::Fell { t: t_next };
-        } else if next[0].abs() >= self.limits.slide_limit {
-            self.status = RunStatus::SlideLimit { t: t_next };
+        self.peaks.actuated = self.peaks.actuated.max(next[0].abs());
+        let n_u = self.plant.dof() - 1;
+        let mut fell = false;
+        for i in 0..n_u {
+            let a = next[2 + 2 * i].abs();
+            self.peaks.unactuated[i] = self.peaks.unactuated[i].max(a);
+            fell |= a > self.limits.angle;
+        }
+        let hit = self.limits.actuated.filter(|b| match b.kind {
+            BoundKind::Stroke => next[0].abs() >= b.value,
+            BoundKind::Speed => next[1].abs() >= b.value,
+        });
+        if fell && self.limits.angles_bounded {
+            self.end(RunStatus::Fell { t: t_next });
+        } else if let Some(b) = hit {
+            self.end(RunStatus::Limit {
+                t: t_next,
+                name: b.name,
+            });
         } else if t_next >= self.duration - 0.5 * self.dt {
-            self.status = RunStatus::Completed;
+            self.end(RunStatus::Completed);
         }
     }
 
-    /// Step until `t_end` (or the end of the run), appending to `out`.
-    pub fn run_until(&mut self, t_end: f64, out: &mut Records) {
+    /// Step until `t_end` (or the end of the run), handing records to `out`.
+    pub fn run_until<S: RecordSink + ?Sized>(&mut self, t_end: f64, out: &mut S) {
         while !self.status.is_finished() && self.time() < t_end - 0.5 * self.dt {
             self.step(out);
         }
     }
 
-    /// Step to the end of the run, calling `progress(fraction)` now and then.
-    pub fn run_to_end(&mut self, out: &mut Records, mut progress: impl FnMut(f64)) {
+    /// Step to the end of the run, calling `progress(fraction)` now and then; the
+    /// callback returns `false` to stop early (the run stays `Running`).
+    pub fn run_to_end<S: RecordSink + ?Sized>(
+        &mut self,
+        out: &mut S,
+        mut progress: impl FnMut(f64) -> bool,
+    ) {
         let chunk = 1000u64;
         while !self.status.is_finished() {
             for _ in 0..chunk {
@@ -413,19 +630,28 @@ impl<P: UnderactuatedSystem> Simulation<P> {
                     break;
                 }
             }
-            progress((self.time() / self.duration).min(1.0));
+            if !progress((self.time() / self.duration).min(1.0)) {
+                return;
+            }
         }
+    }
+
+    /// The section errors of the last `m + 1` decision instants, oldest first.
+    fn recent_errors(&self) -> Vec<f64> {
+        self.stats.recent_errors.iter().copied().collect()
     }
 }
 
 /// The key figures of a run (`summary.json`).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Summary {
-    /// "completed", "fell", "slide_limit" or "diverged".
-    pub status: String,
+    /// "completed", "fell", the limit's name, or "diverged".
+    pub status: &'static str,
+    /// Why a diverged run stopped.
+    pub reason: Option<&'static str>,
     /// Time the run ended early, if it did (s).
     pub ended_at: Option<f64>,
-    /// Did the section settle on its targets (each of the last `m` points within `tolerance`)?
+    /// Did the section settle on its targets ([`stats::settled`])?
     pub converged: bool,
     /// The tolerance used for `converged` on `||eta - eta_f||_Q`.
     pub tolerance: f64,
@@ -433,14 +659,10 @@ pub struct Summary {
     pub decisions: usize,
     /// Simulated time (s).
     pub final_time: f64,
-    /// Final state `[s, s_dot, theta, theta_dot]`.
-    pub final_state: [f64; 4],
-    /// Largest `|s|` (m).
-    pub max_abs_s: f64,
-    /// Largest `|F|` (N).
-    pub max_abs_force: f64,
-    /// Largest `|theta|` (rad).
-    pub max_abs_theta: f64,
+    /// Final state (CSV order, `2 dof` entries).
+    pub final_state: Vec<f64>,
+    /// Largest magnitudes.
+    pub peaks: Peaks,
     /// Median wall time of a decision (microseconds).
     pub decision_us_median: f64,
     /// Longest decision (microseconds).
@@ -450,54 +672,30 @@ pub struct Summary {
 }
 
 impl Summary {
-    /// Summarise a run from its records.
-    pub fn new<P: UnderactuatedSystem>(
-        sim: &Simulation<P>,
-        records: &Records,
-        tolerance: f64,
-    ) -> Self {
+    /// Summarise a run from the figures the simulation kept.
+    pub fn new(sim: &Simulation, tolerance: f64) -> Self {
         let status = sim.status();
-        let ended_at = match status {
-            RunStatus::Fell { t } | RunStatus::SlideLimit { t } | RunStatus::Diverged { t } => {
-                Some(t)
-            }
-            _ => None,
-        };
-        let m = sim.section_targets.len().max(1);
-        let sec = &records.section;
-        let converged = !status.is_failure()
-            && sec.len() > m
-            && sec[sec.len() - m..]
-                .iter()
-                .all(|p| p.eta_error_q < tolerance);
-        let mut times: Vec<f64> = sec
-            .iter()
-            .filter_map(|p| p.decision.map(|d| d.solve_us))
-            .collect();
-        times.sort_by(f64::total_cmp);
-        let median = if times.is_empty() {
-            0.0
-        } else if times.len() % 2 == 1 {
-            times[times.len() / 2]
-        } else {
-            0.5 * (times[times.len() / 2 - 1] + times[times.len() / 2])
-        };
+        let m = sim.rule.targets.len().max(1);
+        let converged = !status.is_failure() && stats::settled(&sim.recent_errors(), m, tolerance);
+        let mut times = sim.stats.solve_us.clone();
+        let decision_us_max = times.iter().copied().fold(0.0, f64::max);
         let fs = sim.state();
-        let final_state = [fs[0], fs[1], fs[2], fs[3]];
         Self {
-            status: status.name().to_string(),
-            ended_at,
+            status: status.name(),
+            reason: match status {
+                RunStatus::Diverged { reason, .. } => Some(reason),
+                _ => None,
+            },
+            ended_at: status.ended_at(),
             converged,
             tolerance,
             decisions: times.len(),
             final_time: sim.time(),
-            final_state,
-            max_abs_s: sim.peaks.s,
-            max_abs_force: sim.peaks.force,
-            max_abs_theta: sim.peaks.theta,
-            decision_us_median: median,
-            decision_us_max: times.last().copied().unwrap_or(0.0),
-            final_eta_error_q: sec.last().map(|p| p.eta_error_q),
+            final_state: fs.as_slice()[..2 * sim.plant.dof()].to_vec(),
+            peaks: sim.peaks,
+            decision_us_median: stats::median(&mut times),
+            decision_us_max,
+            final_eta_error_q: sim.stats.last_error,
         }
     }
 }

@@ -1,8 +1,10 @@
-//! The hot paths allocate nothing: prediction, optimisation, plant step, simulation step.
+//! The hot paths allocate nothing on any machine: prediction, decision, input, plant
+//! step, and a whole closed-loop run into preallocated records.
 
 use pendulab_core::control::Target;
 use pendulab_core::integrate::rk4_step;
-use pendulab_core::model::{State, UnderactuatedSystem, Vec2};
+use pendulab_core::machine::MACHINES;
+use pendulab_core::model::{Model, Vec3};
 use pendulab_core::preset::Preset;
 use pendulab_core::simulation::Records;
 use pendulab_core::Controller;
@@ -34,38 +36,56 @@ fn allocations_in(f: impl FnOnce()) -> usize {
 
 // One test function so no other test thread allocates while counting.
 #[test]
-fn hot_paths_do_not_allocate() {
-    for np in 1..=3 {
-        let preset =
-            Preset::load("ecp505-stabilize", &[format!("controller.n_params={np}")]).unwrap();
-        let Controller::Nmpc(mut ctl) = preset.build_controller() else {
-            unreachable!()
-        };
-        let x = State::new(0.01, 0.0, 0.2, 0.3);
-        let n = allocations_in(|| {
-            std::hint::black_box(ctl.predict(&x, &Target::ORIGIN, &[0.01, 0.0, 0.0][..np]));
+fn hot_paths_do_not_allocate_on_any_machine() {
+    for machine in MACHINES {
+        let id = machine.id;
+        let mut x = pendulab_core::State::zeros();
+        x[1] = 0.02;
+        x[2] = 0.05;
+        x[3] = -0.1;
+        let target = Target::origin(machine.n_eta());
+        for np in 1..=4 {
+            for zoh in [false, true] {
+                let mut preset = Preset::nominal(machine);
+                preset.controller.n_params = np;
+                preset.controller.zoh_compensation = zoh;
+                let Controller::Nmpc(mut ctl) = preset.build_controller() else {
+                    unreachable!()
+                };
+                let n = allocations_in(|| {
+                    std::hint::black_box(ctl.predict(&x, &target, &[0.01, 0.0, 0.0, 0.0][..np]));
+                });
+                assert_eq!(n, 0, "{id}: prediction np = {np}");
+                let n = allocations_in(|| {
+                    std::hint::black_box(ctl.decide(&x, 0.0));
+                    std::hint::black_box(ctl.input(&x, 0.1));
+                });
+                assert_eq!(n, 0, "{id}: decision np = {np}, zoh {zoh}");
+            }
+        }
+
+        let mut preset = Preset::nominal(machine);
+        preset.initial = x;
+        preset.disturbances.push(pendulab_core::disturbance::Disturbance {
+            kind: pendulab_core::disturbance::DisturbanceKind::SensorNoise,
+            at: 0.0,
+            length: 0.0,
+            magnitude: 1e-5,
+            std: None,
         });
-        assert_eq!(n, 0, "prediction np = {np}");
+        let plant = preset.plant_model();
         let n = allocations_in(|| {
-            std::hint::black_box(ctl.decide(&x, 0.0));
-            std::hint::black_box(ctl.force(&x, 0.1));
+            std::hint::black_box(rk4_step(&x, 1e-3, |y| {
+                plant.derivative(y, 0.01, &Vec3::zeros())
+            }));
         });
-        assert_eq!(n, 0, "decision np = {np}");
+        assert_eq!(n, 0, "{id}: plant step");
+
+        preset.simulation.duration = 3.0;
+        let mut sim = preset.build();
+        let mut records = Records::with_capacity(20_000, 100);
+        let n = allocations_in(|| sim.run_to_end(&mut records, |_| true));
+        assert_eq!(n, 0, "{id}: a whole closed-loop run into preallocated records");
+        assert!(!records.trajectory.is_empty());
     }
-
-    let preset = Preset::load("ecp505-disturbance", &[]).unwrap();
-    let plant = preset.plant_model();
-    let x = State::new(0.01, 0.0, 0.2, 0.3);
-    let n = allocations_in(|| {
-        std::hint::black_box(rk4_step(&x, 1e-3, |y| {
-            plant.state_derivative(y, 0.5, &Vec2::zeros())
-        }));
-    });
-    assert_eq!(n, 0, "plant step");
-
-    let mut sim = preset.build();
-    let mut records = Records::with_capacity(20_000, 100);
-    let n = allocations_in(|| sim.run_to_end(&mut records, |_| {}));
-    assert_eq!(n, 0, "a whole closed-loop run into preallocated records");
-    assert_eq!(records.trajectory.len(), 12_000);
 }

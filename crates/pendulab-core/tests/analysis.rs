@@ -41,7 +41,7 @@ fn stabilise_preset_contracts_on_a_small_radius() {
     for k in 0..64 {
         let a = k as f64 / 64.0 * std::f64::consts::TAU;
         let eta = [(r0 / q[0]).sqrt() * a.cos(), (r0 / q[1]).sqrt() * a.sin()];
-        let e = section_map(&preset(&[]), eta, 2).unwrap();
+        let e = section_map(&preset(&[]), &eta, 2).unwrap();
         let v = q[0] * e[0] * e[0] + q[1] * e[1] * e[1];
         assert!(
             v <= r.rows[0].psi.unwrap() * (1.0 + 1e-9),
@@ -185,8 +185,8 @@ fn zero_error_cell_reproduces_the_nominal_run_exactly() {
     assert_ne!(g.cell(0, 0).result, centre.result);
     // The controller kept its nominal model while the plant moved.
     let off = perturbed(&p, &["m2"], &[10.0]);
-    assert!((off.plant.m2 - 1.98).abs() < 1e-12);
-    assert_eq!(off.controller_model().params().m2, 1.8);
+    assert!((off.plant_value("m2").unwrap() - 1.98).abs() < 1e-12);
+    assert_eq!(off.model_params()[1], 1.8);
 }
 
 #[test]

@@ -3,7 +3,7 @@
 use pendulab_core::control::{Controller, Nmpc, NmpcConfig, Target};
 use pendulab_core::family::HermiteBump;
 use pendulab_core::integrate::rk4_step;
-use pendulab_core::model::{Ecp505, State, UnderactuatedSystem, Vec2};
+use pendulab_core::model::{state, Ecp505, Model, State, Vec2, Vec3};
 use pendulab_core::preset::Preset;
 use pendulab_core::simulation::{Records, RunStatus};
 use pendulab_core::Simulation;
@@ -20,12 +20,12 @@ fn nmpc(np: usize, prediction_steps: usize) -> Nmpc<Ecp505> {
     )
 }
 
-fn run(name: &str, sets: &[&str]) -> (Preset, Simulation<Ecp505>, Records) {
+fn run(name: &str, sets: &[&str]) -> (Preset, Simulation, Records) {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let preset = Preset::load(name, &sets).unwrap();
     let mut sim = preset.build();
     let mut rec = Records::default();
-    sim.run_to_end(&mut rec, |_| {});
+    sim.run_to_end(&mut rec, |_| true);
     (preset, sim, rec)
 }
 
@@ -52,7 +52,7 @@ fn exact_tracking(
             stage += 1;
             let r = fam.eval(&Vec2::new(x0[0], x0[1]), &target.xi(), p, tau_c, tau);
             let u = model.pfl_input(y, r.acc);
-            model.state_derivative(y, u, &Vec2::zeros())
+            model.derivative(y, u, &Vec3::zeros())
         });
     }
     x
@@ -65,8 +65,8 @@ fn prediction_matches_the_plant_under_exact_tracking() {
         let ctl = nmpc(np, 400);
         let target = Target::ORIGIN;
         for (x0, p) in [
-            (State::new(0.0, 0.0, 0.1, 0.0), [0.02, -0.01, 0.005]),
-            (State::new(0.03, -0.1, -0.2, 0.4), [-0.05, 0.03, 0.0]),
+            (state(&[0.0, 0.0, 0.1, 0.0]), [0.02, -0.01, 0.005]),
+            (state(&[0.03, -0.1, -0.2, 0.4]), [-0.05, 0.03, 0.0]),
         ] {
             let pred = ctl.predict(&x0, &target, &p[..np]);
             let x1 = exact_tracking(&model, &ctl, &x0, &target, &p[..np]);
@@ -96,7 +96,7 @@ fn prediction_matches_the_plant_under_exact_tracking() {
 fn sensitivities_match_finite_differences() {
     for np in 1..=3 {
         let ctl = nmpc(np, 40);
-        let x0 = State::new(0.01, 0.05, 0.15, -0.3);
+        let x0 = state(&[0.01, 0.05, 0.15, -0.3]);
         let p = [0.03, -0.02, 0.01];
         let pred = ctl.predict(&x0, &Target::ORIGIN, &p[..np]);
         for k in 0..np {
@@ -124,12 +124,12 @@ fn sample_states(n: usize) -> Vec<State> {
     let mut rng = pendulab_core::rng::Rng::new(42);
     (0..n)
         .map(|_| {
-            State::new(
+            state(&[
                 0.06 * (2.0 * rng.uniform() - 1.0),
                 0.2 * (2.0 * rng.uniform() - 1.0),
                 0.35 * (2.0 * rng.uniform() - 1.0),
                 1.0 * (2.0 * rng.uniform() - 1.0),
-            )
+            ])
         })
         .collect()
 }
@@ -183,7 +183,7 @@ fn np2_optimiser_finds_the_minimiser_on_the_box() {
 #[test]
 fn optimiser_is_deterministic_and_warm_start_saves_work() {
     let ctl = nmpc(2, 40);
-    let x = State::new(0.0, 0.0, 0.1, 0.0);
+    let x = state(&[0.0, 0.0, 0.1, 0.0]);
     let a = ctl.optimize(&x, &Target::ORIGIN, &[0.0, 0.0]);
     let b = ctl.optimize(&x, &Target::ORIGIN, &[0.0, 0.0]);
     assert_eq!(a.p, b.p);
@@ -202,27 +202,27 @@ fn optimiser_is_deterministic_and_warm_start_saves_work() {
 fn stroke_limit_is_respected_along_the_prediction() {
     // A big tilt wants a big stroke: the optimum must stay inside slide_limit - margin.
     let ctl = nmpc(1, 40);
-    let x = State::new(0.0, 0.0, 0.3, 1.2);
+    let x = state(&[0.0, 0.0, 0.3, 1.2]);
     let free = Nmpc::new(
         Ecp505::nominal(),
         Box::new(HermiteBump::new(1).unwrap()),
         NmpcConfig {
-            slide_limit: 10.0,
+            stroke_limit: Some(10.0),
             ..NmpcConfig::default()
         },
     );
     let unconstrained = free.optimize(&x, &Target::ORIGIN, &[0.0]);
     assert!(
-        unconstrained.max_abs_s_pred > 0.15,
+        unconstrained.max_abs_qa_pred > 0.15,
         "the case must need the limit: {}",
-        unconstrained.max_abs_s_pred
+        unconstrained.max_abs_qa_pred
     );
     let r = ctl.optimize(&x, &Target::ORIGIN, &[0.0]);
-    let stroke = ctl.config.slide_limit - ctl.config.stroke_margin;
+    let stroke = ctl.config.stroke_limit.unwrap() - ctl.config.stroke_margin;
     assert!(
-        r.max_abs_s_pred <= stroke + 1e-6,
+        r.max_abs_qa_pred <= stroke + 1e-6,
         "{} > {stroke}",
-        r.max_abs_s_pred
+        r.max_abs_qa_pred
     );
 }
 
@@ -265,8 +265,8 @@ fn deadbeat_with_np2_reaches_the_upright_in_four_decisions() {
 #[test]
 fn robust_preset_balances_a_lighter_slide_than_modelled() {
     let (preset, sim, rec) = run("ecp505-robust", &[]);
-    assert_eq!(preset.plant.m1, 0.18);
-    assert_eq!(preset.controller_model().params().m1, 0.2);
+    assert_eq!(preset.plant_value("m1"), Some(0.18));
+    assert_eq!(preset.model_params()[0], 0.2);
     assert_eq!(sim.status(), RunStatus::Completed);
     let settled = rec
         .section
@@ -310,18 +310,18 @@ fn limit_cycle_section_converges_to_its_target_sequence() {
 fn no_shipped_preset_exceeds_its_slide_or_force_limit() {
     for shipped in pendulab_core::preset::SHIPPED {
         let (preset, sim, rec) = run(shipped.name, &[]);
-        let lim = preset.plant.limits();
+        let lim = preset.limits();
         let closed_loop = preset.controller.kind == pendulab_core::preset::ControllerKind::Nmpc;
         for s in &rec.trajectory {
             assert!(
-                s.force.abs() <= lim.force_limit,
+                s.input.abs() <= lim.input,
                 "{}: force {}",
                 shipped.name,
-                s.force
+                s.input
             );
             if closed_loop {
                 assert!(
-                    s.state[0].abs() < lim.slide_limit,
+                    s.state[0].abs() < lim.actuated.unwrap().value,
                     "{}: s = {}",
                     shipped.name,
                     s.state[0]
@@ -339,9 +339,9 @@ fn open_loop_runs_end_on_a_limit_with_their_status() {
     let (_, sim, rec) = run("ecp505-open-loop", &[]);
     assert!(matches!(
         sim.status(),
-        RunStatus::SlideLimit { .. } | RunStatus::Fell { .. }
+        RunStatus::Limit { .. } | RunStatus::Fell { .. }
     ));
-    assert!(rec.trajectory.iter().all(|s| s.force == 0.0));
+    assert!(rec.trajectory.iter().all(|s| s.input == 0.0));
     assert!(rec.section.iter().all(|p| p.decision.is_none()));
     // With the slide far from its stops the pendulum falls instead.
     let (_, sim, _) = run("ecp505-open-loop", &["plant.slide_limit=100.0"]);
@@ -374,35 +374,75 @@ fn controller_changes_take_effect_at_the_next_decision_instant() {
         .collect();
     assert_eq!(times[..5], [0.0, 0.5, 0.8, 1.1, 1.4]);
     if let Controller::Nmpc(n) = &sim.controller {
-        assert_eq!(n.config.tau_c, 0.3);
+        assert_eq!(n.config().tau_c, 0.3);
     }
 }
 
 #[test]
-fn diverging_plant_stops_without_non_finite_output() {
-    // A nonsensical force limit and no travel or angle limit lets the state blow up.
-    let (_, sim, rec) = run(
+fn a_diverging_plant_ends_diverged_with_its_reason_and_no_non_finite_output() {
+    // The largest pivot friction the rules accept on a light pendulum makes the plant
+    // far too stiff for a 50 ms RK4 step: with no limit to end the run first (as when a
+    // controller may swing through), the state blows up.
+    let preset = Preset::load(
         "ecp505-open-loop",
         &[
-            "plant.slide_limit=1e300",
-            "plant.angle_limit=3.14159",
-            "initial.theta_dot=1e150",
-            "simulation.duration=5",
+            "plant.friction_theta=1000".into(),
+            "simulation.dt=0.05".into(),
+            "controller.tau_c=0.5".into(),
+            "simulation.duration=5".into(),
         ],
-    );
-    assert!(
-        matches!(
-            sim.status(),
-            RunStatus::Diverged { .. } | RunStatus::Completed
-        ),
-        "{:?}",
-        sim.status()
-    );
+    )
+    .unwrap();
+    let mut sim = preset.build();
+    sim.limits.actuated = None;
+    sim.limits.angles_bounded = false;
+    let mut rec = Records::default();
+    sim.run_to_end(&mut rec, |_| true);
+    let RunStatus::Diverged { t, reason } = sim.status() else {
+        panic!("{:?}", sim.status())
+    };
+    assert!(t > 0.0 && t < 5.0, "t = {t}");
+    assert!(reason.contains("state"), "{reason}");
     assert!(sim.state().iter().all(|v| v.is_finite()));
     assert!(rec
         .trajectory
         .iter()
-        .all(|s| s.state.iter().all(|v| v.is_finite()) && s.force.is_finite()));
+        .all(|s| s.state.iter().all(|v| v.is_finite()) && s.input.is_finite()));
+}
+
+#[test]
+fn a_controller_with_no_finite_decision_ends_the_run_diverged() {
+    // The controller's model is built with parameters no plant could have (the rules
+    // refuse them in presets; here the NMPC is built by hand): every prediction is NaN.
+    let model = Ecp505::new(pendulab_core::Ecp505Params {
+        j1: f64::NAN,
+        ..pendulab_core::Ecp505Params::NOMINAL
+    });
+    let ctl = Nmpc::new(
+        model,
+        Box::new(HermiteBump::new(1).unwrap()),
+        NmpcConfig::default(),
+    );
+    let report = ctl.optimize(&state(&[0.0, 0.0, 0.1, 0.0]), &Target::ORIGIN, &[0.0]);
+    assert_eq!(report.status, pendulab_core::SolveStatus::NotFinite);
+    assert!(!report.is_finite());
+
+    let preset = Preset::load("ecp505-stabilize", &[]).unwrap();
+    let mut sim = preset.build();
+    sim.controller = Controller::Nmpc(Box::new(ctl));
+    let mut rec = Records::default();
+    sim.run_to_end(&mut rec, |_| true);
+    let RunStatus::Diverged { t, reason } = sim.status() else {
+        panic!("{:?}", sim.status())
+    };
+    assert_eq!(t, 0.0);
+    assert!(reason.contains("no finite decision"), "{reason}");
+    // Nothing non-finite was recorded, and the input never silently became 0.
+    assert!(rec.section.is_empty() && rec.trajectory.is_empty());
+    let summary = pendulab_core::simulation::Summary::new(&sim, 1e-3);
+    assert_eq!(summary.status, "diverged");
+    assert!(!summary.converged);
+    assert_eq!(summary.reason, Some(reason));
 }
 
 #[test]
@@ -424,18 +464,18 @@ fn noisy_runs_are_reproducible_for_a_seed() {
     assert_ne!(a.trajectory, c.trajectory);
     // Noise does act: the force differs from the noiseless run.
     let (_, _, clean) = run("ecp505-stabilize", &[]);
-    assert_ne!(a.trajectory[10].force, clean.trajectory[10].force);
+    assert_ne!(a.trajectory[10].input, clean.trajectory[10].input);
 }
 
 #[test]
 fn impulse_disturbances_are_rejected() {
     let (preset, sim, rec) = run("ecp505-disturbance", &[]);
     assert_eq!(sim.status(), RunStatus::Completed);
-    let d0 = preset.disturbances[0];
+    let d0 = &preset.disturbances[0];
     // The impulse moved the pendulum, and the loop brought it back.
     let during = rec.trajectory.iter().find(|s| s.t > d0.at + 0.3).unwrap();
     assert!(during.state[2].abs() > 0.05);
-    let impulse = rec.trajectory.iter().filter(|s| s.torque != 0.0).count();
+    let impulse = rec.trajectory.iter().filter(|s| s.push != 0.0).count();
     assert_eq!(impulse, 100, "two 50 ms impulses at 1 ms steps");
     assert!(rec.section.last().unwrap().eta_error_q < 1e-3);
 }

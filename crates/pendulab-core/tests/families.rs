@@ -11,8 +11,8 @@ fn close(a: f64, b: f64, scale: f64) -> bool {
 proptest! {
     #[test]
     fn hermite_bump_meets_both_ends_for_every_p(
-        np in 1usize..=3,
-        p in prop::array::uniform3(-1.0..1.0f64),
+        np in 1usize..=4,
+        p in prop::array::uniform4(-1.0..1.0f64),
         s0 in -0.2..0.2f64, sd0 in -2.0..2.0f64,
         sf in -0.2..0.2f64, sdf in -2.0..2.0f64,
         tau_c in 0.01..5.0f64,
@@ -30,15 +30,15 @@ proptest! {
 
     #[test]
     fn derivatives_and_sensitivities_are_consistent(
-        np in 1usize..=3,
-        p in prop::array::uniform3(-1.0..1.0f64),
+        np in 1usize..=4,
+        p in prop::array::uniform4(-1.0..1.0f64),
         s0 in -0.2..0.2f64, sd0 in -2.0..2.0f64,
         tau_c in 0.1..2.0f64, o in 0.05..0.95f64,
     ) {
         let fam = HermiteBump::new(np).unwrap();
         let (xi0, xi_f) = (Vec2::new(s0, sd0), Vec2::new(0.01, 0.0));
         let tau = o * tau_c;
-        let mut dp = [RefPoint::default(); 3];
+        let mut dp = [RefPoint::default(); 4];
         let r = fam.eval_with_sensitivity(&xi0, &xi_f, &p[..np], tau_c, tau, &mut dp);
         let h = 1e-6 * tau_c;
         let rp = fam.eval(&xi0, &xi_f, &p[..np], tau_c, tau + h);
@@ -53,7 +53,7 @@ proptest! {
             fn n_params(&self) -> usize { self.0.n_params() }
             fn eval(&self, a: &Vec2, b: &Vec2, p: &[f64], t: f64, tau: f64) -> RefPoint { self.0.eval(a, b, p, t, tau) }
         }
-        let mut fd = [RefPoint::default(); 3];
+        let mut fd = [RefPoint::default(); 4];
         Fd(fam).eval_with_sensitivity(&xi0, &xi_f, &p[..np], tau_c, tau, &mut fd);
         for i in 0..np {
             prop_assert!((dp[i].pos - fd[i].pos).abs() < 1e-6);
@@ -65,15 +65,16 @@ proptest! {
 
 #[test]
 fn bumps_are_independent_shapes_of_unit_size() {
-    // Each bump alone: its peak magnitude is near 1 and it is a distinct shape
-    // (even / odd / even with two sign changes), so np parameters span np dimensions.
+    // Each bump alone: the first three have peak magnitude near 1, the fourth (b P3 as
+    // in the machine notes) about 0.32, and each is a distinct shape (even / odd / even
+    // with two sign changes / odd with three), so np parameters span np dimensions.
     let zero = Vec2::zeros();
-    let mut peaks = [0.0f64; 3];
+    let mut peaks = [0.0f64; 4];
     let n = 1001;
-    let mut samples = vec![[0.0; 3]; n];
-    for k in 0..3 {
+    let mut samples = vec![[0.0; 4]; n];
+    for k in 0..4 {
         let fam = HermiteBump::new(k + 1).unwrap();
-        let mut p = [0.0; 3];
+        let mut p = [0.0; 4];
         p[k] = 1.0;
         for (i, row) in samples.iter_mut().enumerate() {
             let o = i as f64 / (n - 1) as f64;
@@ -85,8 +86,9 @@ fn bumps_are_independent_shapes_of_unit_size() {
     assert!((peaks[0] - 1.0).abs() < 1e-12);
     assert!((0.8..=1.0).contains(&peaks[1]), "{peaks:?}");
     assert!((0.9..=1.0 + 1e-12).contains(&peaks[2]), "{peaks:?}");
+    assert!((0.3..=0.35).contains(&peaks[3]), "{peaks:?}");
     // Gram matrix of the sampled shapes is well conditioned.
-    let gram = nalgebra::Matrix3::from_fn(|a, b| samples.iter().map(|r| r[a] * r[b]).sum::<f64>());
+    let gram = nalgebra::Matrix4::from_fn(|a, b| samples.iter().map(|r| r[a] * r[b]).sum::<f64>());
     let eig = gram.symmetric_eigenvalues();
     let (lo, hi) = (eig.min(), eig.max());
     assert!(lo > 1e-3 * hi, "bumps nearly dependent: {eig:?}");
@@ -96,6 +98,7 @@ fn bumps_are_independent_shapes_of_unit_size() {
 fn families_by_name() {
     assert!(family::by_name("hermite-bump", 2).is_some());
     assert!(family::by_name("hermite-bump", 0).is_none());
-    assert!(family::by_name("hermite-bump", 4).is_none());
+    assert!(family::by_name("hermite-bump", 4).is_some());
+    assert!(family::by_name("hermite-bump", 5).is_none());
     assert!(family::by_name("spline", 1).is_none());
 }

@@ -38,14 +38,14 @@ fn overrides_set_any_field_by_dotted_path() {
         ],
     )
     .unwrap();
-    assert_eq!(p.plant.m2, 1.7);
+    assert_eq!(p.plant_value("m2"), Some(1.7));
     assert_eq!(p.controller.tau_c, 0.4);
-    assert_eq!(p.initial.theta, 0.2);
+    assert_eq!(p.initial_value("theta"), Some(0.2));
     assert_eq!(p.controller.kind, ControllerKind::None);
-    assert_eq!(p.model.lc, Some(-0.02));
-    assert_eq!(p.controller_model().params().lc, -0.02);
-    assert_eq!(p.plant_model().params().lc, -0.03);
-    assert_eq!(p.controller.targets[0].eta_f, [0.0, 0.1]);
+    assert_eq!(p.model[3], Some(-0.02));
+    assert_eq!(p.model_params()[3], -0.02);
+    assert_eq!(p.plant_params()[3], -0.03);
+    assert_eq!(p.controller.targets[0].eta_f[..2], [0.0, 0.1]);
     assert_eq!(p.disturbances[0].magnitude, 0.3);
 }
 
@@ -60,7 +60,7 @@ fn bad_values_name_the_field_the_value_and_the_rule() {
         ("plant.m1=-0.2", "plant.m1", "-0.2", "mass"),
         ("plant.m2=0", "plant.m2", "0", "mass"),
         ("plant.j1=-1e-3", "plant.j1", "-0.001", "inertia"),
-        ("model.j2=0", "model.j2", "0", "positive"),
+        ("model.j2=0", "model.j2", "0", "inertia"),
         (
             "controller.tau_c=0.002",
             "controller.tau_c",
@@ -73,12 +73,12 @@ fn bad_values_name_the_field_the_value_and_the_rule() {
             "0.5005",
             "whole number",
         ),
-        ("simulation.dt=0", "simulation.dt", "0", "positive"),
+        ("simulation.dt=0", "simulation.dt", "0", "(0, 0.05]"),
         (
             "simulation.dt=-0.001",
             "simulation.dt",
             "-0.001",
-            "positive",
+            "(0, 0.05]",
         ),
         (
             "controller.q=[1.0, -0.1]",
@@ -90,13 +90,13 @@ fn bad_values_name_the_field_the_value_and_the_rule() {
             "controller.n_params=0",
             "controller.n_params",
             "0",
-            "between 1 and 3",
+            "between 1 and 4",
         ),
         (
-            "controller.n_params=4",
+            "controller.n_params=5",
             "controller.n_params",
-            "4",
-            "between 1 and 3",
+            "5",
+            "between 1 and 4",
         ),
         ("plant.lc=nan", "plant.lc", "NaN", "finite"),
         ("initial.theta=inf", "initial.theta", "inf", "finite"),
@@ -134,14 +134,14 @@ fn unknown_and_mistyped_fields_are_named_with_their_path() {
     match invalid(&["plant.m3=1.0"]) {
         PresetError::Field { field, message, .. } => {
             assert_eq!(field, "plant.m3");
-            assert!(message.contains("unknown field `m3`"), "{message}");
+            assert!(message.contains("unknown field of machine `ecp505`") && message.contains("m1, m2"), "{message}");
         }
         other => panic!("{other}"),
     }
     match invalid(&["plant.m1=heavy"]) {
         PresetError::Field { field, message, .. } => {
             assert_eq!(field, "plant.m1");
-            assert!(message.contains("invalid type"), "{message}");
+            assert!(message.contains("expected a number"), "{message}");
         }
         other => panic!("{other}"),
     }
@@ -173,7 +173,8 @@ fn errors_in_a_file_give_its_line() {
     }
     let syntax = Preset::from_toml("name = \"x\"\n[plant\n", "broken.toml", &[]).unwrap_err();
     assert!(matches!(syntax, PresetError::Syntax { .. }));
-    assert!(syntax.to_string().contains("line 2"), "{syntax}");
+    assert!(syntax.to_string().starts_with("broken.toml:2:"), "{syntax}");
+    assert_eq!(syntax.to_string().lines().count(), 1, "{syntax}");
 }
 
 #[test]

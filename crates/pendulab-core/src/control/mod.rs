@@ -2,28 +2,74 @@
 
 mod nmpc;
 
-pub use nmpc::{DecisionReport, Nmpc, NmpcConfig, Prediction, SolveStatus};
+pub use nmpc::{
+    DecisionReport, Nmpc, NmpcConfig, NmpcControl, NmpcSnapshot, Prediction, SolveStatus,
+};
 
 use crate::family::RefPoint;
-use crate::model::{State, UnderactuatedSystem, Vec2};
+use crate::model::{Eta, State, Vec2, MAX_ETA};
 use serde::{Deserialize, Serialize};
 
 /// One target of the sequence: the sub-states to reach at the end of an interval.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "TargetToml", into = "TargetToml")]
 pub struct Target {
-    /// Actuated target `xi_f = (s, s')`.
+    /// Actuated target `xi_f = (q_a, q_a')`.
     pub xi_f: [f64; 2],
-    /// Unactuated target `eta_f = (theta, theta')`.
-    pub eta_f: [f64; 2],
+    /// Unactuated target `eta_f` in CSV order (entries past `n_eta` are zero).
+    pub eta_f: [f64; MAX_ETA],
+    /// Entries of `eta_f` given (2 or 4).
+    pub n_eta: usize,
+}
+
+/// A target as written in a preset.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TargetToml {
+    xi_f: [f64; 2],
+    eta_f: Vec<f64>,
+}
+
+impl TryFrom<TargetToml> for Target {
+    type Error = String;
+    fn try_from(t: TargetToml) -> Result<Self, String> {
+        if !matches!(t.eta_f.len(), 2 | 4) {
+            return Err(format!(
+                "eta_f has {} entries; it needs one per entry of eta (2 with one unactuated coordinate, 4 with two)",
+                t.eta_f.len()
+            ));
+        }
+        let mut eta_f = [0.0; MAX_ETA];
+        eta_f[..t.eta_f.len()].copy_from_slice(&t.eta_f);
+        Ok(Self {
+            xi_f: t.xi_f,
+            eta_f,
+            n_eta: t.eta_f.len(),
+        })
+    }
+}
+
+impl From<Target> for TargetToml {
+    fn from(t: Target) -> Self {
+        Self {
+            xi_f: t.xi_f,
+            eta_f: t.eta_f[..t.n_eta].to_vec(),
+        }
+    }
 }
 
 impl Target {
-    /// The upright at rest with the slide centred.
-    pub const ORIGIN: Self = Self {
-        xi_f: [0.0, 0.0],
-        eta_f: [0.0, 0.0],
-    };
+    /// The upright at rest with the actuated coordinate at 0.
+    pub const fn origin(n_eta: usize) -> Self {
+        Self {
+            xi_f: [0.0, 0.0],
+            eta_f: [0.0; MAX_ETA],
+            n_eta,
+        }
+    }
+
+    /// The ECP 505's upright at rest (one unactuated coordinate).
+    pub const ORIGIN: Self = Self::origin(2);
 
     /// `xi_f` as a vector.
     pub fn xi(&self) -> Vec2 {
@@ -31,29 +77,35 @@ impl Target {
     }
 
     /// `eta_f` as a vector.
-    pub fn eta(&self) -> Vec2 {
-        Vec2::from(self.eta_f)
+    pub fn eta(&self) -> Eta {
+        Eta::from(self.eta_f)
     }
 }
 
+/// `||e||_Q` with `Q = diag(q)` on the first `n` entries of `e`.
+#[inline]
+pub fn q_norm(q: &[f64; MAX_ETA], e: &Eta, n: usize) -> f64 {
+    (0..n).map(|i| q[i] * e[i] * e[i]).sum::<f64>().sqrt()
+}
+
 /// The controller of a simulation.
-pub enum Controller<M: UnderactuatedSystem> {
-    /// `F = 0`: the plant on its own. Decision instants are still marked every `tau_c`
+pub enum Controller {
+    /// `u = 0`: the plant on its own. Decision instants are still marked every `tau_c`
     /// so that the Poincare section can be recorded.
     None {
         /// Section period (s).
         tau_c: f64,
     },
     /// The paper's low-dimensional NMPC.
-    Nmpc(Box<Nmpc<M>>),
+    Nmpc(Box<dyn NmpcControl>),
 }
 
-impl<M: UnderactuatedSystem> Controller<M> {
+impl Controller {
     /// Decision period `tau_c` (s).
     pub fn tau_c(&self) -> f64 {
         match self {
             Self::None { tau_c } => *tau_c,
-            Self::Nmpc(n) => n.config.tau_c,
+            Self::Nmpc(n) => n.config().tau_c,
         }
     }
 
@@ -65,19 +117,28 @@ impl<M: UnderactuatedSystem> Controller<M> {
         }
     }
 
-    /// Force to apply at `t` for the measured state, within the force limit.
-    pub fn force(&self, x: &State, t: f64) -> f64 {
+    /// The input the controller asks for at `t` for the measured state (before
+    /// saturation; not finite if the controller failed).
+    pub fn input(&self, x: &State, t: f64) -> f64 {
         match self {
             Self::None { .. } => 0.0,
-            Self::Nmpc(n) => n.force(x, t),
+            Self::Nmpc(n) => n.input(x, t),
         }
     }
 
-    /// The current reference `s_ref` at `t`, if the controller tracks one.
+    /// The current reference for `q_a` at `t`, if the controller tracks one.
     pub fn reference(&self, t: f64) -> Option<RefPoint> {
         match self {
             Self::None { .. } => None,
             Self::Nmpc(n) => Some(n.reference(t)),
+        }
+    }
+
+    /// The NMPC, if this is one.
+    pub fn nmpc(&self) -> Option<&dyn NmpcControl> {
+        match self {
+            Self::Nmpc(n) => Some(n.as_ref()),
+            Self::None { .. } => None,
         }
     }
 }

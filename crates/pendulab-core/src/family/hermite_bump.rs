@@ -1,29 +1,29 @@
-//! The default family: a cubic Hermite join plus up to three bumps.
+//! The default family: a cubic Hermite join plus up to four bumps.
 //!
 //! With `o = tau / tau_c` and `x = 2 o - 1`:
 //!
 //! ```text
 //! s_ref = h00 s0 + h10 tau_c s0' + h01 s_f + h11 tau_c s_f'
-//!         + p1 b(o) + p2 3 b(o) x + p3 b(o) (3 x^2 - 1)
+//!         + p1 b(o) + p2 3 b(o) x + p3 b(o) (3 x^2 - 1) + p4 b(o) (5 x^3 - 3 x) / 2
 //! b(o)  = 16 o^2 (1 - o)^2
 //! ```
 //!
 //! `b` and its first derivative vanish at both ends, so every `p` gives an admissible
 //! trajectory. The third bump is pendulab's own: `b` times the second Legendre
-//! polynomial in `x` (scaled to `3x^2 - 1`), so the three bumps are even, odd and even
-//! with two sign changes, each of peak magnitude near 1.
+//! polynomial in `x` (scaled to `3x^2 - 1`); the fourth is `b P3(x)` as in the machine
+//! notes, so the bumps alternate even and odd with one more sign change each.
 
 use super::{RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::model::Vec2;
 
-/// The `hermite-bump` family with `np` in `1..=3`.
+/// The `hermite-bump` family with `np` in `1..=4`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct HermiteBump {
     n_params: usize,
 }
 
 impl HermiteBump {
-    /// The family with `n_params` bumps, or `None` outside `1..=3`.
+    /// The family with `n_params` bumps, or `None` outside `1..=4`.
     pub fn new(n_params: usize) -> Option<Self> {
         (1..=MAX_PARAMS)
             .contains(&n_params)
@@ -38,7 +38,7 @@ impl HermiteBump {
         let b1 = 16.0 * (2.0 * o - 6.0 * o2 + 4.0 * o2 * o);
         let b2 = 16.0 * (2.0 - 12.0 * o + 12.0 * o2);
         if n == 1 {
-            return [[b, b1, b2], [0.0; 3], [0.0; 3]];
+            return [[b, b1, b2], [0.0; 3], [0.0; 3], [0.0; 3]];
         }
         let x = 2.0 * o - 1.0;
         // 3 b x
@@ -50,7 +50,10 @@ impl HermiteBump {
         // b c with c = 3 x^2 - 1, c' = 12 x, c'' = 24 (derivatives in o)
         let (c, c1, c2) = (3.0 * x * x - 1.0, 12.0 * x, 24.0);
         let f3 = [b * c, b1 * c + b * c1, b2 * c + 2.0 * b1 * c1 + b * c2];
-        [[b, b1, b2], f2, f3]
+        // b P3 with P3 = (5 x^3 - 3 x) / 2, P3' = 15 x^2 - 3, P3'' = 60 x (in o)
+        let (c, c1, c2) = (0.5 * (5.0 * x * x * x - 3.0 * x), 15.0 * x * x - 3.0, 60.0 * x);
+        let f4 = [b * c, b1 * c + b * c1, b2 * c + 2.0 * b1 * c1 + b * c2];
+        [[b, b1, b2], f2, f3, f4]
     }
 
     /// The Hermite join at `o` (value and first two derivatives in `o`).

@@ -12,7 +12,7 @@ pub use hermite_bump::HermiteBump;
 use crate::model::Vec2;
 
 /// Most free parameters any family here has (buffers are sized by it).
-pub const MAX_PARAMS: usize = 3;
+pub const MAX_PARAMS: usize = 4;
 
 /// The reference at one instant: position, velocity and acceleration of `q_a`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -1,13 +1,14 @@
-//! The ECP 505 inverted pendulum: a pendulum balanced by a rod sliding on its top.
+//! The ECP 505 inverted pendulum: a pendulum balanced by a rod sliding on its top
+//! (`shared/ecp505-model.md`), `q = (s, theta)`.
 
-use super::{Mat2, State, UnderactuatedSystem, Vec2, ZJacobian};
-use serde::{Deserialize, Serialize};
+use super::{Equations, Pfl, PflJacobian, State, UnderactuatedSystem, Vec3, MAX_DOF};
+use crate::real::Real;
 
 /// Physical parameters of the ECP 505 (see `shared/ecp505-model.md`, section 4).
 ///
 /// The defaults are pendulab's nominal ECP 505, not maker figures: the maker publishes
 /// the parameter names but no numbers.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ecp505Params {
     /// Mass of the sliding balance rod with its end weights (kg).
     pub m1: f64,
@@ -48,6 +49,21 @@ impl Ecp505Params {
         friction_s: 0.0,
         friction_theta: 0.0,
     };
+
+    /// The parameters in the order of the machine description.
+    pub fn from_values(v: &[f64]) -> Self {
+        Self {
+            m1: v[0],
+            m2: v[1],
+            l0: v[2],
+            lc: v[3],
+            j1: v[4],
+            j2: v[5],
+            g: v[6],
+            friction_s: v[7],
+            friction_theta: v[8],
+        }
+    }
 
     /// `J0(s) = J1 + J2 + m2 lc^2 + m1 (l0^2 + s^2)`.
     pub fn j0(&self, s: f64) -> f64 {
@@ -117,49 +133,33 @@ impl Ecp505 {
 }
 
 impl UnderactuatedSystem for Ecp505 {
-    fn name(&self) -> &'static str {
-        "ECP 505"
-    }
+    const DOF: usize = 2;
 
-    fn mass_matrix(&self, q: &Vec2) -> Mat2 {
-        let p = &self.params;
-        let c = p.m1 * p.l0;
-        Mat2::new(p.m1, c, c, p.j0(q[0]))
-    }
-
-    fn coriolis(&self, q: &Vec2, qd: &Vec2) -> Mat2 {
-        let p = &self.params;
-        let (s, sd, td) = (q[0], qd[0], qd[1]);
-        // Row 1 gives -m1 s theta'^2, row 2 gives 2 m1 s s' theta' (split so that
-        // M' - 2N is skew-symmetric).
-        Mat2::new(0.0, -p.m1 * s * td, p.m1 * s * td, p.m1 * s * sd)
-    }
-
-    fn gravity(&self, q: &Vec2) -> Vec2 {
+    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
         let p = &self.params;
         let (s, th) = (q[0], q[1]);
+        let (sd, td) = (qd[0], qd[1]);
         let (sn, cs) = th.sin_cos();
-        Vec2::new(
-            -p.m1 * p.g * sn,
-            -(p.m1 * p.l0 + p.m2 * p.lc) * p.g * sn - p.m1 * p.g * s * cs,
-        )
+        let mut e = Equations::zero();
+        e.m[0][0] = T::cst(p.m1);
+        e.m[0][1] = T::cst(p.m1 * p.l0);
+        e.m[1][0] = T::cst(p.m1 * p.l0);
+        e.m[1][1] = s * s * p.m1 + p.j0(0.0);
+        e.h[0] = -(s * td * td * p.m1) - sn * p.m1 * p.g + sd * p.friction_s;
+        e.h[1] = s * sd * td * (2.0 * p.m1) - sn * ((p.m1 * p.l0 + p.m2 * p.lc) * p.g)
+            - s * cs * (p.m1 * p.g)
+            + td * p.friction_theta;
+        e
     }
 
-    fn friction(&self, qd: &Vec2) -> Vec2 {
-        Vec2::new(
-            self.params.friction_s * qd[0],
-            self.params.friction_theta * qd[1],
-        )
-    }
-
-    fn potential_energy(&self, q: &Vec2) -> f64 {
+    fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
         let p = &self.params;
         let (s, th) = (q[0], q[1]);
         let (sn, cs) = th.sin_cos();
         p.m1 * p.g * (p.l0 * cs - s * sn) + p.m2 * p.g * p.lc * cs
     }
 
-    fn acceleration(&self, x: &State, u: f64, ext: &Vec2) -> Vec2 {
+    fn accelerations(&self, x: &State, u: f64, ext: &Vec3) -> Vec3 {
         let p = &self.params;
         let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
         let (sn, cs) = th.sin_cos();
@@ -170,19 +170,15 @@ impl UnderactuatedSystem for Ecp505 {
         let (b1, b2) = (u + ext[0] - h1, ext[1] - h2);
         let (m11, m12, m22) = (p.m1, p.m1 * p.l0, p.j0(s));
         let det = m11 * m22 - m12 * m12;
-        Vec2::new((m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det)
+        Vec3::new((m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det, 0.0)
     }
 
-    fn unactuated_acceleration(&self, x: &State, v: f64) -> f64 {
-        self.unactuated_acceleration_jacobian(x, v).0
+    fn linearise(&self, x: &State, v: f64) -> Pfl {
+        let j = self.linearise_with_jacobian(x, v);
+        Pfl { z: j.z, u: j.u }
     }
 
-    fn unactuated_acceleration_jacobian(&self, x: &State, v: f64) -> (f64, ZJacobian) {
-        let (z, jac, _) = self.unactuated_jacobian_and_input(x, v);
-        (z, jac)
-    }
-
-    fn unactuated_jacobian_and_input(&self, x: &State, v: f64) -> (f64, ZJacobian, f64) {
+    fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         let (p, k) = (&self.params, &self.k);
         let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
         let (sn, cs) = th.sin_cos();
@@ -191,21 +187,20 @@ impl UnderactuatedSystem for Ecp505 {
         let num =
             k.ag * sn + k.m1g * s * cs - two_m1 * s * sd * td - p.friction_theta * td - k.m1l0 * v;
         let z = num * inv_j0;
-        let jac = [
-            (k.m1g * cs - two_m1 * sd * td - z * two_m1 * s) * inv_j0,
-            -two_m1 * s * td * inv_j0,
-            (k.ag * cs - k.m1g * s * sn) * inv_j0,
-            (-two_m1 * s * sd - p.friction_theta) * inv_j0,
-            -k.m1l0 * inv_j0,
-        ];
+        let mut out = PflJacobian::default();
+        out.z[0] = z;
+        out.dz_dx[0][0] = (k.m1g * cs - two_m1 * sd * td - z * two_m1 * s) * inv_j0;
+        out.dz_dx[0][1] = -two_m1 * s * td * inv_j0;
+        out.dz_dx[0][2] = (k.ag * cs - k.m1g * s * sn) * inv_j0;
+        out.dz_dx[0][3] = (-two_m1 * s * sd - p.friction_theta) * inv_j0;
+        out.dz_dv[0] = -k.m1l0 * inv_j0;
         // The actuated row of the equations of motion, with the same sin(theta).
-        let u = p.m1 * v + k.m1l0 * z - p.m1 * s * td * td - k.m1g * sn + p.friction_s * sd;
-        (z, jac, u)
-    }
-
-    fn input_for(&self, x: &State, v: f64, z: f64) -> f64 {
-        let p = &self.params;
-        let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
-        p.m1 * v + p.m1 * p.l0 * z - p.m1 * s * td * td - p.m1 * p.g * th.sin() + p.friction_s * sd
+        out.u = p.m1 * v + k.m1l0 * z - p.m1 * s * td * td - k.m1g * sn + p.friction_s * sd;
+        out.du_dx[0] = k.m1l0 * out.dz_dx[0][0] - p.m1 * td * td;
+        out.du_dx[1] = k.m1l0 * out.dz_dx[0][1] + p.friction_s;
+        out.du_dx[2] = k.m1l0 * out.dz_dx[0][2] - k.m1g * cs;
+        out.du_dx[3] = k.m1l0 * out.dz_dx[0][3] - two_m1 * s * td;
+        out.du_dv = p.m1 + k.m1l0 * out.dz_dv[0];
+        out
     }
 }

@@ -1,33 +1,64 @@
-//! Under-actuated Lagrangian plants `M(q) q'' + N(q, q') q' + G(q) + D q' = S u`.
+//! Under-actuated Lagrangian machines `M(q) q'' + h(q, q') = S u + ext`, with
+//! `h = N(q, q') q' + G(q) + D q'`.
 //!
-//! pendulab's plants have two degrees of freedom and one actuator, ordered
-//! `q = (q_a, q_na)` with `S = (1, 0)^T` (the collocated convention of the paper):
-//! the ECP 505 (`q = (s, theta)`), and equally a cart-pole or an acrobot. The state is
-//! `x = (q_a, q_a', q_na, q_na')`, i.e. `(xi, eta)`: actuated sub-state first.
+//! Every machine has one actuated coordinate and one or two unactuated ones, ordered
+//! `q = (q_a, q_na)` with `S = e_1` (the collocated convention of the paper). The state
+//! is stored with a fixed capacity of three degrees of freedom, interleaved as in the
+//! CSV files: `x = (q_a, q_a', q_na1, q_na1', q_na2, q_na2')`, so `xi = x[0..2]` and
+//! `eta = x[2..2 dof]`; entries past `2 dof` are zero. Fixed capacity keeps every hot
+//! path allocation-free and lets one simulation type run every machine; the NMPC's
+//! prediction is still sized at compile time (see `control::nmpc::prediction`).
+//!
+//! A machine file implements [`UnderactuatedSystem`]: `M` and `h` once, generic over a
+//! [`Real`] scalar, and `V`. Energy, accelerations, the partial feedback linearisation
+//! and its exact Jacobian (by dual numbers) follow; a machine may override the hot ones
+//! with closed forms (tests check they agree). Front ends use the object-safe
+//! [`Model`], implemented for every system.
 
+mod cart_pole;
+mod double_cart_pole;
 mod ecp505;
+mod furuta;
+mod reaction_wheel;
+mod two_link;
 
+pub use cart_pole::CartPole;
+pub use double_cart_pole::DoubleCartPole;
 pub use ecp505::{Ecp505, Ecp505Params};
+pub use furuta::Furuta;
+pub use reaction_wheel::ReactionWheel;
+pub use two_link::{Acrobot, Pendubot, TwoLinkParams};
 
+use crate::real::{Dual, Real};
 use nalgebra::{SMatrix, SVector};
 
-/// Full state `(q_a, q_a', q_na, q_na')` = `(xi, eta)`; for the ECP 505 `(s, s', theta, theta')`.
-pub type State = SVector<f64, 4>;
-/// A 2-vector (generalised coordinates, velocities, forces, or a sub-state).
+/// Most degrees of freedom of any machine.
+pub const MAX_DOF: usize = 3;
+/// Most unactuated coordinates of any machine.
+pub const MAX_UNACTUATED: usize = MAX_DOF - 1;
+/// Length of the state vector (fixed capacity).
+pub const STATE_LEN: usize = 2 * MAX_DOF;
+/// Most entries of `eta`.
+pub const MAX_ETA: usize = 2 * MAX_UNACTUATED;
+
+/// Full state `(q_a, q_a', q_na1, q_na1', q_na2, q_na2')`; entries past `2 dof` are zero.
+pub type State = SVector<f64, STATE_LEN>;
+/// A 2-vector (`xi`, or a 2-D point).
 pub type Vec2 = SVector<f64, 2>;
-/// A 2x2 matrix (mass matrix, Coriolis matrix).
-pub type Mat2 = SMatrix<f64, 2, 2>;
+/// Generalised forces or accelerations (entries past `dof` are zero).
+pub type Vec3 = SVector<f64, MAX_DOF>;
+/// A mass matrix (identity past `dof`).
+pub type Mat3 = SMatrix<f64, MAX_DOF, MAX_DOF>;
+/// `eta` with fixed capacity (entries past `2 (dof - 1)` are zero).
+pub type Eta = SVector<f64, MAX_ETA>;
 
-/// Generalised coordinates `q = (q_a, q_na)` of a state.
-#[inline]
-pub fn coordinates(x: &State) -> Vec2 {
-    Vec2::new(x[0], x[2])
-}
-
-/// Generalised velocities `q' = (q_a', q_na')` of a state.
-#[inline]
-pub fn velocities(x: &State) -> Vec2 {
-    Vec2::new(x[1], x[3])
+/// A state from its entries in CSV order (missing ones are zero).
+pub fn state(values: &[f64]) -> State {
+    let mut x = State::zeros();
+    for (d, v) in x.iter_mut().zip(values) {
+        *d = *v;
+    }
+    x
 }
 
 /// Actuated sub-state `xi = (q_a, q_a')`.
@@ -36,136 +67,373 @@ pub fn xi(x: &State) -> Vec2 {
     Vec2::new(x[0], x[1])
 }
 
-/// Unactuated sub-state `eta = (q_na, q_na')`.
+/// Unactuated sub-state `eta = (q_na1, q_na1', q_na2, q_na2')` (CSV order).
 #[inline]
-pub fn eta(x: &State) -> Vec2 {
-    Vec2::new(x[2], x[3])
+pub fn eta(x: &State) -> Eta {
+    Eta::new(x[2], x[3], x[4], x[5])
 }
 
-/// Partial derivatives of the unactuated acceleration `Z` under `q_a'' = v`, with
-/// respect to `(q_a, q_a', q_na, q_na', v)`.
-pub type ZJacobian = [f64; 5];
+/// `M(q)` and `h(q, q')` in some scalar (entries past `dof` are ignored).
+#[derive(Clone, Copy, Debug)]
+pub struct Equations<T> {
+    /// The mass matrix.
+    pub m: [[T; MAX_DOF]; MAX_DOF],
+    /// The bias forces `N q' + G + D q'`.
+    pub h: [T; MAX_DOF],
+}
 
-/// A two-degree-of-freedom Lagrangian system with one actuated coordinate.
-///
-/// Implementors give `M`, `N`, `G`, friction and the potential energy; the partial
-/// feedback linearisation and the accelerations have generic default implementations
-/// that a model may override with faster closed forms (tests check they agree).
+impl<T: Real> Equations<T> {
+    /// All zero, to fill in.
+    pub fn zero() -> Self {
+        Self {
+            m: [[T::cst(0.0); MAX_DOF]; MAX_DOF],
+            h: [T::cst(0.0); MAX_DOF],
+        }
+    }
+}
+
+/// The partial feedback linearisation at a state: `q_na'' = Z(x, v)` and the input
+/// `u = Psi(x, v)` that gives `q_a'' = v`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pfl {
+    /// `Z`, one entry per unactuated coordinate.
+    pub z: [f64; MAX_UNACTUATED],
+    /// `Psi(x, v)`.
+    pub u: f64,
+}
+
+/// [`Pfl`] with the exact partial derivatives of `Z`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PflJacobian {
+    /// `Z`.
+    pub z: [f64; MAX_UNACTUATED],
+    /// `dZ_i / dx_j` in state (CSV) order.
+    pub dz_dx: [[f64; STATE_LEN]; MAX_UNACTUATED],
+    /// `dZ_i / dv`.
+    pub dz_dv: [f64; MAX_UNACTUATED],
+    /// `Psi(x, v)`.
+    pub u: f64,
+    /// `dPsi / dx_j` in state (CSV) order.
+    pub du_dx: [f64; STATE_LEN],
+    /// `dPsi / dv`.
+    pub du_dv: f64,
+}
+
+/// The equations of one machine: the part a machine file writes.
 pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
-    /// Short name of the machine, e.g. "ECP 505".
-    fn name(&self) -> &'static str;
+    /// Degrees of freedom (2 or 3).
+    const DOF: usize;
 
-    /// Inertia matrix `M(q)`, symmetric positive definite.
-    fn mass_matrix(&self, q: &Vec2) -> Mat2;
-
-    /// Coriolis and centrifugal matrix `N(q, q')`.
-    fn coriolis(&self, q: &Vec2, qd: &Vec2) -> Mat2;
-
-    /// Gravity vector `G(q) = dV/dq`.
-    fn gravity(&self, q: &Vec2) -> Vec2;
-
-    /// Viscous friction forces `D q'` (zero by default).
-    fn friction(&self, _qd: &Vec2) -> Vec2 {
-        Vec2::zeros()
-    }
-
-    /// Input map `S` (collocated: the input acts on the first coordinate).
-    fn input_map(&self) -> Vec2 {
-        Vec2::new(1.0, 0.0)
-    }
+    /// `M(q)` and `h(q, q')`, in order `(q_a, q_na)`.
+    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T>;
 
     /// Potential energy `V(q)`.
-    fn potential_energy(&self, q: &Vec2) -> f64;
+    fn potential(&self, q: &[f64; MAX_DOF]) -> f64;
 
-    /// Kinetic energy `T = q'^T M(q) q' / 2`.
-    fn kinetic_energy(&self, q: &Vec2, qd: &Vec2) -> f64 {
-        0.5 * qd.dot(&(self.mass_matrix(q) * qd))
+    /// Accelerations under input `u` and external generalised forces `ext`.
+    fn accelerations(&self, x: &State, u: f64, ext: &Vec3) -> Vec3 {
+        generic_acceleration(self, x, u, ext)
     }
 
-    /// Total mechanical energy `T + V` of a state.
+    /// The partial feedback linearisation at `x` for `q_a'' = v`.
+    fn linearise(&self, x: &State, v: f64) -> Pfl {
+        generic_pfl(self, x, v)
+    }
+
+    /// [`Self::linearise`] with the Jacobian of `Z` (the NMPC's prediction calls this).
+    fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        generic_pfl_jacobian(self, x, v)
+    }
+}
+
+/// Split a state into coordinates and velocities.
+#[inline]
+fn split<T: Real>(x: &State, dof: usize, seed: impl Fn(f64, usize) -> T) -> [[T; MAX_DOF]; 2] {
+    let mut q = [T::cst(0.0); MAX_DOF];
+    let mut qd = [T::cst(0.0); MAX_DOF];
+    for j in 0..dof {
+        q[j] = seed(x[2 * j], j);
+        qd[j] = seed(x[2 * j + 1], dof + j);
+    }
+    [q, qd]
+}
+
+/// Solve `a y = b` for `n` = 1, 2 or 3 unknowns by Cramer's rule (`a` is SPD).
+#[inline]
+pub fn solve_small(a: &[[f64; MAX_DOF]; MAX_DOF], b: &[f64; MAX_DOF], n: usize) -> [f64; MAX_DOF] {
+    match n {
+        1 => [b[0] / a[0][0], 0.0, 0.0],
+        2 => {
+            let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+            [
+                (a[1][1] * b[0] - a[0][1] * b[1]) / det,
+                (a[0][0] * b[1] - a[1][0] * b[0]) / det,
+                0.0,
+            ]
+        }
+        _ => {
+            let m = Mat3::from_fn(|i, j| a[i][j]);
+            let rhs = Vec3::from_column_slice(b);
+            let y = m.lu().solve(&rhs).unwrap_or(Vec3::repeat(f64::NAN));
+            [y[0], y[1], y[2]]
+        }
+    }
+}
+
+/// Accelerations from `M` and `h` (the default of [`UnderactuatedSystem::accelerations`]).
+pub fn generic_acceleration<S: UnderactuatedSystem>(s: &S, x: &State, u: f64, ext: &Vec3) -> Vec3 {
+    let n = S::DOF;
+    let [q, qd] = split::<f64>(x, n, |v, _| v);
+    let e = s.equations(&q, &qd);
+    let mut rhs = [0.0; MAX_DOF];
+    for i in 0..n {
+        rhs[i] = ext[i] - e.h[i];
+    }
+    rhs[0] += u;
+    let y = solve_small(&e.m, &rhs, n);
+    Vec3::new(y[0], y[1], y[2])
+}
+
+/// The unactuated block `M_uu` and right-hand side `M_ua v + h_u` of the PFL.
+#[inline]
+fn unactuated_block(
+    m: &[[f64; MAX_DOF]; MAX_DOF],
+    h: &[f64; MAX_DOF],
+    v: f64,
+    n: usize,
+) -> ([[f64; MAX_DOF]; MAX_DOF], [f64; MAX_DOF]) {
+    let mut muu = [[0.0; MAX_DOF]; MAX_DOF];
+    let mut rhs = [0.0; MAX_DOF];
+    for i in 1..n {
+        for j in 1..n {
+            muu[i - 1][j - 1] = m[i][j];
+        }
+        rhs[i - 1] = m[i][0] * v + h[i];
+    }
+    (muu, rhs)
+}
+
+/// The PFL from `M` and `h` (the default of [`UnderactuatedSystem::linearise`]).
+pub fn generic_pfl<S: UnderactuatedSystem>(s: &S, x: &State, v: f64) -> Pfl {
+    let n = S::DOF;
+    let [q, qd] = split::<f64>(x, n, |v, _| v);
+    let e = s.equations(&q, &qd);
+    let (muu, rhs) = unactuated_block(&e.m, &e.h, v, n);
+    let y = solve_small(&muu, &rhs, n - 1);
+    let mut z = [0.0; MAX_UNACTUATED];
+    let mut u = e.m[0][0] * v + e.h[0];
+    for i in 0..n - 1 {
+        z[i] = -y[i];
+        u += e.m[0][i + 1] * z[i];
+    }
+    Pfl { z, u }
+}
+
+/// The PFL and the exact Jacobian of `Z` by dual numbers (the default of
+/// [`UnderactuatedSystem::linearise_with_jacobian`]).
+pub fn generic_pfl_jacobian<S: UnderactuatedSystem>(s: &S, x: &State, v: f64) -> PflJacobian {
+    if S::DOF == 2 {
+        pfl_jacobian_lanes::<S, 4>(s, x, v)
+    } else {
+        pfl_jacobian_lanes::<S, 6>(s, x, v)
+    }
+}
+
+fn pfl_jacobian_lanes<S: UnderactuatedSystem, const K: usize>(
+    s: &S,
+    x: &State,
+    v: f64,
+) -> PflJacobian {
+    let n = S::DOF;
+    let nu = n - 1;
+    let [q, qd] = split::<Dual<K>>(x, n, Dual::seed);
+    let e = s.equations(&q, &qd);
+    let m = e.m.map(|row| row.map(|d| d.re));
+    let h = e.h.map(|d| d.re);
+    let (muu, rhs) = unactuated_block(&m, &h, v, n);
+    let y = solve_small(&muu, &rhs, nu);
+    let mut out = PflJacobian::default();
+    let mut u = m[0][0] * v + h[0];
+    for i in 0..nu {
+        out.z[i] = -y[i];
+        u += m[0][i + 1] * out.z[i];
+    }
+    out.u = u;
+    // d(M_ua v + M_uu Z + h_u)/d lane = 0 gives M_uu dZ = -(dM_ua v + dM_uu Z + dh_u).
+    for lane in 0..2 * n {
+        let mut r = [0.0; MAX_DOF];
+        for i in 0..nu {
+            let row = &e.m[i + 1];
+            let mut acc = row[0].du[lane] * v + e.h[i + 1].du[lane];
+            for j in 0..nu {
+                acc += row[j + 1].du[lane] * out.z[j];
+            }
+            r[i] = acc;
+        }
+        let dz = solve_small(&muu, &r, nu);
+        let col = if lane < n {
+            2 * lane
+        } else {
+            2 * (lane - n) + 1
+        };
+        for i in 0..nu {
+            out.dz_dx[i][col] = -dz[i];
+        }
+    }
+    let mut mua = [0.0; MAX_DOF];
+    for i in 0..nu {
+        mua[i] = m[i + 1][0];
+    }
+    let dv = solve_small(&muu, &mua, nu);
+    out.du_dv = m[0][0];
+    for i in 0..nu {
+        out.dz_dv[i] = -dv[i];
+        out.du_dv += m[0][i + 1] * out.dz_dv[i];
+    }
+    // Psi = M_aa v + M_au Z + h_a, differentiated along each lane.
+    for lane in 0..2 * n {
+        let col = if lane < n {
+            2 * lane
+        } else {
+            2 * (lane - n) + 1
+        };
+        let row = &e.m[0];
+        let mut acc = row[0].du[lane] * v + e.h[0].du[lane];
+        for i in 0..nu {
+            acc += row[i + 1].du[lane] * out.z[i] + m[0][i + 1] * out.dz_dx[i][col];
+        }
+        out.du_dx[col] = acc;
+    }
+    out
+}
+
+/// A machine's model as the simulation, the analyses and the front ends use it.
+pub trait Model: Send + Sync {
+    /// Degrees of freedom.
+    fn dof(&self) -> usize;
+    /// `M(q)` (identity past `dof`).
+    fn mass_matrix(&self, x: &State) -> Mat3;
+    /// `h(q, q')` (zero past `dof`).
+    fn bias(&self, x: &State) -> Vec3;
+    /// Potential energy `V`.
+    fn potential_energy(&self, x: &State) -> f64;
+    /// Accelerations under input `u` and external generalised forces `ext`.
+    fn acceleration(&self, x: &State, u: f64, ext: &Vec3) -> Vec3;
+    /// The PFL at `x` for `q_a'' = v`.
+    fn pfl(&self, x: &State, v: f64) -> Pfl;
+    /// The PFL with the Jacobian of `Z`.
+    fn pfl_jacobian(&self, x: &State, v: f64) -> PflJacobian;
+    /// A boxed copy.
+    fn clone_box(&self) -> Box<dyn Model>;
+
+    /// Kinetic energy `T = q'^T M q' / 2`.
+    fn kinetic_energy(&self, x: &State) -> f64 {
+        let n = self.dof();
+        let m = self.mass_matrix(x);
+        let mut t = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                t += x[2 * i + 1] * m[(i, j)] * x[2 * j + 1];
+            }
+        }
+        0.5 * t
+    }
+
+    /// Total mechanical energy `T + V`.
     fn energy(&self, x: &State) -> f64 {
-        let (q, qd) = (coordinates(x), velocities(x));
-        self.kinetic_energy(&q, &qd) + self.potential_energy(&q)
-    }
-
-    /// Bias forces `h(q, q') = N(q, q') q' + G(q) + D q'`.
-    fn bias(&self, q: &Vec2, qd: &Vec2) -> Vec2 {
-        self.coriolis(q, qd) * qd + self.gravity(q) + self.friction(qd)
-    }
-
-    /// Accelerations `q''` under input `u` and external generalised forces `ext`.
-    fn acceleration(&self, x: &State, u: f64, ext: &Vec2) -> Vec2 {
-        let (q, qd) = (coordinates(x), velocities(x));
-        let m = self.mass_matrix(&q);
-        let rhs = self.input_map() * u + ext - self.bias(&q, &qd);
-        solve2(&m, &rhs)
+        self.kinetic_energy(x) + self.potential_energy(x)
     }
 
     /// State derivative `x'` under input `u` and external generalised forces `ext`.
-    fn state_derivative(&self, x: &State, u: f64, ext: &Vec2) -> State {
+    #[inline]
+    fn derivative(&self, x: &State, u: f64, ext: &Vec3) -> State {
         let a = self.acceleration(x, u, ext);
-        State::new(x[1], a[0], x[3], a[1])
-    }
-
-    /// Unactuated acceleration `Z = q_na''` when the actuated coordinate follows `q_a'' = v`.
-    fn unactuated_acceleration(&self, x: &State, v: f64) -> f64 {
-        let (q, qd) = (coordinates(x), velocities(x));
-        let m = self.mass_matrix(&q);
-        let h = self.bias(&q, &qd);
-        -(m[(1, 0)] * v + h[1]) / m[(1, 1)]
-    }
-
-    /// `Z` and its partial derivatives; by default central differences, which a model
-    /// should override with its closed form (the NMPC's prediction calls this in its loop).
-    fn unactuated_acceleration_jacobian(&self, x: &State, v: f64) -> (f64, ZJacobian) {
-        let z = self.unactuated_acceleration(x, v);
-        let mut jac = [0.0; 5];
-        for (i, d) in jac.iter_mut().enumerate() {
-            let scale = if i < 4 { x[i].abs() } else { v.abs() };
-            let h = 1e-6 * (1.0 + scale);
-            let (mut xp, mut xm, mut vp, mut vm) = (*x, *x, v, v);
-            if i < 4 {
-                xp[i] += h;
-                xm[i] -= h;
-            } else {
-                vp += h;
-                vm -= h;
-            }
-            *d = (self.unactuated_acceleration(&xp, vp) - self.unactuated_acceleration(&xm, vm))
-                / (2.0 * h);
+        let mut d = State::zeros();
+        for j in 0..self.dof() {
+            d[2 * j] = x[2 * j + 1];
+            d[2 * j + 1] = a[j];
         }
-        (z, jac)
+        d
     }
 
-    /// `Z`, its partial derivatives and the input `Psi(x, v)` from one evaluation (the
-    /// prediction needs all three at each node).
-    fn unactuated_jacobian_and_input(&self, x: &State, v: f64) -> (f64, ZJacobian, f64) {
-        let (z, jac) = self.unactuated_acceleration_jacobian(x, v);
-        (z, jac, self.input_for(x, v, z))
-    }
-
-    /// The collocated partial feedback linearisation `u = Psi(x, v)`: the input that gives
-    /// `q_a'' = v` exactly.
+    /// The input `u = Psi(x, v)` that gives `q_a'' = v` exactly.
     fn pfl_input(&self, x: &State, v: f64) -> f64 {
-        self.input_for(x, v, self.unactuated_acceleration(x, v))
-    }
-
-    /// The input that gives `q_a'' = v` when `z = Z(x, v)` is already known (the
-    /// actuated row of the equations of motion).
-    fn input_for(&self, x: &State, v: f64, z: f64) -> f64 {
-        let (q, qd) = (coordinates(x), velocities(x));
-        let m = self.mass_matrix(&q);
-        let h = self.bias(&q, &qd);
-        m[(0, 0)] * v + m[(0, 1)] * z + h[0]
+        self.pfl(x, v).u
     }
 }
 
-/// Solve the 2x2 system `m y = b` by Cramer's rule (m is an SPD inertia matrix).
-#[inline]
-pub fn solve2(m: &Mat2, b: &Vec2) -> Vec2 {
-    let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
-    Vec2::new(
-        (m[(1, 1)] * b[0] - m[(0, 1)] * b[1]) / det,
-        (m[(0, 0)] * b[1] - m[(1, 0)] * b[0]) / det,
-    )
+impl<S: UnderactuatedSystem> Model for S {
+    #[inline]
+    fn dof(&self) -> usize {
+        S::DOF
+    }
+
+    fn mass_matrix(&self, x: &State) -> Mat3 {
+        let [q, qd] = split::<f64>(x, S::DOF, |v, _| v);
+        let e = self.equations(&q, &qd);
+        Mat3::from_fn(|i, j| {
+            if i < S::DOF && j < S::DOF {
+                e.m[i][j]
+            } else if i == j {
+                1.0
+            } else {
+                0.0
+            }
+        })
+    }
+
+    fn bias(&self, x: &State) -> Vec3 {
+        let [q, qd] = split::<f64>(x, S::DOF, |v, _| v);
+        let e = self.equations(&q, &qd);
+        Vec3::from_fn(|i, _| if i < S::DOF { e.h[i] } else { 0.0 })
+    }
+
+    fn potential_energy(&self, x: &State) -> f64 {
+        let [q, _] = split::<f64>(x, S::DOF, |v, _| v);
+        self.potential(&q)
+    }
+
+    #[inline]
+    fn acceleration(&self, x: &State, u: f64, ext: &Vec3) -> Vec3 {
+        self.accelerations(x, u, ext)
+    }
+
+    #[inline]
+    fn pfl(&self, x: &State, v: f64) -> Pfl {
+        self.linearise(x, v)
+    }
+
+    #[inline]
+    fn pfl_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.linearise_with_jacobian(x, v)
+    }
+
+    fn clone_box(&self) -> Box<dyn Model> {
+        Box::new(self.clone())
+    }
+}
+
+impl Clone for Box<dyn Model> {
+    fn clone(&self) -> Self {
+        self.clone_box()
+    }
+}
+
+/// The linearisation `A = d x'/d x` at `x` with `u = 0` (central differences on the full
+/// model; used for eigenvalues and LQR, not in hot paths).
+pub fn linearisation(model: &dyn Model, x: &State) -> (SMatrix<f64, STATE_LEN, STATE_LEN>, State) {
+    let n = 2 * model.dof();
+    let mut a = SMatrix::<f64, STATE_LEN, STATE_LEN>::zeros();
+    let ext = Vec3::zeros();
+    for j in 0..n {
+        let h = 1e-6 * (1.0 + x[j].abs());
+        let (mut xp, mut xm) = (*x, *x);
+        xp[j] += h;
+        xm[j] -= h;
+        let col = (model.derivative(&xp, 0.0, &ext) - model.derivative(&xm, 0.0, &ext)) / (2.0 * h);
+        a.set_column(j, &col);
+    }
+    let h = 1e-6;
+    let b = (model.derivative(x, h, &ext) - model.derivative(x, -h, &ext)) / (2.0 * h);
+    (a, b)
 }

@@ -1,0 +1,149 @@
+//! Robustness to parameter uncertainty: the plant off the controller's frozen model,
+//! over the machine's own physical parameters.
+
+use super::{axis, check_count, check_range, ensure_nmpc, invalid, run_case, run_cases, AnalysisError, CaseResult, GridCell, GridResult, Progress};
+use crate::preset::Preset;
+use crate::rng::Rng;
+
+/// The parameters a robustness study of this preset's machine can vary.
+pub fn parameters(preset: &Preset) -> Vec<&'static str> {
+    preset.machine.params.iter().map(|p| p.name).collect()
+}
+
+fn check_param(preset: &Preset, option: &str, name: &str) -> Result<usize, AnalysisError> {
+    preset.machine.param_index(name).ok_or_else(|| {
+        invalid(
+            option,
+            name,
+            &format!(
+                "not a parameter of machine `{}`; it has {}",
+                preset.machine.id,
+                parameters(preset).join(", ")
+            ),
+        )
+    })
+}
+
+/// The preset with the plant's `params` off by `errors_percent`, the controller keeping
+/// its model (the preset's own, with every field frozen at its nominal value). Unknown
+/// names are ignored (the studies check them first).
+pub fn perturbed(preset: &Preset, params: &[&str], errors_percent: &[f64]) -> Preset {
+    let mut p = preset.clone();
+    p.model = preset.model_params().into_iter().map(Some).collect();
+    for (name, e) in params.iter().zip(errors_percent) {
+        if let Some(i) = preset.machine.param_index(name) {
+            p.plant[i] *= 1.0 + e / 100.0;
+        }
+    }
+    p
+}
+
+/// Options of a robustness grid over two parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobustnessGridOptions {
+    /// First parameter (x axis).
+    pub x: String,
+    /// Second parameter (y axis).
+    pub y: String,
+    /// Errors span `[-span, span]` percent on both axes.
+    pub span_percent: f64,
+    /// Cells along each axis (odd keeps 0 % on the grid).
+    pub n: usize,
+}
+
+fn check_span(span: f64) -> Result<(), AnalysisError> {
+    check_range("span", span, 99.0, " %: parameters keep their sign")
+}
+
+/// The plant's parameters varied over a 2-D grid of percent errors.
+pub fn robustness_grid(
+    preset: &Preset,
+    opts: &RobustnessGridOptions,
+    progress: &Progress<'_>,
+) -> Result<GridResult, AnalysisError> {
+    ensure_nmpc(preset)?;
+    check_param(preset, "x", &opts.x)?;
+    check_param(preset, "y", &opts.y)?;
+    if opts.x == opts.y {
+        return Err(invalid(
+            "y",
+            &opts.y,
+            "must differ from x: a grid needs two parameters",
+        ));
+    }
+    check_count("n", opts.n, 1, 1000)?;
+    check_span(opts.span_percent)?;
+    let n = opts.n;
+    let cells = run_cases(n * n, progress, |c| {
+        let (i, j) = (c % n, c / n);
+        let (x, y) = (axis(n, opts.span_percent, i), axis(n, opts.span_percent, j));
+        let p = perturbed(preset, &[&opts.x, &opts.y], &[x, y]);
+        GridCell {
+            i,
+            j,
+            x,
+            y,
+            result: run_case(&p, p.simulation.duration),
+        }
+    })?;
+    Ok(GridResult {
+        x_name: format!("{} error (%)", opts.x),
+        y_name: format!("{} error (%)", opts.y),
+        nx: n,
+        ny: n,
+        cells,
+    })
+}
+
+/// One Monte-Carlo sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// Percent errors, one per parameter.
+    pub errors: Vec<f64>,
+    /// The run's figures.
+    pub result: CaseResult,
+}
+
+/// The plant's `params` drawn uniformly within `+-span` percent, `samples` times.
+pub fn monte_carlo(
+    preset: &Preset,
+    params: &[String],
+    span_percent: f64,
+    samples: usize,
+    seed: u64,
+    progress: &Progress<'_>,
+) -> Result<Vec<Sample>, AnalysisError> {
+    ensure_nmpc(preset)?;
+    if params.is_empty() {
+        return Err(invalid("params", "(none)", "name at least one parameter"));
+    }
+    for (k, p) in params.iter().enumerate() {
+        check_param(preset, "params", p)?;
+        if params[..k].contains(p) {
+            return Err(invalid(
+                "params",
+                params.join(","),
+                &format!("`{p}` is named twice"),
+            ));
+        }
+    }
+    check_count("samples", samples, 1, 1_000_000)?;
+    check_span(span_percent)?;
+    let mut rng = Rng::new(seed);
+    let draws: Vec<Vec<f64>> = (0..samples)
+        .map(|_| {
+            params
+                .iter()
+                .map(|_| span_percent * (2.0 * rng.uniform() - 1.0))
+                .collect()
+        })
+        .collect();
+    let names: Vec<&str> = params.iter().map(String::as_str).collect();
+    run_cases(samples, progress, |c| {
+        let p = perturbed(preset, &names, &draws[c]);
+        Sample {
+            errors: draws[c].clone(),
+            result: run_case(&p, p.simulation.duration),
+        }
+    })
+}

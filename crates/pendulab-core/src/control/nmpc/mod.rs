@@ -1,0 +1,357 @@
+//! The low-dimensional NMPC (paper, section 3).
+//!
+//! At each decision instant `t_k` the controller measures `x = (xi, eta)`, predicts
+//! `eta(t_{k+1}) = F(eta(t_k), p, xi_f)` by integrating the unactuated dynamics along
+//! the family's reference (exact tracking assumed: [`prediction`]), and picks
+//! `p_k = argmin over |p_i| <= p_bound of ||F - eta_f||^2_Q` with the actuated and input
+//! limits as exact-penalty residuals ([`optimizer`]). Over `[t_k, t_{k+1}]` it tracks the
+//! chosen reference with `v = q_a_ref'' + kd (q_a_ref' - q_a') + kp (q_a_ref - q_a)` and
+//! `u = Psi(x, v)` on its own model.
+//!
+//! The files follow OpEn's split: this one holds the settings, the plan in force and the
+//! decision; `prediction` is one prediction with its sensitivities (the engine);
+//! `optimizer` is the loop with its stopping rules and status. Everything lives in
+//! fixed-size arrays: a decision allocates nothing.
+
+mod optimizer;
+mod prediction;
+
+pub use prediction::Prediction;
+
+use crate::control::Target;
+use crate::family::{RefPoint, TrajectoryFamily, MAX_PARAMS};
+use crate::machine::FromParams;
+use crate::model::{xi, Model, State, Vec2, Vec3, MAX_ETA};
+use std::time::Instant;
+
+/// Settings of the NMPC (the `[controller]` table of a preset, resolved on a machine).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NmpcConfig {
+    /// Decision period `tau_c` (s).
+    pub tau_c: f64,
+    /// Number of free trajectory parameters `np`.
+    pub n_params: usize,
+    /// Half-width of the parameter box: `|p_i| <= p_bound`.
+    pub p_bound: f64,
+    /// Diagonal of the weight `Q` on `eta - eta_f`, one entry per entry of eta (CSV order).
+    pub q: [f64; MAX_ETA],
+    /// Target sequence `(xi_f, eta_f)_1..m`, one per interval, cycled.
+    pub targets: Vec<Target>,
+    /// Tracking stiffness `kp` (1/s^2).
+    pub kp: f64,
+    /// Tracking damping `kd` (1/s).
+    pub kd: f64,
+    /// RK4 steps of each prediction over `tau_c`.
+    pub prediction_steps: usize,
+    /// Most optimiser iterations per decision.
+    pub max_iterations: usize,
+    /// Stroke limit `|q_a|` the predicted reference must respect, if the machine has one.
+    pub stroke_limit: Option<f64>,
+    /// Speed limit `|q_a'|` the predicted reference must respect, if the machine has one.
+    pub speed_limit: Option<f64>,
+    /// Input limit the predicted input must respect, and the saturation of `u`.
+    pub input_limit: f64,
+    /// Room kept between the predicted reference and the actuated limit for tracking
+    /// error (in the limit's unit).
+    pub stroke_margin: f64,
+    /// The actuated coordinate is cyclic: the family's end position floats.
+    pub cyclic: bool,
+    /// Compute `v` and `Psi` at the state predicted half a plant step ahead.
+    pub zoh_compensation: bool,
+    /// The plant step over which the input is held (s).
+    pub dt: f64,
+}
+
+impl Default for NmpcConfig {
+    fn default() -> Self {
+        Self {
+            tau_c: 0.5,
+            n_params: 1,
+            p_bound: 0.3,
+            q: [1.0, 0.1, 0.0, 0.0],
+            targets: vec![Target::ORIGIN],
+            kp: 400.0,
+            kd: 40.0,
+            prediction_steps: 40,
+            max_iterations: 30,
+            stroke_limit: Some(0.15),
+            speed_limit: None,
+            input_limit: 10.0,
+            stroke_margin: 0.005,
+            cyclic: false,
+            zoh_compensation: false,
+            dt: 0.001,
+        }
+    }
+}
+
+/// How a decision's optimisation ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolveStatus {
+    /// The step or the projected gradient fell below tolerance.
+    Converged,
+    /// No damped step decreased the cost further (a minimiser to working precision).
+    Stalled,
+    /// `max_iterations` was reached.
+    MaxIterations,
+    /// No parameter in the box gave a finite prediction: there is no decision.
+    NotFinite,
+}
+
+/// What one decision did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DecisionReport {
+    /// The chosen parameters `p_k` (entries past `n_params` are zero).
+    pub p: [f64; MAX_PARAMS],
+    /// Number of parameters in use.
+    pub n_params: usize,
+    /// Cost `||F - eta_f||^2_Q` plus constraint penalty at `p_k`.
+    pub cost: f64,
+    /// Optimiser iterations.
+    pub iterations: usize,
+    /// Predictions evaluated.
+    pub evaluations: usize,
+    /// How the optimisation ended.
+    pub status: SolveStatus,
+    /// Predicted `eta(t_{k+1})` (CSV order).
+    pub predicted_eta: [f64; MAX_ETA],
+    /// Index of the target aimed at.
+    pub target: usize,
+    /// Largest predicted `|q_a_ref|`.
+    pub max_abs_qa_pred: f64,
+    /// Largest predicted `|u|`.
+    pub max_abs_input_pred: f64,
+    /// Wall time of the decision (microseconds).
+    pub solve_us: f64,
+}
+
+impl DecisionReport {
+    /// Did the decision produce a usable, finite `p`?
+    pub fn is_finite(&self) -> bool {
+        self.status != SolveStatus::NotFinite
+            && self.cost.is_finite()
+            && self.p.iter().all(|v| v.is_finite())
+    }
+}
+
+/// The plan in force between two decisions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Plan {
+    t0: f64,
+    xi0: Vec2,
+    xi_f: Vec2,
+    p: [f64; MAX_PARAMS],
+}
+
+/// The controller's memory between decisions: what a branch from a moment restores.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NmpcSnapshot {
+    plan: Plan,
+    decisions: u64,
+    warm: [f64; MAX_PARAMS],
+}
+
+/// The low-dimensional NMPC over a controller model `M`.
+pub struct Nmpc<M: Model> {
+    /// The controller's own model of the plant.
+    pub model: M,
+    /// The trajectory family.
+    pub family: Box<dyn TrajectoryFamily>,
+    /// Settings.
+    pub config: NmpcConfig,
+    plan: Plan,
+    decisions: u64,
+    warm: [f64; MAX_PARAMS],
+}
+
+impl<M: Model> Nmpc<M> {
+    /// A controller over `model` with `family` and `config` (validated by the preset layer).
+    pub fn new(model: M, family: Box<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
+        Self {
+            model,
+            family,
+            config,
+            plan: Plan {
+                t0: 0.0,
+                xi0: Vec2::zeros(),
+                xi_f: Vec2::zeros(),
+                p: [0.0; MAX_PARAMS],
+            },
+            decisions: 0,
+            warm: [0.0; MAX_PARAMS],
+        }
+    }
+
+    /// Number of decisions taken so far.
+    pub fn decisions(&self) -> u64 {
+        self.decisions
+    }
+
+    /// The target the next decision aims at.
+    pub fn next_target(&self) -> usize {
+        (self.decisions % self.config.targets.len() as u64) as usize
+    }
+
+    /// Entries of `eta` on this controller's model.
+    pub fn n_eta(&self) -> usize {
+        2 * (self.model.dof() - 1)
+    }
+
+    /// The `xi_f` the family ends on from `xi0`: the target's, or for a cyclic
+    /// coordinate the position reached by a constant acceleration from `q_a'(t_k)` to the
+    /// target speed, `q_a(t_k) + (q_a'(t_k) + q_a_f') tau_c / 2`.
+    pub fn end_of_interval(&self, xi0: &Vec2, target: &Target) -> Vec2 {
+        if self.config.cyclic {
+            let v_f = target.xi_f[1];
+            Vec2::new(xi0[0] + 0.5 * (xi0[1] + v_f) * self.config.tau_c, v_f)
+        } else {
+            target.xi()
+        }
+    }
+
+    /// Take the decision at `t_k = t` from the measured state `x` and start tracking it.
+    pub fn decide(&mut self, x: &State, t: f64) -> DecisionReport {
+        let start = Instant::now();
+        let target_index = self.next_target();
+        let target = self.config.targets[target_index];
+        let mut report = self.optimize(x, &target, &self.warm);
+        report.target = target_index;
+        report.solve_us = start.elapsed().as_secs_f64() * 1e6;
+        if report.is_finite() {
+            self.warm = report.p;
+        }
+        let xi0 = xi(x);
+        self.plan = Plan {
+            t0: t,
+            xi0,
+            xi_f: self.end_of_interval(&xi0, &target),
+            p: report.p,
+        };
+        self.decisions += 1;
+        report
+    }
+
+    /// The reference in force at time `t` (held at its end past `t_k + tau_c`).
+    pub fn reference(&self, t: f64) -> RefPoint {
+        let np = self.family.n_params();
+        let tau = (t - self.plan.t0).clamp(0.0, self.config.tau_c);
+        self.family.eval(
+            &self.plan.xi0,
+            &self.plan.xi_f,
+            &self.plan.p[..np],
+            self.config.tau_c,
+            tau,
+        )
+    }
+
+    /// The PFL input that tracks the reference from `x` at `t`.
+    fn tracking(&self, x: &State, t: f64) -> f64 {
+        let r = self.reference(t);
+        let c = &self.config;
+        let v = r.acc + c.kd * (r.vel - x[1]) + c.kp * (r.pos - x[0]);
+        self.model.pfl_input(x, v)
+    }
+
+    /// The tracking input at `t` for the measured state `x`, before saturation. With
+    /// zero-order-hold compensation it is computed at the state the model predicts half
+    /// a plant step ahead, the middle of the step it is held over.
+    pub fn input(&self, x: &State, t: f64) -> f64 {
+        let u = self.tracking(x, t);
+        if !self.config.zoh_compensation || !u.is_finite() {
+            return u;
+        }
+        let half = 0.5 * self.config.dt;
+        let lim = self.config.input_limit;
+        let a = self
+            .model
+            .acceleration(x, u.clamp(-lim, lim), &Vec3::zeros());
+        let mut mid = *x;
+        for j in 0..self.model.dof() {
+            mid[2 * j] += half * x[2 * j + 1];
+            mid[2 * j + 1] += half * a[j];
+        }
+        self.tracking(&mid, t + half)
+    }
+}
+
+/// The NMPC as the simulation holds it, whatever its model's type.
+pub trait NmpcControl: Send {
+    /// The settings in force.
+    fn config(&self) -> &NmpcConfig;
+    /// The family's name.
+    fn family_name(&self) -> &'static str;
+    /// Take the decision at `t_k = t`.
+    fn decide(&mut self, x: &State, t: f64) -> DecisionReport;
+    /// The reference in force at `t`.
+    fn reference(&self, t: f64) -> RefPoint;
+    /// The tracking input at `t` (before saturation).
+    fn input(&self, x: &State, t: f64) -> f64;
+    /// One prediction (see [`Nmpc::predict`]).
+    fn predict(&self, x: &State, target: &Target, p: &[f64]) -> Prediction;
+    /// One optimisation (see [`Nmpc::optimize`]).
+    fn optimize(&self, x: &State, target: &Target, warm: &[f64]) -> DecisionReport;
+    /// Decisions taken so far.
+    fn decisions(&self) -> u64;
+    /// Replace the settings, the family and (given its parameters) the model.
+    fn replace(
+        &mut self,
+        model_params: Option<&[f64]>,
+        config: NmpcConfig,
+        family: Box<dyn TrajectoryFamily>,
+    );
+    /// The memory between decisions (plan, warm start, decision count).
+    fn snapshot(&self) -> NmpcSnapshot;
+    /// Restore a memory taken by [`Self::snapshot`].
+    fn restore(&mut self, snapshot: NmpcSnapshot);
+}
+
+impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
+    fn config(&self) -> &NmpcConfig {
+        &self.config
+    }
+    fn family_name(&self) -> &'static str {
+        self.family.name()
+    }
+    fn decide(&mut self, x: &State, t: f64) -> DecisionReport {
+        Nmpc::decide(self, x, t)
+    }
+    fn reference(&self, t: f64) -> RefPoint {
+        Nmpc::reference(self, t)
+    }
+    fn input(&self, x: &State, t: f64) -> f64 {
+        Nmpc::input(self, x, t)
+    }
+    fn predict(&self, x: &State, target: &Target, p: &[f64]) -> Prediction {
+        Nmpc::predict(self, x, target, p)
+    }
+    fn optimize(&self, x: &State, target: &Target, warm: &[f64]) -> DecisionReport {
+        Nmpc::optimize(self, x, target, warm)
+    }
+    fn decisions(&self) -> u64 {
+        self.decisions
+    }
+    fn replace(
+        &mut self,
+        model_params: Option<&[f64]>,
+        config: NmpcConfig,
+        family: Box<dyn TrajectoryFamily>,
+    ) {
+        if let Some(v) = model_params {
+            self.model = M::from_params(v);
+        }
+        self.config = config;
+        self.family = family;
+    }
+    fn snapshot(&self) -> NmpcSnapshot {
+        NmpcSnapshot {
+            plan: self.plan,
+            decisions: self.decisions,
+            warm: self.warm,
+        }
+    }
+    fn restore(&mut self, s: NmpcSnapshot) {
+        self.plan = s.plan;
+        self.decisions = s.decisions;
+        self.warm = s.warm;
+    }
+}

@@ -1,0 +1,313 @@
+//! One prediction over an interval with its forward sensitivities (the engine).
+//!
+//! The unactuated state `eta` is integrated with RK4 along the family's reference,
+//! `eta' = (q_na', Z(xi_ref, eta, v_ref))`, together with `S = d eta / dp`,
+//! `S' = dF/deta S + dF/dxi d xi_ref/dp + dF/dv d v_ref/dp`, so one prediction gives the
+//! cost, its gradient and its Gauss-Newton Hessian. The augmented state is sized at
+//! compile time to `NE (1 + NP)` entries for `NE` entries of eta and `NP` parameters,
+//! so no lane of the integration is wasted on either machine size.
+
+use super::Nmpc;
+use crate::control::Target;
+use crate::family::{RefPoint, MAX_PARAMS};
+use crate::integrate::rk4_step;
+use crate::model::{xi, Eta, Model, PflJacobian, State, MAX_ETA};
+use nalgebra::{SMatrix, SVector};
+
+/// Parameter-space vectors.
+pub(super) type PVec = SVector<f64, MAX_PARAMS>;
+/// Parameter-space matrices.
+pub(super) type PMat = SMatrix<f64, MAX_PARAMS, MAX_PARAMS>;
+
+/// Weight of the stroke and speed residuals, per unit of excess relative to the limit
+/// (1e4 per metre on the ECP 505's 0.15 m slide).
+const STROKE_WEIGHT: f64 = 1500.0;
+/// Weight of the input residual, per unit of excess relative to the limit (10 per
+/// newton on the ECP 505's 10 N).
+const INPUT_WEIGHT: f64 = 100.0;
+
+/// A prediction over one interval and its derivatives with respect to `p`.
+#[derive(Clone, Copy, Debug)]
+pub struct Prediction {
+    /// Predicted `eta(t_{k+1})` (CSV order; entries past `n_eta` are zero).
+    pub eta: Eta,
+    /// `d eta(t_{k+1}) / dp` (columns past `n_params` are zero).
+    pub sensitivity: SMatrix<f64, MAX_ETA, MAX_PARAMS>,
+    /// Total cost (tracking of `eta_f` plus constraint penalties).
+    pub cost: f64,
+    /// The constraint penalties' part of the cost (0 when no limit is violated).
+    pub penalty: f64,
+    /// Gradient of the cost.
+    pub grad: PVec,
+    /// Gauss-Newton approximation of the cost's Hessian.
+    pub hess: PMat,
+    /// Largest `|q_a_ref|` along the prediction.
+    pub max_abs_qa: f64,
+    /// Largest `|u|` along the prediction.
+    pub max_abs_input: f64,
+}
+
+/// The limit residuals accumulated along one prediction.
+struct LimitResiduals {
+    penalty: f64,
+    grad: PVec,
+    hess: PMat,
+    max_abs_qa: f64,
+    max_abs_input: f64,
+}
+
+impl LimitResiduals {
+    fn new() -> Self {
+        Self {
+            penalty: 0.0,
+            grad: PVec::zeros(),
+            hess: PMat::zeros(),
+            max_abs_qa: 0.0,
+            max_abs_input: 0.0,
+        }
+    }
+
+    /// Add `(w (|value| - bound))^2` where it is positive, with `d value / dp = dv`.
+    #[inline]
+    fn residual(&mut self, value: f64, bound: f64, w: f64, dv: &[f64; MAX_PARAMS], np: usize) {
+        let excess = value.abs() - bound;
+        if excess > 0.0 {
+            let sign = value.signum();
+            self.penalty += w * w * excess * excess;
+            for a in 0..np {
+                let ga = w * sign * dv[a];
+                self.grad[a] += 2.0 * w * excess * ga;
+                for b in 0..np {
+                    self.hess[(a, b)] += 2.0 * ga * w * sign * dv[b];
+                }
+            }
+        }
+    }
+}
+
+/// One node of the prediction: the reference, its sensitivities, the augmented state
+/// and the model's linearisation there.
+struct Node<'a, const NA: usize> {
+    r: &'a RefPoint,
+    d: &'a [RefPoint; MAX_PARAMS],
+    y: &'a SVector<f64, NA>,
+    j: &'a PflJacobian,
+}
+
+impl<M: Model> Nmpc<M> {
+    /// Predict `eta(t + tau_c)` and its sensitivities from state `x` for parameters `p`,
+    /// with the cost for `target`. Allocates nothing.
+    pub fn predict(&self, x: &State, target: &Target, p: &[f64]) -> Prediction {
+        self.predict_weighted(x, target, p, 1.0)
+    }
+
+    /// [`Self::predict`] with the constraint weights scaled by `weight` (penalty
+    /// continuation).
+    pub(super) fn predict_weighted(
+        &self,
+        x: &State,
+        target: &Target,
+        p: &[f64],
+        weight: f64,
+    ) -> Prediction {
+        match (self.n_eta(), self.family.n_params()) {
+            (2, 1) => self.predict_sized::<2, 1, 4>(x, target, p, weight),
+            (2, 2) => self.predict_sized::<2, 2, 6>(x, target, p, weight),
+            (2, 3) => self.predict_sized::<2, 3, 8>(x, target, p, weight),
+            (2, _) => self.predict_sized::<2, 4, 10>(x, target, p, weight),
+            (_, 1) => self.predict_sized::<4, 1, 8>(x, target, p, weight),
+            (_, 2) => self.predict_sized::<4, 2, 12>(x, target, p, weight),
+            (_, 3) => self.predict_sized::<4, 3, 16>(x, target, p, weight),
+            (_, _) => self.predict_sized::<4, 4, 20>(x, target, p, weight),
+        }
+    }
+
+    /// The prediction with an augmented state of `NA = NE (1 + NP)` entries: `eta`, then
+    /// the columns `d eta / dp_k`.
+    fn predict_sized<const NE: usize, const NP: usize, const NA: usize>(
+        &self,
+        x: &State,
+        target: &Target,
+        p: &[f64],
+        weight: f64,
+    ) -> Prediction {
+        let cfg = &self.config;
+        let n = cfg.prediction_steps.max(1);
+        let h = cfg.tau_c / n as f64;
+        let xi0 = xi(x);
+        let xi_f = self.end_of_interval(&xi0, target);
+
+        let mut y = SVector::<f64, NA>::zeros();
+        for i in 0..NE {
+            y[i] = x[2 + i];
+        }
+        let mut lim = LimitResiduals::new();
+        let eval_ref = |tau: f64, d: &mut [RefPoint; MAX_PARAMS]| {
+            self.family
+                .eval_with_sensitivity(&xi0, &xi_f, &p[..NP], cfg.tau_c, tau, d)
+        };
+        let at = |r: &RefPoint, ys: &SVector<f64, NA>| {
+            let mut xs = State::zeros();
+            xs[0] = r.pos;
+            xs[1] = r.vel;
+            for i in 0..NE {
+                xs[2 + i] = ys[i];
+            }
+            xs
+        };
+        let mut d0 = [RefPoint::default(); MAX_PARAMS];
+        let mut r0 = eval_ref(0.0, &mut d0);
+
+        for i in 0..n {
+            let tau = i as f64 * h;
+            let mut dmid = [RefPoint::default(); MAX_PARAMS];
+            let rmid = eval_ref(tau + 0.5 * h, &mut dmid);
+            let mut d1 = [RefPoint::default(); MAX_PARAMS];
+            let r1 = eval_ref(tau + h, &mut d1);
+
+            let y_node = y;
+            let mut j_node = PflJacobian::default();
+            let mut stage = 0usize;
+            y = rk4_step(&y, h, |ys| {
+                let (r, d) = match stage {
+                    0 => (&r0, &d0),
+                    1 | 2 => (&rmid, &dmid),
+                    _ => (&r1, &d1),
+                };
+                let j = self.model.pfl_jacobian(&at(r, ys), r.acc);
+                if stage == 0 {
+                    // Stage 1 sits on the node: its limits come from the same evaluation.
+                    j_node = j;
+                }
+                stage += 1;
+                let mut dy = SVector::<f64, NA>::zeros();
+                for c in 0..NE / 2 {
+                    dy[2 * c] = ys[2 * c + 1];
+                    dy[2 * c + 1] = j.z[c];
+                }
+                for k in 0..NP {
+                    let base = NE + k * NE;
+                    for c in 0..NE / 2 {
+                        dy[base + 2 * c] = ys[base + 2 * c + 1];
+                        let mut acc = 0.0;
+                        for e in 0..NE {
+                            acc += j.dz_dx[c][2 + e] * ys[base + e];
+                        }
+                        dy[base + 2 * c + 1] = acc
+                            + j.dz_dx[c][0] * d[k].pos
+                            + j.dz_dx[c][1] * d[k].vel
+                            + j.dz_dv[c] * d[k].acc;
+                    }
+                }
+                dy
+            });
+            self.constrain::<NE, NP, NA>(
+                &mut lim,
+                Node {
+                    r: &r0,
+                    d: &d0,
+                    y: &y_node,
+                    j: &j_node,
+                },
+                weight,
+            );
+            r0 = r1;
+            d0 = d1;
+        }
+        let j_end = self.model.pfl_jacobian(&at(&r0, &y), r0.acc);
+        self.constrain::<NE, NP, NA>(
+            &mut lim,
+            Node {
+                r: &r0,
+                d: &d0,
+                y: &y,
+                j: &j_end,
+            },
+            weight,
+        );
+
+        let mut eta_end = Eta::zeros();
+        let mut sens = SMatrix::<f64, MAX_ETA, MAX_PARAMS>::zeros();
+        for i in 0..NE {
+            eta_end[i] = y[i];
+            for k in 0..NP {
+                sens[(i, k)] = y[NE + k * NE + i];
+            }
+        }
+        let r = eta_end - target.eta();
+        let LimitResiduals {
+            penalty,
+            mut grad,
+            mut hess,
+            max_abs_qa,
+            max_abs_input,
+        } = lim;
+        let q = &cfg.q;
+        let mut cost = 0.0;
+        for i in 0..NE {
+            cost += q[i] * r[i] * r[i];
+        }
+        cost += penalty;
+        for a in 0..NP {
+            let mut g = 0.0;
+            for i in 0..NE {
+                g += q[i] * r[i] * sens[(i, a)];
+            }
+            grad[a] += 2.0 * g;
+            for b in 0..NP {
+                let mut hh = 0.0;
+                for i in 0..NE {
+                    hh += q[i] * sens[(i, a)] * sens[(i, b)];
+                }
+                hess[(a, b)] += 2.0 * hh;
+            }
+        }
+        Prediction {
+            eta: eta_end,
+            sensitivity: sens,
+            cost,
+            penalty,
+            grad,
+            hess,
+            max_abs_qa,
+            max_abs_input,
+        }
+    }
+
+    /// Add the actuated-limit and input residuals of one node of the prediction.
+    #[inline]
+    fn constrain<const NE: usize, const NP: usize, const NA: usize>(
+        &self,
+        lim: &mut LimitResiduals,
+        node: Node<'_, NA>,
+        weight: f64,
+    ) {
+        let cfg = &self.config;
+        let Node { r, d, y, j } = node;
+        lim.max_abs_qa = lim.max_abs_qa.max(r.pos.abs());
+        if let Some(stroke) = cfg.stroke_limit {
+            let dpos = d.map(|dk| dk.pos);
+            let w = STROKE_WEIGHT / stroke * weight;
+            lim.residual(r.pos, stroke - cfg.stroke_margin, w, &dpos, NP);
+        }
+        if let Some(speed) = cfg.speed_limit {
+            let dvel = d.map(|dk| dk.vel);
+            let w = STROKE_WEIGHT / speed * weight;
+            lim.residual(r.vel, speed - cfg.stroke_margin, w, &dvel, NP);
+        }
+        lim.max_abs_input = lim.max_abs_input.max(j.u.abs());
+        if j.u.abs() > cfg.input_limit {
+            // du/dp through the reference (q_a, q_a', v) and through eta's sensitivities.
+            let mut du = [0.0; MAX_PARAMS];
+            for (k, duk) in du.iter_mut().enumerate().take(NP) {
+                let mut acc = j.du_dx[0] * d[k].pos + j.du_dx[1] * d[k].vel + j.du_dv * d[k].acc;
+                for e in 0..NE {
+                    acc += j.du_dx[2 + e] * y[NE + k * NE + e];
+                }
+                *duk = acc;
+            }
+            let w = INPUT_WEIGHT / cfg.input_limit * weight;
+            lim.residual(j.u, cfg.input_limit, w, &du, NP);
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! The double inverted pendulum on a cart (A. Bogdanov, OGI report CSE-04-006, 2004):
+//! a cart `x` pushed by `F` carrying two uniform links in a chain, with absolute angles
+//! `theta1`, `theta2` from the vertical. Two degrees of under-actuation.
+
+use super::{Equations, UnderactuatedSystem, MAX_DOF};
+use crate::real::Real;
+
+/// Parameters of the double cart-pole.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DoubleCartPole {
+    /// Cart mass (kg).
+    pub m0: f64,
+    /// Lower link mass (kg).
+    pub m1: f64,
+    /// Upper link mass (kg).
+    pub m2: f64,
+    /// Lower link length (m), centre of mass at half length.
+    pub l1: f64,
+    /// Upper link length (m), centre of mass at half length.
+    pub l2: f64,
+    /// Gravity (m/s^2).
+    pub g: f64,
+    d: [f64; 6],
+}
+
+impl DoubleCartPole {
+    /// The parameters in the order of the machine description.
+    pub fn from_values(v: &[f64]) -> Self {
+        let (m0, m1, m2, l1, l2, g) = (v[0], v[1], v[2], v[3], v[4], v[5]);
+        let d = [
+            m0 + m1 + m2,
+            m1 * l1 / 2.0 + m2 * l1,
+            m2 * l2 / 2.0,
+            m1 * l1 * l1 / 4.0 + m2 * l1 * l1 + m1 * l1 * l1 / 12.0,
+            m2 * l1 * l2 / 2.0,
+            m2 * l2 * l2 / 4.0 + m2 * l2 * l2 / 12.0,
+        ];
+        Self {
+            m0,
+            m1,
+            m2,
+            l1,
+            l2,
+            g,
+            d,
+        }
+    }
+}
+
+impl UnderactuatedSystem for DoubleCartPole {
+    const DOF: usize = 3;
+
+    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
+        let [d1, d2, d3, d4, d5, d6] = self.d;
+        let g = self.g;
+        let (s1, c1) = q[1].sin_cos();
+        let (s2, c2) = q[2].sin_cos();
+        let (s12, c12) = (q[1] - q[2]).sin_cos();
+        let (w1, w2) = (qd[1], qd[2]);
+        let mut e = Equations::zero();
+        e.m[0][0] = T::cst(d1);
+        e.m[0][1] = c1 * d2;
+        e.m[0][2] = c2 * d3;
+        e.m[1][0] = e.m[0][1];
+        e.m[1][1] = T::cst(d4);
+        e.m[1][2] = c12 * d5;
+        e.m[2][0] = e.m[0][2];
+        e.m[2][1] = e.m[1][2];
+        e.m[2][2] = T::cst(d6);
+        e.h[0] = -(s1 * w1 * w1 * d2) - s2 * w2 * w2 * d3;
+        e.h[1] = s12 * w2 * w2 * d5 - s1 * (d2 * g);
+        e.h[2] = -(s12 * w1 * w1 * d5) - s2 * (d3 * g);
+        e
+    }
+
+    fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
+        let [_, d2, d3, ..] = self.d;
+        d2 * self.g * q[1].cos() + d3 * self.g * q[2].cos()
+    }
+}

@@ -1,0 +1,70 @@
+//! The Furuta (rotary) pendulum, Quanser QUBE-Servo 2: a horizontal arm, `theta`, driven
+//! by a motor, and a pendulum, `alpha`, hinged at the arm's tip.
+
+use super::{Equations, UnderactuatedSystem, MAX_DOF};
+use crate::real::Real;
+
+/// Parameters of the Furuta pendulum.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Furuta {
+    /// Arm mass (kg).
+    pub mr: f64,
+    /// Arm length (m).
+    pub lr: f64,
+    /// Pendulum mass (kg).
+    pub mp: f64,
+    /// Pendulum length (m), centre of mass at half length.
+    pub lp: f64,
+    /// Viscous friction on the arm (N m s).
+    pub friction_arm: f64,
+    /// Viscous friction on the pendulum hinge (N m s).
+    pub friction_pendulum: f64,
+    /// Gravity (m/s^2).
+    pub g: f64,
+}
+
+impl Furuta {
+    /// The parameters in the order of the machine description.
+    pub fn from_values(v: &[f64]) -> Self {
+        Self {
+            mr: v[0],
+            lr: v[1],
+            mp: v[2],
+            lp: v[3],
+            friction_arm: v[4],
+            friction_pendulum: v[5],
+            g: v[6],
+        }
+    }
+
+    /// `(a0, Ja, k, mgl)` of the notes.
+    fn constants(&self) -> (f64, f64, f64, f64) {
+        let a0 = self.mr * self.lr * self.lr / 12.0 + self.mp * self.lr * self.lr;
+        let ja = self.mp * self.lp * self.lp / 12.0 + self.mp * self.lp * self.lp / 4.0;
+        let k = self.mp * self.lr * self.lp / 2.0;
+        let mgl = self.mp * self.g * self.lp / 2.0;
+        (a0, ja, k, mgl)
+    }
+}
+
+impl UnderactuatedSystem for Furuta {
+    const DOF: usize = 2;
+
+    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
+        let (a0, ja, k, mgl) = self.constants();
+        let (s, c) = q[1].sin_cos();
+        let (td, ad) = (qd[0], qd[1]);
+        let mut e = Equations::zero();
+        e.m[0][0] = s * s * ja + a0;
+        e.m[0][1] = c * k;
+        e.m[1][0] = e.m[0][1];
+        e.m[1][1] = T::cst(ja);
+        e.h[0] = s * c * td * ad * (2.0 * ja) - s * ad * ad * k + td * self.friction_arm;
+        e.h[1] = -(s * c * td * td * ja) - s * mgl + ad * self.friction_pendulum;
+        e
+    }
+
+    fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
+        self.constants().3 * q[1].cos()
+    }
+}

@@ -1,0 +1,125 @@
+//! Two links in a vertical plane: `q1` the shoulder angle from upright, `q2` the elbow
+//! angle relative to link 1. The acrobot is actuated at the elbow (`q = (q2, q1)`), the
+//! pendubot at the shoulder (`q = (q1, q2)`).
+
+use super::{Equations, UnderactuatedSystem, MAX_DOF};
+use crate::real::Real;
+
+/// Parameters of a two-link arm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoLinkParams {
+    /// Link masses (kg).
+    pub m1: f64,
+    /// Link 2 mass (kg).
+    pub m2: f64,
+    /// Length of link 1 (m).
+    pub l1: f64,
+    /// Length of link 2 (m; drawing only).
+    pub l2: f64,
+    /// Shoulder to link 1's centre of mass (m).
+    pub lc1: f64,
+    /// Elbow to link 2's centre of mass (m).
+    pub lc2: f64,
+    /// Inertia of link 1 about the shoulder (kg m^2).
+    pub i1: f64,
+    /// Inertia of link 2 about the elbow (kg m^2).
+    pub i2: f64,
+    /// Viscous friction at the shoulder (N m s).
+    pub b1: f64,
+    /// Viscous friction at the elbow (N m s).
+    pub b2: f64,
+    /// Gravity (m/s^2).
+    pub g: f64,
+}
+
+impl TwoLinkParams {
+    /// The parameters in the order of the machine description.
+    pub fn from_values(v: &[f64]) -> Self {
+        Self {
+            m1: v[0],
+            m2: v[1],
+            l1: v[2],
+            l2: v[3],
+            lc1: v[4],
+            lc2: v[5],
+            i1: v[6],
+            i2: v[7],
+            b1: v[8],
+            b2: v[9],
+            g: v[10],
+        }
+    }
+
+    /// `M` and `h` in the native order `(q1, q2)`.
+    fn native<T: Real>(&self, q1: T, q2: T, w1: T, w2: T) -> ([[T; 2]; 2], [T; 2]) {
+        let p = self;
+        let k = p.m2 * p.l1 * p.lc2;
+        let (s2, c2) = q2.sin_cos();
+        let s1 = q1.sin();
+        let s12 = (q1 + q2).sin();
+        let m11 = c2 * (2.0 * k) + (p.i1 + p.i2 + p.m2 * p.l1 * p.l1);
+        let m12 = c2 * k + p.i2;
+        let m22 = T::cst(p.i2);
+        let h1 = -(s2 * w1 * w2 * (2.0 * k)) - s2 * w2 * w2 * k
+            - s1 * ((p.m1 * p.lc1 + p.m2 * p.l1) * p.g)
+            - s12 * (p.m2 * p.g * p.lc2)
+            + w1 * p.b1;
+        let h2 = s2 * w1 * w1 * k - s12 * (p.m2 * p.g * p.lc2) + w2 * p.b2;
+        ([[m11, m12], [m12, m22]], [h1, h2])
+    }
+
+    /// `V(q1, q2)`.
+    fn native_potential(&self, q1: f64, q2: f64) -> f64 {
+        let p = self;
+        (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * q1.cos() + p.m2 * p.g * p.lc2 * (q1 + q2).cos()
+    }
+}
+
+/// The acrobot: actuated at the elbow, `q = (q2, q1)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Acrobot(pub TwoLinkParams);
+
+/// The pendubot: actuated at the shoulder, `q = (q1, q2)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pendubot(pub TwoLinkParams);
+
+impl UnderactuatedSystem for Acrobot {
+    const DOF: usize = 2;
+
+    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
+        // Our order is (q2, q1): swap rows and columns of the native form.
+        let (m, h) = self.0.native(q[1], q[0], qd[1], qd[0]);
+        let mut e = Equations::zero();
+        e.m[0][0] = m[1][1];
+        e.m[0][1] = m[1][0];
+        e.m[1][0] = m[0][1];
+        e.m[1][1] = m[0][0];
+        e.h[0] = h[1];
+        e.h[1] = h[0];
+        e
+    }
+
+    fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
+        self.0.native_potential(q[1], q[0])
+    }
+}
+
+impl UnderactuatedSystem for Pendubot {
+    const DOF: usize = 2;
+
+    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
+        let (m, h) = self.0.native(q[0], q[1], qd[0], qd[1]);
+        let mut e = Equations::zero();
+        e.m[0][0] = m[0][0];
+        e.m[0][1] = m[0][1];
+        e.m[1][0] = m[1][0];
+        e.m[1][1] = m[1][1];
+        e.h[0] = h[0];
+        e.h[1] = h[1];
+        e
+    }
+
+    fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
+        self.0.native_potential(q[0], q[1])
+    }
+}

@@ -1,0 +1,436 @@
+//! The TOML layout of a preset. `[controller]`, `[simulation]` and `[[disturbance]]`
+//! have fixed fields (serde); `[plant]`, `[model]` and `[initial]` are read against the
+//! machine's description, so their fields are whatever that machine has.
+
+use super::{Preset, PresetError};
+use crate::control::Target;
+use crate::disturbance::Disturbance;
+use crate::machine::{self, MachineSpec};
+use crate::model::State;
+use serde::{Deserialize, Serialize};
+
+/// Which controller runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// The low-dimensional NMPC.
+    #[default]
+    Nmpc,
+    /// No control: `u = 0`.
+    None,
+}
+
+/// The controller (`[controller]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// "nmpc" or "none".
+    pub kind: ControllerKind,
+    /// Decision period `tau_c` (s), a whole number of plant steps.
+    pub tau_c: f64,
+    /// Trajectory family name.
+    pub family: String,
+    /// Free parameters `np` (1 to 4).
+    pub n_params: usize,
+    /// Parameter box half-width (in the actuated coordinate's unit).
+    pub p_bound: f64,
+    /// Diagonal of `Q`: two weights (angles, rates; for every unactuated coordinate) or
+    /// one per entry of eta in CSV column order.
+    pub q: Vec<f64>,
+    /// Target sequence, cycled one per interval (default: upright at rest).
+    pub targets: Vec<Target>,
+    /// Tracking stiffness (1/s^2).
+    pub kp: f64,
+    /// Tracking damping (1/s).
+    pub kd: f64,
+    /// RK4 steps per prediction.
+    pub prediction_steps: usize,
+    /// Most optimiser iterations per decision.
+    pub max_iterations: usize,
+    /// Room kept between the predicted reference and the actuated limit (its unit).
+    pub stroke_margin: f64,
+    /// Compute `v` and `Psi` half a plant step ahead (zero-order-hold compensation).
+    pub zoh_compensation: bool,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            kind: ControllerKind::Nmpc,
+            tau_c: 0.5,
+            family: "hermite-bump".into(),
+            n_params: 1,
+            p_bound: 0.3,
+            q: vec![1.0, 0.1],
+            targets: vec![Target::ORIGIN],
+            kp: 400.0,
+            kd: 40.0,
+            prediction_steps: 40,
+            max_iterations: 30,
+            stroke_margin: 0.005,
+            zoh_compensation: false,
+        }
+    }
+}
+
+/// Simulation settings (`[simulation]`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimulationConfig {
+    /// Plant step (s).
+    pub dt: f64,
+    /// Run length (s).
+    pub duration: f64,
+    /// Seed of all noise.
+    pub seed: u64,
+    /// `converged` means each of the last `m` section errors `||eta - eta_f||_Q` is below this.
+    pub tolerance: f64,
+}
+
+impl Default for SimulationConfig {
+    fn default() -> Self {
+        Self {
+            dt: 0.001,
+            duration: 10.0,
+            seed: 1,
+            tolerance: 1e-3,
+        }
+    }
+}
+
+/// The tables a preset may have.
+const TABLES: &[&str] = &[
+    "name",
+    "description",
+    "plant",
+    "model",
+    "controller",
+    "initial",
+    "simulation",
+    "disturbance",
+];
+
+/// Line and column (1-based) of byte offset `at` in `text`.
+fn line_col(text: &str, at: usize) -> (usize, usize) {
+    let before = &text[..at.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, column)
+}
+
+/// The line of `key` inside table `table` of the text ("" for the top level), if found.
+fn locate(text: &str, table: &str, key: &str) -> Option<usize> {
+    let mut current = String::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.starts_with('[') {
+            current = line
+                .trim_matches(|c| c == '[' || c == ']')
+                .trim()
+                .to_string();
+            if !key.is_empty() || current != table {
+                continue;
+            }
+            return Some(i + 1);
+        }
+        let Some((k, _)) = line.split_once('=') else {
+            continue;
+        };
+        let k = k.trim().trim_matches('"');
+        if current == table && k == key {
+            return Some(i + 1);
+        }
+        if current.is_empty() && k == format!("{table}.{key}") {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+/// Parser state: the text (for line numbers) and its name.
+struct Ctx<'a> {
+    text: &'a str,
+    source: &'a str,
+}
+
+impl Ctx<'_> {
+    fn field(&self, table: &str, key: &str, message: String) -> PresetError {
+        let field = if key.is_empty() {
+            table.to_string()
+        } else if table.is_empty() {
+            key.to_string()
+        } else {
+            format!("{table}.{key}")
+        };
+        PresetError::Field {
+            source_name: self.source.into(),
+            field,
+            line: locate(self.text, table, key),
+            message,
+        }
+    }
+
+    /// A number (TOML integer or float).
+    fn number(&self, table: &str, key: &str, v: &toml::Value) -> Result<f64, PresetError> {
+        match v {
+            toml::Value::Float(f) => Ok(*f),
+            toml::Value::Integer(i) => Ok(*i as f64),
+            other => Err(self.field(
+                table,
+                key,
+                format!("expected a number, found {}", other.type_str()),
+            )),
+        }
+    }
+
+    /// Deserialize a typed part with the path of any fault.
+    fn typed<T: serde::de::DeserializeOwned>(
+        &self,
+        table: &str,
+        v: toml::Value,
+    ) -> Result<T, PresetError> {
+        serde_path_to_error::deserialize(v).map_err(|e| {
+            let path = e.path().to_string();
+            let key = if path == "." { String::new() } else { path };
+            let message = e.into_inner().to_string();
+            let first = message.lines().next().unwrap_or_default().trim_end();
+            let last = key.rsplit('.').next().unwrap_or_default().to_string();
+            let mut err = self.field(table, &key, first.to_string());
+            if let PresetError::Field { line, .. } = &mut err {
+                if line.is_none() && !last.is_empty() {
+                    *line = locate(self.text, table, &last);
+                }
+            }
+            err
+        })
+    }
+}
+
+fn table_of<'t>(
+    ctx: &Ctx<'_>,
+    root: &'t mut toml::Table,
+    name: &str,
+) -> Result<toml::Table, PresetError> {
+    match root.remove(name) {
+        None => Ok(toml::Table::new()),
+        Some(toml::Value::Table(t)) => Ok(t),
+        Some(other) => Err(ctx.field(
+            "",
+            name,
+            format!("expected a table, found {}", other.type_str()),
+        )),
+    }
+}
+
+/// Parse a preset's text with overrides against its machine (not yet validated).
+pub fn parse(text: &str, source: &str, overrides: &[String]) -> Result<Preset, PresetError> {
+    let mut root: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+        let (line, column) = e.span().map_or((1, 1), |s| line_col(text, s.start));
+        PresetError::Syntax {
+            source_name: source.into(),
+            line,
+            column,
+            message: e.message().trim().replace('\n', " "),
+        }
+    })?;
+    for spec in overrides {
+        super::apply_override(&mut root, spec)?;
+    }
+    let ctx = Ctx { text, source };
+    if let Some(k) = root.keys().find(|k| !TABLES.contains(&k.as_str())) {
+        return Err(ctx.field(
+            "",
+            k,
+            format!("unknown field; a preset has {}", TABLES.join(", ")),
+        ));
+    }
+    let name = match root.remove("name") {
+        Some(toml::Value::String(s)) => s,
+        Some(other) => {
+            return Err(ctx.field(
+                "",
+                "name",
+                format!("expected a string, found {}", other.type_str()),
+            ))
+        }
+        None => return Err(ctx.field("", "name", "missing field `name`".into())),
+    };
+    let description = match root.remove("description") {
+        None => String::new(),
+        Some(toml::Value::String(s)) => s,
+        Some(other) => {
+            return Err(ctx.field(
+                "",
+                "description",
+                format!("expected a string, found {}", other.type_str()),
+            ))
+        }
+    };
+
+    let mut plant = table_of(&ctx, &mut root, "plant")?;
+    let machine: &'static MachineSpec = match plant.remove("machine") {
+        None => machine::MACHINES[0],
+        Some(toml::Value::String(id)) => machine::by_id(&id).ok_or_else(|| {
+            ctx.field(
+                "plant",
+                "machine",
+                format!("unknown machine {id:?}; known: {}", machine::ids()),
+            )
+        })?,
+        Some(other) => {
+            return Err(ctx.field(
+                "plant",
+                "machine",
+                format!("expected a string, found {}", other.type_str()),
+            ))
+        }
+    };
+    let mut preset = Preset::nominal(machine);
+    preset.name = name;
+    preset.description = description;
+
+    let fields = machine.plant_fields();
+    let names = |f: &[crate::machine::Param]| {
+        f.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+    };
+    for (k, v) in &plant {
+        let i = machine.plant_index(k).ok_or_else(|| {
+            ctx.field(
+                "plant",
+                k,
+                format!(
+                    "unknown field of machine `{}`; its fields: machine, {}",
+                    machine.id,
+                    names(&fields)
+                ),
+            )
+        })?;
+        preset.plant[i] = ctx.number("plant", k, v)?;
+    }
+
+    let model = table_of(&ctx, &mut root, "model")?;
+    for (k, v) in &model {
+        let i = machine.param_index(k).ok_or_else(|| {
+            ctx.field(
+                "model",
+                k,
+                format!(
+                    "unknown parameter of machine `{}`; the controller's model has {}",
+                    machine.id,
+                    names(machine.params)
+                ),
+            )
+        })?;
+        preset.model[i] = Some(ctx.number("model", k, v)?);
+    }
+
+    let initial = table_of(&ctx, &mut root, "initial")?;
+    let state_names = machine.state_names();
+    for (k, v) in &initial {
+        let i = state_names.iter().position(|n| n == k).ok_or_else(|| {
+            ctx.field(
+                "initial",
+                k,
+                format!(
+                    "unknown field of machine `{}`; its state is {}",
+                    machine.id,
+                    state_names.join(", ")
+                ),
+            )
+        })?;
+        preset.initial[i] = ctx.number("initial", k, v)?;
+    }
+
+    let controller = table_of(&ctx, &mut root, "controller")?;
+    let has_targets = controller.contains_key("targets");
+    preset.controller = ctx.typed("controller", toml::Value::Table(controller))?;
+    if !has_targets {
+        preset.controller.targets = vec![Target::origin(machine.n_eta())];
+    }
+    let simulation = table_of(&ctx, &mut root, "simulation")?;
+    preset.simulation = ctx.typed("simulation", toml::Value::Table(simulation))?;
+    if let Some(list) = root.remove("disturbance") {
+        preset.disturbances = ctx.typed::<Vec<Disturbance>>("disturbance", list)?;
+    }
+    Ok(preset)
+}
+
+/// A number as TOML, keeping integers-valued floats floats.
+fn float(v: f64) -> toml::Value {
+    toml::Value::Float(v)
+}
+
+/// The preset as TOML text.
+pub fn to_toml(p: &Preset) -> String {
+    let mut root = toml::Table::new();
+    root.insert("name".into(), toml::Value::String(p.name.clone()));
+    if !p.description.is_empty() {
+        root.insert(
+            "description".into(),
+            toml::Value::String(p.description.clone()),
+        );
+    }
+    let m = p.machine;
+    let mut plant = toml::Table::new();
+    plant.insert("machine".into(), toml::Value::String(m.id.into()));
+    for (f, v) in m.plant_fields().iter().zip(&p.plant) {
+        plant.insert(f.name.into(), float(*v));
+    }
+    root.insert("plant".into(), toml::Value::Table(plant));
+    let mut model = toml::Table::new();
+    for (f, v) in m.params.iter().zip(&p.model) {
+        if let Some(v) = v {
+            model.insert(f.name.into(), float(*v));
+        }
+    }
+    root.insert("model".into(), toml::Value::Table(model));
+    root.insert(
+        "controller".into(),
+        toml::Value::try_from(&p.controller).expect("the controller serialises"),
+    );
+    let mut initial = toml::Table::new();
+    for (name, v) in m.state_names().iter().zip(p.initial.iter()) {
+        initial.insert(name.clone(), float(*v));
+    }
+    root.insert("initial".into(), toml::Value::Table(initial));
+    root.insert(
+        "simulation".into(),
+        toml::Value::try_from(p.simulation).expect("the settings serialise"),
+    );
+    if !p.disturbances.is_empty() {
+        root.insert(
+            "disturbance".into(),
+            toml::Value::try_from(&p.disturbances).expect("disturbances serialise"),
+        );
+    }
+    toml::to_string(&root).expect("a preset always serialises")
+}
+
+/// The state as an `[initial]` table (for copy and paste).
+pub fn initial_table(machine: &MachineSpec, x: &State) -> toml::Table {
+    let mut t = toml::Table::new();
+    for (name, v) in machine.state_names().iter().zip(x.iter()) {
+        t.insert(name.clone(), float(*v));
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_and_column_are_one_based() {
+        let text = "a = 1\nbc = [\n";
+        assert_eq!(line_col(text, 0), (1, 1));
+        assert_eq!(line_col(text, 8), (2, 3));
+    }
+
+    #[test]
+    fn keys_are_located_in_their_table() {
+        let text = "name = \"x\"\n[plant]\nm1 = 1\n[model]\nm1 = 2\n";
+        assert_eq!(locate(text, "plant", "m1"), Some(3));
+        assert_eq!(locate(text, "model", "m1"), Some(5));
+        assert_eq!(locate(text, "initial", "s"), None);
+    }
+}

@@ -1,0 +1,307 @@
+//! Every machine against the physics it must obey and the figures of the notes
+//! (`shared/ecp505-model.md`, `shared/machines.md`).
+
+use nalgebra::{DMatrix, SMatrix};
+use pendulab_core::integrate::rk4_step;
+use pendulab_core::machine::{by_id, MachineSpec, MACHINES};
+use pendulab_core::model::{
+    generic_acceleration, generic_pfl_jacobian, linearisation, state, Ecp505, Ecp505Params,
+    Model, State, Vec3, STATE_LEN,
+};
+use proptest::prelude::*;
+
+/// The machine's nominal parameters with every friction set to zero.
+fn frictionless(m: &MachineSpec) -> Vec<f64> {
+    m.params
+        .iter()
+        .map(|p| {
+            if p.name.starts_with("friction") || p.name == "b1" || p.name == "b2" {
+                0.0
+            } else {
+                p.default
+            }
+        })
+        .collect()
+}
+
+fn nominal(id: &str) -> Box<dyn Model> {
+    let m = by_id(id).unwrap();
+    m.model(&m.default_plant()[..m.params.len()])
+}
+
+fn free_run(model: &dyn Model, x0: State, steps: usize, dt: f64) -> Vec<State> {
+    let mut out = vec![x0];
+    let mut x = x0;
+    for _ in 0..steps {
+        x = rk4_step(&x, dt, |y| model.derivative(y, 0.0, &Vec3::zeros()));
+        out.push(x);
+    }
+    out
+}
+
+/// A tilted start that makes the machine fall and swing.
+fn tilted(m: &MachineSpec) -> State {
+    let mut x = State::zeros();
+    for j in 1..m.dof() {
+        x[2 * j] = 0.3 / j as f64;
+    }
+    x[1] = 0.1;
+    x
+}
+
+#[test]
+fn energy_is_conserved_with_no_input_and_no_friction_on_every_machine() {
+    for m in MACHINES {
+        let model = m.model(&frictionless(m));
+        let x0 = tilted(m);
+        let traj = free_run(model.as_ref(), x0, 5000, 1e-3);
+        let e0 = model.energy(&x0);
+        let max_t = traj.iter().map(|x| model.kinetic_energy(x)).fold(0.0, f64::max);
+        let scale = e0.abs().max(max_t);
+        // The machine falls: energy moves between T and V by far more than its error.
+        assert!(
+            max_t > 10.0 * model.kinetic_energy(&x0),
+            "{}: the run must exercise the dynamics (max T = {max_t})",
+            m.id
+        );
+        for x in &traj {
+            let err = (model.energy(x) - e0).abs();
+            assert!(err <= 1e-6 * scale, "{}: |dE| = {err:e} against {scale}", m.id);
+        }
+    }
+}
+
+#[test]
+fn friction_only_dissipates() {
+    for m in MACHINES {
+        let mut v = frictionless(m);
+        for (i, p) in m.params.iter().enumerate() {
+            if p.name.starts_with("friction") || p.name == "b1" || p.name == "b2" {
+                v[i] = 0.05;
+            }
+        }
+        if v == frictionless(m) {
+            continue; // the double cart-pole has no friction parameters
+        }
+        let model = m.model(&v);
+        let traj = free_run(model.as_ref(), tilted(m), 2000, 1e-3);
+        for w in traj.windows(2) {
+            assert!(model.energy(&w[1]) <= model.energy(&w[0]) + 1e-12, "{}", m.id);
+        }
+    }
+}
+
+#[test]
+fn the_upright_is_an_equilibrium() {
+    for m in MACHINES {
+        let model = nominal(m.id);
+        assert_eq!(model.derivative(&State::zeros(), 0.0, &Vec3::zeros()), State::zeros(), "{}", m.id);
+    }
+}
+
+/// Eigenvalues of `A` restricted to the first `n` states.
+fn eigenvalues(a: &SMatrix<f64, STATE_LEN, STATE_LEN>, n: usize) -> Vec<(f64, f64)> {
+    let d = DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
+    let mut e: Vec<(f64, f64)> = d.complex_eigenvalues().iter().map(|z| (z.re, z.im)).collect();
+    e.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    e
+}
+
+/// Eigenvalues with the actuated coordinate held at rest (`q_a'' = 0`): the PFL's zero
+/// dynamics, `eta' = (q_na', Z(0, 0, eta, 0))`.
+fn held_eigenvalues(model: &dyn Model) -> Vec<(f64, f64)> {
+    let n_eta = 2 * (model.dof() - 1);
+    let j = model.pfl_jacobian(&State::zeros(), 0.0);
+    let mut a = SMatrix::<f64, STATE_LEN, STATE_LEN>::zeros();
+    for c in 0..n_eta / 2 {
+        a[(2 * c, 2 * c + 1)] = 1.0;
+        for e in 0..n_eta {
+            a[(2 * c + 1, e)] = j.dz_dx[c][2 + e];
+        }
+    }
+    eigenvalues(&a, n_eta)
+}
+
+fn assert_real_pairs(id: &str, what: &str, eig: &[(f64, f64)], expected: &[f64], tol: f64) {
+    let mut got: Vec<f64> = eig.iter().map(|e| e.0).collect();
+    got.sort_by(f64::total_cmp);
+    let mut want = expected.to_vec();
+    want.sort_by(f64::total_cmp);
+    assert!(eig.iter().all(|e| e.1.abs() < 1e-6), "{id} {what}: complex {eig:?}");
+    assert_eq!(got.len(), want.len(), "{id} {what}: {got:?}");
+    for (g, w) in got.iter().zip(&want) {
+        assert!((g - w).abs() <= tol, "{id} {what}: {got:?} vs the notes' {want:?}");
+    }
+}
+
+#[test]
+fn eigenvalues_at_the_upright_match_the_notes() {
+    // (machine, frictionless eigenvalues, tolerance, held eigenvalues, tolerance), from
+    // shared/machines.md.
+    let notes: [(&str, &[f64], f64, &[f64], f64); 6] = [
+        ("cart-pole", &[3.97, -3.97, 0.0, 0.0], 0.01, &[3.83, -3.83], 0.01),
+        (
+            "double-cart-pole",
+            &[4.10, -4.10, 10.38, -10.38, 0.0, 0.0],
+            0.01,
+            &[3.39, -3.39, 9.73, -9.73],
+            0.01,
+        ),
+        ("reaction-wheel", &[9.97, -9.97, 0.0, 0.0], 0.01, &[9.4, -9.4], 0.06),
+        ("furuta", &[16.2, -16.2, 0.0, 0.0], 0.06, &[], 0.0),
+        ("acrobot", &[2.24, -2.24, 6.10, -6.10], 0.01, &[2.29, -2.29], 0.01),
+        ("pendubot", &[4.65, -4.65, 9.35, -9.35], 0.01, &[5.55, -5.55], 0.01),
+    ];
+    for (id, free, tol, held, tol_held) in notes {
+        let m = by_id(id).unwrap();
+        let model = m.model(&frictionless(m));
+        let (a, _) = linearisation(model.as_ref(), &State::zeros());
+        assert_real_pairs(id, "upright", &eigenvalues(&a, 2 * m.dof()), free, tol);
+        if !held.is_empty() {
+            assert_real_pairs(id, "held", &held_eigenvalues(model.as_ref()), held, tol_held);
+        }
+    }
+    // The Furuta pendulum with its friction: 10.67, -5.57, -28.6, 0.
+    let furuta = nominal("furuta");
+    let (a, _) = linearisation(furuta.as_ref(), &State::zeros());
+    assert_real_pairs("furuta", "with friction", &eigenvalues(&a, 4), &[10.67, -5.57, -28.6, 0.0], 0.06);
+}
+
+#[test]
+fn ecp505_poles_and_zero_match_the_model_notes() {
+    let params = Ecp505Params::NOMINAL;
+    let (lambda, omega) = params.linear_poles().expect("nominal upright is a saddle-centre");
+    assert!((lambda - 3.83).abs() < 0.01, "unstable pole {lambda}");
+    assert!((omega - 11.99).abs() < 0.01, "oscillatory pole {omega}");
+    let (a, _) = linearisation(&Ecp505::new(params), &State::zeros());
+    let eig = eigenvalues(&a, 4);
+    let real: Vec<f64> = eig.iter().filter(|z| z.1.abs() < 1e-6).map(|z| z.0).collect();
+    let imag: Vec<f64> = eig.iter().filter(|z| z.1.abs() >= 1e-6).map(|z| z.1.abs()).collect();
+    assert_eq!(real.len(), 2, "{eig:?}");
+    assert!((real[0] + lambda).abs() < 1e-4 && (real[1] - lambda).abs() < 1e-4, "{real:?}");
+    for w in imag {
+        assert!((w - omega).abs() < 1e-4, "{w} vs {omega}");
+    }
+    // theta/F vanishes at s = sqrt(g/l0): driving the slide as e^{zt} from the upright
+    // leaves the pendulum unaccelerated.
+    let z = (params.g / params.l0).sqrt();
+    assert!((z - 5.45).abs() < 0.01);
+    let s = 1e-6;
+    let model = Ecp505::new(params);
+    let theta_dd = model.pfl(&state(&[s, 0.0, 0.0, 0.0]), z * z * s).z[0];
+    assert!(theta_dd.abs() < 1e-12 * 1e6 * s, "theta'' = {theta_dd}");
+}
+
+/// `h(q, q')` without friction from `M` and `V` alone: gravity as the gradient of `V`,
+/// the Coriolis and centrifugal terms from the Christoffel symbols of `M` (central
+/// differences). An independent check of each machine's `h` against its `M` and `V`.
+fn bias_from_mass_matrix(model: &dyn Model, x: &State) -> Vec3 {
+    let n = model.dof();
+    let qd = |j: usize| x[2 * j + 1];
+    let dm = |k: usize| {
+        let h = 1e-6;
+        let (mut a, mut b) = (*x, *x);
+        a[2 * k] += h;
+        b[2 * k] -= h;
+        (model.mass_matrix(&a) - model.mass_matrix(&b)) / (2.0 * h)
+    };
+    let dms: Vec<_> = (0..n).map(dm).collect();
+    let mut h = Vec3::zeros();
+    for i in 0..n {
+        let mut c = 0.0;
+        for j in 0..n {
+            for k in 0..n {
+                c += (dms[k][(i, j)] - 0.5 * dms[i][(j, k)]) * qd(j) * qd(k);
+            }
+        }
+        let (mut a, mut b) = (*x, *x);
+        a[2 * i] += 1e-6;
+        b[2 * i] -= 1e-6;
+        let g = (model.potential_energy(&a) - model.potential_energy(&b)) / 2e-6;
+        h[i] = c + g;
+    }
+    h
+}
+
+fn any_machine() -> impl Strategy<Value = &'static MachineSpec> {
+    (0..MACHINES.len()).prop_map(|i| MACHINES[i])
+}
+
+fn any_state_of(m: &MachineSpec) -> impl Strategy<Value = State> {
+    let n = 2 * m.dof();
+    prop::collection::vec(-1.0..1.0f64, n).prop_map(move |v| {
+        let mut x = state(&v);
+        for i in (1..n).step_by(2) {
+            x[i] *= 3.0;
+        }
+        x[0] *= 0.1;
+        x
+    })
+}
+
+proptest! {
+    #[test]
+    fn collocated_linearisation_is_exact((m, x) in any_machine().prop_flat_map(|m| (Just(m), any_state_of(m))), v in -50.0..50.0f64) {
+        let model = nominal(m.id);
+        let p = model.pfl(&x, v);
+        let acc = model.acceleration(&x, p.u, &Vec3::zeros());
+        prop_assert!((acc[0] - v).abs() <= 1e-9 * (1.0 + v.abs()), "{}: q_a'' = {} for v = {}", m.id, acc[0], v);
+        for i in 0..m.dof() - 1 {
+            prop_assert!((acc[1 + i] - p.z[i]).abs() <= 1e-9 * (1.0 + p.z[i].abs()), "{}: Z", m.id);
+        }
+    }
+
+    #[test]
+    fn bias_forces_follow_from_the_mass_matrix_and_the_potential((m, x) in any_machine().prop_flat_map(|m| (Just(m), any_state_of(m)))) {
+        let model = m.model(&frictionless(m));
+        let h = model.bias(&x);
+        let want = bias_from_mass_matrix(model.as_ref(), &x);
+        for i in 0..m.dof() {
+            prop_assert!((h[i] - want[i]).abs() <= 1e-5 * (1.0 + want[i].abs()), "{} row {}: {} vs {}", m.id, i, h[i], want[i]);
+        }
+        let mm = model.mass_matrix(&x);
+        prop_assert!(mm.cholesky().is_some(), "{}: M is positive definite", m.id);
+    }
+
+    #[test]
+    fn pfl_jacobians_match_central_differences((m, x) in any_machine().prop_flat_map(|m| (Just(m), any_state_of(m))), v in -20.0..20.0f64) {
+        let model = nominal(m.id);
+        let j = model.pfl_jacobian(&x, v);
+        let p = model.pfl(&x, v);
+        prop_assert!((j.u - p.u).abs() <= 1e-9 * (1.0 + p.u.abs()));
+        let n = 2 * m.dof();
+        for col in 0..=n {
+            let h = 1e-6;
+            let (mut a, mut b, mut va, mut vb) = (x, x, v, v);
+            if col < n { a[col] += h; b[col] -= h; } else { va += h; vb -= h; }
+            let (pa, pb) = (model.pfl(&a, va), model.pfl(&b, vb));
+            for i in 0..m.dof() - 1 {
+                let fd = (pa.z[i] - pb.z[i]) / (2.0 * h);
+                let got = if col < n { j.dz_dx[i][col] } else { j.dz_dv[i] };
+                prop_assert!((got - fd).abs() <= 1e-5 * (1.0 + fd.abs()), "{} dZ{}/d{}: {} vs {}", m.id, i, col, got, fd);
+            }
+            let fd = (pa.u - pb.u) / (2.0 * h);
+            let got = if col < n { j.du_dx[col] } else { j.du_dv };
+            prop_assert!((got - fd).abs() <= 1e-5 * (1.0 + fd.abs()), "{} du/d{}: {} vs {}", m.id, col, got, fd);
+        }
+    }
+
+    #[test]
+    fn ecp505_closed_forms_agree_with_the_generic_lagrangian(x in any_state_of(by_id("ecp505").unwrap()), u in -10.0..10.0f64, v in -50.0..50.0f64, m1 in 0.05..1.0f64, lc in -0.1..0.1f64, ft in 0.0..0.05f64) {
+        let model = Ecp505::new(Ecp505Params { m1, lc, friction_theta: ft, friction_s: 0.2, ..Ecp505Params::NOMINAL });
+        let ext = Vec3::new(0.1, -0.2, 0.0);
+        let a = model.acceleration(&x, u, &ext);
+        let b = generic_acceleration(&model, &x, u, &ext);
+        prop_assert!((a - b).norm() <= 1e-9 * (1.0 + a.norm()));
+        let ja = model.pfl_jacobian(&x, v);
+        let jb = generic_pfl_jacobian(&model, &x, v);
+        prop_assert!((ja.z[0] - jb.z[0]).abs() <= 1e-9 * (1.0 + ja.z[0].abs()));
+        prop_assert!((ja.u - jb.u).abs() <= 1e-9 * (1.0 + ja.u.abs()));
+        for i in 0..4 {
+            prop_assert!((ja.dz_dx[0][i] - jb.dz_dx[0][i]).abs() <= 1e-9 * (1.0 + ja.dz_dx[0][i].abs()), "dZ/dx{}", i);
+            prop_assert!((ja.du_dx[i] - jb.du_dx[i]).abs() <= 1e-9 * (1.0 + ja.du_dx[i].abs()), "du/dx{}", i);
+        }
+        prop_assert!((ja.dz_dv[0] - jb.dz_dv[0]).abs() <= 1e-12);
+        prop_assert!((ja.du_dv - jb.du_dv).abs() <= 1e-12);
+    }
+}

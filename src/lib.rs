@@ -1,8 +1,15 @@
 //! pendulab: front ends (command line, desktop app, headless renderer) over
-//! [`pendulab_core`], which holds the model, the controller and the simulation.
+//! [`pendulab_core`], which holds the machines, the controller and the simulation.
+//!
+//! Layers, each using only those below it: [`input`] (parsing and the user's errors),
+//! [`output`] (result sets and run files), [`render`] (offscreen PNG), [`plot_axes`] and
+//! [`study`] (analysis results as files and plots), then [`app`] (the egui app), then
+//! [`cli`] (the commands, which drive the app for `app` and `screenshot`).
 
-pub mod analyze;
 pub mod app;
 pub mod cli;
+pub mod input;
 pub mod output;
-pub mod screenshot;
+pub mod plot_axes;
+pub mod render;
+pub mod study;

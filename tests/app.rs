@@ -22,7 +22,7 @@ fn harness(app: PendulabApp) -> Harness<'static, PendulabApp> {
 }
 
 fn wgpu_harness(app: PendulabApp) -> Harness<'static, PendulabApp> {
-    pendulab::screenshot::ensure_adapter().expect("snapshot tests need a wgpu adapter");
+    pendulab::render::ensure_adapter().expect("snapshot tests need a wgpu adapter");
     Harness::builder()
         .with_size(SIZE)
         .with_pixels_per_point(1.0)
@@ -119,17 +119,17 @@ fn tau_c_edits_reach_the_controller_at_the_next_decision() {
     let Controller::Nmpc(n) = &h.state().inline_worker().unwrap().simulation().controller else {
         panic!("nmpc")
     };
-    assert_eq!(n.config.tau_c, 0.3);
+    assert_eq!(n.config().tau_c, 0.3);
 }
 
 #[test]
 fn invalid_values_are_refused_with_the_reason_and_never_reach_the_simulation() {
     let mut h = harness(app("ecp505-stabilize"));
     set_field(&mut h, "m1", "-1");
-    assert_eq!(h.state().preset.plant.m1, 0.2);
-    let sim = h.state().inline_worker().unwrap().simulation();
-    assert_eq!(sim.plant.params().m1, 0.2);
-    h.get_by_label_contains("plant.m1 = -1 refused: a mass must be positive");
+    assert_eq!(h.state().preset.plant_value("m1").unwrap(), 0.2);
+    let worker = h.state().inline_worker().unwrap();
+    assert_eq!(worker.preset().plant_value("m1"), Some(0.2));
+    h.get_by_label_contains("plant.m1 = -1 refused: a mass must be in [0.000001, 10000] kg");
 
     set_field(&mut h, "tau_c", "0.001");
     assert_eq!(h.state().preset.controller.tau_c, 0.5);
@@ -142,20 +142,22 @@ fn invalid_values_are_refused_with_the_reason_and_never_reach_the_simulation() {
         .has_pending_controller());
 
     set_field(&mut h, "m2", "heavy");
-    assert_eq!(h.state().preset.plant.m2, 1.8);
+    assert_eq!(h.state().preset.plant_value("m2").unwrap(), 1.8);
     h.get_by_label_contains("is not a number");
 
     // A valid value is taken at once by the plant.
     set_field(&mut h, "m2", "1.7");
+    let worker = h.state().inline_worker().unwrap();
+    assert_eq!(worker.preset().plant_value("m2"), Some(1.7));
+    let x = pendulab_core::State::zeros();
+    let want = pendulab_core::Ecp505::new(pendulab_core::Ecp505Params {
+        m2: 1.7,
+        ..pendulab_core::Ecp505Params::NOMINAL
+    });
+    use pendulab_core::Model;
     assert_eq!(
-        h.state()
-            .inline_worker()
-            .unwrap()
-            .simulation()
-            .plant
-            .params()
-            .m2,
-        1.7
+        worker.simulation().plant.mass_matrix(&x),
+        want.mass_matrix(&x)
     );
 }
 
@@ -170,11 +172,11 @@ fn a_bad_preset_shows_what_is_wrong_and_changes_nothing() {
         .load_preset_text("name = \"x\"\n[plant]\nm1 = 0.2\nmass = 3\n", "bad.toml")
         .unwrap_err();
     assert!(
-        err.contains("bad.toml") && err.contains("line 4") && err.contains("plant.mass"),
+        err.contains("bad.toml:4") && err.contains("plant.mass"),
         "{err}"
     );
     h.run();
-    h.get_by_label_contains("bad.toml (line 4): field `plant.mass`");
+    h.get_by_label_contains("bad.toml:4: field `plant.mass`");
     assert_eq!(h.state().preset, before);
     assert!(
         (sim_time(&h) - 0.5).abs() < 1e-9,
@@ -212,7 +214,7 @@ fn a_fall_stops_cleanly_with_its_status() {
         .state()
         .history
         .samples()
-        .all(|s| s.iter().all(|v| v.is_finite())));
+        .all(|s| s.1.iter().all(|v| v.is_finite())));
 }
 
 #[test]
@@ -237,12 +239,14 @@ fn snapshot_poincare_section_of_the_limit_cycle() {
     a.advance(10.0);
     let preset = a.preset.clone();
     let history = a.history.clone();
-    pendulab::screenshot::ensure_adapter().expect("snapshot tests need a wgpu adapter");
+    pendulab::render::ensure_adapter().expect("snapshot tests need a wgpu adapter");
     let mut h = Harness::builder()
         .with_size(egui::vec2(480.0, 420.0))
         .with_pixels_per_point(1.0)
         .wgpu()
-        .build_ui(move |ui| pendulab::app::plots::section_plot(ui, &history, &preset, 400.0));
+        .build_ui(move |ui| {
+            pendulab::app::plots::section_plot(ui, &history, &preset, 400.0, 0, None)
+        });
     h.run();
     h.snapshot("poincare_limit_cycle");
 }
@@ -268,14 +272,14 @@ fn analysis_tab_runs_a_study_in_the_background_and_loads_a_cell() {
     h.state_mut().analysis.wait();
     h.run();
     let tab = &h.state().analysis;
-    let Some((pendulab::app::analysis::AnalysisResult::Basin(g), _)) = &tab.result else {
+    let Some((pendulab::study::AnalysisResult::Basin(g), _)) = &tab.result else {
         panic!("a basin result: {:?}", tab.message)
     };
     assert_eq!(g.cells.len(), 25);
-    h.get_by_label_contains("click a cell to load it");
+    h.get_by_label_contains("click to load it into the live simulation");
     // A cell becomes a live run from that initial state.
     let case = h.state().analysis.case(4, 0).unwrap();
-    assert_eq!((case.initial.theta, case.initial.theta_dot), (0.6, -2.0));
+    assert_eq!((case.initial[2], case.initial[3]), (0.6, -2.0));
 }
 
 #[test]

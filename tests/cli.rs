@@ -137,11 +137,11 @@ fn bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
         ),
         (
             &["run", "ecp505-stabilize", "--set", "plant.m1=heavy"],
-            &["plant.m1", "invalid type"],
+            &["plant.m1", "expected a number"],
         ),
         (
             &["run", "ecp505-stabilize", "--set", "plant.m1=-0.2"],
-            &["plant.m1", "-0.2", "mass must be positive"],
+            &["plant.m1", "-0.2", "a mass must be in [0.000001, 10000] kg"],
         ),
         (
             &["run", "ecp505-stabilize", "--set", "plant.j2=0"],
@@ -153,7 +153,7 @@ fn bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
         ),
         (
             &["run", "ecp505-stabilize", "--set", "simulation.dt=0"],
-            &["simulation.dt", "positive"],
+            &["simulation.dt", "(0, 0.05] s"],
         ),
         (
             &["run", "ecp505-stabilize", "--set", "controller.q=[1.0,0.0]"],
@@ -161,7 +161,7 @@ fn bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
         ),
         (
             &["run", "ecp505-stabilize", "--set", "controller.n_params=5"],
-            &["controller.n_params", "5", "between 1 and 3"],
+            &["controller.n_params", "5", "between 1 and 4"],
         ),
         (
             &["run", "ecp505-stabilize", "--set", "plant.g=nan"],
@@ -181,7 +181,7 @@ fn bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
         ),
         (
             &["run", "broken.toml"],
-            &["broken.toml", "line 4", "plant.mass", "unknown field"],
+            &["broken.toml:4", "plant.mass", "unknown field"],
         ),
     ];
     for (args, needles) in cases {

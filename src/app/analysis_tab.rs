@@ -1,11 +1,11 @@
 //! The Analysis tab: pick a study, set its options, run it on a background thread with
 //! progress and Cancel while the live simulation goes on, and draw the result.
 
-use super::analysis::AnalysisResult;
+use crate::study::AnalysisResult;
 use egui::Ui;
 use pendulab_core::analysis::{
     self, AnalysisError, BasinOptions, ContractionOptions, DisturbanceOptions, Progress,
-    RobustnessGridOptions, PARAMETERS,
+    RobustnessGridOptions,
 };
 use pendulab_core::preset::Preset;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -73,6 +73,8 @@ pub struct AnalysisTab {
     /// A status line (cancelled, error, exported).
     pub message: Option<String>,
     pending_preset: Option<Preset>,
+    /// The machine the options were set for (their defaults follow the machine).
+    machine: &'static str,
 }
 
 impl Default for AnalysisTab {
@@ -91,8 +93,8 @@ impl Default for AnalysisTab {
                 ..BasinOptions::default()
             },
             robustness: RobustnessGridOptions {
-                x: "m2".into(),
-                y: "lc".into(),
+                x: String::new(),
+                y: String::new(),
                 span_percent: 30.0,
                 n: 15,
             },
@@ -105,6 +107,7 @@ impl Default for AnalysisTab {
             result: None,
             message: None,
             pending_preset: None,
+            machine: "",
         }
     }
 }
@@ -218,8 +221,31 @@ impl AnalysisTab {
         }
     }
 
-    /// Show the tab; returns a case to load into the live simulation.
-    pub fn ui(&mut self, ui: &mut Ui, preset: &Preset) -> Option<Preset> {
+    /// Follow the machine of `preset`: its robustness axes and angle range.
+    fn follow_machine(&mut self, preset: &Preset) {
+        let m = preset.machine;
+        if self.machine == m.id {
+            return;
+        }
+        self.machine = m.id;
+        self.robustness.x = m.robustness_axes[0].into();
+        self.robustness.y = m.robustness_axes[1].into();
+        let limit = preset.limits().angle;
+        self.basin.theta_max = self.basin.theta_max.min(0.8 * limit);
+        if self
+            .result
+            .as_ref()
+            .is_some_and(|(_, p)| p.machine.id != m.id)
+        {
+            self.result = None;
+        }
+    }
+
+    /// Show the tab; returns a case to load into the live simulation, and whether the
+    /// user asked to export the result.
+    pub fn ui(&mut self, ui: &mut Ui, preset: &Preset) -> (Option<Preset>, bool) {
+        self.follow_machine(preset);
+        let mut export = false;
         if let Some(job) = &self.job {
             if let Ok(r) = job.rx.try_recv() {
                 self.job = None;
@@ -244,7 +270,7 @@ impl AnalysisTab {
                     .weak(),
             );
         });
-        self.options_ui(ui);
+        self.options_ui(ui, preset);
         ui.horizontal(|ui| {
             if let Some(job) = &self.job {
                 let (d, t) = (
@@ -262,35 +288,37 @@ impl AnalysisTab {
             } else if ui.button("Run").clicked() {
                 self.start(preset, ui.ctx());
             }
-            if let Some((result, _)) = &self.result {
-                if ui.button("Export CSV and PNG...").clicked() {
-                    if let Some(dir) = rfd::FileDialog::new().pick_folder() {
-                        self.message = Some(match crate::analyze::write_result(result, &dir) {
-                            Ok(()) => format!(
-                                "wrote results.csv, plot.png and summary.json in {}",
-                                dir.display()
-                            ),
-                            Err(e) => format!("{e:#}"),
-                        });
-                    }
-                }
+            if self.result.is_some() && ui.button("Export CSV and PNG...").clicked() {
+                export = true;
             }
         });
         if let Some(m) = &self.message {
             ui.label(m);
         }
-        if let Some((result, _)) = &self.result {
+        if let Some((result, base)) = &self.result {
             let h = (ui.available_height() - 50.0).max(200.0);
-            if let Some((i, j)) = result.plot(ui, h) {
+            if let Some((i, j)) = result.plot(ui, h, base.machine) {
                 load = self.case(i, j);
             }
         } else {
             ui.label("No result yet: pick a study and Run. Studies use every core; the live simulation keeps running.");
         }
-        load
+        (load, export)
     }
 
-    fn options_ui(&mut self, ui: &mut Ui) {
+    /// Write the current result's three files into `dir`.
+    pub fn export(&self, dir: &std::path::Path) -> anyhow::Result<()> {
+        let (result, base) = self
+            .result
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("no result to export"))?;
+        crate::study::write_result(result, base.machine, dir)
+    }
+
+    fn options_ui(&mut self, ui: &mut Ui, preset: &Preset) {
+        let m = preset.machine;
+        let coord = m.unactuated()[0];
+        let limit = preset.limits().angle;
         let drag = |ui: &mut Ui, label: &str, v: &mut usize, max: usize| {
             ui.horizontal(|ui| {
                 let l = ui.label(label);
@@ -318,10 +346,16 @@ impl AnalysisTab {
             Kind::Basin => {
                 drag(ui, "cells per axis", &mut self.basin.n_theta, 201);
                 self.basin.n_theta_dot = self.basin.n_theta;
-                dragf(ui, "theta max (rad)", &mut self.basin.theta_max, 0.01, 3.0);
                 dragf(
                     ui,
-                    "theta' max (rad/s)",
+                    &format!("{} max (rad)", coord.name),
+                    &mut self.basin.theta_max,
+                    0.01,
+                    limit,
+                );
+                dragf(
+                    ui,
+                    &format!("{}' max (rad/s)", coord.name),
                     &mut self.basin.theta_dot_max,
                     0.01,
                     20.0,
@@ -334,8 +368,8 @@ impl AnalysisTab {
                     egui::ComboBox::from_id_salt(label)
                         .selected_text(v.as_str())
                         .show_ui(ui, |ui| {
-                            for p in PARAMETERS {
-                                ui.selectable_value(v, p.to_string(), *p);
+                            for p in analysis::parameters(preset) {
+                                ui.selectable_value(v, p.to_string(), p);
                             }
                         })
                         .response

@@ -1,28 +1,24 @@
 //! The UI's bounded history of a run, with min/max pyramids so that plots of long runs
 //! cost the plot's pixel width, not the number of samples.
+//!
+//! Memory is bounded whatever the run's length or speed: past its capacity the
+//! trajectory is thinned by two (older samples are kept at a lower rate rather than
+//! dropped), and so is the section.
 
 use pendulab_core::simulation::{SectionPoint, TrajectorySample};
 
 /// The recorded channels of a trajectory sample.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Channel {
-    /// `s` (m).
-    S = 0,
-    /// `s'` (m/s).
-    SDot,
-    /// `theta` (rad).
-    Theta,
-    /// `theta'` (rad/s).
-    ThetaDot,
-    /// `F` (N).
-    Force,
-    /// `s_ref` (m).
-    SRef,
-    /// External torque (N m).
-    Torque,
+    /// State entry `i` (CSV order).
+    State(usize),
+    /// The input (N or N m).
+    Input,
+    /// The reference for `q_a`.
+    Reference,
+    /// The external torque on the first unactuated joint (N m).
+    Push,
 }
-
-const CHANNELS: usize = 7;
 
 /// One channel's samples and its min/max pyramid (level k holds buckets of 2^k samples).
 #[derive(Clone, Debug, Default)]
@@ -64,47 +60,92 @@ impl Series {
     fn rebuild(&mut self) {
         let values = std::mem::take(&mut self.values);
         self.levels.clear();
+        self.values.reserve(values.len());
         for v in values {
             self.push(v);
         }
     }
+
+    fn bytes(&self) -> usize {
+        self.values.capacity() * 4 + self.levels.iter().map(|l| l.capacity() * 8).sum::<usize>()
+    }
 }
 
-/// The run's samples (bounded: past `capacity`, the history is thinned by two, so older
-/// samples are kept at a lower rate rather than dropped) and all its section points.
+/// Keep every other element.
+fn halve<T>(v: &mut Vec<T>) {
+    let mut i = 0;
+    v.retain(|_| {
+        i += 1;
+        i % 2 == 1
+    });
+}
+
+/// The run's samples and section points, bounded.
 #[derive(Clone, Debug)]
 pub struct History {
     t: Vec<f64>,
-    series: [Series; CHANNELS],
-    /// Every section point of the run.
+    series: Vec<Series>,
+    n_state: usize,
+    /// The section points held (every one, until there are more than the capacity).
     pub section: Vec<SectionPoint>,
     capacity: usize,
-    /// How many times the history was thinned.
+    section_capacity: usize,
+    /// How many times the trajectory was thinned.
     pub thinned: u32,
+    /// How many times the section was thinned.
+    pub section_thinned: u32,
 }
 
 impl Default for History {
     fn default() -> Self {
-        Self::with_capacity(1 << 21)
+        Self::new(2)
     }
 }
 
+/// Samples held before thinning (about 80 MB with the pyramids at three degrees of
+/// freedom).
+pub const CAPACITY: usize = 1 << 20;
+/// Section points held before thinning.
+pub const SECTION_CAPACITY: usize = 1 << 16;
+
 impl History {
-    /// A history that thins itself beyond `capacity` samples.
-    pub fn with_capacity(capacity: usize) -> Self {
+    /// An empty history for a machine with `dof` degrees of freedom.
+    pub fn new(dof: usize) -> Self {
+        Self::with_capacity(dof, CAPACITY, SECTION_CAPACITY)
+    }
+
+    /// A history that thins itself beyond `capacity` samples and `section` points.
+    pub fn with_capacity(dof: usize, capacity: usize, section: usize) -> Self {
+        let n_state = 2 * dof;
         Self {
             t: Vec::new(),
-            series: Default::default(),
+            series: vec![Series::default(); n_state + 3],
+            n_state,
             section: Vec::new(),
             capacity: capacity.max(16),
+            section_capacity: section.max(16),
             thinned: 0,
+            section_thinned: 0,
         }
     }
 
-    /// Forget everything.
+    /// Forget everything (keeping the machine's size).
     pub fn clear(&mut self) {
-        let cap = self.capacity;
-        *self = Self::with_capacity(cap);
+        *self = Self::with_capacity(self.n_state / 2, self.capacity, self.section_capacity);
+    }
+
+    /// Entries of the state.
+    pub fn n_state(&self) -> usize {
+        self.n_state
+    }
+
+    fn index(&self, c: Channel) -> usize {
+        match c {
+            Channel::State(i) => i.min(self.n_state - 1),
+            Channel::Input => self.n_state,
+            Channel::Reference => self.n_state + 1,
+            Channel::Push => self.n_state + 2,
+        }
     }
 
     /// Number of samples held.
@@ -117,50 +158,82 @@ impl History {
         self.t.is_empty()
     }
 
-    /// Time of the last sample.
-    pub fn last_time(&self) -> Option<f64> {
-        self.t.last().copied()
+    /// Time of the first and last sample held.
+    pub fn time_span(&self) -> Option<(f64, f64)> {
+        Some((*self.t.first()?, *self.t.last()?))
+    }
+
+    /// Bytes held (for the memory figures).
+    pub fn bytes(&self) -> usize {
+        self.t.capacity() * 8
+            + self.series.iter().map(Series::bytes).sum::<usize>()
+            + self.section.capacity() * std::mem::size_of::<SectionPoint>()
     }
 
     /// Append samples.
     pub fn extend(&mut self, samples: &[TrajectorySample]) {
         for s in samples {
-            let values = [
-                s.state[0], s.state[1], s.state[2], s.state[3], s.force, s.s_ref, s.torque,
-            ];
+            let n = self.n_state;
             // Plots never see a non-finite value.
-            if !values.iter().all(|v| v.is_finite()) {
+            if !(s.state.as_slice()[..n].iter().all(|v| v.is_finite())
+                && s.input.is_finite()
+                && s.reference.is_finite()
+                && s.push.is_finite())
+            {
                 continue;
             }
             self.t.push(s.t);
-            for (series, v) in self.series.iter_mut().zip(values) {
-                series.push(v as f32);
+            for i in 0..n {
+                self.series[i].push(s.state[i] as f32);
+            }
+            self.series[n].push(s.input as f32);
+            self.series[n + 1].push(s.reference as f32);
+            self.series[n + 2].push(s.push as f32);
+            if self.t.len() > self.capacity {
+                self.thin();
             }
         }
-        if self.t.len() > self.capacity {
-            self.thin();
+    }
+
+    /// Append section points.
+    pub fn extend_section(&mut self, points: &[SectionPoint]) {
+        for p in points {
+            self.section.push(*p);
+            if self.section.len() > self.section_capacity {
+                let last = *self.section.last().expect("not empty");
+                halve(&mut self.section);
+                if self.section.last() != Some(&last) {
+                    self.section.push(last);
+                }
+                self.section_thinned += 1;
+            }
         }
     }
 
     /// Keep every other sample.
     fn thin(&mut self) {
-        let keep = |v: &mut Vec<f64>| {
-            let mut i = 0;
-            v.retain(|_| {
-                i += 1;
-                i % 2 == 1
-            })
-        };
-        keep(&mut self.t);
+        halve(&mut self.t);
         for s in &mut self.series {
-            let mut i = 0;
-            s.values.retain(|_| {
-                i += 1;
-                i % 2 == 1
-            });
+            halve(&mut s.values);
             s.rebuild();
         }
         self.thinned += 1;
+    }
+
+    /// The index of the last sample at or before `t`.
+    pub fn index_at(&self, t: f64) -> Option<usize> {
+        let i = self.t.partition_point(|&x| x <= t);
+        (i > 0).then(|| i - 1)
+    }
+
+    /// The time of sample `i`.
+    pub fn time(&self, i: usize) -> f64 {
+        self.t[i]
+    }
+
+    /// The value of `channel` at sample `i`.
+    pub fn value(&self, channel: Channel, i: usize) -> f64 {
+        self.series[self.index(channel)].values[i] as f64
     }
 
     /// The samples of `channel` in `[t0, t1]`, reduced to about `columns` min/max pairs.
@@ -170,7 +243,7 @@ impl History {
         if i1 <= i0 {
             return Vec::new();
         }
-        let series = &self.series[channel as usize];
+        let series = &self.series[self.index(channel)];
         let n = i1 - i0;
         let columns = columns.max(1);
         if n <= 2 * columns {
@@ -199,17 +272,15 @@ impl History {
         out
     }
 
-    /// The held samples, for CSV export.
-    pub fn samples(&self) -> impl Iterator<Item = [f64; 8]> + '_ {
-        (0..self.t.len()).map(move |i| {
-            let v = |c: usize| self.series[c].values[i] as f64;
-            [self.t[i], v(0), v(1), v(2), v(3), v(4), v(5), v(6)]
-        })
+    /// The held samples as `(t, values)` with the channels in CSV order.
+    pub fn samples(&self) -> impl Iterator<Item = (f64, Vec<f32>)> + '_ {
+        (0..self.t.len())
+            .map(move |i| (self.t[i], self.series.iter().map(|s| s.values[i]).collect()))
     }
 
     /// The last value of a channel.
     pub fn last(&self, channel: Channel) -> Option<f64> {
-        self.series[channel as usize]
+        self.series[self.index(channel)]
             .values
             .last()
             .map(|v| *v as f64)
@@ -219,15 +290,15 @@ impl History {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use pendulab_core::model::State;
+    use pendulab_core::model::state;
 
     fn sample(t: f64, theta: f64) -> TrajectorySample {
         TrajectorySample {
             t,
-            state: State::new(0.0, 0.0, theta, 0.0),
-            force: 0.0,
-            s_ref: 0.0,
-            torque: 0.0,
+            state: state(&[0.0, 0.0, theta, 0.0]),
+            input: 0.0,
+            reference: 0.0,
+            push: 0.0,
         }
     }
 
@@ -241,7 +312,7 @@ mod tests {
             })
             .collect();
         h.extend(&samples);
-        let pts = h.decimated(Channel::Theta, 0.0, 100.0, 500);
+        let pts = h.decimated(Channel::State(2), 0.0, 100.0, 500);
         assert!(pts.len() <= 2 * 1100, "{} points", pts.len());
         let max = pts.iter().map(|p| p[1]).fold(f64::MIN, f64::max);
         let min = pts.iter().map(|p| p[1]).fold(f64::MAX, f64::min);
@@ -252,13 +323,13 @@ mod tests {
         assert!((min + 1.0).abs() < 1e-3);
         assert!(pts.windows(2).all(|w| w[1][0] >= w[0][0]), "in time order");
         // A short window is drawn from the raw samples.
-        let raw = h.decimated(Channel::Theta, 10.0, 10.1, 500);
+        let raw = h.decimated(Channel::State(2), 10.0, 10.1, 500);
         assert_eq!(raw.len(), 101);
     }
 
     #[test]
     fn history_is_bounded_and_thins_instead_of_dropping() {
-        let mut h = History::with_capacity(1000);
+        let mut h = History::with_capacity(2, 1000, 100);
         let samples: Vec<_> = (0..5000).map(|i| sample(i as f64, i as f64)).collect();
         for chunk in samples.chunks(100) {
             h.extend(chunk);
@@ -266,10 +337,29 @@ mod tests {
         assert!(h.len() <= 1000);
         assert!(h.thinned >= 2);
         // The oldest sample is still there (thinned keeps the first of each pair).
-        assert_eq!(h.samples().next().unwrap()[0], 0.0);
-        let pts = h.decimated(Channel::Theta, 0.0, 5000.0, 100);
+        assert_eq!(h.samples().next().unwrap().0, 0.0);
+        let pts = h.decimated(Channel::State(2), 0.0, 5000.0, 100);
         let max = pts.iter().map(|p| p[1]).fold(f64::MIN, f64::max);
         assert!(max >= 4900.0);
+    }
+
+    #[test]
+    fn the_section_is_bounded_too_and_keeps_its_latest_point() {
+        let mut h = History::with_capacity(2, 1000, 64);
+        let points: Vec<SectionPoint> = (0..1000)
+            .map(|k| SectionPoint {
+                k,
+                t: k as f64,
+                state: state(&[0.0, 0.0, 0.1, 0.0]),
+                eta_error_q: 0.1,
+                decision: None,
+            })
+            .collect();
+        h.extend_section(&points);
+        assert!(h.section.len() <= 65, "{}", h.section.len());
+        assert_eq!(h.section.last().unwrap().k, 999);
+        assert_eq!(h.section[0].k, 0);
+        assert!(h.section.windows(2).all(|w| w[0].k < w[1].k));
     }
 
     #[test]
@@ -281,6 +371,6 @@ mod tests {
             sample(0.002, 0.2),
         ]);
         assert_eq!(h.len(), 2);
-        assert!(h.samples().all(|s| s.iter().all(|v| v.is_finite())));
+        assert!(h.samples().all(|(_, v)| v.iter().all(|x| x.is_finite())));
     }
 }

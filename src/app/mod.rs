@@ -1,39 +1,50 @@
 //! The desktop app: a thin egui front end over the simulation worker.
 //!
 //! Data flows one way: the [`Preset`] in force goes to the worker as commands, the
-//! worker's [`worker::Batch`]es fill the [`history::History`], and the views (scene,
-//! plots, section, solver panel) only read it.
+//! worker's [`worker::Batch`]es fill the bounded [`history::History`], and the views
+//! (scene, plots, section, solver panel) only read it. Every view is labelled from the
+//! machine's description, so the app shows any machine of the catalogue.
 
-pub mod analysis;
 pub mod analysis_tab;
+pub mod files;
 pub mod history;
 pub mod params;
+pub mod persistence;
 pub mod plots;
 pub mod scene;
+mod top_bar;
 pub mod worker;
 
+pub use worker::Speed;
+
+use files::{FileAction, PathPrompt, PromptOutcome};
 use history::{Channel, History};
 use params::{Change, ParamsPanel};
+use pendulab_core::machine::MachineSpec;
+use pendulab_core::model::State;
 use pendulab_core::preset::{ControllerKind, Preset, SHIPPED};
 use pendulab_core::simulation::RunStatus;
-use plots::Window;
+use pendulab_core::stats;
+use persistence::{restore, Persisted, STORAGE_KEY};
+use plots::{TimeAxis, Window};
 use std::collections::VecDeque;
-use std::path::PathBuf;
-use worker::{Command, SimLink, Speed};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use worker::{Command, SimLink};
 
-/// Key of the app's state in eframe's storage.
-const STORAGE_KEY: &str = "pendulab";
-
-/// What is restored on the next start.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct Persisted {
-    preset_toml: String,
-    preset_label: String,
-    speed: Speed,
-    window: Window,
-    recent: Vec<PathBuf>,
-    kick: f64,
+/// How the window opens (`pendulab app`): a preset, playing or not, at a speed.
+#[derive(Default)]
+pub struct Launch {
+    /// The preset and its label (none: the last session, or the default).
+    pub preset: Option<(Preset, String)>,
+    /// Start playing at once.
+    pub play: bool,
+    /// Speed to start at.
+    pub speed: Option<Speed>,
 }
+
+/// Messages that arrive from callbacks (screenshots) for the message bar.
+type Inbox = Arc<Mutex<Vec<(String, bool)>>>;
 
 /// The app's state.
 pub struct PendulabApp {
@@ -52,15 +63,17 @@ pub struct PendulabApp {
     /// Running or held.
     pub playing: bool,
     pending_controller: bool,
-    state: [f64; 4],
-    s_ref: Option<f64>,
+    state: State,
+    reference: Option<f64>,
     /// The simulation thread's error, if it panicked.
     pub sim_error: Option<String>,
     speed: Speed,
     window: Window,
+    axis: TimeAxis,
     trail: VecDeque<[f64; 2]>,
     /// The last message to the user (text, is it an error).
     pub message: Option<(String, bool)>,
+    inbox: Inbox,
     recent: Vec<PathBuf>,
     /// Show wall-clock solve times (off in headless renders, which must be reproducible).
     show_timing: bool,
@@ -68,53 +81,75 @@ pub struct PendulabApp {
     pub analysis: analysis_tab::AnalysisTab,
     /// Is the Analysis tab shown (instead of the live scene and plots)?
     pub analysis_shown: bool,
+    /// The open path window, if any.
+    pub prompt: Option<PathPrompt>,
+    /// Which unactuated coordinate the section shows.
+    section_pair: usize,
 }
 
 impl PendulabApp {
     fn with_link(preset: Preset, label: String, link: SimLink) -> Self {
-        let state = preset.initial.state();
+        let state = preset.initial;
+        let dof = preset.machine.dof();
+        let kick = preset.machine.push_scale;
         Self {
             preset,
             preset_label: label,
             link,
-            history: History::default(),
-            params: ParamsPanel::new(),
+            history: History::new(dof),
+            params: ParamsPanel::new(kick),
             time: 0.0,
             status: RunStatus::Running,
             playing: false,
             pending_controller: false,
-            state: [state[0], state[1], state[2], state[3]],
-            s_ref: None,
+            state,
+            reference: None,
             sim_error: None,
             speed: Speed::Times(1.0),
             window: Window::Last(10),
+            axis: TimeAxis::default(),
             trail: VecDeque::new(),
             message: None,
+            inbox: Inbox::default(),
             recent: Vec::new(),
             show_timing: true,
             analysis: Default::default(),
             analysis_shown: false,
+            prompt: None,
+            section_pair: 0,
         }
     }
 
-    /// The app on a background simulation thread, restoring the last session.
-    pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
+    /// The app on a background simulation thread, on the launch preset or the last
+    /// session's.
+    pub fn new(cc: &eframe::CreationContext<'_>, launch: Launch) -> Self {
         let restored = cc
             .storage
             .and_then(|st| st.get_string(STORAGE_KEY))
             .and_then(|text| restore(&text));
-        let (preset, label) = match &restored {
-            Some((p, stored)) => (p.clone(), stored.preset_label.clone()),
-            None => (default_preset(), SHIPPED[0].name.to_string()),
+        let (preset, label) = match (&launch.preset, &restored) {
+            (Some((p, l)), _) => (p.clone(), l.clone()),
+            (None, Some((p, stored))) => (p.clone(), stored.preset_label.clone()),
+            (None, None) => (default_preset(), SHIPPED[0].name.to_string()),
         };
-        let link = SimLink::spawn(preset.clone(), cc.egui_ctx.clone());
+        let ctx = cc.egui_ctx.clone();
+        let link = SimLink::spawn(preset.clone(), move || ctx.request_repaint());
         let mut app = Self::with_link(preset, label, link);
         if let Some((_, p)) = restored {
-            app.speed = p.speed;
+            app.speed = p.start_speed();
             app.window = p.window;
             app.recent = p.recent;
-            app.params.kick = p.kick;
-            app.link.send(Command::Speed(p.speed));
+            if launch.preset.is_none() {
+                app.params.kick = p.kick;
+            }
+        }
+        if let Some(s) = launch.speed {
+            app.speed = s;
+        }
+        app.link.send(Command::Speed(app.speed));
+        if launch.play {
+            app.link.send(Command::Play);
+            app.playing = true;
         }
         app
     }
@@ -128,10 +163,24 @@ impl PendulabApp {
         app
     }
 
-    /// Simulate `seconds` more at once (headless app only).
+    /// Simulate `seconds` more at once (headless app only); memory stays bounded by the
+    /// history whatever the time.
     pub fn advance(&mut self, seconds: f64) {
-        self.link.advance_inline(seconds);
-        self.absorb();
+        let mut batches = Vec::new();
+        // Absorb chunk by chunk: the link hands each one over as it is made.
+        let mut link = std::mem::replace(&mut self.link, SimLink::inline(self.preset.clone()));
+        link.advance_inline(seconds, |b| {
+            batches.push(b);
+            if batches.len() >= 4 {
+                for b in batches.drain(..) {
+                    self.take(b);
+                }
+            }
+        });
+        self.link = link;
+        for b in batches {
+            self.take(b);
+        }
     }
 
     /// The inline worker (headless app only), to inspect the simulation in tests.
@@ -145,6 +194,11 @@ impl PendulabApp {
     /// Show the whole run in the plots.
     pub fn set_window_all(&mut self) {
         self.window = Window::All;
+    }
+
+    /// The speed setting.
+    pub fn speed(&self) -> Speed {
+        self.speed
     }
 
     /// Send a command to the simulation.
@@ -172,10 +226,24 @@ impl PendulabApp {
         }
     }
 
+    /// Load a machine's default preset.
+    pub fn load_machine(&mut self, m: &MachineSpec) {
+        if let Some(p) = pendulab_core::preset::shipped(m.default_preset) {
+            let _ = self.load_preset_text(p.text, p.name);
+        }
+    }
+
     fn reset_to(&mut self, preset: Preset) {
+        if preset.machine.id != self.preset.machine.id {
+            self.params = ParamsPanel::new(preset.machine.push_scale);
+            self.section_pair = 0;
+        } else {
+            self.params.forget();
+        }
+        self.history = History::new(preset.machine.dof());
         self.preset = preset.clone();
-        self.history.clear();
         self.trail.clear();
+        self.axis = TimeAxis::default();
         self.link.send(Command::Reset(Box::new(preset)));
         self.absorb_batches_now();
     }
@@ -188,67 +256,63 @@ impl PendulabApp {
 
     /// Take in what the simulation produced.
     fn absorb(&mut self) {
-        for b in self.link.poll() {
-            if b.reset {
-                self.history.clear();
-                self.trail.clear();
-            }
-            self.history.extend(&b.samples);
-            self.history.section.extend(b.section.iter().copied());
-            for s in b
-                .samples
-                .iter()
-                .rev()
-                .step_by(10)
-                .take(400)
-                .collect::<Vec<_>>()
-                .into_iter()
-                .rev()
-            {
-                if s.state.iter().all(|v| v.is_finite()) {
-                    // The trail follows the top of the pendulum rod.
-                    self.trail.push_back(scene::slide_centre(
-                        self.preset.plant.l0,
-                        0.0,
-                        s.state[2],
-                    ));
-                }
-            }
-            while self.trail.len() > 200 {
-                self.trail.pop_front();
-            }
-            self.time = b.time;
-            if let Some(st) = b.status {
-                self.status = st;
-            }
-            self.playing = b.playing;
-            self.pending_controller = b.pending_controller;
-            if b.state.iter().all(|v| v.is_finite()) {
-                self.state = b.state;
-            }
-            self.s_ref = b.s_ref.filter(|v| v.is_finite());
-            self.sim_error = b.error;
+        if let Some(b) = self.link.poll() {
+            self.take(b);
         }
     }
 
+    fn take(&mut self, b: worker::Batch) {
+        if b.reset {
+            self.history.clear();
+            self.trail.clear();
+        }
+        self.history.extend(&b.samples);
+        self.history.extend_section(&b.section);
+        // The trail follows the machine's tip (a few hundred points of the latest).
+        let n = b.samples.len();
+        for s in b.samples.iter().skip(n.saturating_sub(4000)).step_by(10) {
+            if s.state.iter().all(|v| v.is_finite()) {
+                self.trail.push_back(scene::tip(&self.preset, &s.state));
+            }
+        }
+        while self.trail.len() > 200 {
+            self.trail.pop_front();
+        }
+        self.time = b.time;
+        if let Some(st) = b.status {
+            self.status = st;
+        }
+        self.playing = b.playing;
+        self.pending_controller = b.pending_controller;
+        if b.state.iter().all(|v| v.is_finite()) {
+            self.state = b.state;
+        }
+        self.reference = b.reference.filter(|v| v.is_finite());
+        self.sim_error = b.error;
+    }
+
     fn converged(&self) -> bool {
-        let m = self.preset.controller.targets.len().max(1);
+        let m = self.preset.targets().len().max(1);
         let sec = &self.history.section;
-        // The section has settled and the pendulum is near the target now too.
-        let Some(t) = self.preset.controller.targets.get((sec.len() + m - 1) % m) else {
+        // The section has settled and the machine is near the target now too.
+        let Some(t) = self.preset.targets().get((sec.len() + m - 1) % m) else {
             return false;
         };
-        let q = self.preset.controller.q;
-        let now = (q[0] * (self.state[2] - t.eta_f[0]).powi(2)
-            + q[1] * (self.state[3] - t.eta_f[1]).powi(2))
-        .sqrt();
-        let near = m > 1 || now < 10.0 * self.preset.simulation.tolerance;
+        let n = self.preset.machine.n_eta();
+        let e = pendulab_core::model::eta(&self.state) - t.eta();
+        let now = pendulab_core::control::q_norm(&self.preset.eta_q(), &e, n);
+        let tol = self.preset.simulation.tolerance;
+        let near = m > 1 || now < 10.0 * tol;
+        let errors: Vec<f64> = sec
+            .iter()
+            .rev()
+            .take(m + 1)
+            .rev()
+            .map(|p| p.eta_error_q)
+            .collect();
         self.preset.controller.kind == ControllerKind::Nmpc
             && near
-            && sec.len() > m
-            && sec[sec.len() - m..]
-                .iter()
-                .all(|p| p.eta_error_q < self.preset.simulation.tolerance)
+            && stats::settled(&errors, m, tol)
     }
 
     /// The status badge's text.
@@ -258,8 +322,8 @@ impl PendulabApp {
         }
         match self.status {
             RunStatus::Fell { t } => format!("fell at t = {t:.3} s"),
-            RunStatus::SlideLimit { t } => format!("slide limit at t = {t:.3} s"),
-            RunStatus::Diverged { t } => format!("diverged at t = {t:.3} s"),
+            RunStatus::Limit { t, name } => format!("{} at t = {t:.3} s", name.replace('_', " ")),
+            RunStatus::Diverged { t, .. } => format!("diverged at t = {t:.3} s"),
             _ if self.converged() => "converged".into(),
             _ if self.playing => "running".into(),
             _ => "paused".into(),
@@ -288,13 +352,13 @@ impl PendulabApp {
     fn apply(&mut self, changes: Vec<Change>) {
         for c in changes {
             match c {
-                Change::Plant(plant) => {
-                    self.preset.plant = plant;
-                    self.link.send(Command::Plant(plant));
+                Change::Plant(values) => {
+                    self.preset.plant = values.clone();
+                    self.link.send(Command::Plant(values));
                 }
                 Change::Controller(p) => {
                     self.preset.controller = p.controller.clone();
-                    self.preset.model = p.model;
+                    self.preset.model = p.model.clone();
                     self.link.send(Command::Controller(p));
                 }
                 Change::Disturbances(list) => {
@@ -306,107 +370,118 @@ impl PendulabApp {
         }
     }
 
-    fn open_dialog(&mut self) {
-        let Some(path) = rfd::FileDialog::new()
-            .add_filter("pendulab preset", &["toml"])
-            .pick_file()
-        else {
-            return;
-        };
-        self.open_path(path);
+    /// Open the path window for `action`.
+    pub fn ask(&mut self, action: FileAction) {
+        self.prompt = Some(PathPrompt::new(action));
     }
 
-    fn open_path(&mut self, path: PathBuf) {
-        match std::fs::read_to_string(&path) {
-            Ok(text) => {
-                if self
-                    .load_preset_text(&text, &path.display().to_string())
-                    .is_ok()
-                {
-                    self.recent.retain(|p| p != &path);
-                    self.recent.insert(0, path);
-                    self.recent.truncate(8);
-                }
+    /// Carry out a file action on `path`; the outcome goes to the message bar.
+    pub fn perform(
+        &mut self,
+        action: FileAction,
+        path: &Path,
+        ctx: Option<&egui::Context>,
+    ) -> Result<(), String> {
+        let done = match action {
+            FileAction::Open => self
+                .open_path(path.to_path_buf())
+                .map(|_| format!("loaded {}", path.display())),
+            FileAction::Save => crate::output::write_atomic(path, self.preset.to_toml().as_bytes())
+                .map(|_| format!("saved {}", path.display()))
+                .map_err(|e| format!("{e:#}")),
+            FileAction::ExportCsv => self
+                .export_csv(path)
+                .map(|_| format!("wrote trajectory.csv and section.csv in {}", path.display()))
+                .map_err(|e| format!("{e:#}")),
+            FileAction::ExportStudy => self
+                .analysis
+                .export(path)
+                .map(|_| {
+                    format!(
+                        "wrote results.csv, plot.png and summary.json in {}",
+                        path.display()
+                    )
+                })
+                .map_err(|e| format!("{e:#}")),
+            FileAction::Screenshot => self
+                .screenshot(path, ctx)
+                .map(|_| format!("saving {}", path.display())),
+        };
+        match done {
+            Ok(msg) => {
+                self.message = Some((msg, false));
+                Ok(())
             }
-            Err(e) => self.message = Some((format!("cannot read {}: {e}", path.display()), true)),
+            Err(e) => {
+                self.message = Some((e.clone(), true));
+                Err(e)
+            }
         }
     }
 
-    fn save_dialog(&mut self) {
-        let Some(path) = rfd::FileDialog::new()
-            .add_filter("pendulab preset", &["toml"])
-            .set_file_name("preset.toml")
-            .save_file()
-        else {
-            return;
-        };
-        self.message = Some(
-            match crate::output::write_atomic(&path, self.preset.to_toml().as_bytes()) {
-                Ok(()) => (format!("saved {}", path.display()), false),
-                Err(e) => (format!("{e:#}"), true),
-            },
-        );
+    fn screenshot(&mut self, path: &Path, ctx: Option<&egui::Context>) -> Result<(), String> {
+        if crate::input::extension(path).as_deref() != Some("png") {
+            return Err(format!("{}: a screenshot is a .png file", path.display()));
+        }
+        crate::input::check_output_file("screenshot", path).map_err(|e| format!("{e:#}"))?;
+        let ctx = ctx.ok_or("no window to take a screenshot of")?;
+        let inbox = self.inbox.clone();
+        let path = path.to_path_buf();
+        ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
+            egui::ScreenshotCallback::new(move |image| {
+                let result = crate::render::from_color_image(&image)
+                    .and_then(|img| crate::render::png(&img))
+                    .and_then(|png| crate::output::write_atomic(&path, &png));
+                let msg = match result {
+                    Ok(()) => (format!("saved {}", path.display()), false),
+                    Err(e) => (format!("screenshot: {e:#}"), true),
+                };
+                inbox.lock().unwrap_or_else(|e| e.into_inner()).push(msg);
+            }),
+        ));
+        Ok(())
     }
 
-    fn export_dialog(&mut self) {
-        let Some(dir) = rfd::FileDialog::new().pick_folder() else {
-            return;
-        };
-        self.message = Some(match self.export_csv(&dir) {
-            Ok(()) => (
-                format!("wrote trajectory.csv and section.csv in {}", dir.display()),
-                false,
-            ),
-            Err(e) => (format!("{e:#}"), true),
-        });
+    fn open_path(&mut self, path: PathBuf) -> Result<(), String> {
+        let (text, source) = pendulab_core::preset::shipped::read(&path.display().to_string())
+            .map_err(|e| e.to_string())?;
+        self.load_preset_text(&text, &source)?;
+        self.recent.retain(|p| p != &path);
+        self.recent.insert(0, path);
+        self.recent.truncate(8);
+        Ok(())
     }
 
     /// Write the history as `trajectory.csv` and `section.csv` into `dir`.
-    pub fn export_csv(&self, dir: &std::path::Path) -> anyhow::Result<()> {
-        use std::fmt::Write;
-        let mut traj = String::from(crate::output::TRAJECTORY_HEADER);
-        traj.push('\n');
-        for s in self.history.samples() {
-            let _ = writeln!(
-                traj,
-                "{},{},{},{},{},{},{},{}",
-                s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]
-            );
+    pub fn export_csv(&self, dir: &Path) -> anyhow::Result<()> {
+        use crate::output::run_files::{section_row, trajectory_header, Row};
+        let m = self.preset.machine;
+        let mut traj = Row::default();
+        let mut text = trajectory_header(m).into_bytes();
+        text.push(b'\n');
+        for (t, values) in self.history.samples() {
+            traj.clear();
+            traj.float(t);
+            for v in values {
+                traj.sep();
+                traj.float32(v);
+            }
+            traj.end();
+            text.extend_from_slice(traj.bytes());
         }
-        let records = pendulab_core::simulation::Records {
-            trajectory: Vec::new(),
-            section: self.history.section.clone(),
-            skip_trajectory: true,
-        };
-        let np = match self.preset.controller.kind {
-            ControllerKind::Nmpc => self.preset.controller.n_params,
-            ControllerKind::None => 0,
-        };
-        let section = crate::output::section_csv(&records, np, Default::default());
-        crate::output::write_all_atomic(
-            dir,
-            &[
-                ("trajectory.csv", traj.into_bytes()),
-                ("section.csv", section),
-            ],
-        )
-    }
-
-    fn screenshot_dialog(&mut self, ctx: &egui::Context) {
-        let Some(path) = rfd::FileDialog::new()
-            .add_filter("PNG", &["png"])
-            .set_file_name("pendulab.png")
-            .save_file()
-        else {
-            return;
-        };
-        ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
-            egui::ScreenshotCallback::new(move |image| {
-                if let Err(e) = save_color_image(&image, &path) {
-                    log::error!("screenshot: {e:#}");
-                }
-            }),
-        ));
+        let np = self.preset.output_params();
+        let mut section = crate::output::section_header(m, np).into_bytes();
+        section.push(b'\n');
+        let mut row = Row::default();
+        for p in &self.history.section {
+            row.clear();
+            section_row(&mut row, p, 2 * m.dof(), np, false);
+            section.extend_from_slice(row.bytes());
+        }
+        let mut set = crate::output::ResultSet::new(dir)?;
+        set.write("trajectory.csv", &text)?;
+        set.write("section.csv", &section)?;
+        set.commit()
     }
 
     fn keyboard(&mut self, ctx: &egui::Context) {
@@ -431,115 +506,6 @@ impl PendulabApp {
         }
     }
 
-    fn top_bar(&mut self, ui: &mut egui::Ui) {
-        egui::MenuBar::new().ui(ui, |ui| {
-            ui.menu_button("Preset", |ui| {
-                for p in SHIPPED {
-                    if ui.button(p.name).clicked() {
-                        let _ = self.load_preset_text(p.text, p.name);
-                        ui.close();
-                    }
-                }
-                if !self.recent.is_empty() {
-                    ui.separator();
-                    ui.label("Recent files");
-                    for path in self.recent.clone() {
-                        if ui.button(path.display().to_string()).clicked() {
-                            self.open_path(path);
-                            ui.close();
-                        }
-                    }
-                }
-            });
-            if ui.button("Open...").clicked() {
-                self.open_dialog();
-            }
-            if ui.button("Save...").clicked() {
-                self.save_dialog();
-            }
-            if ui.button("Export CSV...").clicked() {
-                self.export_dialog();
-            }
-            if ui.button("Screenshot...").clicked() {
-                self.screenshot_dialog(ui.ctx());
-            }
-            ui.separator();
-            if ui
-                .button(if self.playing { "Pause" } else { "Play" })
-                .on_hover_text("Space")
-                .clicked()
-            {
-                self.toggle_play();
-            }
-            if ui
-                .button("Step")
-                .on_hover_text("Advance exactly one tau_c (S)")
-                .clicked()
-            {
-                self.step();
-            }
-            if ui
-                .button("Reset")
-                .on_hover_text("Back to the initial state (R)")
-                .clicked()
-            {
-                self.reset();
-            }
-            let speed_label = ui.label("speed");
-            egui::ComboBox::from_id_salt("speed")
-                .selected_text(self.speed.label())
-                .show_ui(ui, |ui| {
-                    for s in Speed::CHOICES {
-                        if ui.selectable_label(self.speed == s, s.label()).clicked() {
-                            self.speed = s;
-                            self.link.send(Command::Speed(s));
-                        }
-                    }
-                })
-                .response
-                .labelled_by(speed_label.id);
-            let window_label = ui.label("plot window");
-            egui::ComboBox::from_id_salt("window")
-                .selected_text(self.window.label())
-                .show_ui(ui, |ui| {
-                    for w in Window::CHOICES {
-                        if ui.selectable_label(self.window == w, w.label()).clicked() {
-                            self.window = w;
-                        }
-                    }
-                })
-                .response
-                .labelled_by(window_label.id);
-            ui.separator();
-            ui.monospace(format!("t = {:8.3} s", self.time));
-            let text = self.status_text();
-            let color = match text.as_str() {
-                "running" => egui::Color32::from_rgb(70, 140, 230),
-                "converged" => egui::Color32::from_rgb(60, 170, 90),
-                "paused" => egui::Color32::from_gray(140),
-                _ => egui::Color32::from_rgb(220, 70, 60),
-            };
-            ui.label(
-                egui::RichText::new(format!(" {text} "))
-                    .color(egui::Color32::WHITE)
-                    .background_color(color)
-                    .strong(),
-            );
-            ui.separator();
-            let dark = ui.visuals().dark_mode;
-            if ui
-                .button(if dark { "Light theme" } else { "Dark theme" })
-                .clicked()
-            {
-                ui.ctx().set_theme(if dark {
-                    egui::Theme::Light
-                } else {
-                    egui::Theme::Dark
-                });
-            }
-        });
-    }
-
     fn solver_panel(&self, ui: &mut egui::Ui) {
         ui.heading("Solver");
         let decisions: Vec<_> = self
@@ -552,14 +518,15 @@ impl PendulabApp {
             ui.label("no decision yet (open loop, or t = 0 not reached)");
             return;
         };
+        let unit = self.preset.machine.actuated().unit();
         let p: Vec<String> = (0..last.n_params)
             .map(|i| format!("{:+.5}", last.p[i]))
             .collect();
         let mut times: Vec<f64> = decisions.iter().map(|d| d.solve_us).collect();
-        times.sort_by(f64::total_cmp);
-        let median = times[times.len() / 2];
+        let max = times.iter().copied().fold(0.0, f64::max);
+        let median = stats::median(&mut times);
         egui::Grid::new("solver").num_columns(2).show(ui, |ui| {
-            ui.label("p (m)");
+            ui.label(format!("p ({unit})"));
             ui.monospace(p.join(" "));
             ui.end_row();
             ui.label("cost");
@@ -575,16 +542,17 @@ impl PendulabApp {
             if self.show_timing {
                 ui.monospace(format!(
                     "{:.1} us (median {:.1}, max {:.1})",
-                    last.solve_us,
-                    median,
-                    times[times.len() - 1]
+                    last.solve_us, median, max
                 ));
             } else {
                 ui.monospace("not shown in headless renders");
             }
             ui.end_row();
             ui.label("decisions");
-            ui.monospace(format!("{}", decisions.len()));
+            ui.monospace(format!(
+                "{}",
+                self.history.section.last().map_or(0, |s| s.k + 1)
+            ));
             ui.end_row();
         });
         if self.pending_controller {
@@ -603,23 +571,48 @@ impl PendulabApp {
         })
         .unwrap_or_default()
     }
-}
 
-/// The stored session, if it still parses (otherwise a log line, and `None`).
-fn restore(text: &str) -> Option<(Preset, Persisted)> {
-    let stored = match serde_json::from_str::<Persisted>(text) {
-        Ok(p) => p,
-        Err(e) => {
-            log::warn!("ignoring the stored session: {e}");
-            return None;
+    fn prompt_ui(&mut self, ctx: &egui::Context) {
+        let Some(mut prompt) = self.prompt.take() else {
+            return;
+        };
+        match prompt.ui(ctx) {
+            PromptOutcome::Open => self.prompt = Some(prompt),
+            PromptOutcome::Cancelled => {}
+            PromptOutcome::Confirmed(path) => {
+                if let Err(e) = self.perform(prompt.action, &path, Some(ctx)) {
+                    prompt.error = Some(e);
+                    self.prompt = Some(prompt);
+                }
+            }
         }
-    };
-    match Preset::from_toml(&stored.preset_toml, "stored session", &[]) {
-        Ok(preset) => Some((preset, stored)),
-        Err(e) => {
-            log::warn!("ignoring the stored session's preset: {e}");
-            None
-        }
+    }
+
+    /// The preset's description above the scene, in a fixed height so the layout does
+    /// not move when another preset loads.
+    fn description(&self, ui: &mut egui::Ui) {
+        let text = if self.preset.description.is_empty() {
+            self.preset.machine.about
+        } else {
+            &self.preset.description
+        };
+        let h = 2.0 * ui.text_style_height(&egui::TextStyle::Small) + 4.0;
+        let (rect, resp) =
+            ui.allocate_exact_size(egui::vec2(ui.available_width(), h), egui::Sense::hover());
+        let mut child = ui.new_child(egui::UiBuilder::new().max_rect(rect));
+        child.add(egui::Label::new(egui::RichText::new(text).small()).truncate());
+        child.add(
+            egui::Label::new(
+                egui::RichText::new(format!(
+                    "{}: {}",
+                    self.preset.machine.name, self.preset.machine.about
+                ))
+                .small()
+                .weak(),
+            )
+            .truncate(),
+        );
+        resp.on_hover_text(format!("{text}\n\n{}", self.preset.machine.source));
     }
 }
 
@@ -628,43 +621,38 @@ pub fn default_preset() -> Preset {
     Preset::from_toml(SHIPPED[0].text, SHIPPED[0].name, &[]).expect("shipped presets are valid")
 }
 
-/// Save an egui image as a PNG, atomically.
-pub fn save_color_image(image: &egui::ColorImage, path: &std::path::Path) -> anyhow::Result<()> {
-    let [w, h] = image.size;
-    let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-    let img = image::RgbaImage::from_raw(w as u32, h as u32, rgba)
-        .ok_or_else(|| anyhow::anyhow!("bad image size"))?;
-    let mut png = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
-    crate::output::write_atomic(path, &png)
-}
-
 impl eframe::App for PendulabApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         self.absorb();
         let ctx = ui.ctx().clone();
+        for msg in self
+            .inbox
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .drain(..)
+        {
+            self.message = Some(msg);
+        }
         self.keyboard(&ctx);
+        self.prompt_ui(&ctx);
 
         egui::Panel::top("top bar").show(ui, |ui| self.top_bar(ui));
-        if let Some(err) = &self.sim_error {
-            egui::Panel::top("error").show(ui, |ui| {
-                ui.colored_label(egui::Color32::from_rgb(230, 70, 70), err);
-            });
-        } else if let Some((msg, is_err)) = self.message.clone() {
-            egui::Panel::top("message").show(ui, |ui| {
-                ui.horizontal(|ui| {
-                    let color = if is_err {
-                        egui::Color32::from_rgb(230, 70, 70)
-                    } else {
-                        ui.visuals().weak_text_color()
-                    };
+        // The message bar keeps its height whether or not there is a message.
+        egui::Panel::top("message").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                if let Some(err) = &self.sim_error {
+                    ui.colored_label(egui::Color32::from_rgb(230, 70, 70), err);
+                } else if let Some((msg, is_err)) = self.message.clone() {
+                    let color = if is_err { egui::Color32::from_rgb(230, 70, 70) } else { ui.visuals().weak_text_color() };
                     ui.colored_label(color, msg);
                     if ui.small_button("dismiss").clicked() {
                         self.message = None;
                     }
-                });
+                } else {
+                    ui.label(egui::RichText::new("Space: play/pause   S: step one tau_c   R: reset   drag the machine to push it").small().weak());
+                }
             });
-        }
+        });
         egui::Panel::left("parameters")
             .resizable(true)
             .default_size(300.0)
@@ -679,8 +667,17 @@ impl eframe::App for PendulabApp {
         egui::Panel::right("section").resizable(true).default_size(340.0).show(ui, |ui| {
             ui.heading("Poincare section");
             ui.label(egui::RichText::new("eta(t_k) at each decision instant; contraction towards eta_f means stability").small().weak());
+            let unact = self.preset.machine.unactuated();
+            if unact.len() > 1 {
+                ui.horizontal(|ui| {
+                    ui.label("plane");
+                    for (i, c) in unact.iter().enumerate() {
+                        ui.selectable_value(&mut self.section_pair, i, format!("{0}, {0}'", c.name));
+                    }
+                });
+            }
             let h = (ui.available_height() - 190.0).max(160.0);
-            plots::section_plot(ui, &self.history, &self.preset, h);
+            plots::section_plot(ui, &self.history, &self.preset, h, self.section_pair.min(unact.len() - 1), None);
             ui.separator();
             self.solver_panel(ui);
         });
@@ -692,21 +689,14 @@ impl eframe::App for PendulabApp {
                 ui.strong(&self.preset.name);
                 ui.separator();
                 let kick = self.params.kick;
-                if ui
-                    .button("kick <")
-                    .on_hover_text(format!("{kick} N m for 50 ms"))
-                    .clicked()
-                {
+                let tip = format!("{kick} N m on the first unactuated joint for 50 ms");
+                if ui.button("kick <").on_hover_text(&tip).clicked() {
                     self.link.send(Command::Kick {
                         magnitude: -kick,
                         length: 0.05,
                     });
                 }
-                if ui
-                    .button("kick >")
-                    .on_hover_text(format!("{kick} N m for 50 ms"))
-                    .clicked()
-                {
+                if ui.button("kick >").on_hover_text(&tip).clicked() {
                     self.link.send(Command::Kick {
                         magnitude: kick,
                         length: 0.05,
@@ -715,7 +705,11 @@ impl eframe::App for PendulabApp {
             });
             if self.analysis_shown {
                 let preset = self.preset.clone();
-                if let Some(case) = self.analysis.ui(ui, &preset) {
+                let (case, export) = self.analysis.ui(ui, &preset);
+                if export {
+                    self.ask(FileAction::ExportStudy);
+                }
+                if let Some(case) = case {
                     // A clicked cell becomes the live run.
                     self.preset_label = "analysis case".into();
                     self.reset_to(case);
@@ -723,6 +717,7 @@ impl eframe::App for PendulabApp {
                 }
                 return;
             }
+            self.description(ui);
             let scene_h = (ui.available_height() * 0.42).max(180.0);
             let (rect, _) = ui.allocate_exact_size(
                 egui::vec2(ui.available_width(), scene_h),
@@ -730,21 +725,32 @@ impl eframe::App for PendulabApp {
             );
             let mut scene_ui = ui.new_child(egui::UiBuilder::new().max_rect(rect));
             let trail: Vec<[f64; 2]> = self.trail.iter().copied().collect();
+            let hint = (!self.playing && self.time == 0.0)
+                .then_some("press Space (or Play) to start; drag the machine to push it");
             let out = scene::show(
                 &mut scene_ui,
                 &scene::SceneInput {
                     preset: &self.preset,
                     state: self.state,
-                    force: self.history.last(Channel::Force).unwrap_or(0.0),
-                    s_ref: self.s_ref,
+                    input: self.history.last(Channel::Input).unwrap_or(0.0),
+                    reference: self.reference,
                     trail: &trail,
-                    torque: self.history.last(Channel::Torque).unwrap_or(0.0),
+                    push: self.history.last(Channel::Push).unwrap_or(0.0),
+                    hint,
                 },
             );
             if let Some(t) = out.drag_torque {
                 self.link.send(Command::UserTorque(t));
             }
-            plots::time_plots(ui, &self.history, &self.preset, self.time, self.window);
+            plots::time_plots(
+                ui,
+                &self.history,
+                &self.preset,
+                self.time,
+                self.window,
+                &mut self.axis,
+                None,
+            );
         });
 
         if self.playing && matches!(self.link, SimLink::Inline { .. }) {
@@ -757,19 +763,36 @@ impl eframe::App for PendulabApp {
     }
 }
 
-/// Open the desktop app on the default preset (or the last session's settings).
-pub fn run_native() -> anyhow::Result<()> {
+/// The window icon (`assets/icon.png`).
+fn icon() -> Option<egui::IconData> {
+    let img = image::load_from_memory(include_bytes!("../../assets/icon.png"))
+        .ok()?
+        .into_rgba8();
+    let (width, height) = img.dimensions();
+    Some(egui::IconData {
+        rgba: img.into_raw(),
+        width,
+        height,
+    })
+}
+
+/// Open the desktop app.
+pub fn run_native(launch: Launch) -> anyhow::Result<()> {
     let _ = env_logger::try_init();
+    let mut viewport = egui::ViewportBuilder::default()
+        .with_inner_size([1400.0, 900.0])
+        .with_title("pendulab");
+    if let Some(icon) = icon() {
+        viewport = viewport.with_icon(icon);
+    }
     let options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default()
-            .with_inner_size([1400.0, 900.0])
-            .with_title("pendulab"),
+        viewport,
         ..Default::default()
     };
     eframe::run_native(
         "pendulab",
         options,
-        Box::new(|cc| Ok(Box::new(PendulabApp::new(cc)))),
+        Box::new(|cc| Ok(Box::new(PendulabApp::new(cc, launch)))),
     )
     .map_err(|e| anyhow::anyhow!("the app could not start: {e}"))
 }
@@ -779,7 +802,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_session_round_trips_and_garbage_is_ignored() {
+    fn the_session_round_trips_garbage_is_ignored_and_max_speed_is_not_restored() {
         let mut app =
             PendulabApp::headless(Preset::load("ecp505-robust", &[]).unwrap(), "ecp505-robust");
         app.speed = Speed::Times(2.0);
@@ -787,7 +810,7 @@ mod tests {
         let text = app.save_state();
         let (preset, stored) = restore(&text).expect("a saved session restores");
         assert_eq!(preset, app.preset);
-        assert_eq!(stored.speed, Speed::Times(2.0));
+        assert_eq!(stored.start_speed(), Speed::Times(2.0));
         assert_eq!(stored.window, Window::Last(30));
         assert!(restore("not json").is_none());
         let broken = text.replace("m1 = 0.18", "m1 = -1.0");
@@ -795,6 +818,14 @@ mod tests {
         assert!(
             restore(&broken).is_none(),
             "an invalid stored preset is refused"
+        );
+        app.speed = Speed::Max;
+        let (_, stored) = restore(&app.save_state()).unwrap();
+        assert_eq!(stored.speed, Speed::Max);
+        assert_eq!(
+            stored.start_speed(),
+            Speed::Times(1.0),
+            "a session never restarts at max speed"
         );
     }
 }

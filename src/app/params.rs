@@ -1,17 +1,18 @@
-//! The parameters panel: every field with its unit and tooltip, validated before it
-//! reaches the simulation.
+//! The parameters panel: every field of the machine's description with its unit and
+//! help, validated before it reaches the simulation.
 
 use egui::{Color32, RichText, Ui};
 use pendulab_core::disturbance::{Disturbance, DisturbanceKind};
-use pendulab_core::preset::{ControllerKind, PlantConfig, Preset, PresetError};
+use pendulab_core::family::MAX_PARAMS;
+use pendulab_core::preset::{ControllerKind, Preset, PresetError};
 use pendulab_core::Target;
 use std::collections::HashMap;
 
 /// A change the panel asks for.
 #[derive(Clone, Debug)]
 pub enum Change {
-    /// Plant parameters or limits (act at once).
-    Plant(PlantConfig),
+    /// Plant values (act at once).
+    Plant(Vec<f64>),
     /// Controller settings or the controller's model (act at the next `t_k`).
     Controller(Box<Preset>),
     /// Disturbance list (acts at once).
@@ -30,7 +31,8 @@ pub struct ParamsPanel {
     pub kick: f64,
 }
 
-fn fmt(v: f64) -> String {
+/// A number as the fields show it.
+pub fn fmt(v: f64) -> String {
     let s = format!("{v}");
     if s.len() > 12 {
         format!("{v:.6e}")
@@ -39,13 +41,46 @@ fn fmt(v: f64) -> String {
     }
 }
 
+/// The readable values of a log slider: 1, 2, 5 per decade from 1e-4 to 1e4.
+pub fn log_steps() -> Vec<f64> {
+    let mut v = Vec::new();
+    for e in -4..=4 {
+        for m in [1.0, 2.0, 5.0] {
+            let x = m * 10f64.powi(e);
+            if x <= 1e4 {
+                v.push(x);
+            }
+        }
+    }
+    v
+}
+
+/// The step nearest to `v` (in log scale).
+pub fn nearest_step(steps: &[f64], v: f64) -> usize {
+    steps
+        .iter()
+        .enumerate()
+        .min_by(|a, b| {
+            (a.1.ln() - v.ln())
+                .abs()
+                .total_cmp(&(b.1.ln() - v.ln()).abs())
+        })
+        .map_or(0, |(i, _)| i)
+}
+
 impl ParamsPanel {
-    /// A panel with the default kick size.
-    pub fn new() -> Self {
+    /// A panel with the machine's default kick size.
+    pub fn new(kick: f64) -> Self {
         Self {
-            kick: 0.2,
+            kick,
             ..Default::default()
         }
+    }
+
+    /// Forget the edit buffers (a new preset or machine).
+    pub fn forget(&mut self) {
+        self.buffers.clear();
+        self.errors.clear();
     }
 
     /// A labelled numeric text field; returns a new value when the user commits one
@@ -72,8 +107,7 @@ impl ParamsPanel {
                 .text_color_opt(has_error.then_some(Color32::from_rgb(230, 70, 70)));
             let resp = ui.add(edit).labelled_by(l.id).on_hover_text(tip);
             ui.label(RichText::new(unit).weak());
-            let committed = resp.lost_focus();
-            if committed {
+            if resp.lost_focus() {
                 match buf.trim().parse::<f64>() {
                     Ok(v) if v != value || has_error => out = Some(v),
                     Ok(_) => {}
@@ -127,7 +161,6 @@ impl ParamsPanel {
                 .small()
                 .weak(),
         );
-
         egui::CollapsingHeader::new("Controller (at next t_k)")
             .default_open(true)
             .show(ui, |ui| self.controller_ui(ui, applied, &mut changes));
@@ -148,6 +181,8 @@ impl ParamsPanel {
 
     fn controller_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
         let c = &applied.controller;
+        let m = applied.machine;
+        let qa = m.actuated();
         let mut push = |this: &mut Self, key: &str, p: Preset| {
             if let Some(p) = this.accept(key, p) {
                 changes.push(Change::Controller(Box::new(p)));
@@ -155,7 +190,7 @@ impl ParamsPanel {
         };
         ui.horizontal(|ui| {
             ui.label("kind")
-                .on_hover_text("nmpc: the paper's controller; none: F = 0 (takes effect on Reset)");
+                .on_hover_text("nmpc: the paper's controller; none: u = 0 (takes effect on Reset)");
             let mut kind = c.kind;
             ui.radio_value(&mut kind, ControllerKind::Nmpc, "nmpc");
             ui.radio_value(&mut kind, ControllerKind::None, "none");
@@ -171,9 +206,13 @@ impl ParamsPanel {
             push(self, "controller.tau_c", p);
         }
         ui.horizontal(|ui| {
-            let l = ui.label("np").on_hover_text("Number of free trajectory parameters p (1: contraction, 2: dead-beat on the section).");
+            let l = ui.label("np").on_hover_text(format!(
+                "Number of free trajectory parameters p (fewer than {}: contraction; {}: dead-beat on the section).",
+                m.n_eta(),
+                m.n_eta()
+            ));
             let mut np = c.n_params;
-            ui.add(egui::Slider::new(&mut np, 1..=3)).labelled_by(l.id);
+            ui.add(egui::Slider::new(&mut np, 1..=MAX_PARAMS)).labelled_by(l.id);
             if np != c.n_params {
                 let mut p = applied.clone();
                 p.controller.n_params = np;
@@ -184,7 +223,7 @@ impl ParamsPanel {
             ui,
             "controller.p_bound",
             "p_bound",
-            "m",
+            qa.unit(),
             "Half-width of the parameter box: |p_i| <= p_bound.",
             c.p_bound,
         ) {
@@ -192,17 +231,27 @@ impl ParamsPanel {
             p.controller.p_bound = v;
             push(self, "controller.p_bound", p);
         }
-        for (i, name) in ["Q theta", "Q theta'"].into_iter().enumerate() {
+        let names = m.eta_names();
+        let steps = log_steps();
+        for i in 0..c.q.len() {
+            let label = if c.q.len() == 2 {
+                ["Q angles", "Q rates"][i].to_string()
+            } else {
+                format!("Q {}", names[i])
+            };
             ui.horizontal(|ui| {
-                let l = ui.label(name).on_hover_text(
-                    "Diagonal of Q in the cost ||eta(t_k+1) - eta_f||^2_Q (log slider).",
-                );
-                let mut q = c.q[i];
-                ui.add(egui::Slider::new(&mut q, 1e-3..=1e3).logarithmic(true))
+                let l = ui.label(&label).on_hover_text("Diagonal of Q in the cost ||eta(t_k+1) - eta_f||^2_Q (steps of 1, 2, 5 per decade).");
+                let mut k = nearest_step(&steps, c.q[i]);
+                let resp = ui
+                    .add(
+                        egui::Slider::new(&mut k, 0..=steps.len() - 1)
+                            .show_value(false),
+                    )
                     .labelled_by(l.id);
-                if q != c.q[i] {
+                ui.monospace(fmt(c.q[i]));
+                if resp.changed() && steps[k] != c.q[i] {
                     let mut p = applied.clone();
-                    p.controller.q[i] = q;
+                    p.controller.q[i] = steps[k];
                     push(self, &format!("controller.q[{i}]"), p);
                 }
             });
@@ -212,7 +261,7 @@ impl ParamsPanel {
             "controller.kp",
             "kp",
             "1/s^2",
-            "Tracking stiffness of v = s_ref'' + kd (s_ref' - s') + kp (s_ref - s).",
+            "Tracking stiffness of v = q_a_ref'' + kd (q_a_ref' - q_a') + kp (q_a_ref - q_a).",
             c.kp,
         ) {
             let mut p = applied.clone();
@@ -237,9 +286,20 @@ impl ParamsPanel {
                 push(self, "controller.prediction_steps", p);
             }
         });
+        let mut zoh = c.zoh_compensation;
+        if ui
+            .checkbox(&mut zoh, "ZOH compensation")
+            .on_hover_text("Compute v and Psi at the state the model predicts half a plant step ahead (the input is still held over the step).")
+            .changed()
+        {
+            let mut p = applied.clone();
+            p.controller.zoh_compensation = zoh;
+            push(self, "controller.zoh_compensation", p);
+        }
         ui.separator();
         ui.label("Targets (xi_f, eta_f), one per interval, cycled:");
         let mut remove = None;
+        let state_names = m.state_names();
         for (i, t) in c.targets.iter().enumerate() {
             ui.push_id(i, |ui| {
                 ui.horizontal(|ui| {
@@ -248,32 +308,25 @@ impl ParamsPanel {
                         remove = Some(i);
                     }
                 });
-                let fields = [
-                    (
-                        "xi_f",
-                        0,
-                        "s_f",
-                        "m",
-                        "Slide position to reach at the end of the interval.",
-                    ),
-                    ("xi_f", 1, "s_f'", "m/s", "Slide velocity to reach."),
-                    ("eta_f", 0, "theta_f", "rad", "Pendulum angle to reach."),
-                    ("eta_f", 1, "theta_f'", "rad/s", "Pendulum rate to reach."),
-                ];
-                for (part, j, label, unit, tip) in fields {
-                    let key = format!("controller.targets[{i}].{part}[{j}]");
-                    let value = if part == "xi_f" {
-                        t.xi_f[j]
-                    } else {
-                        t.eta_f[j]
-                    };
-                    if let Some(v) = self.num(ui, &key, label, unit, tip, value) {
+                for (j, name) in state_names.iter().enumerate().take(2 + t.n_eta) {
+                    let (part, k) = if j < 2 { ("xi_f", j) } else { ("eta_f", j - 2) };
+                    let key = format!("controller.targets[{i}].{part}[{k}]");
+                    let label = format!("{name}_f");
+                    let value = if j < 2 { t.xi_f[k] } else { t.eta_f[k] };
+                    if let Some(v) = self.num(
+                        ui,
+                        &key,
+                        &label,
+                        m.state_unit(j),
+                        "The state to reach at the end of the interval.",
+                        value,
+                    ) {
                         let mut p = applied.clone();
                         let tt = &mut p.controller.targets[i];
-                        if part == "xi_f" {
-                            tt.xi_f[j] = v;
+                        if j < 2 {
+                            tt.xi_f[k] = v;
                         } else {
-                            tt.eta_f[j] = v;
+                            tt.eta_f[k] = v;
                         }
                         push(self, &key, p);
                     }
@@ -289,105 +342,22 @@ impl ParamsPanel {
         }
         if ui.button("add target").clicked() {
             let mut p = applied.clone();
-            p.controller.targets.push(Target::ORIGIN);
+            p.controller.targets.push(Target::origin(m.n_eta()));
             push(self, "controller.targets", p);
         }
     }
 
     fn plant_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
-        ui.label(
-            RichText::new("pendulab's nominal ECP 505 (not maker figures)")
-                .small()
-                .weak(),
-        );
-        let pl = applied.plant;
-        let fields: [(&str, &str, &str, &str, f64); 12] = [
-            (
-                "m1",
-                "m1",
-                "kg",
-                "Mass of the sliding balance rod with its end weights.",
-                pl.m1,
-            ),
-            (
-                "m2",
-                "m2",
-                "kg",
-                "Mass of the pendulum rod with its counterweights.",
-                pl.m2,
-            ),
-            (
-                "l0",
-                "l0",
-                "m",
-                "Pivot to the sliding rod's axis, along the pendulum.",
-                pl.l0,
-            ),
-            (
-                "lc",
-                "lc",
-                "m",
-                "Pivot to the pendulum rod's centre of mass (negative: below the pivot).",
-                pl.lc,
-            ),
-            (
-                "j1",
-                "J1",
-                "kg m^2",
-                "Inertia of the sliding rod about its own centre.",
-                pl.j1,
-            ),
-            (
-                "j2",
-                "J2",
-                "kg m^2",
-                "Inertia of the pendulum rod about its own centre.",
-                pl.j2,
-            ),
-            ("g", "g", "m/s^2", "Gravity.", pl.g),
-            (
-                "friction_s",
-                "friction s",
-                "N s/m",
-                "Viscous friction on the slide.",
-                pl.friction_s,
-            ),
-            (
-                "friction_theta",
-                "friction theta",
-                "N m s/rad",
-                "Viscous friction on the pivot.",
-                pl.friction_theta,
-            ),
-            (
-                "slide_limit",
-                "slide limit",
-                "m",
-                "Travel of the slide: the limit switches stop the run there.",
-                pl.slide_limit,
-            ),
-            (
-                "force_limit",
-                "force limit",
-                "N",
-                "Largest force of the actuator.",
-                pl.force_limit,
-            ),
-            (
-                "angle_limit",
-                "angle limit",
-                "rad",
-                "The run counts as fallen beyond this angle.",
-                pl.angle_limit,
-            ),
-        ];
-        for (name, label, unit, tip, value) in fields {
-            let key = format!("plant.{name}");
-            if let Some(v) = self.num(ui, &key, label, unit, tip, value) {
+        let m = applied.machine;
+        ui.label(RichText::new(m.source).small().weak());
+        for (i, f) in m.plant_fields().iter().enumerate() {
+            let key = format!("plant.{}", f.name);
+            let tip = format!("{} Range {}.", f.help, f.range_text());
+            if let Some(v) = self.num(ui, &key, f.name, f.unit, &tip, applied.plant[i]) {
                 let mut p = applied.clone();
-                set_plant_field(&mut p.plant, name, v);
+                p.plant[i] = v;
                 if let Some(p) = self.accept(&key, p) {
-                    changes.push(Change::Plant(p.plant));
+                    changes.push(Change::Plant(p.plant.clone()));
                     // Fields of the model tied to the plant follow it at the next t_k.
                     changes.push(Change::Controller(Box::new(p)));
                 }
@@ -403,40 +373,26 @@ impl ParamsPanel {
             .small()
             .weak(),
         );
-        let plant = applied.plant.params();
-        let plant_values = [
-            plant.m1,
-            plant.m2,
-            plant.l0,
-            plant.lc,
-            plant.j1,
-            plant.j2,
-            plant.g,
-            plant.friction_s,
-            plant.friction_theta,
-        ];
-        for (i, (name, value)) in applied.model.fields().into_iter().enumerate() {
-            let key = format!("model.{name}");
+        let plant = applied.plant_params().to_vec();
+        for (i, f) in applied.machine.params.iter().enumerate() {
+            let key = format!("model.{}", f.name);
+            let value = applied.model[i];
             ui.push_id(&key, |ui| {
                 let mut tied = value.is_none();
                 ui.horizontal(|ui| {
                     if ui
-                        .checkbox(&mut tied, format!("{name} tied to plant"))
+                        .checkbox(&mut tied, format!("{} tied to plant", f.name))
                         .changed()
                     {
                         let mut p = applied.clone();
-                        set_model_field(
-                            &mut p,
-                            name,
-                            if tied { None } else { Some(plant_values[i]) },
-                        );
+                        p.model[i] = if tied { None } else { Some(plant[i]) };
                         if let Some(p) = self.accept(&key, p) {
                             changes.push(Change::Controller(Box::new(p)));
                         }
                     }
                     if let Some(v) = value {
-                        let err = if plant_values[i] != 0.0 {
-                            100.0 * (v - plant_values[i]) / plant_values[i].abs()
+                        let err = if plant[i] != 0.0 {
+                            100.0 * (v - plant[i]) / plant[i].abs()
                         } else {
                             0.0
                         };
@@ -447,13 +403,13 @@ impl ParamsPanel {
                     if let Some(nv) = self.num(
                         ui,
                         &key,
-                        name,
-                        "",
+                        f.name,
+                        f.unit,
                         "The controller's own value of this parameter.",
                         v,
                     ) {
                         let mut p = applied.clone();
-                        set_model_field(&mut p, name, Some(nv));
+                        p.model[i] = Some(nv);
                         if let Some(p) = self.accept(&key, p) {
                             changes.push(Change::Controller(Box::new(p)));
                         }
@@ -464,30 +420,19 @@ impl ParamsPanel {
     }
 
     fn initial_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
-        let i = applied.initial;
-        let fields = [
-            ("s", "s", "m", i.s),
-            ("s_dot", "s'", "m/s", i.s_dot),
-            ("theta", "theta", "rad", i.theta),
-            ("theta_dot", "theta'", "rad/s", i.theta_dot),
-        ];
-        for (name, label, unit, value) in fields {
+        let m = applied.machine;
+        for (i, name) in m.state_names().iter().enumerate() {
             let key = format!("initial.{name}");
             if let Some(v) = self.num(
                 ui,
                 &key,
-                label,
-                unit,
+                name,
+                m.state_unit(i),
                 "Initial state, used on Reset.",
-                value,
+                applied.initial[i],
             ) {
                 let mut p = applied.clone();
-                match name {
-                    "s" => p.initial.s = v,
-                    "s_dot" => p.initial.s_dot = v,
-                    "theta" => p.initial.theta = v,
-                    _ => p.initial.theta_dot = v,
-                }
+                p.initial[i] = v;
                 if let Some(p) = self.accept(&key, p) {
                     changes.push(Change::Initial(Box::new(p)));
                 }
@@ -501,16 +446,16 @@ impl ParamsPanel {
             "kick",
             "kick size",
             "N m",
-            "Torque of the kick buttons, applied for 50 ms.",
+            "Torque of the kick buttons on the first unactuated joint, applied for 50 ms.",
             self.kick,
         ) {
-            if v.is_finite() && v.abs() <= 10.0 {
+            if v.is_finite() && v.abs() <= 1e3 {
                 self.kick = v;
                 self.errors.remove("kick");
             } else {
                 self.errors.insert(
                     "kick".into(),
-                    format!("kick size = {v} refused: must be finite and at most 10 N m"),
+                    format!("kick size = {v} refused: must be finite and at most 1000 N m"),
                 );
             }
         }
@@ -521,23 +466,24 @@ impl ParamsPanel {
                 .find(|d| d.kind == kind && d.at == 0.0 && d.length == 0.0)
                 .map_or(0.0, |d| d.magnitude)
         };
+        let input = applied.machine.input;
         for (kind, key, label, unit, tip) in [
             (
                 DisturbanceKind::ForceNoise,
-                "noise.force",
-                "force noise",
-                "N",
-                "Standard deviation of Gaussian noise added to F every step.",
+                "noise.input",
+                format!("{} noise", input.name),
+                input.unit,
+                "Standard deviation of Gaussian noise added to the input every step.",
             ),
             (
                 DisturbanceKind::SensorNoise,
                 "noise.sensor",
-                "sensor noise",
+                "sensor noise".to_string(),
                 "",
-                "Standard deviation of Gaussian noise on each measured state component.",
+                "Standard deviation of Gaussian noise on each measured state entry.",
             ),
         ] {
-            if let Some(v) = self.num(ui, key, label, unit, tip, noise(kind)) {
+            if let Some(v) = self.num(ui, key, &label, unit, tip, noise(kind)) {
                 let mut p = applied.clone();
                 p.disturbances
                     .retain(|d| !(d.kind == kind && d.at == 0.0 && d.length == 0.0));
@@ -558,34 +504,20 @@ impl ParamsPanel {
     }
 }
 
-fn set_plant_field(p: &mut PlantConfig, name: &str, v: f64) {
-    match name {
-        "m1" => p.m1 = v,
-        "m2" => p.m2 = v,
-        "l0" => p.l0 = v,
-        "lc" => p.lc = v,
-        "j1" => p.j1 = v,
-        "j2" => p.j2 = v,
-        "g" => p.g = v,
-        "friction_s" => p.friction_s = v,
-        "friction_theta" => p.friction_theta = v,
-        "slide_limit" => p.slide_limit = v,
-        "force_limit" => p.force_limit = v,
-        _ => p.angle_limit = v,
-    }
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-fn set_model_field(p: &mut Preset, name: &str, v: Option<f64>) {
-    let m = &mut p.model;
-    match name {
-        "m1" => m.m1 = v,
-        "m2" => m.m2 = v,
-        "l0" => m.l0 = v,
-        "lc" => m.lc = v,
-        "j1" => m.j1 = v,
-        "j2" => m.j2 = v,
-        "g" => m.g = v,
-        "friction_s" => m.friction_s = v,
-        _ => m.friction_theta = v,
+    #[test]
+    fn log_steps_are_readable_and_the_nearest_is_found() {
+        let s = log_steps();
+        assert_eq!(s.first(), Some(&1e-4));
+        assert_eq!(s.last(), Some(&1e4));
+        assert_eq!(s.len(), 25);
+        assert_eq!(s[nearest_step(&s, 0.1)], 0.1);
+        assert_eq!(s[nearest_step(&s, 0.09)], 0.1);
+        assert_eq!(s[nearest_step(&s, 3.0)], 2.0);
+        // Neighbouring steps differ by at most 2.5 times.
+        assert!(s.windows(2).all(|w| w[1] / w[0] <= 2.5 + 1e-9));
     }
 }

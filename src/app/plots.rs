@@ -1,11 +1,18 @@
-//! Time plots and the Poincare section, drawn with egui_plot from the decimated history.
+//! Time plots and the Poincare section, drawn with egui_plot from the decimated history,
+//! labelled from the machine's description.
+//!
+//! The time axes are linked. They follow the run in a window of the last seconds until
+//! the user drags or scrolls one of them (pan and zoom in time, while playing or
+//! paused); a double click returns to following the run.
 
 use super::history::{Channel, History};
+use crate::plot_axes::{span, with_ticks};
 use egui::{Color32, Id, Ui};
-use egui_plot::{HLine, Legend, Line, LineStyle, Plot, PlotPoints, Points};
-use pendulab_core::preset::Preset;
+use egui_plot::{HLine, Legend, Line, LineStyle, Plot, PlotPoints, Points, VLine};
+use pendulab_core::preset::{ControllerKind, Preset};
+use pendulab_core::simulation::BoundKind;
 
-/// The time window shown by the plots.
+/// The time window shown by the plots when following the run.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Window {
     /// The last `n` seconds.
@@ -31,7 +38,8 @@ impl Window {
         }
     }
 
-    fn range(&self, now: f64) -> (f64, f64) {
+    /// The time range shown at time `now`.
+    pub fn range(&self, now: f64) -> (f64, f64) {
         match self {
             Window::Last(n) => ((now - *n as f64).max(0.0), now.max(*n as f64)),
             Window::All => (0.0, now.max(1.0)),
@@ -39,95 +47,230 @@ impl Window {
     }
 }
 
+/// Follow the run, or a time range the user chose.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TimeAxis {
+    /// The range when not following.
+    pub manual: Option<(f64, f64)>,
+}
+
 const LIMIT: Color32 = Color32::from_rgb(210, 60, 60);
+const COLOURS: [Color32; 4] = [
+    Color32::from_rgb(80, 160, 240),
+    Color32::from_rgb(240, 160, 60),
+    Color32::from_rgb(90, 200, 120),
+    Color32::from_rgb(200, 90, 200),
+];
 
 fn line<'a>(name: &str, pts: Vec<[f64; 2]>, color: Color32) -> Line<'a> {
     Line::new(name.to_string(), PlotPoints::from(pts)).color(color)
 }
 
-fn time_plot(id: &str, height: f32, (t0, t1): (f64, f64)) -> Plot<'static> {
-    Plot::new(id.to_string())
+/// `(min, max)` of the second column.
+fn extent(pts: &[[f64; 2]]) -> (f64, f64) {
+    pts.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p[1]), b.max(p[1]))
+        })
+}
+
+fn time_plot<'a>(id: &str, height: f32, (t0, t1): (f64, f64), (y0, y1): (f64, f64)) -> Plot<'a> {
+    with_ticks(Plot::new(id.to_string()))
         .height(height)
         .legend(Legend::default())
         .link_axis(Id::unique("time axis"), [true, false])
         .link_cursor(Id::unique("time axis"), [true, false])
-        .include_x(t0)
-        .include_x(t1)
-        .auto_bounds([false, true])
         .default_x_bounds(t0, t1)
-        .allow_scroll(false)
+        .include_y(y0)
+        .include_y(y1)
+        .auto_bounds([false, true])
+        .allow_drag([true, false])
+        .allow_zoom([true, false])
+        .allow_scroll([true, false])
+        .allow_boxed_zoom(false)
+        .allow_double_click_reset(false)
+        .set_margin_fraction(egui::vec2(0.0, 0.08))
+}
+
+/// What the user did to the time axes this frame.
+#[derive(Default)]
+struct Interaction {
+    moved: Option<(f64, f64)>,
+    reset: bool,
+}
+
+/// Draw one time plot, applying the range in force and noting the user's gestures.
+fn show_time_plot<'a>(
+    ui: &mut Ui,
+    plot: Plot<'a>,
+    range: (f64, f64),
+    cursor: Option<f64>,
+    act: &mut Interaction,
+    add: impl FnOnce(&mut egui_plot::PlotUi<'a>) + 'a,
+) {
+    let resp = plot.show(ui, move |p| {
+        p.set_plot_bounds_x(range.0..=range.1);
+        add(p);
+        if let Some(t) = cursor {
+            p.vline(
+                VLine::new("", t)
+                    .color(Color32::from_rgb(230, 80, 160))
+                    .width(1.5),
+            );
+        }
+    });
+    let r = &resp.response;
+    if r.double_clicked() {
+        act.reset = true;
+    } else if r.dragged()
+        || (r.hovered()
+            && ui.input(|i| i.smooth_scroll_delta != egui::Vec2::ZERO || i.zoom_delta() != 1.0))
+    {
+        let b = resp.transform.bounds();
+        act.moved = Some((b.min()[0], b.max()[0]));
+    }
 }
 
 /// The four time plots, stacked.
-pub fn time_plots(ui: &mut Ui, history: &History, preset: &Preset, now: f64, window: Window) {
-    let range = window.range(now);
+#[allow(clippy::too_many_arguments)]
+pub fn time_plots(
+    ui: &mut Ui,
+    history: &History,
+    preset: &Preset,
+    now: f64,
+    window: Window,
+    axis: &mut TimeAxis,
+    cursor: Option<f64>,
+) {
+    let m = preset.machine;
+    let limits = preset.limits();
+    let range = axis.manual.unwrap_or_else(|| {
+        // A little room either side so markers at the ends are not cut.
+        let (a, b) = window.range(now);
+        let pad = 0.012 * (b - a);
+        (a - pad, b + pad)
+    });
     let height = ((ui.available_height() - 24.0) / 4.0).max(60.0);
     let columns = (ui.available_width() as usize).max(100);
     let d = |c| history.decimated(c, range.0, range.1, columns);
-    let reset_x =
-        |plot_ui: &mut egui_plot::PlotUi<'_>| plot_ui.set_plot_bounds_x(range.0..=range.1);
+    let mut act = Interaction::default();
+    let names = m.state_names();
 
-    time_plot("theta", height, range).show(ui, |p| {
-        reset_x(p);
-        p.line(line(
-            "theta (rad)",
-            d(Channel::Theta),
-            Color32::from_rgb(80, 160, 240),
+    // The unactuated coordinates and their rates.
+    let mut lines = Vec::new();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for i in 2..2 * m.dof() {
+        let pts = d(Channel::State(i));
+        let (a, b) = extent(&pts);
+        lo = lo.min(a);
+        hi = hi.max(b);
+        let name = if i % 2 == 0 {
+            names[i].clone()
+        } else {
+            format!("{}'", &names[i - 1])
+        };
+        lines.push((
+            format!("{name} ({})", m.state_unit(i)),
+            pts,
+            COLOURS[(i - 2) % 4],
         ));
-        p.line(line(
-            "theta' (rad/s)",
-            d(Channel::ThetaDot),
-            Color32::from_rgb(240, 160, 60),
-        ));
-    });
-    time_plot("s", height, range).show(ui, |p| {
-        reset_x(p);
-        p.line(line(
-            "s (m)",
-            d(Channel::S),
-            Color32::from_rgb(80, 200, 120),
-        ));
-        if preset.controller.kind == pendulab_core::preset::ControllerKind::Nmpc {
-            p.line(
-                line(
-                    "s_ref (m)",
-                    d(Channel::SRef),
-                    Color32::from_rgb(160, 160, 160),
-                )
-                .style(LineStyle::dashed_dense()),
-            );
-        }
-        for l in [-preset.plant.slide_limit, preset.plant.slide_limit] {
-            p.hline(
-                HLine::new("travel limit", l)
-                    .color(LIMIT)
-                    .style(LineStyle::dashed_loose()),
-            );
-        }
-    });
-    time_plot("force", height, range).show(ui, |p| {
-        reset_x(p);
-        p.line(line(
-            "F (N)",
-            d(Channel::Force),
-            Color32::from_rgb(240, 150, 40),
-        ));
-        for l in [-preset.plant.force_limit, preset.plant.force_limit] {
-            p.hline(
-                HLine::new("force limit", l)
-                    .color(LIMIT)
-                    .style(LineStyle::dashed_loose()),
-            );
-        }
-    });
+    }
+    let y = span(lo, hi, 0.02 * limits.angle);
+    show_time_plot(
+        ui,
+        time_plot("unactuated", height, range, y),
+        range,
+        cursor,
+        &mut act,
+        move |p| {
+            for (name, pts, c) in lines {
+                p.line(line(&name, pts, c));
+            }
+        },
+    );
+
+    // The actuated coordinate: its position with the reference and the stroke, or its
+    // speed with the speed limit.
+    let qa = m.actuated();
+    let speed = limits.actuated.filter(|b| b.kind == BoundKind::Speed);
+    let (pts, name, unit) = if speed.is_some() {
+        (
+            d(Channel::State(1)),
+            format!("{}'", qa.name),
+            qa.rate_unit(),
+        )
+    } else {
+        (d(Channel::State(0)), qa.name.to_string(), qa.unit())
+    };
+    let reference = (preset.controller.kind == ControllerKind::Nmpc && speed.is_none())
+        .then(|| d(Channel::Reference));
+    let (a, b) = extent(&pts);
+    let scale = limits.actuated.map_or(1.0, |b| b.value);
+    let y = span(a, b, 0.05 * scale.clamp(0.02, 1.0));
+    show_time_plot(
+        ui,
+        time_plot("actuated", height, range, y),
+        range,
+        cursor,
+        &mut act,
+        move |p| {
+            p.line(line(&format!("{name} ({unit})"), pts, COLOURS[2]));
+            if let Some(r) = reference {
+                p.line(
+                    line(
+                        &format!("{}_ref ({unit})", qa.name),
+                        r,
+                        Color32::from_rgb(160, 160, 160),
+                    )
+                    .style(LineStyle::dashed_dense()),
+                );
+            }
+            if let Some(b) = limits.actuated {
+                for l in [-b.value, b.value] {
+                    p.hline(
+                        HLine::new(b.name.replace('_', " "), l)
+                            .color(LIMIT)
+                            .style(LineStyle::dashed_loose()),
+                    );
+                }
+            }
+        },
+    );
+
+    // The input with its limits.
+    let pts = d(Channel::Input);
+    let (a, b) = extent(&pts);
+    let y = span(a, b, 0.02 * limits.input);
+    show_time_plot(
+        ui,
+        time_plot("input", height, range, y),
+        range,
+        cursor,
+        &mut act,
+        move |p| {
+            p.line(line(
+                &format!("{} ({})", m.input.symbol, m.input.unit),
+                pts,
+                Color32::from_rgb(240, 150, 40),
+            ));
+            for l in [-limits.input, limits.input] {
+                p.hline(
+                    HLine::new(format!("{} limit", m.input.name), l)
+                        .color(LIMIT)
+                        .style(LineStyle::dashed_loose()),
+                );
+            }
+        },
+    );
+
     // Decisions: p_k and log10 of the cost, side by side (their scales differ).
-    let in_range = history
+    let mut ps: [Vec<[f64; 2]>; 4] = Default::default();
+    let mut cost = Vec::new();
+    for s in history
         .section
         .iter()
-        .filter(|s| s.t >= range.0 && s.t <= range.1);
-    let mut ps: [Vec<[f64; 2]>; 3] = Default::default();
-    let mut cost = Vec::new();
-    for s in in_range {
+        .filter(|s| s.t >= range.0 && s.t <= range.1)
+    {
         if let Some(dec) = s.decision {
             for (series, p) in ps.iter_mut().zip(dec.p).take(dec.n_params) {
                 series.push([s.t, p]);
@@ -137,72 +280,125 @@ pub fn time_plots(ui: &mut Ui, history: &History, preset: &Preset, now: f64, win
             }
         }
     }
+    let (a, b) = ps
+        .iter()
+        .map(|v| extent(v))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |x, y| {
+            (x.0.min(y.0), x.1.max(y.1))
+        });
+    let yp = span(a, b, 0.01 * preset.controller.p_bound);
+    let (a, b) = extent(&cost);
+    let yc = span(a, b, 1.0);
     let colors = [
         Color32::from_rgb(200, 90, 200),
         Color32::from_rgb(90, 200, 200),
         Color32::from_rgb(200, 200, 90),
+        Color32::from_rgb(120, 200, 90),
     ];
     ui.columns(2, |cols| {
-        time_plot("decisions p", height, range).show(&mut cols[0], |p| {
-            reset_x(p);
-            for (i, pts) in ps.into_iter().enumerate() {
-                if !pts.is_empty() {
-                    p.points(
-                        Points::new(format!("p{} (m)", i + 1), PlotPoints::from(pts))
+        show_time_plot(
+            &mut cols[0],
+            time_plot("decisions p", height, range, yp),
+            range,
+            cursor,
+            &mut act,
+            move |p| {
+                for (i, pts) in ps.into_iter().enumerate() {
+                    if !pts.is_empty() {
+                        p.points(
+                            Points::new(
+                                format!("p{} ({})", i + 1, qa.unit()),
+                                PlotPoints::from(pts),
+                            )
                             .radius(3.0)
                             .color(colors[i]),
+                        );
+                    }
+                }
+            },
+        );
+        show_time_plot(
+            &mut cols[1],
+            time_plot("decisions cost", height, range, yc),
+            range,
+            cursor,
+            &mut act,
+            move |p| {
+                if !cost.is_empty() {
+                    p.points(
+                        Points::new("log10 cost", PlotPoints::from(cost))
+                            .radius(3.0)
+                            .color(Color32::from_gray(170)),
                     );
                 }
-            }
-        });
-        time_plot("decisions cost", height, range).show(&mut cols[1], |p| {
-            reset_x(p);
-            if !cost.is_empty() {
-                p.points(
-                    Points::new("log10 cost", PlotPoints::from(cost))
-                        .radius(3.0)
-                        .color(Color32::from_gray(170)),
-                );
-            }
-        });
+            },
+        );
     });
+    if act.reset {
+        axis.manual = None;
+    } else if let Some(r) = act.moved {
+        axis.manual = Some(r);
+    }
 }
 
-/// The Poincare section: `eta(t_k)` in the (theta, theta') plane.
-pub fn section_plot(ui: &mut Ui, history: &History, preset: &Preset, height: f32) {
+/// The Poincare section: `eta(t_k)` in the plane of unactuated coordinate `pair`
+/// (its angle and rate), with the level sets of `||eta - eta_f||_Q` around every target.
+pub fn section_plot(
+    ui: &mut Ui,
+    history: &History,
+    preset: &Preset,
+    height: f32,
+    pair: usize,
+    cursor: Option<f64>,
+) {
+    let m = preset.machine;
+    let (a, b) = (2 + 2 * pair, 3 + 2 * pair);
     let pts: Vec<[f64; 2]> = history
         .section
         .iter()
-        .map(|s| [s.state[2], s.state[3]])
+        .map(|s| [s.state[a], s.state[b]])
         .collect();
-    let q = preset.controller.q;
-    let targets: Vec<[f64; 2]> = preset.controller.targets.iter().map(|t| t.eta_f).collect();
-    Plot::new("poincare")
+    let q = preset.eta_q();
+    let (qa, qb) = (q[2 * pair], q[2 * pair + 1]);
+    let targets: Vec<[f64; 2]> = preset
+        .targets()
+        .iter()
+        .map(|t| [t.eta_f[2 * pair], t.eta_f[2 * pair + 1]])
+        .collect();
+    let coord = &m.unactuated()[pair];
+    let limits = preset.limits();
+    // The radius of the first point from its target sets the levels' scale.
+    let r0 = pts
+        .first()
+        .zip(targets.last())
+        .map(|(e, tf)| (qa * (e[0] - tf[0]).powi(2) + qb * (e[1] - tf[1]).powi(2)).sqrt())
+        .filter(|r| *r > 1e-9)
+        .unwrap_or(0.1 * limits.angle * qa.sqrt());
+    let (x0, x1) = extent(&pts.iter().map(|p| [0.0, p[0]]).collect::<Vec<_>>());
+    let xs = span(x0, x1, 0.02 * limits.angle);
+    with_ticks(Plot::new("poincare"))
         .height(height)
         .legend(Legend::default())
-        .x_axis_label("theta (rad)")
-        .y_axis_label("theta' (rad/s)")
-        .data_aspect((q[1] / q[0]).sqrt().max(1e-3) as f32)
+        .x_axis_label(format!("{} ({})", coord.name, coord.unit()))
+        .y_axis_label(format!("{}' ({})", coord.name, coord.rate_unit()))
+        .data_aspect((qb / qa).sqrt().max(1e-3) as f32)
+        .include_x(xs.0)
+        .include_x(xs.1)
+        .set_margin_fraction(egui::vec2(0.1, 0.1))
         .show(ui, |p| {
-            // Level sets of ||eta - eta_f||_Q around the first target.
-            if let Some(tf) = targets.first() {
-                let r0 = pts
-                    .first()
-                    .map(|e| (q[0] * (e[0] - tf[0]).powi(2) + q[1] * (e[1] - tf[1]).powi(2)).sqrt())
-                    .filter(|r| *r > 1e-9)
-                    .unwrap_or(0.1);
+            for (k, tf) in targets.iter().enumerate() {
                 for (i, f) in [1.0, 0.5, 0.25, 0.125].into_iter().enumerate() {
                     let r = r0 * f;
                     let ellipse: Vec<[f64; 2]> = (0..=96)
-                        .map(|k| {
-                            let a = k as f64 / 96.0 * std::f64::consts::TAU;
+                        .map(|j| {
+                            let t = j as f64 / 96.0 * std::f64::consts::TAU;
                             [
-                                tf[0] + r / q[0].sqrt() * a.cos(),
-                                tf[1] + r / q[1].sqrt() * a.sin(),
+                                tf[0] + r / qa.sqrt() * t.cos(),
+                                tf[1] + r / qb.sqrt() * t.sin(),
                             ]
                         })
                         .collect();
-                    let name = if i == 0 {
+                    let name = if i == 0 && k == 0 {
                         "||eta - eta_f||_Q levels"
                     } else {
                         ""
@@ -216,29 +412,37 @@ pub fn section_plot(ui: &mut Ui, history: &History, preset: &Preset, height: f32
                 }
             }
             if pts.len() > 1 {
-                p.line(line(
-                    "eta(t_k), in order",
-                    pts.clone(),
-                    Color32::from_rgb(80, 160, 240),
-                ));
+                p.line(line("eta(t_k), in order", pts.clone(), COLOURS[0]));
             }
             p.points(
                 Points::new("eta(t_k)", PlotPoints::from(pts.clone()))
                     .radius(2.5)
-                    .color(Color32::from_rgb(80, 160, 240)),
+                    .color(COLOURS[0]),
             );
             p.points(
-                Points::new("eta_f", PlotPoints::from(targets))
+                Points::new("eta_f", PlotPoints::from(targets.clone()))
                     .radius(6.0)
                     .shape(egui_plot::MarkerShape::Cross)
                     .color(Color32::from_rgb(90, 200, 90)),
             );
-            if let Some(last) = pts.last() {
+            let at_cursor =
+                cursor.and_then(|t| history.section.iter().rev().find(|s| s.t <= t + 1e-9));
+            let latest = at_cursor
+                .map(|s| [s.state[a], s.state[b]])
+                .or(pts.last().copied());
+            if let Some(last) = latest {
                 p.points(
-                    Points::new("latest", PlotPoints::from(vec![*last]))
-                        .radius(6.0)
-                        .filled(false)
-                        .color(Color32::from_rgb(240, 80, 80)),
+                    Points::new(
+                        if at_cursor.is_some() {
+                            "at the cursor"
+                        } else {
+                            "latest"
+                        },
+                        PlotPoints::from(vec![last]),
+                    )
+                    .radius(6.0)
+                    .filled(false)
+                    .color(Color32::from_rgb(240, 80, 80)),
                 );
             }
         });

@@ -1,22 +1,29 @@
-//! The machine drawn to scale from its parameters.
+//! The machine drawn to scale: the core's drawing of the machine (plain shapes in
+//! metres) painted with colours for their roles, a ghost of the target attitude, the
+//! trail of the machine's tip, and dragging to push.
 
-use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Ui, Vec2};
-use pendulab_core::preset::Preset;
+use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape as EShape, Stroke, Ui, Vec2};
+use pendulab_core::control::Target;
+use pendulab_core::machine::{DrawInput, Role, Scene, Shape, View};
+use pendulab_core::model::State;
+use pendulab_core::preset::{ControllerKind, Preset};
 
 /// What the scene needs to draw one frame.
 pub struct SceneInput<'a> {
-    /// The settings in force (geometry, limits, targets).
+    /// The settings in force (machine, geometry, limits, targets).
     pub preset: &'a Preset,
-    /// State `(s, s', theta, theta')`.
-    pub state: [f64; 4],
-    /// Force applied (N).
-    pub force: f64,
-    /// Tracked reference `s_ref`, if any.
-    pub s_ref: Option<f64>,
-    /// Recent positions of the slide centre `(x, y)` in metres, oldest first.
+    /// State (CSV order).
+    pub state: State,
+    /// Input applied (N or N m).
+    pub input: f64,
+    /// Tracked reference for `q_a`, if any.
+    pub reference: Option<f64>,
+    /// Recent positions of the machine's tip (m), oldest first.
     pub trail: &'a [[f64; 2]],
     /// Current external torque (N m).
-    pub torque: f64,
+    pub push: f64,
+    /// A line to show in the middle of the scene (how to start), if any.
+    pub hint: Option<&'a str>,
 }
 
 /// What the user did in the scene.
@@ -26,237 +33,361 @@ pub struct SceneOutput {
     pub drag_torque: Option<f64>,
 }
 
-/// Drag gain: N m of torque per metre of pointer offset from the rod's top.
-const DRAG_GAIN: f64 = 2.0;
-/// Largest drag torque (N m).
-const DRAG_MAX: f64 = 1.0;
-/// Drawn length of the sliding rod (m): the real rod is longer than its travel.
-const ROD_LENGTH: f64 = 0.24;
-
-/// Position of the slide centre in metres (pivot at the origin, y up).
-pub fn slide_centre(l0: f64, s: f64, theta: f64) -> [f64; 2] {
-    let (sn, cs) = theta.sin_cos();
-    [l0 * sn + s * cs, l0 * cs - s * sn]
+/// The core's picture of `preset`'s machine at state `x`.
+pub fn picture(preset: &Preset, x: &State, input: f64, reference: Option<f64>, push: f64) -> Scene {
+    let limits = preset.limits();
+    (preset.machine.draw)(&DrawInput {
+        params: preset.plant_params(),
+        limits: &limits,
+        x,
+        u: input,
+        reference,
+        push,
+    })
 }
 
-/// Draw the ECP 505 and handle dragging the pendulum.
-pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
-    let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::drag());
-    let painter = ui.painter_at(rect);
-    let visuals = ui.visuals();
-    let dark = visuals.dark_mode;
-    let fg = visuals.strong_text_color();
-    let faint = visuals.weak_text_color();
-    let brass = Color32::from_rgb(196, 160, 60);
-    let steel = if dark {
-        Color32::from_gray(190)
-    } else {
-        Color32::from_gray(90)
-    };
-    let accent = Color32::from_rgb(70, 140, 230);
+/// The tip a trail follows.
+pub fn tip(preset: &Preset, x: &State) -> [f64; 2] {
+    picture(preset, x, 0.0, None, 0.0).grab
+}
 
-    let p = &input.preset.plant;
-    let [s, _, theta, _] = input.state;
-    // Scale: the machine (rod, slide travel, counterweights) fills the height.
-    let extent_up = p.l0 + 0.08;
-    let extent_down = (-p.lc).max(0.0) + 0.12;
-    let scale = ((rect.height() as f64 - 40.0) / (extent_up + extent_down))
-        .min((rect.width() as f64 - 40.0) / (2.0 * (p.slide_limit + ROD_LENGTH).max(p.l0)))
-        .max(1.0);
-    let pivot = Pos2::new(
-        rect.center().x,
-        rect.top() + 20.0 + (extent_up * scale) as f32,
-    );
-    let to_screen = |x: f64, y: f64| pivot + Vec2::new((x * scale) as f32, (-y * scale) as f32);
-    let px = |m: f64| (m * scale) as f32;
+/// Colours of the roles.
+struct Palette {
+    frame: Color32,
+    track: Color32,
+    body: Color32,
+    link: Color32,
+    joint: Color32,
+    label: Color32,
+}
 
-    // Base and pivot.
-    let base_top = to_screen(0.0, -0.02);
-    let base = vec![
-        base_top + Vec2::new(-px(0.03), 0.0),
-        base_top + Vec2::new(px(0.03), 0.0),
-        base_top + Vec2::new(px(0.09), px(0.10)),
-        base_top + Vec2::new(-px(0.09), px(0.10)),
-    ];
-    painter.add(Shape::convex_polygon(
-        base,
-        if dark {
+fn palette(dark: bool, ui: &Ui) -> Palette {
+    let v = ui.visuals();
+    Palette {
+        frame: if dark {
             Color32::from_gray(60)
         } else {
             Color32::from_gray(200)
         },
-        Stroke::new(1.0, faint),
-    ));
+        track: if dark {
+            Color32::from_gray(85)
+        } else {
+            Color32::from_gray(170)
+        },
+        body: if dark {
+            Color32::from_gray(150)
+        } else {
+            Color32::from_gray(120)
+        },
+        link: if dark {
+            Color32::from_gray(190)
+        } else {
+            Color32::from_gray(90)
+        },
+        joint: v.strong_text_color(),
+        label: v.weak_text_color(),
+    }
+}
 
-    // Ghost of the target attitude.
-    if let Some(target) = input.preset.controller.targets.first() {
-        if input.preset.controller.kind == pendulab_core::preset::ControllerKind::Nmpc {
-            let th = target.eta_f[0];
-            let top = slide_centre(p.l0, 0.0, th);
-            let ghost = Color32::from_rgba_unmultiplied(120, 200, 120, 90);
-            painter.line_segment([pivot, to_screen(top[0], top[1])], Stroke::new(2.0, ghost));
-            let c = slide_centre(p.l0, target.xi_f[0], th);
-            painter.circle_stroke(to_screen(c[0], c[1]), 6.0, Stroke::new(1.5, ghost));
+const BRASS: Color32 = Color32::from_rgb(196, 160, 60);
+const ACCENT: Color32 = Color32::from_rgb(70, 140, 230);
+const LIMIT: Color32 = Color32::from_rgb(210, 60, 60);
+const INPUT: Color32 = Color32::from_rgb(240, 150, 40);
+const INPUT_MAX: Color32 = Color32::from_rgb(230, 50, 50);
+const PUSH: Color32 = Color32::from_rgb(230, 80, 160);
+
+fn colour(role: Role, p: &Palette) -> Color32 {
+    match role {
+        Role::Frame => p.frame,
+        Role::Track => p.track,
+        Role::Limit => LIMIT,
+        Role::Body => p.body,
+        Role::Link => p.link,
+        Role::Weight => BRASS,
+        Role::Joint => p.joint,
+        Role::Actuated => ACCENT,
+        Role::Input => INPUT,
+        Role::InputAtLimit => INPUT_MAX,
+        Role::Reference => ACCENT.gamma_multiply(0.7),
+        Role::Push => PUSH,
+        Role::Label => p.label,
+    }
+}
+
+/// Metres to pixels for a view fitted into `rect`.
+#[derive(Clone, Copy)]
+struct Fit {
+    origin: Pos2,
+    scale: f32,
+    x0: f64,
+    y1: f64,
+}
+
+impl Fit {
+    fn new(extent: [f64; 4], rect: Rect) -> Self {
+        let (w, h) = (extent[2] - extent[0], extent[3] - extent[1]);
+        let scale = (rect.width() / w as f32)
+            .min(rect.height() / h as f32)
+            .max(1e-3);
+        let used = Vec2::new(w as f32 * scale, h as f32 * scale);
+        let origin = rect.center() - used / 2.0;
+        Self {
+            origin,
+            scale,
+            x0: extent[0],
+            y1: extent[3],
         }
     }
 
-    // Pendulum rod from the counterweights to the bearing.
-    let (sn, cs) = theta.sin_cos();
-    let along = |d: f64| to_screen(d * sn, d * cs);
-    let bottom = p.lc.min(-0.04);
-    painter.line_segment(
-        [along(bottom), along(p.l0)],
-        Stroke::new(px(0.012).max(3.0), steel),
+    fn at(&self, p: [f64; 2]) -> Pos2 {
+        self.origin
+            + Vec2::new(
+                ((p[0] - self.x0) as f32) * self.scale,
+                ((self.y1 - p[1]) as f32) * self.scale,
+            )
+    }
+
+    fn px(&self, m: f64) -> f32 {
+        m as f32 * self.scale
+    }
+}
+
+/// Paint one view's shapes; `tint` replaces every colour (for a ghost).
+fn paint(
+    painter: &egui::Painter,
+    view: &View,
+    fit: &Fit,
+    pal: &Palette,
+    tint: Option<Color32>,
+    font: f32,
+) {
+    for s in &view.shapes {
+        let c = |role| tint.unwrap_or_else(|| colour(role, pal));
+        match s {
+            Shape::Line { a, b, width, role } => {
+                painter.line_segment(
+                    [fit.at(*a), fit.at(*b)],
+                    Stroke::new(fit.px(*width).max(1.5), c(*role)),
+                );
+            }
+            Shape::Circle {
+                c: centre,
+                r,
+                filled,
+                role,
+            } => {
+                let r = fit.px(*r).max(2.0);
+                if *filled {
+                    painter.circle_filled(fit.at(*centre), r, c(*role));
+                } else {
+                    painter.circle_stroke(fit.at(*centre), r, Stroke::new(2.0, c(*role)));
+                }
+            }
+            Shape::Polygon { points, role } => {
+                let pts: Vec<Pos2> = points.iter().map(|p| fit.at(*p)).collect();
+                painter.add(EShape::convex_polygon(
+                    pts,
+                    c(*role),
+                    Stroke::new(1.0, pal.label),
+                ));
+            }
+            Shape::Arrow { from, vector, role } => {
+                let a = fit.at(*from);
+                let b = fit.at([from[0] + vector[0], from[1] + vector[1]]);
+                // At least 12 px, so a small input still shows its direction.
+                let d = b - a;
+                let d = if d.length() < 12.0 {
+                    d.normalized() * 12.0
+                } else {
+                    d
+                };
+                if d.is_finite() {
+                    painter.arrow(a, d, Stroke::new(3.0, c(*role)));
+                }
+            }
+            Shape::Arc {
+                c: centre,
+                r,
+                start,
+                sweep,
+                role,
+            } => {
+                let n = 32;
+                let pts: Vec<Pos2> = (0..=n)
+                    .map(|k| {
+                        let a = start + sweep * k as f64 / n as f64;
+                        fit.at([centre[0] + r * a.cos(), centre[1] + r * a.sin()])
+                    })
+                    .collect();
+                let stroke = Stroke::new(3.0, c(*role));
+                painter.add(EShape::line(pts.clone(), stroke));
+                if let [.., p, q] = pts[..] {
+                    let dir = (q - p).normalized() * 10.0;
+                    if dir.is_finite() {
+                        painter.arrow(q - dir, dir, stroke);
+                    }
+                }
+            }
+            Shape::Text { at, text, role } => {
+                painter.text(
+                    fit.at(*at),
+                    Align2::LEFT_CENTER,
+                    text,
+                    FontId::proportional(font),
+                    c(*role),
+                );
+            }
+        }
+    }
+}
+
+/// Is this shape part of the machine's bodies (what a ghost shows)?
+fn is_body(s: &Shape) -> bool {
+    matches!(
+        s,
+        Shape::Line {
+            role: Role::Link | Role::Actuated | Role::Body,
+            ..
+        } | Shape::Circle {
+            role: Role::Weight,
+            ..
+        }
+    )
+}
+
+/// Draw the machine and handle dragging it.
+pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
+    let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::drag());
+    let painter = ui.painter_at(rect);
+    let dark = ui.visuals().dark_mode;
+    let pal = palette(dark, ui);
+    let preset = input.preset;
+    let m = preset.machine;
+    let scene = picture(
+        preset,
+        &input.state,
+        input.input,
+        input.reference,
+        input.push,
     );
-    // Counterweights at lc (the rod's centre of mass).
-    let cw = along(p.lc);
-    let cw_half = Vec2::new(px(0.03), px(0.015));
-    let cw_rect = Rect::from_center_size(cw, cw_half * 2.0);
-    painter.add(Shape::convex_polygon(
-        rotated_rect(cw_rect, theta as f32),
-        brass,
-        Stroke::new(1.0, fg),
-    ));
-    painter.circle(pivot, px(0.012).max(4.0), fg, Stroke::NONE);
-
-    // Linear bearing at the top, with the travel limits.
-    let perp = |d: f64| {
-        let c = slide_centre(p.l0, d, theta);
-        to_screen(c[0], c[1])
-    };
-    painter.line_segment(
-        [perp(-p.slide_limit), perp(p.slide_limit)],
-        Stroke::new(
-            px(0.02).max(4.0),
-            if dark {
-                Color32::from_gray(80)
-            } else {
-                Color32::from_gray(170)
-            },
-        ),
+    let top = 40.0;
+    let area = Rect::from_min_max(
+        rect.min + Vec2::new(10.0, top),
+        rect.max - Vec2::new(10.0, 10.0),
     );
-    let normal = Vec2::new(sn as f32, -cs as f32) * px(0.025);
-    for lim in [-p.slide_limit, p.slide_limit] {
-        let c = perp(lim);
-        painter.line_segment(
-            [c - normal, c + normal],
-            Stroke::new(2.5, Color32::from_rgb(210, 60, 60)),
-        );
-    }
-    // Ghost of the reference s_ref.
-    if let Some(r) = input.s_ref {
-        let c = perp(r.clamp(-p.slide_limit * 1.5, p.slide_limit * 1.5));
-        painter.circle_stroke(
-            c,
-            px(0.018).max(5.0),
-            Stroke::new(1.5, accent.gamma_multiply(0.8)),
-        );
-    }
+    let main = &scene.views[0];
+    let fit = Fit::new(main.extent, area);
 
-    // The sliding rod with its brass end weights.
-    let (a, b) = (perp(s - ROD_LENGTH / 2.0), perp(s + ROD_LENGTH / 2.0));
-    painter.line_segment([a, b], Stroke::new(px(0.008).max(2.5), fg));
-    for end in [a, b] {
-        painter.circle(end, px(0.022).max(5.0), brass, Stroke::new(1.0, fg));
+    // Ghost of the target attitude.
+    if preset.controller.kind == ControllerKind::Nmpc {
+        if let Some(t) = preset.targets().first() {
+            let ghost = picture(preset, &target_state(t), 0.0, None, 0.0);
+            let mut v = ghost.views[0].clone();
+            v.shapes.retain(is_body);
+            paint(
+                &painter,
+                &v,
+                &fit,
+                &pal,
+                Some(Color32::from_rgba_unmultiplied(120, 200, 120, 70)),
+                11.0,
+            );
+        }
     }
-    let centre = perp(s);
-    painter.circle(centre, px(0.01).max(3.0), fg, Stroke::NONE);
-
-    // Trail of the rod's top, fading with age (drawn over the bearing).
+    // Trail of the tip, fading with age.
     let n = input.trail.len();
     for (i, w) in input.trail.windows(2).enumerate() {
         let alpha = ((i as f32 / n as f32) * 160.0) as u8;
         painter.line_segment(
-            [to_screen(w[0][0], w[0][1]), to_screen(w[1][0], w[1][1])],
+            [fit.at(w[0]), fit.at(w[1])],
             Stroke::new(
                 1.5,
-                Color32::from_rgba_unmultiplied(accent.r(), accent.g(), accent.b(), alpha),
+                Color32::from_rgba_unmultiplied(ACCENT.r(), ACCENT.g(), ACCENT.b(), alpha),
             ),
         );
     }
+    paint(&painter, main, &fit, &pal, None, 11.0);
 
-    // The force on the slide, to scale with the force limit; red at the limit.
-    let frac = (input.force / p.force_limit).clamp(-1.0, 1.0);
-    if frac.abs() > 1e-3 {
-        let dir = Vec2::new(cs as f32, sn as f32); // along +s on screen (y flipped)
-                                                   // At least 12 px long so small forces still show their direction.
-        let len = (px(0.2) * frac.abs() as f32).max(12.0) * frac.signum() as f32;
-        let at_limit = input.force.abs() >= 0.98 * p.force_limit;
-        let color = if at_limit {
-            Color32::from_rgb(230, 50, 50)
-        } else {
-            Color32::from_rgb(240, 150, 40)
-        };
-        // Drawn beside the rod, on the pivot side, so it does not hide the slide.
-        let start = centre - normal * 2.2;
-        painter.arrow(start, dir * len, Stroke::new(3.0, color));
-        painter.text(
-            start - normal * 0.8,
-            Align2::CENTER_TOP,
-            format!("F = {:+.2} N", input.force),
-            FontId::proportional(12.0),
-            color,
+    // Insets (views from another angle, gauges) in the top-right corner.
+    let mut y = rect.top() + top;
+    for view in &scene.views[1..] {
+        let w = (rect.width() * 0.24).clamp(120.0, 260.0);
+        let h = w * ((view.extent[3] - view.extent[1]) / (view.extent[2] - view.extent[0])) as f32;
+        let r = Rect::from_min_size(
+            Pos2::new(rect.right() - w - 10.0, y),
+            Vec2::new(w, h + 18.0),
         );
-    }
-    if input.torque.abs() > 1e-9 {
+        painter.rect_filled(r, 4.0, ui.visuals().extreme_bg_color.gamma_multiply(0.9));
         painter.text(
-            pivot + Vec2::new(0.0, 30.0),
-            Align2::CENTER_TOP,
-            format!("push {:+.2} N m", input.torque),
-            FontId::proportional(12.0),
-            Color32::from_rgb(230, 80, 160),
+            r.left_top() + Vec2::new(6.0, 3.0),
+            Align2::LEFT_TOP,
+            view.title,
+            FontId::proportional(11.0),
+            pal.label,
         );
+        let inner = Rect::from_min_max(r.min + Vec2::new(6.0, 18.0), r.max - Vec2::new(6.0, 4.0));
+        paint(
+            &painter,
+            view,
+            &Fit::new(view.extent, inner),
+            &pal,
+            None,
+            10.0,
+        );
+        y += h + 28.0;
     }
 
-    // Names of the parts, for readers new to the machine.
-    let label_font = FontId::proportional(11.0);
-    painter.text(
-        pivot + Vec2::new(px(0.03) + 6.0, 0.0),
-        Align2::LEFT_CENTER,
-        "pivot",
-        label_font.clone(),
-        faint,
-    );
-    painter.text(
-        along(p.l0 * 0.55) + Vec2::new(10.0, 0.0),
-        Align2::LEFT_CENTER,
-        "pendulum, theta (unactuated)",
-        label_font.clone(),
-        faint,
-    );
-    painter.text(
-        perp(p.slide_limit) + Vec2::new(10.0, -14.0),
-        Align2::LEFT_BOTTOM,
-        "sliding rod, s (actuated by F)",
-        label_font.clone(),
-        faint,
-    );
-    painter.text(
-        cw + Vec2::new(px(0.03) + 8.0, 8.0),
-        Align2::LEFT_TOP,
-        "counterweights at lc",
-        label_font,
-        faint,
-    );
-
-    // Labels.
+    // The state and limits, for readers new to the machine.
+    let coords: Vec<String> = m
+        .coordinates
+        .iter()
+        .enumerate()
+        .map(|(i, c)| format!("{} = {:+.4} {}", c.name, input.state[2 * i], c.unit()))
+        .collect();
+    let limits = preset.limits();
+    let limit = limits
+        .actuated
+        .map_or(String::new(), |b| format!("{} +-{}   ", b.name, b.value));
     painter.text(
         rect.left_top() + Vec2::new(8.0, 6.0),
         Align2::LEFT_TOP,
         format!(
-            "theta = {:+.4} rad   s = {:+.4} m\nslide travel +-{} m (red marks)   drag the pendulum to push it",
-            theta, s, p.slide_limit
+            "{}   {} = {:+.3} {}\n{limit}drag the machine to push it",
+            coords.join("   "),
+            m.input.symbol,
+            input.input,
+            m.input.unit
         ),
         FontId::proportional(12.0),
-        faint,
+        pal.label,
     );
+    if input.push.abs() > 1e-9 {
+        painter.text(
+            fit.at(scene.grab) + Vec2::new(0.0, -18.0),
+            Align2::CENTER_BOTTOM,
+            format!("push {:+.3} N m", input.push),
+            FontId::proportional(12.0),
+            PUSH,
+        );
+    }
+    if let Some(hint) = input.hint {
+        painter.text(
+            rect.center_bottom() + Vec2::new(0.0, -14.0),
+            Align2::CENTER_BOTTOM,
+            hint,
+            FontId::proportional(15.0),
+            ui.visuals().strong_text_color(),
+        );
+    }
 
     let mut out = SceneOutput::default();
     if response.dragged() {
         if let Some(pos) = response.interact_pointer_pos() {
-            let top = perp(0.0);
-            let dx = ((pos.x - top.x) as f64) / scale;
-            out.drag_torque = Some((DRAG_GAIN * dx).clamp(-DRAG_MAX, DRAG_MAX));
+            let grab = fit.at(scene.grab);
+            let width = main.extent[2] - main.extent[0];
+            let dx = ((pos.x - grab.x) / fit.scale) as f64;
+            let scale = m.push_scale;
+            out.drag_torque = Some((scale * dx / (0.25 * width)).clamp(-2.0 * scale, 2.0 * scale));
         }
     } else if response.drag_stopped() {
         out.drag_torque = Some(0.0);
@@ -264,19 +395,13 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
     out
 }
 
-fn rotated_rect(r: Rect, angle: f32) -> Vec<Pos2> {
-    let c = r.center();
-    let (s, co) = angle.sin_cos();
-    [
-        r.left_top(),
-        r.right_top(),
-        r.right_bottom(),
-        r.left_bottom(),
-    ]
-    .into_iter()
-    .map(|p| {
-        let d = p - c;
-        c + Vec2::new(d.x * co - d.y * s, d.x * s + d.y * co)
-    })
-    .collect()
+/// The state of a target (its `xi_f` and `eta_f`).
+fn target_state(t: &Target) -> State {
+    let mut x = State::zeros();
+    x[0] = t.xi_f[0];
+    x[1] = t.xi_f[1];
+    for i in 0..t.n_eta {
+        x[2 + i] = t.eta_f[i];
+    }
+    x
 }

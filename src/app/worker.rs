@@ -3,22 +3,31 @@
 //! The same worker runs on a background thread in the app ([`SimLink::spawn`]) or
 //! inline with a deterministic clock in tests and headless screenshots
 //! ([`SimLink::inline`]). The UI thread only sends [`Command`]s and reads [`Batch`]es.
+//!
+//! Back-pressure keeps memory bounded at any speed: the thread publishes into a
+//! mailbox the UI empties at its own pace, and it stops simulating while what it has
+//! produced and the UI has not yet taken exceeds [`MAX_PENDING`] samples. Commands are
+//! handled every few milliseconds whatever the speed.
 
 use pendulab_core::disturbance::Disturbance;
-use pendulab_core::model::Ecp505;
-use pendulab_core::preset::{ControllerKind, PlantConfig, Preset};
-use pendulab_core::simulation::{Records, RunStatus, SectionPoint, TrajectorySample};
+use pendulab_core::model::State;
+use pendulab_core::preset::{ControllerKind, Preset};
+use pendulab_core::simulation::{Checkpoint, Records, RunStatus};
 use pendulab_core::Simulation;
 use std::panic::AssertUnwindSafe;
 use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+
+/// Most samples produced and not yet taken by the UI (the simulation waits beyond).
+pub const MAX_PENDING: usize = 50_000;
 
 /// How fast simulated time runs against the wall clock.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Speed {
     /// A multiple of real time (0.1 to 10).
     Times(f64),
-    /// As fast as the machine allows.
+    /// As fast as the machine allows (and the UI can draw).
     Max,
 }
 
@@ -54,22 +63,25 @@ pub enum Command {
     Step,
     /// Start again from this preset's initial state (its settings in full).
     Reset(Box<Preset>),
+    /// Continue from a moment of the run: this preset's settings, the simulation put
+    /// back where it stood at the checkpoint (held).
+    Branch(Box<Preset>, Box<Checkpoint>),
     /// Change the speed.
     Speed(Speed),
-    /// New plant parameters and limits: they act at once.
-    Plant(PlantConfig),
+    /// New plant values (`[plant]`, description order): they act at once.
+    Plant(Vec<f64>),
     /// New controller settings and controller model: they act at the next `t_k`.
     Controller(Box<Preset>),
     /// New disturbance list (noise levels): acts at once.
     Disturbances(Vec<Disturbance>),
-    /// A torque impulse on the pendulum, now.
+    /// A torque impulse on the first unactuated joint, now.
     Kick {
         /// N m.
         magnitude: f64,
         /// s.
         length: f64,
     },
-    /// The torque of a mouse drag on the pendulum (0 when released).
+    /// The torque of a mouse drag (0 when released).
     UserTorque(f64),
     /// Panic inside the worker (to test that the app survives it).
     #[doc(hidden)]
@@ -82,9 +94,9 @@ pub struct Batch {
     /// The run restarted before these samples: drop the history first.
     pub reset: bool,
     /// New trajectory samples.
-    pub samples: Vec<TrajectorySample>,
+    pub samples: Vec<pendulab_core::TrajectorySample>,
     /// New section points.
-    pub section: Vec<SectionPoint>,
+    pub section: Vec<pendulab_core::SectionPoint>,
     /// Simulated time now.
     pub time: f64,
     /// Run status now.
@@ -93,18 +105,40 @@ pub struct Batch {
     pub playing: bool,
     /// A controller change is waiting for the next `t_k`.
     pub pending_controller: bool,
-    /// Current state `(s, s', theta, theta')`.
-    pub state: [f64; 4],
-    /// Current `s_ref`, if a reference is tracked.
-    pub s_ref: Option<f64>,
+    /// Current state.
+    pub state: State,
+    /// Current reference for `q_a`, if a reference is tracked.
+    pub reference: Option<f64>,
     /// The worker panicked: this is its message (Reset recovers).
     pub error: Option<String>,
+    /// Where the run stands (to branch from the latest moment).
+    pub checkpoint: Option<Box<Checkpoint>>,
+}
+
+impl Batch {
+    /// Fold a newer batch into this one (the mailbox holds one merged batch).
+    fn merge(&mut self, newer: Batch) {
+        if newer.reset {
+            *self = newer;
+            return;
+        }
+        self.samples.extend(newer.samples);
+        self.section.extend(newer.section);
+        self.time = newer.time;
+        self.status = newer.status;
+        self.playing = newer.playing;
+        self.pending_controller = newer.pending_controller;
+        self.state = newer.state;
+        self.reference = newer.reference;
+        self.error = newer.error;
+        self.checkpoint = newer.checkpoint;
+    }
 }
 
 /// The simulation and its play state.
 pub struct Worker {
     preset: Preset,
-    sim: Simulation<Ecp505>,
+    sim: Simulation,
     playing: bool,
     speed: Speed,
     out: Records,
@@ -112,7 +146,7 @@ pub struct Worker {
     error: Option<String>,
 }
 
-fn build(preset: &Preset) -> Simulation<Ecp505> {
+fn build(preset: &Preset) -> Simulation {
     let mut sim = preset.build();
     // The app runs until the user stops it.
     sim.set_duration(f64::INFINITY);
@@ -144,9 +178,19 @@ impl Worker {
         self.speed
     }
 
+    /// The settings the simulation runs with.
+    pub fn preset(&self) -> &Preset {
+        &self.preset
+    }
+
     /// The simulation (read only).
-    pub fn simulation(&self) -> &Simulation<Ecp505> {
+    pub fn simulation(&self) -> &Simulation {
         &self.sim
+    }
+
+    /// Samples produced and not yet taken.
+    pub fn pending(&self) -> usize {
+        self.out.trajectory.len()
     }
 
     /// Carry out one command.
@@ -168,25 +212,33 @@ impl Worker {
                 // A reset run waits at t = 0 for Play.
                 self.playing = false;
             }
+            Command::Branch(preset, checkpoint) => {
+                self.preset = *preset;
+                self.sim = build(&self.preset);
+                self.sim.restore(&checkpoint);
+                self.out.clear();
+                self.error = None;
+                self.playing = false;
+            }
             Command::Speed(s) => self.speed = s,
-            Command::Plant(plant) => {
-                self.preset.plant = plant;
+            Command::Plant(values) => {
+                self.preset.plant = values;
                 self.sim.plant = self.preset.plant_model();
-                self.sim.limits = plant.limits();
+                self.sim.limits = self.preset.limits();
             }
             Command::Controller(preset) => {
                 let preset = *preset;
                 let kind_changed = preset.controller.kind != self.preset.controller.kind;
                 self.preset.controller = preset.controller.clone();
-                self.preset.model = preset.model;
+                self.preset.model = preset.model.clone();
                 if kind_changed {
-                    // Switching between NMPC and open loop is a new controller: at t_k
-                    // semantics would need both; it takes effect on Reset instead.
+                    // Switching between NMPC and open loop is a new controller: it takes
+                    // effect on Reset.
                     return;
                 }
                 if preset.controller.kind == ControllerKind::Nmpc {
                     self.sim.set_pending_controller(
-                        Some(preset.controller_model()),
+                        Some(preset.model_params()),
                         preset.nmpc_config(),
                         preset.family(),
                     );
@@ -202,8 +254,8 @@ impl Worker {
                     .list
                     .iter()
                     .skip(scheduled)
-                    .copied()
                     .filter(|d| d.at + d.length >= now)
+                    .cloned()
                     .collect();
                 self.preset.disturbances = list.clone();
                 self.sim.disturbances.list = list;
@@ -215,19 +267,26 @@ impl Worker {
         }
     }
 
-    /// Simulate `seconds` more of simulated time (if playing).
+    /// Simulate up to `seconds` more of simulated time (if playing), stopping early when
+    /// [`MAX_PENDING`] samples wait for the UI.
     pub fn advance(&mut self, seconds: f64) {
         if !self.playing() {
             return;
         }
-        let t = self.sim.time() + seconds;
-        self.sim.run_until(t, &mut self.out);
+        let end = self.sim.time() + seconds;
+        while self.playing()
+            && self.sim.time() < end - 0.5 * self.sim.dt()
+            && self.pending() < MAX_PENDING
+        {
+            let t = (self.sim.time() + 0.05).min(end);
+            self.sim.run_until(t, &mut self.out);
+        }
     }
 
-    /// Simulate for about `budget` of wall time (speed "max").
+    /// Simulate for about `budget` of wall time (speed "max"), within [`MAX_PENDING`].
     pub fn advance_for(&mut self, budget: Duration) {
         let start = Instant::now();
-        while self.playing() && start.elapsed() < budget {
+        while self.playing() && start.elapsed() < budget && self.pending() < MAX_PENDING {
             let t = self.sim.time() + 0.05;
             self.sim.run_until(t, &mut self.out);
         }
@@ -245,9 +304,10 @@ impl Worker {
             status: Some(self.sim.status()),
             playing: self.playing(),
             pending_controller: self.sim.has_pending_controller(),
-            state: [state[0], state[1], state[2], state[3]],
-            s_ref: self.sim.controller.reference(t).map(|r| r.pos),
+            state,
+            reference: self.sim.controller.reference(t).map(|r| r.pos),
             error: self.error.clone(),
+            checkpoint: Some(Box::new(self.sim.checkpoint())),
         }
     }
 
@@ -268,14 +328,17 @@ impl Worker {
     }
 }
 
+/// The batch the thread has published and the UI has not taken yet.
+type Mailbox = Arc<Mutex<Option<Batch>>>;
+
 /// The UI's handle on the simulation.
 pub enum SimLink {
     /// A background thread owns the worker.
     Thread {
         /// Commands to the thread.
         tx: Sender<Command>,
-        /// Batches from the thread.
-        rx: Receiver<Batch>,
+        /// What the thread has published.
+        mailbox: Mailbox,
     },
     /// The worker runs in the UI thread, advanced by `frame_dt` of simulated time per
     /// frame while playing: a deterministic clock for tests and screenshots.
@@ -288,15 +351,16 @@ pub enum SimLink {
 }
 
 impl SimLink {
-    /// Start the simulation thread on `preset`; it wakes the UI through `ctx`.
-    pub fn spawn(preset: Preset, ctx: egui::Context) -> Self {
-        let (tx, cmd_rx) = mpsc::channel::<Command>();
-        let (batch_tx, rx) = mpsc::channel::<Batch>();
+    /// Start the simulation thread on `preset`; it wakes the UI through `wake`.
+    pub fn spawn(preset: Preset, wake: impl Fn() + Send + 'static) -> Self {
+        let (tx, rx) = mpsc::channel::<Command>();
+        let mailbox: Mailbox = Arc::new(Mutex::new(None));
+        let m = mailbox.clone();
         std::thread::Builder::new()
             .name("pendulab-simulation".into())
-            .spawn(move || thread_main(Worker::new(preset), cmd_rx, batch_tx, ctx))
+            .spawn(move || thread_main(Worker::new(preset), rx, m, wake))
             .expect("the simulation thread starts");
-        Self::Thread { tx, rx }
+        Self::Thread { tx, mailbox }
     }
 
     /// An inline worker with a deterministic clock.
@@ -318,45 +382,63 @@ impl SimLink {
     }
 
     /// Collect what the simulation produced (one frame's worth for the inline clock).
-    pub fn poll(&mut self) -> Vec<Batch> {
+    pub fn poll(&mut self) -> Option<Batch> {
         match self {
-            Self::Thread { rx, .. } => rx.try_iter().collect(),
+            Self::Thread { mailbox, .. } => {
+                mailbox.lock().unwrap_or_else(|e| e.into_inner()).take()
+            }
             Self::Inline { worker, frame_dt } => {
                 let dt = *frame_dt;
                 worker.guarded(|w| match w.speed() {
                     Speed::Times(x) => w.advance(dt * x),
                     Speed::Max => w.advance(dt * 10.0),
                 });
-                vec![worker.take_batch()]
+                Some(worker.take_batch())
             }
         }
     }
 
-    /// Simulate `seconds` more at once (inline only; used by headless screenshots).
-    pub fn advance_inline(&mut self, seconds: f64) {
+    /// Simulate `seconds` more at once (inline only), handing each chunk to `absorb` so
+    /// that nothing but the bounded history holds the run.
+    pub fn advance_inline(&mut self, seconds: f64, mut absorb: impl FnMut(Batch)) {
         if let Self::Inline { worker, .. } = self {
-            worker.guarded(|w| {
-                let was = w.playing;
-                w.playing = true;
-                w.advance(seconds);
-                w.playing = was;
-            });
+            let end = worker.simulation().time() + seconds;
+            loop {
+                let before = worker.simulation().time();
+                let left = end - before;
+                if left <= 0.5 * worker.simulation().dt() {
+                    break;
+                }
+                worker.guarded(|w| {
+                    let was = w.playing;
+                    w.playing = true;
+                    w.advance(left);
+                    w.playing = was;
+                });
+                absorb(worker.take_batch());
+                if worker.simulation().time() <= before
+                    || worker.simulation().status().is_finished()
+                {
+                    break;
+                }
+            }
         }
     }
 }
 
-fn thread_main(mut worker: Worker, rx: Receiver<Command>, tx: Sender<Batch>, ctx: egui::Context) {
+fn thread_main(mut worker: Worker, rx: Receiver<Command>, mailbox: Mailbox, wake: impl Fn()) {
     let tick = Duration::from_millis(8);
     let mut last = Instant::now();
+    let mut dirty = false;
     loop {
         // Hold on the command channel while idle: a paused simulation costs nothing.
-        let first = if worker.playing() {
-            rx.recv_timeout(tick)
+        let wait = if worker.playing() || dirty {
+            tick
         } else {
-            rx.recv_timeout(Duration::from_millis(250))
+            Duration::from_millis(250)
         };
         let mut changed = false;
-        match first {
+        match rx.recv_timeout(wait) {
             Ok(cmd) => {
                 worker.guarded(|w| w.handle(cmd));
                 changed = true;
@@ -378,11 +460,77 @@ fn thread_main(mut worker: Worker, rx: Receiver<Command>, tx: Sender<Batch>, ctx
             });
             changed = true;
         }
-        if changed {
-            if tx.send(worker.take_batch()).is_err() {
-                return;
+        dirty |= changed;
+        if dirty {
+            let mut slot = mailbox.lock().unwrap_or_else(|e| e.into_inner());
+            let held = slot.as_ref().map_or(0, |b| b.samples.len());
+            // Publish only while the UI keeps up; otherwise the samples wait here (and the
+            // simulation waits once MAX_PENDING of them do).
+            if held + worker.pending() <= MAX_PENDING || slot.is_none() || worker.reset {
+                let batch = worker.take_batch();
+                match slot.as_mut() {
+                    Some(b) => b.merge(batch),
+                    None => *slot = Some(batch),
+                }
+                drop(slot);
+                dirty = false;
+                wake();
             }
-            ctx.request_repaint();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn preset() -> Preset {
+        Preset::load("ecp505-stabilize", &["initial.theta=0.0".into()]).unwrap()
+    }
+
+    #[test]
+    fn a_slow_consumer_bounds_what_waits_and_commands_still_act() {
+        let link = SimLink::spawn(preset(), || {});
+        let SimLink::Thread { tx, mailbox } = &link else {
+            unreachable!()
+        };
+        tx.send(Command::Speed(Speed::Max)).unwrap();
+        tx.send(Command::Play).unwrap();
+        // Nobody takes the batches for a while: the thread must stop at the bound.
+        std::thread::sleep(Duration::from_millis(600));
+        let held = mailbox
+            .lock()
+            .unwrap()
+            .as_ref()
+            .map_or(0, |b| b.samples.len());
+        assert!(held > 0, "the simulation ran");
+        assert!(
+            held <= MAX_PENDING + 5_000,
+            "{held} samples wait for the UI"
+        );
+        std::thread::sleep(Duration::from_millis(300));
+        let later = mailbox
+            .lock()
+            .unwrap()
+            .as_ref()
+            .map_or(0, |b| b.samples.len());
+        assert_eq!(
+            later, held,
+            "no more is produced while the UI does not keep up"
+        );
+        // Pause is handled although the UI is behind, and the consumer drains at its pace.
+        tx.send(Command::Pause).unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+        let drained = mailbox.lock().unwrap().take().unwrap();
+        assert_eq!(drained.samples.len(), held);
+        std::thread::sleep(Duration::from_millis(300));
+        let after = mailbox
+            .lock()
+            .unwrap()
+            .take()
+            .expect("the paused state is published");
+        assert!(!after.playing);
+        std::thread::sleep(Duration::from_millis(300));
+        assert!(mailbox.lock().unwrap().is_none(), "paused: nothing new");
     }
 }

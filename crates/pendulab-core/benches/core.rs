@@ -1,14 +1,15 @@
-//! Speed of the core: one NMPC decision, one prediction, one plant step, a whole run.
+//! Speed of the core: one NMPC decision on every machine, one prediction, one plant
+//! step, a whole run.
 //!
 //! `cargo bench -p pendulab-core --bench core`
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use pendulab_core::control::Target;
 use pendulab_core::integrate::rk4_step;
-use pendulab_core::model::{Ecp505, State, UnderactuatedSystem, Vec2};
+use pendulab_core::machine::MACHINES;
+use pendulab_core::model::{state, Ecp505, Model, Vec3};
 use pendulab_core::preset::Preset;
 use pendulab_core::simulation::Records;
-use pendulab_core::Controller;
+use pendulab_core::{Controller, Target};
 use std::hint::black_box;
 
 fn decision(c: &mut Criterion) {
@@ -18,8 +19,8 @@ fn decision(c: &mut Criterion) {
         let Controller::Nmpc(ctl) = preset.build_controller() else {
             unreachable!()
         };
-        let x = State::new(0.0, 0.0, 0.1, 0.0);
-        let warm = [0.0; 3];
+        let x = state(&[0.0, 0.0, 0.1, 0.0]);
+        let warm = [0.0; 4];
         c.bench_function(&format!("nmpc decision np={np} (theta = 0.1 rad)"), |b| {
             b.iter(|| ctl.optimize(black_box(&x), &Target::ORIGIN, &warm[..np]))
         });
@@ -29,16 +30,31 @@ fn decision(c: &mut Criterion) {
     }
 }
 
+/// The first decision of every machine's `-stabilize` preset, from its initial state.
+fn machines(c: &mut Criterion) {
+    for m in MACHINES {
+        let preset = Preset::load(m.default_preset, &[]).unwrap();
+        let Controller::Nmpc(ctl) = preset.build_controller() else {
+            unreachable!()
+        };
+        let x = preset.initial;
+        let target = preset.targets()[0];
+        let np = preset.controller.n_params;
+        c.bench_function(&format!("{}: decision np={np}", m.default_preset), |b| {
+            b.iter(|| ctl.optimize(black_box(&x), &target, &[0.0; 4][..np]))
+        });
+        c.bench_function(&format!("{}: prediction np={np}", m.default_preset), |b| {
+            b.iter(|| ctl.predict(black_box(&x), &target, &[0.0; 4][..np]))
+        });
+    }
+}
+
 fn plant_step(c: &mut Criterion) {
     let model = Ecp505::nominal();
-    let x = State::new(0.01, 0.02, 0.1, -0.2);
-    let ext = Vec2::zeros();
+    let x = state(&[0.01, 0.02, 0.1, -0.2]);
+    let ext = Vec3::zeros();
     c.bench_function("plant RK4 step", |b| {
-        b.iter(|| {
-            rk4_step(black_box(&x), 1e-3, |y| {
-                model.state_derivative(y, 0.3, &ext)
-            })
-        })
+        b.iter(|| rk4_step(black_box(&x), 1e-3, |y| model.derivative(y, 0.3, &ext)))
     });
 }
 
@@ -49,11 +65,11 @@ fn closed_loop(c: &mut Criterion) {
         b.iter(|| {
             records.clear();
             let mut sim = preset.build();
-            sim.run_to_end(&mut records, |_| {});
+            sim.run_to_end(&mut records, |_| true);
             black_box(sim.state())
         })
     });
 }
 
-criterion_group!(benches, decision, plant_step, closed_loop);
+criterion_group!(benches, decision, machines, plant_step, closed_loop);
 criterion_main!(benches);

@@ -31,7 +31,12 @@ fn main() {
             .map(|v| format!("{v:+.3e}"))
             .collect();
         let ps: Vec<String> = d
-            .map(|d| d.p[..d.n_params].iter().map(|v| format!("{v:+.4}")).collect())
+            .map(|d| {
+                d.p[..d.n_params]
+                    .iter()
+                    .map(|v| format!("{v:+.4}"))
+                    .collect()
+            })
             .unwrap_or_default();
         println!(
             "{:3} {:6.2}  {}  [{}]  {:8.2e}  {:2}  {:8.3}  {:9.2e}",

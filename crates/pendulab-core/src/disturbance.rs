@@ -100,7 +100,10 @@ impl Disturbances {
         for d in &self.list {
             if d.kind == DisturbanceKind::SensorNoise && d.active(t) {
                 for i in 0..n {
-                    let s = d.std.as_ref().map_or(d.magnitude, |v| v.get(i).copied().unwrap_or(0.0));
+                    let s = d
+                        .std
+                        .as_ref()
+                        .map_or(d.magnitude, |v| v.get(i).copied().unwrap_or(0.0));
                     if s > 0.0 {
                         m[i] += s * self.rng.normal();
                     }

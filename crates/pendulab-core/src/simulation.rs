@@ -235,11 +235,11 @@ pub struct Peaks {
     pub unactuated: [f64; MAX_UNACTUATED],
 }
 
-/// Figures of a run kept as it goes, so its summary needs no stored records: memory
-/// grows with the decisions only (eight bytes each).
+/// Figures of a run kept as it goes, so its summary needs no stored records and its
+/// memory is bounded whatever the run's length.
 #[derive(Clone, Debug, Default)]
 struct RunStats {
-    solve_us: Vec<f64>,
+    solve_us: stats::StreamingMedian,
     recent_errors: VecDeque<f64>,
     last_error: Option<f64>,
 }
@@ -357,7 +357,7 @@ impl Simulation {
             section_index: 0,
             status: RunStatus::Running,
             stats: RunStats {
-                solve_us: Vec::with_capacity(decisions),
+                solve_us: stats::StreamingMedian::with_capacity(decisions),
                 recent_errors: VecDeque::with_capacity(rule.targets.len() + 1),
                 last_error: None,
             },
@@ -677,8 +677,7 @@ impl Summary {
         let status = sim.status();
         let m = sim.rule.targets.len().max(1);
         let converged = !status.is_failure() && stats::settled(&sim.recent_errors(), m, tolerance);
-        let mut times = sim.stats.solve_us.clone();
-        let decision_us_max = times.iter().copied().fold(0.0, f64::max);
+        let times = &sim.stats.solve_us;
         let fs = sim.state();
         Self {
             status: status.name(),
@@ -689,12 +688,12 @@ impl Summary {
             ended_at: status.ended_at(),
             converged,
             tolerance,
-            decisions: times.len(),
+            decisions: times.count() as usize,
             final_time: sim.time(),
             final_state: fs.as_slice()[..2 * sim.plant.dof()].to_vec(),
             peaks: sim.peaks,
-            decision_us_median: stats::median(&mut times),
-            decision_us_max,
+            decision_us_median: times.median(),
+            decision_us_max: times.max(),
             final_eta_error_q: sim.stats.last_error,
         }
     }

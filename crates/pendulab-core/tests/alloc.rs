@@ -4,7 +4,7 @@
 use pendulab_core::control::Target;
 use pendulab_core::integrate::rk4_step;
 use pendulab_core::machine::MACHINES;
-use pendulab_core::model::{Model, Vec3};
+use pendulab_core::model::Vec3;
 use pendulab_core::preset::Preset;
 use pendulab_core::simulation::Records;
 use pendulab_core::Controller;
@@ -66,13 +66,15 @@ fn hot_paths_do_not_allocate_on_any_machine() {
 
         let mut preset = Preset::nominal(machine);
         preset.initial = x;
-        preset.disturbances.push(pendulab_core::disturbance::Disturbance {
-            kind: pendulab_core::disturbance::DisturbanceKind::SensorNoise,
-            at: 0.0,
-            length: 0.0,
-            magnitude: 1e-5,
-            std: None,
-        });
+        preset
+            .disturbances
+            .push(pendulab_core::disturbance::Disturbance {
+                kind: pendulab_core::disturbance::DisturbanceKind::SensorNoise,
+                at: 0.0,
+                length: 0.0,
+                magnitude: 1e-5,
+                std: None,
+            });
         let plant = preset.plant_model();
         let n = allocations_in(|| {
             std::hint::black_box(rk4_step(&x, 1e-3, |y| {
@@ -85,7 +87,10 @@ fn hot_paths_do_not_allocate_on_any_machine() {
         let mut sim = preset.build();
         let mut records = Records::with_capacity(20_000, 100);
         let n = allocations_in(|| sim.run_to_end(&mut records, |_| true));
-        assert_eq!(n, 0, "{id}: a whole closed-loop run into preallocated records");
+        assert_eq!(
+            n, 0,
+            "{id}: a whole closed-loop run into preallocated records"
+        );
         assert!(!records.trajectory.is_empty());
     }
 }

@@ -5,8 +5,8 @@ use nalgebra::{DMatrix, SMatrix};
 use pendulab_core::integrate::rk4_step;
 use pendulab_core::machine::{by_id, MachineSpec, MACHINES};
 use pendulab_core::model::{
-    generic_acceleration, generic_pfl_jacobian, linearisation, state, Ecp505, Ecp505Params,
-    Model, State, Vec3, STATE_LEN,
+    generic_acceleration, generic_pfl_jacobian, linearisation, state, Ecp505, Ecp505Params, Model,
+    State, Vec3, STATE_LEN,
 };
 use proptest::prelude::*;
 
@@ -56,7 +56,10 @@ fn energy_is_conserved_with_no_input_and_no_friction_on_every_machine() {
         let x0 = tilted(m);
         let traj = free_run(model.as_ref(), x0, 5000, 1e-3);
         let e0 = model.energy(&x0);
-        let max_t = traj.iter().map(|x| model.kinetic_energy(x)).fold(0.0, f64::max);
+        let max_t = traj
+            .iter()
+            .map(|x| model.kinetic_energy(x))
+            .fold(0.0, f64::max);
         let scale = e0.abs().max(max_t);
         // The machine falls: energy moves between T and V by far more than its error.
         assert!(
@@ -66,7 +69,11 @@ fn energy_is_conserved_with_no_input_and_no_friction_on_every_machine() {
         );
         for x in &traj {
             let err = (model.energy(x) - e0).abs();
-            assert!(err <= 1e-6 * scale, "{}: |dE| = {err:e} against {scale}", m.id);
+            assert!(
+                err <= 1e-6 * scale,
+                "{}: |dE| = {err:e} against {scale}",
+                m.id
+            );
         }
     }
 }
@@ -86,7 +93,11 @@ fn friction_only_dissipates() {
         let model = m.model(&v);
         let traj = free_run(model.as_ref(), tilted(m), 2000, 1e-3);
         for w in traj.windows(2) {
-            assert!(model.energy(&w[1]) <= model.energy(&w[0]) + 1e-12, "{}", m.id);
+            assert!(
+                model.energy(&w[1]) <= model.energy(&w[0]) + 1e-12,
+                "{}",
+                m.id
+            );
         }
     }
 }
@@ -95,14 +106,23 @@ fn friction_only_dissipates() {
 fn the_upright_is_an_equilibrium() {
     for m in MACHINES {
         let model = nominal(m.id);
-        assert_eq!(model.derivative(&State::zeros(), 0.0, &Vec3::zeros()), State::zeros(), "{}", m.id);
+        assert_eq!(
+            model.derivative(&State::zeros(), 0.0, &Vec3::zeros()),
+            State::zeros(),
+            "{}",
+            m.id
+        );
     }
 }
 
 /// Eigenvalues of `A` restricted to the first `n` states.
 fn eigenvalues(a: &SMatrix<f64, STATE_LEN, STATE_LEN>, n: usize) -> Vec<(f64, f64)> {
     let d = DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
-    let mut e: Vec<(f64, f64)> = d.complex_eigenvalues().iter().map(|z| (z.re, z.im)).collect();
+    let mut e: Vec<(f64, f64)> = d
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| (z.re, z.im))
+        .collect();
     e.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     e
 }
@@ -127,19 +147,34 @@ fn assert_real_pairs(id: &str, what: &str, eig: &[(f64, f64)], expected: &[f64],
     got.sort_by(f64::total_cmp);
     let mut want = expected.to_vec();
     want.sort_by(f64::total_cmp);
-    assert!(eig.iter().all(|e| e.1.abs() < 1e-6), "{id} {what}: complex {eig:?}");
+    assert!(
+        eig.iter().all(|e| e.1.abs() < 1e-6),
+        "{id} {what}: complex {eig:?}"
+    );
     assert_eq!(got.len(), want.len(), "{id} {what}: {got:?}");
     for (g, w) in got.iter().zip(&want) {
-        assert!((g - w).abs() <= tol, "{id} {what}: {got:?} vs the notes' {want:?}");
+        assert!(
+            (g - w).abs() <= tol,
+            "{id} {what}: {got:?} vs the notes' {want:?}"
+        );
     }
 }
+
+/// (machine, eigenvalues at the upright, tolerance, with `q_a` held, tolerance).
+type Notes = (&'static str, &'static [f64], f64, &'static [f64], f64);
 
 #[test]
 fn eigenvalues_at_the_upright_match_the_notes() {
     // (machine, frictionless eigenvalues, tolerance, held eigenvalues, tolerance), from
     // shared/machines.md.
-    let notes: [(&str, &[f64], f64, &[f64], f64); 6] = [
-        ("cart-pole", &[3.97, -3.97, 0.0, 0.0], 0.01, &[3.83, -3.83], 0.01),
+    let notes: [Notes; 6] = [
+        (
+            "cart-pole",
+            &[3.97, -3.97, 0.0, 0.0],
+            0.01,
+            &[3.83, -3.83],
+            0.01,
+        ),
         (
             "double-cart-pole",
             &[4.10, -4.10, 10.38, -10.38, 0.0, 0.0],
@@ -147,10 +182,28 @@ fn eigenvalues_at_the_upright_match_the_notes() {
             &[3.39, -3.39, 9.73, -9.73],
             0.01,
         ),
-        ("reaction-wheel", &[9.97, -9.97, 0.0, 0.0], 0.01, &[9.4, -9.4], 0.06),
+        (
+            "reaction-wheel",
+            &[9.97, -9.97, 0.0, 0.0],
+            0.01,
+            &[9.4, -9.4],
+            0.06,
+        ),
         ("furuta", &[16.2, -16.2, 0.0, 0.0], 0.06, &[], 0.0),
-        ("acrobot", &[2.24, -2.24, 6.10, -6.10], 0.01, &[2.29, -2.29], 0.01),
-        ("pendubot", &[4.65, -4.65, 9.35, -9.35], 0.01, &[5.55, -5.55], 0.01),
+        (
+            "acrobot",
+            &[2.24, -2.24, 6.10, -6.10],
+            0.01,
+            &[2.29, -2.29],
+            0.01,
+        ),
+        (
+            "pendubot",
+            &[4.65, -4.65, 9.35, -9.35],
+            0.01,
+            &[5.55, -5.55],
+            0.01,
+        ),
     ];
     for (id, free, tol, held, tol_held) in notes {
         let m = by_id(id).unwrap();
@@ -158,27 +211,52 @@ fn eigenvalues_at_the_upright_match_the_notes() {
         let (a, _) = linearisation(model.as_ref(), &State::zeros());
         assert_real_pairs(id, "upright", &eigenvalues(&a, 2 * m.dof()), free, tol);
         if !held.is_empty() {
-            assert_real_pairs(id, "held", &held_eigenvalues(model.as_ref()), held, tol_held);
+            assert_real_pairs(
+                id,
+                "held",
+                &held_eigenvalues(model.as_ref()),
+                held,
+                tol_held,
+            );
         }
     }
     // The Furuta pendulum with its friction: 10.67, -5.57, -28.6, 0.
     let furuta = nominal("furuta");
     let (a, _) = linearisation(furuta.as_ref(), &State::zeros());
-    assert_real_pairs("furuta", "with friction", &eigenvalues(&a, 4), &[10.67, -5.57, -28.6, 0.0], 0.06);
+    assert_real_pairs(
+        "furuta",
+        "with friction",
+        &eigenvalues(&a, 4),
+        &[10.67, -5.57, -28.6, 0.0],
+        0.06,
+    );
 }
 
 #[test]
 fn ecp505_poles_and_zero_match_the_model_notes() {
     let params = Ecp505Params::NOMINAL;
-    let (lambda, omega) = params.linear_poles().expect("nominal upright is a saddle-centre");
+    let (lambda, omega) = params
+        .linear_poles()
+        .expect("nominal upright is a saddle-centre");
     assert!((lambda - 3.83).abs() < 0.01, "unstable pole {lambda}");
     assert!((omega - 11.99).abs() < 0.01, "oscillatory pole {omega}");
     let (a, _) = linearisation(&Ecp505::new(params), &State::zeros());
     let eig = eigenvalues(&a, 4);
-    let real: Vec<f64> = eig.iter().filter(|z| z.1.abs() < 1e-6).map(|z| z.0).collect();
-    let imag: Vec<f64> = eig.iter().filter(|z| z.1.abs() >= 1e-6).map(|z| z.1.abs()).collect();
+    let real: Vec<f64> = eig
+        .iter()
+        .filter(|z| z.1.abs() < 1e-6)
+        .map(|z| z.0)
+        .collect();
+    let imag: Vec<f64> = eig
+        .iter()
+        .filter(|z| z.1.abs() >= 1e-6)
+        .map(|z| z.1.abs())
+        .collect();
     assert_eq!(real.len(), 2, "{eig:?}");
-    assert!((real[0] + lambda).abs() < 1e-4 && (real[1] - lambda).abs() < 1e-4, "{real:?}");
+    assert!(
+        (real[0] + lambda).abs() < 1e-4 && (real[1] - lambda).abs() < 1e-4,
+        "{real:?}"
+    );
     for w in imag {
         assert!((w - omega).abs() < 1e-4, "{w} vs {omega}");
     }

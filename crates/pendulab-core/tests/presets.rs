@@ -134,7 +134,10 @@ fn unknown_and_mistyped_fields_are_named_with_their_path() {
     match invalid(&["plant.m3=1.0"]) {
         PresetError::Field { field, message, .. } => {
             assert_eq!(field, "plant.m3");
-            assert!(message.contains("unknown field of machine `ecp505`") && message.contains("m1, m2"), "{message}");
+            assert!(
+                message.contains("unknown field of machine `ecp505`") && message.contains("m1, m2"),
+                "{message}"
+            );
         }
         other => panic!("{other}"),
     }

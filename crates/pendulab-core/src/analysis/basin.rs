@@ -1,6 +1,9 @@
 //! Basins of attraction over the first unactuated angle and its rate.
 
-use super::{axis, check_count, check_range, ensure_nmpc, invalid, run_case, run_cases, AnalysisError, GridCell, GridResult, Progress};
+use super::{
+    axis, check_count, check_range, ensure_nmpc, invalid, run_case, run_cases, AnalysisError,
+    GridCell, GridResult, Progress,
+};
 use crate::preset::Preset;
 
 /// Options of the basin study.
@@ -62,9 +65,17 @@ pub fn basin(
         "theta_max",
         opts.theta_max,
         limits.angle,
-        &format!(" rad: the grid must start inside plant.angle_limit = {}", limits.angle),
+        &format!(
+            " rad: the grid must start inside plant.angle_limit = {}",
+            limits.angle
+        ),
     )?;
-    check_range("theta_dot_max", opts.theta_dot_max, coord.max_rate(), " rad/s")?;
+    check_range(
+        "theta_dot_max",
+        opts.theta_dot_max,
+        coord.max_rate(),
+        " rad/s",
+    )?;
     let qa = m.actuated();
     let ok = opts.s0.is_finite()
         && match limits.actuated {

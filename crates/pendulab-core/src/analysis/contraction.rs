@@ -1,6 +1,8 @@
 //! The contraction test of Proposition 1 on a grid of radii.
 
-use super::{check_count, check_range, ensure_nmpc, invalid, run_cases, simulate, AnalysisError, Progress};
+use super::{
+    check_count, check_range, ensure_nmpc, invalid, run_cases, simulate, AnalysisError, Progress,
+};
 use crate::model::{eta, Eta, MAX_ETA};
 use crate::preset::Preset;
 use crate::rng::Rng;
@@ -150,7 +152,9 @@ pub fn contraction(
     let radius = |j: usize| opts.r_max * (j + 1) as f64 / nr as f64;
     let angle = |i: usize| i as f64 * std::f64::consts::TAU / na as f64;
     let dir = |i: usize| direction(n, na, i, angle(i));
-    let samples = run_cases(nr * na, progress, |c| psi_at(preset, opts.k0, radius(c / na), &dir(c % na)))?;
+    let samples = run_cases(nr * na, progress, |c| {
+        psi_at(preset, opts.k0, radius(c / na), &dir(c % na))
+    })?;
     // Refine each radius's maximum by golden-section search around the best sample
     // (on the circle of angles when eta has two entries).
     let rows = run_cases(nr, progress, |j| {

@@ -1,7 +1,9 @@
 //! Disturbance rejection: the largest torque impulse recovered from, at each time in
 //! the decision cycle.
 
-use super::{check_count, check_range, ensure_nmpc, run_case, run_cases, AnalysisError, Outcome, Progress};
+use super::{
+    check_count, check_range, ensure_nmpc, run_case, run_cases, AnalysisError, Outcome, Progress,
+};
 use crate::disturbance::{Disturbance, DisturbanceKind};
 use crate::preset::Preset;
 

@@ -14,10 +14,14 @@ mod return_map;
 mod robustness;
 
 pub use basin::{basin, basin_case, BasinOptions};
-pub use contraction::{contraction, section_map, ContractionOptions, ContractionResult, ContractionRow};
+pub use contraction::{
+    contraction, section_map, ContractionOptions, ContractionResult, ContractionRow,
+};
 pub use disturbance::{disturbance, DisturbanceMargin, DisturbanceOptions, MAX_IMPULSE};
 pub use return_map::{return_map, ReturnPoint};
-pub use robustness::{monte_carlo, parameters, perturbed, robustness_grid, RobustnessGridOptions, Sample};
+pub use robustness::{
+    monte_carlo, parameters, perturbed, robustness_grid, RobustnessGridOptions, Sample,
+};
 
 use crate::preset::{ControllerKind, Preset, PresetError};
 use crate::simulation::{Records, RunStatus, Simulation};
@@ -191,11 +195,20 @@ pub(crate) fn ensure_nmpc(preset: &Preset) -> Result<(), AnalysisError> {
     Ok(())
 }
 
-pub(crate) fn check_count(option: &str, n: usize, lo: usize, hi: usize) -> Result<(), AnalysisError> {
+pub(crate) fn check_count(
+    option: &str,
+    n: usize,
+    lo: usize,
+    hi: usize,
+) -> Result<(), AnalysisError> {
     if (lo..=hi).contains(&n) {
         Ok(())
     } else {
-        Err(invalid(option, n, &format!("must be between {lo} and {hi}")))
+        Err(invalid(
+            option,
+            n,
+            &format!("must be between {lo} and {hi}"),
+        ))
     }
 }
 

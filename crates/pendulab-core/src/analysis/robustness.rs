@@ -1,7 +1,10 @@
 //! Robustness to parameter uncertainty: the plant off the controller's frozen model,
 //! over the machine's own physical parameters.
 
-use super::{axis, check_count, check_range, ensure_nmpc, invalid, run_case, run_cases, AnalysisError, CaseResult, GridCell, GridResult, Progress};
+use super::{
+    axis, check_count, check_range, ensure_nmpc, invalid, run_case, run_cases, AnalysisError,
+    CaseResult, GridCell, GridResult, Progress,
+};
 use crate::preset::Preset;
 use crate::rng::Rng;
 

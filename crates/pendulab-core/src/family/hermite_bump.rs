@@ -51,7 +51,11 @@ impl HermiteBump {
         let (c, c1, c2) = (3.0 * x * x - 1.0, 12.0 * x, 24.0);
         let f3 = [b * c, b1 * c + b * c1, b2 * c + 2.0 * b1 * c1 + b * c2];
         // b P3 with P3 = (5 x^3 - 3 x) / 2, P3' = 15 x^2 - 3, P3'' = 60 x (in o)
-        let (c, c1, c2) = (0.5 * (5.0 * x * x * x - 3.0 * x), 15.0 * x * x - 3.0, 60.0 * x);
+        let (c, c1, c2) = (
+            0.5 * (5.0 * x * x * x - 3.0 * x),
+            15.0 * x * x - 3.0,
+            60.0 * x,
+        );
         let f4 = [b * c, b1 * c + b * c1, b2 * c + 2.0 * b1 * c1 + b * c2];
         [[b, b1, b2], f2, f3, f4]
     }

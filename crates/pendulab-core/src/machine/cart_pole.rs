@@ -1,7 +1,9 @@
 //! The cart-pole (OpenAI gym CartPole-v1, after Barto, Sutton & Anderson 1983).
 
 use super::draw::{along, DrawInput, Role, Scene, Shape, View};
-use super::{ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param};
+use super::{
+    ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+};
 use crate::model::CartPole;
 
 impl FromParams for CartPole {
@@ -63,6 +65,8 @@ pub const SPEC: MachineSpec = MachineSpec {
     builders: Builders::of::<CartPole>(),
     draw,
     default_preset: "cart-pole-stabilize",
+    robustness_axes: ["mp", "l"],
+    push_scale: 0.1,
 };
 
 /// Draw a cart on its track with a chain of links (angles absolute, from upright).
@@ -131,7 +135,11 @@ pub(super) fn draw_cart(d: &DrawInput<'_>, links: &[(f64, f64)], names: [&str; 2
     let f = d.input_fraction();
     if f.abs() > 1e-3 {
         let len = (0.6 * w * f.abs()).max(0.05 * w) * f.signum();
-        let side = if f > 0.0 { x - w / 2.0 - len.abs() - 0.02 } else { x + w / 2.0 + len.abs() + 0.02 };
+        let side = if f > 0.0 {
+            x - w / 2.0 - len.abs() - 0.02
+        } else {
+            x + w / 2.0 + len.abs() + 0.02
+        };
         shapes.push(Shape::Arrow {
             from: [side, h * 0.5],
             vector: [len, 0.0],

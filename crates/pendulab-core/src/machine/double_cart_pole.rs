@@ -2,7 +2,9 @@
 
 use super::cart_pole::draw_cart;
 use super::draw::{DrawInput, Scene};
-use super::{ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param};
+use super::{
+    ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+};
 use crate::model::DoubleCartPole;
 
 impl FromParams for DoubleCartPole {
@@ -70,6 +72,8 @@ pub const SPEC: MachineSpec = MachineSpec {
     builders: Builders::of::<DoubleCartPole>(),
     draw,
     default_preset: "double-cart-pole-stabilize",
+    robustness_axes: ["m1", "m2"],
+    push_scale: 2.0,
 };
 
 fn draw(d: &DrawInput<'_>) -> Scene {

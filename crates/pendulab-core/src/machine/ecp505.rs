@@ -1,7 +1,9 @@
 //! The ECP 505 inverted pendulum (`shared/ecp505-model.md`).
 
 use super::draw::{along, DrawInput, Role, Scene, Shape, View};
-use super::{ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param};
+use super::{
+    ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+};
 use crate::model::{Ecp505, Ecp505Params};
 
 impl FromParams for Ecp505 {
@@ -72,6 +74,8 @@ pub const SPEC: MachineSpec = MachineSpec {
     builders: Builders::of::<Ecp505>(),
     draw,
     default_preset: "ecp505-stabilize",
+    robustness_axes: ["m2", "lc"],
+    push_scale: 0.2,
 };
 
 /// Drawn length of the sliding rod (m): the real rod is longer than its travel.
@@ -101,7 +105,12 @@ fn draw(d: &DrawInput<'_>) -> Scene {
     let (hx, hy) = (0.03, 0.015);
     let corner = |a: f64, b: f64| [cw[0] + a * cs + b * sn, cw[1] - a * sn + b * cs];
     shapes.push(Shape::Polygon {
-        points: vec![corner(-hx, -hy), corner(hx, -hy), corner(hx, hy), corner(-hx, hy)],
+        points: vec![
+            corner(-hx, -hy),
+            corner(hx, -hy),
+            corner(hx, hy),
+            corner(-hx, hy),
+        ],
         role: Role::Weight,
     });
     shapes.push(Shape::Circle {
@@ -171,11 +180,17 @@ fn draw(d: &DrawInput<'_>) -> Scene {
     };
     shapes.push(label([0.04, 0.0], "pivot"));
     shapes.push(label(
-        [along(o, theta, p.l0 * 0.55)[0] + 0.02, along(o, theta, p.l0 * 0.55)[1]],
+        [
+            along(o, theta, p.l0 * 0.55)[0] + 0.02,
+            along(o, theta, p.l0 * 0.55)[1],
+        ],
         "pendulum, theta (unactuated)",
     ));
     let end = perp(slide);
-    shapes.push(label([end[0] + 0.02, end[1] + 0.03], "sliding rod, s (actuated by F)"));
+    shapes.push(label(
+        [end[0] + 0.02, end[1] + 0.03],
+        "sliding rod, s (actuated by F)",
+    ));
     shapes.push(label([cw[0] + 0.04, cw[1] - 0.02], "counterweights at lc"));
     let half = (slide + ROD_LENGTH / 2.0 + 0.03).max(p.l0 + 0.05);
     Scene {

@@ -1,7 +1,9 @@
 //! The Furuta (rotary) pendulum, Quanser QUBE-Servo 2.
 
 use super::draw::{DrawInput, Role, Scene, Shape, View};
-use super::{ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param};
+use super::{
+    ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+};
 use crate::model::Furuta;
 
 impl FromParams for Furuta {
@@ -58,6 +60,8 @@ pub const SPEC: MachineSpec = MachineSpec {
     builders: Builders::of::<Furuta>(),
     draw,
     default_preset: "furuta-stabilize",
+    robustness_axes: ["mp", "lp"],
+    push_scale: 0.005,
 };
 
 /// Oblique projection of `(x, y, z)` (z up): seen from 30 degrees in azimuth, 20 up.

@@ -218,13 +218,16 @@ pub enum ActuatedLimit {
     Speed(Param),
 }
 
+/// Builds an NMPC over a model with these parameters.
+pub type NmpcBuilder = fn(&[f64], Box<dyn TrajectoryFamily>, NmpcConfig) -> Box<dyn NmpcControl>;
+
 /// Build the machine's models and controller (generic code, one instance per machine).
 #[derive(Clone, Copy)]
 pub struct Builders {
     /// The model with these physical parameters.
     pub model: fn(&[f64]) -> Box<dyn Model>,
     /// The NMPC over a model with these parameters.
-    pub nmpc: fn(&[f64], Box<dyn TrajectoryFamily>, NmpcConfig) -> Box<dyn NmpcControl>,
+    pub nmpc: NmpcBuilder,
 }
 
 /// A system that can be built from its description's parameter values.
@@ -291,6 +294,11 @@ pub struct MachineSpec {
     pub draw: fn(&DrawInput<'_>) -> Scene,
     /// The shipped preset the app loads when this machine is picked.
     pub default_preset: &'static str,
+    /// The two parameters a robustness grid varies by default.
+    pub robustness_axes: [&'static str; 2],
+    /// A push the controller recovers from (N m on the first unactuated joint): the
+    /// app's default kick and the scale of a mouse drag.
+    pub push_scale: f64,
 }
 
 impl std::fmt::Debug for MachineSpec {

@@ -1,7 +1,9 @@
 //! The reaction-wheel pendulum (nominal values in the range of the 1-D Cubli).
 
 use super::draw::{along, torque_arc, DrawInput, Role, Scene, Shape, View};
-use super::{ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param};
+use super::{
+    ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+};
 use crate::model::ReactionWheel;
 
 impl FromParams for ReactionWheel {
@@ -76,6 +78,8 @@ pub const SPEC: MachineSpec = MachineSpec {
     builders: Builders::of::<ReactionWheel>(),
     draw,
     default_preset: "reaction-wheel-stabilize",
+    robustness_axes: ["mw", "jb"],
+    push_scale: 0.05,
 };
 
 fn draw(d: &DrawInput<'_>) -> Scene {
@@ -139,7 +143,10 @@ fn draw(d: &DrawInput<'_>) -> Scene {
         shapes.push(arc);
     }
     shapes.push(Shape::Text {
-        at: [along(o, phi, 0.5 * p.l)[0] + 0.12 * s, along(o, phi, 0.5 * p.l)[1]],
+        at: [
+            along(o, phi, 0.5 * p.l)[0] + 0.12 * s,
+            along(o, phi, 0.5 * p.l)[1],
+        ],
         text: "body, phi (unactuated)".into(),
         role: Role::Label,
     });

@@ -1,7 +1,9 @@
 //! The acrobot and the pendubot: two links in a vertical plane.
 
 use super::draw::{along, torque_arc, DrawInput, Role, Scene, Shape, View};
-use super::{ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param};
+use super::{
+    ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+};
 use crate::model::{Acrobot, Pendubot, TwoLinkParams};
 
 impl FromParams for Acrobot {
@@ -22,7 +24,11 @@ const fn params(v: [f64; 11]) -> [Param; 11] {
         Param::mass("m1", v[0], "Mass of link 1 (shoulder to elbow)."),
         Param::mass("m2", v[1], "Mass of link 2."),
         Param::length("l1", v[2], "Length of link 1."),
-        Param::length("l2", v[3], "Length of link 2 (drawing only: the dynamics need lc2)."),
+        Param::length(
+            "l2",
+            v[3],
+            "Length of link 2 (drawing only: the dynamics need lc2).",
+        ),
         Param::length("lc1", v[4], "Shoulder to link 1's centre of mass."),
         Param::length("lc2", v[5], "Elbow to link 2's centre of mass."),
         Param::inertia("i1", v[6], "Inertia of link 1 about the shoulder."),
@@ -99,6 +105,8 @@ pub const ACROBOT: MachineSpec = MachineSpec {
     builders: Builders::of::<Acrobot>(),
     draw: draw_acrobot,
     default_preset: "acrobot-stabilize",
+    robustness_axes: ["m2", "lc2"],
+    push_scale: 1.0,
 };
 
 /// The pendubot (actuated at the shoulder).
@@ -124,6 +132,8 @@ pub const PENDUBOT: MachineSpec = MachineSpec {
     builders: Builders::of::<Pendubot>(),
     draw: draw_pendubot,
     default_preset: "pendubot-stabilize",
+    robustness_axes: ["m2", "lc2"],
+    push_scale: 0.5,
 };
 
 /// Draw the two links; `elbow_actuated` marks which joint has the motor.
@@ -161,13 +171,21 @@ fn draw_links(d: &DrawInput<'_>, q1: f64, q2: f64, elbow_actuated: bool) -> Scen
         a: o,
         b: elbow,
         width: w,
-        role: if elbow_actuated { Role::Link } else { Role::Actuated },
+        role: if elbow_actuated {
+            Role::Link
+        } else {
+            Role::Actuated
+        },
     });
     shapes.push(Shape::Line {
         a: elbow,
         b: hand,
         width: w,
-        role: if elbow_actuated { Role::Actuated } else { Role::Link },
+        role: if elbow_actuated {
+            Role::Actuated
+        } else {
+            Role::Link
+        },
     });
     shapes.push(Shape::Circle {
         c: along(o, q1, p.lc1),
@@ -181,7 +199,11 @@ fn draw_links(d: &DrawInput<'_>, q1: f64, q2: f64, elbow_actuated: bool) -> Scen
         filled: true,
         role: Role::Weight,
     });
-    let (motor, free) = if elbow_actuated { (elbow, o) } else { (o, elbow) };
+    let (motor, free) = if elbow_actuated {
+        (elbow, o)
+    } else {
+        (o, elbow)
+    };
     shapes.push(Shape::Circle {
         c: free,
         r: 0.9 * w,

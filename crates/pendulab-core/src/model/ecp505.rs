@@ -146,7 +146,8 @@ impl UnderactuatedSystem for Ecp505 {
         e.m[1][0] = T::cst(p.m1 * p.l0);
         e.m[1][1] = s * s * p.m1 + p.j0(0.0);
         e.h[0] = -(s * td * td * p.m1) - sn * p.m1 * p.g + sd * p.friction_s;
-        e.h[1] = s * sd * td * (2.0 * p.m1) - sn * ((p.m1 * p.l0 + p.m2 * p.lc) * p.g)
+        e.h[1] = s * sd * td * (2.0 * p.m1)
+            - sn * ((p.m1 * p.l0 + p.m2 * p.lc) * p.g)
             - s * cs * (p.m1 * p.g)
             + td * p.friction_theta;
         e
@@ -170,7 +171,11 @@ impl UnderactuatedSystem for Ecp505 {
         let (b1, b2) = (u + ext[0] - h1, ext[1] - h2);
         let (m11, m12, m22) = (p.m1, p.m1 * p.l0, p.j0(s));
         let det = m11 * m22 - m12 * m12;
-        Vec3::new((m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det, 0.0)
+        Vec3::new(
+            (m22 * b1 - m12 * b2) / det,
+            (m11 * b2 - m12 * b1) / det,
+            0.0,
+        )
     }
 
     fn linearise(&self, x: &State, v: f64) -> Pfl {

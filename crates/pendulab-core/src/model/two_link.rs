@@ -60,7 +60,8 @@ impl TwoLinkParams {
         let m11 = c2 * (2.0 * k) + (p.i1 + p.i2 + p.m2 * p.l1 * p.l1);
         let m12 = c2 * k + p.i2;
         let m22 = T::cst(p.i2);
-        let h1 = -(s2 * w1 * w2 * (2.0 * k)) - s2 * w2 * w2 * k
+        let h1 = -(s2 * w1 * w2 * (2.0 * k))
+            - s2 * w2 * w2 * k
             - s1 * ((p.m1 * p.lc1 + p.m2 * p.l1) * p.g)
             - s12 * (p.m2 * p.g * p.lc2)
             + w1 * p.b1;

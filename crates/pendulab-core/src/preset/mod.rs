@@ -127,8 +127,10 @@ impl Default for Preset {
 impl Preset {
     /// The machine's nominal plant under the default NMPC, at rest upright.
     pub fn nominal(machine: &'static MachineSpec) -> Self {
-        let mut controller = ControllerConfig::default();
-        controller.targets = vec![Target::origin(machine.n_eta())];
+        let controller = ControllerConfig {
+            targets: vec![Target::origin(machine.n_eta())],
+            ..ControllerConfig::default()
+        };
         Self {
             name: machine.name.into(),
             description: String::new(),
@@ -237,12 +239,7 @@ impl Preset {
     pub fn nmpc_config(&self) -> NmpcConfig {
         let c = &self.controller;
         let limits = self.limits();
-        let bound = |k| {
-            limits
-                .actuated
-                .filter(|b| b.kind == k)
-                .map(|b| b.value)
-        };
+        let bound = |k| limits.actuated.filter(|b| b.kind == k).map(|b| b.value);
         NmpcConfig {
             tau_c: c.tau_c,
             n_params: c.n_params,

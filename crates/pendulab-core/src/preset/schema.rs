@@ -147,10 +147,29 @@ fn locate(text: &str, table: &str, key: &str) -> Option<usize> {
     None
 }
 
-/// Parser state: the text (for line numbers) and its name.
+/// An override key as a field path: `controller.targets.0.eta_f` is
+/// `controller.targets[0].eta_f`.
+fn as_field_path(key: &str) -> String {
+    let mut out = String::new();
+    for seg in key.split('.') {
+        if seg.parse::<usize>().is_ok() {
+            out.push_str(&format!("[{seg}]"));
+        } else {
+            if !out.is_empty() {
+                out.push('.');
+            }
+            out.push_str(seg);
+        }
+    }
+    out
+}
+
+/// Parser state: the text (for line numbers), its name and the overridden keys (whose
+/// faults are not in the text).
 struct Ctx<'a> {
     text: &'a str,
     source: &'a str,
+    overridden: Vec<String>,
 }
 
 impl Ctx<'_> {
@@ -162,10 +181,19 @@ impl Ctx<'_> {
         } else {
             format!("{table}.{key}")
         };
+        let from_override = self.overridden.iter().any(|k| {
+            field == *k
+                || field.starts_with(&format!("{k}."))
+                || k.starts_with(&format!("{field}."))
+        });
         PresetError::Field {
             source_name: self.source.into(),
+            line: if from_override {
+                None
+            } else {
+                locate(self.text, table, key)
+            },
             field,
-            line: locate(self.text, table, key),
             message,
         }
     }
@@ -196,8 +224,12 @@ impl Ctx<'_> {
             let first = message.lines().next().unwrap_or_default().trim_end();
             let last = key.rsplit('.').next().unwrap_or_default().to_string();
             let mut err = self.field(table, &key, first.to_string());
-            if let PresetError::Field { line, .. } = &mut err {
-                if line.is_none() && !last.is_empty() {
+            if let PresetError::Field { line, field, .. } = &mut err {
+                let overridden = self
+                    .overridden
+                    .iter()
+                    .any(|k| k.starts_with(field.as_str()) || field.starts_with(k.as_str()));
+                if line.is_none() && !last.is_empty() && !overridden {
                     *line = locate(self.text, table, &last);
                 }
             }
@@ -206,11 +238,7 @@ impl Ctx<'_> {
     }
 }
 
-fn table_of<'t>(
-    ctx: &Ctx<'_>,
-    root: &'t mut toml::Table,
-    name: &str,
-) -> Result<toml::Table, PresetError> {
+fn table_of(ctx: &Ctx<'_>, root: &mut toml::Table, name: &str) -> Result<toml::Table, PresetError> {
     match root.remove(name) {
         None => Ok(toml::Table::new()),
         Some(toml::Value::Table(t)) => Ok(t),
@@ -236,7 +264,14 @@ pub fn parse(text: &str, source: &str, overrides: &[String]) -> Result<Preset, P
     for spec in overrides {
         super::apply_override(&mut root, spec)?;
     }
-    let ctx = Ctx { text, source };
+    let ctx = Ctx {
+        text,
+        source,
+        overridden: overrides
+            .iter()
+            .filter_map(|o| o.split_once('=').map(|(k, _)| as_field_path(k.trim())))
+            .collect(),
+    };
     if let Some(k) = root.keys().find(|k| !TABLES.contains(&k.as_str())) {
         return Err(ctx.field(
             "",
@@ -290,9 +325,8 @@ pub fn parse(text: &str, source: &str, overrides: &[String]) -> Result<Preset, P
     preset.description = description;
 
     let fields = machine.plant_fields();
-    let names = |f: &[crate::machine::Param]| {
-        f.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
-    };
+    let names =
+        |f: &[crate::machine::Param]| f.iter().map(|p| p.name).collect::<Vec<_>>().join(", ");
     for (k, v) in &plant {
         let i = machine.plant_index(k).ok_or_else(|| {
             ctx.field(
@@ -424,6 +458,15 @@ mod tests {
         let text = "a = 1\nbc = [\n";
         assert_eq!(line_col(text, 0), (1, 1));
         assert_eq!(line_col(text, 8), (2, 3));
+    }
+
+    #[test]
+    fn override_keys_become_field_paths() {
+        assert_eq!(
+            as_field_path("controller.targets.0.eta_f"),
+            "controller.targets[0].eta_f"
+        );
+        assert_eq!(as_field_path("plant.m1"), "plant.m1");
     }
 
     #[test]

@@ -29,6 +29,18 @@ pub const SHIPPED: &[ShippedPreset] = shipped!(
     "ecp505-disturbance",
     "ecp505-limit-cycle",
     "ecp505-open-loop",
+    "cart-pole-stabilize",
+    "cart-pole-short-tau-c",
+    "double-cart-pole-stabilize",
+    "double-cart-pole-np2",
+    "reaction-wheel-stabilize",
+    "reaction-wheel-speed",
+    "furuta-stabilize",
+    "furuta-no-zoh",
+    "acrobot-stabilize",
+    "acrobot-too-far",
+    "pendubot-stabilize",
+    "pendubot-np1",
 );
 
 /// The shipped preset of this name.
@@ -45,7 +57,11 @@ pub fn read(name_or_path: &str) -> Result<(String, String), PresetError> {
     }
     let unknown = |reason: String| PresetError::Unknown {
         name: name_or_path.into(),
-        shipped: SHIPPED.iter().map(|p| p.name).collect::<Vec<_>>().join(", "),
+        shipped: SHIPPED
+            .iter()
+            .map(|p| p.name)
+            .collect::<Vec<_>>()
+            .join(", "),
         reason,
     };
     let file = |reason: String| PresetError::File {

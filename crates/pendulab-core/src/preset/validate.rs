@@ -28,11 +28,21 @@ fn invalid(field: &str, value: impl std::fmt::Display, rule: impl Into<String>) 
 fn within(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), PresetError> {
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
+    } else if !v.is_finite() {
+        Err(invalid(
+            field,
+            v,
+            format!("must be a finite number in [{lo}, {hi}] {unit}")
+                .trim_end()
+                .to_string(),
+        ))
     } else {
         Err(invalid(
             field,
             v,
-            format!("must be in [{lo}, {hi}] {unit}").trim_end().to_string(),
+            format!("must be in [{lo}, {hi}] {unit}")
+                .trim_end()
+                .to_string(),
         ))
     }
 }
@@ -41,11 +51,21 @@ fn within(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), Prese
 fn above(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), PresetError> {
     if v.is_finite() && v > lo && v <= hi {
         Ok(())
+    } else if !v.is_finite() {
+        Err(invalid(
+            field,
+            v,
+            format!("must be a finite number in ({lo}, {hi}] {unit}")
+                .trim_end()
+                .to_string(),
+        ))
     } else {
         Err(invalid(
             field,
             v,
-            format!("must be in ({lo}, {hi}] {unit}").trim_end().to_string(),
+            format!("must be in ({lo}, {hi}] {unit}")
+                .trim_end()
+                .to_string(),
         ))
     }
 }
@@ -86,7 +106,11 @@ fn param(field: &str, p: &Param, v: f64) -> Result<(), PresetError> {
         "m" => "a length ",
         _ => "",
     };
-    Err(invalid(field, v, format!("{what}must be in {}", p.range_text())))
+    Err(invalid(
+        field,
+        v,
+        format!("{what}must be in {}", p.range_text()),
+    ))
 }
 
 /// The mass matrix must be positive definite wherever the machine can be: checked on a
@@ -139,7 +163,11 @@ impl Preset {
         }
         if self.model.iter().any(Option::is_some) {
             (m.check)(&self.model_params()).map_err(|e| invalid("model", m.id, e))?;
-            physical("model", self.controller_model().as_ref(), stroke.unwrap_or(0.0))?;
+            physical(
+                "model",
+                self.controller_model().as_ref(),
+                stroke.unwrap_or(0.0),
+            )?;
         }
 
         let s = &self.simulation;
@@ -203,7 +231,13 @@ impl Preset {
                 ));
             }
             count("controller.n_params", c.n_params, 1, MAX_PARAMS)?;
-            above("controller.p_bound", c.p_bound, 0.0, 1e4, m.actuated().unit())?;
+            above(
+                "controller.p_bound",
+                c.p_bound,
+                0.0,
+                1e4,
+                m.actuated().unit(),
+            )?;
             if c.q.len() != 2 && c.q.len() != n_eta {
                 return Err(invalid(
                     "controller.q",
@@ -215,8 +249,12 @@ impl Preset {
                 ));
             }
             for (i, q) in c.q.iter().enumerate() {
-                within(&format!("controller.q[{i}]"), *q, 1e-9, 1e9, "")
-                    .map_err(|e| with_rule(e, "Q = diag(q) must be positive definite: each entry in [1e-9, 1e9]"))?;
+                within(&format!("controller.q[{i}]"), *q, 1e-9, 1e9, "").map_err(|e| {
+                    with_rule(
+                        e,
+                        "Q = diag(q) must be positive definite: each entry in [1e-9, 1e9]",
+                    )
+                })?;
             }
             if c.targets.is_empty() {
                 return Err(invalid(
@@ -245,18 +283,36 @@ impl Preset {
                         &f("xi_f", 0),
                         t.xi_f[0],
                         t.xi_f[0].abs() < st,
-                        format!("the target {} must lie inside the travel limits (|{}| < {st})", qa.name, qa.name),
+                        format!(
+                            "the target {} must lie inside the travel limits (|{}| < {st})",
+                            qa.name, qa.name
+                        ),
                     )?,
-                    None => within(&f("xi_f", 0), t.xi_f[0], -MAX_FREE_POSITION, MAX_FREE_POSITION, qa.unit())?,
+                    None => within(
+                        &f("xi_f", 0),
+                        t.xi_f[0],
+                        -MAX_FREE_POSITION,
+                        MAX_FREE_POSITION,
+                        qa.unit(),
+                    )?,
                 }
                 match speed {
                     Some(sp) => rule(
                         &f("xi_f", 1),
                         t.xi_f[1],
                         t.xi_f[1].abs() < sp,
-                        format!("the target speed must lie inside the speed limit (|{}_dot| < {sp})", qa.name),
+                        format!(
+                            "the target speed must lie inside the speed limit (|{}_dot| < {sp})",
+                            qa.name
+                        ),
                     )?,
-                    None => within(&f("xi_f", 1), t.xi_f[1], -qa.max_rate(), qa.max_rate(), qa.rate_unit())?,
+                    None => within(
+                        &f("xi_f", 1),
+                        t.xi_f[1],
+                        -qa.max_rate(),
+                        qa.max_rate(),
+                        qa.rate_unit(),
+                    )?,
                 }
                 for (j, v) in t.eta_f[..n_eta].iter().enumerate() {
                     let coord = &m.unactuated()[j / 2];
@@ -265,16 +321,30 @@ impl Preset {
                             &f("eta_f", j),
                             *v,
                             v.abs() < limits.angle,
-                            format!("the target {} must lie inside the fall angle (|{}| < {})", coord.name, coord.name, limits.angle),
+                            format!(
+                                "the target {} must lie inside the fall angle (|{}| < {})",
+                                coord.name, coord.name, limits.angle
+                            ),
                         )?;
                     } else {
-                        within(&f("eta_f", j), *v, -coord.max_rate(), coord.max_rate(), coord.rate_unit())?;
+                        within(
+                            &f("eta_f", j),
+                            *v,
+                            -coord.max_rate(),
+                            coord.max_rate(),
+                            coord.rate_unit(),
+                        )?;
                     }
                 }
             }
             within("controller.kp", c.kp, 0.0, 1e6, "1/s^2")?;
             within("controller.kd", c.kd, 0.0, 1e6, "1/s")?;
-            count("controller.prediction_steps", c.prediction_steps, 1, 100_000)?;
+            count(
+                "controller.prediction_steps",
+                c.prediction_steps,
+                1,
+                100_000,
+            )?;
             count("controller.max_iterations", c.max_iterations, 1, 1000)?;
             let room = stroke.or(speed).unwrap_or(f64::INFINITY);
             rule(
@@ -282,7 +352,10 @@ impl Preset {
                 c.stroke_margin,
                 c.stroke_margin >= 0.0 && c.stroke_margin < room.min(1e3),
                 match limits.actuated {
-                    Some(b) => format!("must be at least 0 and smaller than plant.{} = {}", b.name, b.value),
+                    Some(b) => format!(
+                        "must be at least 0 and smaller than plant.{} = {}",
+                        b.name, b.value
+                    ),
                     None => "must be at least 0 and below 1000".to_string(),
                 },
             )?;
@@ -295,20 +368,51 @@ impl Preset {
             let coord = &m.coordinates[i / 2];
             if i == 0 {
                 match stroke {
-                    Some(st) => rule(&field, v, v.abs() < st, format!("the {} must start inside its travel limits (|{name}| < {st})", coord.label))?,
-                    None => within(&field, v, -MAX_FREE_POSITION, MAX_FREE_POSITION, coord.unit())?,
+                    Some(st) => rule(
+                        &field,
+                        v,
+                        v.abs() < st,
+                        format!(
+                            "the {} must start inside its travel limits (|{name}| < {st})",
+                            coord.label
+                        ),
+                    )?,
+                    None => within(
+                        &field,
+                        v,
+                        -MAX_FREE_POSITION,
+                        MAX_FREE_POSITION,
+                        coord.unit(),
+                    )?,
                 }
             } else if i == 1 && speed.is_some() {
                 let sp = speed.unwrap_or_default();
-                rule(&field, v, v.abs() < sp, format!("the {} must start below its speed limit (|{name}| < {sp})", coord.label))?;
+                rule(
+                    &field,
+                    v,
+                    v.abs() < sp,
+                    format!(
+                        "the {} must start below its speed limit (|{name}| < {sp})",
+                        coord.label
+                    ),
+                )?;
             } else if i % 2 == 1 {
-                within(&field, v, -coord.max_rate(), coord.max_rate(), coord.rate_unit())?;
+                within(
+                    &field,
+                    v,
+                    -coord.max_rate(),
+                    coord.max_rate(),
+                    coord.rate_unit(),
+                )?;
             } else if coord.kind == CoordKind::Angle {
                 rule(
                     &field,
                     v,
                     v.abs() <= limits.angle,
-                    format!("the {} must start within the fall angle (|{name}| <= {})", coord.label, limits.angle),
+                    format!(
+                        "the {} must start within the fall angle (|{name}| <= {})",
+                        coord.label, limits.angle
+                    ),
                 )?;
             }
         }
@@ -343,12 +447,17 @@ impl Preset {
                     return Err(invalid(
                         &f("std"),
                         format!("{std:?}"),
-                        format!("needs {} entries, one per state entry ({})", names.len(), names.join(", ")),
+                        format!(
+                            "needs {} entries, one per state entry ({})",
+                            names.len(),
+                            names.join(", ")
+                        ),
                     ));
                 }
                 for (j, v) in std.iter().enumerate() {
-                    within(&f(&format!("std[{j}]")), *v, 0.0, 10.0, "")
-                        .map_err(|e| with_rule(e, "a sensor noise standard deviation must be in [0, 10]"))?;
+                    within(&f(&format!("std[{j}]")), *v, 0.0, 10.0, "").map_err(|e| {
+                        with_rule(e, "a sensor noise standard deviation must be in [0, 10]")
+                    })?;
                 }
             }
         }

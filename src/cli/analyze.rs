@@ -1,10 +1,14 @@
 //! `pendulab analyze`: the stability and robustness studies from the command line.
+//! Every option is checked before anything is written; the three files are written
+//! together when the study is done.
 
-use crate::app::analysis::{plot_png, AnalysisResult};
-use crate::cli::{load_preset, BadInput, PresetArgs};
+use super::PresetArgs;
+use crate::input::BadInput;
+use crate::study::{write_result, AnalysisResult};
 use anyhow::Result;
 use clap::{Args, Subcommand};
 use pendulab_core::analysis::{self, AnalysisError, Progress};
+use pendulab_core::machine::MachineSpec;
 use pendulab_core::preset::Preset;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -54,7 +58,7 @@ pub enum AnalyzeKind {
         #[command(flatten)]
         out: OutArgs,
     },
-    /// Basin of attraction over initial (theta0, theta0').
+    /// Basin of attraction over the first unactuated angle and its rate.
     Basin {
         #[command(flatten)]
         preset: PresetArgs,
@@ -63,13 +67,13 @@ pub enum AnalyzeKind {
         /// Cells along each axis.
         #[arg(long, default_value_t = 41)]
         n: usize,
-        /// theta0 spans +-theta_max (rad).
+        /// The angle spans +-theta_max (rad), at most plant.angle_limit.
         #[arg(long, default_value_t = 0.6, allow_hyphen_values = true)]
         theta_max: f64,
-        /// theta0' spans +-theta_dot_max (rad/s).
+        /// Its rate spans +-theta_dot_max (rad/s).
         #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
         theta_dot_max: f64,
-        /// Initial slide position (m).
+        /// Initial actuated coordinate (its unit).
         #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
         s0: f64,
         /// Decisions per run.
@@ -82,12 +86,12 @@ pub enum AnalyzeKind {
         preset: PresetArgs,
         #[command(flatten)]
         out: OutArgs,
-        /// First parameter of the grid.
-        #[arg(long, default_value = "m2")]
-        x: String,
-        /// Second parameter of the grid.
-        #[arg(long, default_value = "lc")]
-        y: String,
+        /// First parameter of the grid (default: the machine's first robustness axis).
+        #[arg(long)]
+        x: Option<String>,
+        /// Second parameter of the grid (default: its second).
+        #[arg(long)]
+        y: Option<String>,
         /// Errors span +-span percent.
         #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
         span: f64,
@@ -97,9 +101,10 @@ pub enum AnalyzeKind {
         /// Monte-Carlo samples instead of a grid (with --params).
         #[arg(long)]
         samples: Option<usize>,
-        /// Parameters sampled in Monte-Carlo mode, comma-separated.
-        #[arg(long, value_delimiter = ',', default_value = "m1,m2,lc")]
-        params: Vec<String>,
+        /// Parameters sampled in Monte-Carlo mode, comma-separated (with --samples;
+        /// default: the robustness axes and the first other parameter).
+        #[arg(long, value_delimiter = ',')]
+        params: Option<Vec<String>>,
         /// Seed of the Monte-Carlo draws.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -126,7 +131,7 @@ fn bad(e: AnalysisError) -> anyhow::Error {
     match e {
         AnalysisError::Preset(p) => p.into(),
         AnalysisError::Invalid { .. } => BadInput(format!("analysis option {e}")).into(),
-        AnalysisError::Cancelled => anyhow::anyhow!("cancelled"),
+        AnalysisError::Cancelled => crate::input::Interrupted.into(),
     }
 }
 
@@ -149,14 +154,44 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
         cancel: &cancel,
         report: &report,
     };
-    let (result, out) = compute(args.kind, &progress, &bar)?;
+    let (result, machine, out) = compute(args.kind, &progress, &bar)?;
     bar.finish_and_clear();
-    write_result(&result, &out)?;
+    write_result(&result, machine, &out)?;
     eprintln!(
         "{}: wrote results.csv, plot.png and summary.json in {}",
         result.kind(),
         out.display()
     );
+    Ok(())
+}
+
+/// Refuse an output folder that could not take the files, without creating it.
+fn check_out(out: &std::path::Path) -> Result<()> {
+    if out.exists() && !out.is_dir() {
+        return Err(BadInput(format!(
+            "--out {}: exists and is not a folder",
+            out.display()
+        ))
+        .into());
+    }
+    let mut probe = out;
+    while !probe.exists() {
+        match probe.parent().filter(|p| !p.as_os_str().is_empty()) {
+            Some(p) => probe = p,
+            None => {
+                probe = std::path::Path::new(".");
+                break;
+            }
+        }
+    }
+    if !probe.is_dir() {
+        return Err(BadInput(format!(
+            "--out {}: {} is not a folder",
+            out.display(),
+            probe.display()
+        ))
+        .into());
+    }
     Ok(())
 }
 
@@ -166,9 +201,8 @@ fn prepare(
     bar: &indicatif::ProgressBar,
     name: &str,
 ) -> Result<(Preset, PathBuf)> {
-    let p = load_preset(preset, &[])?;
-    crate::output::prepare_dir(&out.out)
-        .map_err(|e| BadInput(format!("--out {}: {e:#}", out.out.display())))?;
+    let p = preset.load(&[])?;
+    check_out(&out.out)?;
     bar.set_message(name.to_string());
     Ok((p, out.out.clone()))
 }
@@ -177,8 +211,8 @@ fn compute(
     kind: AnalyzeKind,
     progress: &Progress<'_>,
     bar: &indicatif::ProgressBar,
-) -> Result<(AnalysisResult, PathBuf)> {
-    Ok(match kind {
+) -> Result<(AnalysisResult, &'static MachineSpec, PathBuf)> {
+    let (result, preset, dir) = match kind {
         AnalyzeKind::Contraction {
             preset,
             out,
@@ -194,19 +228,13 @@ fn compute(
                 angles,
                 r_max,
             };
-            (
-                AnalysisResult::Contraction(
-                    analysis::contraction(&p, opts, progress).map_err(bad)?,
-                ),
-                dir,
-            )
+            let r = analysis::contraction(&p, opts, progress).map_err(bad)?;
+            (AnalysisResult::Contraction(r), p, dir)
         }
         AnalyzeKind::ReturnMap { preset, out } => {
             let (p, dir) = prepare(&preset, &out, bar, "return map")?;
-            (
-                AnalysisResult::ReturnMap(analysis::return_map(&p).map_err(bad)?),
-                dir,
-            )
+            let r = analysis::return_map(&p).map_err(bad)?;
+            (AnalysisResult::ReturnMap(r), p, dir)
         }
         AnalyzeKind::Basin {
             preset,
@@ -226,10 +254,8 @@ fn compute(
                 s0,
                 decisions,
             };
-            (
-                AnalysisResult::Basin(analysis::basin(&p, opts, progress).map_err(bad)?),
-                dir,
-            )
+            let r = analysis::basin(&p, opts, progress).map_err(bad)?;
+            (AnalysisResult::Basin(r), p, dir)
         }
         AnalyzeKind::Robustness {
             preset,
@@ -243,28 +269,37 @@ fn compute(
             seed,
         } => {
             let (p, dir) = prepare(&preset, &out, bar, "robustness")?;
+            let axes = p.machine.robustness_axes;
             match samples {
-                Some(samples) => (
-                    AnalysisResult::MonteCarlo(
-                        params.clone(),
-                        analysis::monte_carlo(&p, &params, span, samples, seed, progress)
-                            .map_err(bad)?,
-                    ),
-                    dir,
-                ),
+                Some(samples) => {
+                    if x.is_some() || y.is_some() {
+                        return Err(BadInput("--x and --y name a grid's axes; Monte-Carlo mode (--samples) takes --params".into()).into());
+                    }
+                    let params = params.unwrap_or_else(|| {
+                        let mut v: Vec<String> = axes.iter().map(|s| s.to_string()).collect();
+                        if let Some(extra) =
+                            p.machine.params.iter().find(|q| !axes.contains(&q.name))
+                        {
+                            v.push(extra.name.to_string());
+                        }
+                        v
+                    });
+                    let r = analysis::monte_carlo(&p, &params, span, samples, seed, progress)
+                        .map_err(bad)?;
+                    (AnalysisResult::MonteCarlo(params, r), p, dir)
+                }
                 None => {
+                    if params.is_some() {
+                        return Err(BadInput("--params is for Monte-Carlo mode: give --samples N too (a grid takes --x and --y)".into()).into());
+                    }
                     let opts = analysis::RobustnessGridOptions {
-                        x,
-                        y,
+                        x: x.unwrap_or_else(|| axes[0].to_string()),
+                        y: y.unwrap_or_else(|| axes[1].to_string()),
                         span_percent: span,
                         n,
                     };
-                    (
-                        AnalysisResult::Robustness(
-                            analysis::robustness_grid(&p, &opts, progress).map_err(bad)?,
-                        ),
-                        dir,
-                    )
+                    let r = analysis::robustness_grid(&p, &opts, progress).map_err(bad)?;
+                    (AnalysisResult::Robustness(r), p, dir)
                 }
             }
         }
@@ -282,27 +317,9 @@ fn compute(
                 phases,
                 ..Default::default()
             };
-            (
-                AnalysisResult::Disturbance(
-                    analysis::disturbance(&p, opts, progress).map_err(bad)?,
-                ),
-                dir,
-            )
+            let r = analysis::disturbance(&p, opts, progress).map_err(bad)?;
+            (AnalysisResult::Disturbance(r), p, dir)
         }
-    })
-}
-
-/// Write `results.csv`, `plot.png` and `summary.json` into `dir`, all or nothing.
-pub fn write_result(result: &AnalysisResult, dir: &std::path::Path) -> Result<()> {
-    let png = plot_png(result, 900, 640)?;
-    let mut summary = serde_json::to_vec_pretty(&result.summary())?;
-    summary.push(b'\n');
-    crate::output::write_all_atomic(
-        dir,
-        &[
-            ("results.csv", result.csv()),
-            ("plot.png", png),
-            ("summary.json", summary),
-        ],
-    )
+    };
+    Ok((result, preset.machine, dir))
 }

@@ -1,11 +1,15 @@
-//! Analysis results as data files, summaries and plots: shared by the app's Analysis tab
-//! and `pendulab analyze`.
+//! Study results as data files, summaries and plots: shared by the app's Analysis tab
+//! and `pendulab analyze`, on every machine (axes and columns named from its
+//! description).
 
+use crate::output::ResultSet;
+use crate::plot_axes;
 use egui::{Color32, Ui};
 use egui_plot::{Heatmap, Legend, Line, LineStyle, Plot, PlotPoint, PlotPoints, Points};
 use pendulab_core::analysis::{
-    ContractionResult, DisturbanceMargin, GridResult, Outcome, ReturnPoint, Sample,
+    CaseResult, ContractionResult, DisturbanceMargin, GridResult, Outcome, ReturnPoint, Sample,
 };
+use pendulab_core::machine::MachineSpec;
 use serde_json::json;
 use std::fmt::Write;
 
@@ -34,24 +38,29 @@ fn opt(v: Option<f64>) -> String {
         .map_or(String::new(), |x| x.to_string())
 }
 
-/// CSV columns of one closed-loop case.
-const CASE_HEADER: &str =
-    "outcome,settling_time,contraction_rate,max_abs_s,max_abs_force,final_error";
+/// CSV columns of one closed-loop case on machine `m`.
+fn case_header(m: &MachineSpec) -> String {
+    format!(
+        "outcome,settling_time,contraction_rate,max_abs_{},max_abs_{},final_error",
+        m.actuated().name,
+        m.input.name
+    )
+}
 
-/// The [`CASE_HEADER`] fields of a case.
-fn case_fields(r: &pendulab_core::analysis::CaseResult) -> String {
+/// The [`case_header`] fields of a case.
+fn case_fields(r: &CaseResult) -> String {
     format!(
         "{},{},{},{},{},{}",
         r.outcome.name(),
         opt(r.settling_time),
         opt(r.contraction_rate),
-        r.max_abs_s,
-        r.max_abs_force,
-        opt(Some(r.final_error))
+        r.max_abs_qa,
+        r.max_abs_input,
+        opt(r.final_error)
     )
 }
 
-fn outcome_value(c: &pendulab_core::analysis::CaseResult) -> f64 {
+fn outcome_value(c: &CaseResult) -> f64 {
     // Converged cells carry their settling time; failures negative codes.
     match c.outcome {
         Outcome::Converged => c.settling_time.unwrap_or(0.0),
@@ -83,6 +92,14 @@ fn cell_colour(v: f64, t_max: f64) -> Color32 {
     }
 }
 
+/// One line describing a case, for hover text.
+pub fn describe_case(r: &CaseResult) -> String {
+    match r.settling_time {
+        Some(t) if r.outcome == Outcome::Converged => format!("converged, settled at t = {t:.2} s"),
+        _ => r.outcome.name().replace('_', " "),
+    }
+}
+
 impl AnalysisResult {
     /// The study's name as on the command line.
     pub fn kind(&self) -> &'static str {
@@ -95,21 +112,29 @@ impl AnalysisResult {
         }
     }
 
-    /// The results as CSV.
-    pub fn csv(&self) -> Vec<u8> {
+    /// The results as CSV, with columns named for machine `m`.
+    pub fn csv(&self, m: &MachineSpec) -> Vec<u8> {
         let mut s = String::new();
+        let case = case_header(m);
         match self {
             Self::Contraction(c) => {
-                s.push_str("r,psi,ratio,worst_angle\n");
+                if c.n_eta == 2 {
+                    s.push_str("r,psi,ratio,worst_angle\n");
+                } else {
+                    let dirs: Vec<String> =
+                        m.eta_names().iter().map(|n| format!("worst_{n}")).collect();
+                    let _ = writeln!(s, "r,psi,ratio,{}", dirs.join(","));
+                }
                 for row in &c.rows {
-                    let _ = writeln!(
-                        s,
-                        "{},{},{},{}",
-                        row.r,
-                        opt(row.psi),
-                        opt(row.ratio()),
-                        row.worst_angle
-                    );
+                    let _ = write!(s, "{},{},{}", row.r, opt(row.psi), opt(row.ratio()));
+                    if c.n_eta == 2 {
+                        let _ = writeln!(s, ",{}", row.worst_angle);
+                    } else {
+                        for d in &row.worst_direction[..c.n_eta] {
+                            let _ = write!(s, ",{d}");
+                        }
+                        s.push('\n');
+                    }
                 }
             }
             Self::ReturnMap(points) => {
@@ -121,7 +146,7 @@ impl AnalysisResult {
             Self::Basin(g) | Self::Robustness(g) => {
                 let x = g.x_name.replace(',', ";");
                 let y = g.y_name.replace(',', ";");
-                let _ = writeln!(s, "i,j,{x},{y},{CASE_HEADER}");
+                let _ = writeln!(s, "i,j,{x},{y},{case}");
                 for c in &g.cells {
                     let _ = writeln!(
                         s,
@@ -137,7 +162,7 @@ impl AnalysisResult {
             Self::MonteCarlo(names, samples) => {
                 let cols: Vec<String> =
                     names.iter().map(|n| format!("{n}_error_percent")).collect();
-                let _ = writeln!(s, "sample,{},{CASE_HEADER}", cols.join(","));
+                let _ = writeln!(s, "sample,{},{case}", cols.join(","));
                 for (k, smp) in samples.iter().enumerate() {
                     let e: Vec<String> = smp.errors.iter().map(|v| v.to_string()).collect();
                     let _ = writeln!(s, "{k},{},{}", e.join(","), case_fields(&smp.result));
@@ -155,10 +180,10 @@ impl AnalysisResult {
         s.into_bytes()
     }
 
-    /// The key figures.
-    pub fn summary(&self) -> serde_json::Value {
+    /// The key figures (never a non-finite number: those are written `null`).
+    pub fn summary(&self, m: &MachineSpec) -> serde_json::Value {
         let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
-        match self {
+        let mut v = match self {
             Self::Contraction(c) => json!({
                 "analysis": "contraction",
                 "k0": c.k0,
@@ -174,7 +199,7 @@ impl AnalysisResult {
                     .filter(|p| p.now > 1e-12)
                     .map(|p| p.next / p.now)
                     .fold(0.0, f64::max);
-                json!({ "analysis": "return-map", "points": points.len(), "max_ratio": worst, "note": "one trajectory's own section; a ratio below 1 at each step means it contracted" })
+                json!({ "analysis": "return-map", "points": points.len(), "max_ratio": finite(Some(worst)), "note": "one trajectory's own section; a ratio below 1 at each step means it contracted" })
             }
             Self::Basin(g) | Self::Robustness(g) => {
                 let count = |o: Outcome| g.cells.iter().filter(|c| c.result.outcome == o).count();
@@ -196,21 +221,23 @@ impl AnalysisResult {
                     .count();
                 json!({ "analysis": "robustness", "mode": "monte-carlo", "params": names, "samples": samples.len(), "converged_fraction": ok as f64 / samples.len().max(1) as f64 })
             }
-            Self::Disturbance(m) => {
-                let margins: Vec<f64> = m.iter().map(|x| x.max_recovered).collect();
+            Self::Disturbance(d) => {
+                let margins: Vec<f64> = d.iter().map(|x| x.max_recovered).collect();
                 json!({
                     "analysis": "disturbance",
-                    "phases": m.iter().map(|x| x.phase).collect::<Vec<_>>(),
+                    "phases": d.iter().map(|x| x.phase).collect::<Vec<_>>(),
                     "max_recovered": margins,
                     "min_margin": margins.iter().copied().fold(f64::INFINITY, f64::min),
                     "note": "largest impulse (N m) recovered from, with every smaller one on the grid",
                 })
             }
-        }
+        };
+        v["machine"] = json!(m.id);
+        v
     }
 
     /// Draw the result; returns the grid cell `(i, j)` the user clicked, if any.
-    pub fn plot(&self, ui: &mut Ui, height: f32) -> Option<(usize, usize)> {
+    pub fn plot(&self, ui: &mut Ui, height: f32, m: &MachineSpec) -> Option<(usize, usize)> {
         let mut clicked = None;
         match self {
             Self::Contraction(c) => {
@@ -218,11 +245,13 @@ impl AnalysisResult {
                     c.rows.iter().filter_map(|r| f(r).filter(|v| v.is_finite()).map(|v| [r.r, v])).collect()
                 };
                 let r_max = c.rows.last().map_or(1.0, |r| r.r);
-                Plot::new("contraction")
+                plot_axes::with_ticks(Plot::new("contraction"))
                     .height(height)
                     .legend(Legend::default())
                     .x_axis_label("r = ||eta - eta_f||^2_Q")
                     .y_axis_label("Psi(r)")
+                    .include_x(0.0)
+                    .include_y(0.0)
                     .show(ui, |p| {
                         p.line(
                             Line::new(
@@ -271,16 +300,18 @@ impl AnalysisResult {
                 );
             }
             Self::ReturnMap(points) => {
-                let m = points.iter().map(|p| p.now.max(p.next)).fold(0.0, f64::max);
-                Plot::new("return map")
+                let top = points.iter().map(|p| p.now.max(p.next)).fold(0.0, f64::max);
+                plot_axes::with_ticks(Plot::new("return map"))
                     .height(height)
                     .legend(Legend::default())
                     .data_aspect(1.0)
                     .x_axis_label("|eta(t_k) - eta_f|_Q")
                     .y_axis_label("|eta(t_k+1) - eta_f|_Q")
+                    .include_x(0.0)
+                    .include_y(0.0)
                     .show(ui, |p| {
                         p.line(
-                            Line::new("bisector", PlotPoints::from(vec![[0.0, 0.0], [m, m]]))
+                            Line::new("bisector", PlotPoints::from(vec![[0.0, 0.0], [top, top]]))
                                 .color(Color32::from_gray(140))
                                 .style(LineStyle::dashed_loose()),
                         );
@@ -297,7 +328,7 @@ impl AnalysisResult {
                     });
             }
             Self::Basin(g) | Self::Robustness(g) => {
-                clicked = grid_plot(ui, g, height);
+                clicked = grid_plot(ui, g, height, m);
             }
             Self::MonteCarlo(names, samples) => {
                 let (xn, yn) = (
@@ -308,7 +339,7 @@ impl AnalysisResult {
                     .iter()
                     .filter_map(|s| s.result.settling_time)
                     .fold(0.0, f64::max);
-                Plot::new("monte carlo")
+                plot_axes::with_ticks(Plot::new("monte carlo"))
                     .height(height)
                     .legend(Legend::default())
                     .x_axis_label(format!("{xn} error (%)"))
@@ -324,17 +355,18 @@ impl AnalysisResult {
                             );
                         }
                     });
-                legend_row(ui, t_max);
+                legend_row(ui, t_max, m);
             }
-            Self::Disturbance(m) => {
-                Plot::new("disturbance")
+            Self::Disturbance(d) => {
+                plot_axes::with_ticks(Plot::new("disturbance"))
                     .height(height)
                     .legend(Legend::default())
                     .x_axis_label("impulse time after t_k (s)")
                     .y_axis_label("largest recovered impulse (N m)")
+                    .include_y(0.0)
                     .show(ui, |p| {
                         let pts: Vec<[f64; 2]> =
-                            m.iter().map(|x| [x.phase, x.max_recovered]).collect();
+                            d.iter().map(|x| [x.phase, x.max_recovered]).collect();
                         p.line(
                             Line::new("margin", PlotPoints::from(pts.clone()))
                                 .color(Color32::from_rgb(240, 150, 40)),
@@ -351,13 +383,20 @@ impl AnalysisResult {
     }
 }
 
-fn legend_row(ui: &mut Ui, t_max: f64) {
+fn legend_row(ui: &mut Ui, t_max: f64, m: &MachineSpec) {
+    let limit = match m.actuated_limit {
+        pendulab_core::machine::ActuatedLimit::Stroke(p)
+        | pendulab_core::machine::ActuatedLimit::Speed(p) => {
+            format!("hit {}", p.name.replace('_', " "))
+        }
+        pendulab_core::machine::ActuatedLimit::None => "hit a limit".into(),
+    };
     ui.horizontal_wrapped(|ui| {
         for (v, name) in [
             (0.0, "converged fast".to_string()),
             (t_max, format!("converged in {t_max:.1} s")),
             (-1.0, "not converged".into()),
-            (-2.0, "hit slide limit".into()),
+            (-2.0, limit),
             (-3.0, "fell".into()),
             (-4.0, "diverged".into()),
         ] {
@@ -368,20 +407,18 @@ fn legend_row(ui: &mut Ui, t_max: f64) {
     });
 }
 
-/// A grid study as a heat map with its colour legend; returns the clicked cell.
-fn grid_plot(ui: &mut Ui, g: &GridResult, height: f32) -> Option<(usize, usize)> {
-    let t_max = g
-        .cells
-        .iter()
-        .filter_map(|c| c.result.settling_time)
-        .fold(0.0, f64::max);
-    // egui_plot's heat map puts its first row at `at` (the bottom): rows go up in y.
-    let mut values = Vec::with_capacity(g.cells.len());
-    for j in 0..g.ny {
-        for i in 0..g.nx {
-            values.push(outcome_value(&g.cell(i, j).result));
-        }
-    }
+/// The grid cell under a plot coordinate.
+fn cell_at(g: &GridResult, x: f64, y: f64) -> Option<(usize, usize)> {
+    let (x0, y0) = (g.cell(0, 0).x, g.cell(0, 0).y);
+    let (dx, dy) = steps(g);
+    let i = ((x - x0) / dx).round();
+    let j = ((y - y0) / dy).round();
+    (i >= 0.0 && j >= 0.0 && (i as usize) < g.nx && (j as usize) < g.ny)
+        .then_some((i as usize, j as usize))
+}
+
+/// Cell sizes of a grid.
+fn steps(g: &GridResult) -> (f64, f64) {
     let (x0, x1) = (g.cell(0, 0).x, g.cell(g.nx - 1, 0).x);
     let (y0, y1) = (g.cell(0, 0).y, g.cell(0, g.ny - 1).y);
     let dx = if g.nx > 1 {
@@ -394,8 +431,29 @@ fn grid_plot(ui: &mut Ui, g: &GridResult, height: f32) -> Option<(usize, usize)>
     } else {
         1.0
     };
+    (dx, dy)
+}
+
+/// A grid study as a heat map with its colour legend; hovering a cell shows its case,
+/// clicking returns it.
+fn grid_plot(ui: &mut Ui, g: &GridResult, height: f32, m: &MachineSpec) -> Option<(usize, usize)> {
+    let t_max = g
+        .cells
+        .iter()
+        .filter_map(|c| c.result.settling_time)
+        .fold(0.0, f64::max);
+    // egui_plot's heat map puts its first row at `at` (the bottom): rows go up in y.
+    let mut values = Vec::with_capacity(g.cells.len());
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            values.push(outcome_value(&g.cell(i, j).result));
+        }
+    }
+    let (x0, y0) = (g.cell(0, 0).x, g.cell(0, 0).y);
+    let (dx, dy) = steps(g);
     let mut clicked = None;
-    let resp = Plot::new(format!("grid {}", g.x_name))
+    let mut hovered = None;
+    let resp = plot_axes::with_ticks(Plot::new(format!("grid {}", g.x_name)))
         .height(height)
         .x_axis_label(g.x_name.clone())
         .y_axis_label(g.y_name.clone())
@@ -407,21 +465,32 @@ fn grid_plot(ui: &mut Ui, g: &GridResult, height: f32) -> Option<(usize, usize)>
                 .custom_mapping(Box::new(move |v| cell_colour(v, t_max)))
                 .show_labels(false);
             p.heatmap(hm);
-            if p.response().clicked() {
-                if let Some(pt) = p.pointer_coordinate() {
-                    let i = ((pt.x - x0) / dx).round();
-                    let j = ((pt.y - y0) / dy).round();
-                    if i >= 0.0 && j >= 0.0 && (i as usize) < g.nx && (j as usize) < g.ny {
-                        clicked = Some((i as usize, j as usize));
-                    }
+            if let Some(pt) = p.pointer_coordinate() {
+                hovered = cell_at(g, pt.x, pt.y);
+                if p.response().clicked() {
+                    clicked = hovered;
                 }
             }
         });
-    let _ = resp;
-    legend_row(ui, t_max);
+    if let Some((i, j)) = hovered {
+        let c = g.cell(i, j);
+        resp.response.on_hover_text_at_pointer(format!(
+            "{} = {:.4}, {} = {:.4}\n{}\nmax |{}| = {:.3}, max |{}| = {:.3}\nclick to load this case",
+            g.x_name,
+            c.x,
+            g.y_name,
+            c.y,
+            describe_case(&c.result),
+            m.actuated().name,
+            c.result.max_abs_qa,
+            m.input.name,
+            c.result.max_abs_input
+        ));
+    }
+    legend_row(ui, t_max, m);
     ui.label(
         egui::RichText::new(format!(
-            "converged: {:.1} % of {} cells; click a cell to load it into the live simulation",
+            "converged: {:.1} % of {} cells; hover a cell for its case, click to load it into the live simulation",
             100.0 * g.converged_fraction(),
             g.cells.len()
         ))
@@ -431,24 +500,31 @@ fn grid_plot(ui: &mut Ui, g: &GridResult, height: f32) -> Option<(usize, usize)>
 }
 
 /// Render a result's plot into a PNG (offscreen wgpu).
-pub fn plot_png(result: &AnalysisResult, width: u32, height: u32) -> anyhow::Result<Vec<u8>> {
-    crate::screenshot::ensure_adapter()?;
+pub fn plot_png(
+    result: &AnalysisResult,
+    m: &'static MachineSpec,
+    (width, height): (u32, u32),
+) -> anyhow::Result<Vec<u8>> {
     let r = result.clone();
-    let mut harness = egui_kittest::Harness::builder()
-        .with_size(egui::vec2(width as f32, height as f32))
-        .with_pixels_per_point(1.0)
-        .wgpu()
-        .build_ui(move |ui| {
-            egui::CentralPanel::default().show(ui, |ui| {
-                let h = ui.available_height() - 60.0;
-                r.plot(ui, h);
-            });
-        });
-    harness.run_steps(3);
-    let img = harness
-        .render()
-        .map_err(|e| anyhow::anyhow!("rendering the plot failed: {e}"))?;
-    let mut png = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
-    Ok(png)
+    let image = crate::render::render_ui((width, height), move |ui| {
+        let h = ui.available_height() - 60.0;
+        r.plot(ui, h, m);
+    })?;
+    crate::render::png(&image)
+}
+
+/// Write `results.csv`, `plot.png` and `summary.json` into `dir`, all or nothing.
+pub fn write_result(
+    result: &AnalysisResult,
+    m: &'static MachineSpec,
+    dir: &std::path::Path,
+) -> anyhow::Result<()> {
+    let png = plot_png(result, m, (900, 640))?;
+    let mut summary = serde_json::to_vec_pretty(&result.summary(m))?;
+    summary.push(b'\n');
+    let mut set = ResultSet::new(dir)?;
+    set.write("results.csv", &result.csv(m))?;
+    set.write("plot.png", &png)?;
+    set.write("summary.json", &summary)?;
+    set.commit()
 }

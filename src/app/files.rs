@@ -1,0 +1,161 @@
+//! File actions that cannot fail silently: every Open, Save, Export and Screenshot goes
+//! through a small window with a path field (prefilled with a sensible default), a
+//! *Browse...* button for the system's file dialog where one exists, and the outcome
+//! (or the failure, with its reason) shown in the window.
+
+use egui::{Color32, RichText, Ui};
+use std::path::PathBuf;
+
+/// What a path is asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileAction {
+    /// Open a preset file.
+    Open,
+    /// Save the settings in force as a preset.
+    Save,
+    /// Export the history as `trajectory.csv` and `section.csv` (a folder).
+    ExportCsv,
+    /// A PNG of the window.
+    Screenshot,
+    /// The Analysis tab's three files (a folder).
+    ExportStudy,
+}
+
+impl FileAction {
+    /// The window's title.
+    pub fn title(&self) -> &'static str {
+        match self {
+            Self::Open => "Open a preset",
+            Self::Save => "Save the settings as a preset",
+            Self::ExportCsv => "Export trajectory.csv and section.csv into a folder",
+            Self::Screenshot => "Save a screenshot of the window",
+            Self::ExportStudy => "Export results.csv, plot.png and summary.json into a folder",
+        }
+    }
+
+    /// The confirm button.
+    pub fn verb(&self) -> &'static str {
+        match self {
+            Self::Open => "Open",
+            Self::Save | Self::Screenshot => "Save",
+            Self::ExportCsv | Self::ExportStudy => "Export",
+        }
+    }
+
+    /// Does the action take a folder?
+    pub fn is_folder(&self) -> bool {
+        matches!(self, Self::ExportCsv | Self::ExportStudy)
+    }
+
+    /// The default path, in the current folder.
+    pub fn default_path(&self) -> PathBuf {
+        let here = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
+        here.join(match self {
+            Self::Open | Self::Save => "preset.toml",
+            Self::ExportCsv => "pendulab-export",
+            Self::Screenshot => "pendulab.png",
+            Self::ExportStudy => "pendulab-study",
+        })
+    }
+
+    /// The system's file dialog (None if cancelled or if none exists).
+    fn browse(&self, current: &str) -> Option<PathBuf> {
+        let start = PathBuf::from(current);
+        let mut d = rfd::FileDialog::new();
+        if let Some(dir) = start.parent().filter(|p| p.is_dir()) {
+            d = d.set_directory(dir);
+        }
+        match self {
+            Self::Open => d.add_filter("pendulab preset", &["toml"]).pick_file(),
+            Self::Save => d
+                .add_filter("pendulab preset", &["toml"])
+                .set_file_name("preset.toml")
+                .save_file(),
+            Self::Screenshot => d
+                .add_filter("PNG", &["png"])
+                .set_file_name("pendulab.png")
+                .save_file(),
+            Self::ExportCsv | Self::ExportStudy => d.pick_folder(),
+        }
+    }
+}
+
+/// An open path window.
+#[derive(Clone, Debug)]
+pub struct PathPrompt {
+    /// What the path is for.
+    pub action: FileAction,
+    /// The path typed so far.
+    pub path: String,
+    /// The last failure, shown in the window.
+    pub error: Option<String>,
+}
+
+/// What the user did in the window.
+pub enum PromptOutcome {
+    /// Still open.
+    Open,
+    /// Closed without acting.
+    Cancelled,
+    /// Act on this path.
+    Confirmed(PathBuf),
+}
+
+impl PathPrompt {
+    /// A window for `action` with its default path.
+    pub fn new(action: FileAction) -> Self {
+        Self {
+            action,
+            path: action.default_path().display().to_string(),
+            error: None,
+        }
+    }
+
+    /// Show the window.
+    pub fn ui(&mut self, ctx: &egui::Context) -> PromptOutcome {
+        let mut outcome = PromptOutcome::Open;
+        let mut open = true;
+        egui::Window::new(self.action.title())
+            .id(egui::Id::unique("path prompt"))
+            .collapsible(false)
+            .resizable(false)
+            .open(&mut open)
+            .show(ctx, |ui: &mut Ui| {
+                ui.horizontal(|ui| {
+                    let l = ui.label(if self.action.is_folder() { "folder" } else { "file" });
+                    let r = ui
+                        .add(egui::TextEdit::singleline(&mut self.path).desired_width(380.0))
+                        .labelled_by(l.id);
+                    if r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
+                        outcome = PromptOutcome::Confirmed(PathBuf::from(self.path.trim()));
+                    }
+                });
+                ui.horizontal(|ui| {
+                    if ui.button("Browse...").on_hover_text("The system's file dialog, where the desktop has one").clicked() {
+                        match self.action.browse(&self.path) {
+                            Some(p) => {
+                                self.path = p.display().to_string();
+                                self.error = None;
+                            }
+                            None => {
+                                self.error = Some("no file chosen (or no file dialog on this desktop): type the path above".into());
+                            }
+                        }
+                    }
+                    if ui.button(self.action.verb()).clicked() {
+                        outcome = PromptOutcome::Confirmed(PathBuf::from(self.path.trim()));
+                    }
+                    if ui.button("Cancel").clicked() {
+                        outcome = PromptOutcome::Cancelled;
+                    }
+                });
+                if let Some(e) = &self.error {
+                    ui.label(RichText::new(e).color(Color32::from_rgb(230, 70, 70)));
+                }
+            });
+        if !open {
+            outcome = PromptOutcome::Cancelled;
+        }
+        outcome
+    }
+}

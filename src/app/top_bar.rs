@@ -1,0 +1,155 @@
+//! The top bar: machine and preset menus, file actions, play controls, speed, plot
+//! window, time and status.
+
+use super::files::FileAction;
+use super::plots::Window;
+use super::worker::{Command, Speed};
+use super::PendulabApp;
+use pendulab_core::machine::MACHINES;
+use pendulab_core::preset::{Preset, SHIPPED};
+
+impl PendulabApp {
+    pub(super) fn top_bar(&mut self, ui: &mut egui::Ui) {
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("Machine", |ui| {
+                for m in MACHINES {
+                    let current = m.id == self.preset.machine.id;
+                    if ui
+                        .selectable_label(current, m.name)
+                        .on_hover_text(m.about)
+                        .clicked()
+                    {
+                        self.load_machine(m);
+                        ui.close();
+                    }
+                }
+            });
+            ui.menu_button("Preset", |ui| {
+                for m in MACHINES {
+                    ui.label(egui::RichText::new(m.name).strong());
+                    for p in SHIPPED {
+                        let Ok(preset) = Preset::from_toml(p.text, p.name, &[]) else {
+                            continue;
+                        };
+                        if preset.machine.id != m.id {
+                            continue;
+                        }
+                        if ui
+                            .button(p.name)
+                            .on_hover_text(format!("{}\n\n{}", preset.name, preset.description))
+                            .clicked()
+                        {
+                            let _ = self.load_preset_text(p.text, p.name);
+                            ui.close();
+                        }
+                    }
+                }
+                if !self.recent.is_empty() {
+                    ui.separator();
+                    ui.label("Recent files");
+                    for path in self.recent.clone() {
+                        if ui.button(path.display().to_string()).clicked() {
+                            let _ = self.perform(FileAction::Open, &path, None);
+                            ui.close();
+                        }
+                    }
+                }
+            });
+            if ui.button("Open...").clicked() {
+                self.ask(FileAction::Open);
+            }
+            if ui.button("Save...").clicked() {
+                self.ask(FileAction::Save);
+            }
+            if ui.button("Export CSV...").clicked() {
+                self.ask(FileAction::ExportCsv);
+            }
+            if ui.button("Screenshot...").clicked() {
+                self.ask(FileAction::Screenshot);
+            }
+            ui.separator();
+            if ui
+                .button(if self.playing { "Pause" } else { "Play" })
+                .on_hover_text("Space")
+                .clicked()
+            {
+                self.toggle_play();
+            }
+            if ui
+                .button("Step")
+                .on_hover_text("Advance exactly one tau_c (S)")
+                .clicked()
+            {
+                self.step();
+            }
+            if ui
+                .button("Reset")
+                .on_hover_text("Back to the initial state (R)")
+                .clicked()
+            {
+                self.reset();
+            }
+            let speed_label = ui.label("speed");
+            egui::ComboBox::from_id_salt("speed")
+                .selected_text(self.speed.label())
+                .show_ui(ui, |ui| {
+                    for s in Speed::CHOICES {
+                        if ui.selectable_label(self.speed == s, s.label()).clicked() {
+                            self.speed = s;
+                            self.link.send(Command::Speed(s));
+                        }
+                    }
+                })
+                .response
+                .labelled_by(speed_label.id);
+            let window_label = ui.label("plot window");
+            egui::ComboBox::from_id_salt("window")
+                .selected_text(self.window.label())
+                .show_ui(ui, |ui| {
+                    for w in Window::CHOICES {
+                        if ui.selectable_label(self.window == w, w.label()).clicked() {
+                            self.window = w;
+                            self.axis.manual = None;
+                        }
+                    }
+                })
+                .response
+                .labelled_by(window_label.id);
+            if self.axis.manual.is_some()
+                && ui
+                    .button("follow")
+                    .on_hover_text("The time axes show a range you chose; follow the run again (or double-click a plot)")
+                    .clicked()
+            {
+                self.axis.manual = None;
+            }
+            ui.separator();
+            ui.monospace(format!("t = {:8.3} s", self.time));
+            let text = self.status_text();
+            let color = match text.as_str() {
+                "running" => egui::Color32::from_rgb(70, 140, 230),
+                "converged" => egui::Color32::from_rgb(60, 170, 90),
+                "paused" => egui::Color32::from_gray(140),
+                _ => egui::Color32::from_rgb(220, 70, 60),
+            };
+            ui.label(
+                egui::RichText::new(format!(" {text} "))
+                    .color(egui::Color32::WHITE)
+                    .background_color(color)
+                    .strong(),
+            );
+            ui.separator();
+            let dark = ui.visuals().dark_mode;
+            if ui
+                .button(if dark { "Light theme" } else { "Dark theme" })
+                .clicked()
+            {
+                ui.ctx().set_theme(if dark {
+                    egui::Theme::Light
+                } else {
+                    egui::Theme::Dark
+                });
+            }
+        });
+    }
+}

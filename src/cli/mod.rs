@@ -1,0 +1,94 @@
+//! The command line: `pendulab` (the app), `pendulab app`, `run`, `screenshot`,
+//! `analyze`, `presets`. Each command lives in its own file; they share input
+//! parsing ([`crate::input`]), writing ([`crate::output`]) and rendering
+//! ([`crate::render`]) with the app.
+
+pub mod analyze;
+pub mod app;
+pub mod run;
+pub mod screenshot;
+
+use crate::input::{escape, exit_code};
+use clap::{Args, Parser, Subcommand};
+use pendulab_core::machine::MACHINES;
+use pendulab_core::preset::{Preset, SHIPPED};
+use std::process::ExitCode;
+
+/// pendulab: nonlinear predictive control of under-actuated mechanical systems.
+#[derive(Parser, Debug)]
+#[command(name = "pendulab", version, about, long_about = None)]
+pub struct Cli {
+    /// With no command, the desktop app opens on the default preset.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The commands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Open the desktop app on a preset, optionally playing (for lectures).
+    App(app::AppArgs),
+    /// Simulate a preset and write trajectory.csv, section.csv and summary.json.
+    Run(run::RunArgs),
+    /// Render the app's window after simulating to a time, into a PNG, without a display.
+    Screenshot(screenshot::ScreenshotArgs),
+    /// Stability and robustness studies: contraction, return-map, basin, robustness, disturbance.
+    Analyze(analyze::AnalyzeArgs),
+    /// List the shipped presets, by machine.
+    Presets,
+}
+
+/// Which preset, with overrides.
+#[derive(Args, Debug, Clone)]
+pub struct PresetArgs {
+    /// A shipped preset's name (see `pendulab presets`) or a TOML file.
+    pub preset: String,
+    /// Override a field by its dotted TOML path, e.g. `--set plant.m2=1.7`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+impl PresetArgs {
+    /// Load the preset with its overrides and `extra` ones, validated.
+    pub fn load(&self, extra: &[String]) -> anyhow::Result<Preset> {
+        let mut sets = self.sets.clone();
+        sets.extend_from_slice(extra);
+        crate::input::load_preset(&self.preset, &sets)
+    }
+}
+
+/// `pendulab presets`: the shipped presets grouped by machine.
+fn presets() {
+    for m in MACHINES {
+        println!("{} ({}):", m.id, m.name);
+        for p in SHIPPED {
+            let preset = Preset::from_toml(p.text, p.name, &[]).expect("shipped presets are valid");
+            if preset.machine.id == m.id {
+                println!("  {:<28} {}", p.name, escape(&preset.name));
+            }
+        }
+    }
+}
+
+/// Entry point of the binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => crate::app::run_native(crate::app::Launch::default()),
+        Some(Command::App(args)) => app::run(args),
+        Some(Command::Run(args)) => run::run(args),
+        Some(Command::Screenshot(args)) => screenshot::run(args),
+        Some(Command::Analyze(args)) => analyze::run(args),
+        Some(Command::Presets) => {
+            presets();
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", escape(&format!("{e:#}")));
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}

@@ -1,0 +1,139 @@
+//! `pendulab run`: simulate a preset, streaming `trajectory.csv` and `section.csv` to
+//! their temporary files while it goes, then `summary.json`, and commit the three
+//! together.
+
+use super::PresetArgs;
+use crate::input::{escape, parse_positive, BadInput};
+use crate::output::run_files::{estimate_bytes, free_space, human, CsvSink};
+use crate::output::{summary_json, OutputOptions, ResultSet};
+use anyhow::Result;
+use clap::Args;
+use pendulab_core::simulation::Summary;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Arguments of `pendulab run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
+    /// Simulated duration in seconds (overrides simulation.duration).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub duration: Option<String>,
+    /// Output folder.
+    #[arg(long, default_value = "out", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Write decision times as 0 so repeated runs give byte-identical files.
+    #[arg(long)]
+    pub no_timing: bool,
+    /// Write every Nth plant step of the trajectory (the section is always whole).
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    pub every: Option<String>,
+}
+
+/// Parse `--every`.
+fn parse_every(text: &str) -> Result<u64> {
+    let bad = || {
+        BadInput(format!(
+            "--every {}: a whole number of plant steps, 1 to 1000000000",
+            escape(text)
+        ))
+    };
+    let n: u64 = text.trim().parse().map_err(|_| bad())?;
+    if !(1..=1_000_000_000).contains(&n) {
+        return Err(bad().into());
+    }
+    Ok(n)
+}
+
+/// `pendulab run`.
+pub fn run(args: RunArgs) -> Result<()> {
+    let every = args
+        .every
+        .as_deref()
+        .map(parse_every)
+        .transpose()?
+        .unwrap_or(1);
+    let mut extra = Vec::new();
+    if let Some(d) = &args.duration {
+        let d = parse_positive("--duration", d)?;
+        extra.push(format!("simulation.duration={d:?}"));
+    }
+    let preset = args.preset.load(&extra)?;
+    let m = preset.machine;
+    let np = preset.output_params();
+    let steps = (preset.simulation.duration / preset.simulation.dt).round() as u64;
+    let decisions = (preset.simulation.duration / preset.controller.tau_c).ceil() as u64;
+    let need = estimate_bytes(steps, decisions, m, np, every);
+    if let Some(free) = free_space(&args.out) {
+        if need > free {
+            let suggest = (need / (free / 2).max(1)).max(2) * every;
+            return Err(BadInput(format!(
+                "--out {}: the run would write about {} but the folder has {} free; write fewer trajectory rows with --every N (e.g. --every {suggest})",
+                args.out.display(),
+                human(need),
+                human(free)
+            ))
+            .into());
+        }
+    }
+
+    let opts = OutputOptions {
+        no_timing: args.no_timing,
+        every,
+    };
+    let mut set = ResultSet::new(&args.out)?;
+    let files = (set.create("trajectory.csv")?, set.create("section.csv")?);
+    let paths = [set.path("trajectory.csv"), set.path("section.csv")];
+    let mut sink = CsvSink::new(m, np, opts, files, paths);
+    let mut sim = preset.build();
+
+    let bar = indicatif::ProgressBar::hidden();
+    bar.set_length(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} simulating [{bar:40}] {percent}% ({eta})",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let mut shown = false;
+    sim.run_to_end(&mut sink, |fraction| {
+        // Only runs that take more than a moment get a bar.
+        if !shown && start.elapsed() > Duration::from_millis(300) {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            shown = true;
+        }
+        bar.set_position((fraction * 1000.0) as u64);
+        true
+    });
+    bar.finish_and_clear();
+    sink.finish()?;
+
+    let summary = Summary::new(&sim, preset.simulation.tolerance);
+    set.write(
+        "summary.json",
+        &summary_json(&summary, m, &preset.name, opts),
+    )?;
+    set.commit()?;
+    eprintln!(
+        "{}: {}{} after {:.3} s, {} decisions (median {:.1} us), converged: {}; wrote {}",
+        escape(&preset.name),
+        summary.status,
+        summary
+            .reason
+            .map(|r| format!(" ({r})"))
+            .unwrap_or_default(),
+        summary.final_time,
+        summary.decisions,
+        if args.no_timing {
+            0.0
+        } else {
+            summary.decision_us_median
+        },
+        summary.converged,
+        args.out.display()
+    );
+    Ok(())
+}

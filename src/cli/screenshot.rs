@@ -1,0 +1,56 @@
+//! `pendulab screenshot`: simulate deterministically to a time and render the whole
+//! window offscreen into a PNG.
+
+use super::PresetArgs;
+use crate::app::PendulabApp;
+use crate::input::{check_output_file, escape, extension, parse_number, parse_size, BadInput};
+use anyhow::Result;
+use clap::Args;
+use std::path::PathBuf;
+
+/// Latest time a screenshot can be taken at (s).
+pub const MAX_TIME: f64 = 1e5;
+
+/// Arguments of `pendulab screenshot`.
+#[derive(Args, Debug)]
+pub struct ScreenshotArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
+    /// Simulated time at which the window is rendered (s).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub time: String,
+    /// The PNG to write.
+    #[arg(long, value_name = "FILE.png")]
+    pub out: PathBuf,
+    /// Window size in pixels, each side 200 to 4096.
+    #[arg(long, default_value = "1280x800", value_name = "WIDTHxHEIGHT")]
+    pub size: String,
+}
+
+/// `pendulab screenshot`.
+pub fn run(args: ScreenshotArgs) -> Result<()> {
+    let time = parse_number("--time", &args.time, 0.0, MAX_TIME)?;
+    let size = parse_size("--size", &args.size)?;
+    if extension(&args.out).as_deref() != Some("png") {
+        return Err(BadInput(format!(
+            "--out {}: the file must end in .png",
+            args.out.display()
+        ))
+        .into());
+    }
+    check_output_file("--out", &args.out)?;
+    let preset = args.preset.load(&[])?;
+    let name = preset.name.clone();
+    let mut app = PendulabApp::headless(preset, &args.preset.preset);
+    app.advance(time);
+    let image = crate::render::render_app(app, size)?;
+    crate::output::write_atomic(&args.out, &crate::render::png(&image)?)?;
+    eprintln!(
+        "{}: wrote {} ({}x{}) at t = {time} s",
+        escape(&name),
+        args.out.display(),
+        size.0,
+        size.1
+    );
+    Ok(())
+}

@@ -1,0 +1,185 @@
+//! User input at the edges: parsing flags and fields, loading presets, the errors that
+//! are the user's (exit status 2), and printing user text safely. The commands and the
+//! app both use it.
+
+use anyhow::Result;
+use pendulab_core::preset::Preset;
+use std::path::{Path, PathBuf};
+
+/// Exit status for bad input and I/O failures (as clap uses for bad arguments).
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit status after SIGINT/SIGTERM (128 + SIGINT).
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+/// An error that is the user's input: reported with exit status 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+/// A file or folder that could not be read or written: exit status 2, naming the path.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {what}: {source}")]
+pub struct IoFailure {
+    /// The path.
+    pub path: PathBuf,
+    /// What was being done.
+    pub what: String,
+    /// The system's reason.
+    pub source: std::io::Error,
+}
+
+impl IoFailure {
+    /// Wrap an I/O error with the path and the operation.
+    pub fn new(path: &Path, what: &str, source: std::io::Error) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            what: what.into(),
+            source,
+        }
+    }
+}
+
+/// The run was interrupted by SIGINT or SIGTERM.
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted")]
+pub struct Interrupted;
+
+/// The exit status for an error: 2 for input and I/O, 130 when interrupted, 1 else.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    if e.downcast_ref::<Interrupted>().is_some() {
+        EXIT_INTERRUPTED
+    } else if e.downcast_ref::<BadInput>().is_some()
+        || e.downcast_ref::<pendulab_core::PresetError>().is_some()
+        || e.downcast_ref::<IoFailure>().is_some()
+        || e.downcast_ref::<pendulab_core::analysis::AnalysisError>()
+            .is_some()
+    {
+        EXIT_BAD_INPUT
+    } else {
+        1
+    }
+}
+
+/// Parse a finite number in `[lo, hi]` given for `flag`.
+pub fn parse_number(flag: &str, text: &str, lo: f64, hi: f64) -> Result<f64> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| BadInput(format!("{flag} = {}: not a number", escape(text))))?;
+    if !v.is_finite() || v < lo || v > hi {
+        return Err(BadInput(format!(
+            "{flag} = {}: must be in [{lo}, {hi}]",
+            escape(text)
+        ))
+        .into());
+    }
+    Ok(v)
+}
+
+/// Parse a positive finite number given for `flag`.
+pub fn parse_positive(flag: &str, text: &str) -> Result<f64> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| BadInput(format!("{flag} = {}: not a number", escape(text))))?;
+    if !v.is_finite() || v <= 0.0 {
+        return Err(BadInput(format!(
+            "{flag} = {}: must be a positive finite number",
+            escape(text)
+        ))
+        .into());
+    }
+    Ok(v)
+}
+
+/// Smallest and largest window side accepted by `--size` (pixels).
+pub const SIZE_RANGE: (u32, u32) = (200, 4096);
+
+/// Parse `WIDTHxHEIGHT` for `flag`, each side in [`SIZE_RANGE`].
+pub fn parse_size(flag: &str, text: &str) -> Result<(u32, u32)> {
+    let (lo, hi) = SIZE_RANGE;
+    let bad = || {
+        BadInput(format!(
+            "{flag} {}: expected WIDTHxHEIGHT in pixels, each between {lo} and {hi}, e.g. 1280x800",
+            escape(text)
+        ))
+    };
+    let (w, h) = text.trim().split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if !(lo..=hi).contains(&w) || !(lo..=hi).contains(&h) {
+        return Err(bad().into());
+    }
+    Ok((w, h))
+}
+
+/// Load a shipped preset or a file with `--set` overrides, validated.
+pub fn load_preset(name: &str, sets: &[String]) -> Result<Preset> {
+    Ok(Preset::load(name, sets)?)
+}
+
+/// Text from a user or a file, safe to print on a terminal: control characters are
+/// shown escaped (`\u{1b}`), so a preset's name cannot drive the terminal.
+pub fn escape(s: &str) -> String {
+    s.chars()
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect()
+}
+
+/// The file's extension in lower case, if it has one.
+pub fn extension(path: &Path) -> Option<String> {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+}
+
+/// The folder a file would be written into (`.` for a bare name).
+pub fn parent_dir(path: &Path) -> &Path {
+    path.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+}
+
+/// Refuse an output file whose folder does not exist or that is itself a folder.
+pub fn check_output_file(flag: &str, path: &Path) -> Result<()> {
+    let parent = parent_dir(path);
+    if !parent.is_dir() {
+        return Err(BadInput(format!(
+            "{flag} {}: the folder {} does not exist",
+            path.display(),
+            parent.display()
+        ))
+        .into());
+    }
+    if path.is_dir() {
+        return Err(BadInput(format!("{flag} {}: is a folder", path.display())).into());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_characters_are_escaped_and_text_is_kept() {
+        assert_eq!(escape("ECP 505: stabilise"), "ECP 505: stabilise");
+        assert_eq!(escape("a\u{1b}[31mred\u{7}"), "a\\u{1b}[31mred\\u{7}");
+        assert_eq!(escape("two\nlines"), "two\\nlines");
+    }
+
+    #[test]
+    fn sizes_are_parsed_within_their_range() {
+        assert_eq!(parse_size("--size", "1280x800").unwrap(), (1280, 800));
+        assert_eq!(parse_size("--size", " 300X200 ").unwrap(), (300, 200));
+        for bad in ["1280", "x800", "100x800", "5000x800", "axb", "1280x"] {
+            assert!(parse_size("--size", bad).is_err(), "{bad}");
+        }
+    }
+}

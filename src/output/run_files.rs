@@ -1,0 +1,442 @@
+//! The files of a run: `trajectory.csv` and `section.csv` streamed to their temporary
+//! files while the simulation goes (formatted on a second thread with the shortest
+//! round-trip float formatter), and `summary.json`. Memory does not grow with the run:
+//! samples travel in a few recycled chunks.
+
+use crate::input::IoFailure;
+use anyhow::Result;
+use pendulab_core::machine::MachineSpec;
+use pendulab_core::simulation::{RecordSink, SectionPoint, Summary, TrajectorySample};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::thread::JoinHandle;
+
+/// Options for the files written.
+#[derive(Clone, Copy, Debug)]
+pub struct OutputOptions {
+    /// Write decision wall times as 0 so that repeated runs give byte-identical files.
+    pub no_timing: bool,
+    /// Write every `every`-th plant step of the trajectory (the section is always whole).
+    pub every: u64,
+}
+
+impl Default for OutputOptions {
+    fn default() -> Self {
+        Self {
+            no_timing: false,
+            every: 1,
+        }
+    }
+}
+
+/// Header of `trajectory.csv`: `t`, the state, the input, the reference, the push.
+pub fn trajectory_header(m: &MachineSpec) -> String {
+    format!(
+        "t,{},{},{}_ref,{}",
+        m.state_names().join(","),
+        m.input.name,
+        m.actuated().name,
+        m.push_column
+    )
+}
+
+/// Header of `section.csv` with `n_params` parameter columns.
+pub fn section_header(m: &MachineSpec, n_params: usize) -> String {
+    let mut cols = vec!["k".to_string(), "t".to_string()];
+    cols.extend(m.state_names());
+    cols.extend((1..=n_params).map(|i| format!("p{i}")));
+    cols.extend(
+        [
+            "cost",
+            "iterations",
+            "solve_us",
+            "evaluations",
+            "target",
+            "eta_error_q",
+        ]
+        .map(String::from),
+    );
+    cols.join(",")
+}
+
+/// Appends numbers to a line without allocating per value.
+pub struct Row {
+    buf: Vec<u8>,
+    ryu: ryu::Buffer,
+}
+
+impl Default for Row {
+    fn default() -> Self {
+        Self {
+            buf: Vec::with_capacity(256),
+            ryu: ryu::Buffer::new(),
+        }
+    }
+}
+
+impl Row {
+    /// A float in its shortest round-trip form (non-finite values never reach here: the
+    /// simulation ends a run before it records one; they would be written empty).
+    #[inline]
+    pub fn float(&mut self, v: f64) {
+        if v.is_finite() {
+            self.buf
+                .extend_from_slice(self.ryu.format_finite(v).as_bytes());
+        }
+    }
+
+    /// A single-precision float (values held by the app's history).
+    #[inline]
+    pub fn float32(&mut self, v: f32) {
+        if v.is_finite() {
+            self.buf
+                .extend_from_slice(self.ryu.format_finite(v).as_bytes());
+        }
+    }
+
+    /// An integer.
+    #[inline]
+    pub fn int(&mut self, v: u64) {
+        let _ = write!(self.buf, "{v}");
+    }
+
+    /// A comma.
+    #[inline]
+    pub fn sep(&mut self) {
+        self.buf.push(b',');
+    }
+
+    /// End the line.
+    #[inline]
+    pub fn end(&mut self) {
+        self.buf.push(b'\n');
+    }
+
+    /// The text so far.
+    pub fn bytes(&self) -> &[u8] {
+        &self.buf
+    }
+
+    /// Forget the text (keeping the buffer).
+    pub fn clear(&mut self) {
+        self.buf.clear();
+    }
+}
+
+/// One `trajectory.csv` row.
+pub fn trajectory_row(row: &mut Row, s: &TrajectorySample, n_state: usize) {
+    row.float(s.t);
+    for v in &s.state.as_slice()[..n_state] {
+        row.sep();
+        row.float(*v);
+    }
+    for v in [s.input, s.reference, s.push] {
+        row.sep();
+        row.float(v);
+    }
+    row.end();
+}
+
+/// One `section.csv` row with `n_params` parameter columns.
+pub fn section_row(
+    row: &mut Row,
+    p: &SectionPoint,
+    n_state: usize,
+    n_params: usize,
+    no_timing: bool,
+) {
+    row.int(p.k);
+    row.sep();
+    row.float(p.t);
+    for v in &p.state.as_slice()[..n_state] {
+        row.sep();
+        row.float(*v);
+    }
+    let d = p.decision;
+    for i in 0..n_params {
+        row.sep();
+        row.float(d.map_or(0.0, |d| d.p[i]));
+    }
+    row.sep();
+    row.float(d.map_or(0.0, |d| d.cost));
+    row.sep();
+    row.int(d.map_or(0, |d| d.iterations as u64));
+    row.sep();
+    row.float(if no_timing {
+        0.0
+    } else {
+        d.map_or(0.0, |d| d.solve_us)
+    });
+    row.sep();
+    row.int(d.map_or(0, |d| d.evaluations as u64));
+    row.sep();
+    row.int(d.map_or(0, |d| d.target as u64));
+    row.sep();
+    row.float(p.eta_error_q);
+    row.end();
+}
+
+/// Samples per chunk sent to the writer thread.
+const CHUNK: usize = 4096;
+/// Chunks in flight: memory stays at a few hundred kilobytes whatever the run's length.
+const IN_FLIGHT: usize = 4;
+
+enum Msg {
+    Samples(Vec<TrajectorySample>),
+    Section(Vec<SectionPoint>),
+}
+
+/// A [`RecordSink`] that streams `trajectory.csv` and `section.csv` to files.
+pub struct CsvSink {
+    tx: Option<SyncSender<Msg>>,
+    back: Receiver<Vec<TrajectorySample>>,
+    samples: Vec<TrajectorySample>,
+    section: Vec<SectionPoint>,
+    every: u64,
+    seen: u64,
+    writer: Option<JoinHandle<std::io::Result<()>>>,
+    paths: [PathBuf; 2],
+}
+
+impl CsvSink {
+    /// Stream into `trajectory` and `section` (temporary files of a result set).
+    pub fn new(
+        m: &'static MachineSpec,
+        n_params: usize,
+        opts: OutputOptions,
+        (trajectory, section): (File, File),
+        paths: [PathBuf; 2],
+    ) -> Self {
+        let (tx, rx) = mpsc::sync_channel::<Msg>(IN_FLIGHT);
+        let (back_tx, back) = mpsc::sync_channel::<Vec<TrajectorySample>>(IN_FLIGHT + 1);
+        let n_state = 2 * m.dof();
+        let (th, sh) = (trajectory_header(m), section_header(m, n_params));
+        let writer = std::thread::Builder::new()
+            .name("pendulab-csv".into())
+            .spawn(move || -> std::io::Result<()> {
+                let mut t = BufWriter::with_capacity(1 << 16, trajectory);
+                let mut s = BufWriter::with_capacity(1 << 14, section);
+                writeln!(t, "{th}")?;
+                writeln!(s, "{sh}")?;
+                let mut row = Row::default();
+                for msg in rx {
+                    row.clear();
+                    match msg {
+                        Msg::Samples(mut chunk) => {
+                            for x in &chunk {
+                                trajectory_row(&mut row, x, n_state);
+                                if row.bytes().len() > 1 << 15 {
+                                    t.write_all(row.bytes())?;
+                                    row.clear();
+                                }
+                            }
+                            t.write_all(row.bytes())?;
+                            chunk.clear();
+                            let _ = back_tx.try_send(chunk);
+                        }
+                        Msg::Section(points) => {
+                            for p in &points {
+                                section_row(&mut row, p, n_state, n_params, opts.no_timing);
+                            }
+                            s.write_all(row.bytes())?;
+                        }
+                    }
+                }
+                t.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+                s.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+                Ok(())
+            })
+            .expect("the writer thread starts");
+        Self {
+            tx: Some(tx),
+            back,
+            samples: Vec::with_capacity(CHUNK),
+            section: Vec::with_capacity(64),
+            every: opts.every.max(1),
+            seen: 0,
+            writer: Some(writer),
+            paths,
+        }
+    }
+
+    fn flush_samples(&mut self) {
+        if self.samples.is_empty() {
+            return;
+        }
+        let next = self
+            .back
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(CHUNK));
+        let full = std::mem::replace(&mut self.samples, next);
+        if let Some(tx) = &self.tx {
+            // A send fails only if the writer stopped on an error; finish() reports it.
+            if tx.send(Msg::Samples(full)).is_err() {
+                self.tx = None;
+            }
+        }
+    }
+
+    fn flush_section(&mut self) {
+        if self.section.is_empty() {
+            return;
+        }
+        let points = std::mem::take(&mut self.section);
+        if let Some(tx) = &self.tx {
+            if tx.send(Msg::Section(points)).is_err() {
+                self.tx = None;
+            }
+        }
+    }
+
+    /// Write what is left, close both files and report any write error with its path.
+    pub fn finish(mut self) -> Result<()> {
+        self.flush_samples();
+        self.flush_section();
+        self.tx = None;
+        let result = self
+            .writer
+            .take()
+            .expect("finished once")
+            .join()
+            .unwrap_or_else(|_| Err(std::io::Error::other("the CSV writer panicked")));
+        result.map_err(|e| IoFailure::new(&self.paths[0], "cannot write", e).into())
+    }
+}
+
+impl RecordSink for CsvSink {
+    fn sample(&mut self, s: &TrajectorySample) {
+        let keep = self.seen % self.every == 0;
+        self.seen += 1;
+        if keep {
+            self.samples.push(*s);
+            if self.samples.len() >= CHUNK {
+                self.flush_samples();
+            }
+        }
+    }
+
+    fn section(&mut self, p: &SectionPoint) {
+        self.section.push(*p);
+        if self.section.len() >= 64 {
+            self.flush_section();
+        }
+    }
+}
+
+impl Drop for CsvSink {
+    fn drop(&mut self) {
+        self.tx = None;
+        if let Some(w) = self.writer.take() {
+            let _ = w.join();
+        }
+    }
+}
+
+/// `summary.json` as text, with the machine's names for its figures.
+pub fn summary_json(
+    summary: &Summary,
+    m: &MachineSpec,
+    preset_name: &str,
+    opts: OutputOptions,
+) -> Vec<u8> {
+    use serde_json::{json, Map, Value};
+    let finite = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+    let mut o = Map::new();
+    o.insert("status".into(), json!(summary.status));
+    if let Some(r) = summary.reason {
+        o.insert("reason".into(), json!(r));
+    }
+    o.insert("ended_at".into(), json!(summary.ended_at));
+    o.insert("converged".into(), json!(summary.converged));
+    o.insert("tolerance".into(), json!(summary.tolerance));
+    o.insert("decisions".into(), json!(summary.decisions));
+    o.insert("final_time".into(), finite(summary.final_time));
+    o.insert("final_state".into(), json!(summary.final_state));
+    o.insert("state".into(), json!(m.state_names()));
+    o.insert(
+        format!("max_abs_{}", m.actuated().name),
+        finite(summary.peaks.actuated),
+    );
+    o.insert(
+        format!("max_abs_{}", m.input.name),
+        finite(summary.peaks.input),
+    );
+    for (i, c) in m.unactuated().iter().enumerate() {
+        o.insert(
+            format!("max_abs_{}", c.name),
+            finite(summary.peaks.unactuated[i]),
+        );
+    }
+    let (median, max) = if opts.no_timing {
+        (0.0, 0.0)
+    } else {
+        (summary.decision_us_median, summary.decision_us_max)
+    };
+    o.insert("decision_us_median".into(), finite(median));
+    o.insert("decision_us_max".into(), finite(max));
+    o.insert(
+        "final_eta_error_q".into(),
+        json!(summary.final_eta_error_q.filter(|v| v.is_finite())),
+    );
+    o.insert("machine".into(), json!(m.id));
+    o.insert("preset".into(), json!(preset_name));
+    let mut text = serde_json::to_vec_pretty(&Value::Object(o)).expect("a summary serialises");
+    text.push(b'\n');
+    text
+}
+
+/// Estimated size of a run's files (bytes), from its steps and columns: 22 bytes per
+/// number is a little above what shortest round-trip floats take on average.
+pub fn estimate_bytes(
+    steps: u64,
+    decisions: u64,
+    m: &MachineSpec,
+    n_params: usize,
+    every: u64,
+) -> u64 {
+    let rows = steps / every.max(1) + 1;
+    let traj_cols = (2 * m.dof() + 4) as u64;
+    let sect_cols = (2 * m.dof() + 8 + n_params) as u64;
+    rows * traj_cols * 22 + (decisions + 1) * sect_cols * 22 + 4096
+}
+
+/// Free space (bytes) of the file system holding `dir` (or its nearest existing
+/// ancestor), if the system can tell.
+pub fn free_space(dir: &std::path::Path) -> Option<u64> {
+    let mut probe = Some(dir);
+    while let Some(p) = probe {
+        if p.exists() {
+            return free_space_of(p);
+        }
+        probe = p.parent().filter(|q| !q.as_os_str().is_empty());
+    }
+    free_space_of(std::path::Path::new("."))
+}
+
+#[cfg(unix)]
+fn free_space_of(p: &std::path::Path) -> Option<u64> {
+    use std::os::unix::ffi::OsStrExt;
+    let c = std::ffi::CString::new(p.as_os_str().as_bytes()).ok()?;
+    let mut s: libc::statvfs = unsafe { std::mem::zeroed() };
+    let r = unsafe { libc::statvfs(c.as_ptr(), &mut s) };
+    (r == 0).then(|| s.f_bavail as u64 * s.f_frsize as u64)
+}
+
+#[cfg(not(unix))]
+fn free_space_of(_: &std::path::Path) -> Option<u64> {
+    None
+}
+
+/// Human-readable bytes.
+pub fn human(bytes: u64) -> String {
+    let units = ["B", "KB", "MB", "GB", "TB", "PB"];
+    let mut v = bytes as f64;
+    let mut u = 0;
+    while v >= 1000.0 && u + 1 < units.len() {
+        v /= 1000.0;
+        u += 1;
+    }
+    format!("{v:.1} {}", units[u])
+}

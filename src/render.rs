@@ -1,0 +1,81 @@
+//! Headless rendering into PNG images: offscreen wgpu through egui_kittest's renderer,
+//! no window and no display needed (Mesa's software rasterisers lavapipe or llvmpipe do
+//! on a machine without a GPU). The `screenshot` command, the analyses' plots and the
+//! tests all render through here.
+
+use anyhow::{Context, Result};
+
+/// Fail loudly, naming the package to install, when wgpu finds no adapter at all.
+pub fn ensure_adapter() -> Result<()> {
+    let instance = wgpu::Instance::default();
+    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+    if adapters.is_empty() {
+        anyhow::bail!(
+            "no graphics adapter found, not even a software one: install Mesa's software \
+             renderer (Debian: `apt-get install mesa-vulkan-drivers` for lavapipe, or \
+             `libgl1-mesa-dri libegl1` for llvmpipe)"
+        );
+    }
+    Ok(())
+}
+
+/// A harness that renders an eframe app offscreen at 1 pixel per point.
+pub fn app_harness<A: eframe::App + 'static>(
+    app: A,
+    (width, height): (u32, u32),
+) -> Result<egui_kittest::Harness<'static, A>> {
+    ensure_adapter()?;
+    Ok(egui_kittest::Harness::builder()
+        .with_size(egui::vec2(width as f32, height as f32))
+        .with_pixels_per_point(1.0)
+        .wgpu()
+        .build_eframe(|_cc| app))
+}
+
+/// Render `app` in a window of `width` x `height` pixels.
+pub fn render_app<A: eframe::App + 'static>(app: A, size: (u32, u32)) -> Result<image::RgbaImage> {
+    let mut harness = app_harness(app, size)?;
+    // A few passes let panels and plots settle their layout.
+    harness.run_steps(4);
+    harness
+        .render()
+        .map_err(|e| anyhow::anyhow!("rendering failed: {e}"))
+}
+
+/// Render what `draw` puts in a central panel of `width` x `height` pixels.
+pub fn render_ui(
+    (width, height): (u32, u32),
+    mut draw: impl FnMut(&mut egui::Ui) + 'static,
+) -> Result<image::RgbaImage> {
+    ensure_adapter()?;
+    let mut harness = egui_kittest::Harness::builder()
+        .with_size(egui::vec2(width as f32, height as f32))
+        .with_pixels_per_point(1.0)
+        .wgpu()
+        .build_ui(move |ui| {
+            egui::CentralPanel::default().show(ui, |ui| draw(ui));
+        });
+    harness.run_steps(3);
+    harness
+        .render()
+        .map_err(|e| anyhow::anyhow!("rendering failed: {e}"))
+}
+
+/// An image as PNG bytes.
+pub fn png(image: &image::RgbaImage) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    image
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .context("encoding the PNG")?;
+    Ok(bytes)
+}
+
+/// An egui screenshot as an image.
+pub fn from_color_image(image: &egui::ColorImage) -> Result<image::RgbaImage> {
+    let [w, h] = image.size;
+    let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+    image::RgbaImage::from_raw(w as u32, h as u32, rgba).context("bad screenshot size")
+}

@@ -323,3 +323,226 @@ fn snapshot_analysis_tab_with_a_basin() {
     h.run();
     h.snapshot("analysis_basin");
 }
+
+#[test]
+fn pause_acts_at_once_at_max_speed() {
+    let preset = Preset::load("ecp505-disturbance", &["simulation.duration=1e5".into()]).unwrap();
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_pixels_per_point(1.0)
+        .build_eframe(move |cc| PendulabApp::threaded(preset, "max", cc.egui_ctx.clone()));
+    h.state_mut()
+        .command(Command::Speed(pendulab::app::Speed::Max));
+    h.get_by_label("Play").click();
+    for _ in 0..30 {
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(
+        h.state().time > 1.0,
+        "max speed runs: t = {}",
+        h.state().time
+    );
+    h.get_by_label("Pause").click();
+    h.step();
+    // The next frame already shows the click.
+    assert!(!h.state().playing);
+    assert_ne!(h.state().status_text(), "running");
+    // The frame after shows Play, whatever batches made before the click bring.
+    h.step();
+    h.get_by_label("Play");
+    // And the simulation does stop: what was in flight arrives, then nothing more.
+    for _ in 0..20 {
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let held = h.state().time;
+    for _ in 0..20 {
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert_eq!(h.state().time, held, "paused means paused");
+    assert!(h.state().history.len() <= pendulab::app::history::CAPACITY);
+}
+
+#[test]
+fn dragging_a_time_plot_pans_it_and_a_double_click_follows_the_run_again() {
+    let mut a = app("ecp505-stabilize");
+    a.advance(12.0);
+    // Frames 1/60 s apart, so two clicks make a double click.
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_pixels_per_point(1.0)
+        .with_step_dt(1.0 / 60.0)
+        .build_eframe(|_| a);
+    h.run();
+    assert_eq!(h.state().chosen_time_range(), None, "following the run");
+    // The first time plot sits below the scene, in the centre column.
+    let at = egui::pos2(640.0, 440.0);
+    h.drag_at(at);
+    h.step();
+    h.hover_at(at + egui::vec2(-120.0, 0.0));
+    h.step();
+    h.drop_at(at + egui::vec2(-120.0, 0.0));
+    h.run();
+    let (t0, t1) = h.state().chosen_time_range().expect("a chosen range");
+    // Dragging left shows later times: the range moved right of the followed window.
+    assert!(t1 > 12.2 && t0 > 2.0, "({t0}, {t1})");
+    // It stays where the user put it while the run goes on.
+    h.get_by_label("Step").click();
+    h.run();
+    assert_eq!(h.state().chosen_time_range(), Some((t0, t1)));
+    h.hover_at(at);
+    h.step();
+    for pressed in [true, false, true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+    h.run();
+    assert_eq!(
+        h.state().chosen_time_range(),
+        None,
+        "a double click follows again"
+    );
+}
+
+#[test]
+fn file_actions_have_a_path_field_and_show_failures_in_the_window() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(app("cart-pole-stabilize"));
+    h.get_by_label("Save...").click();
+    h.run();
+    h.get_by_label_contains("Save the settings as a preset");
+    let field = h.get_by_label("file");
+    assert!(
+        field.value().unwrap().ends_with("preset.toml"),
+        "a default path"
+    );
+    let target = dir.path().join("saved.toml");
+    // Enter in the field (or the Save button) saves.
+    set_field(&mut h, "file", target.to_str().unwrap());
+    let saved = Preset::load(target.to_str().unwrap(), &[]).unwrap();
+    assert_eq!(saved, h.state().preset, "the preset round-trips");
+    assert!(h.state().prompt.is_none(), "the window closed");
+    h.get_by_label_contains("saved");
+    // A path that cannot be written: the window stays with the reason.
+    h.get_by_label("Export CSV...").click();
+    h.run();
+    let blocked = dir.path().join("saved.toml").join("sub");
+    set_field(&mut h, "folder", blocked.to_str().unwrap());
+    assert!(
+        h.state().prompt.as_ref().is_some_and(|p| p.error.is_some()),
+        "still open with the error"
+    );
+    assert!(!h
+        .get_all_by_label_contains("saved.toml")
+        .collect::<Vec<_>>()
+        .is_empty());
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert!(h.state().prompt.is_none());
+    // Export into a new folder writes both files with the machine's columns.
+    h.get_by_label("Export CSV...").click();
+    h.run();
+    let out = dir.path().join("export");
+    h.get_by_label("folder").focus();
+    h.run();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.run();
+    h.get_by_label("folder").type_text(out.to_str().unwrap());
+    h.run();
+    h.get_by_label("Export").click();
+    h.run();
+    let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert!(
+        traj.starts_with("t,x,x_dot,theta,theta_dot,force,x_ref,torque"),
+        "{traj}"
+    );
+}
+
+#[test]
+fn the_machine_menu_loads_a_machines_default_preset_and_presets_explain_themselves() {
+    let mut h = harness(app("ecp505-stabilize"));
+    h.get_by_label("Machine").click();
+    h.run();
+    h.get_by_label("double cart-pole").click();
+    h.run();
+    assert_eq!(h.state().preset.machine.id, "double-cart-pole");
+    assert_eq!(h.state().preset_label, "double-cart-pole-stabilize");
+    assert_eq!(h.state().history.n_state(), 6);
+    // The panels follow the machine: its parameters and its state.
+    h.get_by_label("m0");
+    h.get_by_label("theta2_dot_f");
+    // The description is shown above the scene.
+    assert!(h
+        .get_all_by_label_contains("Two degrees of under-actuation")
+        .next()
+        .is_some());
+    // And on hover in the preset menu.
+    h.get_by_label("Preset").click();
+    h.run();
+    h.get_by_label("furuta-no-zoh").hover();
+    h.run();
+    h.get_by_label_contains("without zero-order-hold compensation");
+}
+
+#[test]
+fn at_start_the_app_says_how_to_play() {
+    let mut h = harness(app("pendubot-stabilize"));
+    h.run();
+    h.get_by_label_contains("Space: play/pause");
+}
+
+/// A machine's scene alone, after `t` seconds of its default preset.
+fn scene_harness(name: &str, t: f64) -> Harness<'static> {
+    let mut a = app(name);
+    a.advance(t);
+    let preset = a.preset.clone();
+    let state = a.inline_worker().unwrap().simulation().state();
+    let input = a
+        .history
+        .last(pendulab::app::history::Channel::Input)
+        .unwrap_or(0.0);
+    let reference = a
+        .inline_worker()
+        .unwrap()
+        .simulation()
+        .controller
+        .reference(a.time)
+        .map(|r| r.pos);
+    pendulab::render::ensure_adapter().expect("snapshot tests need a wgpu adapter");
+    Harness::builder()
+        .with_size(egui::vec2(720.0, 420.0))
+        .with_pixels_per_point(1.0)
+        .wgpu()
+        .build_ui(move |ui| {
+            pendulab::app::scene::show(
+                ui,
+                &pendulab::app::scene::SceneInput {
+                    preset: &preset,
+                    state,
+                    input,
+                    reference,
+                    trail: &[],
+                    push: 0.0,
+                    hint: None,
+                },
+            );
+        })
+}
+
+#[test]
+fn snapshot_every_machines_scene() {
+    let mut results = egui_kittest::SnapshotResults::new();
+    for m in pendulab_core::machine::MACHINES {
+        let mut h = scene_harness(m.default_preset, 0.25);
+        h.run();
+        h.snapshot(format!("scene_{}", m.id));
+        results.extend_harness(&mut h);
+    }
+}

@@ -85,6 +85,11 @@ pub struct PendulabApp {
     pub prompt: Option<PathPrompt>,
     /// Which unactuated coordinate the section shows.
     section_pair: usize,
+    /// Commands sent to the simulation.
+    sent: u64,
+    /// `sent` at the last Play or Pause: until the worker has handled that many, the
+    /// UI's own play state stands (a batch made before the click must not undo it).
+    toggled_at: u64,
 }
 
 impl PendulabApp {
@@ -117,6 +122,8 @@ impl PendulabApp {
             analysis_shown: false,
             prompt: None,
             section_pair: 0,
+            sent: 0,
+            toggled_at: 0,
         }
     }
 
@@ -152,6 +159,17 @@ impl PendulabApp {
             app.playing = true;
         }
         app
+    }
+
+    /// The app on a background simulation thread without eframe's storage (tests).
+    pub fn threaded(preset: Preset, label: &str, ctx: egui::Context) -> Self {
+        let link = SimLink::spawn(preset.clone(), move || ctx.request_repaint());
+        Self::with_link(preset, label.to_string(), link)
+    }
+
+    /// The time range the plots show when the user chose one (`None`: following the run).
+    pub fn chosen_time_range(&self) -> Option<(f64, f64)> {
+        self.axis.manual
     }
 
     /// The app with an inline simulation and a deterministic clock (tests, screenshots).
@@ -206,6 +224,18 @@ impl PendulabApp {
         if let Command::Reset(p) = &cmd {
             self.preset = (**p).clone();
         }
+        self.send(cmd);
+    }
+
+    /// Send a command, counting it.
+    fn send(&mut self, cmd: Command) {
+        if matches!(
+            cmd,
+            Command::Play | Command::Pause | Command::Step | Command::Reset(_)
+        ) {
+            self.toggled_at = self.sent + 1;
+        }
+        self.sent += 1;
         self.link.send(cmd);
     }
 
@@ -244,7 +274,7 @@ impl PendulabApp {
         self.preset = preset.clone();
         self.trail.clear();
         self.axis = TimeAxis::default();
-        self.link.send(Command::Reset(Box::new(preset)));
+        self.send(Command::Reset(Box::new(preset)));
         self.absorb_batches_now();
     }
 
@@ -282,7 +312,9 @@ impl PendulabApp {
         if let Some(st) = b.status {
             self.status = st;
         }
-        self.playing = b.playing;
+        if b.handled >= self.toggled_at {
+            self.playing = b.playing;
+        }
         self.pending_controller = b.pending_controller;
         if b.state.iter().all(|v| v.is_finite()) {
             self.state = b.state;
@@ -354,16 +386,16 @@ impl PendulabApp {
             match c {
                 Change::Plant(values) => {
                     self.preset.plant = values.clone();
-                    self.link.send(Command::Plant(values));
+                    self.send(Command::Plant(values));
                 }
                 Change::Controller(p) => {
                     self.preset.controller = p.controller.clone();
                     self.preset.model = p.model.clone();
-                    self.link.send(Command::Controller(p));
+                    self.send(Command::Controller(p));
                 }
                 Change::Disturbances(list) => {
                     self.preset.disturbances = list.clone();
-                    self.link.send(Command::Disturbances(list));
+                    self.send(Command::Disturbances(list));
                 }
                 Change::Initial(p) => self.preset.initial = p.initial,
             }
@@ -691,13 +723,13 @@ impl eframe::App for PendulabApp {
                 let kick = self.params.kick;
                 let tip = format!("{kick} N m on the first unactuated joint for 50 ms");
                 if ui.button("kick <").on_hover_text(&tip).clicked() {
-                    self.link.send(Command::Kick {
+                    self.send(Command::Kick {
                         magnitude: -kick,
                         length: 0.05,
                     });
                 }
                 if ui.button("kick >").on_hover_text(&tip).clicked() {
-                    self.link.send(Command::Kick {
+                    self.send(Command::Kick {
                         magnitude: kick,
                         length: 0.05,
                     });
@@ -740,7 +772,7 @@ impl eframe::App for PendulabApp {
                 },
             );
             if let Some(t) = out.drag_torque {
-                self.link.send(Command::UserTorque(t));
+                self.send(Command::UserTorque(t));
             }
             plots::time_plots(
                 ui,

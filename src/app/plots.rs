@@ -120,7 +120,8 @@ fn show_time_plot<'a>(
         }
     });
     let r = &resp.response;
-    if r.double_clicked() {
+    // A quick third click (a triple click) counts as the double click it contains.
+    if r.double_clicked() || r.triple_clicked() {
         act.reset = true;
     } else if r.dragged()
         || (r.hovered()

@@ -241,12 +241,12 @@ fn paint(
     }
 }
 
-/// Is this shape part of the machine's bodies (what a ghost shows)?
-fn is_body(s: &Shape) -> bool {
+/// Is this shape one of the machine's links (what a ghost of an attitude shows)?
+fn is_link(s: &Shape) -> bool {
     matches!(
         s,
         Shape::Line {
-            role: Role::Link | Role::Actuated | Role::Body,
+            role: Role::Link | Role::Actuated,
             ..
         } | Shape::Circle {
             role: Role::Weight,
@@ -283,7 +283,7 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
         if let Some(t) = preset.targets().first() {
             let ghost = picture(preset, &target_state(t), 0.0, None, 0.0);
             let mut v = ghost.views[0].clone();
-            v.shapes.retain(is_body);
+            v.shapes.retain(is_link);
             paint(
                 &painter,
                 &v,

@@ -96,7 +96,7 @@ impl PendulabApp {
                     for s in Speed::CHOICES {
                         if ui.selectable_label(self.speed == s, s.label()).clicked() {
                             self.speed = s;
-                            self.link.send(Command::Speed(s));
+                            self.send(Command::Speed(s));
                         }
                     }
                 })

@@ -113,6 +113,8 @@ pub struct Batch {
     pub error: Option<String>,
     /// Where the run stands (to branch from the latest moment).
     pub checkpoint: Option<Box<Checkpoint>>,
+    /// Commands handled so far (the UI trusts `playing` once its own are in).
+    pub handled: u64,
 }
 
 impl Batch {
@@ -132,6 +134,7 @@ impl Batch {
         self.reference = newer.reference;
         self.error = newer.error;
         self.checkpoint = newer.checkpoint;
+        self.handled = newer.handled;
     }
 }
 
@@ -144,6 +147,7 @@ pub struct Worker {
     out: Records,
     reset: bool,
     error: Option<String>,
+    handled: u64,
 }
 
 fn build(preset: &Preset) -> Simulation {
@@ -165,6 +169,7 @@ impl Worker {
             out: Records::default(),
             reset: true,
             error: None,
+            handled: 0,
         }
     }
 
@@ -195,6 +200,7 @@ impl Worker {
 
     /// Carry out one command.
     pub fn handle(&mut self, cmd: Command) {
+        self.handled += 1;
         match cmd {
             Command::Play => self.playing = true,
             Command::Pause => self.playing = false,
@@ -308,6 +314,7 @@ impl Worker {
             reference: self.sim.controller.reference(t).map(|r| r.pos),
             error: self.error.clone(),
             checkpoint: Some(Box::new(self.sim.checkpoint())),
+            handled: self.handled,
         }
     }
 

@@ -239,3 +239,110 @@ fn bad_options_are_refused() {
     let open = Preset::load("ecp505-open-loop", &[]).unwrap();
     assert!(basin(&open, BasinOptions::default(), &progress).is_err());
 }
+
+fn rule_of(e: AnalysisError) -> (String, String) {
+    match e {
+        AnalysisError::Invalid { option, rule, .. } => (option, rule),
+        other => panic!("{other}"),
+    }
+}
+
+#[test]
+fn options_that_make_no_study_are_refused_with_the_reason() {
+    let (cancel, report) = quiet();
+    let progress = Progress {
+        cancel: &cancel,
+        report: &report,
+    };
+    let p = preset(&[]);
+    let same = RobustnessGridOptions {
+        x: "m2".into(),
+        y: "m2".into(),
+        span_percent: 10.0,
+        n: 3,
+    };
+    let (o, r) = rule_of(robustness_grid(&p, &same, &progress).unwrap_err());
+    assert_eq!(o, "y");
+    assert!(r.contains("must differ from x"), "{r}");
+    let twice = monte_carlo(&p, &["m1".into(), "m1".into()], 10.0, 4, 1, &progress).unwrap_err();
+    let (o, r) = rule_of(twice);
+    assert_eq!(o, "params");
+    assert!(r.contains("named twice"), "{r}");
+    let wide = BasinOptions {
+        theta_max: 5.0,
+        ..BasinOptions::default()
+    };
+    let (o, r) = rule_of(basin(&p, wide, &progress).unwrap_err());
+    assert_eq!(o, "theta_max");
+    assert!(r.contains("angle_limit"), "{r}");
+    let huge = ContractionOptions {
+        r_max: 1e308,
+        ..SMALL
+    };
+    let (o, _) = rule_of(contraction(&p, huge, &progress).unwrap_err());
+    assert_eq!(o, "r_max");
+    // An ellipse that starts beyond the fall angle is refused too.
+    let beyond = ContractionOptions {
+        r_max: 1.5,
+        ..SMALL
+    };
+    let (_, r) = rule_of(contraction(&p, beyond, &progress).unwrap_err());
+    assert!(r.contains("fall angle"), "{r}");
+    let strong = DisturbanceOptions {
+        max_magnitude: 1e308,
+        ..DisturbanceOptions::default()
+    };
+    let (o, _) = rule_of(disturbance(&p, strong, &progress).unwrap_err());
+    assert_eq!(o, "max_magnitude");
+}
+
+#[test]
+fn the_studies_run_on_every_machine_over_its_own_parameters() {
+    let (cancel, report) = quiet();
+    let progress = Progress {
+        cancel: &cancel,
+        report: &report,
+    };
+    for m in pendulab_core::machine::MACHINES {
+        let p = Preset::load(m.default_preset, &["simulation.duration=4".into()]).unwrap();
+        let names = parameters(&p);
+        assert_eq!(names, m.params.iter().map(|q| q.name).collect::<Vec<_>>());
+        let opts = RobustnessGridOptions {
+            x: m.robustness_axes[0].into(),
+            y: m.robustness_axes[1].into(),
+            span_percent: 5.0,
+            n: 3,
+        };
+        let g = robustness_grid(&p, &opts, &progress).unwrap();
+        assert_eq!(g.cells.len(), 9, "{}", m.id);
+        assert!(g.x_name.starts_with(m.robustness_axes[0]));
+        // The nominal cell is the preset's own run.
+        assert_eq!(g.cell(1, 1).result, run_case(&p, 4.0), "{}", m.id);
+        // A parameter of another machine is refused, naming this machine's.
+        let foreign = RobustnessGridOptions {
+            x: if m.id == "ecp505" {
+                "mc".into()
+            } else {
+                "l0".into()
+            },
+            ..opts.clone()
+        };
+        let (_, r) = rule_of(robustness_grid(&p, &foreign, &progress).unwrap_err());
+        assert!(r.contains(m.id), "{r}");
+        let b = basin(
+            &p,
+            BasinOptions {
+                n_theta: 3,
+                n_theta_dot: 1,
+                theta_max: 0.02,
+                theta_dot_max: 0.01,
+                decisions: 4,
+                ..BasinOptions::default()
+            },
+            &progress,
+        )
+        .unwrap();
+        assert!(b.x_name.starts_with(m.unactuated()[0].name), "{}", b.x_name);
+        assert_eq!(b.cell(1, 0).result.outcome, Outcome::Converged, "{}", m.id);
+    }
+}

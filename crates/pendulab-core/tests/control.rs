@@ -306,30 +306,29 @@ fn limit_cycle_section_converges_to_its_target_sequence() {
     assert!((last[0].state[3] - last[1].state[3]).abs() > 0.5);
 }
 
+/// The shipped presets that show a failure on purpose (their descriptions say so).
+const FAILURES: [&str; 3] = ["cart-pole-short-tau-c", "double-cart-pole-np2", "acrobot-too-far"];
+
 #[test]
-fn no_shipped_preset_exceeds_its_slide_or_force_limit() {
+fn no_shipped_preset_exceeds_its_limits_and_only_the_failures_fail() {
+    use pendulab_core::simulation::BoundKind;
     for shipped in pendulab_core::preset::SHIPPED {
         let (preset, sim, rec) = run(shipped.name, &[]);
         let lim = preset.limits();
         let closed_loop = preset.controller.kind == pendulab_core::preset::ControllerKind::Nmpc;
         for s in &rec.trajectory {
-            assert!(
-                s.input.abs() <= lim.input,
-                "{}: force {}",
-                shipped.name,
-                s.input
-            );
-            if closed_loop {
-                assert!(
-                    s.state[0].abs() < lim.actuated.unwrap().value,
-                    "{}: s = {}",
-                    shipped.name,
-                    s.state[0]
-                );
+            assert!(s.input.abs() <= lim.input, "{}: input {}", shipped.name, s.input);
+            if let (true, Some(b)) = (closed_loop, lim.actuated) {
+                let v = match b.kind {
+                    BoundKind::Stroke => s.state[0],
+                    BoundKind::Speed => s.state[1],
+                };
+                assert!(v.abs() < b.value, "{}: {} = {v}", shipped.name, b.name);
             }
         }
         if closed_loop {
-            assert_eq!(sim.status(), RunStatus::Completed, "{}", shipped.name);
+            let failure = FAILURES.contains(&shipped.name);
+            assert_eq!(sim.status().is_failure(), failure, "{}: {:?}", shipped.name, sim.status());
         }
     }
 }

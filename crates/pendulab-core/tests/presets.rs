@@ -4,15 +4,20 @@ use pendulab_core::preset::{ControllerKind, Preset, PresetError, SHIPPED};
 
 #[test]
 fn every_shipped_preset_loads_validates_and_round_trips() {
-    assert!(SHIPPED.len() >= 6);
-    for name in [
-        "ecp505-stabilize",
-        "ecp505-deadbeat",
-        "ecp505-robust",
-        "ecp505-disturbance",
-        "ecp505-limit-cycle",
-        "ecp505-open-loop",
-    ] {
+    assert!(SHIPPED.len() >= 18);
+    // Every machine has its default preset and at least one that teaches something.
+    for m in pendulab_core::machine::MACHINES {
+        let own = SHIPPED
+            .iter()
+            .filter(|p| Preset::load(p.name, &[]).unwrap().machine.id == m.id)
+            .count();
+        assert!(own >= 2, "{}: {own} presets", m.id);
+        assert_eq!(
+            Preset::load(m.default_preset, &[]).unwrap().machine.id,
+            m.id
+        );
+    }
+    for name in SHIPPED.iter().map(|p| p.name) {
         let p = Preset::load(name, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(!p.description.is_empty(), "{name} needs a description");
         let again = Preset::from_toml(&p.to_toml(), "round trip", &[]).unwrap();
@@ -188,4 +193,192 @@ fn unknown_preset_lists_the_shipped_ones() {
         text.contains("ecp505-nope") && text.contains("ecp505-stabilize"),
         "{text}"
     );
+}
+
+fn refused(name: &str, sets: &[&str]) -> (String, String, String) {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    match Preset::load(name, &sets).expect_err("must be refused") {
+        PresetError::Invalid { field, value, rule } => (field, value, rule),
+        other => panic!("{sets:?}: {other}"),
+    }
+}
+
+#[test]
+fn values_that_would_overflow_are_refused_with_their_range() {
+    // Each of these used to be accepted and wrote NaN costs or infinities.
+    for (set, field) in [
+        ("plant.m1=1e308", "plant.m1"),
+        ("model.m1=1e308", "model.m1"),
+        ("plant.friction_theta=1e9", "plant.friction_theta"),
+        ("initial.theta_dot=1e308", "initial.theta_dot"),
+        (
+            "controller.targets.0.eta_f=[0.0, 1e308]",
+            "controller.targets[0].eta_f[1]",
+        ),
+        (
+            "controller.targets.0.xi_f=[0.0, 1e308]",
+            "controller.targets[0].xi_f[1]",
+        ),
+        ("controller.p_bound=1e308", "controller.p_bound"),
+        ("controller.q=[1e308, 1.0]", "controller.q[0]"),
+        ("controller.kp=1e308", "controller.kp"),
+        ("plant.force_limit=1e308", "plant.force_limit"),
+        ("controller.tau_c=1e6", "controller.tau_c"),
+    ] {
+        let (f, v, rule) = refused("ecp505-stabilize", &[set]);
+        assert_eq!(f, field, "{set}");
+        assert!(
+            v.contains("e308") || v.contains("1000000000") || v.contains("1000000"),
+            "{set}: {v}"
+        );
+        assert!(
+            rule.contains('[') || rule.contains('('),
+            "{set}: the rule gives the range: {rule}"
+        );
+    }
+    let (f, _, rule) = refused(
+        "ecp505-stabilize",
+        &[
+            "disturbance.0.kind=sensor_noise",
+            "disturbance.0.magnitude=1e300",
+        ],
+    );
+    assert_eq!(f, "disturbance[0].magnitude");
+    assert!(rule.contains("[0, 10]"), "{rule}");
+    let (f, _, rule) = refused(
+        "ecp505-stabilize",
+        &[
+            "disturbance.0.kind=sensor_noise",
+            "disturbance.0.std=[0.0, 0.0, 1e300, 0.0]",
+        ],
+    );
+    assert_eq!(f, "disturbance[0].std[2]");
+    assert!(rule.contains("[0, 10]"), "{rule}");
+}
+
+#[test]
+fn a_standard_deviation_on_anything_but_sensor_noise_is_refused() {
+    let (f, _, rule) = refused(
+        "ecp505-stabilize",
+        &[
+            "disturbance.0.kind=impulse",
+            "disturbance.0.magnitude=0.1",
+            "disturbance.0.std=[0.1, 0.1, 0.1, 0.1]",
+        ],
+    );
+    assert_eq!(f, "disturbance[0].std");
+    assert!(rule.contains("only a sensor_noise"), "{rule}");
+    // Sensor noise needs one entry per state entry of its machine.
+    let (f, _, rule) = refused(
+        "double-cart-pole-stabilize",
+        &[
+            "disturbance.0.kind=sensor_noise",
+            "disturbance.0.std=[0.1, 0.1, 0.1, 0.1]",
+        ],
+    );
+    assert_eq!(f, "disturbance[0].std");
+    assert!(rule.contains("6 entries"), "{rule}");
+}
+
+#[test]
+fn fields_follow_the_machine() {
+    // The cart-pole's fields are its own; the ECP 505's are not.
+    let p = Preset::load(
+        "cart-pole-stabilize",
+        &["plant.mp=0.2".into(), "initial.x=0.5".into()],
+    )
+    .unwrap();
+    assert_eq!(p.plant_value("mp"), Some(0.2));
+    assert_eq!(p.initial_value("x"), Some(0.5));
+    match Preset::load("cart-pole-stabilize", &["plant.m1=0.2".into()]).unwrap_err() {
+        PresetError::Field { field, message, .. } => {
+            assert_eq!(field, "plant.m1");
+            assert!(
+                message.contains("cart-pole") && message.contains("mc, mp, l"),
+                "{message}"
+            );
+        }
+        other => panic!("{other}"),
+    }
+    match Preset::load("ecp505-stabilize", &["initial.x=0.1".into()]).unwrap_err() {
+        PresetError::Field { field, message, .. } => {
+            assert_eq!(field, "initial.x");
+            assert!(message.contains("s, s_dot, theta, theta_dot"), "{message}");
+        }
+        other => panic!("{other}"),
+    }
+    match Preset::load("ecp505-stabilize", &["plant.machine=segway".into()]).unwrap_err() {
+        PresetError::Field { field, message, .. } => {
+            assert_eq!(field, "plant.machine");
+            assert!(
+                message.contains("cart-pole") && message.contains("pendubot"),
+                "{message}"
+            );
+        }
+        other => panic!("{other}"),
+    }
+    // Switching machine on the command line: the rest of [plant] must then fit it.
+    let p = Preset::load("ecp505-open-loop", &["plant.machine=cart-pole".into()]);
+    assert!(p.is_ok(), "{p:?}");
+    // eta_f and Q follow the number of unactuated coordinates.
+    let (f, _, rule) = refused(
+        "double-cart-pole-stabilize",
+        &["controller.targets=[{ xi_f = [0.0, 0.0], eta_f = [0.0, 0.0] }]"],
+    );
+    assert_eq!(f, "controller.targets[0].eta_f");
+    assert!(
+        rule.contains("4 entries") && rule.contains("theta2_dot"),
+        "{rule}"
+    );
+    let (f, _, rule) = refused(
+        "double-cart-pole-stabilize",
+        &["controller.q=[1.0, 0.1, 1.0]"],
+    );
+    assert_eq!(f, "controller.q");
+    assert!(rule.contains("two weights"), "{rule}");
+    let p = Preset::load(
+        "double-cart-pole-stabilize",
+        &["controller.q=[1.0, 0.1, 2.0, 0.2]".into()],
+    )
+    .unwrap();
+    assert_eq!(p.eta_q(), [1.0, 0.1, 2.0, 0.2]);
+    let p = Preset::load(
+        "double-cart-pole-stabilize",
+        &["controller.q=[1.0, 0.1]".into()],
+    )
+    .unwrap();
+    assert_eq!(p.eta_q(), [1.0, 0.1, 1.0, 0.1]);
+    // Parameters that make no physical machine are refused by the machine's own rule.
+    let (f, _, rule) = refused("acrobot-stabilize", &["plant.i1=0.1"]);
+    assert_eq!(f, "plant");
+    assert!(rule.contains("i1") && rule.contains("m1 lc1^2"), "{rule}");
+}
+
+#[test]
+fn preset_files_must_be_small_regular_files() {
+    let e = Preset::load("/dev/zero", &[]).unwrap_err();
+    assert!(matches!(e, PresetError::File { .. }), "{e}");
+    assert!(e.to_string().contains("not a regular file"), "{e}");
+    let dir = std::env::temp_dir().join(format!("pendulab-big-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let big = dir.join("big.toml");
+    std::fs::write(&big, vec![b'#'; (1 << 20) + 1]).unwrap();
+    let e = Preset::load(big.to_str().unwrap(), &[]).unwrap_err();
+    assert!(e.to_string().contains("larger than a preset can be"), "{e}");
+    let e = Preset::load(dir.to_str().unwrap(), &[]).unwrap_err();
+    assert!(e.to_string().contains("not a regular file"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn syntax_errors_are_one_line_with_file_line_and_column() {
+    let e = Preset::from_toml("name = \"x\"\n[plant]\nm1 = = 2\n", "bad.toml", &[]).unwrap_err();
+    let text = e.to_string();
+    assert!(text.starts_with("bad.toml:3:"), "{text}");
+    assert_eq!(text.lines().count(), 1, "{text}");
+    let PresetError::Syntax { line, column, .. } = e else {
+        panic!("{e}")
+    };
+    assert_eq!(line, 3);
+    assert!(column > 1);
 }

@@ -126,13 +126,13 @@ fn draw(d: &DrawInput<'_>) -> Scene {
     shapes.push(Shape::Line {
         a: project([0.0, 0.0, 0.0]),
         b: project(tip),
-        width: 0.1 * p.lr,
+        width: 0.16 * p.lr,
         role: Role::Actuated,
     });
     shapes.push(Shape::Line {
         a: project(tip),
         b: project(bob),
-        width: 0.06 * p.lr,
+        width: 0.12 * p.lr,
         role: Role::Link,
     });
     shapes.push(Shape::Circle {
@@ -156,7 +156,7 @@ fn draw(d: &DrawInput<'_>) -> Scene {
     }
     let b = project(bob);
     shapes.push(Shape::Text {
-        at: [b[0] + 0.08 * r, b[1]],
+        at: [b[0] - 0.95 * r, b[1]],
         text: "pendulum, alpha (unactuated)".into(),
         role: Role::Label,
     });

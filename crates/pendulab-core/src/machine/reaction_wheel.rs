@@ -122,7 +122,7 @@ fn draw(d: &DrawInput<'_>) -> Scene {
             a: axis,
             b: along(axis, a, rw),
             width: 0.06 * rw,
-            role: Role::Actuated,
+            role: Role::Body,
         });
     }
     if let Some(r) = d.reference {
@@ -151,7 +151,7 @@ fn draw(d: &DrawInput<'_>) -> Scene {
         role: Role::Label,
     });
     shapes.push(Shape::Text {
-        at: [axis[0] + rw * 1.35, axis[1] + rw],
+        at: [axis[0] + rw * 0.8, axis[1] - rw * 1.25],
         text: "wheel, psi (actuated by tau)".into(),
         role: Role::Label,
     });

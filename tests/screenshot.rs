@@ -116,3 +116,29 @@ fn screenshot_bad_arguments_exit_2() {
         assert!(!dir.path().join("a.png").exists());
     }
 }
+
+#[test]
+fn the_largest_documented_size_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = pendulab(
+        &["screenshot", "pendubot-stabilize", "--time", "0.2", "--out", "big.png", "--size", "4096x4096"],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(dir.path().join("big.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (4096, 4096));
+}
+
+#[test]
+fn a_late_screenshot_holds_the_run_in_the_bounded_history() {
+    // The headless app absorbs the run chunk by chunk: after a long advance nothing waits
+    // in the worker and the history holds at most its capacity.
+    let preset = pendulab_core::preset::Preset::load("ecp505-stabilize", &[]).unwrap();
+    let mut app = pendulab::app::PendulabApp::headless(preset, "x");
+    app.advance(1200.0);
+    let worker = app.inline_worker().unwrap();
+    assert_eq!(worker.pending(), 0);
+    assert!((worker.simulation().time() - 1200.0).abs() < 1e-6);
+    assert!(app.history.len() <= pendulab::app::history::CAPACITY);
+    assert!(app.history.thinned >= 1, "1.2 million samples were thinned to fit");
+}

@@ -190,6 +190,10 @@ enum Msg {
 
 /// A [`RecordSink`] that streams `trajectory.csv` and `section.csv` to files.
 pub struct CsvSink {
+    /// Samples sent to the writer and not yet written.
+    in_flight: std::sync::Arc<std::sync::atomic::AtomicUsize>,
+    /// The most samples held at once (buffered and in flight).
+    peak_held: usize,
     tx: Option<SyncSender<Msg>>,
     back: Receiver<Vec<TrajectorySample>>,
     samples: Vec<TrajectorySample>,
@@ -213,6 +217,8 @@ impl CsvSink {
         let (back_tx, back) = mpsc::sync_channel::<Vec<TrajectorySample>>(IN_FLIGHT + 1);
         let n_state = 2 * m.dof();
         let (th, sh) = (trajectory_header(m), section_header(m, n_params));
+        let in_flight = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let written = in_flight.clone();
         let writer = std::thread::Builder::new()
             .name("pendulab-csv".into())
             .spawn(move || -> std::io::Result<()> {
@@ -233,6 +239,7 @@ impl CsvSink {
                                 }
                             }
                             t.write_all(row.bytes())?;
+                            written.fetch_sub(chunk.len(), std::sync::atomic::Ordering::Relaxed);
                             chunk.clear();
                             let _ = back_tx.try_send(chunk);
                         }
@@ -250,6 +257,8 @@ impl CsvSink {
             })
             .expect("the writer thread starts");
         Self {
+            in_flight,
+            peak_held: 0,
             tx: Some(tx),
             back,
             samples: Vec::with_capacity(CHUNK),
@@ -270,6 +279,8 @@ impl CsvSink {
             .try_recv()
             .unwrap_or_else(|_| Vec::with_capacity(CHUNK));
         let full = std::mem::replace(&mut self.samples, next);
+        self.in_flight
+            .fetch_add(full.len(), std::sync::atomic::Ordering::Relaxed);
         if let Some(tx) = &self.tx {
             // A send fails only if the writer stopped on an error; finish() reports it.
             if tx.send(Msg::Samples(full)).is_err() {
@@ -288,6 +299,12 @@ impl CsvSink {
                 self.tx = None;
             }
         }
+    }
+
+    /// The most trajectory samples this sink held at once (buffered here and in flight
+    /// to the writer): bounded by a few chunks whatever the run's length.
+    pub fn peak_held(&self) -> usize {
+        self.peak_held
     }
 
     /// Write what is left, close both files and report any write error with its path.
@@ -312,6 +329,9 @@ impl RecordSink for CsvSink {
         if keep {
             self.samples.push(*s);
             if self.samples.len() >= CHUNK {
+                let held = self.samples.len()
+                    + self.in_flight.load(std::sync::atomic::Ordering::Relaxed);
+                self.peak_held = self.peak_held.max(held);
                 self.flush_samples();
             }
         }
@@ -439,4 +459,40 @@ pub fn human(bytes: u64) -> String {
         u += 1;
     }
     format!("{v:.1} {}", units[u])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pendulab_core::preset::Preset;
+
+    /// The records a run holds in memory while it streams, for a run of `seconds`.
+    fn peak_held(seconds: f64) -> (usize, u64) {
+        let dir = tempfile::tempdir().unwrap();
+        let preset = Preset::load("ecp505-stabilize", &[format!("simulation.duration={seconds}")]).unwrap();
+        let files = (
+            File::create(dir.path().join("t.csv")).unwrap(),
+            File::create(dir.path().join("s.csv")).unwrap(),
+        );
+        let paths = [dir.path().join("t.csv"), dir.path().join("s.csv")];
+        let mut sink = CsvSink::new(preset.machine, 1, OutputOptions::default(), files, paths);
+        let mut sim = preset.build();
+        sim.run_to_end(&mut sink, |_| true);
+        let peak = sink.peak_held();
+        sink.finish().unwrap();
+        let rows = std::fs::read_to_string(dir.path().join("t.csv")).unwrap().lines().count() as u64;
+        (peak, rows)
+    }
+
+    #[test]
+    fn a_long_run_holds_no_more_records_than_a_short_one() {
+        let (short, rows_short) = peak_held(10.0);
+        let (long, rows_long) = peak_held(1000.0);
+        assert_eq!(rows_short, 1 + 10_000);
+        assert_eq!(rows_long, 1 + 1_000_000, "every row was written");
+        // A few chunks at most, whatever the length: the bound, not the run, sets it.
+        let bound = (IN_FLIGHT + 2) * CHUNK;
+        assert!(short <= bound && long <= bound, "{short} {long} > {bound}");
+        assert!(long > 0);
+    }
 }

@@ -71,7 +71,7 @@ fn max_speed() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(60.0);
-    let preset = Preset::load("ecp505-disturbance", &["simulation.duration=1e9".into()]).unwrap();
+    let preset = Preset::load("ecp505-disturbance", &["simulation.duration=1e5".into()]).unwrap();
     let mut history = History::new(2);
     let mut link = SimLink::spawn(preset, || {});
     link.send(Command::Speed(Speed::Max));

@@ -3,8 +3,9 @@
 //!
 //! Layers, each using only those below it: [`input`] (parsing and the user's errors),
 //! [`output`] (result sets and run files), [`render`] (offscreen PNG), [`plot_axes`] and
-//! [`study`] (analysis results as files and plots), then [`app`] (the egui app), then
-//! [`cli`] (the commands, which drive the app for `app` and `screenshot`).
+//! [`study`] (analysis results as files and plots), [`video`] (recordings), then [`app`]
+//! (the egui app), then [`cli`] (the commands, which drive the app for `app`,
+//! `screenshot` and `record`).
 
 pub mod app;
 pub mod cli;
@@ -13,3 +14,4 @@ pub mod output;
 pub mod plot_axes;
 pub mod render;
 pub mod study;
+pub mod video;

@@ -546,3 +546,175 @@ fn snapshot_every_machines_scene() {
         results.extend_harness(&mut h);
     }
 }
+
+#[test]
+fn dragging_the_scrubber_pauses_and_shows_that_moment_and_arrows_step_one_interval() {
+    let mut a = app("ecp505-stabilize");
+    a.advance(4.0);
+    let mut h = harness(a);
+    h.get_by_label("Play").click();
+    h.run_steps(3);
+    assert!(h.state().playing);
+    h.state_mut().scrub_to(1.25);
+    h.run();
+    assert!(!h.state().playing, "scrubbing pauses");
+    let m = h.state().moment();
+    assert!(m.scrubbed && (m.t - 1.25).abs() < 1e-9, "{m:?}");
+    // The moment's state is the history's, exactly.
+    let i = h.state().history.index_at(1.25).unwrap();
+    assert_eq!(m.state, h.state().history.state_at(i));
+    h.get_by_label("Continue from here");
+    h.key_press(egui::Key::ArrowLeft);
+    h.run();
+    assert!(
+        (h.state().moment().t - 0.75).abs() < 1e-9,
+        "{}",
+        h.state().moment().t
+    );
+    h.key_press(egui::Key::ArrowRight);
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    assert!((h.state().moment().t - 1.75).abs() < 1e-9);
+    // Play goes on from the end of the run.
+    h.get_by_label("Play").click();
+    h.run_steps(2);
+    assert!(h.state().scrub.is_none() && h.state().playing);
+}
+
+#[test]
+fn continuing_from_a_moment_is_exactly_a_fresh_run_from_that_state_and_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = app("ecp505-disturbance");
+    a.advance(3.0);
+    let mut h = harness(a);
+    h.state_mut().scrub_to(2.3);
+    h.run();
+    h.get_by_label("Continue from here").click();
+    h.run();
+    let t0 = h.state().preset.start_time;
+    assert!((t0 - 2.3).abs() < 1e-9, "{t0}");
+    assert!(
+        h.state().history.time_span().unwrap().1 < t0,
+        "the history after it is dropped"
+    );
+    // Another tau_c from the same moment.
+    set_field(&mut h, "tau_c", "0.4");
+    h.state_mut().advance(3.0);
+    h.run();
+    let app_dir = dir.path().join("app");
+    h.state().export_csv(&app_dir).unwrap();
+    // The preset of that moment, written by Save..., run from the command line.
+    let preset = dir.path().join("moment.toml");
+    std::fs::write(&preset, h.state().preset.to_toml()).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args([
+            "run",
+            preset.to_str().unwrap(),
+            "--duration",
+            "2.9",
+            "--no-timing",
+            "--out",
+        ])
+        .arg(dir.path().join("cli"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cli = std::fs::read_to_string(dir.path().join("cli/trajectory.csv")).unwrap();
+    let app_rows: Vec<String> = std::fs::read_to_string(app_dir.join("trajectory.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').next().unwrap().parse::<f64>().unwrap() >= t0 - 1e-9)
+        .map(String::from)
+        .collect();
+    let cli_rows: Vec<&str> = cli.lines().skip(1).collect();
+    assert_eq!(cli_rows.len(), 2900);
+    for (k, row) in cli_rows.iter().enumerate() {
+        assert_eq!(*row, app_rows[k], "row {k} after the branch");
+    }
+}
+
+#[test]
+fn copy_then_paste_round_trips_the_state_and_a_bad_paste_is_refused() {
+    let mut a = app("double-cart-pole-stabilize");
+    a.advance(1.3);
+    let mut h = harness(a);
+    h.state_mut().scrub_to(0.777);
+    h.run();
+    h.event(egui::Event::Copy);
+    h.step();
+    let copied = h
+        .output()
+        .platform_output
+        .commands
+        .iter()
+        .find_map(|c| match c {
+            egui::OutputCommand::CopyText(t) => Some(t.clone()),
+            _ => None,
+        })
+        .expect("the state was copied");
+    assert!(copied.starts_with("# pendulab: the double cart-pole (plant.machine = \"double-cart-pole\") at t = 0.777 s"), "{copied}");
+    assert!(
+        copied.contains("[initial]") && copied.contains("theta2_dot = "),
+        "{copied}"
+    );
+    let moment = h.state().moment();
+    h.event(egui::Event::Paste(copied.clone()));
+    h.run();
+    assert_eq!(h.state().preset.initial, moment.state, "exactly the state");
+    assert_eq!(h.state().preset.start_time, moment.t);
+    h.get_by_label_contains("pasted the state at t = 0.777 s");
+    // A state of another machine, and text that is not a state, are refused.
+    let before = h.state().preset.clone();
+    for bad in [
+        "[initial]\ns = 0.01\ntheta = 0.2\n",
+        "not toml at all [",
+        "[initial]\ntheta1 = 9.0\n",
+    ] {
+        h.event(egui::Event::Paste(bad.into()));
+        h.run();
+        assert_eq!(h.state().preset, before, "{bad}");
+        let (msg, is_err) = h.state().message.clone().unwrap();
+        assert!(is_err && msg.starts_with("paste refused"), "{msg}");
+    }
+}
+
+#[test]
+fn the_record_toggle_records_the_window_and_saves_a_gif() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = wgpu_harness(app("furuta-stabilize"));
+    h.get_by_label("Record").click();
+    // A recording repaints every frame: step the harness rather than run it to rest.
+    h.run_steps(2);
+    assert!(h.state().recording.as_ref().is_some_and(|r| r.is_running()));
+    h.get_by_label("Play").click();
+    // 30 frames of 1/60 s: 0.5 s of simulated time, about 12 frames at 25 per second.
+    h.run_steps(30);
+    assert!(
+        !h.get_all_by_label_contains("REC")
+            .collect::<Vec<_>>()
+            .is_empty(),
+        "the indicator shows"
+    );
+    h.get_by_label("Record").click();
+    h.get_by_label("Pause").click();
+    // A window shows its content from its second frame.
+    h.run_steps(4);
+    assert!(h
+        .state()
+        .prompt
+        .as_ref()
+        .is_some_and(|p| p.action == pendulab::app::files::FileAction::SaveRecording));
+    let out = dir.path().join("live.gif");
+    set_field(&mut h, "file", out.to_str().unwrap());
+    assert!(h.state().recording.is_none(), "saved and cleared");
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut d = opts.read_info(std::fs::File::open(&out).unwrap()).unwrap();
+    assert_eq!((d.width(), d.height()), (1280, 800));
+    let mut n = 0;
+    while d.read_next_frame().unwrap().is_some() {
+        n += 1;
+    }
+    assert!((8..=16).contains(&n), "{n} frames");
+}

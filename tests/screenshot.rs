@@ -121,7 +121,16 @@ fn screenshot_bad_arguments_exit_2() {
 fn the_largest_documented_size_renders() {
     let dir = tempfile::tempdir().unwrap();
     let o = pendulab(
-        &["screenshot", "pendubot-stabilize", "--time", "0.2", "--out", "big.png", "--size", "4096x4096"],
+        &[
+            "screenshot",
+            "pendubot-stabilize",
+            "--time",
+            "0.2",
+            "--out",
+            "big.png",
+            "--size",
+            "4096x4096",
+        ],
         dir.path(),
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -140,5 +149,8 @@ fn a_late_screenshot_holds_the_run_in_the_bounded_history() {
     assert_eq!(worker.pending(), 0);
     assert!((worker.simulation().time() - 1200.0).abs() < 1e-6);
     assert!(app.history.len() <= pendulab::app::history::CAPACITY);
-    assert!(app.history.thinned >= 1, "1.2 million samples were thinned to fit");
+    assert!(
+        app.history.thinned >= 1,
+        "1.2 million samples were thinned to fit"
+    );
 }

@@ -19,6 +19,10 @@ pub enum FileAction {
     Screenshot,
     /// The Analysis tab's three files (a folder).
     ExportStudy,
+    /// The settings and the current (or scrubbed) state as a preset `run` reproduces.
+    SaveState,
+    /// The live recording as a GIF or an MP4.
+    SaveRecording,
 }
 
 impl FileAction {
@@ -30,6 +34,8 @@ impl FileAction {
             Self::ExportCsv => "Export trajectory.csv and section.csv into a folder",
             Self::Screenshot => "Save a screenshot of the window",
             Self::ExportStudy => "Export results.csv, plot.png and summary.json into a folder",
+            Self::SaveState => "Save the settings and this moment as a preset",
+            Self::SaveRecording => "Save the recording (.gif, or .mp4 with ffmpeg)",
         }
     }
 
@@ -37,7 +43,7 @@ impl FileAction {
     pub fn verb(&self) -> &'static str {
         match self {
             Self::Open => "Open",
-            Self::Save | Self::Screenshot => "Save",
+            Self::Save | Self::Screenshot | Self::SaveState | Self::SaveRecording => "Save",
             Self::ExportCsv | Self::ExportStudy => "Export",
         }
     }
@@ -52,6 +58,8 @@ impl FileAction {
         let here = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
         here.join(match self {
             Self::Open | Self::Save => "preset.toml",
+            Self::SaveState => "moment.toml",
+            Self::SaveRecording => "pendulab.gif",
             Self::ExportCsv => "pendulab-export",
             Self::Screenshot => "pendulab.png",
             Self::ExportStudy => "pendulab-study",
@@ -67,9 +75,13 @@ impl FileAction {
         }
         match self {
             Self::Open => d.add_filter("pendulab preset", &["toml"]).pick_file(),
-            Self::Save => d
+            Self::Save | Self::SaveState => d
                 .add_filter("pendulab preset", &["toml"])
                 .set_file_name("preset.toml")
+                .save_file(),
+            Self::SaveRecording => d
+                .add_filter("GIF or MP4", &["gif", "mp4"])
+                .set_file_name("pendulab.gif")
                 .save_file(),
             Self::Screenshot => d
                 .add_filter("PNG", &["png"])

@@ -3,7 +3,9 @@
 //!
 //! Memory is bounded whatever the run's length or speed: past its capacity the
 //! trajectory is thinned by two (older samples are kept at a lower rate rather than
-//! dropped), and so is the section.
+//! dropped), and so is the section. Values are kept in full precision, so a moment of
+//! the history is the exact state a run can continue from; the pyramids that plots read
+//! are single precision.
 
 use pendulab_core::simulation::{SectionPoint, TrajectorySample};
 
@@ -23,14 +25,15 @@ pub enum Channel {
 /// One channel's samples and its min/max pyramid (level k holds buckets of 2^k samples).
 #[derive(Clone, Debug, Default)]
 struct Series {
-    values: Vec<f32>,
+    values: Vec<f64>,
     levels: Vec<Vec<(f32, f32)>>,
 }
 
 impl Series {
-    fn push(&mut self, v: f32) {
+    fn push(&mut self, value: f64) {
+        let v = value as f32;
         let i = self.values.len();
-        self.values.push(v);
+        self.values.push(value);
         let n = i + 1;
         // Level k (buckets of 2^k samples) exists once there are more than 2^(k-1).
         let mut k = 1;
@@ -38,7 +41,7 @@ impl Series {
             if self.levels.len() < k {
                 // A new level starts with the samples already below it.
                 let first = if k == 1 {
-                    (self.values[0], self.values[0])
+                    (self.values[0] as f32, self.values[0] as f32)
                 } else {
                     self.levels[k - 2][0]
                 };
@@ -67,7 +70,7 @@ impl Series {
     }
 
     fn bytes(&self) -> usize {
-        self.values.capacity() * 4 + self.levels.iter().map(|l| l.capacity() * 8).sum::<usize>()
+        self.values.capacity() * 8 + self.levels.iter().map(|l| l.capacity() * 8).sum::<usize>()
     }
 }
 
@@ -102,8 +105,8 @@ impl Default for History {
     }
 }
 
-/// Samples held before thinning (about 80 MB with the pyramids at three degrees of
-/// freedom).
+/// Samples held before thinning (about 160 MB with the pyramids at three degrees of
+/// freedom, 130 MB at two).
 pub const CAPACITY: usize = 1 << 20;
 /// Section points held before thinning.
 pub const SECTION_CAPACITY: usize = 1 << 16;
@@ -184,11 +187,11 @@ impl History {
             }
             self.t.push(s.t);
             for i in 0..n {
-                self.series[i].push(s.state[i] as f32);
+                self.series[i].push(s.state[i]);
             }
-            self.series[n].push(s.input as f32);
-            self.series[n + 1].push(s.reference as f32);
-            self.series[n + 2].push(s.push as f32);
+            self.series[n].push(s.input);
+            self.series[n + 1].push(s.reference);
+            self.series[n + 2].push(s.push);
             if self.t.len() > self.capacity {
                 self.thin();
             }
@@ -220,10 +223,19 @@ impl History {
         self.thinned += 1;
     }
 
-    /// The index of the last sample at or before `t`.
+    /// The index of the sample nearest to `t`.
     pub fn index_at(&self, t: f64) -> Option<usize> {
-        let i = self.t.partition_point(|&x| x <= t);
-        (i > 0).then(|| i - 1)
+        if self.t.is_empty() {
+            return None;
+        }
+        let i = self.t.partition_point(|&x| x < t);
+        Some(if i == 0 {
+            0
+        } else if i == self.t.len() || t - self.t[i - 1] <= self.t[i] - t {
+            i - 1
+        } else {
+            i
+        })
     }
 
     /// The time of sample `i`.
@@ -233,7 +245,27 @@ impl History {
 
     /// The value of `channel` at sample `i`.
     pub fn value(&self, channel: Channel, i: usize) -> f64 {
-        self.series[self.index(channel)].values[i] as f64
+        self.series[self.index(channel)].values[i]
+    }
+
+    /// The exact state held at sample `i`.
+    pub fn state_at(&self, i: usize) -> pendulab_core::State {
+        let mut x = pendulab_core::State::zeros();
+        for (j, v) in x.iter_mut().enumerate().take(self.n_state) {
+            *v = self.series[j].values[i];
+        }
+        x
+    }
+
+    /// Forget every sample and section point at or after `t` (a branch from `t`).
+    pub fn truncate_from(&mut self, t: f64) {
+        let keep = self.t.partition_point(|&x| x < t);
+        self.t.truncate(keep);
+        for s in &mut self.series {
+            s.values.truncate(keep);
+            s.rebuild();
+        }
+        self.section.retain(|p| p.t < t);
     }
 
     /// The samples of `channel` in `[t0, t1]`, reduced to about `columns` min/max pairs.
@@ -247,17 +279,13 @@ impl History {
         let n = i1 - i0;
         let columns = columns.max(1);
         if n <= 2 * columns {
-            return (i0..i1)
-                .map(|i| [self.t[i], series.values[i] as f64])
-                .collect();
+            return (i0..i1).map(|i| [self.t[i], series.values[i]]).collect();
         }
         // The level whose buckets give about one per column.
         let k = ((n / columns) as f64).log2().floor() as usize;
         let k = k.min(series.levels.len());
         if k == 0 {
-            return (i0..i1)
-                .map(|i| [self.t[i], series.values[i] as f64])
-                .collect();
+            return (i0..i1).map(|i| [self.t[i], series.values[i]]).collect();
         }
         let level = &series.levels[k - 1];
         let (b0, b1) = (i0 >> k, (i1 - 1) >> k);
@@ -273,17 +301,14 @@ impl History {
     }
 
     /// The held samples as `(t, values)` with the channels in CSV order.
-    pub fn samples(&self) -> impl Iterator<Item = (f64, Vec<f32>)> + '_ {
+    pub fn samples(&self) -> impl Iterator<Item = (f64, Vec<f64>)> + '_ {
         (0..self.t.len())
             .map(move |i| (self.t[i], self.series.iter().map(|s| s.values[i]).collect()))
     }
 
     /// The last value of a channel.
     pub fn last(&self, channel: Channel) -> Option<f64> {
-        self.series[self.index(channel)]
-            .values
-            .last()
-            .map(|v| *v as f64)
+        self.series[self.index(channel)].values.last().copied()
     }
 }
 
@@ -317,7 +342,7 @@ mod tests {
         let max = pts.iter().map(|p| p[1]).fold(f64::MIN, f64::max);
         let min = pts.iter().map(|p| p[1]).fold(f64::MAX, f64::min);
         assert!(
-            (max - (5.0 + (54.321f64 * 3.0).sin()) as f32 as f64).abs() < 1e-6,
+            (max - (5.0 + (54.321f64 * 3.0).sin())).abs() < 1e-6,
             "spike kept: {max}"
         );
         assert!((min + 1.0).abs() < 1e-3);
@@ -360,6 +385,27 @@ mod tests {
         assert_eq!(h.section.last().unwrap().k, 999);
         assert_eq!(h.section[0].k, 0);
         assert!(h.section.windows(2).all(|w| w[0].k < w[1].k));
+    }
+
+    #[test]
+    fn states_are_exact_and_a_branch_drops_what_follows() {
+        let mut h = History::default();
+        let samples: Vec<_> = (0..1000)
+            .map(|i| sample(i as f64 * 1e-3, 0.1 + i as f64 * 1e-9))
+            .collect();
+        h.extend(&samples);
+        let i = h.index_at(0.5).unwrap();
+        assert_eq!(h.time(i), 0.5);
+        assert_eq!(h.state_at(i), samples[500].state, "full precision");
+        h.truncate_from(0.5);
+        assert_eq!(h.len(), 500);
+        assert_eq!(h.time_span(), Some((0.0, 0.499)));
+        // The pyramids were rebuilt on what is left.
+        let d = h.decimated(Channel::State(2), 0.0, 1.0, 10);
+        assert!(
+            !d.is_empty() && d.len() <= 40 && d.iter().all(|p| p[0] < 0.5),
+            "{d:?}"
+        );
     }
 
     #[test]

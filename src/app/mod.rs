@@ -11,14 +11,16 @@ pub mod history;
 pub mod params;
 pub mod persistence;
 pub mod plots;
+pub mod recording;
 pub mod scene;
+pub mod timeline;
 mod top_bar;
 pub mod worker;
 
 pub use worker::Speed;
 
 use files::{FileAction, PathPrompt, PromptOutcome};
-use history::{Channel, History};
+use history::History;
 use params::{Change, ParamsPanel};
 use pendulab_core::machine::MachineSpec;
 use pendulab_core::model::State;
@@ -90,6 +92,17 @@ pub struct PendulabApp {
     /// `sent` at the last Play or Pause: until the worker has handled that many, the
     /// UI's own play state stands (a batch made before the click must not undo it).
     toggled_at: u64,
+    /// Batches the worker made before this many commands belong to a run the user has
+    /// branched away from: they are dropped.
+    discard_before: u64,
+    /// The scrubbed time, when the views show a moment of the history.
+    pub scrub: Option<f64>,
+    /// The live recording, if one is running or waits to be saved.
+    pub recording: Option<recording::Recording>,
+    /// Record the scene only (not the whole window).
+    pub record_scene_only: bool,
+    /// Where the scene was drawn last (pixels), to crop scene-only recordings.
+    scene_rect: Option<egui::Rect>,
 }
 
 impl PendulabApp {
@@ -124,6 +137,11 @@ impl PendulabApp {
             section_pair: 0,
             sent: 0,
             toggled_at: 0,
+            discard_before: 0,
+            scrub: None,
+            recording: None,
+            record_scene_only: false,
+            scene_rect: None,
         }
     }
 
@@ -292,6 +310,9 @@ impl PendulabApp {
     }
 
     fn take(&mut self, b: worker::Batch) {
+        if b.handled < self.discard_before {
+            return;
+        }
         if b.reset {
             self.history.clear();
             self.trail.clear();
@@ -363,6 +384,8 @@ impl PendulabApp {
     }
 
     fn toggle_play(&mut self) {
+        // Playing goes on from the end of the run, not from a scrubbed moment.
+        self.scrub = None;
         self.command(if self.playing {
             Command::Pause
         } else {
@@ -377,6 +400,7 @@ impl PendulabApp {
     }
 
     fn reset(&mut self) {
+        self.scrub = None;
         let p = self.preset.clone();
         self.reset_to(p);
     }
@@ -438,6 +462,32 @@ impl PendulabApp {
             FileAction::Screenshot => self
                 .screenshot(path, ctx)
                 .map(|_| format!("saving {}", path.display())),
+            FileAction::SaveState => {
+                let p = self.moment_preset();
+                p.validate()
+                    .map_err(|e| format!("this moment cannot be a preset: {e}"))
+                    .and_then(|_| {
+                        crate::output::write_atomic(path, p.to_toml().as_bytes())
+                            .map(|_| {
+                                format!(
+                                    "saved the settings and the state at t = {} s in {}",
+                                    p.start_time,
+                                    path.display()
+                                )
+                            })
+                            .map_err(|e| format!("{e:#}"))
+                    })
+            }
+            FileAction::SaveRecording => match self.recording.as_mut() {
+                None => Err("no recording to save".to_string()),
+                Some(r) => r
+                    .save(path)
+                    .map(|n| {
+                        self.recording = None;
+                        format!("saved {n} frames in {}", path.display())
+                    })
+                    .map_err(|e| format!("{e:#}")),
+            },
         };
         match done {
             Ok(msg) => {
@@ -496,7 +546,7 @@ impl PendulabApp {
             traj.float(t);
             for v in values {
                 traj.sep();
-                traj.float32(v);
+                traj.float(v);
             }
             traj.end();
             text.extend_from_slice(traj.bytes());
@@ -519,6 +569,41 @@ impl PendulabApp {
     fn keyboard(&mut self, ctx: &egui::Context) {
         if ctx.egui_wants_keyboard_input() {
             return;
+        }
+        let (copy, paste) = ctx.input(|i| {
+            let copy = i.events.iter().any(|e| matches!(e, egui::Event::Copy));
+            let paste = i.events.iter().find_map(|e| match e {
+                egui::Event::Paste(t) => Some(t.clone()),
+                _ => None,
+            });
+            (copy, paste)
+        });
+        if copy {
+            ctx.copy_text(self.moment_text());
+            self.message = Some((
+                format!(
+                    "copied the state at t = {} s as an [initial] table",
+                    self.moment().t
+                ),
+                false,
+            ));
+        }
+        if let Some(text) = paste {
+            if let Err(e) = self.paste(&text) {
+                self.message = Some((e, true));
+            }
+        }
+        let (left, right) = ctx.input(|i| {
+            (
+                i.key_pressed(egui::Key::ArrowLeft),
+                i.key_pressed(egui::Key::ArrowRight),
+            )
+        });
+        if left {
+            self.scrub_by(-1.0);
+        }
+        if right {
+            self.scrub_by(1.0);
         }
         let (space, s, r) = ctx.input(|i| {
             (
@@ -610,13 +695,83 @@ impl PendulabApp {
         };
         match prompt.ui(ctx) {
             PromptOutcome::Open => self.prompt = Some(prompt),
-            PromptOutcome::Cancelled => {}
+            PromptOutcome::Cancelled => {
+                if prompt.action == FileAction::SaveRecording {
+                    self.recording = None;
+                    self.message = Some(("recording discarded".into(), false));
+                }
+            }
             PromptOutcome::Confirmed(path) => {
                 if let Err(e) = self.perform(prompt.action, &path, Some(ctx)) {
                     prompt.error = Some(e);
                     self.prompt = Some(prompt);
                 }
             }
+        }
+    }
+
+    /// The scene of the moment shown (the latest, or the scrubbed one).
+    fn scene_view(&mut self, ui: &mut egui::Ui) -> scene::SceneOutput {
+        let m = self.moment();
+        let trail: Vec<[f64; 2]> = if m.scrubbed {
+            Vec::new()
+        } else {
+            self.trail.iter().copied().collect()
+        };
+        let hint = if m.scrubbed {
+            Some("looking back: Continue from here branches, Play goes on from the end")
+        } else {
+            (!self.playing && self.time == self.preset.start_time && self.history.len() <= 1)
+                .then_some("press Space (or Play) to start; drag the machine to push it")
+        };
+        scene::show(
+            ui,
+            &scene::SceneInput {
+                preset: &self.preset,
+                state: m.state,
+                input: m.input,
+                reference: m.reference,
+                trail: &trail,
+                push: m.push,
+                hint,
+            },
+        )
+    }
+
+    /// Just the machine, filling `ui` (recordings of the scene for slides).
+    pub fn scene_only(&mut self, ui: &mut egui::Ui) {
+        let m = self.moment();
+        scene::show(
+            ui,
+            &scene::SceneInput {
+                preset: &self.preset,
+                state: m.state,
+                input: m.input,
+                reference: m.reference,
+                trail: &[],
+                push: m.push,
+                hint: None,
+            },
+        );
+    }
+
+    /// Start or stop the live recording; stopping asks where to save it.
+    pub fn toggle_recording(&mut self) {
+        match self.recording.as_mut() {
+            Some(r) if r.is_running() => {
+                r.stop();
+                self.ask(FileAction::SaveRecording);
+            }
+            _ => match recording::Recording::start(self.time, self.record_scene_only) {
+                Ok(r) => {
+                    self.recording = Some(r);
+                    self.message = Some((
+                        "recording: one frame per 1/25 s of simulated time".into(),
+                        false,
+                    ));
+                }
+                Err(e) => self.message = Some((format!("cannot record: {e:#}"), true)),
+            },
         }
     }
 
@@ -681,7 +836,7 @@ impl eframe::App for PendulabApp {
                         self.message = None;
                     }
                 } else {
-                    ui.label(egui::RichText::new("Space: play/pause   S: step one tau_c   R: reset   drag the machine to push it").small().weak());
+                    ui.label(egui::RichText::new("Space: play/pause   S: step one tau_c   R: reset   Left/Right: look back one tau_c   Ctrl+C / Ctrl+V: copy / paste the state   drag the machine to push it").small().weak());
                 }
             });
         });
@@ -709,7 +864,8 @@ impl eframe::App for PendulabApp {
                 });
             }
             let h = (ui.available_height() - 190.0).max(160.0);
-            plots::section_plot(ui, &self.history, &self.preset, h, self.section_pair.min(unact.len() - 1), None);
+            let cursor = self.scrub.map(|_| self.moment().t);
+            plots::section_plot(ui, &self.history, &self.preset, h, self.section_pair.min(unact.len() - 1), cursor);
             ui.separator();
             self.solver_panel(ui);
         });
@@ -750,30 +906,19 @@ impl eframe::App for PendulabApp {
                 return;
             }
             self.description(ui);
-            let scene_h = (ui.available_height() * 0.42).max(180.0);
+            let scene_h = (ui.available_height() * 0.40).max(180.0);
             let (rect, _) = ui.allocate_exact_size(
                 egui::vec2(ui.available_width(), scene_h),
                 egui::Sense::hover(),
             );
+            self.scene_rect = Some(rect);
             let mut scene_ui = ui.new_child(egui::UiBuilder::new().max_rect(rect));
-            let trail: Vec<[f64; 2]> = self.trail.iter().copied().collect();
-            let hint = (!self.playing && self.time == 0.0)
-                .then_some("press Space (or Play) to start; drag the machine to push it");
-            let out = scene::show(
-                &mut scene_ui,
-                &scene::SceneInput {
-                    preset: &self.preset,
-                    state: self.state,
-                    input: self.history.last(Channel::Input).unwrap_or(0.0),
-                    reference: self.reference,
-                    trail: &trail,
-                    push: self.history.last(Channel::Push).unwrap_or(0.0),
-                    hint,
-                },
-            );
+            let out = self.scene_view(&mut scene_ui);
             if let Some(t) = out.drag_torque {
                 self.send(Command::UserTorque(t));
             }
+            self.scrubber_ui(ui);
+            let cursor = self.scrub.map(|_| self.moment().t);
             plots::time_plots(
                 ui,
                 &self.history,
@@ -781,10 +926,21 @@ impl eframe::App for PendulabApp {
                 self.time,
                 self.window,
                 &mut self.axis,
-                None,
+                cursor,
             );
         });
 
+        if let Some(r) = self.recording.as_mut().filter(|r| r.is_running()) {
+            let ppp = ctx.pixels_per_point();
+            let crop = self.scene_rect.map(|r| {
+                egui::Rect::from_min_max(
+                    (r.min.to_vec2() * ppp).to_pos2(),
+                    (r.max.to_vec2() * ppp).to_pos2(),
+                )
+            });
+            r.tick(&ctx, self.time, crop);
+            ctx.request_repaint();
+        }
         if self.playing && matches!(self.link, SimLink::Inline { .. }) {
             ctx.request_repaint();
         }

@@ -124,6 +124,27 @@ impl PendulabApp {
                 self.axis.manual = None;
             }
             ui.separator();
+            let recording = self.recording.as_ref().is_some_and(|r| r.is_running());
+            if ui
+                .selectable_label(recording, "Record")
+                .on_hover_text("Record the window (or the scene) at 25 frames per second of simulated time; stop to save a GIF or MP4")
+                .clicked()
+            {
+                self.toggle_recording();
+            }
+            if recording {
+                let n = self.recording.as_ref().map_or(0, |r| r.frames());
+                ui.label(
+                    egui::RichText::new(format!(" REC {n} "))
+                        .color(egui::Color32::WHITE)
+                        .background_color(egui::Color32::from_rgb(200, 40, 40))
+                        .strong(),
+                );
+            } else {
+                ui.checkbox(&mut self.record_scene_only, "scene only")
+                    .on_hover_text("Record just the machine (for slides)");
+            }
+            ui.separator();
             ui.monospace(format!("t = {:8.3} s", self.time));
             let text = self.status_text();
             let color = match text.as_str() {
@@ -141,7 +162,7 @@ impl PendulabApp {
             ui.separator();
             let dark = ui.visuals().dark_mode;
             if ui
-                .button(if dark { "Light theme" } else { "Dark theme" })
+                .button(if dark { "Light" } else { "Dark" })
                 .clicked()
             {
                 ui.ctx().set_theme(if dark {

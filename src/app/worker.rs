@@ -12,7 +12,7 @@
 use pendulab_core::disturbance::Disturbance;
 use pendulab_core::model::State;
 use pendulab_core::preset::{ControllerKind, Preset};
-use pendulab_core::simulation::{Checkpoint, Records, RunStatus};
+use pendulab_core::simulation::{Records, RunStatus};
 use pendulab_core::Simulation;
 use std::panic::AssertUnwindSafe;
 use std::sync::mpsc::{self, Receiver, Sender};
@@ -63,9 +63,10 @@ pub enum Command {
     Step,
     /// Start again from this preset's initial state (its settings in full).
     Reset(Box<Preset>),
-    /// Continue from a moment of the run: this preset's settings, the simulation put
-    /// back where it stood at the checkpoint (held).
-    Branch(Box<Preset>, Box<Checkpoint>),
+    /// Continue from a moment of the run: a fresh run of this preset, whose initial state
+    /// and start time are that moment's (held). Unlike Reset, the UI keeps the history
+    /// before the moment.
+    Continue(Box<Preset>),
     /// Change the speed.
     Speed(Speed),
     /// New plant values (`[plant]`, description order): they act at once.
@@ -111,8 +112,6 @@ pub struct Batch {
     pub reference: Option<f64>,
     /// The worker panicked: this is its message (Reset recovers).
     pub error: Option<String>,
-    /// Where the run stands (to branch from the latest moment).
-    pub checkpoint: Option<Box<Checkpoint>>,
     /// Commands handled so far (the UI trusts `playing` once its own are in).
     pub handled: u64,
 }
@@ -133,7 +132,6 @@ impl Batch {
         self.state = newer.state;
         self.reference = newer.reference;
         self.error = newer.error;
-        self.checkpoint = newer.checkpoint;
         self.handled = newer.handled;
     }
 }
@@ -218,10 +216,9 @@ impl Worker {
                 // A reset run waits at t = 0 for Play.
                 self.playing = false;
             }
-            Command::Branch(preset, checkpoint) => {
+            Command::Continue(preset) => {
                 self.preset = *preset;
                 self.sim = build(&self.preset);
-                self.sim.restore(&checkpoint);
                 self.out.clear();
                 self.error = None;
                 self.playing = false;
@@ -313,7 +310,6 @@ impl Worker {
             state,
             reference: self.sim.controller.reference(t).map(|r| r.pos),
             error: self.error.clone(),
-            checkpoint: Some(Box::new(self.sim.checkpoint())),
             handled: self.handled,
         }
     }

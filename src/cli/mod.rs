@@ -5,6 +5,7 @@
 
 pub mod analyze;
 pub mod app;
+pub mod record;
 pub mod run;
 pub mod screenshot;
 
@@ -32,6 +33,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Render the app's window after simulating to a time, into a PNG, without a display.
     Screenshot(screenshot::ScreenshotArgs),
+    /// Record a GIF or MP4 of a run, one frame per 1/fps of simulated time, without a display.
+    Record(record::RecordArgs),
     /// Stability and robustness studies: contraction, return-map, basin, robustness, disturbance.
     Analyze(analyze::AnalyzeArgs),
     /// List the shipped presets, by machine.
@@ -78,6 +81,7 @@ pub fn main() -> ExitCode {
         Some(Command::App(args)) => app::run(args),
         Some(Command::Run(args)) => run::run(args),
         Some(Command::Screenshot(args)) => screenshot::run(args),
+        Some(Command::Record(args)) => record::run(args),
         Some(Command::Analyze(args)) => analyze::run(args),
         Some(Command::Presets) => {
             presets();

@@ -147,6 +147,14 @@ impl ResultSet {
         Ok(file)
     }
 
+    /// The temporary file that will become `name`, once created.
+    pub fn temp_path(&self, name: &str) -> Option<PathBuf> {
+        self.files
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, t)| t.clone())
+    }
+
     /// Write `name` whole.
     pub fn write(&mut self, name: &str, bytes: &[u8]) -> Result<()> {
         let target = self.path(name);

@@ -329,8 +329,8 @@ impl RecordSink for CsvSink {
         if keep {
             self.samples.push(*s);
             if self.samples.len() >= CHUNK {
-                let held = self.samples.len()
-                    + self.in_flight.load(std::sync::atomic::Ordering::Relaxed);
+                let held =
+                    self.samples.len() + self.in_flight.load(std::sync::atomic::Ordering::Relaxed);
                 self.peak_held = self.peak_held.max(held);
                 self.flush_samples();
             }
@@ -469,7 +469,11 @@ mod tests {
     /// The records a run holds in memory while it streams, for a run of `seconds`.
     fn peak_held(seconds: f64) -> (usize, u64) {
         let dir = tempfile::tempdir().unwrap();
-        let preset = Preset::load("ecp505-stabilize", &[format!("simulation.duration={seconds}")]).unwrap();
+        let preset = Preset::load(
+            "ecp505-stabilize",
+            &[format!("simulation.duration={seconds}")],
+        )
+        .unwrap();
         let files = (
             File::create(dir.path().join("t.csv")).unwrap(),
             File::create(dir.path().join("s.csv")).unwrap(),
@@ -480,7 +484,10 @@ mod tests {
         sim.run_to_end(&mut sink, |_| true);
         let peak = sink.peak_held();
         sink.finish().unwrap();
-        let rows = std::fs::read_to_string(dir.path().join("t.csv")).unwrap().lines().count() as u64;
+        let rows = std::fs::read_to_string(dir.path().join("t.csv"))
+            .unwrap()
+            .lines()
+            .count() as u64;
         (peak, rows)
     }
 

@@ -2,7 +2,7 @@
 //! disturbances by one plant step and hands what happened to a [`RecordSink`] (kept in
 //! memory by [`Records`], or streamed to files by a front end).
 
-use crate::control::{q_norm, Controller, DecisionReport, NmpcConfig, NmpcSnapshot, Target};
+use crate::control::{q_norm, Controller, DecisionReport, NmpcConfig, Target};
 use crate::disturbance::{Disturbance, DisturbanceKind, Disturbances};
 use crate::family::TrajectoryFamily;
 use crate::integrate::rk4_step;
@@ -272,7 +272,9 @@ pub struct Setup {
     pub initial: State,
     /// Plant step (s).
     pub dt: f64,
-    /// Run length (s).
+    /// Start time (s): a run may begin at any time, as a branch from a moment does.
+    pub start: f64,
+    /// Run length (s), from the start.
     pub duration: f64,
     /// How the section is scored.
     pub section: SectionRule,
@@ -283,17 +285,6 @@ struct PendingController {
     model: Option<Vec<f64>>,
     config: NmpcConfig,
     family: Box<dyn TrajectoryFamily>,
-}
-
-/// Where a run stands, for a branch started from it (see [`Simulation::checkpoint`]).
-#[derive(Clone, Debug)]
-pub struct Checkpoint {
-    step_index: u64,
-    state: State,
-    next_decision: u64,
-    section_index: u64,
-    disturbances: Disturbances,
-    controller: Option<NmpcSnapshot>,
 }
 
 /// A closed-loop (or open-loop) run.
@@ -309,6 +300,7 @@ pub struct Simulation {
     /// A torque applied by the user (GUI drag), N m, held until changed.
     pub user_torque: f64,
     dt: f64,
+    t0: f64,
     duration: f64,
     state: State,
     step_index: u64,
@@ -350,6 +342,7 @@ impl Simulation {
             disturbances: Disturbances::new(setup.disturbances, setup.seed),
             user_torque: 0.0,
             dt: setup.dt,
+            t0: setup.start,
             duration: setup.duration,
             state: x,
             step_index: 0,
@@ -374,7 +367,17 @@ impl Simulation {
 
     /// Current time (s).
     pub fn time(&self) -> f64 {
-        self.step_index as f64 * self.dt
+        self.t0 + self.step_index as f64 * self.dt
+    }
+
+    /// Start time (s).
+    pub fn start_time(&self) -> f64 {
+        self.t0
+    }
+
+    /// The time the run ends at (s).
+    fn end_time(&self) -> f64 {
+        self.t0 + self.duration
     }
 
     /// Plant step (s).
@@ -390,7 +393,7 @@ impl Simulation {
     /// Change the planned duration (a finished run resumes if it only completed).
     pub fn set_duration(&mut self, duration: f64) {
         self.duration = duration;
-        if self.status == RunStatus::Completed && self.time() < duration - 0.5 * self.dt {
+        if self.status == RunStatus::Completed && self.time() < self.end_time() - 0.5 * self.dt {
             self.status = RunStatus::Running;
         }
     }
@@ -456,31 +459,6 @@ impl Simulation {
         });
     }
 
-    /// Where the run stands now: enough to continue from here exactly as this run would.
-    pub fn checkpoint(&self) -> Checkpoint {
-        Checkpoint {
-            step_index: self.step_index,
-            state: self.state,
-            next_decision: self.next_decision,
-            section_index: self.section_index,
-            disturbances: self.disturbances.clone(),
-            controller: self.controller.nmpc().map(|n| n.snapshot()),
-        }
-    }
-
-    /// Continue from a checkpoint of a run of the same settings.
-    pub fn restore(&mut self, c: &Checkpoint) {
-        self.step_index = c.step_index;
-        self.state = c.state;
-        self.next_decision = c.next_decision;
-        self.section_index = c.section_index;
-        self.disturbances = c.disturbances.clone();
-        if let (Controller::Nmpc(n), Some(s)) = (&mut self.controller, c.controller) {
-            n.restore(s);
-        }
-        self.status = RunStatus::Running;
-    }
-
     /// `||eta - eta_f||_Q` of the section point `k` (target reached at the end of the
     /// interval before it).
     fn section_error(&self, x: &State, k: u64) -> f64 {
@@ -499,7 +477,7 @@ impl Simulation {
             return;
         }
         let t = self.time();
-        if t >= self.duration - 0.5 * self.dt {
+        if t >= self.end_time() - 0.5 * self.dt {
             self.end(RunStatus::Completed);
             return;
         }
@@ -603,7 +581,7 @@ impl Simulation {
                 t: t_next,
                 name: b.name,
             });
-        } else if t_next >= self.duration - 0.5 * self.dt {
+        } else if t_next >= self.end_time() - 0.5 * self.dt {
             self.end(RunStatus::Completed);
         }
     }
@@ -630,7 +608,7 @@ impl Simulation {
                     break;
                 }
             }
-            if !progress((self.time() / self.duration).min(1.0)) {
+            if !progress(((self.time() - self.t0) / self.duration).min(1.0)) {
                 return;
             }
         }

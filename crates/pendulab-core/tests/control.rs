@@ -307,7 +307,11 @@ fn limit_cycle_section_converges_to_its_target_sequence() {
 }
 
 /// The shipped presets that show a failure on purpose (their descriptions say so).
-const FAILURES: [&str; 3] = ["cart-pole-short-tau-c", "double-cart-pole-np2", "acrobot-too-far"];
+const FAILURES: [&str; 3] = [
+    "cart-pole-short-tau-c",
+    "double-cart-pole-np2",
+    "acrobot-too-far",
+];
 
 #[test]
 fn no_shipped_preset_exceeds_its_limits_and_only_the_failures_fail() {
@@ -317,7 +321,12 @@ fn no_shipped_preset_exceeds_its_limits_and_only_the_failures_fail() {
         let lim = preset.limits();
         let closed_loop = preset.controller.kind == pendulab_core::preset::ControllerKind::Nmpc;
         for s in &rec.trajectory {
-            assert!(s.input.abs() <= lim.input, "{}: input {}", shipped.name, s.input);
+            assert!(
+                s.input.abs() <= lim.input,
+                "{}: input {}",
+                shipped.name,
+                s.input
+            );
             if let (true, Some(b)) = (closed_loop, lim.actuated) {
                 let v = match b.kind {
                     BoundKind::Stroke => s.state[0],
@@ -328,7 +337,13 @@ fn no_shipped_preset_exceeds_its_limits_and_only_the_failures_fail() {
         }
         if closed_loop {
             let failure = FAILURES.contains(&shipped.name);
-            assert_eq!(sim.status().is_failure(), failure, "{}: {:?}", shipped.name, sim.status());
+            assert_eq!(
+                sim.status().is_failure(),
+                failure,
+                "{}: {:?}",
+                shipped.name,
+                sim.status()
+            );
         }
     }
 }

@@ -2,9 +2,7 @@
 
 mod nmpc;
 
-pub use nmpc::{
-    DecisionReport, Nmpc, NmpcConfig, NmpcControl, NmpcSnapshot, Prediction, SolveStatus,
-};
+pub use nmpc::{DecisionReport, Nmpc, NmpcConfig, NmpcControl, Prediction, SolveStatus};
 
 use crate::family::RefPoint;
 use crate::model::{Eta, State, Vec2, MAX_ETA};

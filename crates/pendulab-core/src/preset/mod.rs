@@ -112,6 +112,8 @@ pub struct Preset {
     pub controller: ControllerConfig,
     /// `[initial]`: the initial state (CSV order).
     pub initial: State,
+    /// `initial.t`: the time the run starts at (s; a branch from a moment of a run).
+    pub start_time: f64,
     /// Simulation settings.
     pub simulation: SimulationConfig,
     /// Disturbances.
@@ -139,6 +141,7 @@ impl Preset {
             model: vec![None; machine.params.len()],
             controller,
             initial: State::zeros(),
+            start_time: 0.0,
             simulation: SimulationConfig::default(),
             disturbances: Vec::new(),
         }
@@ -302,6 +305,7 @@ impl Preset {
             seed: self.simulation.seed,
             initial: self.initial,
             dt: self.simulation.dt,
+            start: self.start_time,
             duration: self.simulation.duration,
             section: self.section_rule(),
         })

@@ -361,12 +361,16 @@ pub fn parse(text: &str, source: &str, overrides: &[String]) -> Result<Preset, P
     let initial = table_of(&ctx, &mut root, "initial")?;
     let state_names = machine.state_names();
     for (k, v) in &initial {
+        if k == "t" {
+            preset.start_time = ctx.number("initial", k, v)?;
+            continue;
+        }
         let i = state_names.iter().position(|n| n == k).ok_or_else(|| {
             ctx.field(
                 "initial",
                 k,
                 format!(
-                    "unknown field of machine `{}`; its state is {}",
+                    "unknown field of machine `{}`; its state is {} (and t, the start time)",
                     machine.id,
                     state_names.join(", ")
                 ),
@@ -422,11 +426,10 @@ pub fn to_toml(p: &Preset) -> String {
         "controller".into(),
         toml::Value::try_from(&p.controller).expect("the controller serialises"),
     );
-    let mut initial = toml::Table::new();
-    for (name, v) in m.state_names().iter().zip(p.initial.iter()) {
-        initial.insert(name.clone(), float(*v));
-    }
-    root.insert("initial".into(), toml::Value::Table(initial));
+    root.insert(
+        "initial".into(),
+        toml::Value::Table(initial_table(m, &p.initial, p.start_time)),
+    );
     root.insert(
         "simulation".into(),
         toml::Value::try_from(p.simulation).expect("the settings serialise"),
@@ -440,13 +443,16 @@ pub fn to_toml(p: &Preset) -> String {
     toml::to_string(&root).expect("a preset always serialises")
 }
 
-/// The state as an `[initial]` table (for copy and paste).
-pub fn initial_table(machine: &MachineSpec, x: &State) -> toml::Table {
-    let mut t = toml::Table::new();
-    for (name, v) in machine.state_names().iter().zip(x.iter()) {
-        t.insert(name.clone(), float(*v));
+/// A state and its time as an `[initial]` table (`t` only when it is not 0).
+pub fn initial_table(machine: &MachineSpec, x: &State, t: f64) -> toml::Table {
+    let mut table = toml::Table::new();
+    if t != 0.0 {
+        table.insert("t".into(), float(t));
     }
-    t
+    for (name, v) in machine.state_names().iter().zip(x.iter()) {
+        table.insert(name.clone(), float(*v));
+    }
+    table
 }
 
 #[cfg(test)]

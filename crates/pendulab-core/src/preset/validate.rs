@@ -361,6 +361,7 @@ impl Preset {
             )?;
         }
 
+        within("initial.t", self.start_time, 0.0, 1e9, "s")?;
         let names = m.state_names();
         for (i, name) in names.iter().enumerate() {
             let v = self.initial[i];

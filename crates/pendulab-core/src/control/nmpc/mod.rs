@@ -143,14 +143,6 @@ struct Plan {
     p: [f64; MAX_PARAMS],
 }
 
-/// The controller's memory between decisions: what a branch from a moment restores.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NmpcSnapshot {
-    plan: Plan,
-    decisions: u64,
-    warm: [f64; MAX_PARAMS],
-}
-
 /// The low-dimensional NMPC over a controller model `M`.
 pub struct Nmpc<M: Model> {
     /// The controller's own model of the plant.
@@ -299,10 +291,6 @@ pub trait NmpcControl: Send {
         config: NmpcConfig,
         family: Box<dyn TrajectoryFamily>,
     );
-    /// The memory between decisions (plan, warm start, decision count).
-    fn snapshot(&self) -> NmpcSnapshot;
-    /// Restore a memory taken by [`Self::snapshot`].
-    fn restore(&mut self, snapshot: NmpcSnapshot);
 }
 
 impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
@@ -341,17 +329,5 @@ impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
         }
         self.config = config;
         self.family = family;
-    }
-    fn snapshot(&self) -> NmpcSnapshot {
-        NmpcSnapshot {
-            plan: self.plan,
-            decisions: self.decisions,
-            warm: self.warm,
-        }
-    }
-    fn restore(&mut self, s: NmpcSnapshot) {
-        self.plan = s.plan;
-        self.decisions = s.decisions;
-        self.warm = s.warm;
     }
 }

@@ -368,6 +368,7 @@ pub fn summary_json(
     if let Some(r) = summary.reason {
         o.insert("reason".into(), json!(r));
     }
+    o.insert("controller".into(), json!(summary.controller));
     o.insert("ended_at".into(), json!(summary.ended_at));
     o.insert("converged".into(), json!(summary.converged));
     o.insert("tolerance".into(), json!(summary.tolerance));
@@ -400,6 +401,29 @@ pub fn summary_json(
         "final_eta_error_q".into(),
         json!(summary.final_eta_error_q.filter(|v| v.is_finite())),
     );
+    if summary.controller == "swing-up" {
+        o.insert("catch_at".into(), json!(summary.catch_at));
+        o.insert("switch_count".into(), json!(summary.switch_count));
+        o.insert(
+            "switches".into(),
+            summary
+                .switches
+                .iter()
+                .map(|s| json!({ "t": s.t, "to": s.to.name() }))
+                .collect(),
+        );
+    }
+    if let Some(l) = &summary.lqr {
+        o.insert(
+            "lqr".into(),
+            json!({
+                "k": l.k,
+                "u_f": l.u_f,
+                "eigenvalues": l.eigenvalues.iter().map(|e| [e.0, e.1]).collect::<Vec<_>>(),
+                "riccati_residual": l.residual,
+            }),
+        );
+    }
     o.insert("machine".into(), json!(m.id));
     o.insert("preset".into(), json!(preset_name));
     let mut text = serde_json::to_vec_pretty(&Value::Object(o)).expect("a summary serialises");

@@ -2,7 +2,7 @@
 //! disturbances by one plant step and hands what happened to a [`RecordSink`] (kept in
 //! memory by [`Records`], or streamed to files by a front end).
 
-use crate::control::{q_norm, Controller, DecisionReport, NmpcConfig, Target};
+use crate::control::{q_norm, wrap_angle, Controller, DecisionReport, Mode, NmpcConfig, Target};
 use crate::disturbance::{Disturbance, DisturbanceKind, Disturbances};
 use crate::family::TrajectoryFamily;
 use crate::integrate::rk4_step;
@@ -151,6 +151,18 @@ pub struct SectionPoint {
     /// The decision taken at `t_k` (none in open loop).
     pub decision: Option<DecisionReport>,
 }
+
+/// A swing-up controller's change of mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Switch {
+    /// When (s).
+    pub t: f64,
+    /// The mode it switched to.
+    pub to: Mode,
+}
+
+/// Most switches a run keeps (a catch that chatters is reported by its count).
+pub const MAX_SWITCHES: usize = 4096;
 
 /// Where a run's samples and section points go.
 pub trait RecordSink {
@@ -311,6 +323,8 @@ pub struct Simulation {
     pending: Option<PendingController>,
     peaks: Peaks,
     stats: RunStats,
+    switches: Vec<Switch>,
+    switch_count: u64,
 }
 
 impl Simulation {
@@ -357,7 +371,19 @@ impl Simulation {
             rule,
             pending: None,
             peaks,
+            switches: Vec::new(),
+            switch_count: 0,
         }
+    }
+
+    /// The swing-up's switches so far (the first [`MAX_SWITCHES`]).
+    pub fn switches(&self) -> &[Switch] {
+        &self.switches
+    }
+
+    /// How many times the swing-up switched.
+    pub fn switch_count(&self) -> u64 {
+        self.switch_count
     }
 
     /// Largest magnitudes so far.
@@ -464,7 +490,14 @@ impl Simulation {
     fn section_error(&self, x: &State, k: u64) -> f64 {
         let m = self.rule.targets.len() as u64;
         let target = self.rule.targets[((k + m - 1) % m) as usize];
-        q_norm(&self.rule.q, &(eta(x) - target.eta()), self.rule.n_eta)
+        let mut e = eta(x) - target.eta();
+        if !self.limits.angles_bounded {
+            // The pendulum may have turned through the bottom: whole turns don't count.
+            for i in (0..self.rule.n_eta).step_by(2) {
+                e[i] = wrap_angle(e[i]);
+            }
+        }
+        q_norm(&self.rule.q, &e, self.rule.n_eta)
     }
 
     fn end(&mut self, status: RunStatus) {
@@ -485,11 +518,21 @@ impl Simulation {
             .disturbances
             .measure(&self.state, t, 2 * self.plant.dof());
 
+        if let Some(to) = self.controller.update(&measured) {
+            self.switch_count += 1;
+            if self.switches.len() < MAX_SWITCHES {
+                self.switches.push(Switch { t, to });
+            }
+            if to == Mode::Catch {
+                // The catch controller decides at once: its first interval starts here.
+                self.next_decision = self.step_index;
+            }
+        }
         if self.step_index == self.next_decision {
             if let Some(change) = self.pending.take() {
                 self.rule.q = change.config.q;
                 self.rule.targets = change.config.targets.clone();
-                if let Controller::Nmpc(n) = &mut self.controller {
+                if let Some(n) = self.controller.nmpc_mut() {
                     n.replace(change.model.as_deref(), change.config, change.family);
                 }
             }
@@ -625,6 +668,8 @@ impl Simulation {
 pub struct Summary {
     /// "completed", "fell", the limit's name, or "diverged".
     pub status: &'static str,
+    /// The controller's kind (`controller.kind`).
+    pub controller: &'static str,
     /// Why a diverged run stopped.
     pub reason: Option<&'static str>,
     /// Time the run ended early, if it did (s).
@@ -647,6 +692,39 @@ pub struct Summary {
     pub decision_us_max: f64,
     /// Final `||eta(t_k) - eta_f||_Q` (none if no section point was recorded).
     pub final_eta_error_q: Option<f64>,
+    /// The first time a swing-up handed over to its catch controller (s).
+    pub catch_at: Option<f64>,
+    /// The swing-up's switches (the first [`MAX_SWITCHES`]).
+    pub switches: Vec<Switch>,
+    /// How many times the swing-up switched.
+    pub switch_count: u64,
+    /// The LQR in force, if one runs: its gain and closed-loop eigenvalues.
+    pub lqr: Option<LqrSummary>,
+}
+
+/// The LQR's figures in a summary.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LqrSummary {
+    /// The gain `K` (CSV order, `2 dof` entries).
+    pub k: Vec<f64>,
+    /// The input that holds the target.
+    pub u_f: f64,
+    /// Closed-loop eigenvalues of the linearisation `(re, im)`, sorted by real part.
+    pub eigenvalues: Vec<(f64, f64)>,
+    /// Relative residual of the Riccati equation.
+    pub residual: f64,
+}
+
+impl LqrSummary {
+    /// The figures of `lqr`.
+    pub fn of(lqr: &crate::control::Lqr) -> Self {
+        Self {
+            k: lqr.k[..lqr.n].to_vec(),
+            u_f: lqr.u_f,
+            eigenvalues: lqr.eigenvalues.clone(),
+            residual: lqr.residual,
+        }
+    }
 }
 
 impl Summary {
@@ -659,6 +737,7 @@ impl Summary {
         let fs = sim.state();
         Self {
             status: status.name(),
+            controller: sim.controller.kind_name(),
             reason: match status {
                 RunStatus::Diverged { reason, .. } => Some(reason),
                 _ => None,
@@ -673,6 +752,14 @@ impl Summary {
             decision_us_median: times.median(),
             decision_us_max: times.max(),
             final_eta_error_q: sim.stats.last_error,
+            catch_at: sim
+                .switches
+                .iter()
+                .find(|s| s.to == Mode::Catch)
+                .map(|s| s.t),
+            switches: sim.switches.clone(),
+            switch_count: sim.switch_count,
+            lqr: sim.controller.lqr().map(LqrSummary::of),
         }
     }
 }

@@ -1,8 +1,14 @@
-//! Controllers: the low-dimensional NMPC of the paper, and "none" (open loop).
+//! Controllers: the low-dimensional NMPC of the paper, the classic answers it is
+//! compared with (the LQR of the linearisation, energy swing-up with a catch), and
+//! "none" (open loop).
 
+mod lqr;
 mod nmpc;
+mod swing_up;
 
+pub use lqr::{eigenvalues, equilibrium_input, solve_care, Lqr, Riccati};
 pub use nmpc::{DecisionReport, Nmpc, NmpcConfig, NmpcControl, Prediction, SolveStatus};
+pub use swing_up::{wrap_angle, CatchActuated, Mode, SwingUp, SwingUpConfig};
 
 use crate::family::RefPoint;
 use crate::model::{Eta, State, Vec2, MAX_ETA};
@@ -96,22 +102,52 @@ pub enum Controller {
     },
     /// The paper's low-dimensional NMPC.
     Nmpc(Box<dyn NmpcControl>),
+    /// `u = u_f - K (x - x_f)`; the section is still marked every `tau_c`.
+    Lqr {
+        /// The regulator.
+        lqr: Box<Lqr>,
+        /// Section period (s).
+        tau_c: f64,
+    },
+    /// Energy swing-up, then a catch controller.
+    SwingUp(Box<SwingUp>),
 }
 
 impl Controller {
     /// Decision period `tau_c` (s).
     pub fn tau_c(&self) -> f64 {
         match self {
-            Self::None { tau_c } => *tau_c,
+            Self::None { tau_c } | Self::Lqr { tau_c, .. } => *tau_c,
             Self::Nmpc(n) => n.config().tau_c,
+            Self::SwingUp(s) => s.catch.tau_c(),
+        }
+    }
+
+    /// The controller's kind as a preset names it (`controller.kind`).
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Self::None { .. } => "none",
+            Self::Nmpc(_) => "nmpc",
+            Self::Lqr { .. } => "lqr",
+            Self::SwingUp(_) => "swing-up",
+        }
+    }
+
+    /// Look at the measured state before a plant step: `Some(mode)` when a swing-up
+    /// controller switched between swinging and catching.
+    pub fn update(&mut self, x: &State) -> Option<Mode> {
+        match self {
+            Self::SwingUp(s) => s.update(x),
+            _ => None,
         }
     }
 
     /// Decide at a decision instant `t_k` from the measured state.
     pub fn decide(&mut self, x: &State, t: f64) -> Option<DecisionReport> {
         match self {
-            Self::None { .. } => None,
+            Self::None { .. } | Self::Lqr { .. } => None,
             Self::Nmpc(n) => Some(n.decide(x, t)),
+            Self::SwingUp(s) => s.decide(x, t),
         }
     }
 
@@ -121,22 +157,52 @@ impl Controller {
         match self {
             Self::None { .. } => 0.0,
             Self::Nmpc(n) => n.input(x, t),
+            Self::Lqr { lqr, .. } => lqr.input(x),
+            Self::SwingUp(s) => s.input(x, t),
         }
     }
 
     /// The current reference for `q_a` at `t`, if the controller tracks one.
     pub fn reference(&self, t: f64) -> Option<RefPoint> {
         match self {
-            Self::None { .. } => None,
+            Self::None { .. } | Self::Lqr { .. } => None,
             Self::Nmpc(n) => Some(n.reference(t)),
+            Self::SwingUp(s) => s.reference(t),
         }
     }
 
-    /// The NMPC, if this is one.
+    /// The NMPC, if this is one or catches with one.
     pub fn nmpc(&self) -> Option<&dyn NmpcControl> {
         match self {
             Self::Nmpc(n) => Some(n.as_ref()),
-            Self::None { .. } => None,
+            Self::SwingUp(s) => s.catch.nmpc(),
+            Self::None { .. } | Self::Lqr { .. } => None,
+        }
+    }
+
+    /// The NMPC to change, if this is one or catches with one.
+    pub fn nmpc_mut(&mut self) -> Option<&mut dyn NmpcControl> {
+        match self {
+            Self::Nmpc(n) => Some(n.as_mut()),
+            Self::SwingUp(s) => s.catch.nmpc_mut(),
+            Self::None { .. } | Self::Lqr { .. } => None,
+        }
+    }
+
+    /// The LQR, if this is one or catches with one.
+    pub fn lqr(&self) -> Option<&Lqr> {
+        match self {
+            Self::Lqr { lqr, .. } => Some(lqr),
+            Self::SwingUp(s) => s.catch.lqr(),
+            Self::None { .. } | Self::Nmpc(_) => None,
+        }
+    }
+
+    /// The swing-up controller, if this is one.
+    pub fn swing_up(&self) -> Option<&SwingUp> {
+        match self {
+            Self::SwingUp(s) => Some(s),
+            _ => None,
         }
     }
 }

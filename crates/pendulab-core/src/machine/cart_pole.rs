@@ -2,7 +2,7 @@
 
 use super::draw::{along, DrawInput, Role, Scene, Shape, View};
 use super::{
-    ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+    ActuatedLimit, Builders, SwingDefaults, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
 };
 use crate::model::CartPole;
 
@@ -67,6 +67,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     default_preset: "cart-pole-stabilize",
     robustness_axes: ["mp", "l"],
     push_scale: 0.1,
+    swing_up: Some(SwingDefaults { gain: 5.0, accel: 8.0, kp: 2.0, kd: 2.0, catch_region: 0.5, actuated: crate::control::CatchActuated::Return }),
 };
 
 /// Draw a cart on its track with a chain of links (angles absolute, from upright).

@@ -74,6 +74,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     default_preset: "double-cart-pole-stabilize",
     robustness_axes: ["m1", "m2"],
     push_scale: 2.0,
+    swing_up: None,
 };
 
 fn draw(d: &DrawInput<'_>) -> Scene {

@@ -76,6 +76,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     default_preset: "ecp505-stabilize",
     robustness_axes: ["m2", "lc"],
     push_scale: 0.2,
+    swing_up: None,
 };
 
 /// Drawn length of the sliding rod (m): the real rod is longer than its travel.

@@ -2,7 +2,7 @@
 
 use super::draw::{DrawInput, Role, Scene, Shape, View};
 use super::{
-    ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+    ActuatedLimit, Builders, SwingDefaults, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
 };
 use crate::model::Furuta;
 
@@ -62,6 +62,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     default_preset: "furuta-stabilize",
     robustness_axes: ["mp", "lp"],
     push_scale: 0.005,
+    swing_up: Some(SwingDefaults { gain: 5.0, accel: 1000.0, kp: 0.0, kd: 0.0, catch_region: 0.5, actuated: crate::control::CatchActuated::HoldWhereCaught }),
 };
 
 /// Oblique projection of `(x, y, z)` (z up): seen from 30 degrees in azimuth, 20 up.

@@ -299,6 +299,25 @@ pub struct MachineSpec {
     /// A push the controller recovers from (N m on the first unactuated joint): the
     /// app's default kick and the scale of a mouse drag.
     pub push_scale: f64,
+    /// The energy swing-up's defaults, if the machine can swing up from hanging.
+    pub swing_up: Option<SwingDefaults>,
+}
+
+/// Defaults of the energy swing-up on a machine (see [`crate::control::SwingUp`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwingDefaults {
+    /// Energy gain `k` (dimensionless).
+    pub gain: f64,
+    /// Largest actuated acceleration `a` (unit/s^2).
+    pub accel: f64,
+    /// Pull of the actuated coordinate back to its target (1/s^2).
+    pub kp: f64,
+    /// Damping of the actuated coordinate (1/s).
+    pub kd: f64,
+    /// The catch region on `||wrap(eta) - eta_f||_Q`.
+    pub catch_region: f64,
+    /// What the catch does with the actuated coordinate.
+    pub actuated: crate::control::CatchActuated,
 }
 
 impl std::fmt::Debug for MachineSpec {
@@ -417,5 +436,20 @@ impl MachineSpec {
     /// The model with these physical parameters.
     pub fn model(&self, params: &[f64]) -> Box<dyn Model> {
         (self.builders.model)(params)
+    }
+
+    /// Can this machine swing up from hanging (`controller.kind = "swing-up"`)?
+    pub fn can_swing_up(&self) -> bool {
+        self.swing_up.is_some()
+    }
+
+    /// The ids of the machines that can swing up, comma-separated (for messages).
+    pub fn swing_up_ids() -> String {
+        MACHINES
+            .iter()
+            .filter(|m| m.can_swing_up())
+            .map(|m| m.id)
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }

@@ -2,7 +2,7 @@
 
 use super::draw::{along, torque_arc, DrawInput, Role, Scene, Shape, View};
 use super::{
-    ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+    ActuatedLimit, Builders, SwingDefaults, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
 };
 use crate::model::ReactionWheel;
 
@@ -80,6 +80,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     default_preset: "reaction-wheel-stabilize",
     robustness_axes: ["mw", "jb"],
     push_scale: 0.05,
+    swing_up: Some(SwingDefaults { gain: 5.0, accel: 200.0, kp: 0.0, kd: 0.2, catch_region: 0.5, actuated: crate::control::CatchActuated::Return }),
 };
 
 fn draw(d: &DrawInput<'_>) -> Scene {

@@ -3,6 +3,7 @@
 use super::draw::{along, torque_arc, DrawInput, Role, Scene, Shape, View};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+    SwingDefaults,
 };
 use crate::model::{Acrobot, Pendubot, TwoLinkParams};
 
@@ -107,6 +108,7 @@ pub const ACROBOT: MachineSpec = MachineSpec {
     default_preset: "acrobot-stabilize",
     robustness_axes: ["m2", "lc2"],
     push_scale: 1.0,
+    swing_up: Some(SwingDefaults { gain: 5.0, accel: 60.0, kp: 30.0, kd: 5.0, catch_region: 0.5, actuated: crate::control::CatchActuated::PartOfUpright }),
 };
 
 /// The pendubot (actuated at the shoulder).
@@ -134,6 +136,7 @@ pub const PENDUBOT: MachineSpec = MachineSpec {
     default_preset: "pendubot-stabilize",
     robustness_axes: ["m2", "lc2"],
     push_scale: 0.5,
+    swing_up: Some(SwingDefaults { gain: 5.0, accel: 60.0, kp: 20.0, kd: 5.0, catch_region: 0.5, actuated: crate::control::CatchActuated::PartOfUpright }),
 };
 
 /// Draw the two links; `elbow_actuated` marks which joint has the motor.

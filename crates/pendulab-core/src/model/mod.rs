@@ -419,9 +419,18 @@ impl Clone for Box<dyn Model> {
     }
 }
 
-/// The linearisation `A = d x'/d x` at `x` with `u = 0` (central differences on the full
-/// model; used for eigenvalues and LQR, not in hot paths).
+/// The linearisation `A = d x'/d x`, `B = d x'/d u` at `x` with `u = 0`.
 pub fn linearisation(model: &dyn Model, x: &State) -> (SMatrix<f64, STATE_LEN, STATE_LEN>, State) {
+    linearisation_at(model, x, 0.0)
+}
+
+/// The linearisation `A = d x'/d x`, `B = d x'/d u` at `(x, u)` (central differences on
+/// the full model; used for eigenvalues and LQR, not in hot paths).
+pub fn linearisation_at(
+    model: &dyn Model,
+    x: &State,
+    u: f64,
+) -> (SMatrix<f64, STATE_LEN, STATE_LEN>, State) {
     let n = 2 * model.dof();
     let mut a = SMatrix::<f64, STATE_LEN, STATE_LEN>::zeros();
     let ext = Vec3::zeros();
@@ -430,10 +439,10 @@ pub fn linearisation(model: &dyn Model, x: &State) -> (SMatrix<f64, STATE_LEN, S
         let (mut xp, mut xm) = (*x, *x);
         xp[j] += h;
         xm[j] -= h;
-        let col = (model.derivative(&xp, 0.0, &ext) - model.derivative(&xm, 0.0, &ext)) / (2.0 * h);
+        let col = (model.derivative(&xp, u, &ext) - model.derivative(&xm, u, &ext)) / (2.0 * h);
         a.set_column(j, &col);
     }
-    let h = 1e-6;
-    let b = (model.derivative(x, h, &ext) - model.derivative(x, -h, &ext)) / (2.0 * h);
+    let h = 1e-6 * (1.0 + u.abs());
+    let b = (model.derivative(x, u + h, &ext) - model.derivative(x, u - h, &ext)) / (2.0 * h);
     (a, b)
 }

@@ -17,14 +17,14 @@ pub mod shipped;
 pub mod validate;
 
 pub use overrides::apply_override;
-pub use schema::{ControllerConfig, ControllerKind, SimulationConfig};
+pub use schema::{CatchKind, ControllerConfig, ControllerKind, SimulationConfig};
 pub use shipped::{shipped, ShippedPreset, SHIPPED};
 
-use crate::control::{Controller, NmpcConfig, Target};
+use crate::control::{Controller, Lqr, NmpcConfig, SwingUp, SwingUpConfig, Target};
 use crate::disturbance::Disturbance;
 use crate::family::{self, TrajectoryFamily};
-use crate::machine::{self, MachineSpec};
-use crate::model::{Model, State, MAX_ETA};
+use crate::machine::{self, CoordKind, MachineSpec, SwingDefaults};
+use crate::model::{Model, State, MAX_DOF, MAX_ETA};
 use crate::simulation::{BoundKind, Limits, SectionRule, Setup, Simulation};
 use thiserror::Error;
 
@@ -199,9 +199,11 @@ impl Preset {
             .collect()
     }
 
-    /// The limits in force.
+    /// The limits in force (a swing-up turns through the bottom: its angles are unbounded).
     pub fn limits(&self) -> Limits {
-        self.machine.limits(&self.plant)
+        let mut l = self.machine.limits(&self.plant);
+        l.angles_bounded = self.controller.kind != ControllerKind::SwingUp;
+        l
     }
 
     /// `Q` per entry of eta (two weights mean angles and rates for every coordinate).
@@ -230,11 +232,143 @@ impl Preset {
         &self.controller.targets
     }
 
-    /// Trajectory parameter columns written for this preset (0 in open loop).
-    pub fn output_params(&self) -> usize {
+    /// Does the NMPC run (alone, or as the swing-up's catch)?
+    pub fn uses_nmpc(&self) -> bool {
         match self.controller.kind {
-            ControllerKind::Nmpc => self.controller.n_params,
-            ControllerKind::None => 0,
+            ControllerKind::Nmpc => true,
+            ControllerKind::SwingUp => self.controller.catch == CatchKind::Nmpc,
+            ControllerKind::None | ControllerKind::Lqr => false,
+        }
+    }
+
+    /// Does the LQR run (alone, or as the swing-up's catch)?
+    pub fn uses_lqr(&self) -> bool {
+        match self.controller.kind {
+            ControllerKind::Lqr => true,
+            ControllerKind::SwingUp => self.controller.catch == CatchKind::Lqr,
+            ControllerKind::None | ControllerKind::Nmpc => false,
+        }
+    }
+
+    /// Trajectory parameter columns written for this preset (0 unless the NMPC runs).
+    pub fn output_params(&self) -> usize {
+        if self.uses_nmpc() {
+            self.controller.n_params
+        } else {
+            0
+        }
+    }
+
+    /// The equilibrium the LQR holds: the first target's `xi_f` and `eta_f`.
+    pub fn lqr_target_state(&self) -> State {
+        let t = &self.controller.targets[0];
+        let mut x = State::zeros();
+        x[0] = t.xi_f[0];
+        x[1] = t.xi_f[1];
+        for i in 0..self.machine.n_eta() {
+            x[2 + i] = t.eta_f[i];
+        }
+        x
+    }
+
+    /// The LQR weights in force: `lqr_q` and `lqr_r`, or their defaults, Bryson's rule
+    /// on the machine's scales: `1 / (limit / 2)^2` on a stroke (1 on a free actuated
+    /// angle, 0 on a cyclic one), 100 on the unactuated angles (0.1 rad counts like the
+    /// full input), 1 on the rates, `1 / (limit / 4)^2` on a wheel's speed, and
+    /// `r = 1 / input_limit^2`.
+    pub fn lqr_weights(&self) -> (Vec<f64>, f64) {
+        let limits = self.limits();
+        let m = self.machine;
+        let q = self.controller.lqr_q.clone().unwrap_or_else(|| {
+            let mut q = Vec::with_capacity(2 * m.dof());
+            for (j, c) in m.coordinates.iter().enumerate() {
+                let (pos, rate) = if j == 0 {
+                    let bound = limits.actuated;
+                    let pos = if c.cyclic {
+                        0.0
+                    } else if let Some(b) = bound.filter(|b| b.kind == BoundKind::Stroke) {
+                        4.0 / (b.value * b.value)
+                    } else {
+                        1.0
+                    };
+                    let rate = match bound.filter(|b| b.kind == BoundKind::Speed) {
+                        Some(b) => 16.0 / (b.value * b.value),
+                        None => 1.0,
+                    };
+                    (pos, rate)
+                } else if c.kind == CoordKind::Angle {
+                    (100.0, 1.0)
+                } else {
+                    (1.0, 1.0)
+                };
+                q.push(pos);
+                q.push(rate);
+            }
+            q
+        });
+        let r = self
+            .controller
+            .lqr_r
+            .unwrap_or(1.0 / (limits.input * limits.input));
+        (q, r)
+    }
+
+    /// The LQR of the controller's model at the first target; `Err` names the field at
+    /// fault and says why there is none (not an equilibrium, not stabilisable).
+    pub fn build_lqr(&self) -> Result<Lqr, (&'static str, String)> {
+        let x_f = self.lqr_target_state();
+        let cyclic = self.machine.actuated().cyclic;
+        let at_target = "controller.targets[0]";
+        for (j, c) in self.machine.coordinates.iter().enumerate() {
+            if x_f[2 * j + 1] != 0.0 && !(j == 0 && cyclic) {
+                return Err((at_target, format!(
+                    "the target moves ({}_dot = {}): the LQR needs an equilibrium, a target at rest{}",
+                    c.name,
+                    x_f[2 * j + 1],
+                    if cyclic { " (only a wheel may spin)" } else { "" }
+                )));
+            }
+        }
+        let model = self.controller_model();
+        crate::control::equilibrium_input(model.as_ref(), &x_f).map_err(|e| (at_target, e))?;
+        let (q, r) = self.lqr_weights();
+        Lqr::new(model.as_ref(), &x_f, &q, r, cyclic).map_err(|e| ("controller.lqr_q", e))
+    }
+
+    /// The swing-up defaults of this machine (the preset must allow a swing-up).
+    fn swing_defaults(&self) -> SwingDefaults {
+        self.machine.swing_up.unwrap_or(SwingDefaults {
+            gain: 1.0,
+            accel: 1.0,
+            kp: 0.0,
+            kd: 0.0,
+            catch_region: 0.1,
+            actuated: crate::control::CatchActuated::Return,
+        })
+    }
+
+    /// The swing-up settings in force (the preset's, or the machine's defaults).
+    pub fn swing_config(&self) -> SwingUpConfig {
+        let c = &self.controller;
+        let d = self.swing_defaults();
+        let mut wraps = [false; MAX_DOF];
+        for (j, coord) in self.machine.coordinates.iter().enumerate() {
+            let stroked = j == 0 && self.limits().actuated.is_some_and(|b| b.kind == BoundKind::Stroke);
+            wraps[j] = coord.kind == CoordKind::Angle && !coord.cyclic && !stroked;
+        }
+        SwingUpConfig {
+            gain: c.swing_gain.unwrap_or(d.gain),
+            accel: c.swing_accel.unwrap_or(d.accel),
+            kp: c.swing_kp.unwrap_or(d.kp),
+            kd: c.swing_kd.unwrap_or(d.kd),
+            catch_region: c.catch_region.unwrap_or(d.catch_region),
+            q: self.eta_q(),
+            target: c.targets[0],
+            wraps,
+            input_limit: self.limits().input,
+            actuated: d.actuated,
+            release_angle: self.limits().angle,
+            cyclic: self.machine.actuated().cyclic,
         }
     }
 
@@ -269,17 +403,45 @@ impl Preset {
             .expect("validated presets name a known family and np")
     }
 
+    /// The NMPC over the controller's model (the preset must be valid).
+    fn build_nmpc(&self) -> Controller {
+        Controller::Nmpc((self.machine.builders.nmpc)(
+            &self.model_params(),
+            self.family(),
+            self.nmpc_config(),
+        ))
+    }
+
+    /// The LQR as a controller (the preset must be valid).
+    fn lqr_controller(&self) -> Controller {
+        Controller::Lqr {
+            lqr: Box::new(
+                self.build_lqr()
+                    .expect("validated presets have an LQR at their target"),
+            ),
+            tau_c: self.controller.tau_c,
+        }
+    }
+
     /// The controller (the preset must be valid).
     pub fn build_controller(&self) -> Controller {
         match self.controller.kind {
             ControllerKind::None => Controller::None {
                 tau_c: self.controller.tau_c,
             },
-            ControllerKind::Nmpc => Controller::Nmpc((self.machine.builders.nmpc)(
-                &self.model_params(),
-                self.family(),
-                self.nmpc_config(),
-            )),
+            ControllerKind::Nmpc => self.build_nmpc(),
+            ControllerKind::Lqr => self.lqr_controller(),
+            ControllerKind::SwingUp => {
+                let catch = match self.controller.catch {
+                    CatchKind::Nmpc => self.build_nmpc(),
+                    CatchKind::Lqr => self.lqr_controller(),
+                };
+                Controller::SwingUp(Box::new(SwingUp::new(
+                    self.controller_model(),
+                    self.swing_config(),
+                    catch,
+                )))
+            }
         }
     }
 
@@ -289,8 +451,8 @@ impl Preset {
             q: self.eta_q(),
             n_eta: self.machine.n_eta(),
             targets: match self.controller.kind {
-                ControllerKind::Nmpc => self.controller.targets.clone(),
                 ControllerKind::None => vec![Target::origin(self.machine.n_eta())],
+                _ => self.controller.targets.clone(),
             },
         }
     }

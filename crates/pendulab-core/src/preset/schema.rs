@@ -11,20 +11,60 @@ use serde::{Deserialize, Serialize};
 
 /// Which controller runs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "kebab-case")]
 pub enum ControllerKind {
     /// The low-dimensional NMPC.
     #[default]
     Nmpc,
     /// No control: `u = 0`.
     None,
+    /// The LQR of the controller model's linearisation at the first target.
+    Lqr,
+    /// Energy swing-up, then the `catch` controller near the upright.
+    SwingUp,
+}
+
+impl ControllerKind {
+    /// Every kind, in the order menus list them.
+    pub const ALL: [Self; 4] = [Self::Nmpc, Self::Lqr, Self::SwingUp, Self::None];
+
+    /// The kind's name in presets, files and labels.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Nmpc => "nmpc",
+            Self::None => "none",
+            Self::Lqr => "lqr",
+            Self::SwingUp => "swing-up",
+        }
+    }
+}
+
+/// The controller that catches a swing-up near the upright.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CatchKind {
+    /// The NMPC with the preset's NMPC fields.
+    Nmpc,
+    /// The LQR with `lqr_q` and `lqr_r`.
+    #[default]
+    Lqr,
+}
+
+impl CatchKind {
+    /// The kind's name in presets and labels.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Nmpc => "nmpc",
+            Self::Lqr => "lqr",
+        }
+    }
 }
 
 /// The controller (`[controller]`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ControllerConfig {
-    /// "nmpc" or "none".
+    /// "nmpc", "lqr", "swing-up" or "none".
     pub kind: ControllerKind,
     /// Decision period `tau_c` (s), a whole number of plant steps.
     pub tau_c: f64,
@@ -51,6 +91,31 @@ pub struct ControllerConfig {
     pub stroke_margin: f64,
     /// Compute `v` and `Psi` half a plant step ahead (zero-order-hold compensation).
     pub zoh_compensation: bool,
+    /// LQR: diagonal weight on the full state, CSV column order (default: see
+    /// [`Preset::lqr_weights`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lqr_q: Option<Vec<f64>>,
+    /// LQR: weight on the input (default `1 / input_limit^2`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lqr_r: Option<f64>,
+    /// Swing-up: the controller that catches near the upright.
+    pub catch: CatchKind,
+    /// Swing-up: catch when `||wrap(eta) - eta_f||_Q` falls below this; swing again
+    /// when an angle falls past `plant.angle_limit` (default: the machine's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub catch_region: Option<f64>,
+    /// Swing-up: energy gain `k` (dimensionless; default: the machine's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swing_gain: Option<f64>,
+    /// Swing-up: largest actuated acceleration (unit/s^2; default: the machine's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swing_accel: Option<f64>,
+    /// Swing-up: pull of the actuated coordinate to its target (1/s^2; default: the machine's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swing_kp: Option<f64>,
+    /// Swing-up: damping of the actuated coordinate (1/s; default: the machine's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swing_kd: Option<f64>,
 }
 
 impl Default for ControllerConfig {
@@ -69,6 +134,14 @@ impl Default for ControllerConfig {
             max_iterations: 30,
             stroke_margin: 0.005,
             zoh_compensation: false,
+            lqr_q: None,
+            lqr_r: None,
+            catch: CatchKind::Lqr,
+            catch_region: None,
+            swing_gain: None,
+            swing_accel: None,
+            swing_kp: None,
+            swing_kd: None,
         }
     }
 }

@@ -31,16 +31,20 @@ pub const SHIPPED: &[ShippedPreset] = shipped!(
     "ecp505-open-loop",
     "cart-pole-stabilize",
     "cart-pole-short-tau-c",
+    "cart-pole-swing-up",
     "double-cart-pole-stabilize",
     "double-cart-pole-np2",
     "reaction-wheel-stabilize",
     "reaction-wheel-speed",
+    "reaction-wheel-swing-up",
     "furuta-stabilize",
     "furuta-no-zoh",
+    "furuta-swing-up",
     "acrobot-stabilize",
     "acrobot-too-far",
     "pendubot-stabilize",
     "pendubot-np1",
+    "pendubot-swing-up",
 );
 
 /// The shipped preset of this name.

@@ -219,7 +219,18 @@ impl Preset {
         )?;
         let n_eta = m.n_eta();
         let eta_names = m.eta_names();
-        if c.kind == ControllerKind::Nmpc {
+        if c.kind == ControllerKind::SwingUp && !m.can_swing_up() {
+            return Err(invalid(
+                "controller.kind",
+                "\"swing-up\"",
+                format!(
+                    "the {} has no energy swing-up (it is not built to turn through the bottom); machines that can swing up: {}",
+                    m.name,
+                    crate::machine::MachineSpec::swing_up_ids()
+                ),
+            ));
+        }
+        if self.uses_nmpc() {
             if !FAMILY_NAMES.contains(&c.family.as_str()) {
                 return Err(invalid(
                     "controller.family",
@@ -238,6 +249,8 @@ impl Preset {
                 1e4,
                 m.actuated().unit(),
             )?;
+        }
+        if c.kind != ControllerKind::None {
             if c.q.len() != 2 && c.q.len() != n_eta {
                 return Err(invalid(
                     "controller.q",
@@ -337,6 +350,8 @@ impl Preset {
                     }
                 }
             }
+        }
+        if self.uses_nmpc() {
             within("controller.kp", c.kp, 0.0, 1e6, "1/s^2")?;
             within("controller.kd", c.kd, 0.0, 1e6, "1/s")?;
             count(
@@ -359,6 +374,29 @@ impl Preset {
                     None => "must be at least 0 and below 1000".to_string(),
                 },
             )?;
+        }
+        if self.uses_lqr() {
+            self.validate_lqr()?;
+        }
+        if c.kind == ControllerKind::SwingUp {
+            let opt = |field: &str, v: Option<f64>, lo: f64, open: bool, hi: f64, unit: &str| match v {
+                None => Ok(()),
+                Some(v) if open => above(field, v, lo, hi, unit),
+                Some(v) => within(field, v, lo, hi, unit),
+            };
+            let qa = m.actuated();
+            opt("controller.swing_gain", c.swing_gain, 0.0, true, 1e4, "")?;
+            opt(
+                "controller.swing_accel",
+                c.swing_accel,
+                0.0,
+                true,
+                1e6,
+                &format!("{}/s^2", qa.unit()),
+            )?;
+            opt("controller.swing_kp", c.swing_kp, 0.0, false, 1e6, "1/s^2")?;
+            opt("controller.swing_kd", c.swing_kd, 0.0, false, 1e6, "1/s")?;
+            opt("controller.catch_region", c.catch_region, 0.0, true, 1e3, "")?;
         }
 
         within("initial.t", self.start_time, 0.0, 1e9, "s")?;
@@ -404,6 +442,14 @@ impl Preset {
                     -coord.max_rate(),
                     coord.max_rate(),
                     coord.rate_unit(),
+                )?;
+            } else if coord.kind == CoordKind::Angle && !limits.angles_bounded {
+                within(
+                    &field,
+                    v,
+                    -MAX_FREE_POSITION,
+                    MAX_FREE_POSITION,
+                    coord.unit(),
                 )?;
             } else if coord.kind == CoordKind::Angle {
                 rule(
@@ -463,6 +509,51 @@ impl Preset {
             }
         }
         Ok(())
+    }
+}
+
+impl Preset {
+    /// The LQR's fields, its equilibrium and its Riccati equation.
+    fn validate_lqr(&self) -> Result<(), PresetError> {
+        let c = &self.controller;
+        let m = self.machine;
+        let names = m.state_names();
+        if let Some(q) = &c.lqr_q {
+            if q.len() != names.len() {
+                return Err(invalid(
+                    "controller.lqr_q",
+                    format!("{q:?}"),
+                    format!(
+                        "needs {} entries, one per state entry in CSV order ({})",
+                        names.len(),
+                        names.join(", ")
+                    ),
+                ));
+            }
+            for (i, v) in q.iter().enumerate() {
+                within(&format!("controller.lqr_q[{i}]"), *v, 0.0, 1e9, "").map_err(|e| {
+                    with_rule(
+                        e,
+                        format!(
+                            "the weight on {} must be in [0, 1e9] (Q is positive semi-definite)",
+                            names[i]
+                        ),
+                    )
+                })?;
+            }
+        }
+        if let Some(r) = c.lqr_r {
+            above("controller.lqr_r", r, 0.0, 1e9, "").map_err(|e| {
+                with_rule(e, "the input weight must be in (0, 1e9] (R is positive definite)")
+            })?;
+        }
+        self.build_lqr().map(|_| ()).map_err(|(field, why)| {
+            let value = match field {
+                "controller.lqr_q" => format!("{:?}", self.lqr_weights().0),
+                _ => format!("{:?}", self.lqr_target_state().as_slice()[..names.len()].to_vec()),
+            };
+            invalid(field, value, why)
+        })
     }
 }
 

@@ -345,6 +345,7 @@ impl Simulation {
         } else {
             1024
         };
+        let swings = setup.controller.swing_up().is_some();
         let mut rule = setup.section;
         if rule.targets.is_empty() {
             rule.targets.push(Target::origin(rule.n_eta));
@@ -371,7 +372,8 @@ impl Simulation {
             rule,
             pending: None,
             peaks,
-            switches: Vec::new(),
+            // Room for every kept switch up front: a swing-up's steps allocate nothing.
+            switches: Vec::with_capacity(if swings { MAX_SWITCHES } else { 0 }),
             switch_count: 0,
         }
     }

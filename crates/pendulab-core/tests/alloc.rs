@@ -5,7 +5,7 @@ use pendulab_core::control::Target;
 use pendulab_core::integrate::rk4_step;
 use pendulab_core::machine::MACHINES;
 use pendulab_core::model::Vec3;
-use pendulab_core::preset::Preset;
+use pendulab_core::preset::{CatchKind, ControllerKind, Preset};
 use pendulab_core::simulation::Records;
 use pendulab_core::Controller;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -102,5 +102,24 @@ fn hot_paths_do_not_allocate_on_any_machine() {
             "{id}: a whole closed-loop run into preallocated records"
         );
         assert!(!records.trajectory.is_empty());
+
+        // The classic controllers' runs allocate nothing either.
+        let mut kinds = vec![ControllerKind::Lqr];
+        if machine.can_swing_up() {
+            kinds.push(ControllerKind::SwingUp);
+        }
+        for kind in kinds {
+            let mut p = preset.clone();
+            p.controller.kind = kind;
+            p.controller.catch = CatchKind::Nmpc;
+            if kind == ControllerKind::SwingUp {
+                p.initial[2] = std::f64::consts::PI;
+            }
+            p.validate().unwrap();
+            let mut sim = p.build();
+            records.clear();
+            let n = allocations_in(|| sim.run_to_end(&mut records, |_| true));
+            assert_eq!(n, 0, "{id}: a whole {kind:?} run into preallocated records");
+        }
     }
 }

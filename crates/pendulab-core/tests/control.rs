@@ -319,7 +319,7 @@ fn no_shipped_preset_exceeds_its_limits_and_only_the_failures_fail() {
     for shipped in pendulab_core::preset::SHIPPED {
         let (preset, sim, rec) = run(shipped.name, &[]);
         let lim = preset.limits();
-        let closed_loop = preset.controller.kind == pendulab_core::preset::ControllerKind::Nmpc;
+        let closed_loop = preset.controller.kind != pendulab_core::preset::ControllerKind::None;
         for s in &rec.trajectory {
             assert!(
                 s.input.abs() <= lim.input,

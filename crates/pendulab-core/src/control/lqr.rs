@@ -93,7 +93,12 @@ fn residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: f64, p: &DM
 
 /// Solve the continuous-time algebraic Riccati equation for `(A, B, Q, r)`; `Err` names
 /// why there is no stabilising solution.
-pub fn solve_care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: f64) -> Result<Riccati, String> {
+pub fn solve_care(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: f64,
+) -> Result<Riccati, String> {
     let n = a.nrows();
     let bb = b * b.transpose() / r;
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
@@ -101,14 +106,18 @@ pub fn solve_care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: f64) 
     h.view_mut((0, n), (n, n)).copy_from(&(-&bb));
     h.view_mut((n, 0), (n, n)).copy_from(&(-q));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let w = sign(&h).ok_or("the Hamiltonian is singular: the linearisation has modes on the imaginary axis that the input cannot reach")?;
+    let w = sign(&h).ok_or("the Hamiltonian is singular: a mode stays on the imaginary axis (a coordinate the weights leave free, or one the input cannot reach)")?;
     let id = DMatrix::<f64>::identity(n, n);
     let mut m = DMatrix::<f64>::zeros(2 * n, n);
-    m.view_mut((0, 0), (n, n)).copy_from(&w.view((0, n), (n, n)));
-    m.view_mut((n, 0), (n, n)).copy_from(&(w.view((n, n), (n, n)) + &id));
+    m.view_mut((0, 0), (n, n))
+        .copy_from(&w.view((0, n), (n, n)));
+    m.view_mut((n, 0), (n, n))
+        .copy_from(&(w.view((n, n), (n, n)) + &id));
     let mut rhs = DMatrix::<f64>::zeros(2 * n, n);
-    rhs.view_mut((0, 0), (n, n)).copy_from(&(-(w.view((0, 0), (n, n)) + &id)));
-    rhs.view_mut((n, 0), (n, n)).copy_from(&(-w.view((n, 0), (n, n))));
+    rhs.view_mut((0, 0), (n, n))
+        .copy_from(&(-(w.view((0, 0), (n, n)) + &id)));
+    rhs.view_mut((n, 0), (n, n))
+        .copy_from(&(-w.view((n, 0), (n, n))));
     let mut p = m
         .svd(true, true)
         .solve(&rhs, 1e-14)
@@ -137,7 +146,11 @@ pub fn solve_care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: f64) 
             closed.iter().filter(|e| e.0 >= 0.0).collect::<Vec<_>>()
         ));
     }
-    Ok(Riccati { p, k, residual: res })
+    Ok(Riccati {
+        p,
+        k,
+        residual: res,
+    })
 }
 
 /// The LQR controller of a machine at an equilibrium.
@@ -236,8 +249,16 @@ mod tests {
             let s = solve_care(&a, &b, &q, r).unwrap();
             let k1 = (q1 / r).sqrt();
             let k2 = (q2 / r + 2.0 * k1).sqrt();
-            assert!((s.k[(0, 0)] - k1).abs() < 1e-10 * (1.0 + k1), "{} vs {k1}", s.k[(0, 0)]);
-            assert!((s.k[(0, 1)] - k2).abs() < 1e-10 * (1.0 + k2), "{} vs {k2}", s.k[(0, 1)]);
+            assert!(
+                (s.k[(0, 0)] - k1).abs() < 1e-10 * (1.0 + k1),
+                "{} vs {k1}",
+                s.k[(0, 0)]
+            );
+            assert!(
+                (s.k[(0, 1)] - k2).abs() < 1e-10 * (1.0 + k2),
+                "{} vs {k2}",
+                s.k[(0, 1)]
+            );
             assert!(s.residual < 1e-12, "{}", s.residual);
         }
     }

@@ -244,9 +244,8 @@ impl SwingUp {
         } else {
             1
         };
-        (first..self.model.dof()).any(|j| {
-            (w[2 * j] - self.target_position(j)).abs() > self.config.release_angle
-        })
+        (first..self.model.dof())
+            .any(|j| (w[2 * j] - self.target_position(j)).abs() > self.config.release_angle)
     }
 
     /// The energy law's actuated acceleration `v` at `x`.
@@ -311,7 +310,11 @@ mod tests {
             (-TAU - 0.5, -0.5),
             (7.0, 7.0 - TAU),
         ] {
-            assert!((wrap_angle(d) - w).abs() < 1e-12, "{d}: {} vs {w}", wrap_angle(d));
+            assert!(
+                (wrap_angle(d) - w).abs() < 1e-12,
+                "{d}: {} vs {w}",
+                wrap_angle(d)
+            );
         }
     }
 }

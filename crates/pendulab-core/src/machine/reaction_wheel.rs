@@ -2,7 +2,8 @@
 
 use super::draw::{along, torque_arc, DrawInput, Role, Scene, Shape, View};
 use super::{
-    ActuatedLimit, Builders, SwingDefaults, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+    ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
+    SwingDefaults,
 };
 use crate::model::ReactionWheel;
 

@@ -353,7 +353,11 @@ impl Preset {
         let d = self.swing_defaults();
         let mut wraps = [false; MAX_DOF];
         for (j, coord) in self.machine.coordinates.iter().enumerate() {
-            let stroked = j == 0 && self.limits().actuated.is_some_and(|b| b.kind == BoundKind::Stroke);
+            let stroked = j == 0
+                && self
+                    .limits()
+                    .actuated
+                    .is_some_and(|b| b.kind == BoundKind::Stroke);
             wraps[j] = coord.kind == CoordKind::Angle && !coord.cyclic && !stroked;
         }
         SwingUpConfig {

@@ -379,11 +379,12 @@ impl Preset {
             self.validate_lqr()?;
         }
         if c.kind == ControllerKind::SwingUp {
-            let opt = |field: &str, v: Option<f64>, lo: f64, open: bool, hi: f64, unit: &str| match v {
-                None => Ok(()),
-                Some(v) if open => above(field, v, lo, hi, unit),
-                Some(v) => within(field, v, lo, hi, unit),
-            };
+            let opt =
+                |field: &str, v: Option<f64>, lo: f64, open: bool, hi: f64, unit: &str| match v {
+                    None => Ok(()),
+                    Some(v) if open => above(field, v, lo, hi, unit),
+                    Some(v) => within(field, v, lo, hi, unit),
+                };
             let qa = m.actuated();
             opt("controller.swing_gain", c.swing_gain, 0.0, true, 1e4, "")?;
             opt(
@@ -396,7 +397,14 @@ impl Preset {
             )?;
             opt("controller.swing_kp", c.swing_kp, 0.0, false, 1e6, "1/s^2")?;
             opt("controller.swing_kd", c.swing_kd, 0.0, false, 1e6, "1/s")?;
-            opt("controller.catch_region", c.catch_region, 0.0, true, 1e3, "")?;
+            opt(
+                "controller.catch_region",
+                c.catch_region,
+                0.0,
+                true,
+                1e3,
+                "",
+            )?;
         }
 
         within("initial.t", self.start_time, 0.0, 1e9, "s")?;
@@ -544,13 +552,19 @@ impl Preset {
         }
         if let Some(r) = c.lqr_r {
             above("controller.lqr_r", r, 0.0, 1e9, "").map_err(|e| {
-                with_rule(e, "the input weight must be in (0, 1e9] (R is positive definite)")
+                with_rule(
+                    e,
+                    "the input weight must be in (0, 1e9] (R is positive definite)",
+                )
             })?;
         }
         self.build_lqr().map(|_| ()).map_err(|(field, why)| {
             let value = match field {
                 "controller.lqr_q" => format!("{:?}", self.lqr_weights().0),
-                _ => format!("{:?}", self.lqr_target_state().as_slice()[..names.len()].to_vec()),
+                _ => format!(
+                    "{:?}",
+                    self.lqr_target_state().as_slice()[..names.len()].to_vec()
+                ),
             };
             invalid(field, value, why)
         })

@@ -55,6 +55,16 @@ pub struct TimeAxis {
 }
 
 const LIMIT: Color32 = Color32::from_rgb(210, 60, 60);
+
+/// One colour per run where runs are overlaid (a comparison): the first run's, then
+/// the others'.
+pub const RUN_COLOURS: [Color32; 5] = [
+    Color32::from_rgb(80, 160, 240),
+    Color32::from_rgb(235, 90, 130),
+    Color32::from_rgb(90, 200, 120),
+    Color32::from_rgb(240, 170, 50),
+    Color32::from_rgb(170, 110, 240),
+];
 const COLOURS: [Color32; 4] = [
     Color32::from_rgb(80, 160, 240),
     Color32::from_rgb(240, 160, 60),

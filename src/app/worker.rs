@@ -4,6 +4,10 @@
 //! inline with a deterministic clock in tests and headless screenshots
 //! ([`SimLink::inline`]). The UI thread only sends [`Command`]s and reads [`Batch`]es.
 //!
+//! A second run may go beside the first ([`Command::Compare`]): another controller on its
+//! own copy of the plant, from the same state, with the same disturbances and pushes,
+//! stepped in lockstep and published in the same batches.
+//!
 //! Back-pressure keeps memory bounded at any speed: the thread publishes into a
 //! mailbox the UI empties at its own pace, and it stops simulating while what it has
 //! produced and the UI has not yet taken exceeds [`MAX_PENDING`] samples. Commands are
@@ -12,7 +16,7 @@
 use pendulab_core::disturbance::Disturbance;
 use pendulab_core::model::State;
 use pendulab_core::preset::{ControllerKind, Preset};
-use pendulab_core::simulation::{Records, RunStatus};
+use pendulab_core::simulation::{Records, RunStatus, Switch};
 use pendulab_core::Simulation;
 use std::panic::AssertUnwindSafe;
 use std::sync::mpsc::{self, Receiver, Sender};
@@ -75,6 +79,10 @@ pub enum Command {
     Controller(Box<Preset>),
     /// New disturbance list (noise levels): acts at once.
     Disturbances(Vec<Disturbance>),
+    /// Run a second controller beside the first (this preset: the first's plant, state,
+    /// time and disturbances with other controller settings), or stop doing so. Both
+    /// runs restart from the first's initial state.
+    Compare(Option<Box<Preset>>),
     /// A torque impulse on the first unactuated joint, now.
     Kick {
         /// N m.
@@ -87,6 +95,40 @@ pub enum Command {
     /// Panic inside the worker (to test that the app survives it).
     #[doc(hidden)]
     Crash,
+}
+
+/// What one run has done since the last batch (the comparison's part of a batch).
+#[derive(Clone, Debug, Default)]
+pub struct RunBatch {
+    /// The run restarted before these samples: drop its history first.
+    pub reset: bool,
+    /// New trajectory samples.
+    pub samples: Vec<pendulab_core::TrajectorySample>,
+    /// New section points.
+    pub section: Vec<pendulab_core::SectionPoint>,
+    /// New swing-up switches.
+    pub switches: Vec<Switch>,
+    /// Run status now.
+    pub status: Option<RunStatus>,
+    /// Current state.
+    pub state: State,
+    /// Current reference for `q_a`, if a reference is tracked.
+    pub reference: Option<f64>,
+}
+
+impl RunBatch {
+    fn merge(&mut self, newer: RunBatch) {
+        if newer.reset {
+            *self = newer;
+            return;
+        }
+        self.samples.extend(newer.samples);
+        self.section.extend(newer.section);
+        self.switches.extend(newer.switches);
+        self.status = newer.status;
+        self.state = newer.state;
+        self.reference = newer.reference;
+    }
 }
 
 /// What the simulation has done since the last batch.
@@ -110,10 +152,16 @@ pub struct Batch {
     pub state: State,
     /// Current reference for `q_a`, if a reference is tracked.
     pub reference: Option<f64>,
+    /// New swing-up switches.
+    pub switches: Vec<Switch>,
     /// The worker panicked: this is its message (Reset recovers).
     pub error: Option<String>,
     /// Commands handled so far (the UI trusts `playing` once its own are in).
     pub handled: u64,
+    /// The comparison run's part, while one runs.
+    pub compare: Option<RunBatch>,
+    /// The comparison was removed.
+    pub compare_removed: bool,
 }
 
 impl Batch {
@@ -125,6 +173,12 @@ impl Batch {
         }
         self.samples.extend(newer.samples);
         self.section.extend(newer.section);
+        self.switches.extend(newer.switches);
+        match (&mut self.compare, newer.compare) {
+            (Some(a), Some(b)) => a.merge(b),
+            (slot, b) => *slot = b,
+        }
+        self.compare_removed |= newer.compare_removed;
         self.time = newer.time;
         self.status = newer.status;
         self.playing = newer.playing;
@@ -133,6 +187,48 @@ impl Batch {
         self.reference = newer.reference;
         self.error = newer.error;
         self.handled = newer.handled;
+    }
+}
+
+/// A second run beside the first.
+struct Comparison {
+    preset: Preset,
+    sim: Simulation,
+    out: Records,
+    reset: bool,
+    switches_sent: usize,
+}
+
+impl Comparison {
+    fn new(preset: Preset) -> Self {
+        let sim = build(&preset);
+        Self {
+            preset,
+            sim,
+            out: Records::default(),
+            reset: true,
+            switches_sent: 0,
+        }
+    }
+
+    /// Catch up with the first run's time.
+    fn follow(&mut self, t: f64) {
+        self.sim.run_until(t, &mut self.out);
+    }
+
+    fn take(&mut self) -> RunBatch {
+        let t = self.sim.time();
+        let switches = self.sim.switches()[self.switches_sent..].to_vec();
+        self.switches_sent = self.sim.switches().len();
+        RunBatch {
+            reset: std::mem::take(&mut self.reset),
+            samples: std::mem::take(&mut self.out.trajectory),
+            section: std::mem::take(&mut self.out.section),
+            switches,
+            status: Some(self.sim.status()),
+            state: self.sim.state(),
+            reference: self.sim.controller.reference(t).map(|r| r.pos),
+        }
     }
 }
 
@@ -146,6 +242,9 @@ pub struct Worker {
     reset: bool,
     error: Option<String>,
     handled: u64,
+    switches_sent: usize,
+    compare: Option<Comparison>,
+    compare_removed: bool,
 }
 
 fn build(preset: &Preset) -> Simulation {
@@ -168,12 +267,42 @@ impl Worker {
             reset: true,
             error: None,
             handled: 0,
+            switches_sent: 0,
+            compare: None,
+            compare_removed: false,
         }
     }
 
-    /// Is the simulation running?
+    /// The comparison run's simulation, if one runs (read only).
+    pub fn comparison(&self) -> Option<&Simulation> {
+        self.compare.as_ref().map(|c| &c.sim)
+    }
+
+    /// Restart the comparison from the first run's settings of plant, state and time.
+    fn restart_comparison(&mut self) {
+        if let Some(c) = self.compare.take() {
+            let mut p = c.preset;
+            p.plant = self.preset.plant.clone();
+            p.initial = self.preset.initial;
+            p.start_time = self.preset.start_time;
+            p.disturbances = self.preset.disturbances.clone();
+            p.simulation = self.preset.simulation;
+            self.compare = Some(Comparison::new(p));
+        }
+    }
+
+    /// Is either run still going (whether playing or held)?
+    fn running(&self) -> bool {
+        !self.sim.status().is_finished()
+            || self
+                .compare
+                .as_ref()
+                .is_some_and(|c| !c.sim.status().is_finished())
+    }
+
+    /// Is the simulation running (either run, while a comparison goes on)?
     pub fn playing(&self) -> bool {
-        self.playing && self.error.is_none() && !self.sim.status().is_finished()
+        self.playing && self.error.is_none() && self.running()
     }
 
     /// The speed setting.
@@ -193,7 +322,15 @@ impl Worker {
 
     /// Samples produced and not yet taken.
     pub fn pending(&self) -> usize {
-        self.out.trajectory.len()
+        self.out.trajectory.len() + self.compare.as_ref().map_or(0, |c| c.out.trajectory.len())
+    }
+
+    /// Step both runs to `t`.
+    fn run_until(&mut self, t: f64) {
+        self.sim.run_until(t, &mut self.out);
+        if let Some(c) = self.compare.as_mut() {
+            c.follow(t);
+        }
     }
 
     /// Carry out one command.
@@ -205,29 +342,59 @@ impl Worker {
             Command::Step => {
                 self.playing = false;
                 let t = self.sim.time() + self.sim.controller.tau_c();
-                self.sim.run_until(t, &mut self.out);
+                self.run_until(t);
             }
             Command::Reset(preset) => {
                 self.preset = *preset;
                 self.sim = build(&self.preset);
                 self.out.clear();
                 self.reset = true;
+                self.switches_sent = 0;
                 self.error = None;
                 // A reset run waits at t = 0 for Play.
                 self.playing = false;
+                self.restart_comparison();
             }
             Command::Continue(preset) => {
                 self.preset = *preset;
                 self.sim = build(&self.preset);
                 self.out.clear();
+                self.switches_sent = 0;
                 self.error = None;
                 self.playing = false;
+                self.restart_comparison();
+                if let Some(c) = self.compare.as_mut() {
+                    // The UI keeps the comparison's history before the moment too.
+                    c.reset = false;
+                }
+            }
+            Command::Compare(preset) => {
+                match preset {
+                    Some(p) => self.compare = Some(Comparison::new(*p)),
+                    None => {
+                        self.compare = None;
+                        self.compare_removed = true;
+                    }
+                }
+                // Both start again together from the first run's initial state.
+                self.sim = build(&self.preset);
+                self.out.clear();
+                self.reset = true;
+                self.switches_sent = 0;
+                self.playing = false;
+                self.restart_comparison();
             }
             Command::Speed(s) => self.speed = s,
             Command::Plant(values) => {
                 self.preset.plant = values;
                 self.sim.plant = self.preset.plant_model();
                 self.sim.limits = self.preset.limits();
+                if let Some(c) = self.compare.as_mut() {
+                    // The same plant: both runs have their own copy of it.
+                    c.preset.plant = self.preset.plant.clone();
+                    c.sim.plant = c.preset.plant_model();
+                    c.sim.limits = c.preset.limits();
+                }
             }
             Command::Controller(preset) => {
                 let preset = *preset;
@@ -235,16 +402,19 @@ impl Worker {
                 self.preset.controller = preset.controller.clone();
                 self.preset.model = preset.model.clone();
                 if kind_changed {
-                    // Switching between NMPC and open loop is a new controller: it takes
-                    // effect on Reset.
+                    // Another kind of controller is a new run: it takes effect on Reset.
                     return;
                 }
-                if preset.controller.kind == ControllerKind::Nmpc {
-                    self.sim.set_pending_controller(
+                match preset.controller.kind {
+                    ControllerKind::Nmpc => self.sim.set_pending_controller(
                         Some(preset.model_params()),
                         preset.nmpc_config(),
                         preset.family(),
-                    );
+                    ),
+                    ControllerKind::Lqr | ControllerKind::SwingUp => self
+                        .sim
+                        .set_pending_replacement(preset.build_controller(), preset.section_rule()),
+                    ControllerKind::None => {}
                 }
             }
             Command::Disturbances(list) => {
@@ -261,11 +431,26 @@ impl Worker {
                     .cloned()
                     .collect();
                 self.preset.disturbances = list.clone();
+                if let Some(c) = self.compare.as_mut() {
+                    c.preset.disturbances = list.clone();
+                    c.sim.disturbances.list = list.clone();
+                    c.sim.disturbances.list.extend(kicks.iter().cloned());
+                }
                 self.sim.disturbances.list = list;
                 self.sim.disturbances.list.extend(kicks);
             }
-            Command::Kick { magnitude, length } => self.sim.kick(magnitude, length),
-            Command::UserTorque(t) => self.sim.user_torque = t,
+            Command::Kick { magnitude, length } => {
+                self.sim.kick(magnitude, length);
+                if let Some(c) = self.compare.as_mut() {
+                    c.sim.kick(magnitude, length);
+                }
+            }
+            Command::UserTorque(t) => {
+                self.sim.user_torque = t;
+                if let Some(c) = self.compare.as_mut() {
+                    c.sim.user_torque = t;
+                }
+            }
             Command::Crash => panic!("simulated crash of the simulation thread"),
         }
     }
@@ -276,13 +461,12 @@ impl Worker {
         if !self.playing() {
             return;
         }
-        let end = self.sim.time() + seconds;
-        while self.playing()
-            && self.sim.time() < end - 0.5 * self.sim.dt()
-            && self.pending() < MAX_PENDING
-        {
-            let t = (self.sim.time() + 0.05).min(end);
-            self.sim.run_until(t, &mut self.out);
+        let mut now = self.time();
+        let end = now + seconds;
+        while self.playing() && now < end - 0.5 * self.sim.dt() && self.pending() < MAX_PENDING {
+            let t = (now + 0.05).min(end);
+            self.run_until(t);
+            now = t;
         }
     }
 
@@ -290,8 +474,18 @@ impl Worker {
     pub fn advance_for(&mut self, budget: Duration) {
         let start = Instant::now();
         while self.playing() && start.elapsed() < budget && self.pending() < MAX_PENDING {
-            let t = self.sim.time() + 0.05;
-            self.sim.run_until(t, &mut self.out);
+            let t = self.time() + 0.05;
+            self.run_until(t);
+        }
+    }
+
+    /// The time both runs have reached (the later of the two: a run that ended early
+    /// stays where it ended).
+    fn time(&self) -> f64 {
+        let t = self.sim.time();
+        match &self.compare {
+            Some(c) if self.sim.status().is_finished() => t.max(c.sim.time()),
+            _ => t,
         }
     }
 
@@ -303,14 +497,22 @@ impl Worker {
             reset: std::mem::take(&mut self.reset),
             samples: std::mem::take(&mut self.out.trajectory),
             section: std::mem::take(&mut self.out.section),
-            time: t,
+            time: self.time(),
             status: Some(self.sim.status()),
             playing: self.playing(),
             pending_controller: self.sim.has_pending_controller(),
             state,
             reference: self.sim.controller.reference(t).map(|r| r.pos),
+            switches: {
+                let new = self.sim.switches()[self.switches_sent.min(self.sim.switches().len())..]
+                    .to_vec();
+                self.switches_sent = self.sim.switches().len();
+                new
+            },
             error: self.error.clone(),
             handled: self.handled,
+            compare: self.compare.as_mut().map(Comparison::take),
+            compare_removed: std::mem::take(&mut self.compare_removed),
         }
     }
 
@@ -405,9 +607,9 @@ impl SimLink {
     /// that nothing but the bounded history holds the run.
     pub fn advance_inline(&mut self, seconds: f64, mut absorb: impl FnMut(Batch)) {
         if let Self::Inline { worker, .. } = self {
-            let end = worker.simulation().time() + seconds;
+            let end = worker.time() + seconds;
             loop {
-                let before = worker.simulation().time();
+                let before = worker.time();
                 let left = end - before;
                 if left <= 0.5 * worker.simulation().dt() {
                     break;
@@ -419,9 +621,7 @@ impl SimLink {
                     w.playing = was;
                 });
                 absorb(worker.take_batch());
-                if worker.simulation().time() <= before
-                    || worker.simulation().status().is_finished()
-                {
+                if worker.time() <= before || !worker.running() {
                     break;
                 }
             }

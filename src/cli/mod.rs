@@ -1,10 +1,11 @@
-//! The command line: `pendulab` (the app), `pendulab app`, `run`, `screenshot`,
-//! `analyze`, `presets`. Each command lives in its own file; they share input
+//! The command line: `pendulab` (the app), `pendulab app`, `run`, `compare`,
+//! `screenshot`, `record`, `analyze`, `presets`. Each command lives in its own file; they share input
 //! parsing ([`crate::input`]), writing ([`crate::output`]) and rendering
 //! ([`crate::render`]) with the app.
 
 pub mod analyze;
 pub mod app;
+pub mod compare;
 pub mod record;
 pub mod run;
 pub mod screenshot;
@@ -35,6 +36,8 @@ pub enum Command {
     Screenshot(screenshot::ScreenshotArgs),
     /// Record a GIF or MP4 of a run, one frame per 1/fps of simulated time, without a display.
     Record(record::RecordArgs),
+    /// Run the preset's controller and variants of it (`--with`) side by side: one folder each, comparison.csv and plot.png.
+    Compare(compare::CompareArgs),
     /// Stability and robustness studies: contraction, return-map, basin, robustness, disturbance.
     Analyze(analyze::AnalyzeArgs),
     /// List the shipped presets, by machine.
@@ -83,6 +86,7 @@ pub fn main() -> ExitCode {
         Some(Command::Screenshot(args)) => screenshot::run(args),
         Some(Command::Record(args)) => record::run(args),
         Some(Command::Analyze(args)) => analyze::run(args),
+        Some(Command::Compare(args)) => compare::run(args),
         Some(Command::Presets) => {
             presets();
             Ok(())

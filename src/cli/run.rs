@@ -8,7 +8,8 @@ use crate::output::run_files::{estimate_bytes, free_space, human, CsvSink};
 use crate::output::{summary_json, OutputOptions, ResultSet};
 use anyhow::Result;
 use clap::Args;
-use pendulab_core::simulation::Summary;
+use pendulab_core::preset::Preset;
+use pendulab_core::simulation::{Discard, RecordSink, SectionPoint, Summary, TrajectorySample};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -44,6 +45,80 @@ fn parse_every(text: &str) -> Result<u64> {
         return Err(bad().into());
     }
     Ok(n)
+}
+
+/// A hidden progress bar over 1000 steps (shown once a run takes a moment).
+pub fn progress_bar() -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::hidden();
+    bar.set_length(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} simulating [{bar:40}] {percent}% ({eta})",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+/// Two sinks fed the same records.
+pub struct Tee<'a, A: RecordSink + ?Sized, B: RecordSink + ?Sized>(pub &'a mut A, pub &'a mut B);
+
+impl<A: RecordSink + ?Sized, B: RecordSink + ?Sized> RecordSink for Tee<'_, A, B> {
+    fn wants_trajectory(&self) -> bool {
+        self.0.wants_trajectory() || self.1.wants_trajectory()
+    }
+    fn sample(&mut self, s: &TrajectorySample) {
+        if self.0.wants_trajectory() {
+            self.0.sample(s);
+        }
+        if self.1.wants_trajectory() {
+            self.1.sample(s);
+        }
+    }
+    fn section(&mut self, p: &SectionPoint) {
+        self.0.section(p);
+        self.1.section(p);
+    }
+}
+
+/// Simulate `preset` into `prefix/trajectory.csv`, `prefix/section.csv` (streamed) and
+/// `prefix/summary.json` of `set` (not committed), handing the records to `also` too.
+pub fn simulate_files(
+    set: &mut ResultSet,
+    prefix: &str,
+    preset: &Preset,
+    opts: OutputOptions,
+    also: &mut dyn RecordSink,
+    progress: impl FnMut(f64) -> bool,
+) -> Result<Summary> {
+    let m = preset.machine;
+    let np = preset.output_params();
+    let name = |f: &str| {
+        if prefix.is_empty() {
+            f.to_string()
+        } else {
+            format!("{prefix}/{f}")
+        }
+    };
+    let files = (
+        set.create(&name("trajectory.csv"))?,
+        set.create(&name("section.csv"))?,
+    );
+    let paths = [
+        set.path(&name("trajectory.csv")),
+        set.path(&name("section.csv")),
+    ];
+    let mut sink = CsvSink::new(m, np, opts, files, paths);
+    let mut sim = preset.build();
+    sim.run_to_end(&mut Tee(&mut sink, also), progress);
+    sink.finish()?;
+    let summary = Summary::new(&sim, preset.simulation.tolerance);
+    set.write(
+        &name("summary.json"),
+        &summary_json(&summary, m, &preset.name, opts),
+    )?;
+    Ok(summary)
 }
 
 /// `pendulab run`.
@@ -83,23 +158,10 @@ pub fn run(args: RunArgs) -> Result<()> {
         every,
     };
     let mut set = ResultSet::new(&args.out)?;
-    let files = (set.create("trajectory.csv")?, set.create("section.csv")?);
-    let paths = [set.path("trajectory.csv"), set.path("section.csv")];
-    let mut sink = CsvSink::new(m, np, opts, files, paths);
-    let mut sim = preset.build();
-
-    let bar = indicatif::ProgressBar::hidden();
-    bar.set_length(1000);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} simulating [{bar:40}] {percent}% ({eta})",
-        )
-        .expect("a valid template")
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar();
     let start = Instant::now();
     let mut shown = false;
-    sim.run_to_end(&mut sink, |fraction| {
+    let summary = simulate_files(&mut set, "", &preset, opts, &mut Discard, |fraction| {
         // Only runs that take more than a moment get a bar.
         if !shown && start.elapsed() > Duration::from_millis(300) {
             bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
@@ -107,15 +169,8 @@ pub fn run(args: RunArgs) -> Result<()> {
         }
         bar.set_position((fraction * 1000.0) as u64);
         true
-    });
+    })?;
     bar.finish_and_clear();
-    sink.finish()?;
-
-    let summary = Summary::new(&sim, preset.simulation.tolerance);
-    set.write(
-        "summary.json",
-        &summary_json(&summary, m, &preset.name, opts),
-    )?;
     set.commit()?;
     eprintln!(
         "{}: {}{} after {:.3} s, {} decisions (median {:.1} us), converged: {}; wrote {}",

@@ -107,11 +107,15 @@ pub fn prepare_dir(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// A set of files written together into one folder.
+/// A set of files written together into one folder (names may have one subfolder,
+/// `nmpc/summary.json`: a comparison's set).
 pub struct ResultSet {
     dir: PathBuf,
     files: Vec<(String, PathBuf)>,
     committed: bool,
+    /// Subfolders this set made (removed again if it is dropped uncommitted and they
+    /// are empty).
+    made: Vec<PathBuf>,
 }
 
 impl ResultSet {
@@ -123,7 +127,17 @@ impl ResultSet {
             dir: dir.to_path_buf(),
             files: Vec::new(),
             committed: false,
+            made: Vec::new(),
         })
+    }
+
+    /// The temporary or backup name of `target` beside it.
+    fn beside(target: &Path, tag: &str) -> PathBuf {
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        crate::input::parent_dir(target).join(format!(".{name}.{tag}"))
     }
 
     /// The final path of `name`.
@@ -134,10 +148,16 @@ impl ResultSet {
     /// Open the temporary file that will become `name`.
     pub fn create(&mut self, name: &str) -> Result<File> {
         let seq = SEQUENCE.fetch_add(1, Ordering::Relaxed);
-        let temp = self
-            .dir
-            .join(format!(".{name}.tmp-{}-{seq}", std::process::id()));
         let target = self.path(name);
+        let parent = crate::input::parent_dir(&target).to_path_buf();
+        if !parent.exists() {
+            std::fs::create_dir_all(&parent)
+                .map_err(|e| IoFailure::new(&parent, "cannot create the folder", e))?;
+            self.made.push(parent);
+        } else if parent != self.dir {
+            clean_stale(&parent);
+        }
+        let temp = Self::beside(&target, &format!("tmp-{}-{seq}", std::process::id()));
         let mut temps = TEMPS.lock().unwrap_or_else(|e| e.into_inner());
         temps.push(temp.clone());
         let file = File::create(&temp).map_err(|e| IoFailure::new(&target, "cannot write", e));
@@ -187,7 +207,7 @@ impl ResultSet {
         for (name, temp) in &self.files {
             let target = self.path(name);
             if target.exists() {
-                let backup = self.dir.join(format!(".{name}.bak-{pid}"));
+                let backup = Self::beside(&target, &format!("bak-{pid}"));
                 register(&backup);
                 if let Err(e) = std::fs::rename(&target, &backup) {
                     failure = Some(IoFailure::new(&target, "cannot replace", e));
@@ -230,6 +250,10 @@ impl Drop for ResultSet {
                 let _ = std::fs::remove_file(temp);
                 unregister(temp);
             }
+            for dir in self.made.iter().rev() {
+                // Only an empty folder goes: nothing of the user's is removed.
+                let _ = std::fs::remove_dir(dir);
+            }
         }
     }
 }
@@ -246,6 +270,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         dir: dir.to_path_buf(),
         files: Vec::new(),
         committed: false,
+        made: Vec::new(),
     };
     install_interrupt_handler();
     set.write(&name, bytes)?;

@@ -401,6 +401,8 @@ pub fn summary_json(
         "final_eta_error_q".into(),
         json!(summary.final_eta_error_q.filter(|v| v.is_finite())),
     );
+    o.insert("settling_time".into(), json!(summary.settling_time));
+    o.insert("input_energy".into(), finite(summary.input_energy));
     if summary.controller == "swing-up" {
         o.insert("catch_at".into(), json!(summary.catch_at));
         o.insert("switch_count".into(), json!(summary.switch_count));

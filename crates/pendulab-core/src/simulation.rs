@@ -254,6 +254,10 @@ struct RunStats {
     solve_us: stats::StreamingMedian,
     recent_errors: VecDeque<f64>,
     last_error: Option<f64>,
+    /// The first `t_k` of the current run of errors below the tolerance.
+    settled_since: Option<f64>,
+    /// `integral u^2 dt` so far.
+    input_energy: f64,
 }
 
 /// How the section is scored: `||eta - eta_f||_Q` against the target of the interval
@@ -266,6 +270,8 @@ pub struct SectionRule {
     pub n_eta: usize,
     /// The target sequence.
     pub targets: Vec<Target>,
+    /// An error below this counts as settled (`simulation.tolerance`).
+    pub tolerance: f64,
 }
 
 /// Everything a simulation is made of (see [`Simulation::new`]).
@@ -293,10 +299,18 @@ pub struct Setup {
 }
 
 /// A controller change waiting for the next decision instant.
-struct PendingController {
-    model: Option<Vec<f64>>,
-    config: NmpcConfig,
-    family: Box<dyn TrajectoryFamily>,
+enum PendingController {
+    /// New NMPC settings (its plan and warm start carry over).
+    Nmpc {
+        model: Option<Vec<f64>>,
+        config: NmpcConfig,
+        family: Box<dyn TrajectoryFamily>,
+    },
+    /// A whole new controller (an LQR or swing-up with other settings).
+    Replace {
+        controller: Controller,
+        rule: SectionRule,
+    },
 }
 
 /// A closed-loop (or open-loop) run.
@@ -368,6 +382,8 @@ impl Simulation {
                 solve_us: stats::StreamingMedian::with_capacity(decisions),
                 recent_errors: VecDeque::with_capacity(rule.targets.len() + 1),
                 last_error: None,
+                settled_since: None,
+                input_energy: 0.0,
             },
             rule,
             pending: None,
@@ -464,11 +480,17 @@ impl Simulation {
         config: NmpcConfig,
         family: Box<dyn TrajectoryFamily>,
     ) {
-        self.pending = Some(PendingController {
+        self.pending = Some(PendingController::Nmpc {
             model,
             config,
             family,
         });
+    }
+
+    /// Replace the whole controller (and how the section is scored) at the next
+    /// decision instant.
+    pub fn set_pending_replacement(&mut self, controller: Controller, rule: SectionRule) {
+        self.pending = Some(PendingController::Replace { controller, rule });
     }
 
     /// Is a controller change waiting for the next decision instant?
@@ -531,12 +553,33 @@ impl Simulation {
             }
         }
         if self.step_index == self.next_decision {
-            if let Some(change) = self.pending.take() {
-                self.rule.q = change.config.q;
-                self.rule.targets = change.config.targets.clone();
-                if let Some(n) = self.controller.nmpc_mut() {
-                    n.replace(change.model.as_deref(), change.config, change.family);
+            match self.pending.take() {
+                Some(PendingController::Nmpc {
+                    model,
+                    config,
+                    family,
+                }) => {
+                    self.rule.q = config.q;
+                    self.rule.targets = config.targets.clone();
+                    if let Some(n) = self.controller.nmpc_mut() {
+                        n.replace(model.as_deref(), config, family);
+                    }
                 }
+                Some(PendingController::Replace { controller, rule }) => {
+                    self.controller = controller;
+                    self.rule = rule;
+                    if self.rule.targets.is_empty() {
+                        self.rule.targets.push(Target::origin(self.rule.n_eta));
+                    }
+                    // A new swing-up looks at the state at once: it may catch right here.
+                    if let Some(to) = self.controller.update(&measured) {
+                        self.switch_count += 1;
+                        if self.switches.len() < MAX_SWITCHES {
+                            self.switches.push(Switch { t, to });
+                        }
+                    }
+                }
+                None => {}
             }
             let decision = self.controller.decide(&measured, t);
             if decision.is_some_and(|d| !d.is_finite()) {
@@ -564,6 +607,11 @@ impl Simulation {
             }
             errs.push_back(error);
             self.stats.last_error = Some(error);
+            if error >= self.rule.tolerance || !error.is_finite() {
+                self.stats.settled_since = None;
+            } else if self.stats.settled_since.is_none() {
+                self.stats.settled_since = Some(t);
+            }
             self.section_index += 1;
             self.next_decision = self.step_index + self.steps_per_decision();
         }
@@ -593,6 +641,7 @@ impl Simulation {
             });
         }
         self.peaks.input = self.peaks.input.max(input.abs());
+        self.stats.input_energy += input * input * self.dt;
 
         let ext = Vec3::new(0.0, push, 0.0);
         let plant = &self.plant;
@@ -694,6 +743,11 @@ pub struct Summary {
     pub decision_us_max: f64,
     /// Final `||eta(t_k) - eta_f||_Q` (none if no section point was recorded).
     pub final_eta_error_q: Option<f64>,
+    /// The first decision instant from which every section error stayed below the
+    /// section rule's tolerance, in seconds from the start (if the run converged).
+    pub settling_time: Option<f64>,
+    /// The input's energy `integral u^2 dt` over the run.
+    pub input_energy: f64,
     /// The first time a swing-up handed over to its catch controller (s).
     pub catch_at: Option<f64>,
     /// The swing-up's switches (the first [`MAX_SWITCHES`]).
@@ -754,6 +808,12 @@ impl Summary {
             decision_us_median: times.median(),
             decision_us_max: times.max(),
             final_eta_error_q: sim.stats.last_error,
+            settling_time: sim
+                .stats
+                .settled_since
+                .filter(|_| converged)
+                .map(|t| t - sim.t0),
+            input_energy: sim.stats.input_energy,
             catch_at: sim
                 .switches
                 .iter()

@@ -16,7 +16,7 @@ pub mod schema;
 pub mod shipped;
 pub mod validate;
 
-pub use overrides::apply_override;
+pub use overrides::{apply_override, split_list, variant_label};
 pub use schema::{CatchKind, ControllerConfig, ControllerKind, SimulationConfig};
 pub use shipped::{shipped, ShippedPreset, SHIPPED};
 
@@ -156,6 +156,26 @@ impl Preset {
         let preset = schema::parse(text, source_name, overrides)?;
         preset.validate()?;
         Ok(preset)
+    }
+
+    /// A variant of this preset for a comparison: the same machine, plant, initial state,
+    /// disturbances and settings, with `overrides` applied. Only the controller
+    /// (`controller.*`) and its model (`model.*`) may differ: anything else would not be
+    /// the same experiment.
+    pub fn variant(&self, overrides: &[String]) -> Result<Preset, PresetError> {
+        for o in overrides {
+            let key = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
+            if !(key.starts_with("controller.") || key.starts_with("model.")) {
+                return Err(PresetError::Override {
+                    spec: o.clone(),
+                    message: format!(
+                        "a comparison changes the controller (controller.*) or the controller's model (model.*); `{key}` would make it another experiment"
+                    ),
+                });
+            }
+        }
+        let source = format!("{} with {}", self.name, overrides.join(","));
+        Preset::from_toml(&self.to_toml(), &source, overrides)
     }
 
     /// A shipped preset by name, or a file by path, with overrides, validated.
@@ -458,6 +478,7 @@ impl Preset {
                 ControllerKind::None => vec![Target::origin(self.machine.n_eta())],
                 _ => self.controller.targets.clone(),
             },
+            tolerance: self.simulation.tolerance,
         }
     }
 

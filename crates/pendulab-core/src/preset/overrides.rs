@@ -3,6 +3,53 @@
 
 use super::PresetError;
 
+/// Split `KEY=VALUE[,KEY=VALUE]...` at the commas between overrides (not those inside
+/// an array, an inline table or a quoted string).
+pub fn split_list(spec: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut depth = 0i32;
+    let mut quote: Option<char> = None;
+    let mut start = 0;
+    for (i, c) in spec.char_indices() {
+        match (quote, c) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(c),
+            (None, '[' | '{') => depth += 1,
+            (None, ']' | '}') => depth -= 1,
+            (None, ',') if depth <= 0 => {
+                out.push(spec[start..i].trim().to_string());
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out.push(spec[start..].trim().to_string());
+    out.retain(|s| !s.is_empty());
+    out
+}
+
+/// A short name for a variant given by overrides: `controller.kind=lqr` is `lqr`,
+/// `controller.tau_c=0.8` is `tau_c=0.8`, several are joined by spaces.
+pub fn variant_label(overrides: &[String]) -> String {
+    let parts: Vec<String> = overrides
+        .iter()
+        .map(|o| {
+            let (k, v) = o.split_once('=').unwrap_or((o, ""));
+            let (k, v) = (k.trim(), v.trim().trim_matches('"'));
+            match k {
+                "controller.kind" => v.to_string(),
+                _ => format!("{}={v}", k.strip_prefix("controller.").unwrap_or(k)),
+            }
+        })
+        .collect();
+    if parts.is_empty() {
+        "same".into()
+    } else {
+        parts.join(" ")
+    }
+}
+
 /// Apply one `KEY=VALUE` override (dotted TOML path; numeric segments index arrays).
 pub fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), PresetError> {
     let err = |message: String| PresetError::Override {
@@ -100,4 +147,30 @@ fn apply_rest(
         },
         other => other,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lists_split_at_top_level_commas_only() {
+        assert_eq!(
+            split_list("controller.kind=lqr, controller.lqr_q=[1.0, 2.0], controller.targets=[{xi_f = [0.0, 0.0], eta_f = [0.1, 0.0]}]"),
+            vec![
+                "controller.kind=lqr",
+                "controller.lqr_q=[1.0, 2.0]",
+                "controller.targets=[{xi_f = [0.0, 0.0], eta_f = [0.1, 0.0]}]"
+            ]
+        );
+        assert_eq!(
+            split_list("name=\"a, b\",x=1"),
+            vec!["name=\"a, b\"", "x=1"]
+        );
+        assert!(split_list(" , ").is_empty());
+        assert_eq!(
+            variant_label(&["controller.kind=lqr".into(), "controller.tau_c=0.8".into()]),
+            "lqr tau_c=0.8"
+        );
+    }
 }

@@ -7,7 +7,8 @@ use crate::plot_axes;
 use egui::{Color32, Ui};
 use egui_plot::{Heatmap, Legend, Line, LineStyle, Plot, PlotPoint, PlotPoints, Points};
 use pendulab_core::analysis::{
-    CaseResult, ContractionResult, DisturbanceMargin, GridResult, Outcome, ReturnPoint, Sample,
+    CaseResult, ContractionResult, Difference, DisturbanceMargin, GridResult, Outcome, ReturnPoint,
+    Sample,
 };
 use pendulab_core::machine::MachineSpec;
 use serde_json::json;
@@ -31,6 +32,48 @@ pub enum AnalysisResult {
     MonteCarlo(Vec<String>, Vec<Sample>),
     /// Disturbance margins.
     Disturbance(Vec<DisturbanceMargin>),
+    /// The same grid study of two controllers and where they differ.
+    Compared(Box<ComparedGrids>),
+}
+
+/// A grid study (basin or robustness) of the preset's controller and of a variant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComparedGrids {
+    /// `basin` or `robustness`.
+    pub kind: &'static str,
+    /// The two controllers' labels (the preset's own first).
+    pub labels: [String; 2],
+    /// The variant's overrides.
+    pub with: Vec<String>,
+    /// Their grids, over the same cells.
+    pub grids: [GridResult; 2],
+    /// Cell by cell, where one converges and the other does not.
+    pub difference: Vec<Difference>,
+}
+
+impl ComparedGrids {
+    /// Compare `first` (the preset's own) with `second` (the variant `with`).
+    pub fn new(
+        kind: &'static str,
+        labels: [String; 2],
+        with: Vec<String>,
+        first: GridResult,
+        second: GridResult,
+    ) -> Result<Self, pendulab_core::analysis::AnalysisError> {
+        let difference = pendulab_core::analysis::difference(&first, &second)?;
+        Ok(Self {
+            kind,
+            labels,
+            with,
+            grids: [first, second],
+            difference,
+        })
+    }
+
+    /// Cells of each kind of difference.
+    pub fn count(&self, d: Difference) -> usize {
+        self.difference.iter().filter(|x| **x == d).count()
+    }
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -109,6 +152,7 @@ impl AnalysisResult {
             Self::Basin(_) => "basin",
             Self::Robustness(_) | Self::MonteCarlo(..) => "robustness",
             Self::Disturbance(_) => "disturbance",
+            Self::Compared(c) => c.kind,
         }
     }
 
@@ -168,6 +212,32 @@ impl AnalysisResult {
                     let _ = writeln!(s, "{k},{},{}", e.join(","), case_fields(&smp.result));
                 }
             }
+            Self::Compared(c) => {
+                let [a, b] = &c.grids;
+                let x = a.x_name.replace(',', ";");
+                let y = a.y_name.replace(',', ";");
+                let first: Vec<String> = case.split(',').map(|f| format!("first_{f}")).collect();
+                let second: Vec<String> = case.split(',').map(|f| format!("second_{f}")).collect();
+                let _ = writeln!(
+                    s,
+                    "i,j,{x},{y},{},{},difference",
+                    first.join(","),
+                    second.join(",")
+                );
+                for ((p, q), d) in a.cells.iter().zip(&b.cells).zip(&c.difference) {
+                    let _ = writeln!(
+                        s,
+                        "{},{},{},{},{},{},{}",
+                        p.i,
+                        p.j,
+                        p.x,
+                        p.y,
+                        case_fields(&p.result),
+                        case_fields(&q.result),
+                        d.name()
+                    );
+                }
+            }
             Self::Disturbance(margins) => {
                 s.push_str("phase,magnitude,outcome,max_recovered\n");
                 for m in margins {
@@ -220,6 +290,20 @@ impl AnalysisResult {
                     .filter(|s| s.result.outcome == Outcome::Converged)
                     .count();
                 json!({ "analysis": "robustness", "mode": "monte-carlo", "params": names, "samples": samples.len(), "converged_fraction": ok as f64 / samples.len().max(1) as f64 })
+            }
+            Self::Compared(c) => {
+                let [a, b] = &c.grids;
+                json!({
+                    "analysis": c.kind,
+                    "first": c.labels[0], "second": c.labels[1], "with": c.with,
+                    "x": a.x_name, "y": a.y_name, "nx": a.nx, "ny": a.ny,
+                    "first_converged_fraction": a.converged_fraction(),
+                    "second_converged_fraction": b.converged_fraction(),
+                    "both": c.count(Difference::Both),
+                    "only_first": c.count(Difference::OnlyFirst),
+                    "only_second": c.count(Difference::OnlySecond),
+                    "neither": c.count(Difference::Neither),
+                })
             }
             Self::Disturbance(d) => {
                 let margins: Vec<f64> = d.iter().map(|x| x.max_recovered).collect();
@@ -329,6 +413,9 @@ impl AnalysisResult {
             }
             Self::Basin(g) | Self::Robustness(g) => {
                 clicked = grid_plot(ui, g, height, m);
+            }
+            Self::Compared(c) => {
+                clicked = difference_plot(ui, c, height);
             }
             Self::MonteCarlo(names, samples) => {
                 let (xn, yn) = (
@@ -492,6 +579,102 @@ fn grid_plot(ui: &mut Ui, g: &GridResult, height: f32, m: &MachineSpec) -> Optio
         egui::RichText::new(format!(
             "converged: {:.1} % of {} cells; hover a cell for its case, click to load it into the live simulation",
             100.0 * g.converged_fraction(),
+            g.cells.len()
+        ))
+        .small(),
+    );
+    clicked
+}
+
+/// Colours of the difference map: both, only the first, only the second, neither.
+fn difference_colour(d: Difference) -> Color32 {
+    let [first, second, ..] = crate::app::plots::RUN_COLOURS;
+    match d {
+        Difference::Both => Color32::from_rgb(70, 150, 90),
+        Difference::OnlyFirst => first,
+        Difference::OnlySecond => second,
+        Difference::Neither => Color32::from_gray(70),
+    }
+}
+
+/// The difference map of two grids: where both, one or neither converges.
+fn difference_plot(ui: &mut Ui, c: &ComparedGrids, height: f32) -> Option<(usize, usize)> {
+    let g = &c.grids[0];
+    let code = |d: Difference| match d {
+        Difference::Both => 0.0,
+        Difference::OnlyFirst => 1.0,
+        Difference::OnlySecond => 2.0,
+        Difference::Neither => 3.0,
+    };
+    let mut values = Vec::with_capacity(g.cells.len());
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            values.push(code(c.difference[j * g.nx + i]));
+        }
+    }
+    let (x0, y0) = (g.cell(0, 0).x, g.cell(0, 0).y);
+    let (dx, dy) = steps(g);
+    let mut clicked = None;
+    let mut hovered = None;
+    let resp = plot_axes::with_ticks(Plot::new(format!("difference {}", g.x_name)))
+        .height(height)
+        .x_axis_label(g.x_name.clone())
+        .y_axis_label(g.y_name.clone())
+        .allow_drag(false)
+        .show(ui, |p| {
+            let hm = Heatmap::new(values, g.nx)
+                .at(PlotPoint::new(x0 - dx / 2.0, y0 - dy / 2.0))
+                .tile_size(dx as f32, dy as f32)
+                .custom_mapping(Box::new(|v| {
+                    difference_colour(match v.round() as i32 {
+                        0 => Difference::Both,
+                        1 => Difference::OnlyFirst,
+                        2 => Difference::OnlySecond,
+                        _ => Difference::Neither,
+                    })
+                }))
+                .show_labels(false);
+            p.heatmap(hm);
+            if let Some(pt) = p.pointer_coordinate() {
+                hovered = cell_at(g, pt.x, pt.y);
+                if p.response().clicked() {
+                    clicked = hovered;
+                }
+            }
+        });
+    let [a, b] = [&c.labels[0], &c.labels[1]];
+    if let Some((i, j)) = hovered {
+        let (p, q) = (c.grids[0].cell(i, j), c.grids[1].cell(i, j));
+        resp.response.on_hover_text_at_pointer(format!(
+            "{} = {:.4}, {} = {:.4}
+{a}: {}
+{b}: {}
+click to load this case ({a})",
+            g.x_name,
+            p.x,
+            g.y_name,
+            p.y,
+            describe_case(&p.result),
+            describe_case(&q.result)
+        ));
+    }
+    ui.horizontal_wrapped(|ui| {
+        for (d, name) in [
+            (Difference::Both, "both converge".to_string()),
+            (Difference::OnlyFirst, format!("only {a}")),
+            (Difference::OnlySecond, format!("only {b}")),
+            (Difference::Neither, "neither".to_string()),
+        ] {
+            let (rect, _) = ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
+            ui.painter().rect_filled(rect, 2.0, difference_colour(d));
+            ui.label(egui::RichText::new(format!("{name} ({})", c.count(d))).small());
+        }
+    });
+    ui.label(
+        egui::RichText::new(format!(
+            "{a} converges in {:.1} %, {b} in {:.1} % of {} cells; hover a cell for both cases",
+            100.0 * c.grids[0].converged_fraction(),
+            100.0 * c.grids[1].converged_fraction(),
             g.cells.len()
         ))
         .small(),

@@ -245,7 +245,7 @@ fn snapshot_poincare_section_of_the_limit_cycle() {
         .with_pixels_per_point(1.0)
         .wgpu()
         .build_ui(move |ui| {
-            pendulab::app::plots::section_plot(ui, &history, &preset, 400.0, 0, None)
+            pendulab::app::plots::section_plot(ui, &history, &preset, 400.0, 0, None, None)
         });
     h.run();
     h.snapshot("poincare_limit_cycle");
@@ -531,6 +531,7 @@ fn scene_harness(name: &str, t: f64) -> Harness<'static> {
                     trail: &[],
                     push: 0.0,
                     hint: None,
+                    ghost: None,
                 },
             );
         })

@@ -1,13 +1,13 @@
 //! The Analysis tab: pick a study, set its options, run it on a background thread with
 //! progress and Cancel while the live simulation goes on, and draw the result.
 
-use crate::study::AnalysisResult;
+use crate::study::{AnalysisResult, ComparedGrids};
 use egui::Ui;
 use pendulab_core::analysis::{
     self, AnalysisError, BasinOptions, ContractionOptions, DisturbanceOptions, Progress,
     RobustnessGridOptions,
 };
-use pendulab_core::preset::Preset;
+use pendulab_core::preset::{split_list, variant_label, Preset};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver};
 use std::sync::Arc;
@@ -75,6 +75,9 @@ pub struct AnalysisTab {
     pending_preset: Option<Preset>,
     /// The machine the options were set for (their defaults follow the machine).
     machine: &'static str,
+    /// A variant to study beside the preset's controller (basin and robustness): its
+    /// overrides as typed; empty for none.
+    pub with: String,
 }
 
 impl Default for AnalysisTab {
@@ -108,6 +111,7 @@ impl Default for AnalysisTab {
             message: None,
             pending_preset: None,
             machine: "",
+            with: String::new(),
         }
     }
 }
@@ -118,8 +122,22 @@ impl AnalysisTab {
         self.job.is_some()
     }
 
-    /// Start the selected study on `preset` in the background.
+    /// Start the selected study on `preset` in the background (with the variant, if
+    /// one is typed and the study is a grid); a variant that cannot be is refused.
     pub fn start(&mut self, preset: &Preset, ctx: &egui::Context) {
+        let overrides = split_list(&self.with);
+        let variant =
+            if matches!(self.kind, Kind::Basin | Kind::Robustness) && !overrides.is_empty() {
+                match preset.variant(&overrides) {
+                    Ok(v) => Some((overrides, v)),
+                    Err(e) => {
+                        self.message = Some(format!("cannot compare: {e}"));
+                        return;
+                    }
+                }
+            } else {
+                None
+            };
         let cancel = Arc::new(AtomicBool::new(false));
         let done = Arc::new(AtomicUsize::new(0));
         let total = Arc::new(AtomicUsize::new(0));
@@ -145,16 +163,29 @@ impl AnalysisTab {
                 cancel: &cancel2,
                 report: &report,
             };
-            let result = match kind {
-                Kind::Contraction => {
+            let grid = |q: &Preset| match kind {
+                Kind::Basin => analysis::basin(q, b, &progress),
+                _ => analysis::robustness_grid(q, &r, &progress),
+            };
+            let result = match (kind, variant) {
+                (Kind::Basin | Kind::Robustness, Some((with, q))) => grid(&p).and_then(|first| {
+                    let second = grid(&q)?;
+                    let name = if kind == Kind::Basin {
+                        "basin"
+                    } else {
+                        "robustness"
+                    };
+                    let labels = [p.controller.kind.name().to_string(), variant_label(&with)];
+                    ComparedGrids::new(name, labels, with, first, second)
+                        .map(|c| AnalysisResult::Compared(Box::new(c)))
+                }),
+                (Kind::Contraction, _) => {
                     analysis::contraction(&p, c, &progress).map(AnalysisResult::Contraction)
                 }
-                Kind::ReturnMap => analysis::return_map(&p).map(AnalysisResult::ReturnMap),
-                Kind::Basin => analysis::basin(&p, b, &progress).map(AnalysisResult::Basin),
-                Kind::Robustness => {
-                    analysis::robustness_grid(&p, &r, &progress).map(AnalysisResult::Robustness)
-                }
-                Kind::Disturbance => {
+                (Kind::ReturnMap, _) => analysis::return_map(&p).map(AnalysisResult::ReturnMap),
+                (Kind::Basin, None) => grid(&p).map(AnalysisResult::Basin),
+                (Kind::Robustness, None) => grid(&p).map(AnalysisResult::Robustness),
+                (Kind::Disturbance, _) => {
                     analysis::disturbance(&p, d, &progress).map(AnalysisResult::Disturbance)
                 }
             };
@@ -196,28 +227,30 @@ impl AnalysisTab {
         }
     }
 
-    /// The preset of grid cell `(i, j)` of the current result, to load into the live run.
+    /// The preset of grid cell `(i, j)` of the current result, to load into the live run
+    /// (of the preset's own controller in a comparison).
     pub fn case(&self, i: usize, j: usize) -> Option<Preset> {
         let (result, base) = self.result.as_ref()?;
-        match result {
-            AnalysisResult::Basin(g) => {
-                let c = g.cell(i, j);
-                let mut opts = self.basin;
-                opts.decisions =
-                    ((base.simulation.duration / base.controller.tau_c).round() as usize).max(1);
-                let mut p = analysis::basin_case(base, &opts, c.x, c.y);
-                p.simulation.duration = base.simulation.duration;
-                Some(p)
-            }
-            AnalysisResult::Robustness(g) => {
-                let c = g.cell(i, j);
-                Some(analysis::perturbed(
-                    base,
-                    &[&self.robustness.x, &self.robustness.y],
-                    &[c.x, c.y],
-                ))
-            }
-            _ => None,
+        let (basin, g) = match result {
+            AnalysisResult::Basin(g) => (true, g),
+            AnalysisResult::Robustness(g) => (false, g),
+            AnalysisResult::Compared(c) => (c.kind == "basin", &c.grids[0]),
+            _ => return None,
+        };
+        let c = g.cell(i, j);
+        if basin {
+            let mut opts = self.basin;
+            opts.decisions =
+                ((base.simulation.duration / base.controller.tau_c).round() as usize).max(1);
+            let mut p = analysis::basin_case(base, &opts, c.x, c.y);
+            p.simulation.duration = base.simulation.duration;
+            Some(p)
+        } else {
+            Some(analysis::perturbed(
+                base,
+                &[&self.robustness.x, &self.robustness.y],
+                &[c.x, c.y],
+            ))
         }
     }
 
@@ -271,6 +304,17 @@ impl AnalysisTab {
             );
         });
         self.options_ui(ui, preset);
+        if matches!(self.kind, Kind::Basin | Kind::Robustness) {
+            ui.horizontal(|ui| {
+                let l = ui.label("compare with").on_hover_text("Study a variant of the controller too (overrides of controller.* or model.*, as pendulab analyze --with) and draw where one converges and the other does not; empty: this controller alone");
+                ui.add(
+                    egui::TextEdit::singleline(&mut self.with)
+                        .desired_width(280.0)
+                        .hint_text("controller.kind=lqr"),
+                )
+                .labelled_by(l.id);
+            });
+        }
         ui.horizontal(|ui| {
             if let Some(job) = &self.job {
                 let (d, t) = (

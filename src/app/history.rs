@@ -7,7 +7,7 @@
 //! the history is the exact state a run can continue from; the pyramids that plots read
 //! are single precision.
 
-use pendulab_core::simulation::{SectionPoint, TrajectorySample};
+use pendulab_core::simulation::{SectionPoint, Switch, TrajectorySample, MAX_SWITCHES};
 
 /// The recorded channels of a trajectory sample.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -97,6 +97,9 @@ pub struct History {
     pub thinned: u32,
     /// How many times the section was thinned.
     pub section_thinned: u32,
+    /// A swing-up's switches between swinging and catching (the first
+    /// [`MAX_SWITCHES`]).
+    pub switches: Vec<Switch>,
 }
 
 impl Default for History {
@@ -129,6 +132,7 @@ impl History {
             section_capacity: section.max(16),
             thinned: 0,
             section_thinned: 0,
+            switches: Vec::new(),
         }
     }
 
@@ -213,6 +217,12 @@ impl History {
         }
     }
 
+    /// Append switches.
+    pub fn extend_switches(&mut self, switches: &[Switch]) {
+        let room = MAX_SWITCHES.saturating_sub(self.switches.len());
+        self.switches.extend(switches.iter().take(room));
+    }
+
     /// Keep every other sample.
     fn thin(&mut self) {
         halve(&mut self.t);
@@ -266,6 +276,7 @@ impl History {
             s.rebuild();
         }
         self.section.retain(|p| p.t < t);
+        self.switches.retain(|s| s.t < t);
     }
 
     /// The samples of `channel` in `[t0, t1]`, reduced to about `columns` min/max pairs.

@@ -6,6 +6,7 @@
 //! machine's description, so the app shows any machine of the catalogue.
 
 pub mod analysis_tab;
+pub mod compare;
 pub mod files;
 pub mod history;
 pub mod params;
@@ -103,6 +104,12 @@ pub struct PendulabApp {
     pub record_scene_only: bool,
     /// Where the scene was drawn last (pixels), to crop scene-only recordings.
     scene_rect: Option<egui::Rect>,
+    /// The second controller beside the first, while one runs.
+    pub compare: Option<compare::Comparison>,
+    /// The open *Compare with...* window, if any.
+    pub compare_prompt: Option<compare::ComparePrompt>,
+    lqr_cache: LqrCache,
+    lqr_cache_compare: LqrCache,
 }
 
 impl PendulabApp {
@@ -142,6 +149,10 @@ impl PendulabApp {
             recording: None,
             record_scene_only: false,
             scene_rect: None,
+            compare: None,
+            compare_prompt: None,
+            lqr_cache: LqrCache::default(),
+            lqr_cache_compare: LqrCache::default(),
         }
     }
 
@@ -281,6 +292,53 @@ impl PendulabApp {
         }
     }
 
+    /// Run a second controller beside the first: the preset in force with `with`
+    /// (overrides of `controller.*` or `model.*`). Both runs restart; a variant that
+    /// cannot be is refused with the reason and nothing changes.
+    pub fn compare_with(&mut self, with: &[String]) -> Result<(), String> {
+        let c = compare::Comparison::new(&self.preset, with.to_vec())?;
+        let p = c.preset.clone();
+        self.scrub = None;
+        self.history.clear();
+        self.trail.clear();
+        self.axis = TimeAxis::default();
+        self.time = self.preset.start_time;
+        self.state = self.preset.initial;
+        self.message = Some((
+            format!("comparing with {}: both runs restart together", c.label),
+            false,
+        ));
+        self.compare = Some(c);
+        self.send(Command::Compare(Some(Box::new(p))));
+        self.absorb_batches_now();
+        Ok(())
+    }
+
+    /// Stop the comparison (the first run goes on).
+    pub fn stop_comparing(&mut self) {
+        if self.compare.take().is_some() {
+            self.send(Command::Compare(None));
+            self.absorb_batches_now();
+        }
+    }
+
+    fn compare_prompt_ui(&mut self, ctx: &egui::Context) {
+        let Some(mut prompt) = self.compare_prompt.take() else {
+            return;
+        };
+        match prompt.ui(ctx, &self.preset, self.compare.is_some()) {
+            compare::CompareOutcome::Open => self.compare_prompt = Some(prompt),
+            compare::CompareOutcome::Cancelled => {}
+            compare::CompareOutcome::Remove => self.stop_comparing(),
+            compare::CompareOutcome::Apply(with) => {
+                if let Err(e) = self.compare_with(&with) {
+                    prompt.error = Some(e);
+                    self.compare_prompt = Some(prompt);
+                }
+            }
+        }
+    }
+
     fn reset_to(&mut self, preset: Preset) {
         if preset.machine.id != self.preset.machine.id {
             self.params = ParamsPanel::new(preset.machine.push_scale);
@@ -292,7 +350,19 @@ impl PendulabApp {
         self.preset = preset.clone();
         self.trail.clear();
         self.axis = TimeAxis::default();
+        // The comparison follows the new settings with its own overrides, or ends.
+        let rebased = self.compare.as_ref().map(|c| c.rebase(&preset));
+        if let Some(Err(e)) = &rebased {
+            self.message = Some((format!("the comparison ends: {e}"), true));
+            self.compare = None;
+            self.send(Command::Compare(None));
+        }
         self.send(Command::Reset(Box::new(preset)));
+        if let Some(Ok(c)) = rebased {
+            let p = c.preset.clone();
+            self.compare = Some(c);
+            self.send(Command::Compare(Some(Box::new(p))));
+        }
         self.absorb_batches_now();
     }
 
@@ -319,6 +389,10 @@ impl PendulabApp {
         }
         self.history.extend(&b.samples);
         self.history.extend_section(&b.section);
+        self.history.extend_switches(&b.switches);
+        if let (Some(c), Some(rb)) = (self.compare.as_mut(), b.compare) {
+            c.take(rb);
+        }
         // The trail follows the machine's tip (a few hundred points of the latest).
         let n = b.samples.len();
         for s in b.samples.iter().skip(n.saturating_sub(4000)).step_by(10) {
@@ -345,27 +419,7 @@ impl PendulabApp {
     }
 
     fn converged(&self) -> bool {
-        let m = self.preset.targets().len().max(1);
-        let sec = &self.history.section;
-        // The section has settled and the machine is near the target now too.
-        let Some(t) = self.preset.targets().get((sec.len() + m - 1) % m) else {
-            return false;
-        };
-        let n = self.preset.machine.n_eta();
-        let e = pendulab_core::model::eta(&self.state) - t.eta();
-        let now = pendulab_core::control::q_norm(&self.preset.eta_q(), &e, n);
-        let tol = self.preset.simulation.tolerance;
-        let near = m > 1 || now < 10.0 * tol;
-        let errors: Vec<f64> = sec
-            .iter()
-            .rev()
-            .take(m + 1)
-            .rev()
-            .map(|p| p.eta_error_q)
-            .collect();
-        self.preset.controller.kind == ControllerKind::Nmpc
-            && near
-            && stats::settled(&errors, m, tol)
+        converged(&self.preset, &self.history, &self.state)
     }
 
     /// The status badge's text.
@@ -623,55 +677,38 @@ impl PendulabApp {
         }
     }
 
-    fn solver_panel(&self, ui: &mut egui::Ui) {
+    fn solver_panel(&mut self, ui: &mut egui::Ui) {
         ui.heading("Solver");
-        let decisions: Vec<_> = self
-            .history
-            .section
-            .iter()
-            .filter_map(|s| s.decision)
-            .collect();
-        let Some(last) = decisions.last() else {
-            ui.label("no decision yet (open loop, or t = 0 not reached)");
-            return;
-        };
-        let unit = self.preset.machine.actuated().unit();
-        let p: Vec<String> = (0..last.n_params)
-            .map(|i| format!("{:+.5}", last.p[i]))
-            .collect();
-        let mut times: Vec<f64> = decisions.iter().map(|d| d.solve_us).collect();
-        let max = times.iter().copied().fold(0.0, f64::max);
-        let median = stats::median(&mut times);
-        egui::Grid::new("solver").num_columns(2).show(ui, |ui| {
-            ui.label(format!("p ({unit})"));
-            ui.monospace(p.join(" "));
-            ui.end_row();
-            ui.label("cost");
-            ui.monospace(format!("{:.3e}", last.cost));
-            ui.end_row();
-            ui.label("iterations");
-            ui.monospace(format!(
-                "{} ({} predictions)",
-                last.iterations, last.evaluations
-            ));
-            ui.end_row();
-            ui.label("solve time");
-            if self.show_timing {
-                ui.monospace(format!(
-                    "{:.1} us (median {:.1}, max {:.1})",
-                    last.solve_us, median, max
-                ));
-            } else {
-                ui.monospace("not shown in headless renders");
+        let show_timing = self.show_timing;
+        let lqr = self.lqr_cache.get(&self.preset);
+        match &self.compare {
+            None => run_figures(ui, &self.preset, &self.history, lqr, show_timing, None),
+            Some(c) => {
+                // Stacked, in a scroll area: the panel keeps its width.
+                let other = self.lqr_cache_compare.get(&c.preset);
+                egui::ScrollArea::vertical()
+                    .id_salt("solver figures")
+                    .show(ui, |ui| {
+                        run_figures(
+                            ui,
+                            &self.preset,
+                            &self.history,
+                            lqr,
+                            show_timing,
+                            Some(("this run", plots::RUN_COLOURS[0])),
+                        );
+                        ui.separator();
+                        run_figures(
+                            ui,
+                            &c.preset,
+                            &c.history,
+                            other,
+                            show_timing,
+                            Some((&c.label, plots::RUN_COLOURS[1])),
+                        );
+                    });
             }
-            ui.end_row();
-            ui.label("decisions");
-            ui.monospace(format!(
-                "{}",
-                self.history.section.last().map_or(0, |s| s.k + 1)
-            ));
-            ui.end_row();
-        });
+        }
         if self.pending_controller {
             ui.label(egui::RichText::new("controller change waiting for the next t_k").italics());
         }
@@ -734,8 +771,19 @@ impl PendulabApp {
                 trail: &trail,
                 push: m.push,
                 hint,
+                ghost: self.ghost(m.scrubbed.then_some(m.t)),
             },
         )
+    }
+
+    /// The comparison's settings and state at the moment shown (`t`: a scrubbed time).
+    fn ghost(&self, t: Option<f64>) -> Option<(&Preset, State)> {
+        let c = self.compare.as_ref()?;
+        let x = match t {
+            Some(t) => c.history.index_at(t).map(|i| c.history.state_at(i))?,
+            None => c.state,
+        };
+        Some((&c.preset, x))
     }
 
     /// Just the machine, filling `ui` (recordings of the scene for slides).
@@ -751,6 +799,7 @@ impl PendulabApp {
                 trail: &[],
                 push: m.push,
                 hint: None,
+                ghost: self.ghost(m.scrubbed.then_some(m.t)),
             },
         );
     }
@@ -803,6 +852,167 @@ impl PendulabApp {
     }
 }
 
+/// Has a run converged: its section settled on the targets, and (for one target) the
+/// machine is near it now too?
+pub fn converged(preset: &Preset, history: &History, state: &State) -> bool {
+    let m = preset.targets().len().max(1);
+    let sec = &history.section;
+    let Some(t) = preset.targets().get((sec.len() + m - 1) % m) else {
+        return false;
+    };
+    let n = preset.machine.n_eta();
+    let mut e = pendulab_core::model::eta(state) - t.eta();
+    if !preset.limits().angles_bounded {
+        for i in (0..n).step_by(2) {
+            e[i] = pendulab_core::control::wrap_angle(e[i]);
+        }
+    }
+    let now = pendulab_core::control::q_norm(&preset.eta_q(), &e, n);
+    let tol = preset.simulation.tolerance;
+    let near = m > 1 || now < 10.0 * tol;
+    let errors: Vec<f64> = sec
+        .iter()
+        .rev()
+        .take(m + 1)
+        .rev()
+        .map(|p| p.eta_error_q)
+        .collect();
+    preset.controller.kind != ControllerKind::None && near && stats::settled(&errors, m, tol)
+}
+
+/// The LQR of a preset, kept until its controller or model changes (solving its Riccati
+/// equation every frame would be wasteful).
+#[derive(Default)]
+pub struct LqrCache {
+    key: String,
+    value: Option<Result<pendulab_core::control::Lqr, String>>,
+}
+
+impl LqrCache {
+    /// The preset's LQR, if it runs one (an error says why there is none).
+    pub fn get(&mut self, preset: &Preset) -> Option<&Result<pendulab_core::control::Lqr, String>> {
+        if !preset.uses_lqr() {
+            return None;
+        }
+        let key = format!(
+            "{:?}{:?}{:?}",
+            preset.controller, preset.model, preset.plant
+        );
+        if self.value.is_none() || key != self.key {
+            self.key = key;
+            self.value = Some(preset.build_lqr().map_err(|(_, e)| e));
+        }
+        self.value.as_ref()
+    }
+}
+
+/// One run's controller figures: the last decision of an NMPC, the gain and closed-loop
+/// eigenvalues of an LQR, a swing-up's mode.
+fn run_figures(
+    ui: &mut egui::Ui,
+    preset: &Preset,
+    history: &History,
+    lqr: Option<&Result<pendulab_core::control::Lqr, String>>,
+    show_timing: bool,
+    title: Option<(&str, egui::Color32)>,
+) {
+    if let Some((t, c)) = title {
+        ui.label(egui::RichText::new(t).color(c).strong());
+    }
+    let kind = preset.controller.kind;
+    ui.label(format!("controller: {}", kind.name()));
+    if kind == ControllerKind::SwingUp {
+        let state = match history.switches.last() {
+            Some(s) if s.to == pendulab_core::control::Mode::Catch => {
+                format!(
+                    "caught at t = {:.3} s ({})",
+                    s.t,
+                    preset.controller.catch.name()
+                )
+            }
+            Some(s) => format!("swinging again since t = {:.3} s", s.t),
+            None => "swinging (energy shaping)".to_string(),
+        };
+        ui.monospace(state);
+        if history.switches.len() > 1 {
+            ui.label(format!("{} switches", history.switches.len()));
+        }
+    }
+    if let Some(l) = lqr {
+        match l {
+            Ok(l) => {
+                let names = preset.machine.state_names();
+                let k: Vec<String> = names
+                    .iter()
+                    .enumerate()
+                    .map(|(i, name)| format!("{name} {:+.3e}", l.k[i]))
+                    .collect();
+                ui.label("gain K (u = u_f - K (x - x_f))");
+                ui.add(egui::Label::new(egui::RichText::new(k.join("  ")).monospace()).wrap());
+                let eig: Vec<String> = l
+                    .eigenvalues
+                    .iter()
+                    .map(|(re, im)| {
+                        if im.abs() < 1e-9 {
+                            format!("{re:.3}")
+                        } else {
+                            format!("{re:.3}{im:+.3}i")
+                        }
+                    })
+                    .collect();
+                ui.label("closed-loop eigenvalues");
+                ui.add(egui::Label::new(egui::RichText::new(eig.join("  ")).monospace()).wrap());
+            }
+            Err(e) => {
+                ui.colored_label(egui::Color32::from_rgb(230, 70, 70), format!("no LQR: {e}"));
+            }
+        }
+    }
+    let decisions: Vec<_> = history.section.iter().filter_map(|s| s.decision).collect();
+    let Some(last) = decisions.last() else {
+        if preset.uses_nmpc() {
+            ui.label("no NMPC decision yet");
+        }
+        return;
+    };
+    let unit = preset.machine.actuated().unit();
+    let p: Vec<String> = (0..last.n_params)
+        .map(|i| format!("{:+.5}", last.p[i]))
+        .collect();
+    let mut times: Vec<f64> = decisions.iter().map(|d| d.solve_us).collect();
+    let max = times.iter().copied().fold(0.0, f64::max);
+    let median = stats::median(&mut times);
+    egui::Grid::new(ui.next_auto_id())
+        .num_columns(2)
+        .show(ui, |ui| {
+            ui.label(format!("p ({unit})"));
+            ui.monospace(p.join(" "));
+            ui.end_row();
+            ui.label("cost");
+            ui.monospace(format!("{:.3e}", last.cost));
+            ui.end_row();
+            ui.label("iterations");
+            ui.monospace(format!(
+                "{} ({} predictions)",
+                last.iterations, last.evaluations
+            ));
+            ui.end_row();
+            ui.label("solve time");
+            if show_timing {
+                ui.monospace(format!(
+                    "{:.1} us (median {:.1}, max {:.1})",
+                    last.solve_us, median, max
+                ));
+            } else {
+                ui.monospace("not shown in headless renders");
+            }
+            ui.end_row();
+            ui.label("decisions");
+            ui.monospace(format!("{}", decisions.len()));
+            ui.end_row();
+        });
+}
+
 /// The default preset (the first shipped one).
 pub fn default_preset() -> Preset {
     Preset::from_toml(SHIPPED[0].text, SHIPPED[0].name, &[]).expect("shipped presets are valid")
@@ -822,6 +1032,7 @@ impl eframe::App for PendulabApp {
         }
         self.keyboard(&ctx);
         self.prompt_ui(&ctx);
+        self.compare_prompt_ui(&ctx);
 
         egui::Panel::top("top bar").show(ui, |ui| self.top_bar(ui));
         // The message bar keeps its height whether or not there is a message.
@@ -865,12 +1076,13 @@ impl eframe::App for PendulabApp {
             }
             let h = (ui.available_height() - 190.0).max(160.0);
             let cursor = self.scrub.map(|_| self.moment().t);
-            plots::section_plot(ui, &self.history, &self.preset, h, self.section_pair.min(unact.len() - 1), cursor);
+            let other = self.compare.as_ref().map(|c| plots::Other { history: &c.history, label: &c.label });
+            plots::section_plot(ui, &self.history, &self.preset, h, self.section_pair.min(unact.len() - 1), cursor, other);
             ui.separator();
             self.solver_panel(ui);
         });
         egui::CentralPanel::default().show(ui, |ui| {
-            ui.horizontal(|ui| {
+            ui.horizontal_wrapped(|ui| {
                 ui.selectable_value(&mut self.analysis_shown, false, "Live");
                 ui.selectable_value(&mut self.analysis_shown, true, "Analysis");
                 ui.separator();
@@ -890,7 +1102,39 @@ impl eframe::App for PendulabApp {
                         length: 0.05,
                     });
                 }
+                ui.separator();
+                if ui
+                    .button("Compare with...")
+                    .on_hover_text("Run a second controller beside this one, from the same state")
+                    .clicked()
+                {
+                    let text = self
+                        .compare
+                        .as_ref()
+                        .map_or("controller.kind=lqr".to_string(), |c| c.with.join(", "));
+                    self.compare_prompt = Some(compare::ComparePrompt::new(&text));
+                }
             });
+            if let Some(c) = &self.compare {
+                let colour = plots::RUN_COLOURS[1];
+                let mut stop = false;
+                ui.horizontal(|ui| {
+                    ui.label(
+                        egui::RichText::new("this run")
+                            .color(plots::RUN_COLOURS[0])
+                            .strong(),
+                    );
+                    ui.label(egui::RichText::new(self.status_text()).small());
+                    ui.label("vs");
+                    ui.label(egui::RichText::new(&c.label).color(colour).strong())
+                        .on_hover_text(c.with.join(", "));
+                    ui.label(egui::RichText::new(c.status_text()).small().color(colour));
+                    stop = ui.small_button("stop comparing").clicked();
+                });
+                if stop {
+                    self.stop_comparing();
+                }
+            }
             if self.analysis_shown {
                 let preset = self.preset.clone();
                 let (case, export) = self.analysis.ui(ui, &preset);
@@ -919,6 +1163,10 @@ impl eframe::App for PendulabApp {
             }
             self.scrubber_ui(ui);
             let cursor = self.scrub.map(|_| self.moment().t);
+            let other = self.compare.as_ref().map(|c| plots::Other {
+                history: &c.history,
+                label: &c.label,
+            });
             plots::time_plots(
                 ui,
                 &self.history,
@@ -927,6 +1175,7 @@ impl eframe::App for PendulabApp {
                 self.window,
                 &mut self.axis,
                 cursor,
+                other,
             );
         });
 

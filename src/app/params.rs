@@ -4,7 +4,7 @@
 use egui::{Color32, RichText, Ui};
 use pendulab_core::disturbance::{Disturbance, DisturbanceKind};
 use pendulab_core::family::MAX_PARAMS;
-use pendulab_core::preset::{ControllerKind, Preset, PresetError};
+use pendulab_core::preset::{CatchKind, ControllerKind, Preset, PresetError};
 use pendulab_core::Target;
 use std::collections::HashMap;
 
@@ -20,6 +20,16 @@ pub enum Change {
     /// Initial state (acts on Reset).
     Initial(Box<Preset>),
 }
+
+/// One swing-up field: key, label, unit, help, value, and how to set it.
+type SwingField = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static str,
+    f64,
+    fn(&mut Preset, f64),
+);
 
 /// Edit buffers and errors of the panel's text fields.
 #[derive(Default)]
@@ -179,31 +189,88 @@ impl ParamsPanel {
         changes
     }
 
+    /// Validate a controller change and queue it.
+    fn push(&mut self, key: &str, p: Preset, changes: &mut Vec<Change>) {
+        if let Some(p) = self.accept(key, p) {
+            changes.push(Change::Controller(Box::new(p)));
+        }
+    }
+
+    /// A numeric controller field: edit, validate, queue.
+    #[allow(clippy::too_many_arguments)]
+    fn controller_num(
+        &mut self,
+        ui: &mut Ui,
+        applied: &Preset,
+        changes: &mut Vec<Change>,
+        (key, label, unit, tip): (&str, &str, &str, &str),
+        value: f64,
+        set: impl FnOnce(&mut Preset, f64),
+    ) {
+        if let Some(v) = self.num(ui, key, label, unit, tip, value) {
+            let mut p = applied.clone();
+            set(&mut p, v);
+            self.push(key, p, changes);
+        }
+    }
+
     fn controller_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
         let c = &applied.controller;
         let m = applied.machine;
-        let qa = m.actuated();
-        let mut push = |this: &mut Self, key: &str, p: Preset| {
-            if let Some(p) = this.accept(key, p) {
-                changes.push(Change::Controller(Box::new(p)));
-            }
-        };
-        ui.horizontal(|ui| {
-            ui.label("kind")
-                .on_hover_text("nmpc: the paper's controller; none: u = 0 (takes effect on Reset)");
+        ui.horizontal_wrapped(|ui| {
+            ui.label("kind").on_hover_text(
+                "nmpc: the paper's controller; lqr: u = u_f - K (x - x_f) on the linearisation at the first target; swing-up: energy shaping from hanging, then a catch controller; none: u = 0. A new kind takes effect on Reset.",
+            );
             let mut kind = c.kind;
-            ui.radio_value(&mut kind, ControllerKind::Nmpc, "nmpc");
-            ui.radio_value(&mut kind, ControllerKind::None, "none");
+            for k in ControllerKind::ALL {
+                if k == ControllerKind::SwingUp && !m.can_swing_up() {
+                    continue;
+                }
+                ui.radio_value(&mut kind, k, k.name());
+            }
             if kind != c.kind {
                 let mut p = applied.clone();
                 p.controller.kind = kind;
-                push(self, "controller.kind", p);
+                self.push("controller.kind", p, changes);
             }
         });
-        if let Some(v) = self.num(ui, "controller.tau_c", "tau_c", "s", "Decision period: time between decision instants t_k (a whole number of plant steps, more than two).", c.tau_c) {
-            let mut p = applied.clone();
-            p.controller.tau_c = v;
-            push(self, "controller.tau_c", p);
+        let tau_tip = if applied.uses_nmpc() {
+            "Decision period: time between decision instants t_k (a whole number of plant steps, more than two)."
+        } else {
+            "Period of the Poincare section: the state is marked every tau_c (a whole number of plant steps, more than two)."
+        };
+        self.controller_num(
+            ui,
+            applied,
+            changes,
+            ("controller.tau_c", "tau_c", "s", tau_tip),
+            c.tau_c,
+            |p, v| p.controller.tau_c = v,
+        );
+        if c.kind == ControllerKind::None {
+            return;
+        }
+        if c.kind == ControllerKind::SwingUp {
+            self.swing_ui(ui, applied, changes);
+        }
+        if applied.uses_lqr() {
+            self.lqr_ui(ui, applied, changes);
+        }
+        if applied.uses_nmpc() {
+            self.nmpc_ui(ui, applied, changes);
+        } else {
+            self.q_ui(ui, applied, changes);
+        }
+        self.targets_ui(ui, applied, changes);
+    }
+
+    /// The NMPC's own fields.
+    fn nmpc_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
+        let c = &applied.controller;
+        let m = applied.machine;
+        let qa = m.actuated();
+        if c.kind == ControllerKind::SwingUp {
+            ui.label(RichText::new("The NMPC that catches:").small());
         }
         ui.horizontal(|ui| {
             let l = ui.label("np").on_hover_text(format!(
@@ -216,22 +283,173 @@ impl ParamsPanel {
             if np != c.n_params {
                 let mut p = applied.clone();
                 p.controller.n_params = np;
-                push(self, "controller.n_params", p);
+                self.push("controller.n_params", p, changes);
             }
         });
-        if let Some(v) = self.num(
+        self.controller_num(
             ui,
-            "controller.p_bound",
-            "p_bound",
-            qa.unit(),
-            "Half-width of the parameter box: |p_i| <= p_bound.",
+            applied,
+            changes,
+            (
+                "controller.p_bound",
+                "p_bound",
+                qa.unit(),
+                "Half-width of the parameter box: |p_i| <= p_bound.",
+            ),
             c.p_bound,
-        ) {
+            |p, v| p.controller.p_bound = v,
+        );
+        self.q_ui(ui, applied, changes);
+        self.controller_num(
+            ui,
+            applied,
+            changes,
+            (
+                "controller.kp",
+                "kp",
+                "1/s^2",
+                "Tracking stiffness of v = q_a_ref'' + kd (q_a_ref' - q_a') + kp (q_a_ref - q_a).",
+            ),
+            c.kp,
+            |p, v| p.controller.kp = v,
+        );
+        self.controller_num(
+            ui,
+            applied,
+            changes,
+            ("controller.kd", "kd", "1/s", "Tracking damping."),
+            c.kd,
+            |p, v| p.controller.kd = v,
+        );
+        ui.horizontal(|ui| {
+            let l = ui
+                .label("prediction steps")
+                .on_hover_text("RK4 steps of each prediction over tau_c.");
+            let mut n = c.prediction_steps;
+            ui.add(egui::DragValue::new(&mut n).range(1..=1000))
+                .labelled_by(l.id);
+            if n != c.prediction_steps {
+                let mut p = applied.clone();
+                p.controller.prediction_steps = n;
+                self.push("controller.prediction_steps", p, changes);
+            }
+        });
+        let mut zoh = c.zoh_compensation;
+        if ui
+            .checkbox(&mut zoh, "ZOH compensation")
+            .on_hover_text("Compute v and Psi at the state the model predicts half a plant step ahead (the input is still held over the step).")
+            .changed()
+        {
             let mut p = applied.clone();
-            p.controller.p_bound = v;
-            push(self, "controller.p_bound", p);
+            p.controller.zoh_compensation = zoh;
+            self.push("controller.zoh_compensation", p, changes);
         }
-        let names = m.eta_names();
+    }
+
+    /// The LQR's weights (their defaults shown until set).
+    fn lqr_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
+        ui.separator();
+        let (q, r) = applied.lqr_weights();
+        let set = applied.controller.lqr_q.is_some() || applied.controller.lqr_r.is_some();
+        ui.horizontal(|ui| {
+            ui.label(if applied.controller.kind == ControllerKind::SwingUp {
+                "The LQR that catches: u = u_f - K (x - x_f)"
+            } else {
+                "LQR: u = u_f - K (x - x_f)"
+            });
+            if set
+                && ui
+                    .small_button("defaults")
+                    .on_hover_text("Bryson's rule on the machine's scales")
+                    .clicked()
+            {
+                let mut p = applied.clone();
+                p.controller.lqr_q = None;
+                p.controller.lqr_r = None;
+                self.push("controller.lqr_q", p, changes);
+            }
+        });
+        let names = applied.machine.state_names();
+        for (i, name) in names.iter().enumerate() {
+            let key = format!("controller.lqr_q[{i}]");
+            let q0 = q.clone();
+            self.controller_num(
+                ui,
+                applied,
+                changes,
+                (
+                    &key,
+                    &format!("Q_lqr {name}"),
+                    "",
+                    "Diagonal weight of the LQR's cost on this state entry (CSV order).",
+                ),
+                q[i],
+                move |p, v| {
+                    let mut w = q0;
+                    w[i] = v;
+                    p.controller.lqr_q = Some(w);
+                },
+            );
+        }
+        self.controller_num(
+            ui,
+            applied,
+            changes,
+            (
+                "controller.lqr_r",
+                "R_lqr",
+                "",
+                "Weight of the LQR's cost on the input (default 1 / input_limit^2).",
+            ),
+            r,
+            |p, v| p.controller.lqr_r = Some(v),
+        );
+    }
+
+    /// The swing-up's fields (their machine defaults shown until set).
+    fn swing_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
+        ui.separator();
+        ui.label(
+            "Swing-up: v = a sat(k (E_p - E_up) / dE sign(w)) - kp_s (q_a - q_a_f) - kd_s q_a'",
+        );
+        let c = &applied.controller;
+        let sw = applied.swing_config();
+        let qa = applied.machine.actuated();
+        ui.horizontal(|ui| {
+            ui.label("catch with")
+                .on_hover_text("The controller that takes over near the upright.");
+            let mut catch = c.catch;
+            for k in [CatchKind::Nmpc, CatchKind::Lqr] {
+                ui.radio_value(&mut catch, k, k.name());
+            }
+            if catch != c.catch {
+                let mut p = applied.clone();
+                p.controller.catch = catch;
+                self.push("controller.catch", p, changes);
+            }
+        });
+        let accel_unit = format!("{}/s^2", qa.unit());
+        let fields: [SwingField; 5] = [
+            ("controller.catch_region", "catch_region", "", "Catch when ||wrap(eta) - eta_f||_Q (plus the actuated rate, and on two-link machines its angle) falls below this; swing again past angle_limit.", sw.catch_region, |p, v| p.controller.catch_region = Some(v)),
+            ("controller.swing_gain", "swing_gain", "", "Energy gain k: per unit of the relative energy error.", sw.gain, |p, v| p.controller.swing_gain = Some(v)),
+            ("controller.swing_accel", "swing_accel", "", "Largest commanded actuated acceleration a.", sw.accel, |p, v| p.controller.swing_accel = Some(v)),
+            ("controller.swing_kp", "swing_kp", "1/s^2", "Pull of the actuated coordinate back to its target while swinging.", sw.kp, |p, v| p.controller.swing_kp = Some(v)),
+            ("controller.swing_kd", "swing_kd", "1/s", "Damping of the actuated coordinate while swinging.", sw.kd, |p, v| p.controller.swing_kd = Some(v)),
+        ];
+        for (key, label, unit, tip, value, set) in fields {
+            let unit = if key == "controller.swing_accel" {
+                accel_unit.as_str()
+            } else {
+                unit
+            };
+            self.controller_num(ui, applied, changes, (key, label, unit, tip), value, set);
+        }
+    }
+
+    /// `Q`: the section's weight (and the NMPC's cost, and a swing-up's catch region).
+    fn q_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
+        let c = &applied.controller;
+        let names = applied.machine.eta_names();
         let steps = log_steps();
         for i in 0..c.q.len() {
             let label = if c.q.len() == 2 {
@@ -240,7 +458,7 @@ impl ParamsPanel {
                 format!("Q {}", names[i])
             };
             ui.horizontal(|ui| {
-                let l = ui.label(&label).on_hover_text("Diagonal of Q in the cost ||eta(t_k+1) - eta_f||^2_Q (steps of 1, 2, 5 per decade).");
+                let l = ui.label(&label).on_hover_text("Diagonal of Q in ||eta - eta_f||_Q: the NMPC's cost and the section's measure (steps of 1, 2, 5 per decade).");
                 let mut k = nearest_step(&steps, c.q[i]);
                 let resp = ui
                     .add(
@@ -252,52 +470,22 @@ impl ParamsPanel {
                 if resp.changed() && steps[k] != c.q[i] {
                     let mut p = applied.clone();
                     p.controller.q[i] = steps[k];
-                    push(self, &format!("controller.q[{i}]"), p);
+                    self.push(&format!("controller.q[{i}]"), p, changes);
                 }
             });
         }
-        if let Some(v) = self.num(
-            ui,
-            "controller.kp",
-            "kp",
-            "1/s^2",
-            "Tracking stiffness of v = q_a_ref'' + kd (q_a_ref' - q_a') + kp (q_a_ref - q_a).",
-            c.kp,
-        ) {
-            let mut p = applied.clone();
-            p.controller.kp = v;
-            push(self, "controller.kp", p);
-        }
-        if let Some(v) = self.num(ui, "controller.kd", "kd", "1/s", "Tracking damping.", c.kd) {
-            let mut p = applied.clone();
-            p.controller.kd = v;
-            push(self, "controller.kd", p);
-        }
-        ui.horizontal(|ui| {
-            let l = ui
-                .label("prediction steps")
-                .on_hover_text("RK4 steps of each prediction over tau_c.");
-            let mut n = c.prediction_steps;
-            ui.add(egui::DragValue::new(&mut n).range(1..=1000))
-                .labelled_by(l.id);
-            if n != c.prediction_steps {
-                let mut p = applied.clone();
-                p.controller.prediction_steps = n;
-                push(self, "controller.prediction_steps", p);
-            }
-        });
-        let mut zoh = c.zoh_compensation;
-        if ui
-            .checkbox(&mut zoh, "ZOH compensation")
-            .on_hover_text("Compute v and Psi at the state the model predicts half a plant step ahead (the input is still held over the step).")
-            .changed()
-        {
-            let mut p = applied.clone();
-            p.controller.zoh_compensation = zoh;
-            push(self, "controller.zoh_compensation", p);
-        }
+    }
+
+    /// The target sequence.
+    fn targets_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
+        let c = &applied.controller;
+        let m = applied.machine;
         ui.separator();
-        ui.label("Targets (xi_f, eta_f), one per interval, cycled:");
+        ui.label(if applied.uses_nmpc() {
+            "Targets (xi_f, eta_f), one per interval, cycled:"
+        } else {
+            "Target (xi_f, eta_f): the equilibrium to hold"
+        });
         let mut remove = None;
         let state_names = m.state_names();
         for (i, t) in c.targets.iter().enumerate() {
@@ -328,7 +516,7 @@ impl ParamsPanel {
                         } else {
                             tt.eta_f[k] = v;
                         }
-                        push(self, &key, p);
+                        self.push(&key, p, changes);
                     }
                 }
             });
@@ -338,12 +526,12 @@ impl ParamsPanel {
             p.controller.targets.remove(i);
             self.buffers
                 .retain(|k, _| !k.starts_with("controller.targets"));
-            push(self, "controller.targets", p);
+            self.push("controller.targets", p, changes);
         }
-        if ui.button("add target").clicked() {
+        if applied.uses_nmpc() && ui.button("add target").clicked() {
             let mut p = applied.clone();
             p.controller.targets.push(Target::origin(m.n_eta()));
-            push(self, "controller.targets", p);
+            self.push("controller.targets", p, changes);
         }
     }
 

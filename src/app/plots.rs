@@ -9,7 +9,8 @@ use super::history::{Channel, History};
 use crate::plot_axes::{span, with_ticks};
 use egui::{Color32, Id, Ui};
 use egui_plot::{HLine, Legend, Line, LineStyle, Plot, PlotPoints, Points, VLine};
-use pendulab_core::preset::{ControllerKind, Preset};
+use pendulab_core::control::{wrap_angle, Mode};
+use pendulab_core::preset::Preset;
 use pendulab_core::simulation::BoundKind;
 
 /// The time window shown by the plots when following the run.
@@ -109,18 +110,53 @@ struct Interaction {
     reset: bool,
 }
 
+/// A swing-up's switch as a plot marker: when, and whether it caught (else it swung).
+type Marker = (f64, bool);
+
+/// The switches of `history` inside `range` as markers.
+fn markers(history: &History, range: (f64, f64)) -> Vec<Marker> {
+    history
+        .switches
+        .iter()
+        .filter(|s| s.t >= range.0 && s.t <= range.1)
+        .map(|s| (s.t, s.to == Mode::Catch))
+        .collect()
+}
+
 /// Draw one time plot, applying the range in force and noting the user's gestures.
 fn show_time_plot<'a>(
     ui: &mut Ui,
     plot: Plot<'a>,
     range: (f64, f64),
     cursor: Option<f64>,
+    switches: &[Marker],
     act: &mut Interaction,
     add: impl FnOnce(&mut egui_plot::PlotUi<'a>) + 'a,
 ) {
+    let switches = switches.to_vec();
     let resp = plot.show(ui, move |p| {
         p.set_plot_bounds_x(range.0..=range.1);
         add(p);
+        for (i, (t, caught)) in switches.iter().enumerate() {
+            // One legend entry per kind of marker.
+            let first = switches[..i].iter().all(|m| m.1 != *caught);
+            let name = match (first, caught) {
+                (true, true) => "catch",
+                (true, false) => "swing",
+                _ => "",
+            };
+            let colour = if *caught {
+                Color32::from_rgb(90, 200, 120)
+            } else {
+                Color32::from_gray(150)
+            };
+            p.vline(
+                VLine::new(name, *t)
+                    .color(colour)
+                    .style(LineStyle::dashed_dense())
+                    .width(1.5),
+            );
+        }
         if let Some(t) = cursor {
             p.vline(
                 VLine::new("", t)
@@ -142,7 +178,16 @@ fn show_time_plot<'a>(
     }
 }
 
-/// The four time plots, stacked.
+/// A second run drawn beside the first: its history and its label.
+#[derive(Clone, Copy)]
+pub struct Other<'a> {
+    /// Its history.
+    pub history: &'a History,
+    /// Its short name.
+    pub label: &'a str,
+}
+
+/// The four time plots, stacked (with a comparison's traces in the second run colour).
 #[allow(clippy::too_many_arguments)]
 pub fn time_plots(
     ui: &mut Ui,
@@ -152,6 +197,7 @@ pub fn time_plots(
     window: Window,
     axis: &mut TimeAxis,
     cursor: Option<f64>,
+    other: Option<Other<'_>>,
 ) {
     let m = preset.machine;
     let limits = preset.limits();
@@ -164,8 +210,15 @@ pub fn time_plots(
     let height = ((ui.available_height() - 24.0) / 4.0).max(60.0);
     let columns = (ui.available_width() as usize).max(100);
     let d = |c| history.decimated(c, range.0, range.1, columns);
+    let od = |c| other.map(|o| o.history.decimated(c, range.0, range.1, columns));
+    let tag = other.map_or(String::new(), |o| format!(" [{}]", o.label));
+    let second = RUN_COLOURS[1];
     let mut act = Interaction::default();
     let names = m.state_names();
+    let mut switches = markers(history, range);
+    if let Some(o) = other {
+        switches.extend(markers(o.history, range));
+    }
 
     // The unactuated coordinates and their rates.
     let mut lines = Vec::new();
@@ -185,6 +238,18 @@ pub fn time_plots(
             pts,
             COLOURS[(i - 2) % 4],
         ));
+        if let Some(pts) = od(Channel::State(i)) {
+            let (a, b) = extent(&pts);
+            lo = lo.min(a);
+            hi = hi.max(b);
+            // The comparison's angles in its colour, its rates a shade lighter.
+            let c = if i % 2 == 0 {
+                second
+            } else {
+                second.gamma_multiply(0.6)
+            };
+            lines.push((format!("{name}{tag}"), pts, c));
+        }
     }
     let y = span(lo, hi, 0.02 * limits.angle);
     show_time_plot(
@@ -192,6 +257,7 @@ pub fn time_plots(
         time_plot("unactuated", height, range, y),
         range,
         cursor,
+        &switches,
         &mut act,
         move |p| {
             for (name, pts, c) in lines {
@@ -213,9 +279,15 @@ pub fn time_plots(
     } else {
         (d(Channel::State(0)), qa.name.to_string(), qa.unit())
     };
-    let reference = (preset.controller.kind == ControllerKind::Nmpc && speed.is_none())
-        .then(|| d(Channel::Reference));
-    let (a, b) = extent(&pts);
+    let reference = (preset.uses_nmpc() && speed.is_none()).then(|| d(Channel::Reference));
+    let other_pts = od(Channel::State(if speed.is_some() { 1 } else { 0 }));
+    let (mut a, mut b) = extent(&pts);
+    if let Some(o) = &other_pts {
+        let (c, d) = extent(o);
+        a = a.min(c);
+        b = b.max(d);
+    }
+    let other_name = format!("{name}{tag}");
     let scale = limits.actuated.map_or(1.0, |b| b.value);
     let y = span(a, b, 0.05 * scale.clamp(0.02, 1.0));
     show_time_plot(
@@ -223,9 +295,13 @@ pub fn time_plots(
         time_plot("actuated", height, range, y),
         range,
         cursor,
+        &switches,
         &mut act,
         move |p| {
             p.line(line(&format!("{name} ({unit})"), pts, COLOURS[2]));
+            if let Some(o) = other_pts {
+                p.line(line(&other_name, o, second));
+            }
             if let Some(r) = reference {
                 p.line(
                     line(
@@ -250,13 +326,21 @@ pub fn time_plots(
 
     // The input with its limits.
     let pts = d(Channel::Input);
-    let (a, b) = extent(&pts);
+    let other_pts = od(Channel::Input);
+    let (mut a, mut b) = extent(&pts);
+    if let Some(o) = &other_pts {
+        let (c, d) = extent(o);
+        a = a.min(c);
+        b = b.max(d);
+    }
     let y = span(a, b, 0.02 * limits.input);
+    let other_name = format!("{}{tag}", m.input.symbol);
     show_time_plot(
         ui,
         time_plot("input", height, range, y),
         range,
         cursor,
+        &switches,
         &mut act,
         move |p| {
             p.line(line(
@@ -264,6 +348,9 @@ pub fn time_plots(
                 pts,
                 Color32::from_rgb(240, 150, 40),
             ));
+            if let Some(o) = other_pts {
+                p.line(line(&other_name, o, second));
+            }
             for l in [-limits.input, limits.input] {
                 p.hline(
                     HLine::new(format!("{} limit", m.input.name), l)
@@ -277,28 +364,39 @@ pub fn time_plots(
     // Decisions: p_k and log10 of the cost, side by side (their scales differ).
     let mut ps: [Vec<[f64; 2]>; 4] = Default::default();
     let mut cost = Vec::new();
-    for s in history
-        .section
-        .iter()
-        .filter(|s| s.t >= range.0 && s.t <= range.1)
-    {
-        if let Some(dec) = s.decision {
-            for (series, p) in ps.iter_mut().zip(dec.p).take(dec.n_params) {
-                series.push([s.t, p]);
-            }
-            if dec.cost > 0.0 && dec.cost.is_finite() {
-                cost.push([s.t, dec.cost.log10()]);
+    let mut other_ps: [Vec<[f64; 2]>; 4] = Default::default();
+    let mut other_cost = Vec::new();
+    let runs = std::iter::once((history, &mut ps, &mut cost))
+        .chain(other.map(|o| (o.history, &mut other_ps, &mut other_cost)));
+    for (h, ps, cost) in runs {
+        for s in h
+            .section
+            .iter()
+            .filter(|s| s.t >= range.0 && s.t <= range.1)
+        {
+            if let Some(dec) = s.decision {
+                for (series, p) in ps.iter_mut().zip(dec.p).take(dec.n_params) {
+                    series.push([s.t, p]);
+                }
+                if dec.cost > 0.0 && dec.cost.is_finite() {
+                    cost.push([s.t, dec.cost.log10()]);
+                }
             }
         }
     }
+    let other_tag = tag.clone();
     let (a, b) = ps
         .iter()
+        .chain(other_ps.iter())
         .map(|v| extent(v))
         .fold((f64::INFINITY, f64::NEG_INFINITY), |x, y| {
             (x.0.min(y.0), x.1.max(y.1))
         });
     let yp = span(a, b, 0.01 * preset.controller.p_bound);
-    let (a, b) = extent(&cost);
+    let (mut a, mut b) = extent(&cost);
+    let (c, d) = extent(&other_cost);
+    a = a.min(c);
+    b = b.max(d);
     let yc = span(a, b, 1.0);
     let colors = [
         Color32::from_rgb(200, 90, 200),
@@ -312,6 +410,7 @@ pub fn time_plots(
             time_plot("decisions p", height, range, yp),
             range,
             cursor,
+            &switches,
             &mut act,
             move |p| {
                 for (i, pts) in ps.into_iter().enumerate() {
@@ -326,6 +425,16 @@ pub fn time_plots(
                         );
                     }
                 }
+                for (i, pts) in other_ps.into_iter().enumerate() {
+                    if !pts.is_empty() {
+                        p.points(
+                            Points::new(format!("p{}{other_tag}", i + 1), PlotPoints::from(pts))
+                                .radius(3.0)
+                                .shape(egui_plot::MarkerShape::Diamond)
+                                .color(second),
+                        );
+                    }
+                }
             },
         );
         show_time_plot(
@@ -333,6 +442,7 @@ pub fn time_plots(
             time_plot("decisions cost", height, range, yc),
             range,
             cursor,
+            &switches,
             &mut act,
             move |p| {
                 if !cost.is_empty() {
@@ -340,6 +450,14 @@ pub fn time_plots(
                         Points::new("log10 cost", PlotPoints::from(cost))
                             .radius(3.0)
                             .color(Color32::from_gray(170)),
+                    );
+                }
+                if !other_cost.is_empty() {
+                    p.points(
+                        Points::new(format!("log10 cost{tag}"), PlotPoints::from(other_cost))
+                            .radius(3.0)
+                            .shape(egui_plot::MarkerShape::Diamond)
+                            .color(second),
                     );
                 }
             },
@@ -361,14 +479,28 @@ pub fn section_plot(
     height: f32,
     pair: usize,
     cursor: Option<f64>,
+    other: Option<Other<'_>>,
 ) {
     let m = preset.machine;
     let (a, b) = (2 + 2 * pair, 3 + 2 * pair);
-    let pts: Vec<[f64; 2]> = history
-        .section
-        .iter()
-        .map(|s| [s.state[a], s.state[b]])
-        .collect();
+    // A swing-up turns through the bottom: whole turns do not count on the section.
+    let wrap = !preset.limits().angles_bounded;
+    let at = |s: &pendulab_core::SectionPoint| {
+        let target = preset.targets().first().map_or(0.0, |t| t.eta_f[2 * pair]);
+        let angle = if wrap {
+            target + wrap_angle(s.state[a] - target)
+        } else {
+            s.state[a]
+        };
+        [angle, s.state[b]]
+    };
+    let pts: Vec<[f64; 2]> = history.section.iter().map(at).collect();
+    let other_pts: Option<(Vec<[f64; 2]>, String)> = other.map(|o| {
+        (
+            o.history.section.iter().map(at).collect(),
+            o.label.to_string(),
+        )
+    });
     let q = preset.eta_q();
     let (qa, qb) = (q[2 * pair], q[2 * pair + 1]);
     let targets: Vec<[f64; 2]> = preset
@@ -385,7 +517,12 @@ pub fn section_plot(
         .map(|(e, tf)| (qa * (e[0] - tf[0]).powi(2) + qb * (e[1] - tf[1]).powi(2)).sqrt())
         .filter(|r| *r > 1e-9)
         .unwrap_or(0.1 * limits.angle * qa.sqrt());
-    let (x0, x1) = extent(&pts.iter().map(|p| [0.0, p[0]]).collect::<Vec<_>>());
+    let all: Vec<[f64; 2]> = pts
+        .iter()
+        .chain(other_pts.iter().flat_map(|o| o.0.iter()))
+        .map(|p| [0.0, p[0]])
+        .collect();
+    let (x0, x1) = extent(&all);
     let xs = span(x0, x1, 0.02 * limits.angle);
     with_ticks(Plot::new("poincare"))
         .height(height)
@@ -430,6 +567,21 @@ pub fn section_plot(
                     .radius(2.5)
                     .color(COLOURS[0]),
             );
+            if let Some((o, label)) = &other_pts {
+                if o.len() > 1 {
+                    p.line(line(
+                        &format!("[{label}] in order"),
+                        o.clone(),
+                        RUN_COLOURS[1].gamma_multiply(0.7),
+                    ));
+                }
+                p.points(
+                    Points::new(format!("eta(t_k) [{label}]"), PlotPoints::from(o.clone()))
+                        .radius(2.5)
+                        .shape(egui_plot::MarkerShape::Diamond)
+                        .color(RUN_COLOURS[1]),
+                );
+            }
             p.points(
                 Points::new("eta_f", PlotPoints::from(targets.clone()))
                     .radius(6.0)
@@ -438,9 +590,7 @@ pub fn section_plot(
             );
             let at_cursor =
                 cursor.and_then(|t| history.section.iter().rev().find(|s| s.t <= t + 1e-9));
-            let latest = at_cursor
-                .map(|s| [s.state[a], s.state[b]])
-                .or(pts.last().copied());
+            let latest = at_cursor.map(at).or(pts.last().copied());
             if let Some(last) = latest {
                 p.points(
                     Points::new(

@@ -24,6 +24,8 @@ pub struct SceneInput<'a> {
     pub push: f64,
     /// A line to show in the middle of the scene (how to start), if any.
     pub hint: Option<&'a str>,
+    /// A second run's machine to draw as a ghost (its settings and state), if any.
+    pub ghost: Option<(&'a Preset, State)>,
 }
 
 /// What the user did in the scene.
@@ -255,6 +257,25 @@ fn is_link(s: &Shape) -> bool {
     )
 }
 
+/// Is this shape part of the moving machine (what a comparison's ghost shows)?
+fn is_moving_part(s: &Shape) -> bool {
+    let role = match s {
+        Shape::Line { role, .. }
+        | Shape::Circle { role, .. }
+        | Shape::Polygon { role, .. }
+        | Shape::Arrow { role, .. }
+        | Shape::Arc { role, .. }
+        | Shape::Text { role, .. } => *role,
+    };
+    matches!(
+        role,
+        Role::Body | Role::Link | Role::Weight | Role::Joint | Role::Actuated
+    ) && !matches!(
+        s,
+        Shape::Text { .. } | Shape::Arrow { .. } | Shape::Arc { .. }
+    )
+}
+
 /// Draw the machine and handle dragging it.
 pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
     let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::drag());
@@ -279,7 +300,7 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
     let fit = Fit::new(main.extent, area);
 
     // Ghost of the target attitude.
-    if preset.controller.kind == ControllerKind::Nmpc {
+    if preset.controller.kind != ControllerKind::None {
         if let Some(t) = preset.targets().first() {
             let ghost = picture(preset, &target_state(t), 0.0, None, 0.0);
             let mut v = ghost.views[0].clone();
@@ -305,6 +326,23 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
                 Color32::from_rgba_unmultiplied(ACCENT.r(), ACCENT.g(), ACCENT.b(), alpha),
             ),
         );
+    }
+    // The comparison's machine, translucent, under the first run's.
+    if let Some((gp, gx)) = input.ghost {
+        if gx.iter().all(|v| v.is_finite()) {
+            let g = picture(gp, &gx, 0.0, None, 0.0);
+            let mut v = g.views[0].clone();
+            v.shapes.retain(is_moving_part);
+            let c = crate::app::plots::RUN_COLOURS[1];
+            paint(
+                &painter,
+                &v,
+                &fit,
+                &pal,
+                Some(Color32::from_rgba_unmultiplied(c.r(), c.g(), c.b(), 120)),
+                11.0,
+            );
+        }
     }
     paint(&painter, main, &fit, &pal, None, 11.0);
 

@@ -6,13 +6,14 @@
 //! controller starts fresh there (its first decision at once, warm start `p = 0`, the
 //! target sequence from its first target), the noise generator starts from the seed, and
 //! the preset's scheduled disturbances keep their times. That is exactly what `run` does
-//! with the preset *Save as preset...* writes (`initial.t` and the state).
+//! with the preset *Save as preset...* writes (`initial.t` and the state). A comparison
+//! running beside branches from the same moment of the first run.
 
 use super::history::Channel;
 use super::worker::Command;
 use super::PendulabApp;
 use pendulab_core::model::State;
-use pendulab_core::preset::{ControllerKind, Preset};
+use pendulab_core::preset::Preset;
 
 /// A moment of the run as the views show it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,7 +41,9 @@ impl PendulabApp {
                 t: h.time(i),
                 state: h.state_at(i),
                 input: h.value(Channel::Input, i),
-                reference: (self.preset.controller.kind == ControllerKind::Nmpc)
+                reference: self
+                    .preset
+                    .uses_nmpc()
                     .then(|| h.value(Channel::Reference, i)),
                 push: h.value(Channel::Push, i),
                 scrubbed: true,
@@ -104,6 +107,10 @@ impl PendulabApp {
         }
         let t = p.start_time;
         self.history.truncate_from(t);
+        if let Some(c) = self.compare.as_mut() {
+            // The comparison branches from the first run's moment too.
+            c.history.truncate_from(t);
+        }
         self.trail.clear();
         self.scrub = None;
         self.time = t;

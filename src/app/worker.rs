@@ -80,8 +80,8 @@ pub enum Command {
     /// New disturbance list (noise levels): acts at once.
     Disturbances(Vec<Disturbance>),
     /// Run a second controller beside the first (this preset: the first's plant, state,
-    /// time and disturbances with other controller settings), or stop doing so. Both
-    /// runs restart from the first's initial state.
+    /// time and disturbances with other controller settings; both runs restart from the
+    /// first's initial state), or stop doing so (the first run goes on).
     Compare(Option<Box<Preset>>),
     /// A torque impulse on the first unactuated joint, now.
     Kick {
@@ -368,14 +368,12 @@ impl Worker {
                     c.reset = false;
                 }
             }
-            Command::Compare(preset) => {
-                match preset {
-                    Some(p) => self.compare = Some(Comparison::new(*p)),
-                    None => {
-                        self.compare = None;
-                        self.compare_removed = true;
-                    }
-                }
+            Command::Compare(None) => {
+                self.compare = None;
+                self.compare_removed = true;
+            }
+            Command::Compare(Some(p)) => {
+                self.compare = Some(Comparison::new(*p));
                 // Both start again together from the first run's initial state.
                 self.sim = build(&self.preset);
                 self.out.clear();

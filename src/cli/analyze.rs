@@ -3,13 +3,13 @@
 //! together when the study is done.
 
 use super::PresetArgs;
-use crate::input::BadInput;
-use crate::study::{write_result, AnalysisResult};
+use crate::input::{escape, BadInput};
+use crate::study::{write_result, AnalysisResult, ComparedGrids};
 use anyhow::Result;
 use clap::{Args, Subcommand};
 use pendulab_core::analysis::{self, AnalysisError, Progress};
 use pendulab_core::machine::MachineSpec;
-use pendulab_core::preset::Preset;
+use pendulab_core::preset::{split_list, variant_label, Preset};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
@@ -79,6 +79,8 @@ pub enum AnalyzeKind {
         /// Decisions per run.
         #[arg(long, default_value_t = 20)]
         decisions: usize,
+        #[command(flatten)]
+        with: StudyWith,
     },
     /// Plant parameters off the controller's model: a 2-D grid, or Monte-Carlo samples.
     Robustness {
@@ -108,6 +110,8 @@ pub enum AnalyzeKind {
         /// Seed of the Monte-Carlo draws.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        #[command(flatten)]
+        with: StudyWith,
     },
     /// The largest torque impulse recovered from, at each time in the decision cycle.
     Disturbance {
@@ -125,6 +129,55 @@ pub enum AnalyzeKind {
         #[arg(long, default_value_t = 10)]
         phases: usize,
     },
+}
+
+/// A second controller for a grid study: both grids and their difference are written.
+#[derive(Args, Debug, Clone, Default)]
+pub struct StudyWith {
+    /// Also study a variant of the preset's controller (overrides of `controller.*` or
+    /// `model.*`, comma-separated, e.g. `--with controller.kind=lqr`) and write both
+    /// grids and where one converges and the other does not.
+    #[arg(long = "with", value_name = "KEY=VALUE[,KEY=VALUE]")]
+    pub with: Option<String>,
+}
+
+impl StudyWith {
+    /// The variant's overrides and preset, if one was asked for.
+    fn variant(&self, base: &Preset) -> Result<Option<(Vec<String>, Preset)>> {
+        let Some(spec) = &self.with else {
+            return Ok(None);
+        };
+        let overrides = split_list(spec);
+        if overrides.is_empty() {
+            return Err(BadInput(format!(
+                "--with {}: give KEY=VALUE overrides, e.g. --with controller.kind=lqr",
+                escape(spec)
+            ))
+            .into());
+        }
+        let p = base
+            .variant(&overrides)
+            .map_err(|e| BadInput(format!("--with {}: {e}", escape(spec))))?;
+        Ok(Some((overrides, p)))
+    }
+}
+
+/// Run a grid study on the preset and, with a variant, on it too, and compare.
+fn grid_pair(
+    kind: &'static str,
+    p: &Preset,
+    variant: Option<(Vec<String>, Preset)>,
+    study: impl Fn(&Preset) -> Result<analysis::GridResult, AnalysisError>,
+    single: fn(analysis::GridResult) -> AnalysisResult,
+) -> Result<AnalysisResult> {
+    let first = study(p).map_err(bad)?;
+    let Some((with, q)) = variant else {
+        return Ok(single(first));
+    };
+    let second = study(&q).map_err(bad)?;
+    let labels = [p.controller.kind.name().to_string(), variant_label(&with)];
+    let c = ComparedGrids::new(kind, labels, with, first, second).map_err(bad)?;
+    Ok(AnalysisResult::Compared(Box::new(c)))
 }
 
 fn bad(e: AnalysisError) -> anyhow::Error {
@@ -244,8 +297,10 @@ fn compute(
             theta_dot_max,
             s0,
             decisions,
+            with,
         } => {
             let (p, dir) = prepare(&preset, &out, bar, "basin")?;
+            let variant = with.variant(&p)?;
             let opts = analysis::BasinOptions {
                 n_theta: n,
                 n_theta_dot: n,
@@ -254,8 +309,14 @@ fn compute(
                 s0,
                 decisions,
             };
-            let r = analysis::basin(&p, opts, progress).map_err(bad)?;
-            (AnalysisResult::Basin(r), p, dir)
+            let r = grid_pair(
+                "basin",
+                &p,
+                variant,
+                |q| analysis::basin(q, opts, progress),
+                AnalysisResult::Basin,
+            )?;
+            (r, p, dir)
         }
         AnalyzeKind::Robustness {
             preset,
@@ -267,11 +328,16 @@ fn compute(
             samples,
             params,
             seed,
+            with,
         } => {
             let (p, dir) = prepare(&preset, &out, bar, "robustness")?;
+            let variant = with.variant(&p)?;
             let axes = p.machine.robustness_axes;
             match samples {
                 Some(samples) => {
+                    if variant.is_some() {
+                        return Err(BadInput("--with compares grids: it cannot be used with --samples (Monte-Carlo mode)".into()).into());
+                    }
                     if x.is_some() || y.is_some() {
                         return Err(BadInput("--x and --y name a grid's axes; Monte-Carlo mode (--samples) takes --params".into()).into());
                     }
@@ -298,8 +364,14 @@ fn compute(
                         span_percent: span,
                         n,
                     };
-                    let r = analysis::robustness_grid(&p, &opts, progress).map_err(bad)?;
-                    (AnalysisResult::Robustness(r), p, dir)
+                    let r = grid_pair(
+                        "robustness",
+                        &p,
+                        variant,
+                        |q| analysis::robustness_grid(q, &opts, progress),
+                        AnalysisResult::Robustness,
+                    )?;
+                    (r, p, dir)
                 }
             }
         }

@@ -63,6 +63,27 @@ impl PresetArgs {
     }
 }
 
+/// A second controller beside the preset's (the app's *Compare with...*).
+#[derive(Args, Debug, Clone, Default)]
+pub struct WithArg {
+    /// Run a second controller beside the preset's, as the app's Compare with... does:
+    /// overrides of `controller.*` or `model.*`, comma-separated, e.g. `--with controller.kind=lqr`.
+    #[arg(long = "with", value_name = "KEY=VALUE[,KEY=VALUE]")]
+    pub with: Option<String>,
+}
+
+impl WithArg {
+    /// Start the comparison in `app`, if one was asked for.
+    pub fn apply(&self, app: &mut crate::app::PendulabApp) -> anyhow::Result<()> {
+        if let Some(spec) = &self.with {
+            let overrides = pendulab_core::preset::split_list(spec);
+            app.compare_with(&overrides)
+                .map_err(|e| crate::input::BadInput(format!("--with {}: {e}", escape(spec))))?;
+        }
+        Ok(())
+    }
+}
+
 /// `pendulab presets`: the shipped presets grouped by machine.
 fn presets() {
     for m in MACHINES {

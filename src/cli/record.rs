@@ -27,6 +27,8 @@ pub enum View {
 pub struct RecordArgs {
     #[command(flatten)]
     pub preset: PresetArgs,
+    #[command(flatten)]
+    pub with: super::WithArg,
     /// The recording: FILE.gif (encoded in Rust) or FILE.mp4 (needs ffmpeg on PATH).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -105,6 +107,7 @@ pub fn run(args: RecordArgs) -> Result<()> {
     let plan = plan(&args, start, start + preset.simulation.duration)?;
     let name = preset.name.clone();
     let mut app = PendulabApp::headless(preset, &args.preset.preset);
+    args.with.apply(&mut app)?;
     app.advance(plan.t0 - start);
 
     let bar = indicatif::ProgressBar::new(plan.frames);

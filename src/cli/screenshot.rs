@@ -16,6 +16,8 @@ pub const MAX_TIME: f64 = 1e5;
 pub struct ScreenshotArgs {
     #[command(flatten)]
     pub preset: PresetArgs,
+    #[command(flatten)]
+    pub with: super::WithArg,
     /// Simulated time at which the window is rendered (s).
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub time: String,
@@ -42,6 +44,7 @@ pub fn run(args: ScreenshotArgs) -> Result<()> {
     let preset = args.preset.load(&[])?;
     let name = preset.name.clone();
     let mut app = PendulabApp::headless(preset, &args.preset.preset);
+    args.with.apply(&mut app)?;
     app.advance(time);
     let image = crate::render::render_app(app, size)?;
     crate::output::write_atomic(&args.out, &crate::render::png(&image)?)?;

@@ -1,8 +1,8 @@
 //! Basins of attraction over the first unactuated angle and its rate.
 
 use super::{
-    axis, check_count, check_range, ensure_nmpc, invalid, run_case, run_cases, AnalysisError,
-    GridCell, GridResult, Progress,
+    axis, check_count, check_range, ensure_closed_loop, invalid, run_case, run_cases,
+    AnalysisError, GridCell, GridResult, Progress,
 };
 use crate::preset::Preset;
 
@@ -54,7 +54,7 @@ pub fn basin(
     opts: BasinOptions,
     progress: &Progress<'_>,
 ) -> Result<GridResult, AnalysisError> {
-    ensure_nmpc(preset)?;
+    ensure_closed_loop(preset)?;
     check_count("n_theta", opts.n_theta, 1, 1000)?;
     check_count("n_theta_dot", opts.n_theta_dot, 1, 1000)?;
     check_count("decisions", opts.decisions, 1, 100_000)?;

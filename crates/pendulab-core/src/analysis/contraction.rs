@@ -1,7 +1,8 @@
 //! The contraction test of Proposition 1 on a grid of radii.
 
 use super::{
-    check_count, check_range, ensure_nmpc, invalid, run_cases, simulate, AnalysisError, Progress,
+    check_count, check_range, ensure_closed_loop, invalid, run_cases, simulate, AnalysisError,
+    Progress,
 };
 use crate::model::{eta, Eta, MAX_ETA};
 use crate::preset::Preset;
@@ -126,7 +127,7 @@ pub fn contraction(
     opts: ContractionOptions,
     progress: &Progress<'_>,
 ) -> Result<ContractionResult, AnalysisError> {
-    ensure_nmpc(preset)?;
+    ensure_closed_loop(preset)?;
     check_count("k0", opts.k0, 1, 100)?;
     check_count("radii", opts.radii, 1, 10_000)?;
     check_count("angles", opts.angles, 4, 100_000)?;

@@ -2,7 +2,8 @@
 //! the decision cycle.
 
 use super::{
-    check_count, check_range, ensure_nmpc, run_case, run_cases, AnalysisError, Outcome, Progress,
+    check_count, check_range, ensure_closed_loop, run_case, run_cases, AnalysisError, Outcome,
+    Progress,
 };
 use crate::disturbance::{Disturbance, DisturbanceKind};
 use crate::preset::Preset;
@@ -57,7 +58,7 @@ pub fn disturbance(
     opts: DisturbanceOptions,
     progress: &Progress<'_>,
 ) -> Result<Vec<DisturbanceMargin>, AnalysisError> {
-    ensure_nmpc(preset)?;
+    ensure_closed_loop(preset)?;
     check_range("max_magnitude", opts.max_magnitude, MAX_IMPULSE, " N m")?;
     check_range("length", opts.length, 100.0, " s")?;
     check_count("magnitudes", opts.magnitudes, 1, 10_000)?;

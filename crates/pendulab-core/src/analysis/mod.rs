@@ -183,16 +183,76 @@ fn classify(preset: &Preset, sim: &Simulation, rec: &Records) -> CaseResult {
     }
 }
 
-pub(crate) fn ensure_nmpc(preset: &Preset) -> Result<(), AnalysisError> {
+/// The analyses study a closed loop: the NMPC, the LQR or a swing-up, not `none`.
+pub(crate) fn ensure_closed_loop(preset: &Preset) -> Result<(), AnalysisError> {
     preset.validate()?;
-    if preset.controller.kind != ControllerKind::Nmpc {
+    if preset.controller.kind == ControllerKind::None {
         return Err(invalid(
             "controller.kind",
             "none",
-            "the analyses study the NMPC's closed loop",
+            "the analyses study a closed loop (nmpc, lqr or swing-up); open loop has none",
         ));
     }
     Ok(())
+}
+
+/// How two grids of the same study compare in one cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Difference {
+    /// Both converge.
+    Both,
+    /// Only the first converges.
+    OnlyFirst,
+    /// Only the second converges.
+    OnlySecond,
+    /// Neither converges.
+    Neither,
+}
+
+impl Difference {
+    /// Name as written to CSV.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Both => "both",
+            Self::OnlyFirst => "only_first",
+            Self::OnlySecond => "only_second",
+            Self::Neither => "neither",
+        }
+    }
+}
+
+/// Cell by cell, where one grid converges and the other does not; `Err` if the grids
+/// are not over the same cells.
+pub fn difference(a: &GridResult, b: &GridResult) -> Result<Vec<Difference>, AnalysisError> {
+    if a.nx != b.nx
+        || a.ny != b.ny
+        || a.cells
+            .iter()
+            .zip(&b.cells)
+            .any(|(p, q)| p.x != q.x || p.y != q.y)
+    {
+        return Err(invalid(
+            "grid",
+            format!("{}x{} vs {}x{}", a.nx, a.ny, b.nx, b.ny),
+            "two grids compare only over the same cells",
+        ));
+    }
+    Ok(a.cells
+        .iter()
+        .zip(&b.cells)
+        .map(|(p, q)| {
+            match (
+                p.result.outcome == Outcome::Converged,
+                q.result.outcome == Outcome::Converged,
+            ) {
+                (true, true) => Difference::Both,
+                (true, false) => Difference::OnlyFirst,
+                (false, true) => Difference::OnlySecond,
+                (false, false) => Difference::Neither,
+            }
+        })
+        .collect())
 }
 
 pub(crate) fn check_count(

@@ -1,6 +1,6 @@
 //! The one-step return map of a single trajectory's section.
 
-use super::{ensure_nmpc, simulate, AnalysisError};
+use super::{ensure_closed_loop, simulate, AnalysisError};
 use crate::preset::Preset;
 
 /// One step of the return map of a single trajectory.
@@ -16,7 +16,7 @@ pub struct ReturnPoint {
 
 /// The one-step return map of the preset's own run.
 pub fn return_map(preset: &Preset) -> Result<Vec<ReturnPoint>, AnalysisError> {
-    ensure_nmpc(preset)?;
+    ensure_closed_loop(preset)?;
     let (_, rec) = simulate(preset, preset.simulation.duration);
     Ok(rec
         .section

@@ -2,8 +2,8 @@
 //! over the machine's own physical parameters.
 
 use super::{
-    axis, check_count, check_range, ensure_nmpc, invalid, run_case, run_cases, AnalysisError,
-    CaseResult, GridCell, GridResult, Progress,
+    axis, check_count, check_range, ensure_closed_loop, invalid, run_case, run_cases,
+    AnalysisError, CaseResult, GridCell, GridResult, Progress,
 };
 use crate::preset::Preset;
 use crate::rng::Rng;
@@ -64,7 +64,7 @@ pub fn robustness_grid(
     opts: &RobustnessGridOptions,
     progress: &Progress<'_>,
 ) -> Result<GridResult, AnalysisError> {
-    ensure_nmpc(preset)?;
+    ensure_closed_loop(preset)?;
     check_param(preset, "x", &opts.x)?;
     check_param(preset, "y", &opts.y)?;
     if opts.x == opts.y {
@@ -116,7 +116,7 @@ pub fn monte_carlo(
     seed: u64,
     progress: &Progress<'_>,
 ) -> Result<Vec<Sample>, AnalysisError> {
-    ensure_nmpc(preset)?;
+    ensure_closed_loop(preset)?;
     if params.is_empty() {
         return Err(invalid("params", "(none)", "name at least one parameter"));
     }

@@ -1,0 +1,176 @@
+//! *Compare with...*: a second controller beside the first, on its own copy of the
+//! plant, from the same initial state, with the same disturbances and pushes.
+//!
+//! The comparison is the first run's preset with overrides of `controller.*` or
+//! `model.*` (the syntax of `pendulab compare --with`), rebuilt on every Reset, so both
+//! runs restart together. A branch (*Continue from here*) restarts it from the first
+//! run's moment too. Its history, ghost, traces, section points and solver figures are
+//! drawn in the second run colour.
+
+use super::history::History;
+use super::worker::RunBatch;
+use egui::{Color32, RichText};
+use pendulab_core::model::State;
+use pendulab_core::preset::{split_list, variant_label, Preset};
+use pendulab_core::simulation::RunStatus;
+
+/// The second run as the views show it.
+pub struct Comparison {
+    /// The overrides that make it.
+    pub with: Vec<String>,
+    /// Its short name (`lqr`, `tau_c=0.8`).
+    pub label: String,
+    /// Its settings.
+    pub preset: Preset,
+    /// Its bounded history.
+    pub history: History,
+    /// Its current state.
+    pub state: State,
+    /// Its status.
+    pub status: RunStatus,
+    /// Its tracked reference, if any.
+    pub reference: Option<f64>,
+}
+
+impl Comparison {
+    /// The comparison of `base` with `with`; `Err` says which override cannot be.
+    pub fn new(base: &Preset, with: Vec<String>) -> Result<Self, String> {
+        if with.is_empty() {
+            return Err("give at least one KEY=VALUE, e.g. controller.kind=lqr".into());
+        }
+        let preset = base.variant(&with).map_err(|e| e.to_string())?;
+        Ok(Self {
+            label: variant_label(&with),
+            with,
+            history: History::new(preset.machine.dof()),
+            state: preset.initial,
+            status: RunStatus::Running,
+            reference: None,
+            preset,
+        })
+    }
+
+    /// The same overrides on a new first run (after Reset or a new preset).
+    pub fn rebase(&self, base: &Preset) -> Result<Self, String> {
+        Self::new(base, self.with.clone())
+    }
+
+    /// Take in the comparison's part of a batch.
+    pub fn take(&mut self, b: RunBatch) {
+        if b.reset {
+            self.history.clear();
+        }
+        self.history.extend(&b.samples);
+        self.history.extend_section(&b.section);
+        self.history.extend_switches(&b.switches);
+        if let Some(s) = b.status {
+            self.status = s;
+        }
+        if b.state.iter().all(|v| v.is_finite()) {
+            self.state = b.state;
+        }
+        self.reference = b.reference.filter(|v| v.is_finite());
+    }
+
+    /// Its status for the comparison strip.
+    pub fn status_text(&self) -> String {
+        match self.status {
+            RunStatus::Fell { t } => format!("fell at t = {t:.3} s"),
+            RunStatus::Limit { t, name } => format!("{} at t = {t:.3} s", name.replace('_', " ")),
+            RunStatus::Diverged { t, reason } => format!("diverged at t = {t:.3} s ({reason})"),
+            _ if super::converged(&self.preset, &self.history, &self.state) => "converged".into(),
+            _ => "running".into(),
+        }
+    }
+}
+
+/// What the *Compare with...* window asks for.
+pub enum CompareOutcome {
+    /// Still open.
+    Open,
+    /// Closed without a change.
+    Cancelled,
+    /// Compare with these overrides.
+    Apply(Vec<String>),
+    /// Stop comparing.
+    Remove,
+}
+
+/// The *Compare with...* window: quick choices and the overrides as text.
+pub struct ComparePrompt {
+    /// The overrides as typed (`controller.kind=lqr, controller.tau_c=0.8`).
+    pub text: String,
+    /// Why the last try was refused.
+    pub error: Option<String>,
+}
+
+impl ComparePrompt {
+    /// A window starting from `text`.
+    pub fn new(text: &str) -> Self {
+        Self {
+            text: text.to_string(),
+            error: None,
+        }
+    }
+
+    /// The overrides typed.
+    pub fn overrides(&self) -> Vec<String> {
+        split_list(&self.text)
+    }
+
+    /// Show the window.
+    pub fn ui(&mut self, ctx: &egui::Context, base: &Preset, comparing: bool) -> CompareOutcome {
+        let mut outcome = CompareOutcome::Open;
+        let mut open = true;
+        egui::Window::new("Compare with...")
+            .open(&mut open)
+            .collapsible(false)
+            .resizable(false)
+            .default_width(460.0)
+            .show(ctx, |ui| {
+                ui.label("A second controller on its own copy of the plant, from the same state, with the same disturbances. Both runs restart together.");
+                ui.horizontal_wrapped(|ui| {
+                    ui.label("quick:");
+                    let mut choices = vec![
+                        ("LQR", "controller.kind=lqr"),
+                        ("NMPC", "controller.kind=nmpc"),
+                        ("open loop", "controller.kind=none"),
+                    ];
+                    if base.machine.can_swing_up() {
+                        choices.insert(2, ("swing-up", "controller.kind=swing-up"));
+                    }
+                    for (name, text) in choices {
+                        if ui.button(name).clicked() {
+                            self.text = text.to_string();
+                            self.error = None;
+                        }
+                    }
+                });
+                ui.label(RichText::new("overrides of controller.* or model.*, comma-separated (as pendulab compare --with):").small());
+                let edit = ui.add(
+                    egui::TextEdit::singleline(&mut self.text)
+                        .desired_width(440.0)
+                        .hint_text("controller.kind=lqr, controller.lqr_r=0.02"),
+                );
+                let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+                if let Some(e) = &self.error {
+                    ui.colored_label(Color32::from_rgb(230, 70, 70), e);
+                }
+                ui.horizontal(|ui| {
+                    if ui.button("Compare").clicked() || enter {
+                        outcome = CompareOutcome::Apply(self.overrides());
+                    }
+                    if comparing && ui.button("Stop comparing").clicked() {
+                        outcome = CompareOutcome::Remove;
+                    }
+                    if ui.button("Cancel").clicked() {
+                        outcome = CompareOutcome::Cancelled;
+                    }
+                });
+            });
+        if !open {
+            outcome = CompareOutcome::Cancelled;
+        }
+        outcome
+    }
+}

@@ -719,3 +719,177 @@ fn the_record_toggle_records_the_window_and_saves_a_gif() {
     }
     assert!((8..=16).contains(&n), "{n} frames");
 }
+
+/// The state a run of `preset` reaches at `t` (a plain core simulation).
+fn state_at(preset: &Preset, t: f64) -> pendulab_core::State {
+    let mut sim = preset.build();
+    let mut rec = pendulab_core::Records::default();
+    sim.run_until(t, &mut rec);
+    sim.state()
+}
+
+#[test]
+fn a_comparison_runs_the_variant_beside_from_the_same_state_and_both_restart_together() {
+    let mut h = harness(app("cart-pole-stabilize"));
+    h.get_by_label("Compare with...").click();
+    h.run();
+    // The window offers quick choices and takes overrides as text.
+    h.get_by_label("LQR").click();
+    h.run();
+    h.get_by_label("Compare").click();
+    h.run();
+    let c = h.state().compare.as_ref().expect("comparing");
+    assert_eq!(c.label, "lqr");
+    assert_eq!(
+        c.preset.controller.kind,
+        pendulab_core::preset::ControllerKind::Lqr
+    );
+    h.state_mut().advance(2.0);
+    h.run();
+    let base = Preset::load("cart-pole-stabilize", &[]).unwrap();
+    let lqr = Preset::load("cart-pole-stabilize", &["controller.kind=lqr".into()]).unwrap();
+    let app = h.state();
+    let c = app.compare.as_ref().unwrap();
+    // Each run is exactly what it is alone: the same plant, state and disturbances.
+    assert_eq!(
+        app.inline_worker().unwrap().simulation().state(),
+        state_at(&base, 2.0)
+    );
+    assert_eq!(c.state, state_at(&lqr, 2.0));
+    assert_ne!(c.state, app.inline_worker().unwrap().simulation().state());
+    assert_eq!(c.history.len(), app.history.len());
+    assert_eq!(c.history.time_span(), app.history.time_span());
+    // Reset restarts both.
+    h.get_by_label("Reset").click();
+    h.run();
+    let app = h.state();
+    let c = app.compare.as_ref().unwrap();
+    assert!(c.history.len() <= 1 && app.history.len() <= 1);
+    assert_eq!(c.state, base.initial);
+    // Stopping leaves the first run going alone.
+    h.state_mut().stop_comparing();
+    h.state_mut().advance(0.5);
+    h.run();
+    assert!(h.state().compare.is_none());
+    assert!(h.state().inline_worker().unwrap().comparison().is_none());
+}
+
+#[test]
+fn a_comparison_that_cannot_be_is_refused_with_the_reason() {
+    let mut h = harness(app("cart-pole-stabilize"));
+    h.state_mut().advance(1.0);
+    h.run();
+    let before = h.state().history.len();
+    for (with, field) in [
+        (vec!["plant.mc=2".to_string()], "plant.mc"),
+        (vec!["controller.tau_c=-1".to_string()], "controller.tau_c"),
+        (Vec::new(), "KEY=VALUE"),
+    ] {
+        let err = h.state_mut().compare_with(&with).unwrap_err();
+        assert!(err.contains(field), "{with:?}: {err}");
+        assert!(h.state().compare.is_none());
+        assert_eq!(h.state().history.len(), before, "nothing restarted");
+    }
+    // In the window, the refusal shows there and the window stays open.
+    h.get_by_label("Compare with...").click();
+    h.run();
+    h.state_mut().compare_prompt.as_mut().unwrap().text = "plant.mc=2".into();
+    h.get_by_label("Compare").click();
+    h.run();
+    let prompt = h.state().compare_prompt.as_ref().expect("still open");
+    assert!(prompt.error.as_deref().unwrap().contains("plant.mc"));
+}
+
+#[test]
+fn a_branch_restarts_the_comparison_from_the_first_runs_moment() {
+    let mut a = app("cart-pole-stabilize");
+    a.compare_with(&["controller.kind=lqr".into()]).unwrap();
+    a.advance(2.0);
+    let mut h = harness(a);
+    h.state_mut().scrub_to(1.0);
+    h.run();
+    let moment = h.state().moment().state;
+    h.get_by_label("Continue from here").click();
+    h.run();
+    let c = h.state().compare.as_ref().unwrap();
+    assert!(
+        c.history.time_span().unwrap().1 < 1.0,
+        "its history after the moment is dropped"
+    );
+    assert_eq!(
+        c.state, moment,
+        "the comparison starts from the first run's moment"
+    );
+    h.state_mut().advance(0.5);
+    h.run();
+    let c = h.state().compare.as_ref().unwrap();
+    let mut branch = Preset::load("cart-pole-stabilize", &["controller.kind=lqr".into()]).unwrap();
+    branch.initial = moment;
+    branch.start_time = 1.0;
+    assert_eq!(c.state, state_at(&branch, 1.5));
+}
+
+#[test]
+fn a_swing_up_switch_reaches_the_plots_at_the_time_the_summary_gives() {
+    let preset = Preset::load("cart-pole-swing-up", &[]).unwrap();
+    let mut sim = preset.build();
+    sim.run_to_end(&mut pendulab_core::simulation::Discard, |_| true);
+    let summary = pendulab_core::simulation::Summary::new(&sim, preset.simulation.tolerance);
+    let catch = summary.catch_at.unwrap();
+    let mut a = app("cart-pole-swing-up");
+    a.advance(catch + 1.0);
+    let h = harness(a);
+    let switches = &h.state().history.switches;
+    assert_eq!(switches.len(), 1);
+    assert_eq!(switches[0].t, catch);
+    assert_eq!(switches[0].to, pendulab_core::control::Mode::Catch);
+    // The panel reports the catch.
+    h.get_by_label_contains("caught at t = ");
+}
+
+#[test]
+fn snapshot_main_window_comparing_the_nmpc_with_the_lqr() {
+    let mut a = app("cart-pole-stabilize");
+    a.compare_with(&["controller.kind=lqr".into()]).unwrap();
+    a.advance(0.8);
+    let mut h = wgpu_harness(a);
+    h.run_steps(4);
+    h.snapshot("main_window_compare_lqr");
+}
+
+#[test]
+fn the_analysis_tab_compares_two_controllers_on_a_basin() {
+    let mut tab = pendulab::app::analysis_tab::AnalysisTab::default();
+    tab.kind = pendulab::app::analysis_tab::Kind::Basin;
+    tab.with = "controller.kind=lqr".into();
+    tab.basin.n_theta = 5;
+    tab.basin.n_theta_dot = 5;
+    tab.basin.decisions = 6;
+    let preset = Preset::load("cart-pole-stabilize", &[]).unwrap();
+    let ctx = egui::Context::default();
+    tab.start(&preset, &ctx);
+    tab.wait();
+    let Some((pendulab::study::AnalysisResult::Compared(c), _)) = &tab.result else {
+        panic!("a comparison: {:?}", tab.message)
+    };
+    let progress = pendulab_core::analysis::Progress {
+        cancel: &std::sync::atomic::AtomicBool::new(false),
+        report: &|_, _| {},
+    };
+    let lqr = Preset::load("cart-pole-stabilize", &["controller.kind=lqr".into()]).unwrap();
+    let a = pendulab_core::analysis::basin(&preset, tab.basin, &progress).unwrap();
+    let b = pendulab_core::analysis::basin(&lqr, tab.basin, &progress).unwrap();
+    assert_eq!(c.grids[0], a);
+    assert_eq!(c.grids[1], b);
+    assert_eq!(
+        c.difference,
+        pendulab_core::analysis::difference(&a, &b).unwrap()
+    );
+    assert_eq!(c.labels, ["nmpc".to_string(), "lqr".to_string()]);
+    // A cell loads the first controller's case.
+    let case = tab.case(0, 0).unwrap();
+    assert_eq!(
+        case.controller.kind,
+        pendulab_core::preset::ControllerKind::Nmpc
+    );
+}

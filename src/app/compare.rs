@@ -72,14 +72,15 @@ impl Comparison {
         self.reference = b.reference.filter(|v| v.is_finite());
     }
 
-    /// Its status for the comparison strip.
-    pub fn status_text(&self) -> String {
+    /// Its status for the comparison strip (`playing`: are the runs going on?).
+    pub fn status_text(&self, playing: bool) -> String {
         match self.status {
             RunStatus::Fell { t } => format!("fell at t = {t:.3} s"),
             RunStatus::Limit { t, name } => format!("{} at t = {t:.3} s", name.replace('_', " ")),
             RunStatus::Diverged { t, reason } => format!("diverged at t = {t:.3} s ({reason})"),
             _ if super::converged(&self.preset, &self.history, &self.state) => "converged".into(),
-            _ => "running".into(),
+            _ if playing => "running".into(),
+            _ => "paused".into(),
         }
     }
 }

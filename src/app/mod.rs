@@ -1128,7 +1128,11 @@ impl eframe::App for PendulabApp {
                     ui.label("vs");
                     ui.label(egui::RichText::new(&c.label).color(colour).strong())
                         .on_hover_text(c.with.join(", "));
-                    ui.label(egui::RichText::new(c.status_text()).small().color(colour));
+                    ui.label(
+                        egui::RichText::new(c.status_text(self.playing))
+                            .small()
+                            .color(colour),
+                    );
                     stop = ui.small_button("stop comparing").clicked();
                 });
                 if stop {

@@ -154,25 +154,31 @@ pub fn section_row(
         row.sep();
         row.float(*v);
     }
-    let d = p.decision;
-    for i in 0..n_params {
-        row.sep();
-        row.float(d.map_or(0.0, |d| d.p[i]));
+    // No decision at this instant (open loop, or a swing-up still swinging): its
+    // fields are left empty rather than written as zeros a reader could take for one.
+    match p.decision {
+        Some(d) => {
+            for i in 0..n_params {
+                row.sep();
+                row.float(d.p[i]);
+            }
+            row.sep();
+            row.float(d.cost);
+            row.sep();
+            row.int(d.iterations as u64);
+            row.sep();
+            row.float(if no_timing { 0.0 } else { d.solve_us });
+            row.sep();
+            row.int(d.evaluations as u64);
+            row.sep();
+            row.int(d.target as u64);
+        }
+        None => {
+            for _ in 0..n_params + 5 {
+                row.sep();
+            }
+        }
     }
-    row.sep();
-    row.float(d.map_or(0.0, |d| d.cost));
-    row.sep();
-    row.int(d.map_or(0, |d| d.iterations as u64));
-    row.sep();
-    row.float(if no_timing {
-        0.0
-    } else {
-        d.map_or(0.0, |d| d.solve_us)
-    });
-    row.sep();
-    row.int(d.map_or(0, |d| d.evaluations as u64));
-    row.sep();
-    row.int(d.map_or(0, |d| d.target as u64));
     row.sep();
     row.float(p.eta_error_q);
     row.end();

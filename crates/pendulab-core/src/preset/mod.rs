@@ -164,13 +164,19 @@ impl Preset {
     /// the same experiment.
     pub fn variant(&self, overrides: &[String]) -> Result<Preset, PresetError> {
         for o in overrides {
-            let key = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
+            let Some((key, value)) = o.split_once('=') else {
+                return Err(PresetError::Invalid {
+                    field: "variant".into(),
+                    value: format!("{o:?}"),
+                    rule: "expected KEY=VALUE, e.g. controller.kind=lqr".into(),
+                });
+            };
+            let key = key.trim();
             if !(key.starts_with("controller.") || key.starts_with("model.")) {
-                return Err(PresetError::Override {
-                    spec: o.clone(),
-                    message: format!(
-                        "a comparison changes the controller (controller.*) or the controller's model (model.*); `{key}` would make it another experiment"
-                    ),
+                return Err(PresetError::Invalid {
+                    field: key.into(),
+                    value: value.trim().into(),
+                    rule: "a comparison changes the controller (controller.*) or the controller's model (model.*); this would make it another experiment".into(),
                 });
             }
         }

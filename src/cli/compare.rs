@@ -209,10 +209,25 @@ fn plot_png(
                         .iter()
                         .map(|q| [q[0], if wrap { wrap_angle(q[1]) } else { q[1] }])
                         .collect();
-                    p.line(
-                        Line::new(label.clone(), PlotPoints::from(line))
-                            .color(colours[i % colours.len()]),
-                    );
+                    // A wrapped angle jumps by a turn: each piece is drawn apart, under
+                    // one legend entry.
+                    let mut start = 0;
+                    for k in 1..=line.len() {
+                        if k == line.len()
+                            || (line[k][1] - line[k - 1][1]).abs() > std::f64::consts::PI
+                        {
+                            let name = if start == 0 {
+                                label.clone()
+                            } else {
+                                String::new()
+                            };
+                            p.line(
+                                Line::new(name, PlotPoints::from(line[start..k].to_vec()))
+                                    .color(colours[i % colours.len()]),
+                            );
+                            start = k;
+                        }
+                    }
                 }
             });
         ui.label(format!("{} ({})", m.input.symbol, m.input.unit));

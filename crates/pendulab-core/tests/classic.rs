@@ -408,3 +408,31 @@ fn swing_up_angles_are_unbounded_and_machines_that_cannot_swing_up_are_refused()
         assert!(err.to_string().contains(field), "{set}: {err}");
     }
 }
+
+#[test]
+fn the_swing_up_stays_on_a_short_track() {
+    // Without the brake the cart-pole's swing runs 1.42 m out: on shorter tracks the law
+    // brakes in time and the NMPC catches within the stroke.
+    for track in ["1.0", "0.6"] {
+        let preset = load(
+            "cart-pole-swing-up",
+            &[
+                &format!("plant.track_limit={track}"),
+                "simulation.duration=20.0",
+            ],
+        )
+        .unwrap();
+        let mut sim = preset.build();
+        let mut rec = Records::default();
+        sim.run_to_end(&mut rec, |_| true);
+        let summary = Summary::new(&sim, preset.simulation.tolerance);
+        let limit: f64 = track.parse().unwrap();
+        assert_eq!(summary.status, "completed", "track {track}");
+        assert!(
+            summary.peaks.actuated < limit,
+            "track {track}: {}",
+            summary.peaks.actuated
+        );
+        assert!(summary.converged, "track {track}");
+    }
+}

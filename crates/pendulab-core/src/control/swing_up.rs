@@ -13,7 +13,8 @@
 //! ```
 //!
 //! so the energy error shrinks while the actuated coordinate is pulled back to its
-//! target (`kp = 0` for a cyclic coordinate: a wheel only has its speed damped). `dE` is
+//! target (`kp = 0` for a cyclic coordinate: a wheel only has its speed damped). On a
+//! track the law brakes at full acceleration once stopping would pass 90 % of it. `dE` is
 //! the energy between the upright and the state with every unactuated angle turned by
 //! pi, which makes `k` dimensionless; `sign(0) = 1` starts a pendulum hanging at rest.
 
@@ -61,6 +62,8 @@ pub struct SwingUpConfig {
     pub actuated: CatchActuated,
     /// The actuated coordinate is cyclic (a wheel).
     pub cyclic: bool,
+    /// A stroke or track `|q_a| < stroke` the swing must stay inside, if any.
+    pub stroke: Option<f64>,
     /// The catch gives up, and the swing resumes, when an unactuated angle (or an
     /// actuated one that shapes the upright) is further than this from its target: the
     /// machine's `angle_limit`, which no longer ends a swing-up run.
@@ -261,7 +264,20 @@ impl SwingUp {
         let pump = c.accel * (c.gain * rel * s).clamp(-1.0, 1.0);
         let xw = self.wrapped(x);
         let v = pump - c.kp * (xw[0] - c.target.xi_f[0]) - c.kd * (x[1] - c.target.xi_f[1]);
-        v.clamp(-c.accel, c.accel)
+        let v = v.clamp(-c.accel, c.accel);
+        match c.stroke {
+            // Brake at full acceleration once stopping would take the cart past 90 % of
+            // its track: the swing never runs into the limit.
+            Some(stroke) if x[1] != 0.0 => {
+                let stop = x[0] + x[1] * x[1].abs() / (2.0 * c.accel);
+                if stop.abs() >= 0.9 * stroke && stop * x[1] > 0.0 {
+                    -c.accel * x[1].signum()
+                } else {
+                    v
+                }
+            }
+            _ => v,
+        }
     }
 
     /// Decide at `t_k`: the catch controller's decision while caught.

@@ -399,6 +399,11 @@ impl Preset {
             actuated: d.actuated,
             release_angle: self.limits().angle,
             cyclic: self.machine.actuated().cyclic,
+            stroke: self
+                .limits()
+                .actuated
+                .filter(|b| b.kind == BoundKind::Stroke)
+                .map(|b| b.value),
         }
     }
 

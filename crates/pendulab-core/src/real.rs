@@ -47,6 +47,8 @@ impl Real for f64 {
     }
     #[inline]
     fn sin_cos(self) -> (Self, Self) {
+        // glibc's FMA sincos: an inlined polynomial was tried and is slower where the
+        // result feeds a dependent chain (every RK4 stage), being latency-bound.
         f64::sin_cos(self)
     }
 }

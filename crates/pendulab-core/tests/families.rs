@@ -63,6 +63,35 @@ proptest! {
     }
 }
 
+proptest! {
+    #[test]
+    fn the_tabulated_basis_gives_the_family_itself(
+        np in 1usize..=4,
+        p in prop::array::uniform4(-1.0..1.0f64),
+        s0 in -0.2..0.2f64, sd0 in -2.0..2.0f64,
+        sf in -0.2..0.2f64, sdf in -2.0..2.0f64,
+        tau_c in 0.05..3.0f64, o in 0.0..=1.0f64,
+    ) {
+        let fam = HermiteBump::new(np).unwrap();
+        let (xi0, xi_f) = (Vec2::new(s0, sd0), Vec2::new(sf, sdf));
+        let tau = o * tau_c;
+        let mut d1 = [RefPoint::default(); 4];
+        let r1 = fam.eval_with_sensitivity(&xi0, &xi_f, &p[..np], tau_c, tau, &mut d1);
+        let basis = fam.basis(tau_c, tau).expect("hermite-bump is linear");
+        let mut d2 = [RefPoint::default(); 4];
+        let r2 = basis.eval(&xi0, &xi_f, &p[..np], &mut d2);
+        let scale = (1.0 + sd0.abs() + sdf.abs() + 4.0 / tau_c) / (tau_c * tau_c);
+        for (a, b) in [(r1.pos, r2.pos), (r1.vel, r2.vel), (r1.acc, r2.acc)] {
+            prop_assert!(close(a, b, 10.0 * scale), "{a} vs {b}");
+        }
+        for k in 0..np {
+            prop_assert!(close(d1[k].pos, d2[k].pos, scale));
+            prop_assert!(close(d1[k].vel, d2[k].vel, scale));
+            prop_assert!(close(d1[k].acc, d2[k].acc, scale));
+        }
+    }
+}
+
 #[test]
 fn bumps_are_independent_shapes_of_unit_size() {
     // Each bump alone: the first three have peak magnitude near 1, the fourth (b P3 as

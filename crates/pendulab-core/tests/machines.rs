@@ -347,6 +347,16 @@ proptest! {
         let j = model.pfl_jacobian(&x, v);
         let p = model.pfl(&x, v);
         prop_assert!((j.u - p.u).abs() <= 1e-9 * (1.0 + p.u.abs()));
+        // The Z-only Jacobian of the prediction's inner stages is the same Z.
+        let jz = model.pfl_z_jacobian(&x, v);
+        for i in 0..m.dof() - 1 {
+            prop_assert!((jz.z[i] - j.z[i]).abs() <= 1e-12 * (1.0 + j.z[i].abs()));
+            prop_assert!((jz.dz_dv[i] - j.dz_dv[i]).abs() <= 1e-12 * (1.0 + j.dz_dv[i].abs()));
+            for col in 0..2 * m.dof() {
+                prop_assert!((jz.dz_dx[i][col] - j.dz_dx[i][col]).abs() <= 1e-12 * (1.0 + j.dz_dx[i][col].abs()));
+            }
+            prop_assert!((p.z[i] - j.z[i]).abs() <= 1e-12 * (1.0 + j.z[i].abs()));
+        }
         let n = 2 * m.dof();
         for col in 0..=n {
             let h = 1e-6;

@@ -13,7 +13,7 @@
 //! polynomial in `x` (scaled to `3x^2 - 1`); the fourth is `b P3(x)` as in the machine
 //! notes, so the bumps alternate even and odd with one more sign change each.
 
-use super::{RefPoint, TrajectoryFamily, MAX_PARAMS};
+use super::{Basis, RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::model::Vec2;
 
 /// The `hermite-bump` family with `np` in `1..=4`.
@@ -94,6 +94,43 @@ impl TrajectoryFamily for HermiteBump {
     fn eval(&self, xi0: &Vec2, xi_f: &Vec2, p: &[f64], tau_c: f64, tau: f64) -> RefPoint {
         let mut dp = [RefPoint::default(); MAX_PARAMS];
         self.eval_with_sensitivity(xi0, xi_f, p, tau_c, tau, &mut dp)
+    }
+
+    fn basis(&self, tau_c: f64, tau: f64) -> Option<Basis> {
+        let o = tau / tau_c;
+        let inv = 1.0 / tau_c;
+        let (o2, o3) = (o * o, o * o * o);
+        // The Hermite cubics and their first two derivatives in o, for (a, b, c, d) =
+        // (q0, tau_c q0', qf, tau_c qf').
+        let h = [
+            [
+                2.0 * o3 - 3.0 * o2 + 1.0,
+                6.0 * o2 - 6.0 * o,
+                12.0 * o - 6.0,
+            ],
+            [o3 - 2.0 * o2 + o, 3.0 * o2 - 4.0 * o + 1.0, 6.0 * o - 4.0],
+            [-2.0 * o3 + 3.0 * o2, -6.0 * o2 + 6.0 * o, -12.0 * o + 6.0],
+            [o3 - o2, 3.0 * o2 - 2.0 * o, 6.0 * o - 2.0],
+        ];
+        let scale = [1.0, tau_c, 1.0, tau_c];
+        let mut out = Basis::default();
+        for i in 0..4 {
+            out.join[i] = RefPoint {
+                pos: h[i][0] * scale[i],
+                vel: h[i][1] * scale[i] * inv,
+                acc: h[i][2] * scale[i] * inv * inv,
+            };
+        }
+        let bumps = Self::bumps(o, self.n_params);
+        for k in 0..self.n_params {
+            let [f, f1, f2] = bumps[k];
+            out.bumps[k] = RefPoint {
+                pos: f,
+                vel: f1 * inv,
+                acc: f2 * inv * inv,
+            };
+        }
+        Some(out)
     }
 
     fn eval_with_sensitivity(

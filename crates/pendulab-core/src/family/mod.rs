@@ -25,6 +25,46 @@ pub struct RefPoint {
     pub acc: f64,
 }
 
+/// A family's linear structure at one instant: the reference is
+/// `join[0] q_a0 + join[1] q_a0' + join[2] q_af + join[3] q_af' + sum_k p_k bumps[k]`
+/// (each a [`RefPoint`] of position, velocity and acceleration in physical units), so
+/// `d ref / dp_k = bumps[k]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Basis {
+    /// The join's basis for `q_a0`, `q_a0'`, `q_af`, `q_af'`.
+    pub join: [RefPoint; 4],
+    /// The bumps' basis, one per parameter (past `np`: zero).
+    pub bumps: [RefPoint; MAX_PARAMS],
+}
+
+impl Basis {
+    /// The reference from `xi0` to `xi_f` with parameters `p`, and its sensitivities.
+    #[inline]
+    pub fn eval(
+        &self,
+        xi0: &Vec2,
+        xi_f: &Vec2,
+        p: &[f64],
+        dp: &mut [RefPoint; MAX_PARAMS],
+    ) -> RefPoint {
+        let c = [xi0[0], xi0[1], xi_f[0], xi_f[1]];
+        let mut r = RefPoint::default();
+        for i in 0..4 {
+            r.pos += self.join[i].pos * c[i];
+            r.vel += self.join[i].vel * c[i];
+            r.acc += self.join[i].acc * c[i];
+        }
+        for (k, pk) in p.iter().enumerate() {
+            let b = self.bumps[k];
+            r.pos += pk * b.pos;
+            r.vel += pk * b.vel;
+            r.acc += pk * b.acc;
+            dp[k] = b;
+        }
+        r
+    }
+}
+
 /// A P-family of admissible trajectories for a one-actuator system.
 pub trait TrajectoryFamily: Send + Sync {
     /// The family's name as used in presets, e.g. "hermite-bump".
@@ -35,6 +75,13 @@ pub trait TrajectoryFamily: Send + Sync {
 
     /// The reference at `tau` in `[0, tau_c]` joining `xi0` to `xi_f` with parameters `p`.
     fn eval(&self, xi0: &Vec2, xi_f: &Vec2, p: &[f64], tau_c: f64, tau: f64) -> RefPoint;
+
+    /// The family's linear structure at `tau`, if it is linear in the end points and
+    /// in `p` (then the NMPC tabulates it once per setting and its predictions call no
+    /// family at all). `None` by default.
+    fn basis(&self, _tau_c: f64, _tau: f64) -> Option<Basis> {
+        None
+    }
 
     /// The reference and its derivative with respect to each `p_i` (written to `dp`).
     ///

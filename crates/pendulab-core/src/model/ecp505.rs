@@ -178,11 +178,41 @@ impl UnderactuatedSystem for Ecp505 {
         )
     }
 
+    #[inline]
     fn linearise(&self, x: &State, v: f64) -> Pfl {
-        let j = self.linearise_with_jacobian(x, v);
-        Pfl { z: j.z, u: j.u }
+        let (p, k) = (&self.params, &self.k);
+        let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
+        let (sn, cs) = th.sin_cos();
+        let num = k.ag * sn + k.m1g * s * cs
+            - 2.0 * p.m1 * s * sd * td
+            - p.friction_theta * td
+            - k.m1l0 * v;
+        let z = num / (k.j00 + p.m1 * s * s);
+        let u = p.m1 * v + k.m1l0 * z - p.m1 * s * td * td - k.m1g * sn + p.friction_s * sd;
+        Pfl { z: [z, 0.0], u }
     }
 
+    #[inline]
+    fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        let (p, k) = (&self.params, &self.k);
+        let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
+        let (sn, cs) = th.sin_cos();
+        let inv_j0 = 1.0 / (k.j00 + p.m1 * s * s);
+        let two_m1 = 2.0 * p.m1;
+        let num =
+            k.ag * sn + k.m1g * s * cs - two_m1 * s * sd * td - p.friction_theta * td - k.m1l0 * v;
+        let z = num * inv_j0;
+        let mut out = PflJacobian::default();
+        out.z[0] = z;
+        out.dz_dx[0][0] = (k.m1g * cs - two_m1 * sd * td - z * two_m1 * s) * inv_j0;
+        out.dz_dx[0][1] = -two_m1 * s * td * inv_j0;
+        out.dz_dx[0][2] = (k.ag * cs - k.m1g * s * sn) * inv_j0;
+        out.dz_dx[0][3] = (-two_m1 * s * sd - p.friction_theta) * inv_j0;
+        out.dz_dv[0] = -k.m1l0 * inv_j0;
+        out
+    }
+
+    #[inline]
     fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         let (p, k) = (&self.params, &self.k);
         let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);

@@ -144,6 +144,13 @@ pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
     fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         generic_pfl_jacobian(self, x, v)
     }
+
+    /// `Z` and its Jacobian only; the input's fields may be left zero (the prediction's
+    /// inner RK4 stages need no more). By default the whole [`Self::linearise_with_jacobian`].
+    #[inline]
+    fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.linearise_with_jacobian(x, v)
+    }
 }
 
 /// Split a state into coordinates and velocities.
@@ -323,6 +330,10 @@ pub trait Model: Send + Sync {
     fn pfl(&self, x: &State, v: f64) -> Pfl;
     /// The PFL with the Jacobian of `Z`.
     fn pfl_jacobian(&self, x: &State, v: f64) -> PflJacobian;
+    /// `Z` and its Jacobian; the input's fields may be left zero.
+    fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.pfl_jacobian(x, v)
+    }
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn Model>;
 
@@ -406,6 +417,11 @@ impl<S: UnderactuatedSystem> Model for S {
     #[inline]
     fn pfl_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         self.linearise_with_jacobian(x, v)
+    }
+
+    #[inline]
+    fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.linearise_z_jacobian(x, v)
     }
 
     fn clone_box(&self) -> Box<dyn Model> {

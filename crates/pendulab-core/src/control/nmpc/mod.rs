@@ -13,13 +13,17 @@
 //! `optimizer` is the loop with its stopping rules and status. Everything lives in
 //! fixed-size arrays: a decision allocates nothing.
 
+mod linear;
 mod optimizer;
 mod prediction;
+
+use linear::Anchor;
+pub use linear::SectionLinear;
 
 pub use prediction::Prediction;
 
 use crate::control::Target;
-use crate::family::{RefPoint, TrajectoryFamily, MAX_PARAMS};
+use crate::family::{Basis, RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::machine::FromParams;
 use crate::model::{xi, Model, State, Vec2, Vec3, MAX_ETA};
 use std::time::Instant;
@@ -153,13 +157,52 @@ pub struct Nmpc<M: Model> {
     pub config: NmpcConfig,
     plan: Plan,
     decisions: u64,
-    warm: [f64; MAX_PARAMS],
+    /// The last decision towards each target (a limit cycle's decisions repeat per
+    /// target, not from one interval to the next).
+    anchors: Vec<Option<Anchor>>,
+    /// The family's basis at the prediction's `2 prediction_steps + 1` RK4 times
+    /// (`tau = j h / 2`), tabulated once per setting; empty when the family has no
+    /// linear structure or the table would be large.
+    pub(crate) grid: Vec<Basis>,
+    /// The section map's linearisation at each target (see [`SectionLinear`]).
+    linear: Vec<Option<SectionLinear>>,
+}
+
+/// Most entries of the tabulated family basis (4097: 2048 prediction steps).
+const MAX_GRID: usize = 4097;
+
+/// The family's basis at the prediction's RK4 times, if it has one.
+fn tabulate(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Vec<Basis> {
+    let n = config.prediction_steps.max(1);
+    if 2 * n + 1 > MAX_GRID {
+        return Vec::new();
+    }
+    let h = config.tau_c / n as f64;
+    let mut grid = Vec::with_capacity(2 * n + 1);
+    for j in 0..=2 * n {
+        // The times exactly as the prediction forms them: step i's middle is
+        // i h + h / 2 and its end i h + h.
+        let i = (j.max(1) - 1) / 2;
+        let tau = match j {
+            0 => 0.0,
+            _ if j % 2 == 1 => i as f64 * h + 0.5 * h,
+            _ => i as f64 * h + h,
+        };
+        match family.basis(config.tau_c, tau) {
+            Some(b) => grid.push(b),
+            None => return Vec::new(),
+        }
+    }
+    grid
 }
 
 impl<M: Model> Nmpc<M> {
     /// A controller over `model` with `family` and `config` (validated by the preset layer).
     pub fn new(model: M, family: Box<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
-        Self {
+        let grid = tabulate(family.as_ref(), &config);
+        let mut nmpc = Self {
+            grid,
+            linear: Vec::new(),
             model,
             family,
             config,
@@ -170,8 +213,11 @@ impl<M: Model> Nmpc<M> {
                 p: [0.0; MAX_PARAMS],
             },
             decisions: 0,
-            warm: [0.0; MAX_PARAMS],
-        }
+            anchors: Vec::new(),
+        };
+        nmpc.anchors = vec![None; nmpc.config.targets.len()];
+        nmpc.linear = nmpc.linearise_targets();
+        nmpc
     }
 
     /// Number of decisions taken so far.
@@ -206,11 +252,17 @@ impl<M: Model> Nmpc<M> {
         let start = Instant::now();
         let target_index = self.next_target();
         let target = self.config.targets[target_index];
-        let mut report = self.optimize(x, &target, &self.warm);
+        let first = self.first_iterate(x, target_index);
+        let (mut report, pred) = self.optimize_full(x, &target, &first);
         report.target = target_index;
         report.solve_us = start.elapsed().as_secs_f64() * 1e6;
-        if report.is_finite() {
-            self.warm = report.p;
+        if report.is_finite() && pred.sensitivity.iter().all(|v| v.is_finite()) {
+            self.anchors[target_index] = Some(Anchor {
+                x: *x,
+                p: report.p,
+                eta: pred.eta,
+                sensitivity: pred.sensitivity,
+            });
         }
         let xi0 = xi(x);
         self.plan = Plan {
@@ -327,7 +379,11 @@ impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
         if let Some(v) = model_params {
             self.model = M::from_params(v);
         }
+        self.grid = tabulate(family.as_ref(), &config);
+        // Past decisions describe the old settings' section map: forget them.
+        self.anchors = vec![None; config.targets.len()];
         self.config = config;
         self.family = family;
+        self.linear = self.linearise_targets();
     }
 }

@@ -19,6 +19,42 @@ const STEP_RTOL_SCALAR: f64 = 1e-4;
 const STEP_RTOL: f64 = 1e-7;
 /// Absolute part of the step tolerance.
 const STEP_ATOL: f64 = 1e-15;
+/// A last Gauss-Newton step this small (relative to `|p|`) is taken without predicting
+/// its end: near the solution the step's own error is of its size squared, far below
+/// the tolerance, so a prediction would only confirm it. Levenberg-Marquardt uses the
+/// square root of its tolerance; the scalar method, on a cost whose Gauss-Newton
+/// curvature is not exact, a tenth of that of its own.
+const FREE_STEP: f64 = 3e-4;
+/// The trust radius a Levenberg-Marquardt stage starts with, relative to `p_bound`.
+const TRUST_START: f64 = 0.1;
+/// Penalty share of the cost below which the continuation jumps to the final weight.
+const SKIP_SHARE: f64 = 1e-2;
+/// The least Levenberg-Marquardt damping (a step at it counts as undamped).
+const LAMBDA_MIN: f64 = 1e-10;
+/// Damping beyond which the stage gives up (the step is then vanishingly short).
+const LAMBDA_MAX: f64 = 1e10;
+/// The scalar method's [`FREE_STEP`].
+const FREE_STEP_SCALAR: f64 = 1e-3;
+
+/// Take the Gauss-Newton step `delta` from the prediction `cur` without predicting its
+/// end: the cost, gradient and `eta` become the local model's.
+fn take_free_step(cur: &mut Prediction, delta: &PVec, np: usize) {
+    let mut hd = PVec::zeros();
+    for a in 0..np {
+        for b in 0..np {
+            hd[a] += cur.hess[(a, b)] * delta[b];
+        }
+    }
+    let mut change = 0.0;
+    for a in 0..np {
+        change += cur.grad[a] * delta[a] + 0.5 * delta[a] * hd[a];
+        cur.grad[a] += hd[a];
+    }
+    cur.cost = (cur.cost + change).max(0.0);
+    for k in 0..np {
+        cur.eta += cur.sensitivity.column(k) * delta[k];
+    }
+}
 
 /// The scalar method's relative step tolerance at a prediction.
 #[inline]
@@ -49,6 +85,16 @@ impl<M: Model> Nmpc<M> {
     /// finite prediction can be had (from the warm start or from `p = 0`), the report's
     /// status is [`SolveStatus::NotFinite`].
     pub fn optimize(&self, x: &State, target: &Target, warm: &[f64]) -> DecisionReport {
+        self.optimize_full(x, target, warm).0
+    }
+
+    /// [`Self::optimize`], with the prediction the answer rests on.
+    pub(super) fn optimize_full(
+        &self,
+        x: &State,
+        target: &Target,
+        warm: &[f64],
+    ) -> (DecisionReport, Prediction) {
         let np = self.family.n_params();
         let bound = self.config.p_bound;
         let mut p = [0.0; MAX_PARAMS];
@@ -56,17 +102,25 @@ impl<M: Model> Nmpc<M> {
             p[k] = warm.get(k).copied().unwrap_or(0.0).clamp(-bound, bound);
         }
         let (mut evaluations, mut iterations) = (0, 0);
-        let mut result = None;
-        for weight in [1e-3, 1e-2, 1e-1, 1.0] {
-            let mut start = self.predict_weighted(x, target, &p[..np], weight);
-            evaluations += 1;
+        let result;
+        // The previous stage's last prediction, re-weighted exactly, starts the next one.
+        let mut carried: Option<(Prediction, f64)> = None;
+        let mut weight = 1e-3;
+        loop {
+            let mut start = match carried.take() {
+                Some((prev, prev_weight)) => prev.reweighted(weight / prev_weight),
+                None => {
+                    evaluations += 1;
+                    self.predict_weighted(x, target, &p[..np], weight)
+                }
+            };
             if !start.cost.is_finite() && p.iter().any(|v| *v != 0.0) {
                 p = [0.0; MAX_PARAMS];
                 start = self.predict_weighted(x, target, &p[..np], weight);
                 evaluations += 1;
             }
             if !start.cost.is_finite() {
-                result = Some((start, SolveStatus::NotFinite));
+                result = (start, SolveStatus::NotFinite);
                 break;
             }
             let stage = self.solve_stage(x, target, p, start, weight);
@@ -75,14 +129,22 @@ impl<M: Model> Nmpc<M> {
             evaluations += stage.evaluations;
             // Without violation the weight does not matter: this is the final answer.
             if weight == 1.0 || stage.prediction.penalty == 0.0 {
-                result = Some((stage.prediction, stage.status));
+                result = (stage.prediction, stage.status);
                 break;
             }
+            carried = Some((stage.prediction, weight));
+            // A limit that barely binds (its penalty a small share of the cost) moves the
+            // answer little as its weight rises: go straight to the final weight.
+            weight = if stage.prediction.penalty <= SKIP_SHARE * stage.prediction.cost {
+                1.0
+            } else {
+                (weight * 10.0).min(1.0)
+            };
         }
-        let (pred, status) = result.expect("the last stage always ends the loop");
+        let (pred, status) = result;
         let mut predicted_eta = [0.0; MAX_ETA];
         predicted_eta.copy_from_slice(pred.eta.as_slice());
-        DecisionReport {
+        let report = DecisionReport {
             p,
             n_params: np,
             cost: pred.cost,
@@ -94,7 +156,8 @@ impl<M: Model> Nmpc<M> {
             max_abs_qa_pred: pred.max_abs_qa,
             max_abs_input_pred: pred.max_abs_input,
             solve_us: 0.0,
-        }
+        };
+        (report, pred)
     }
 
     /// One projected Levenberg-Marquardt solve at a fixed penalty weight.
@@ -113,7 +176,15 @@ impl<M: Model> Nmpc<M> {
         let bound = self.config.p_bound;
         let mut evaluations = 0;
         let mut iterations = 0;
-        let mut lambda = 1e-6;
+        // A trust region on the step (max-norm, in p): each iteration takes the least
+        // damping (Marquardt's, on the diagonal) whose step fits in the radius, found by
+        // Cholesky solves alone, so no prediction is spent on a step known to be too
+        // long. The radius grows when the Gauss-Newton model predicted the decrease well
+        // and shrinks when it did not.
+        let mut radius = TRUST_START * bound;
+        // The limit residual's linearisation `(J, p_t, r_t)` from the last trial that
+        // entered a limit from outside (see `damped_step`).
+        let mut wall: Option<(PVec, [f64; MAX_PARAMS], f64)> = None;
         let mut status = SolveStatus::MaxIterations;
         while iterations < self.config.max_iterations {
             iterations += 1;
@@ -132,32 +203,41 @@ impl<M: Model> Nmpc<M> {
                 status = SolveStatus::Converged;
                 break;
             }
-            let mut accepted = None;
-            while lambda <= 1e10 {
-                let mut a = PMat::identity();
-                let mut g = PVec::zeros();
-                for i in 0..np {
-                    if !free[i] {
-                        continue;
-                    }
-                    g[i] = cur.grad[i];
-                    for j in 0..np {
-                        if free[j] {
-                            a[(i, j)] = cur.hess[(i, j)];
-                        }
-                    }
-                    a[(i, i)] = cur.hess[(i, i)] * (1.0 + lambda) + 1e-12 * (1.0 + lambda);
+            let p_size = (0..np).map(|k| p[k].abs()).fold(0.0, f64::max);
+            // The wall's residual here (it only stands in for a penalty `cur` lacks).
+            let wall_here = match wall {
+                Some((j, pt, rt)) if cur.penalty == 0.0 => {
+                    let r0 = rt + (0..np).map(|k| j[k] * (p[k] - pt[k])).sum::<f64>();
+                    Some((j, r0.min(0.0)))
                 }
-                let Some(chol) = a.cholesky() else {
+                _ => None,
+            };
+            let mut accepted = None;
+            let mut lambda = LAMBDA_MIN;
+            while lambda <= LAMBDA_MAX {
+                let Some((step, model)) = self.damped_step(&cur, &free, lambda, wall_here) else {
                     lambda *= 10.0;
                     continue;
                 };
-                let step = chol.solve(&(-g));
-                let p_size = (0..np).map(|k| p[k].abs()).fold(0.0, f64::max);
-                if lambda <= 1e-6 && step.amax() <= STEP_RTOL * p_size + STEP_ATOL {
-                    // An undamped step below tolerance: p is the minimiser to within it.
-                    status = SolveStatus::Converged;
-                    break;
+                if lambda == LAMBDA_MIN {
+                    if step.amax() <= STEP_RTOL * p_size + STEP_ATOL {
+                        // An undamped step below tolerance: p is the minimiser to within it.
+                        status = SolveStatus::Converged;
+                        break;
+                    }
+                    let inside = (0..np).all(|k| (p[k] + step[k]).abs() <= bound);
+                    if cur.penalty == 0.0 && inside && step.amax() <= FREE_STEP * p_size {
+                        for k in 0..np {
+                            p[k] += step[k];
+                        }
+                        take_free_step(&mut cur, &step, np);
+                        status = SolveStatus::Converged;
+                        break;
+                    }
+                }
+                if step.amax() > radius && lambda < LAMBDA_MAX {
+                    lambda *= 10.0;
+                    continue;
                 }
                 let mut trial = p;
                 for k in 0..np {
@@ -165,12 +245,23 @@ impl<M: Model> Nmpc<M> {
                 }
                 let next = self.predict_weighted(x, target, &trial[..np], weight);
                 evaluations += 1;
+                if cur.penalty == 0.0 && next.penalty > 0.0 && next.penalty.is_finite() {
+                    // Pool the trial's residuals into one: r = sqrt(penalty), J = grad / 2r.
+                    let rt = next.penalty.sqrt();
+                    wall = Some((next.penalty_grad / (2.0 * rt), trial, rt));
+                }
                 // A non-finite cost never compares below: the step is refused.
                 if next.cost < cur.cost {
-                    lambda = (lambda * 0.2).max(1e-9);
+                    let rho = (cur.cost - next.cost) / model.max(f64::MIN_POSITIVE);
+                    if rho >= 0.5 {
+                        radius = (2.0 * radius.max(step.amax())).min(2.0 * bound);
+                    } else if rho < 0.25 {
+                        radius = 0.5 * step.amax();
+                    }
                     accepted = Some((trial, next));
                     break;
                 }
+                radius = 0.5 * step.amax();
                 lambda *= 10.0;
             }
             if status == SolveStatus::Converged {
@@ -197,6 +288,74 @@ impl<M: Model> Nmpc<M> {
             iterations,
             evaluations,
         }
+    }
+
+    /// The Levenberg-Marquardt step on the free parameters at damping `lambda`, with the
+    /// decrease the local model predicts for it; `None` if the system is singular.
+    ///
+    /// `wall`, when given, is a limit residual `r(p + s) ~ r0 + J s` (with `r0 <= 0`)
+    /// learned from a trial that entered the limit: the model then adds
+    /// `max(0, r0 + J s)^2`, so the step stops at the limit instead of being refused
+    /// there again and again. The model is a convex piecewise quadratic, minimised
+    /// exactly: the free step if it respects the wall, else the step with the residual
+    /// active if that one lies beyond it, else the free step projected onto it.
+    fn damped_step(
+        &self,
+        cur: &Prediction,
+        free: &[bool; MAX_PARAMS],
+        lambda: f64,
+        wall: Option<(PVec, f64)>,
+    ) -> Option<(PVec, f64)> {
+        let np = self.family.n_params();
+        let mut a = PMat::identity();
+        let mut g = PVec::zeros();
+        for i in 0..np {
+            if !free[i] {
+                continue;
+            }
+            g[i] = cur.grad[i];
+            for j in 0..np {
+                if free[j] {
+                    a[(i, j)] = cur.hess[(i, j)];
+                }
+            }
+            a[(i, i)] = cur.hess[(i, i)] * (1.0 + lambda) + 1e-12 * (1.0 + lambda);
+        }
+        let chol = a.cholesky()?;
+        let mut step = chol.solve(&(-g));
+        let mut wall_term = 0.0;
+        if let Some((mut j, r0)) = wall {
+            for i in 0..np {
+                if !free[i] {
+                    j[i] = 0.0;
+                }
+            }
+            let r_free = r0 + j.dot(&step);
+            let aj = chol.solve(&j);
+            let jaj = j.dot(&aj);
+            if r_free > 0.0 && jaj > 0.0 {
+                // Active: (A + 2 J J') s = -(g + 2 r0 J), by Sherman-Morrison from the
+                // free step; its residual is r_free / (1 + 2 J'A^-1 J).
+                let active = step - aj * (2.0 * r_free / (1.0 + 2.0 * jaj));
+                let r_active = r0 + j.dot(&active);
+                if r_active >= 0.0 {
+                    step = active;
+                    wall_term = r_active * r_active;
+                } else {
+                    // The minimiser sits on the wall: project the free step onto it.
+                    step -= aj * (r_free / jaj);
+                }
+            }
+        }
+        let mut model = -wall_term;
+        for i in 0..np {
+            let mut hs = 0.0;
+            for j in 0..np {
+                hs += cur.hess[(i, j)] * step[j];
+            }
+            model -= g[i] * step[i] + 0.5 * step[i] * hs;
+        }
+        Some((step, model))
     }
 
     /// The `np = 1` solve: a safeguarded secant method on `J'(p) = 0`, whose first step is
@@ -249,6 +408,17 @@ impl<M: Model> Nmpc<M> {
                 trial = 0.5 * (left + right);
             } else if (trial - p[0]).abs() <= scalar_rtol(&cur) * p[0].abs() + STEP_ATOL {
                 // The next step is below tolerance: p is the minimiser to within it.
+                status = SolveStatus::Converged;
+                break;
+            } else if cur.penalty == 0.0
+                && prev.is_none()
+                && (trial - p[0]).abs() <= FREE_STEP_SCALAR * p[0].abs() + STEP_ATOL
+            {
+                // A small first Gauss-Newton step from a good start: taken unpredicted.
+                let mut delta = PVec::zeros();
+                delta[0] = trial - p[0];
+                take_free_step(&mut cur, &delta, 1);
+                p[0] = trial;
                 status = SolveStatus::Converged;
                 break;
             }

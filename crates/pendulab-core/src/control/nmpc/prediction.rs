@@ -45,6 +45,27 @@ pub struct Prediction {
     pub max_abs_qa: f64,
     /// Largest `|u|` along the prediction.
     pub max_abs_input: f64,
+    /// The penalties' part of `grad`.
+    pub(super) penalty_grad: PVec,
+    /// The penalties' part of `hess`.
+    penalty_hess: PMat,
+}
+
+impl Prediction {
+    /// The same prediction with its penalty weight multiplied by `factor`: every penalty
+    /// term is `(factor w e)^2`, so its value, gradient and Hessian scale by `factor^2`
+    /// exactly and no new integration is needed.
+    pub(super) fn reweighted(&self, factor: f64) -> Self {
+        let f2 = factor * factor;
+        let mut out = *self;
+        out.cost += (f2 - 1.0) * self.penalty;
+        out.penalty *= f2;
+        out.grad += self.penalty_grad * (f2 - 1.0);
+        out.hess += self.penalty_hess * (f2 - 1.0);
+        out.penalty_grad *= f2;
+        out.penalty_hess *= f2;
+        out
+    }
 }
 
 /// The limit residuals accumulated along one prediction.
@@ -142,9 +163,14 @@ impl<M: Model> Nmpc<M> {
             y[i] = x[2 + i];
         }
         let mut lim = LimitResiduals::new();
-        let eval_ref = |tau: f64, d: &mut [RefPoint; MAX_PARAMS]| {
-            self.family
-                .eval_with_sensitivity(&xi0, &xi_f, &p[..NP], cfg.tau_c, tau, d)
+        // The reference at RK4 time j (tau = j h / 2): from the tabulated basis when
+        // the family has one, else from the family itself.
+        let grid = &self.grid;
+        let eval_ref = |j: usize, tau: f64, d: &mut [RefPoint; MAX_PARAMS]| match grid.get(j) {
+            Some(b) => b.eval(&xi0, &xi_f, &p[..NP], d),
+            None => self
+                .family
+                .eval_with_sensitivity(&xi0, &xi_f, &p[..NP], cfg.tau_c, tau, d),
         };
         let at = |r: &RefPoint, ys: &SVector<f64, NA>| {
             let mut xs = State::zeros();
@@ -156,14 +182,14 @@ impl<M: Model> Nmpc<M> {
             xs
         };
         let mut d0 = [RefPoint::default(); MAX_PARAMS];
-        let mut r0 = eval_ref(0.0, &mut d0);
+        let mut r0 = eval_ref(0, 0.0, &mut d0);
 
         for i in 0..n {
             let tau = i as f64 * h;
             let mut dmid = [RefPoint::default(); MAX_PARAMS];
-            let rmid = eval_ref(tau + 0.5 * h, &mut dmid);
+            let rmid = eval_ref(2 * i + 1, tau + 0.5 * h, &mut dmid);
             let mut d1 = [RefPoint::default(); MAX_PARAMS];
-            let r1 = eval_ref(tau + h, &mut d1);
+            let r1 = eval_ref(2 * i + 2, tau + h, &mut d1);
 
             let y_node = y;
             let mut j_node = PflJacobian::default();
@@ -174,11 +200,14 @@ impl<M: Model> Nmpc<M> {
                     1 | 2 => (&rmid, &dmid),
                     _ => (&r1, &d1),
                 };
-                let j = self.model.pfl_jacobian(&at(r, ys), r.acc);
-                if stage == 0 {
-                    // Stage 1 sits on the node: its limits come from the same evaluation.
-                    j_node = j;
-                }
+                // Stage 1 sits on the node: its limits need the input too, from the same
+                // evaluation; the others need Z and its Jacobian only.
+                let j = if stage == 0 {
+                    j_node = self.model.pfl_jacobian(&at(r, ys), r.acc);
+                    j_node
+                } else {
+                    self.model.pfl_z_jacobian(&at(r, ys), r.acc)
+                };
                 stage += 1;
                 let mut dy = SVector::<f64, NA>::zeros();
                 for c in 0..NE / 2 {
@@ -237,11 +266,12 @@ impl<M: Model> Nmpc<M> {
         let r = eta_end - target.eta();
         let LimitResiduals {
             penalty,
-            mut grad,
-            mut hess,
+            grad: penalty_grad,
+            hess: penalty_hess,
             max_abs_qa,
             max_abs_input,
         } = lim;
+        let (mut grad, mut hess) = (penalty_grad, penalty_hess);
         let q = &cfg.q;
         let mut cost = 0.0;
         for i in 0..NE {
@@ -271,6 +301,8 @@ impl<M: Model> Nmpc<M> {
             hess,
             max_abs_qa,
             max_abs_input,
+            penalty_grad,
+            penalty_hess,
         }
     }
 

@@ -19,10 +19,30 @@ fn decision(c: &mut Criterion) {
         let Controller::Nmpc(ctl) = preset.build_controller() else {
             unreachable!()
         };
+        // A first decision (no earlier one to anchor on): the linear first iterate at
+        // the target, then the optimiser, as `decide` does it.
         let x = state(&[0.0, 0.0, 0.1, 0.0]);
-        let warm = [0.0; 4];
         c.bench_function(&format!("nmpc decision np={np} (theta = 0.1 rad)"), |b| {
-            b.iter(|| ctl.optimize(black_box(&x), &Target::ORIGIN, &warm[..np]))
+            b.iter(|| {
+                let first = ctl.first_iterate(black_box(&x), 0);
+                ctl.optimize(&x, &Target::ORIGIN, &first[..np])
+            })
+        });
+        // A decision once the section has settled: the state three intervals into the
+        // run (the fourth decision's), from the target's linear first iterate.
+        let mut sim = preset.build();
+        let mut rec = Records::default();
+        sim.run_until(3.0 * preset.controller.tau_c + 1e-9, &mut rec);
+        let settled = rec
+            .section
+            .last()
+            .expect("three decisions were taken")
+            .state;
+        c.bench_function(&format!("nmpc decision np={np} (settled, k = 3)"), |b| {
+            b.iter(|| {
+                let first = ctl.first_iterate(black_box(&settled), 0);
+                ctl.optimize(&settled, &Target::ORIGIN, &first[..np])
+            })
         });
         c.bench_function(&format!("prediction with sensitivities np={np}"), |b| {
             b.iter(|| ctl.predict(black_box(&x), &Target::ORIGIN, &[0.01, 0.0][..np]))
@@ -41,7 +61,10 @@ fn machines(c: &mut Criterion) {
         let target = preset.targets()[0];
         let np = preset.controller.n_params;
         c.bench_function(&format!("{}: decision np={np}", m.default_preset), |b| {
-            b.iter(|| ctl.optimize(black_box(&x), &target, &[0.0; 4][..np]))
+            b.iter(|| {
+                let first = ctl.first_iterate(black_box(&x), 0);
+                ctl.optimize(&x, &target, &first[..np])
+            })
         });
         c.bench_function(&format!("{}: prediction np={np}", m.default_preset), |b| {
             b.iter(|| ctl.predict(black_box(&x), &target, &[0.0; 4][..np]))

@@ -334,6 +334,9 @@ pub trait NmpcControl: Send {
     fn predict(&self, x: &State, target: &Target, p: &[f64]) -> Prediction;
     /// One optimisation (see [`Nmpc::optimize`]).
     fn optimize(&self, x: &State, target: &Target, warm: &[f64]) -> DecisionReport;
+    /// The first iterate a decision towards target `index` would start from (see
+    /// [`Nmpc::first_iterate`]).
+    fn first_iterate(&self, x: &State, index: usize) -> [f64; MAX_PARAMS];
     /// Decisions taken so far.
     fn decisions(&self) -> u64;
     /// Replace the settings, the family and (given its parameters) the model.
@@ -366,6 +369,9 @@ impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
     }
     fn optimize(&self, x: &State, target: &Target, warm: &[f64]) -> DecisionReport {
         Nmpc::optimize(self, x, target, warm)
+    }
+    fn first_iterate(&self, x: &State, index: usize) -> [f64; MAX_PARAMS] {
+        Nmpc::first_iterate(self, x, index)
     }
     fn decisions(&self) -> u64 {
         self.decisions

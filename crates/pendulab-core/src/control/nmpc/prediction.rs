@@ -343,3 +343,46 @@ impl<M: Model> Nmpc<M> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::control::{Nmpc, NmpcConfig, Target};
+    use crate::family::HermiteBump;
+    use crate::model::{state, Ecp505};
+
+    #[test]
+    fn reweighting_a_prediction_equals_predicting_at_the_new_weight() {
+        let ctl = Nmpc::new(
+            Ecp505::nominal(),
+            Box::new(HermiteBump::new(2).unwrap()),
+            NmpcConfig {
+                n_params: 2,
+                input_limit: 2.0,
+                stroke_limit: Some(0.05),
+                ..NmpcConfig::default()
+            },
+        );
+        let x = state(&[0.03, 0.1, 0.12, -0.2]);
+        let p = [0.2, -0.1];
+        let low = ctl.predict_weighted(&x, &Target::ORIGIN, &p, 1e-2);
+        assert!(low.penalty > 0.0, "the limits must be violated here");
+        for factor in [10.0, 100.0, 0.5] {
+            let re = low.reweighted(factor);
+            let direct = ctl.predict_weighted(&x, &Target::ORIGIN, &p, 1e-2 * factor);
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + a.abs().max(b.abs()));
+            assert!(
+                close(re.cost, direct.cost),
+                "{} vs {}",
+                re.cost,
+                direct.cost
+            );
+            assert!(close(re.penalty, direct.penalty));
+            for a in 0..2 {
+                assert!(close(re.grad[a], direct.grad[a]));
+                for b in 0..2 {
+                    assert!(close(re.hess[(a, b)], direct.hess[(a, b)]));
+                }
+            }
+        }
+    }
+}

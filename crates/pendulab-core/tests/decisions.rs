@@ -1,0 +1,204 @@
+//! What a decision costs, counted in predictions (not timed), and what its shortcuts
+//! (the linear first iterate, the unpredicted last step, the re-weighted penalty
+//! stages, the limit's wall) leave of the answer.
+
+use pendulab_core::control::{Controller, Nmpc, NmpcConfig, NmpcControl, Target};
+use pendulab_core::family::HermiteBump;
+use pendulab_core::machine::MACHINES;
+use pendulab_core::model::{state, Ecp505, State};
+use pendulab_core::preset::Preset;
+use pendulab_core::simulation::Records;
+
+/// Predictions paid by each decision of a preset's whole run.
+fn predictions_per_decision(name: &str) -> Vec<usize> {
+    let preset = Preset::load(name, &[]).unwrap();
+    let mut sim = preset.build();
+    let mut rec = Records::default();
+    sim.run_to_end(&mut rec, |_| true);
+    let counts: Vec<usize> = rec
+        .section
+        .iter()
+        .filter_map(|s| s.decision.map(|d| d.evaluations))
+        .collect();
+    assert!(counts.len() >= 5, "{name}: only {} decisions", counts.len());
+    counts
+}
+
+fn mean(v: &[usize]) -> f64 {
+    v.iter().sum::<usize>() as f64 / v.len() as f64
+}
+
+#[test]
+fn ecp505_stabilise_averages_at_most_1_3_predictions_per_decision() {
+    let counts = predictions_per_decision("ecp505-stabilize");
+    assert!(mean(&counts) <= 1.3, "{counts:?}");
+    // Once the section has settled the linear first iterate is the answer: one
+    // prediction confirms it.
+    assert!(counts[5..].iter().all(|&c| c == 1), "{counts:?}");
+}
+
+#[test]
+fn every_stabilise_decision_is_within_two_predictions_of_the_floor() {
+    for m in MACHINES {
+        // The double cart-pole's first decisions are far from linear (below).
+        if m.id == "double-cart-pole" {
+            continue;
+        }
+        let counts = predictions_per_decision(m.default_preset);
+        let worst = counts.iter().copied().max().unwrap();
+        assert!(worst <= 3, "{}: {counts:?}", m.default_preset);
+    }
+    for name in ["ecp505-deadbeat", "ecp505-robust", "ecp505-limit-cycle"] {
+        let counts = predictions_per_decision(name);
+        assert!(counts.iter().all(|&c| c <= 3), "{name}: {counts:?}");
+        assert!(mean(&counts) <= 1.3, "{name}: {counts:?}");
+    }
+}
+
+#[test]
+fn double_cart_pole_needs_more_only_while_far_from_the_target() {
+    // From theta1 = 0.05 rad the section map grows like e^{5.2} per interval and the
+    // input limit binds: the first four decisions need up to 13 predictions (the
+    // goal of 3 is not met there, see the README). From the fifth on the floor holds.
+    let counts = predictions_per_decision("double-cart-pole-stabilize");
+    assert!(counts[..4].iter().all(|&c| c <= 15), "{counts:?}");
+    assert!(counts[4..].iter().all(|&c| c <= 3), "{counts:?}");
+    assert!(mean(&counts) <= 4.5, "{counts:?}");
+}
+
+/// The controller a preset builds.
+fn controller(name: &str, sets: &[&str]) -> (Preset, Box<dyn NmpcControl>) {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let preset = Preset::load(name, &sets).unwrap();
+    let Controller::Nmpc(ctl) = preset.build_controller() else {
+        panic!("{name} is not an NMPC preset")
+    };
+    (preset, ctl)
+}
+
+#[test]
+fn the_reported_p_is_a_minimiser_and_its_cost_agrees_with_a_prediction() {
+    // A last step taken without a prediction reports the local model's cost: it must
+    // agree with a real prediction at that p, and the p must be a minimiser to within
+    // the optimiser's tolerance (no neighbour 1e-3 |p| away along any axis is lower).
+    for m in MACHINES {
+        let (preset, ctl) = controller(m.default_preset, &[]);
+        let mut sim = preset.build();
+        let mut rec = Records::default();
+        sim.run_to_end(&mut rec, |_| true);
+        let target = preset.targets()[0];
+        let bound = preset.controller.p_bound;
+        for s in &rec.section {
+            let Some(d) = s.decision else { continue };
+            let np = d.n_params;
+            let real = ctl.predict(&s.state, &target, &d.p[..np]).cost;
+            assert!(
+                (real - d.cost).abs() <= 1e-5 * real + 1e-12,
+                "{} k = {}: reported {} vs {}",
+                m.default_preset,
+                s.k,
+                d.cost,
+                real
+            );
+            for k in 0..np {
+                for sign in [-1.0, 1.0] {
+                    let mut q = d.p;
+                    q[k] = (q[k] + sign * 1e-3 * d.p[k].abs().max(1e-6)).clamp(-bound, bound);
+                    let near = ctl.predict(&s.state, &target, &q[..np]).cost;
+                    assert!(
+                        real <= near + 1e-9 * real + 1e-15,
+                        "{} k = {}: p{k} {sign:+} is lower ({near} < {real})",
+                        m.default_preset,
+                        s.k
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_first_iterate_solves_the_linearised_section_map_near_the_target() {
+    // Close to the target the section map is nearly linear: the first iterate is then
+    // within a small fraction of the answer, and the answer costs one prediction.
+    let ctl = Nmpc::new(
+        Ecp505::nominal(),
+        Box::new(HermiteBump::new(2).unwrap()),
+        NmpcConfig {
+            n_params: 2,
+            ..NmpcConfig::default()
+        },
+    );
+    for theta in [1e-4, -3e-4, 1e-3] {
+        let x = state(&[0.0, 0.0, theta, 0.0]);
+        let first = ctl.first_iterate(&x, 0);
+        let report = ctl.optimize(&x, &Target::ORIGIN, &first[..2]);
+        let size = report.p[0].abs().max(report.p[1].abs());
+        for k in 0..2 {
+            assert!(
+                (first[k] - report.p[k]).abs() <= 1e-2 * size,
+                "theta {theta}: first {first:?} vs {:?}",
+                report.p
+            );
+        }
+        assert_eq!(report.evaluations, 1, "theta {theta}");
+        // From zero instead, the optimiser needs more.
+        let cold = ctl.optimize(&x, &Target::ORIGIN, &[0.0, 0.0]);
+        assert!(cold.evaluations > 1);
+        assert!((cold.cost - report.cost).abs() <= 1e-12 + 1e-6 * report.cost);
+    }
+}
+
+/// States from which a 2 N input limit binds on the ECP 505.
+fn limited_states() -> Vec<State> {
+    [
+        [0.0, 0.0, 0.12, 0.0],
+        [0.0, 0.0, -0.1, -0.2],
+        [0.02, 0.1, 0.09, 0.3],
+        [-0.05, 0.0, 0.15, 0.0],
+        [0.03, -0.2, -0.08, -0.3],
+    ]
+    .iter()
+    .map(|v| state(v))
+    .collect()
+}
+
+#[test]
+fn with_the_input_limit_binding_the_answer_is_the_box_minimum() {
+    // The penalty stages (re-weighted without predictions, skipped when the limit
+    // barely binds) and the wall learned from trials must still end at the minimum
+    // of the whole penalised cost on the box.
+    let ctl = Nmpc::new(
+        Ecp505::nominal(),
+        Box::new(HermiteBump::new(2).unwrap()),
+        NmpcConfig {
+            n_params: 2,
+            input_limit: 2.0,
+            ..NmpcConfig::default()
+        },
+    );
+    let bound = ctl.config.p_bound;
+    let mut binding = 0;
+    for x in limited_states() {
+        let report = ctl.optimize(&x, &Target::ORIGIN, &ctl.first_iterate(&x, 0)[..2]);
+        let at = ctl.predict(&x, &Target::ORIGIN, &report.p[..2]);
+        if at.penalty > 0.0 || report.max_abs_input_pred >= 2.0 - 1e-6 {
+            binding += 1;
+        }
+        let n = 161;
+        let mut grid_min = f64::INFINITY;
+        for i in 0..n {
+            for j in 0..n {
+                let p1 = -bound + 2.0 * bound * i as f64 / (n - 1) as f64;
+                let p2 = -bound + 2.0 * bound * j as f64 / (n - 1) as f64;
+                grid_min = grid_min.min(ctl.predict(&x, &Target::ORIGIN, &[p1, p2]).cost);
+            }
+        }
+        assert!(
+            report.cost <= grid_min + 1e-9 * (1.0 + grid_min),
+            "{x:?}: {} vs grid {grid_min}",
+            report.cost
+        );
+    }
+    assert!(binding >= 4, "the limit must bind on four of these states");
+}

@@ -393,3 +393,31 @@ proptest! {
         prop_assert!((ja.du_dv - jb.du_dv).abs() <= 1e-12);
     }
 }
+
+#[test]
+fn the_trig_anchor_matches_sin_cos_to_an_ulp_along_a_chain_of_nodes() {
+    use pendulab_core::model::TrigAnchor;
+    // A prediction's angle moves by at most REACH between node and stage: walk one
+    // through 2000 nodes (many re-anchorings, some jumps past the reach), checking
+    // every node and two stages between them against the library's sin_cos.
+    let mut trig = TrigAnchor::default();
+    let mut angle = 0.3_f64;
+    let mut worst: f64 = 0.0;
+    for i in 0..2000 {
+        let step = 0.02 * ((i as f64) * 0.37).sin() + if i % 97 == 0 { 0.5 } else { 0.0 };
+        angle += step;
+        let (s, c) = trig.advance(angle);
+        let (se, ce) = angle.sin_cos();
+        worst = worst.max((s - se).abs()).max((c - ce).abs());
+        for frac in [0.3, -0.7] {
+            let a = angle + frac * TrigAnchor::REACH;
+            let (s, c) = trig.near(a);
+            let (se, ce) = a.sin_cos();
+            worst = worst.max((s - se).abs()).max((c - ce).abs());
+        }
+    }
+    assert!(worst <= 1e-15, "worst error {worst:e}");
+    // Far from the anchor it falls back to sin_cos exactly.
+    let far = angle + 1.0;
+    assert_eq!(trig.near(far), far.sin_cos());
+}

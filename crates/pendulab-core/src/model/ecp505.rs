@@ -1,7 +1,7 @@
 //! The ECP 505 inverted pendulum: a pendulum balanced by a rod sliding on its top
 //! (`shared/ecp505-model.md`), `q = (s, theta)`.
 
-use super::{Equations, Pfl, PflJacobian, State, UnderactuatedSystem, Vec3, MAX_DOF};
+use super::{Equations, Pfl, PflJacobian, State, TrigAnchor, UnderactuatedSystem, Vec3, MAX_DOF};
 use crate::real::Real;
 
 /// Physical parameters of the ECP 505 (see `shared/ecp505-model.md`, section 4).
@@ -194,9 +194,36 @@ impl UnderactuatedSystem for Ecp505 {
 
     #[inline]
     fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.z_jacobian(x, v, x[2].sin_cos())
+    }
+
+    #[inline]
+    fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.full_jacobian(x, v, x[2].sin_cos())
+    }
+
+    #[inline(always)]
+    fn linearise_with_jacobian_along(
+        &self,
+        x: &State,
+        v: f64,
+        trig: &mut TrigAnchor,
+    ) -> PflJacobian {
+        self.full_jacobian(x, v, trig.advance(x[2]))
+    }
+
+    #[inline(always)]
+    fn linearise_z_jacobian_along(&self, x: &State, v: f64, trig: &TrigAnchor) -> PflJacobian {
+        self.z_jacobian(x, v, trig.near(x[2]))
+    }
+}
+
+impl Ecp505 {
+    /// `Z` and its Jacobian with `(sin, cos)` of `theta` given.
+    #[inline(always)]
+    fn z_jacobian(&self, x: &State, v: f64, (sn, cs): (f64, f64)) -> PflJacobian {
         let (p, k) = (&self.params, &self.k);
-        let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
-        let (sn, cs) = th.sin_cos();
+        let (s, sd, td) = (x[0], x[1], x[3]);
         let inv_j0 = 1.0 / (k.j00 + p.m1 * s * s);
         let two_m1 = 2.0 * p.m1;
         let num =
@@ -212,11 +239,11 @@ impl UnderactuatedSystem for Ecp505 {
         out
     }
 
-    #[inline]
-    fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+    /// The PFL with the Jacobian of `Z` with `(sin, cos)` of `theta` given.
+    #[inline(always)]
+    fn full_jacobian(&self, x: &State, v: f64, (sn, cs): (f64, f64)) -> PflJacobian {
         let (p, k) = (&self.params, &self.k);
-        let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
-        let (sn, cs) = th.sin_cos();
+        let (s, sd, td) = (x[0], x[1], x[3]);
         let inv_j0 = 1.0 / (k.j00 + p.m1 * s * s);
         let two_m1 = 2.0 * p.m1;
         let num =

@@ -119,6 +119,71 @@ pub struct PflJacobian {
     pub du_dv: f64,
 }
 
+/// The sine and cosine of one angle carried along a prediction, so that most RK4 stages
+/// need no `sin_cos`: an angle near the anchor gets them by the addition formula from
+/// a short series of the (small) offset, exact to an ulp. The anchor advances node by
+/// node and is re-anchored by an exact `sin_cos` every [`Self::CHAIN`] nodes, so
+/// rounding cannot accumulate.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TrigAnchor {
+    angle: f64,
+    sin: f64,
+    cos: f64,
+    chained: u32,
+    valid: bool,
+}
+
+impl TrigAnchor {
+    /// Largest offset served by the series (its truncation error is below 4e-19 there).
+    pub const REACH: f64 = 0.03;
+    /// Nodes advanced by the addition formula before an exact re-anchoring.
+    pub const CHAIN: u32 = 8;
+
+    /// `(sin, cos)` of `angle`, from the anchor when it is near.
+    #[inline(always)]
+    pub fn near(&self, angle: f64) -> (f64, f64) {
+        let d = angle - self.angle;
+        if self.valid && d.abs() <= Self::REACH {
+            let (sd, cd) = small_sin_cos(d);
+            (self.sin * cd + self.cos * sd, self.cos * cd - self.sin * sd)
+        } else {
+            angle.sin_cos()
+        }
+    }
+
+    /// `(sin, cos)` of `angle`, which becomes the anchor.
+    #[inline(always)]
+    pub fn advance(&mut self, angle: f64) -> (f64, f64) {
+        let d = angle - self.angle;
+        let (s, c) = if self.valid && self.chained < Self::CHAIN && d.abs() <= Self::REACH {
+            self.chained += 1;
+            self.near(angle)
+        } else {
+            self.chained = 0;
+            angle.sin_cos()
+        };
+        *self = Self {
+            angle,
+            sin: s,
+            cos: c,
+            chained: self.chained,
+            valid: true,
+        };
+        (s, c)
+    }
+}
+
+/// `(sin d, cos d)` for `|d| <= REACH` by their Taylor series to `d^7` and `d^8`
+/// (truncation below 4e-19 there), in Estrin's form to keep the dependency chain short.
+#[inline(always)]
+fn small_sin_cos(d: f64) -> (f64, f64) {
+    let d2 = d * d;
+    let d4 = d2 * d2;
+    let s = d * ((1.0 - d2 * (1.0 / 6.0)) + d4 * (1.0 / 120.0 - d2 * (1.0 / 5040.0)));
+    let c = (1.0 - d2 * 0.5) + d4 * ((1.0 / 24.0 - d2 * (1.0 / 720.0)) + d4 * (1.0 / 40320.0));
+    (s, c)
+}
+
 /// The equations of one machine: the part a machine file writes.
 pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
     /// Degrees of freedom (2 or 3).
@@ -150,6 +215,24 @@ pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
     #[inline]
     fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         self.linearise_with_jacobian(x, v)
+    }
+
+    /// [`Self::linearise_with_jacobian`] at a node of a prediction, whose angle advances
+    /// `trig` (a machine with one angle may use it to skip `sin_cos`; ignored by default).
+    #[inline(always)]
+    fn linearise_with_jacobian_along(
+        &self,
+        x: &State,
+        v: f64,
+        _trig: &mut TrigAnchor,
+    ) -> PflJacobian {
+        self.linearise_with_jacobian(x, v)
+    }
+
+    /// [`Self::linearise_z_jacobian`] at an inner RK4 stage near the anchor `trig`.
+    #[inline(always)]
+    fn linearise_z_jacobian_along(&self, x: &State, v: f64, _trig: &TrigAnchor) -> PflJacobian {
+        self.linearise_z_jacobian(x, v)
     }
 }
 
@@ -334,6 +417,14 @@ pub trait Model: Send + Sync {
     fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         self.pfl_jacobian(x, v)
     }
+    /// [`Self::pfl_jacobian`] at a prediction's node, advancing `trig`.
+    fn pfl_jacobian_along(&self, x: &State, v: f64, _trig: &mut TrigAnchor) -> PflJacobian {
+        self.pfl_jacobian(x, v)
+    }
+    /// [`Self::pfl_z_jacobian`] at a prediction's inner stage, near `trig`.
+    fn pfl_z_jacobian_along(&self, x: &State, v: f64, _trig: &TrigAnchor) -> PflJacobian {
+        self.pfl_z_jacobian(x, v)
+    }
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn Model>;
 
@@ -422,6 +513,16 @@ impl<S: UnderactuatedSystem> Model for S {
     #[inline]
     fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         self.linearise_z_jacobian(x, v)
+    }
+
+    #[inline(always)]
+    fn pfl_jacobian_along(&self, x: &State, v: f64, trig: &mut TrigAnchor) -> PflJacobian {
+        self.linearise_with_jacobian_along(x, v, trig)
+    }
+
+    #[inline(always)]
+    fn pfl_z_jacobian_along(&self, x: &State, v: f64, trig: &TrigAnchor) -> PflJacobian {
+        self.linearise_z_jacobian_along(x, v, trig)
     }
 
     fn clone_box(&self) -> Box<dyn Model> {

@@ -11,7 +11,7 @@ use super::Nmpc;
 use crate::control::Target;
 use crate::family::{RefPoint, MAX_PARAMS};
 use crate::integrate::rk4_step;
-use crate::model::{xi, Eta, Model, PflJacobian, State, MAX_ETA};
+use crate::model::{xi, Eta, Model, PflJacobian, State, TrigAnchor, MAX_ETA};
 use nalgebra::{SMatrix, SVector};
 
 /// Parameter-space vectors.
@@ -183,6 +183,8 @@ impl<M: Model> Nmpc<M> {
         };
         let mut d0 = [RefPoint::default(); MAX_PARAMS];
         let mut r0 = eval_ref(0, 0.0, &mut d0);
+        // Sines and cosines carried from node to stage (see `TrigAnchor`).
+        let mut trig = TrigAnchor::default();
 
         for i in 0..n {
             let tau = i as f64 * h;
@@ -203,10 +205,10 @@ impl<M: Model> Nmpc<M> {
                 // Stage 1 sits on the node: its limits need the input too, from the same
                 // evaluation; the others need Z and its Jacobian only.
                 let j = if stage == 0 {
-                    j_node = self.model.pfl_jacobian(&at(r, ys), r.acc);
+                    j_node = self.model.pfl_jacobian_along(&at(r, ys), r.acc, &mut trig);
                     j_node
                 } else {
-                    self.model.pfl_z_jacobian(&at(r, ys), r.acc)
+                    self.model.pfl_z_jacobian_along(&at(r, ys), r.acc, &trig)
                 };
                 stage += 1;
                 let mut dy = SVector::<f64, NA>::zeros();
@@ -243,7 +245,9 @@ impl<M: Model> Nmpc<M> {
             r0 = r1;
             d0 = d1;
         }
-        let j_end = self.model.pfl_jacobian(&at(&r0, &y), r0.acc);
+        let j_end = self
+            .model
+            .pfl_jacobian_along(&at(&r0, &y), r0.acc, &mut trig);
         self.constrain::<NE, NP, NA>(
             &mut lim,
             Node {

@@ -203,18 +203,12 @@ impl UnderactuatedSystem for Ecp505 {
     }
 
     #[inline(always)]
-    fn linearise_with_jacobian_along(
-        &self,
-        x: &State,
-        v: f64,
-        trig: &mut TrigAnchor,
-    ) -> PflJacobian {
-        self.full_jacobian(x, v, trig.advance(x[2]))
-    }
-
-    #[inline(always)]
-    fn linearise_z_jacobian_along(&self, x: &State, v: f64, trig: &TrigAnchor) -> PflJacobian {
-        self.z_jacobian(x, v, trig.near(x[2]))
+    fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut TrigAnchor) -> PflJacobian {
+        if node {
+            self.full_jacobian(x, v, trig.advance(x[2]))
+        } else {
+            self.z_jacobian(x, v, trig.near(x[2]))
+        }
     }
 }
 

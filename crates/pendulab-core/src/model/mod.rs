@@ -217,22 +217,19 @@ pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
         self.linearise_with_jacobian(x, v)
     }
 
-    /// [`Self::linearise_with_jacobian`] at a node of a prediction, whose angle advances
-    /// `trig` (a machine with one angle may use it to skip `sin_cos`; ignored by default).
+    /// The Jacobian a prediction's RK4 stage needs: at a node (`node`, whose angle
+    /// advances `trig`) [`Self::linearise_with_jacobian`], elsewhere (near `trig`)
+    /// [`Self::linearise_z_jacobian`]. By default the whole Jacobian everywhere, from one
+    /// call site so that the generic code is inlined once.
     #[inline(always)]
-    fn linearise_with_jacobian_along(
+    fn linearise_along(
         &self,
         x: &State,
         v: f64,
+        _node: bool,
         _trig: &mut TrigAnchor,
     ) -> PflJacobian {
         self.linearise_with_jacobian(x, v)
-    }
-
-    /// [`Self::linearise_z_jacobian`] at an inner RK4 stage near the anchor `trig`.
-    #[inline(always)]
-    fn linearise_z_jacobian_along(&self, x: &State, v: f64, _trig: &TrigAnchor) -> PflJacobian {
-        self.linearise_z_jacobian(x, v)
     }
 }
 
@@ -417,13 +414,21 @@ pub trait Model: Send + Sync {
     fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         self.pfl_jacobian(x, v)
     }
-    /// [`Self::pfl_jacobian`] at a prediction's node, advancing `trig`.
-    fn pfl_jacobian_along(&self, x: &State, v: f64, _trig: &mut TrigAnchor) -> PflJacobian {
-        self.pfl_jacobian(x, v)
-    }
-    /// [`Self::pfl_z_jacobian`] at a prediction's inner stage, near `trig`.
-    fn pfl_z_jacobian_along(&self, x: &State, v: f64, _trig: &TrigAnchor) -> PflJacobian {
-        self.pfl_z_jacobian(x, v)
+    /// The Jacobian of a prediction's RK4 stage (see
+    /// [`UnderactuatedSystem::linearise_along`]).
+    fn pfl_jacobian_along(
+        &self,
+        x: &State,
+        v: f64,
+        node: bool,
+        trig: &mut TrigAnchor,
+    ) -> PflJacobian {
+        let _ = trig;
+        if node {
+            self.pfl_jacobian(x, v)
+        } else {
+            self.pfl_z_jacobian(x, v)
+        }
     }
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn Model>;
@@ -516,13 +521,14 @@ impl<S: UnderactuatedSystem> Model for S {
     }
 
     #[inline(always)]
-    fn pfl_jacobian_along(&self, x: &State, v: f64, trig: &mut TrigAnchor) -> PflJacobian {
-        self.linearise_with_jacobian_along(x, v, trig)
-    }
-
-    #[inline(always)]
-    fn pfl_z_jacobian_along(&self, x: &State, v: f64, trig: &TrigAnchor) -> PflJacobian {
-        self.linearise_z_jacobian_along(x, v, trig)
+    fn pfl_jacobian_along(
+        &self,
+        x: &State,
+        v: f64,
+        node: bool,
+        trig: &mut TrigAnchor,
+    ) -> PflJacobian {
+        self.linearise_along(x, v, node, trig)
     }
 
     fn clone_box(&self) -> Box<dyn Model> {

@@ -204,12 +204,13 @@ impl<M: Model> Nmpc<M> {
                 };
                 // Stage 1 sits on the node: its limits need the input too, from the same
                 // evaluation; the others need Z and its Jacobian only.
-                let j = if stage == 0 {
-                    j_node = self.model.pfl_jacobian_along(&at(r, ys), r.acc, &mut trig);
-                    j_node
-                } else {
-                    self.model.pfl_z_jacobian_along(&at(r, ys), r.acc, &trig)
-                };
+                let node = stage == 0;
+                let j = self
+                    .model
+                    .pfl_jacobian_along(&at(r, ys), r.acc, node, &mut trig);
+                if node {
+                    j_node = j;
+                }
                 stage += 1;
                 let mut dy = SVector::<f64, NA>::zeros();
                 for c in 0..NE / 2 {
@@ -247,7 +248,7 @@ impl<M: Model> Nmpc<M> {
         }
         let j_end = self
             .model
-            .pfl_jacobian_along(&at(&r0, &y), r0.acc, &mut trig);
+            .pfl_jacobian_along(&at(&r0, &y), r0.acc, true, &mut trig);
         self.constrain::<NE, NP, NA>(
             &mut lim,
             Node {

@@ -77,7 +77,11 @@ fn plant_step(c: &mut Criterion) {
     let x = state(&[0.01, 0.02, 0.1, -0.2]);
     let ext = Vec3::zeros();
     c.bench_function("plant RK4 step", |b| {
-        b.iter(|| rk4_step(black_box(&x), 1e-3, |y| model.derivative(y, 0.3, &ext)))
+        b.iter(|| model.step(black_box(&x), 0.3, &ext, 1e-3))
+    });
+    let boxed: Box<dyn Model> = Box::new(Ecp505::nominal());
+    c.bench_function("plant RK4 step (stage by stage, dyn)", |b| {
+        b.iter(|| rk4_step(black_box(&x), 1e-3, |y| boxed.derivative(y, 0.3, &ext)))
     });
 }
 

@@ -4,7 +4,7 @@ use nalgebra::SVector;
 
 /// One classical Runge-Kutta (RK4) step of `x' = f(x)` over `h`; `f` is autonomous
 /// over the step (inputs held, as for a zero-order-hold plant step).
-#[inline]
+#[inline(always)]
 pub fn rk4_step<const N: usize>(
     x: &SVector<f64, N>,
     h: f64,

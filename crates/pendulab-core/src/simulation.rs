@@ -5,7 +5,6 @@
 use crate::control::{q_norm, wrap_angle, Controller, DecisionReport, Mode, NmpcConfig, Target};
 use crate::disturbance::{Disturbance, DisturbanceKind, Disturbances};
 use crate::family::TrajectoryFamily;
-use crate::integrate::rk4_step;
 use crate::model::{eta, Model, State, Vec3, MAX_ETA, MAX_UNACTUATED};
 use crate::stats;
 use std::collections::VecDeque;
@@ -645,7 +644,7 @@ impl Simulation {
 
         let ext = Vec3::new(0.0, push, 0.0);
         let plant = &self.plant;
-        let next = rk4_step(&self.state, self.dt, |x| plant.derivative(x, input, &ext));
+        let next = plant.step(&self.state, input, &ext, self.dt);
         self.step_index += 1;
         let t_next = self.time();
         if !next.iter().all(|v| v.is_finite()) {

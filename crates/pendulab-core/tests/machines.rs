@@ -421,3 +421,29 @@ fn the_trig_anchor_matches_sin_cos_to_an_ulp_along_a_chain_of_nodes() {
     let far = angle + 1.0;
     assert_eq!(trig.near(far), far.sin_cos());
 }
+
+#[test]
+fn a_plant_step_is_the_rk4_step_of_the_derivative_on_every_machine() {
+    // Model::step runs the stages statically (the ECP 505 with its sine and cosine
+    // carried from the first stage): the same step to rounding.
+    for m in MACHINES {
+        let model = nominal(m.id);
+        let mut x = tilted(m);
+        let ext = Vec3::new(0.0, 0.05, 0.0);
+        for i in 0..500 {
+            let u = 0.2 * (i as f64 * 0.1).sin();
+            let want = rk4_step(&x, 1e-3, |y| model.derivative(y, u, &ext));
+            let got = model.step(&x, u, &ext, 1e-3);
+            for k in 0..2 * m.dof() {
+                assert!(
+                    (got[k] - want[k]).abs() <= 1e-14 * (1.0 + want[k].abs()),
+                    "{} step {i} entry {k}: {} vs {}",
+                    m.id,
+                    got[k],
+                    want[k]
+                );
+            }
+            x = got;
+        }
+    }
+}

@@ -161,21 +161,24 @@ impl UnderactuatedSystem for Ecp505 {
     }
 
     fn accelerations(&self, x: &State, u: f64, ext: &Vec3) -> Vec3 {
-        let p = &self.params;
-        let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
-        let (sn, cs) = th.sin_cos();
-        let h1 = -p.m1 * s * td * td - p.m1 * p.g * sn + p.friction_s * sd;
-        let h2 =
-            2.0 * p.m1 * s * sd * td - (p.m1 * p.l0 + p.m2 * p.lc) * p.g * sn - p.m1 * p.g * s * cs
-                + p.friction_theta * td;
-        let (b1, b2) = (u + ext[0] - h1, ext[1] - h2);
-        let (m11, m12, m22) = (p.m1, p.m1 * p.l0, p.j0(s));
-        let det = m11 * m22 - m12 * m12;
-        Vec3::new(
-            (m22 * b1 - m12 * b2) / det,
-            (m11 * b2 - m12 * b1) / det,
-            0.0,
-        )
+        self.accelerations_sc(x, u, ext, x[2].sin_cos())
+    }
+
+    #[inline(always)]
+    fn accelerations_along(
+        &self,
+        x: &State,
+        u: f64,
+        ext: &Vec3,
+        node: bool,
+        trig: &mut TrigAnchor,
+    ) -> Vec3 {
+        let sc = if node {
+            trig.advance(x[2])
+        } else {
+            trig.near(x[2])
+        };
+        self.accelerations_sc(x, u, ext, sc)
     }
 
     #[inline]
@@ -213,6 +216,25 @@ impl UnderactuatedSystem for Ecp505 {
 }
 
 impl Ecp505 {
+    /// The accelerations with `(sin, cos)` of `theta` given.
+    #[inline(always)]
+    fn accelerations_sc(&self, x: &State, u: f64, ext: &Vec3, (sn, cs): (f64, f64)) -> Vec3 {
+        let p = &self.params;
+        let (s, sd, td) = (x[0], x[1], x[3]);
+        let h1 = -p.m1 * s * td * td - p.m1 * p.g * sn + p.friction_s * sd;
+        let h2 =
+            2.0 * p.m1 * s * sd * td - (p.m1 * p.l0 + p.m2 * p.lc) * p.g * sn - p.m1 * p.g * s * cs
+                + p.friction_theta * td;
+        let (b1, b2) = (u + ext[0] - h1, ext[1] - h2);
+        let (m11, m12, m22) = (p.m1, p.m1 * p.l0, p.j0(s));
+        let inv_det = 1.0 / (m11 * m22 - m12 * m12);
+        Vec3::new(
+            (m22 * b1 - m12 * b2) * inv_det,
+            (m11 * b2 - m12 * b1) * inv_det,
+            0.0,
+        )
+    }
+
     /// `Z` and its Jacobian with `(sin, cos)` of `theta` given.
     #[inline(always)]
     fn z_jacobian(&self, x: &State, v: f64, (sn, cs): (f64, f64)) -> PflJacobian {

@@ -200,6 +200,21 @@ pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
         generic_acceleration(self, x, u, ext)
     }
 
+    /// [`Self::accelerations`] at an RK4 stage of a plant step: at its first stage
+    /// (`node`) the angle anchors `trig`, at the others it is near it (a machine with
+    /// one angle may use it to skip `sin_cos`; ignored by default).
+    #[inline(always)]
+    fn accelerations_along(
+        &self,
+        x: &State,
+        u: f64,
+        ext: &Vec3,
+        _node: bool,
+        _trig: &mut TrigAnchor,
+    ) -> Vec3 {
+        self.accelerations(x, u, ext)
+    }
+
     /// The partial feedback linearisation at `x` for `q_a'' = v`.
     fn linearise(&self, x: &State, v: f64) -> Pfl {
         generic_pfl(self, x, v)
@@ -451,6 +466,13 @@ pub trait Model: Send + Sync {
         self.kinetic_energy(x) + self.potential_energy(x)
     }
 
+    /// One RK4 plant step of `dt` under input `u` and external forces `ext` held over
+    /// it: one dynamic call per step, its stages statically dispatched. A function of
+    /// its arguments alone (a run restarted from a state repeats itself bit for bit).
+    fn step(&self, x: &State, u: f64, ext: &Vec3, dt: f64) -> State {
+        crate::integrate::rk4_step(x, dt, |y| self.derivative(y, u, ext))
+    }
+
     /// State derivative `x'` under input `u` and external generalised forces `ext`.
     #[inline]
     fn derivative(&self, x: &State, u: f64, ext: &Vec3) -> State {
@@ -503,6 +525,23 @@ impl<S: UnderactuatedSystem> Model for S {
     #[inline]
     fn acceleration(&self, x: &State, u: f64, ext: &Vec3) -> Vec3 {
         self.accelerations(x, u, ext)
+    }
+
+    fn step(&self, x: &State, u: f64, ext: &Vec3, dt: f64) -> State {
+        // The first stage anchors the angle's sine and cosine exactly; the others are
+        // within dt |angle'| of it.
+        let mut trig = TrigAnchor::default();
+        let mut first = true;
+        crate::integrate::rk4_step(x, dt, |y| {
+            let a = self.accelerations_along(y, u, ext, first, &mut trig);
+            first = false;
+            let mut d = State::zeros();
+            for j in 0..S::DOF {
+                d[2 * j] = y[2 * j + 1];
+                d[2 * j + 1] = a[j];
+            }
+            d
+        })
     }
 
     #[inline]

@@ -202,3 +202,23 @@ fn with_the_input_limit_binding_the_answer_is_the_box_minimum() {
     }
     assert!(binding >= 4, "the limit must bind on four of these states");
 }
+
+#[test]
+fn controllers_with_the_same_settings_share_one_linearisation_and_others_do_not() {
+    let (_, a) = controller("ecp505-stabilize", &[]);
+    let (_, b) = controller("ecp505-stabilize", &[]);
+    let fresh = Nmpc::new(
+        Ecp505::nominal(),
+        Box::new(HermiteBump::new(1).unwrap()),
+        Preset::load("ecp505-stabilize", &[]).unwrap().nmpc_config(),
+    );
+    assert_eq!(a.linearisation(), b.linearisation());
+    // The cached one is what a controller computes for itself.
+    assert_eq!(a.linearisation(), NmpcControl::linearisation(&fresh));
+    assert!(a.linearisation()[0].is_some());
+    // Another model parameter or another tau_c is another section map.
+    let (_, heavier) = controller("ecp505-stabilize", &["model.m2=1.9"]);
+    assert_ne!(a.linearisation(), heavier.linearisation());
+    let (_, slower) = controller("ecp505-stabilize", &["controller.tau_c=0.6"]);
+    assert_ne!(a.linearisation(), slower.linearisation());
+}

@@ -245,10 +245,21 @@ fn build_nmpc<M: FromParams>(
     family: Box<dyn TrajectoryFamily>,
     config: NmpcConfig,
 ) -> Box<dyn NmpcControl> {
-    Box::new(crate::control::Nmpc::new(
+    // The settings fix the section map's linearisation: shared by every controller built
+    // with them (an analysis builds thousands, one per starting state).
+    let key = format!(
+        "{} {:?} {} {} {:?}",
+        std::any::type_name::<M>(),
+        values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        family.name(),
+        family.n_params(),
+        config
+    );
+    Box::new(crate::control::Nmpc::with_cached_linearisation(
         M::from_params(values),
         family,
         config,
+        key,
     ))
 }
 

@@ -199,10 +199,38 @@ fn tabulate(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Vec<Basis> {
 impl<M: Model> Nmpc<M> {
     /// A controller over `model` with `family` and `config` (validated by the preset layer).
     pub fn new(model: M, family: Box<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
-        let grid = tabulate(family.as_ref(), &config);
-        let mut nmpc = Self {
-            grid,
+        let mut nmpc = Self::unlinearised(model, family, config);
+        nmpc.linear = nmpc.linearise_targets();
+        nmpc
+    }
+
+    /// [`Self::new`], taking the section map's linearisation from a process-wide cache
+    /// when controllers with the same settings (`key` names the model, its parameters,
+    /// the family and the config) were built before.
+    pub fn with_cached_linearisation(
+        model: M,
+        family: Box<dyn TrajectoryFamily>,
+        config: NmpcConfig,
+        key: String,
+    ) -> Self {
+        let mut nmpc = Self::unlinearised(model, family, config);
+        nmpc.linear = match linear::cached(&key) {
+            Some(l) => l,
+            None => {
+                let l = nmpc.linearise_targets();
+                linear::remember(key, &l);
+                l
+            }
+        };
+        nmpc
+    }
+
+    /// The controller before its linearisation is known.
+    fn unlinearised(model: M, family: Box<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
+        Self {
+            grid: tabulate(family.as_ref(), &config),
             linear: Vec::new(),
+            anchors: vec![None; config.targets.len()],
             model,
             family,
             config,
@@ -213,11 +241,7 @@ impl<M: Model> Nmpc<M> {
                 p: [0.0; MAX_PARAMS],
             },
             decisions: 0,
-            anchors: Vec::new(),
-        };
-        nmpc.anchors = vec![None; nmpc.config.targets.len()];
-        nmpc.linear = nmpc.linearise_targets();
-        nmpc
+        }
     }
 
     /// Number of decisions taken so far.
@@ -337,6 +361,8 @@ pub trait NmpcControl: Send {
     /// The first iterate a decision towards target `index` would start from (see
     /// [`Nmpc::first_iterate`]).
     fn first_iterate(&self, x: &State, index: usize) -> [f64; MAX_PARAMS];
+    /// The section map's linearisation at each target (see [`SectionLinear`]).
+    fn linearisation(&self) -> &[Option<SectionLinear>];
     /// Decisions taken so far.
     fn decisions(&self) -> u64;
     /// Replace the settings, the family and (given its parameters) the model.
@@ -372,6 +398,9 @@ impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
     }
     fn first_iterate(&self, x: &State, index: usize) -> [f64; MAX_PARAMS] {
         Nmpc::first_iterate(self, x, index)
+    }
+    fn linearisation(&self) -> &[Option<SectionLinear>] {
+        &self.linear
     }
     fn decisions(&self) -> u64 {
         self.decisions

@@ -3,7 +3,7 @@
 //!
 //! `cargo bench -p pendulab-core --bench core`
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use pendulab_core::integrate::rk4_step;
 use pendulab_core::machine::MACHINES;
 use pendulab_core::model::{state, Ecp505, Model, Vec3};
@@ -68,6 +68,32 @@ fn machines(c: &mut Criterion) {
         });
         c.bench_function(&format!("{}: prediction np={np}", m.default_preset), |b| {
             b.iter(|| ctl.predict(black_box(&x), &target, &[0.0; 4][..np]))
+        });
+        // Every decision of the preset's run, in order, by a fresh controller (so each
+        // starts from the iterate the run's own did): the figure divided by their count
+        // is the mean decision along the run.
+        let mut sim = preset.build();
+        let mut rec = Records::default();
+        sim.run_to_end(&mut rec, |_| true);
+        let instants: Vec<_> = rec.section.iter().map(|s| (s.state, s.t)).collect();
+        let name = format!(
+            "{}: the run's {} decisions",
+            m.default_preset,
+            instants.len()
+        );
+        c.bench_function(&name, |b| {
+            b.iter_batched(
+                || preset.build_controller(),
+                |controller| {
+                    let Controller::Nmpc(mut ctl) = controller else {
+                        unreachable!()
+                    };
+                    for (x, t) in &instants {
+                        black_box(ctl.decide(x, *t));
+                    }
+                },
+                BatchSize::SmallInput,
+            )
         });
     }
 }

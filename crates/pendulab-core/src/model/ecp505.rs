@@ -173,12 +173,7 @@ impl UnderactuatedSystem for Ecp505 {
         node: bool,
         trig: &mut TrigAnchor,
     ) -> Vec3 {
-        let sc = if node {
-            trig.advance(x[2])
-        } else {
-            trig.near(x[2])
-        };
-        self.accelerations_sc(x, u, ext, sc)
+        self.accelerations_sc(x, u, ext, trig.at_stage(x[2], node))
     }
 
     #[inline]
@@ -207,10 +202,11 @@ impl UnderactuatedSystem for Ecp505 {
 
     #[inline(always)]
     fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut TrigAnchor) -> PflJacobian {
+        let sc = trig.at_stage(x[2], node);
         if node {
-            self.full_jacobian(x, v, trig.advance(x[2]))
+            self.full_jacobian(x, v, sc)
         } else {
-            self.z_jacobian(x, v, trig.near(x[2]))
+            self.z_jacobian(x, v, sc)
         }
     }
 }
@@ -260,18 +256,9 @@ impl Ecp505 {
     fn full_jacobian(&self, x: &State, v: f64, (sn, cs): (f64, f64)) -> PflJacobian {
         let (p, k) = (&self.params, &self.k);
         let (s, sd, td) = (x[0], x[1], x[3]);
-        let inv_j0 = 1.0 / (k.j00 + p.m1 * s * s);
         let two_m1 = 2.0 * p.m1;
-        let num =
-            k.ag * sn + k.m1g * s * cs - two_m1 * s * sd * td - p.friction_theta * td - k.m1l0 * v;
-        let z = num * inv_j0;
-        let mut out = PflJacobian::default();
-        out.z[0] = z;
-        out.dz_dx[0][0] = (k.m1g * cs - two_m1 * sd * td - z * two_m1 * s) * inv_j0;
-        out.dz_dx[0][1] = -two_m1 * s * td * inv_j0;
-        out.dz_dx[0][2] = (k.ag * cs - k.m1g * s * sn) * inv_j0;
-        out.dz_dx[0][3] = (-two_m1 * s * sd - p.friction_theta) * inv_j0;
-        out.dz_dv[0] = -k.m1l0 * inv_j0;
+        let mut out = self.z_jacobian(x, v, (sn, cs));
+        let z = out.z[0];
         // The actuated row of the equations of motion, with the same sin(theta).
         out.u = p.m1 * v + k.m1l0 * z - p.m1 * s * td * td - k.m1g * sn + p.friction_s * sd;
         out.du_dx[0] = k.m1l0 * out.dz_dx[0][0] - p.m1 * td * td;

@@ -151,6 +151,17 @@ impl TrigAnchor {
         }
     }
 
+    /// `(sin, cos)` of `angle` at an RK4 stage: a node (`node`) advances the anchor, the
+    /// other stages are near it.
+    #[inline(always)]
+    pub fn at_stage(&mut self, angle: f64, node: bool) -> (f64, f64) {
+        if node {
+            self.advance(angle)
+        } else {
+            self.near(angle)
+        }
+    }
+
     /// `(sin, cos)` of `angle`, which becomes the anchor.
     #[inline(always)]
     pub fn advance(&mut self, angle: f64) -> (f64, f64) {

@@ -39,7 +39,7 @@ pub struct Basis {
 
 impl Basis {
     /// The reference from `xi0` to `xi_f` with parameters `p`, and its sensitivities.
-    #[inline]
+    #[inline(always)]
     pub fn eval(
         &self,
         xi0: &Vec2,

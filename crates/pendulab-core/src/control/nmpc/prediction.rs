@@ -10,8 +10,7 @@
 use super::Nmpc;
 use crate::control::Target;
 use crate::family::{RefPoint, MAX_PARAMS};
-use crate::integrate::rk4_step;
-use crate::model::{xi, Eta, Model, PflJacobian, State, TrigAnchor, MAX_ETA};
+use crate::model::{xi, Eta, Model, PflJacobian, State, TrigAnchor, Vec2, MAX_ETA};
 use nalgebra::{SMatrix, SVector};
 
 /// Parameter-space vectors.
@@ -163,15 +162,7 @@ impl<M: Model> Nmpc<M> {
             y[i] = x[2 + i];
         }
         let mut lim = LimitResiduals::new();
-        // The reference at RK4 time j (tau = j h / 2): from the tabulated basis when
-        // the family has one, else from the family itself.
-        let grid = &self.grid;
-        let eval_ref = |j: usize, tau: f64, d: &mut [RefPoint; MAX_PARAMS]| match grid.get(j) {
-            Some(b) => b.eval(&xi0, &xi_f, &p[..NP], d),
-            None => self
-                .family
-                .eval_with_sensitivity(&xi0, &xi_f, &p[..NP], cfg.tau_c, tau, d),
-        };
+        let p = &p[..NP];
         let at = |r: &RefPoint, ys: &SVector<f64, NA>| {
             let mut xs = State::zeros();
             xs[0] = r.pos;
@@ -182,57 +173,35 @@ impl<M: Model> Nmpc<M> {
             xs
         };
         let mut d0 = [RefPoint::default(); MAX_PARAMS];
-        let mut r0 = eval_ref(0, 0.0, &mut d0);
+        let mut r0 = self.reference_at(0, 0.0, &xi0, &xi_f, p, &mut d0);
         // Sines and cosines carried from node to stage (see `TrigAnchor`).
         let mut trig = TrigAnchor::default();
 
         for i in 0..n {
             let tau = i as f64 * h;
             let mut dmid = [RefPoint::default(); MAX_PARAMS];
-            let rmid = eval_ref(2 * i + 1, tau + 0.5 * h, &mut dmid);
+            let rmid = self.reference_at(2 * i + 1, tau + 0.5 * h, &xi0, &xi_f, p, &mut dmid);
             let mut d1 = [RefPoint::default(); MAX_PARAMS];
-            let r1 = eval_ref(2 * i + 2, tau + h, &mut d1);
+            let r1 = self.reference_at(2 * i + 2, tau + h, &xi0, &xi_f, p, &mut d1);
 
+            // RK4 with its node stage (which also gives the input for the limits) apart
+            // from a loop over the three inner ones.
             let y_node = y;
-            let mut j_node = PflJacobian::default();
-            let mut stage = 0usize;
-            y = rk4_step(&y, h, |ys| {
-                let (r, d) = match stage {
-                    0 => (&r0, &d0),
-                    1 | 2 => (&rmid, &dmid),
-                    _ => (&r1, &d1),
-                };
-                // Stage 1 sits on the node: its limits need the input too, from the same
-                // evaluation; the others need Z and its Jacobian only.
-                let node = stage == 0;
-                let j = self
-                    .model
-                    .pfl_jacobian_along(&at(r, ys), r.acc, node, &mut trig);
-                if node {
-                    j_node = j;
+            let (k1, j_node) =
+                self.stage::<NE, NP, NA>(&at(&r0, &y), &y, &r0, &d0, true, &mut trig);
+            let mut sum = k1;
+            let mut ys = y + k1 * (0.5 * h);
+            for s in 1..4 {
+                let (r, d) = if s < 3 { (&rmid, &dmid) } else { (&r1, &d1) };
+                let (k, _) = self.stage::<NE, NP, NA>(&at(r, &ys), &ys, r, d, false, &mut trig);
+                if s < 3 {
+                    sum += k * 2.0;
+                    ys = y + k * if s == 1 { 0.5 * h } else { h };
+                } else {
+                    sum += k;
                 }
-                stage += 1;
-                let mut dy = SVector::<f64, NA>::zeros();
-                for c in 0..NE / 2 {
-                    dy[2 * c] = ys[2 * c + 1];
-                    dy[2 * c + 1] = j.z[c];
-                }
-                for k in 0..NP {
-                    let base = NE + k * NE;
-                    for c in 0..NE / 2 {
-                        dy[base + 2 * c] = ys[base + 2 * c + 1];
-                        let mut acc = 0.0;
-                        for e in 0..NE {
-                            acc += j.dz_dx[c][2 + e] * ys[base + e];
-                        }
-                        dy[base + 2 * c + 1] = acc
-                            + j.dz_dx[c][0] * d[k].pos
-                            + j.dz_dx[c][1] * d[k].vel
-                            + j.dz_dv[c] * d[k].acc;
-                    }
-                }
-                dy
-            });
+            }
+            y += sum * (h / 6.0);
             self.constrain::<NE, NP, NA>(
                 &mut lim,
                 Node {
@@ -309,6 +278,62 @@ impl<M: Model> Nmpc<M> {
             penalty_grad,
             penalty_hess,
         }
+    }
+
+    /// The reference and its sensitivities at RK4 time `j` (`tau = j h / 2`): from the
+    /// tabulated basis when the family has one, else from the family itself.
+    #[inline(always)]
+    fn reference_at(
+        &self,
+        j: usize,
+        tau: f64,
+        xi0: &Vec2,
+        xi_f: &Vec2,
+        p: &[f64],
+        d: &mut [RefPoint; MAX_PARAMS],
+    ) -> RefPoint {
+        match self.grid.get(j) {
+            Some(b) => b.eval(xi0, xi_f, p, d),
+            None => self
+                .family
+                .eval_with_sensitivity(xi0, xi_f, p, self.config.tau_c, tau, d),
+        }
+    }
+
+    /// The augmented state's derivative at one RK4 stage: `eta' = (q_na', Z)` and the
+    /// sensitivity columns' `S' = dF/deta S + dF/dxi d xi_ref/dp + dF/dv d v_ref/dp`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn stage<const NE: usize, const NP: usize, const NA: usize>(
+        &self,
+        xs: &State,
+        ys: &SVector<f64, NA>,
+        r: &RefPoint,
+        d: &[RefPoint; MAX_PARAMS],
+        node: bool,
+        trig: &mut TrigAnchor,
+    ) -> (SVector<f64, NA>, PflJacobian) {
+        let j = self.model.pfl_jacobian_along(xs, r.acc, node, trig);
+        let mut dy = SVector::<f64, NA>::zeros();
+        for c in 0..NE / 2 {
+            dy[2 * c] = ys[2 * c + 1];
+            dy[2 * c + 1] = j.z[c];
+        }
+        for k in 0..NP {
+            let base = NE + k * NE;
+            for c in 0..NE / 2 {
+                dy[base + 2 * c] = ys[base + 2 * c + 1];
+                let mut acc = 0.0;
+                for e in 0..NE {
+                    acc += j.dz_dx[c][2 + e] * ys[base + e];
+                }
+                dy[base + 2 * c + 1] = acc
+                    + j.dz_dx[c][0] * d[k].pos
+                    + j.dz_dx[c][1] * d[k].vel
+                    + j.dz_dv[c] * d[k].acc;
+            }
+        }
+        (dy, j)
     }
 
     /// Add the actuated-limit and input residuals of one node of the prediction.

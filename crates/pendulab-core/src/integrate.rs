@@ -10,9 +10,14 @@ pub fn rk4_step<const N: usize>(
     h: f64,
     mut f: impl FnMut(&SVector<f64, N>) -> SVector<f64, N>,
 ) -> SVector<f64, N> {
-    let k1 = f(x);
-    let k2 = f(&(x + k1 * (0.5 * h)));
-    let k3 = f(&(x + k2 * (0.5 * h)));
-    let k4 = f(&(x + k3 * h));
-    x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+    // A loop over the stages, so that `f` has one call site and is inlined once
+    // (written out four times, LLVM kept it out of line and called it).
+    let mut sum = SVector::<f64, N>::zeros();
+    let mut xs = *x;
+    for (advance, weight) in [(0.5, 1.0), (0.5, 2.0), (1.0, 2.0), (0.0, 1.0)] {
+        let k = f(&xs);
+        sum += k * weight;
+        xs = x + k * (advance * h);
+    }
+    x + sum * (h / 6.0)
 }

@@ -40,6 +40,8 @@ proptest! {
         let tau = o * tau_c;
         let mut dp = [RefPoint::default(); 4];
         let r = fam.eval_with_sensitivity(&xi0, &xi_f, &p[..np], tau_c, tau, &mut dp);
+        // The reference alone (the tracking law's per-step call) is the same reference.
+        prop_assert_eq!(fam.eval(&xi0, &xi_f, &p[..np], tau_c, tau), r);
         let h = 1e-6 * tau_c;
         let rp = fam.eval(&xi0, &xi_f, &p[..np], tau_c, tau + h);
         let rm = fam.eval(&xi0, &xi_f, &p[..np], tau_c, tau - h);

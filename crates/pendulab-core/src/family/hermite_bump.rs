@@ -92,8 +92,24 @@ impl TrajectoryFamily for HermiteBump {
     }
 
     fn eval(&self, xi0: &Vec2, xi_f: &Vec2, p: &[f64], tau_c: f64, tau: f64) -> RefPoint {
-        let mut dp = [RefPoint::default(); MAX_PARAMS];
-        self.eval_with_sensitivity(xi0, xi_f, p, tau_c, tau, &mut dp)
+        // The tracking law calls this on every plant step: the sensitivities' writes
+        // are left out (tests check it equals `eval_with_sensitivity`).
+        let o = tau / tau_c;
+        let inv = 1.0 / tau_c;
+        let [mut pos, mut vel, mut acc] = Self::hermite(xi0, xi_f, tau_c, o);
+        let n = self.n_params.min(p.len());
+        let bumps = Self::bumps(o, n);
+        for i in 0..n {
+            let [f, f1, f2] = bumps[i];
+            pos += p[i] * f;
+            vel += p[i] * f1;
+            acc += p[i] * f2;
+        }
+        RefPoint {
+            pos,
+            vel: vel * inv,
+            acc: acc * inv * inv,
+        }
     }
 
     fn basis(&self, tau_c: f64, tau: f64) -> Option<Basis> {

@@ -25,7 +25,7 @@ pub use prediction::Prediction;
 use crate::control::Target;
 use crate::family::{Basis, RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::machine::FromParams;
-use crate::model::{xi, Model, State, Vec2, Vec3, MAX_ETA};
+use crate::model::{xi, Model, Pfl, State, Vec2, Vec3, MAX_ETA};
 use std::time::Instant;
 
 /// Settings of the NMPC (the `[controller]` table of a preset, resolved on a machine).
@@ -312,33 +312,45 @@ impl<M: Model> Nmpc<M> {
         )
     }
 
-    /// The PFL input that tracks the reference from `x` at `t`.
-    fn tracking(&self, x: &State, t: f64) -> f64 {
+    /// The PFL that tracks the reference from `x` at `t`, with the actuated acceleration
+    /// `v` it asks for.
+    fn tracking(&self, x: &State, t: f64) -> (Pfl, f64) {
         let r = self.reference(t);
         let c = &self.config;
         let v = r.acc + c.kd * (r.vel - x[1]) + c.kp * (r.pos - x[0]);
-        self.model.pfl_input(x, v)
+        (self.model.pfl(x, v), v)
     }
 
     /// The tracking input at `t` for the measured state `x`, before saturation. With
     /// zero-order-hold compensation it is computed at the state the model predicts half
     /// a plant step ahead, the middle of the step it is held over.
     pub fn input(&self, x: &State, t: f64) -> f64 {
-        let u = self.tracking(x, t);
+        let (pfl, v) = self.tracking(x, t);
+        let u = pfl.u;
         if !self.config.zoh_compensation || !u.is_finite() {
             return u;
         }
         let half = 0.5 * self.config.dt;
         let lim = self.config.input_limit;
-        let a = self
-            .model
-            .acceleration(x, u.clamp(-lim, lim), &Vec3::zeros());
+        // Unsaturated, the PFL's input gives q_a'' = v and q_na'' = Z by construction:
+        // the model's accelerations are already known.
+        let a = if u.abs() <= lim {
+            let mut a = Vec3::zeros();
+            a[0] = v;
+            for (i, z) in pfl.z.iter().enumerate().take(self.model.dof() - 1) {
+                a[1 + i] = *z;
+            }
+            a
+        } else {
+            self.model
+                .acceleration(x, u.clamp(-lim, lim), &Vec3::zeros())
+        };
         let mut mid = *x;
         for j in 0..self.model.dof() {
             mid[2 * j] += half * x[2 * j + 1];
             mid[2 * j + 1] += half * a[j];
         }
-        self.tracking(&mid, t + half)
+        self.tracking(&mid, t + half).0.u
     }
 }
 

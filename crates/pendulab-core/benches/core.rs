@@ -99,13 +99,14 @@ fn machines(c: &mut Criterion) {
 }
 
 fn plant_step(c: &mut Criterion) {
-    let model = Ecp505::nominal();
     let x = state(&[0.01, 0.02, 0.1, -0.2]);
     let ext = Vec3::zeros();
-    c.bench_function("plant RK4 step", |b| {
-        b.iter(|| model.step(black_box(&x), 0.3, &ext, 1e-3))
-    });
+    // Through `dyn Model`, as the simulation holds its plant: the step is then the
+    // library's own code (a generic instantiated here would be this crate's).
     let boxed: Box<dyn Model> = Box::new(Ecp505::nominal());
+    c.bench_function("plant RK4 step", |b| {
+        b.iter(|| boxed.step(black_box(&x), 0.3, &ext, 1e-3))
+    });
     c.bench_function("plant RK4 step (stage by stage, dyn)", |b| {
         b.iter(|| rk4_step(black_box(&x), 1e-3, |y| boxed.derivative(y, 0.3, &ext)))
     });

@@ -60,6 +60,43 @@ impl HermiteBump {
         [[b, b1, b2], f2, f3, f4]
     }
 
+    /// The reference at `tau`, handing each bump's sensitivity to `sensitivity(i, d)`.
+    #[inline(always)]
+    fn reference(
+        &self,
+        xi0: &Vec2,
+        xi_f: &Vec2,
+        p: &[f64],
+        tau_c: f64,
+        tau: f64,
+        mut sensitivity: impl FnMut(usize, RefPoint),
+    ) -> RefPoint {
+        let o = tau / tau_c;
+        let inv = 1.0 / tau_c;
+        let [mut pos, mut vel, mut acc] = Self::hermite(xi0, xi_f, tau_c, o);
+        let n = self.n_params.min(p.len());
+        let bumps = Self::bumps(o, n);
+        for i in 0..n {
+            let [f, f1, f2] = bumps[i];
+            pos += p[i] * f;
+            vel += p[i] * f1;
+            acc += p[i] * f2;
+            sensitivity(
+                i,
+                RefPoint {
+                    pos: f,
+                    vel: f1 * inv,
+                    acc: f2 * inv * inv,
+                },
+            );
+        }
+        RefPoint {
+            pos,
+            vel: vel * inv,
+            acc: acc * inv * inv,
+        }
+    }
+
     /// The Hermite join at `o` (value and first two derivatives in `o`).
     #[inline]
     fn hermite(xi0: &Vec2, xi_f: &Vec2, tau_c: f64, o: f64) -> [f64; 3] {
@@ -92,24 +129,8 @@ impl TrajectoryFamily for HermiteBump {
     }
 
     fn eval(&self, xi0: &Vec2, xi_f: &Vec2, p: &[f64], tau_c: f64, tau: f64) -> RefPoint {
-        // The tracking law calls this on every plant step: the sensitivities' writes
-        // are left out (tests check it equals `eval_with_sensitivity`).
-        let o = tau / tau_c;
-        let inv = 1.0 / tau_c;
-        let [mut pos, mut vel, mut acc] = Self::hermite(xi0, xi_f, tau_c, o);
-        let n = self.n_params.min(p.len());
-        let bumps = Self::bumps(o, n);
-        for i in 0..n {
-            let [f, f1, f2] = bumps[i];
-            pos += p[i] * f;
-            vel += p[i] * f1;
-            acc += p[i] * f2;
-        }
-        RefPoint {
-            pos,
-            vel: vel * inv,
-            acc: acc * inv * inv,
-        }
+        // The tracking law calls this on every plant step: no sensitivities are written.
+        self.reference(xi0, xi_f, p, tau_c, tau, |_, _| {})
     }
 
     fn basis(&self, tau_c: f64, tau: f64) -> Option<Basis> {
@@ -158,26 +179,6 @@ impl TrajectoryFamily for HermiteBump {
         tau: f64,
         dp: &mut [RefPoint],
     ) -> RefPoint {
-        let o = tau / tau_c;
-        let inv = 1.0 / tau_c;
-        let [mut pos, mut vel, mut acc] = Self::hermite(xi0, xi_f, tau_c, o);
-        let n = self.n_params.min(p.len());
-        let bumps = Self::bumps(o, n);
-        for i in 0..n {
-            let [f, f1, f2] = bumps[i];
-            pos += p[i] * f;
-            vel += p[i] * f1;
-            acc += p[i] * f2;
-            dp[i] = RefPoint {
-                pos: f,
-                vel: f1 * inv,
-                acc: f2 * inv * inv,
-            };
-        }
-        RefPoint {
-            pos,
-            vel: vel * inv,
-            acc: acc * inv * inv,
-        }
+        self.reference(xi0, xi_f, p, tau_c, tau, |i, d| dp[i] = d)
     }
 }

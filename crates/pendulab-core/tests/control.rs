@@ -493,3 +493,36 @@ fn impulse_disturbances_are_rejected() {
     assert_eq!(impulse, 100, "two 50 ms impulses at 1 ms steps");
     assert!(rec.section.last().unwrap().eta_error_q < 1e-3);
 }
+
+#[test]
+fn the_tracked_reference_is_the_familys_on_and_off_the_plant_grid() {
+    // On the plant's half-step grid the reference comes from a table of the family's
+    // basis, elsewhere from the family itself: both are the family's reference.
+    use pendulab_core::family::TrajectoryFamily;
+    for np in [1, 2, 4] {
+        let mut ctl = nmpc(np, 40);
+        let (t0, dt, tau_c) = (1.5, ctl.config.dt, ctl.config.tau_c);
+        let x = state(&[0.02, -0.1, 0.05, 0.3]);
+        let report = ctl.decide(&x, t0);
+        let fam = HermiteBump::new(np).unwrap();
+        let (xi0, xi_f) = (Vec2::new(x[0], x[1]), Vec2::zeros());
+        let steps = (tau_c / dt).round() as usize;
+        for j in (0..=2 * steps).step_by(7).chain([2 * steps]) {
+            for off in [0.0, 0.123] {
+                let tau = (j as f64 + off) * 0.5 * dt;
+                let got = ctl.reference(t0 + tau);
+                let want = fam.eval(&xi0, &xi_f, &report.p[..np], tau_c, tau.min(tau_c));
+                for (a, b, scale) in [
+                    (got.pos, want.pos, 1.0),
+                    (got.vel, want.vel, 1.0 / tau_c),
+                    (got.acc, want.acc, 1.0 / (tau_c * tau_c)),
+                ] {
+                    assert!(
+                        (a - b).abs() <= 1e-13 * scale,
+                        "np {np}, tau {tau}: {a} vs {b}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -397,9 +397,10 @@ proptest! {
 #[test]
 fn the_trig_anchor_matches_sin_cos_to_an_ulp_along_a_chain_of_nodes() {
     use pendulab_core::model::TrigAnchor;
-    // A prediction's angle moves by at most REACH between node and stage: walk one
-    // through 2000 nodes (many re-anchorings, some jumps past the reach), checking
-    // every node and two stages between them against the library's sin_cos.
+    // A prediction's angle moves by at most REACH between node and stage (a plant
+    // step's by less than TINY): walk one through 2000 nodes (many re-anchorings, some
+    // jumps past the reach), checking every node and stages near it against the
+    // library's sin_cos.
     let mut trig = TrigAnchor::default();
     let mut angle = 0.3_f64;
     let mut worst: f64 = 0.0;
@@ -409,8 +410,15 @@ fn the_trig_anchor_matches_sin_cos_to_an_ulp_along_a_chain_of_nodes() {
         let (s, c) = trig.advance(angle);
         let (se, ce) = angle.sin_cos();
         worst = worst.max((s - se).abs()).max((c - ce).abs());
-        for frac in [0.3, -0.7] {
-            let a = angle + frac * TrigAnchor::REACH;
+        // Both series: the long one out to REACH, the short one within TINY (a plant
+        // step's stages), each at its edge too.
+        for a in [
+            angle + 0.3 * TrigAnchor::REACH,
+            angle - 0.7 * TrigAnchor::REACH,
+            angle - TrigAnchor::REACH,
+            angle + TrigAnchor::TINY,
+            angle - 0.4 * TrigAnchor::TINY,
+        ] {
             let (s, c) = trig.near(a);
             let (se, ce) = a.sin_cos();
             worst = worst.max((s - se).abs()).max((c - ce).abs());

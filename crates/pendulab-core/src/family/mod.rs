@@ -47,6 +47,13 @@ impl Basis {
         p: &[f64],
         dp: &mut [RefPoint; MAX_PARAMS],
     ) -> RefPoint {
+        dp[..p.len()].copy_from_slice(&self.bumps[..p.len()]);
+        self.value(xi0, xi_f, p)
+    }
+
+    /// The reference from `xi0` to `xi_f` with parameters `p`.
+    #[inline(always)]
+    pub fn value(&self, xi0: &Vec2, xi_f: &Vec2, p: &[f64]) -> RefPoint {
         let c = [xi0[0], xi0[1], xi_f[0], xi_f[1]];
         let mut r = RefPoint::default();
         for i in 0..4 {
@@ -59,7 +66,6 @@ impl Basis {
             r.pos += pk * b.pos;
             r.vel += pk * b.vel;
             r.acc += pk * b.acc;
-            dp[k] = b;
         }
         r
     }

@@ -136,6 +136,8 @@ pub struct TrigAnchor {
 impl TrigAnchor {
     /// Largest offset served by the series (its truncation error is below 4e-19 there).
     pub const REACH: f64 = 0.03;
+    /// Largest offset served by the short series (truncation below 1e-17 there).
+    pub const TINY: f64 = 1e-3;
     /// Nodes advanced by the addition formula before an exact re-anchoring.
     pub const CHAIN: u32 = 8;
 
@@ -143,7 +145,15 @@ impl TrigAnchor {
     #[inline(always)]
     pub fn near(&self, angle: f64) -> (f64, f64) {
         let d = angle - self.angle;
-        if self.valid && d.abs() <= Self::REACH {
+        if self.valid && d.abs() <= Self::TINY {
+            // A plant step's stages: a shorter series is as exact there.
+            let d2 = d * d;
+            let (sd, cd) = (
+                d - d * d2 * (1.0 / 6.0),
+                (1.0 - d2 * 0.5) + d2 * d2 * (1.0 / 24.0),
+            );
+            (self.sin * cd + self.cos * sd, self.cos * cd - self.sin * sd)
+        } else if self.valid && d.abs() <= Self::REACH {
             let (sd, cd) = small_sin_cos(d);
             (self.sin * cd + self.cos * sd, self.cos * cd - self.sin * sd)
         } else {

@@ -7,32 +7,16 @@
 //! squares `p` of the linear model is a few multiply-adds, and it competes with the warm
 //! start by the linear model's cost, at no prediction.
 
+use super::cache::SettingsCache;
 use super::prediction::{PMat, PVec};
 use super::Nmpc;
 use crate::control::Target;
 use crate::family::MAX_PARAMS;
 use crate::model::{Eta, Model, State, MAX_ETA, STATE_LEN};
 use nalgebra::SMatrix;
-use std::sync::Mutex;
 
-/// Linearisations recently computed, by settings (most recent first).
-static CACHE: Mutex<Vec<(String, Vec<Option<SectionLinear>>)>> = Mutex::new(Vec::new());
-/// Settings the cache remembers.
-const CACHE_LEN: usize = 16;
-
-/// The linearisation computed before for settings `key`, if remembered.
-pub(super) fn cached(key: &str) -> Option<Vec<Option<SectionLinear>>> {
-    let cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
-    cache.iter().find(|(k, _)| k == key).map(|(_, l)| l.clone())
-}
-
-/// Remember the linearisation for settings `key`.
-pub(super) fn remember(key: String, linear: &[Option<SectionLinear>]) {
-    let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
-    cache.retain(|(k, _)| *k != key);
-    cache.insert(0, (key, linear.to_vec()));
-    cache.truncate(CACHE_LEN);
-}
+/// Linearisations computed before, by settings.
+pub(super) static CACHE: SettingsCache<Vec<Option<SectionLinear>>> = SettingsCache::new(16);
 
 /// The section map's linearisation for one target.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -13,6 +13,7 @@
 //! `optimizer` is the loop with its stopping rules and status. Everything lives in
 //! fixed-size arrays: a decision allocates nothing.
 
+mod cache;
 mod linear;
 mod optimizer;
 mod prediction;
@@ -26,6 +27,8 @@ use crate::control::Target;
 use crate::family::{Basis, RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::machine::FromParams;
 use crate::model::{xi, Model, Pfl, State, Vec2, Vec3, MAX_ETA};
+use cache::SettingsCache;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Settings of the NMPC (the `[controller]` table of a preset, resolved on a machine).
@@ -166,6 +169,56 @@ pub struct Nmpc<M: Model> {
     pub(crate) grid: Vec<Basis>,
     /// The section map's linearisation at each target (see [`SectionLinear`]).
     linear: Vec<Option<SectionLinear>>,
+    /// The family's basis on the plant's half-step grid over one interval, for the
+    /// tracking law's reference (see [`tracking_table`]).
+    track: TrackingTable,
+}
+
+/// The family's basis at `tau = j dt / 2` over one interval: the tracking law reads the
+/// reference on every plant step at those times (`dt / 2` with zero-order-hold
+/// compensation). Empty when the family has no basis, `tau_c` is not a whole number of
+/// plant steps, or the table would pass [`MAX_TRACK`] entries.
+#[derive(Clone)]
+struct TrackingTable {
+    basis: Arc<[Basis]>,
+    /// `2 / dt`: half steps per second.
+    per_second: f64,
+}
+
+/// Most entries of a tracking table (8193, 1.5 MB: 4096 plant steps per interval).
+const MAX_TRACK: usize = 8193;
+
+/// Tracking tables computed before, by settings.
+static TRACK_CACHE: SettingsCache<Arc<[Basis]>> = SettingsCache::new(8);
+
+/// The tracking table of `family` under `config`, shared by controllers with the same
+/// family, `tau_c` and `dt`.
+fn tracking_table(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> TrackingTable {
+    let (tau_c, dt) = (config.tau_c, config.dt);
+    let steps = (tau_c / dt).round();
+    let whole = steps >= 1.0 && (steps * dt - tau_c).abs() <= 1e-9 * tau_c;
+    let n = 2 * steps as usize + 1;
+    let basis: Arc<[Basis]> = if whole && n <= MAX_TRACK {
+        let key = format!(
+            "{} {} {:x} {:x}",
+            family.name(),
+            family.n_params(),
+            tau_c.to_bits(),
+            dt.to_bits()
+        );
+        TRACK_CACHE.get_or_compute(key, || {
+            let table: Option<Vec<Basis>> = (0..n)
+                .map(|j| family.basis(tau_c, j as f64 * 0.5 * dt))
+                .collect();
+            table.unwrap_or_default().into()
+        })
+    } else {
+        Arc::from([])
+    };
+    TrackingTable {
+        basis,
+        per_second: 2.0 / dt,
+    }
 }
 
 /// Most entries of the tabulated family basis (4097: 2048 prediction steps).
@@ -214,14 +267,7 @@ impl<M: Model> Nmpc<M> {
         key: String,
     ) -> Self {
         let mut nmpc = Self::unlinearised(model, family, config);
-        nmpc.linear = match linear::cached(&key) {
-            Some(l) => l,
-            None => {
-                let l = nmpc.linearise_targets();
-                linear::remember(key, &l);
-                l
-            }
-        };
+        nmpc.linear = linear::CACHE.get_or_compute(key, || nmpc.linearise_targets());
         nmpc
     }
 
@@ -229,6 +275,7 @@ impl<M: Model> Nmpc<M> {
     fn unlinearised(model: M, family: Box<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
         Self {
             grid: tabulate(family.as_ref(), &config),
+            track: tracking_table(family.as_ref(), &config),
             linear: Vec::new(),
             anchors: vec![None; config.targets.len()],
             model,
@@ -303,6 +350,15 @@ impl<M: Model> Nmpc<M> {
     pub fn reference(&self, t: f64) -> RefPoint {
         let np = self.family.n_params();
         let tau = (t - self.plan.t0).clamp(0.0, self.config.tau_c);
+        // On the plant's half-step grid (every call of a simulation) from the table.
+        let at = tau * self.track.per_second;
+        // The nearest half step (`tau >= 0`; a cast, not `round`, which is a libm call).
+        let j = (at + 0.5) as usize;
+        if (at - j as f64).abs() <= 1e-6 {
+            if let Some(b) = self.track.basis.get(j) {
+                return b.value(&self.plan.xi0, &self.plan.xi_f, &self.plan.p[..np]);
+            }
+        }
         self.family.eval(
             &self.plan.xi0,
             &self.plan.xi_f,
@@ -427,6 +483,7 @@ impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
             self.model = M::from_params(v);
         }
         self.grid = tabulate(family.as_ref(), &config);
+        self.track = tracking_table(family.as_ref(), &config);
         // Past decisions describe the old settings' section map: forget them.
         self.anchors = vec![None; config.targets.len()];
         self.config = config;

@@ -197,8 +197,9 @@ fn tracking_table(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Trackin
     let (tau_c, dt) = (config.tau_c, config.dt);
     let steps = (tau_c / dt).round();
     let whole = steps >= 1.0 && (steps * dt - tau_c).abs() <= 1e-9 * tau_c;
-    let n = 2 * steps as usize + 1;
-    let basis: Arc<[Basis]> = if whole && n <= MAX_TRACK {
+    // Sized in floating point first: a huge `tau_c / dt` must not overflow the count.
+    let basis: Arc<[Basis]> = if whole && 2.0 * steps < MAX_TRACK as f64 {
+        let n = 2 * steps as usize + 1;
         let key = format!(
             "{} {} {:x} {:x}",
             family.name(),
@@ -489,5 +490,36 @@ impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
         self.config = config;
         self.family = family;
         self.linear = self.linearise_targets();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{tracking_table, NmpcConfig, MAX_TRACK};
+    use crate::family::HermiteBump;
+
+    #[test]
+    fn a_tracking_table_is_built_only_for_a_whole_number_of_steps_within_its_size() {
+        let fam = HermiteBump::new(2).unwrap();
+        let len = |tau_c: f64, dt: f64| {
+            let config = NmpcConfig {
+                tau_c,
+                dt,
+                ..NmpcConfig::default()
+            };
+            tracking_table(&fam, &config).basis.len()
+        };
+        assert_eq!(len(0.5, 0.001), 1001);
+        assert_eq!(
+            len(0.5, 0.0003),
+            0,
+            "0.5 s is not a whole number of 0.3 ms steps"
+        );
+        assert_eq!(len(4.096, 0.001), MAX_TRACK);
+        assert_eq!(len(4.097, 0.001), 0, "past the size");
+        // Degenerate steps give no table (and no overflow).
+        for dt in [0.0, f64::NAN, 1e-300, 1.0] {
+            assert_eq!(len(0.5, dt), 0, "dt = {dt}");
+        }
     }
 }

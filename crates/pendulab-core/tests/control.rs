@@ -1,5 +1,7 @@
 //! The NMPC: prediction, optimisation, and the closed loops of the shipped presets.
 
+mod common;
+
 use pendulab_core::control::{Controller, Nmpc, NmpcConfig, Target};
 use pendulab_core::family::HermiteBump;
 use pendulab_core::integrate::rk4_step;
@@ -9,15 +11,11 @@ use pendulab_core::simulation::{Records, RunStatus};
 use pendulab_core::Simulation;
 
 fn nmpc(np: usize, prediction_steps: usize) -> Nmpc<Ecp505> {
-    Nmpc::new(
-        Ecp505::nominal(),
-        Box::new(HermiteBump::new(np).unwrap()),
-        NmpcConfig {
-            n_params: np,
-            prediction_steps,
-            ..NmpcConfig::default()
-        },
-    )
+    common::ecp505_nmpc(NmpcConfig {
+        n_params: np,
+        prediction_steps,
+        ..NmpcConfig::default()
+    })
 }
 
 fn run(name: &str, sets: &[&str]) -> (Preset, Simulation, Records) {
@@ -160,18 +158,9 @@ fn np1_optimiser_finds_the_minimiser_on_the_box() {
 #[test]
 fn np2_optimiser_finds_the_minimiser_on_the_box() {
     let ctl = nmpc(2, 40);
-    let bound = ctl.config.p_bound;
     for x in sample_states(8) {
         let report = ctl.optimize(&x, &Target::ORIGIN, &[0.0, 0.0]);
-        let n = 121;
-        let mut grid_min = f64::INFINITY;
-        for i in 0..n {
-            for j in 0..n {
-                let p1 = -bound + 2.0 * bound * i as f64 / (n - 1) as f64;
-                let p2 = -bound + 2.0 * bound * j as f64 / (n - 1) as f64;
-                grid_min = grid_min.min(ctl.predict(&x, &Target::ORIGIN, &[p1, p2]).cost);
-            }
-        }
+        let grid_min = common::box_grid_min_np2(&ctl, &x, 121);
         assert!(
             report.cost <= grid_min + 1e-9,
             "{x:?}: {} vs grid {grid_min}",
@@ -203,14 +192,10 @@ fn stroke_limit_is_respected_along_the_prediction() {
     // A big tilt wants a big stroke: the optimum must stay inside slide_limit - margin.
     let ctl = nmpc(1, 40);
     let x = state(&[0.0, 0.0, 0.3, 1.2]);
-    let free = Nmpc::new(
-        Ecp505::nominal(),
-        Box::new(HermiteBump::new(1).unwrap()),
-        NmpcConfig {
-            stroke_limit: Some(10.0),
-            ..NmpcConfig::default()
-        },
-    );
+    let free = common::ecp505_nmpc(NmpcConfig {
+        stroke_limit: Some(10.0),
+        ..NmpcConfig::default()
+    });
     let unconstrained = free.optimize(&x, &Target::ORIGIN, &[0.0]);
     assert!(
         unconstrained.max_abs_qa_pred > 0.15,

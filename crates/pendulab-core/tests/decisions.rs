@@ -2,10 +2,11 @@
 //! (the linear first iterate, the unpredicted last step, the re-weighted penalty
 //! stages, the limit's wall) leave of the answer.
 
-use pendulab_core::control::{Controller, Nmpc, NmpcConfig, NmpcControl, Target};
-use pendulab_core::family::HermiteBump;
+mod common;
+
+use pendulab_core::control::{Controller, NmpcConfig, NmpcControl, Target};
 use pendulab_core::machine::MACHINES;
-use pendulab_core::model::{state, Ecp505, State};
+use pendulab_core::model::{state, State};
 use pendulab_core::preset::Preset;
 use pendulab_core::simulation::Records;
 
@@ -121,14 +122,10 @@ fn the_reported_p_is_a_minimiser_and_its_cost_agrees_with_a_prediction() {
 fn the_first_iterate_solves_the_linearised_section_map_near_the_target() {
     // Close to the target the section map is nearly linear: the first iterate is then
     // within a small fraction of the answer, and the answer costs one prediction.
-    let ctl = Nmpc::new(
-        Ecp505::nominal(),
-        Box::new(HermiteBump::new(2).unwrap()),
-        NmpcConfig {
-            n_params: 2,
-            ..NmpcConfig::default()
-        },
-    );
+    let ctl = common::ecp505_nmpc(NmpcConfig {
+        n_params: 2,
+        ..NmpcConfig::default()
+    });
     for theta in [1e-4, -3e-4, 1e-3] {
         let x = state(&[0.0, 0.0, theta, 0.0]);
         let first = ctl.first_iterate(&x, 0);
@@ -168,16 +165,11 @@ fn with_the_input_limit_binding_the_answer_is_the_box_minimum() {
     // The penalty stages (re-weighted without predictions, skipped when the limit
     // barely binds) and the wall learned from trials must still end at the minimum
     // of the whole penalised cost on the box.
-    let ctl = Nmpc::new(
-        Ecp505::nominal(),
-        Box::new(HermiteBump::new(2).unwrap()),
-        NmpcConfig {
-            n_params: 2,
-            input_limit: 2.0,
-            ..NmpcConfig::default()
-        },
-    );
-    let bound = ctl.config.p_bound;
+    let ctl = common::ecp505_nmpc(NmpcConfig {
+        n_params: 2,
+        input_limit: 2.0,
+        ..NmpcConfig::default()
+    });
     let mut binding = 0;
     for x in limited_states() {
         let report = ctl.optimize(&x, &Target::ORIGIN, &ctl.first_iterate(&x, 0)[..2]);
@@ -185,15 +177,7 @@ fn with_the_input_limit_binding_the_answer_is_the_box_minimum() {
         if at.penalty > 0.0 || report.max_abs_input_pred >= 2.0 - 1e-6 {
             binding += 1;
         }
-        let n = 161;
-        let mut grid_min = f64::INFINITY;
-        for i in 0..n {
-            for j in 0..n {
-                let p1 = -bound + 2.0 * bound * i as f64 / (n - 1) as f64;
-                let p2 = -bound + 2.0 * bound * j as f64 / (n - 1) as f64;
-                grid_min = grid_min.min(ctl.predict(&x, &Target::ORIGIN, &[p1, p2]).cost);
-            }
-        }
+        let grid_min = common::box_grid_min_np2(&ctl, &x, 161);
         assert!(
             report.cost <= grid_min + 1e-9 * (1.0 + grid_min),
             "{x:?}: {} vs grid {grid_min}",
@@ -207,11 +191,7 @@ fn with_the_input_limit_binding_the_answer_is_the_box_minimum() {
 fn controllers_with_the_same_settings_share_one_linearisation_and_others_do_not() {
     let (_, a) = controller("ecp505-stabilize", &[]);
     let (_, b) = controller("ecp505-stabilize", &[]);
-    let fresh = Nmpc::new(
-        Ecp505::nominal(),
-        Box::new(HermiteBump::new(1).unwrap()),
-        Preset::load("ecp505-stabilize", &[]).unwrap().nmpc_config(),
-    );
+    let fresh = common::ecp505_nmpc(Preset::load("ecp505-stabilize", &[]).unwrap().nmpc_config());
     assert_eq!(a.linearisation(), b.linearisation());
     // The cached one is what a controller computes for itself.
     assert_eq!(a.linearisation(), NmpcControl::linearisation(&fresh));

@@ -145,15 +145,7 @@ impl TrigAnchor {
     #[inline(always)]
     pub fn near(&self, angle: f64) -> (f64, f64) {
         let d = angle - self.angle;
-        if self.valid && d.abs() <= Self::TINY {
-            // A plant step's stages: a shorter series is as exact there.
-            let d2 = d * d;
-            let (sd, cd) = (
-                d - d * d2 * (1.0 / 6.0),
-                (1.0 - d2 * 0.5) + d2 * d2 * (1.0 / 24.0),
-            );
-            (self.sin * cd + self.cos * sd, self.cos * cd - self.sin * sd)
-        } else if self.valid && d.abs() <= Self::REACH {
+        if self.valid && d.abs() <= Self::REACH {
             let (sd, cd) = small_sin_cos(d);
             (self.sin * cd + self.cos * sd, self.cos * cd - self.sin * sd)
         } else {
@@ -194,11 +186,18 @@ impl TrigAnchor {
     }
 }
 
-/// `(sin d, cos d)` for `|d| <= REACH` by their Taylor series to `d^7` and `d^8`
-/// (truncation below 4e-19 there), in Estrin's form to keep the dependency chain short.
+/// `(sin d, cos d)` for `|d| <= REACH` by their Taylor series: to `d^3` and `d^4` within
+/// `TINY` (a plant step's stages; truncation below 1e-17), else to `d^7` and `d^8`
+/// (below 4e-19), in Estrin's form to keep the dependency chain short.
 #[inline(always)]
 fn small_sin_cos(d: f64) -> (f64, f64) {
     let d2 = d * d;
+    if d.abs() <= TrigAnchor::TINY {
+        return (
+            d - d * d2 * (1.0 / 6.0),
+            (1.0 - d2 * 0.5) + d2 * d2 * (1.0 / 24.0),
+        );
+    }
     let d4 = d2 * d2;
     let s = d * ((1.0 - d2 * (1.0 / 6.0)) + d4 * (1.0 / 120.0 - d2 * (1.0 / 5040.0)));
     let c = (1.0 - d2 * 0.5) + d4 * ((1.0 / 24.0 - d2 * (1.0 / 720.0)) + d4 * (1.0 / 40320.0));

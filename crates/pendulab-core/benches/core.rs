@@ -23,10 +23,7 @@ fn decision(c: &mut Criterion) {
         // the target, then the optimiser, as `decide` does it.
         let x = state(&[0.0, 0.0, 0.1, 0.0]);
         c.bench_function(&format!("nmpc decision np={np} (theta = 0.1 rad)"), |b| {
-            b.iter(|| {
-                let first = ctl.first_iterate(black_box(&x), 0);
-                ctl.optimize(&x, &Target::ORIGIN, &first[..np])
-            })
+            b.iter(|| ctl.decision(black_box(&x), 0))
         });
         // A decision once the section has settled: the state three intervals into the
         // run (the fourth decision's), from the target's linear first iterate.
@@ -39,10 +36,7 @@ fn decision(c: &mut Criterion) {
             .expect("three decisions were taken")
             .state;
         c.bench_function(&format!("nmpc decision np={np} (settled, k = 3)"), |b| {
-            b.iter(|| {
-                let first = ctl.first_iterate(black_box(&settled), 0);
-                ctl.optimize(&settled, &Target::ORIGIN, &first[..np])
-            })
+            b.iter(|| ctl.decision(black_box(&settled), 0))
         });
         c.bench_function(&format!("prediction with sensitivities np={np}"), |b| {
             b.iter(|| ctl.predict(black_box(&x), &Target::ORIGIN, &[0.01, 0.0][..np]))
@@ -61,10 +55,7 @@ fn machines(c: &mut Criterion) {
         let target = preset.targets()[0];
         let np = preset.controller.n_params;
         c.bench_function(&format!("{}: decision np={np}", m.default_preset), |b| {
-            b.iter(|| {
-                let first = ctl.first_iterate(black_box(&x), 0);
-                ctl.optimize(&x, &target, &first[..np])
-            })
+            b.iter(|| ctl.decision(black_box(&x), 0))
         });
         c.bench_function(&format!("{}: prediction np={np}", m.default_preset), |b| {
             b.iter(|| ctl.predict(black_box(&x), &target, &[0.0; 4][..np]))

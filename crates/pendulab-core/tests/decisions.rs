@@ -41,10 +41,6 @@ fn ecp505_stabilise_averages_at_most_1_3_predictions_per_decision() {
 #[test]
 fn every_stabilise_decision_is_within_two_predictions_of_the_floor() {
     for m in MACHINES {
-        // The double cart-pole's first decisions are far from linear (below).
-        if m.id == "double-cart-pole" {
-            continue;
-        }
         let counts = predictions_per_decision(m.default_preset);
         let worst = counts.iter().copied().max().unwrap();
         assert!(worst <= 3, "{}: {counts:?}", m.default_preset);
@@ -57,14 +53,27 @@ fn every_stabilise_decision_is_within_two_predictions_of_the_floor() {
 }
 
 #[test]
-fn double_cart_pole_needs_more_only_while_far_from_the_target() {
+fn double_cart_pole_decisions_on_the_input_limit_cost_three_predictions() {
     // From theta1 = 0.05 rad the section map grows like e^{5.2} per interval and the
-    // input limit binds: the first four decisions need up to 13 predictions (the
-    // goal of 3 is not met there, see the README). From the fifth on the floor holds.
-    let counts = predictions_per_decision("double-cart-pole-stabilize");
-    assert!(counts[..4].iter().all(|&c| c <= 15), "{counts:?}");
-    assert!(counts[4..].iter().all(|&c| c <= 3), "{counts:?}");
-    assert!(mean(&counts) <= 4.5, "{counts:?}");
+    // 100 N limit binds on the first three decisions: the first iterate minimises a
+    // linear model that knows the limit, one solve at the final weight follows, and a
+    // limit that barely binds enters the step one-sided (the fourth decision, whose
+    // answer leaves it: dead-beat on a Jacobian of condition 2e4).
+    let preset = Preset::load("double-cart-pole-stabilize", &[]).unwrap();
+    let limit = preset.limits().input;
+    let mut sim = preset.build();
+    let mut rec = Records::default();
+    sim.run_to_end(&mut rec, |_| true);
+    let decisions: Vec<_> = rec.section.iter().filter_map(|s| s.decision).collect();
+    for d in &decisions[..3] {
+        assert!(
+            (d.max_abs_input_pred - limit).abs() <= 1e-3 * limit,
+            "the limit must bind: {d:?}"
+        );
+    }
+    let counts: Vec<usize> = decisions.iter().map(|d| d.evaluations).collect();
+    assert!(counts.iter().all(|&c| c <= 3), "{counts:?}");
+    assert!(mean(&counts) <= 2.5, "{counts:?}");
 }
 
 /// The controller a preset builds.
@@ -128,7 +137,7 @@ fn the_first_iterate_solves_the_linearised_section_map_near_the_target() {
     });
     for theta in [1e-4, -3e-4, 1e-3] {
         let x = state(&[0.0, 0.0, theta, 0.0]);
-        let first = ctl.first_iterate(&x, 0);
+        let first = ctl.first_iterate(&x, 0).p;
         let report = ctl.optimize(&x, &Target::ORIGIN, &first[..2]);
         let size = report.p[0].abs().max(report.p[1].abs());
         for k in 0..2 {
@@ -172,17 +181,21 @@ fn with_the_input_limit_binding_the_answer_is_the_box_minimum() {
     });
     let mut binding = 0;
     for x in limited_states() {
-        let report = ctl.optimize(&x, &Target::ORIGIN, &ctl.first_iterate(&x, 0)[..2]);
-        let at = ctl.predict(&x, &Target::ORIGIN, &report.p[..2]);
-        if at.penalty > 0.0 || report.max_abs_input_pred >= 2.0 - 1e-6 {
+        let grid_min = common::box_grid_min_np2(&ctl, &x, 161);
+        // The staged solve from the first iterate, and the decision itself (which
+        // starts at the final weight when the first iterate lies on a limit).
+        let staged = ctl.optimize(&x, &Target::ORIGIN, &ctl.first_iterate(&x, 0).p[..2]);
+        for report in [staged, ctl.decision(&x, 0)] {
+            assert!(
+                report.cost <= grid_min + 1e-9 * (1.0 + grid_min),
+                "{x:?}: {} vs grid {grid_min}",
+                report.cost
+            );
+        }
+        let at = ctl.predict(&x, &Target::ORIGIN, &staged.p[..2]);
+        if at.penalty > 0.0 || staged.max_abs_input_pred >= 2.0 - 1e-6 {
             binding += 1;
         }
-        let grid_min = common::box_grid_min_np2(&ctl, &x, 161);
-        assert!(
-            report.cost <= grid_min + 1e-9 * (1.0 + grid_min),
-            "{x:?}: {} vs grid {grid_min}",
-            report.cost
-        );
     }
     assert!(binding >= 4, "the limit must bind on four of these states");
 }
@@ -201,4 +214,18 @@ fn controllers_with_the_same_settings_share_one_linearisation_and_others_do_not(
     assert_ne!(a.linearisation(), heavier.linearisation());
     let (_, slower) = controller("ecp505-stabilize", &["controller.tau_c=0.6"]);
     assert_ne!(a.linearisation(), slower.linearisation());
+}
+
+#[test]
+fn a_decision_from_a_state_underflowing_to_denormals_stays_at_rest() {
+    // A stabilised run decays geometrically: the ECP 505's state is ~1e-310 after 300 s,
+    // where the cost underflows to zero and `J'` has no reliable sign. The decision
+    // must cost one prediction and keep `p` at the state's scale (it once wandered over
+    // the box for 31 predictions, ending at p ~ 1e-10).
+    let (_, ctl) = controller("ecp505-stabilize", &[]);
+    let x = state(&[-9.2e-314, -6.3e-313, 5.8e-310, -1.35e-309]);
+    let d = ctl.decision(&x, 0);
+    assert!(d.cost <= 1e-30, "{d:?}");
+    assert!(d.p[0].abs() <= 1e-300, "{d:?}");
+    assert_eq!(d.evaluations, 1, "{d:?}");
 }

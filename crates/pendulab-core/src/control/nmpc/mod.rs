@@ -19,7 +19,7 @@ mod optimizer;
 mod prediction;
 
 use linear::Anchor;
-pub use linear::SectionLinear;
+pub use linear::{FirstIterate, SectionLinear};
 
 pub use prediction::Prediction;
 
@@ -319,14 +319,29 @@ impl<M: Model> Nmpc<M> {
         }
     }
 
+    /// The decision [`Self::decide`] would take from `x` towards target `index`, without
+    /// taking it (its `solve_us` is left at zero).
+    pub fn decision(&self, x: &State, index: usize) -> DecisionReport {
+        self.solve(x, index).0
+    }
+
+    /// The decision from `x` towards target `index`, with the prediction it rests on:
+    /// the first iterate, then the optimiser.
+    fn solve(&self, x: &State, index: usize) -> (DecisionReport, Prediction) {
+        let index = index % self.config.targets.len();
+        let target = self.config.targets[index];
+        let first = self.first_iterate(x, index);
+        let (mut report, pred) = self.optimize_full(x, &target, &first.p, first.on_limit);
+        report.target = index;
+        (report, pred)
+    }
+
     /// Take the decision at `t_k = t` from the measured state `x` and start tracking it.
     pub fn decide(&mut self, x: &State, t: f64) -> DecisionReport {
         let start = Instant::now();
         let target_index = self.next_target();
         let target = self.config.targets[target_index];
-        let first = self.first_iterate(x, target_index);
-        let (mut report, pred) = self.optimize_full(x, &target, &first);
-        report.target = target_index;
+        let (mut report, pred) = self.solve(x, target_index);
         report.solve_us = start.elapsed().as_secs_f64() * 1e6;
         if report.is_finite() && pred.sensitivity.iter().all(|v| v.is_finite()) {
             self.anchors[target_index] = Some(Anchor {
@@ -429,7 +444,9 @@ pub trait NmpcControl: Send {
     fn optimize(&self, x: &State, target: &Target, warm: &[f64]) -> DecisionReport;
     /// The first iterate a decision towards target `index` would start from (see
     /// [`Nmpc::first_iterate`]).
-    fn first_iterate(&self, x: &State, index: usize) -> [f64; MAX_PARAMS];
+    fn first_iterate(&self, x: &State, index: usize) -> FirstIterate;
+    /// The decision `decide` would take, without taking it (see [`Nmpc::decision`]).
+    fn decision(&self, x: &State, index: usize) -> DecisionReport;
     /// The section map's linearisation at each target (see [`SectionLinear`]).
     fn linearisation(&self) -> &[Option<SectionLinear>];
     /// Decisions taken so far.
@@ -465,8 +482,11 @@ impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
     fn optimize(&self, x: &State, target: &Target, warm: &[f64]) -> DecisionReport {
         Nmpc::optimize(self, x, target, warm)
     }
-    fn first_iterate(&self, x: &State, index: usize) -> [f64; MAX_PARAMS] {
+    fn first_iterate(&self, x: &State, index: usize) -> FirstIterate {
         Nmpc::first_iterate(self, x, index)
+    }
+    fn decision(&self, x: &State, index: usize) -> DecisionReport {
+        Nmpc::decision(self, x, index)
     }
     fn linearisation(&self) -> &[Option<SectionLinear>] {
         &self.linear

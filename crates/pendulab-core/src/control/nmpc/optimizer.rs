@@ -85,15 +85,22 @@ impl<M: Model> Nmpc<M> {
     /// finite prediction can be had (from the warm start or from `p = 0`), the report's
     /// status is [`SolveStatus::NotFinite`].
     pub fn optimize(&self, x: &State, target: &Target, warm: &[f64]) -> DecisionReport {
-        self.optimize_full(x, target, warm).0
+        self.optimize_full(x, target, warm, false).0
     }
 
-    /// [`Self::optimize`], with the prediction the answer rests on.
+    /// [`Self::optimize`], with the prediction the answer rests on. With `on_limit` (the
+    /// start is a model's minimiser on a limit) and a start just past the limit, the
+    /// start is on the floor of the valley the limits make: one solve at the final
+    /// weight comes first, and the staged solve only if that one ends on a violated
+    /// limit without converging (the better answer is kept). A start inside the limits
+    /// is staged: at the final weight its first step would hit a wall it cannot slide
+    /// along (on the ECP 505 with a 2 N limit, 11 and 15 predictions instead of 6 and 8).
     pub(super) fn optimize_full(
         &self,
         x: &State,
         target: &Target,
         warm: &[f64],
+        on_limit: bool,
     ) -> (DecisionReport, Prediction) {
         let np = self.family.n_params();
         let bound = self.config.p_bound;
@@ -101,38 +108,46 @@ impl<M: Model> Nmpc<M> {
         for k in 0..np {
             p[k] = warm.get(k).copied().unwrap_or(0.0).clamp(-bound, bound);
         }
-        let (mut evaluations, mut iterations) = (0, 0);
-        let result;
-        // The previous stage's last prediction, re-weighted exactly, starts the next one.
-        let mut carried: Option<(Prediction, f64)> = None;
+        let (mut evaluations, mut iterations) = (1, 0);
+        let mut first = self.predict_weighted(x, target, &p[..np], 1.0);
+        if !first.cost.is_finite() && p.iter().any(|v| *v != 0.0) {
+            p = [0.0; MAX_PARAMS];
+            first = self.predict_weighted(x, target, &p[..np], 1.0);
+            evaluations += 1;
+        }
+        if !first.cost.is_finite() {
+            return self.report(p, first, SolveStatus::NotFinite, 0, evaluations);
+        }
+        let mut direct = None;
+        if on_limit && first.penalty > 0.0 {
+            let stage = self.solve_stage(x, target, p, first, 1.0);
+            iterations += stage.iterations;
+            evaluations += stage.evaluations;
+            if stage.status == SolveStatus::Converged || stage.prediction.penalty == 0.0 {
+                return self.report(
+                    stage.p,
+                    stage.prediction,
+                    stage.status,
+                    iterations,
+                    evaluations,
+                );
+            }
+            direct = Some(stage);
+        }
+        // The staged solve; the first prediction, re-weighted exactly, starts it.
+        let mut carried = (first, 1.0);
         let mut weight = 1e-3;
-        loop {
-            let mut start = match carried.take() {
-                Some((prev, prev_weight)) => prev.reweighted(weight / prev_weight),
-                None => {
-                    evaluations += 1;
-                    self.predict_weighted(x, target, &p[..np], weight)
-                }
-            };
-            if !start.cost.is_finite() && p.iter().any(|v| *v != 0.0) {
-                p = [0.0; MAX_PARAMS];
-                start = self.predict_weighted(x, target, &p[..np], weight);
-                evaluations += 1;
-            }
-            if !start.cost.is_finite() {
-                result = (start, SolveStatus::NotFinite);
-                break;
-            }
+        let staged = loop {
+            let start = carried.0.reweighted(weight / carried.1);
             let stage = self.solve_stage(x, target, p, start, weight);
             p = stage.p;
             iterations += stage.iterations;
             evaluations += stage.evaluations;
             // Without violation the weight does not matter: this is the final answer.
             if weight == 1.0 || stage.prediction.penalty == 0.0 {
-                result = (stage.prediction, stage.status);
-                break;
+                break stage;
             }
-            carried = Some((stage.prediction, weight));
+            carried = (stage.prediction, weight);
             // A limit that barely binds (its penalty a small share of the cost) moves the
             // answer little as its weight rises: go straight to the final weight.
             weight = if stage.prediction.penalty <= SKIP_SHARE * stage.prediction.cost {
@@ -140,8 +155,30 @@ impl<M: Model> Nmpc<M> {
             } else {
                 (weight * 10.0).min(1.0)
             };
-        }
-        let (pred, status) = result;
+        };
+        let best = match direct {
+            Some(d) if d.prediction.cost < staged.prediction.cost => d,
+            _ => staged,
+        };
+        self.report(
+            best.p,
+            best.prediction,
+            best.status,
+            iterations,
+            evaluations,
+        )
+    }
+
+    /// The decision's report on its answer `p` and the prediction there.
+    fn report(
+        &self,
+        p: [f64; MAX_PARAMS],
+        pred: Prediction,
+        status: SolveStatus,
+        iterations: usize,
+        evaluations: usize,
+    ) -> (DecisionReport, Prediction) {
+        let np = self.family.n_params();
         let mut predicted_eta = [0.0; MAX_ETA];
         predicted_eta.copy_from_slice(pred.eta.as_slice());
         let report = DecisionReport {
@@ -205,17 +242,29 @@ impl<M: Model> Nmpc<M> {
             }
             let p_size = (0..np).map(|k| p[k].abs()).fold(0.0, f64::max);
             // The wall's residual here (it only stands in for a penalty `cur` lacks).
-            let wall_here = match wall {
+            let mut wall_here = match wall {
                 Some((j, pt, rt)) if cur.penalty == 0.0 => {
                     let r0 = rt + (0..np).map(|k| j[k] * (p[k] - pt[k])).sum::<f64>();
                     Some((j, r0.min(0.0)))
                 }
                 _ => None,
             };
+            // A limit that barely binds (its penalty a small share of the cost) enters the
+            // model one-sided, pooled into one residual like the wall: its Gauss-Newton
+            // term would hold the step to the limit from both sides, and on an
+            // ill-conditioned problem (the double cart-pole) bar the step that leaves it.
+            let mut model_at = cur;
+            if cur.penalty > 0.0 && cur.penalty <= SKIP_SHARE * cur.cost {
+                let r = cur.penalty.sqrt();
+                model_at.grad -= cur.penalty_grad;
+                model_at.hess -= cur.penalty_hess;
+                wall_here = Some((cur.penalty_grad / (2.0 * r), r));
+            }
             let mut accepted = None;
             let mut lambda = LAMBDA_MIN;
             while lambda <= LAMBDA_MAX {
-                let Some((step, model)) = self.damped_step(&cur, &free, lambda, wall_here) else {
+                let Some((step, model)) = self.damped_step(&model_at, &free, lambda, wall_here)
+                else {
                     lambda *= 10.0;
                     continue;
                 };
@@ -225,8 +274,10 @@ impl<M: Model> Nmpc<M> {
                         status = SolveStatus::Converged;
                         break;
                     }
+                    // A penalty's Gauss-Newton model is as exact as the tracking
+                    // part's on the limits' current pieces: the free step holds there too.
                     let inside = (0..np).all(|k| (p[k] + step[k]).abs() <= bound);
-                    if cur.penalty == 0.0 && inside && step.amax() <= FREE_STEP * p_size {
+                    if inside && step.amax() <= FREE_STEP * p_size {
                         for k in 0..np {
                             p[k] += step[k];
                         }
@@ -293,10 +344,11 @@ impl<M: Model> Nmpc<M> {
     /// The Levenberg-Marquardt step on the free parameters at damping `lambda`, with the
     /// decrease the local model predicts for it; `None` if the system is singular.
     ///
-    /// `wall`, when given, is a limit residual `r(p + s) ~ r0 + J s` (with `r0 <= 0`)
-    /// learned from a trial that entered the limit: the model then adds
-    /// `max(0, r0 + J s)^2`, so the step stops at the limit instead of being refused
-    /// there again and again. The model is a convex piecewise quadratic, minimised
+    /// `wall`, when given, is a limit residual `r(p + s) ~ r0 + J s`: learned from a
+    /// trial that entered the limit (`r0 <= 0`), or the pooled residual of a limit that
+    /// barely binds at `cur` (`r0 > 0`; `cur` then holds the tracking part alone). The
+    /// model then adds `max(0, r0 + J s)^2`, so the step stops at the limit instead of
+    /// being refused there again and again. The model is a convex piecewise quadratic, minimised
     /// exactly: the free step if it respects the wall, else the step with the residual
     /// active if that one lies beyond it, else the free step projected onto it.
     fn damped_step(
@@ -347,7 +399,7 @@ impl<M: Model> Nmpc<M> {
                 }
             }
         }
-        let mut model = -wall_term;
+        let mut model = wall.map_or(0.0, |(_, r0)| r0.max(0.0).powi(2)) - wall_term;
         for i in 0..np {
             let mut hs = 0.0;
             for j in 0..np {
@@ -377,9 +429,16 @@ impl<M: Model> Nmpc<M> {
         let mut evaluations = 0;
         let mut iterations = 0;
         let mut status = SolveStatus::MaxIterations;
+        // The best point seen: the bracket's logic rests on the sign of `J'`, which a
+        // cost underflowing to denormals no longer has.
+        let mut best = (p, cur);
         while iterations < self.config.max_iterations {
             let g = cur.grad[0];
-            if g == 0.0 || (p[0] <= -bound && g > 0.0) || (p[0] >= bound && g < 0.0) {
+            if cur.cost <= 1e-30
+                || g == 0.0
+                || (p[0] <= -bound && g > 0.0)
+                || (p[0] >= bound && g < 0.0)
+            {
                 status = SolveStatus::Converged;
                 break;
             }
@@ -436,10 +495,16 @@ impl<M: Model> Nmpc<M> {
             prev = Some((p[0], g));
             p[0] = trial;
             cur = next;
+            if cur.cost < best.1.cost {
+                best = (p, cur);
+            }
             if moved <= scalar_rtol(&cur) * p[0].abs() + STEP_ATOL {
                 status = SolveStatus::Converged;
                 break;
             }
+        }
+        if best.1.cost < cur.cost {
+            (p, cur) = best;
         }
         StageResult {
             p,

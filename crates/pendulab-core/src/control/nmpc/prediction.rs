@@ -47,7 +47,7 @@ pub struct Prediction {
     /// The penalties' part of `grad`.
     pub(super) penalty_grad: PVec,
     /// The penalties' part of `hess`.
-    penalty_hess: PMat,
+    pub(super) penalty_hess: PMat,
 }
 
 impl Prediction {
@@ -107,6 +107,7 @@ impl LimitResiduals {
 
 /// One node of the prediction: the reference, its sensitivities, the augmented state
 /// and the model's linearisation there.
+#[derive(Clone, Copy)]
 struct Node<'a, const NA: usize> {
     r: &'a RefPoint,
     d: &'a [RefPoint; MAX_PARAMS],
@@ -130,15 +131,40 @@ impl<M: Model> Nmpc<M> {
         p: &[f64],
         weight: f64,
     ) -> Prediction {
+        self.predict_dispatch(x, target, p, weight, None)
+    }
+
+    /// [`Self::predict`], also recording the limited quantities at every node (for the
+    /// section map's linearisation; not a hot path).
+    pub(super) fn predict_traced(
+        &self,
+        x: &State,
+        target: &Target,
+        p: &[f64],
+    ) -> (Prediction, Vec<LimitNode>) {
+        let mut nodes = Vec::with_capacity(self.config.prediction_steps.max(1) + 1);
+        let pred = self.predict_dispatch(x, target, p, 1.0, Some(&mut nodes));
+        (pred, nodes)
+    }
+
+    /// The prediction sized for this machine and family.
+    fn predict_dispatch(
+        &self,
+        x: &State,
+        target: &Target,
+        p: &[f64],
+        weight: f64,
+        trace: Option<&mut Vec<LimitNode>>,
+    ) -> Prediction {
         match (self.n_eta(), self.family.n_params()) {
-            (2, 1) => self.predict_sized::<2, 1, 4>(x, target, p, weight),
-            (2, 2) => self.predict_sized::<2, 2, 6>(x, target, p, weight),
-            (2, 3) => self.predict_sized::<2, 3, 8>(x, target, p, weight),
-            (2, _) => self.predict_sized::<2, 4, 10>(x, target, p, weight),
-            (_, 1) => self.predict_sized::<4, 1, 8>(x, target, p, weight),
-            (_, 2) => self.predict_sized::<4, 2, 12>(x, target, p, weight),
-            (_, 3) => self.predict_sized::<4, 3, 16>(x, target, p, weight),
-            (_, _) => self.predict_sized::<4, 4, 20>(x, target, p, weight),
+            (2, 1) => self.predict_sized::<2, 1, 4>(x, target, p, weight, trace),
+            (2, 2) => self.predict_sized::<2, 2, 6>(x, target, p, weight, trace),
+            (2, 3) => self.predict_sized::<2, 3, 8>(x, target, p, weight, trace),
+            (2, _) => self.predict_sized::<2, 4, 10>(x, target, p, weight, trace),
+            (_, 1) => self.predict_sized::<4, 1, 8>(x, target, p, weight, trace),
+            (_, 2) => self.predict_sized::<4, 2, 12>(x, target, p, weight, trace),
+            (_, 3) => self.predict_sized::<4, 3, 16>(x, target, p, weight, trace),
+            (_, _) => self.predict_sized::<4, 4, 20>(x, target, p, weight, trace),
         }
     }
 
@@ -150,6 +176,7 @@ impl<M: Model> Nmpc<M> {
         target: &Target,
         p: &[f64],
         weight: f64,
+        mut trace: Option<&mut Vec<LimitNode>>,
     ) -> Prediction {
         let cfg = &self.config;
         let n = cfg.prediction_steps.max(1);
@@ -202,32 +229,32 @@ impl<M: Model> Nmpc<M> {
                 }
             }
             y += sum * (h / 6.0);
-            self.constrain::<NE, NP, NA>(
-                &mut lim,
-                Node {
-                    r: &r0,
-                    d: &d0,
-                    y: &y_node,
-                    j: &j_node,
-                },
-                weight,
-            );
+            let node = Node {
+                r: &r0,
+                d: &d0,
+                y: &y_node,
+                j: &j_node,
+            };
+            if let Some(t) = trace.as_deref_mut() {
+                t.push(limit_node::<NE, NP, NA>(&node));
+            }
+            self.constrain::<NE, NP, NA>(&mut lim, node, weight);
             r0 = r1;
             d0 = d1;
         }
         let j_end = self
             .model
             .pfl_jacobian_along(&at(&r0, &y), r0.acc, true, &mut trig);
-        self.constrain::<NE, NP, NA>(
-            &mut lim,
-            Node {
-                r: &r0,
-                d: &d0,
-                y: &y,
-                j: &j_end,
-            },
-            weight,
-        );
+        let node = Node {
+            r: &r0,
+            d: &d0,
+            y: &y,
+            j: &j_end,
+        };
+        if let Some(t) = trace {
+            t.push(limit_node::<NE, NP, NA>(&node));
+        }
+        self.constrain::<NE, NP, NA>(&mut lim, node, weight);
 
         let mut eta_end = Eta::zeros();
         let mut sens = SMatrix::<f64, MAX_ETA, MAX_PARAMS>::zeros();
@@ -359,19 +386,65 @@ impl<M: Model> Nmpc<M> {
         }
         lim.max_abs_input = lim.max_abs_input.max(j.u.abs());
         if j.u.abs() > cfg.input_limit {
-            // du/dp through the reference (q_a, q_a', v) and through eta's sensitivities.
-            let mut du = [0.0; MAX_PARAMS];
-            for (k, duk) in du.iter_mut().enumerate().take(NP) {
-                let mut acc = j.du_dx[0] * d[k].pos + j.du_dx[1] * d[k].vel + j.du_dv * d[k].acc;
-                for e in 0..NE {
-                    acc += j.du_dx[2 + e] * y[NE + k * NE + e];
-                }
-                *duk = acc;
-            }
+            let du = input_sensitivity::<NE, NP, NA>(j, d, y);
             let w = INPUT_WEIGHT / cfg.input_limit * weight;
             lim.residual(j.u, cfg.input_limit, w, &du, NP);
         }
     }
+
+    /// The limits a prediction is held to, as `(bound, weight)` per [`LimitNode`]
+    /// quantity (`None` for a quantity without a limit), at penalty weight 1.
+    pub(super) fn limit_bounds(&self) -> [Option<(f64, f64)>; 3] {
+        let cfg = &self.config;
+        [
+            cfg.stroke_limit
+                .map(|l| (l - cfg.stroke_margin, STROKE_WEIGHT / l)),
+            cfg.speed_limit
+                .map(|l| (l - cfg.stroke_margin, STROKE_WEIGHT / l)),
+            Some((cfg.input_limit, INPUT_WEIGHT / cfg.input_limit)),
+        ]
+    }
+}
+
+/// The limited quantities at one node of a prediction, with their sensitivities.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct LimitNode {
+    /// `q_a_ref`, `q_a_ref'` and `u`.
+    pub value: [f64; 3],
+    /// Their derivatives with respect to `p`.
+    pub dp: [[f64; MAX_PARAMS]; 3],
+}
+
+/// A node's limited quantities.
+fn limit_node<const NE: usize, const NP: usize, const NA: usize>(node: &Node<'_, NA>) -> LimitNode {
+    let Node { r, d, y, j } = *node;
+    LimitNode {
+        value: [r.pos, r.vel, j.u],
+        dp: [
+            d.map(|dk| dk.pos),
+            d.map(|dk| dk.vel),
+            input_sensitivity::<NE, NP, NA>(j, d, y),
+        ],
+    }
+}
+
+/// `du/dp` at a node: through the reference (`q_a`, `q_a'`, `v`) and through eta's
+/// sensitivities.
+#[inline]
+fn input_sensitivity<const NE: usize, const NP: usize, const NA: usize>(
+    j: &PflJacobian,
+    d: &[RefPoint; MAX_PARAMS],
+    y: &SVector<f64, NA>,
+) -> [f64; MAX_PARAMS] {
+    let mut du = [0.0; MAX_PARAMS];
+    for (k, duk) in du.iter_mut().enumerate().take(NP) {
+        let mut acc = j.du_dx[0] * d[k].pos + j.du_dx[1] * d[k].vel + j.du_dv * d[k].acc;
+        for e in 0..NE {
+            acc += j.du_dx[2 + e] * y[NE + k * NE + e];
+        }
+        *duk = acc;
+    }
+    du
 }
 
 #[cfg(test)]

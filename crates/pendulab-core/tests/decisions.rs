@@ -155,6 +155,44 @@ fn the_first_iterate_solves_the_linearised_section_map_near_the_target() {
     }
 }
 
+#[test]
+fn the_first_iterate_knows_the_input_limit() {
+    // Where the limit binds, the least-squares p of the linear model alone asks for
+    // far more than the limit (on the double cart-pole p4 = 2.64 against an answer of
+    // 0.18); the model's limited minimiser puts the predicted input at the limit.
+    let (preset, dcp) = controller("double-cart-pole-stabilize", &[]);
+    let first = dcp.first_iterate(&preset.initial, 0);
+    assert!(first.on_limit);
+    let at = dcp.predict(&preset.initial, &preset.targets()[0], &first.p[..4]);
+    let limit = preset.limits().input;
+    assert!(
+        (at.max_abs_input - limit).abs() <= 0.01 * limit,
+        "{} N",
+        at.max_abs_input
+    );
+    let ecp = common::ecp505_nmpc(NmpcConfig {
+        n_params: 2,
+        input_limit: 2.0,
+        ..NmpcConfig::default()
+    });
+    let mut on_limit = 0;
+    for x in limited_states() {
+        let first = ecp.first_iterate(&x, 0);
+        let at = ecp.predict(&x, &Target::ORIGIN, &first.p[..2]);
+        if first.on_limit {
+            on_limit += 1;
+            // Within 2 %: the input is nonlinear in p, the model linear.
+            assert!((at.max_abs_input - 2.0).abs() <= 0.04, "{x:?}: {at:?}");
+        } else {
+            assert!(at.max_abs_input < 2.0, "{x:?}: {at:?}");
+        }
+    }
+    assert!(
+        on_limit >= 4,
+        "the model must see the limit on four of these states"
+    );
+}
+
 /// States from which a 2 N input limit binds on the ECP 505.
 fn limited_states() -> Vec<State> {
     [

@@ -189,6 +189,7 @@ impl<M: Model> Nmpc<M> {
             y[i] = x[2 + i];
         }
         let mut lim = LimitResiduals::new();
+        let limits = self.limit_bounds();
         let p = &p[..NP];
         let at = |r: &RefPoint, ys: &SVector<f64, NA>| {
             let mut xs = State::zeros();
@@ -238,7 +239,7 @@ impl<M: Model> Nmpc<M> {
             if let Some(t) = trace.as_deref_mut() {
                 t.push(limit_node::<NE, NP, NA>(&node));
             }
-            self.constrain::<NE, NP, NA>(&mut lim, node, weight);
+            Self::constrain::<NE, NP, NA>(&mut lim, node, &limits, weight);
             r0 = r1;
             d0 = d1;
         }
@@ -254,7 +255,7 @@ impl<M: Model> Nmpc<M> {
         if let Some(t) = trace {
             t.push(limit_node::<NE, NP, NA>(&node));
         }
-        self.constrain::<NE, NP, NA>(&mut lim, node, weight);
+        Self::constrain::<NE, NP, NA>(&mut lim, node, &limits, weight);
 
         let mut eta_end = Eta::zeros();
         let mut sens = SMatrix::<f64, MAX_ETA, MAX_PARAMS>::zeros();
@@ -366,29 +367,25 @@ impl<M: Model> Nmpc<M> {
     /// Add the actuated-limit and input residuals of one node of the prediction.
     #[inline]
     fn constrain<const NE: usize, const NP: usize, const NA: usize>(
-        &self,
         lim: &mut LimitResiduals,
         node: Node<'_, NA>,
+        limits: &[Option<(f64, f64)>; 3],
         weight: f64,
     ) {
-        let cfg = &self.config;
         let Node { r, d, y, j } = node;
         lim.max_abs_qa = lim.max_abs_qa.max(r.pos.abs());
-        if let Some(stroke) = cfg.stroke_limit {
-            let dpos = d.map(|dk| dk.pos);
-            let w = STROKE_WEIGHT / stroke * weight;
-            lim.residual(r.pos, stroke - cfg.stroke_margin, w, &dpos, NP);
+        if let Some((bound, w)) = limits[0] {
+            lim.residual(r.pos, bound, w * weight, &d.map(|dk| dk.pos), NP);
         }
-        if let Some(speed) = cfg.speed_limit {
-            let dvel = d.map(|dk| dk.vel);
-            let w = STROKE_WEIGHT / speed * weight;
-            lim.residual(r.vel, speed - cfg.stroke_margin, w, &dvel, NP);
+        if let Some((bound, w)) = limits[1] {
+            lim.residual(r.vel, bound, w * weight, &d.map(|dk| dk.vel), NP);
         }
         lim.max_abs_input = lim.max_abs_input.max(j.u.abs());
-        if j.u.abs() > cfg.input_limit {
-            let du = input_sensitivity::<NE, NP, NA>(j, d, y);
-            let w = INPUT_WEIGHT / cfg.input_limit * weight;
-            lim.residual(j.u, cfg.input_limit, w, &du, NP);
+        if let Some((bound, w)) = limits[2] {
+            if j.u.abs() > bound {
+                let du = input_sensitivity::<NE, NP, NA>(j, d, y);
+                lim.residual(j.u, bound, w * weight, &du, NP);
+            }
         }
     }
 

@@ -32,6 +32,10 @@ pub struct SectionLinear {
     pub b: SMatrix<f64, MAX_ETA, MAX_PARAMS>,
     /// The limited quantities' linearisation at every node of the prediction.
     limits: Arc<[LimitLinear]>,
+    /// Per limited quantity, the largest `|value|`, `|dx_j|` and `|dp_k|` over the nodes:
+    /// a bound on the quantity's model that settles most decisions without visiting
+    /// every node.
+    envelope: [LimitLinear; 3],
 }
 
 /// The limited quantities of one node of the prediction (`q_a_ref`, `q_a_ref'`, `u`, as
@@ -111,12 +115,29 @@ impl<M: Model> Nmpc<M> {
                     .chain(l.dp.iter().flatten())
             }))
             .all(|v| v.is_finite());
+        let mut envelope = [LimitLinear {
+            value: [0.0; 3],
+            dx: [[0.0; STATE_LEN]; 3],
+            dp: [[0.0; MAX_PARAMS]; 3],
+        }; 3];
+        for (c, e) in envelope.iter_mut().enumerate() {
+            for l in &limits {
+                e.value[c] = e.value[c].max(l.value[c].abs());
+                for (m, d) in e.dx[c].iter_mut().zip(&l.dx[c]) {
+                    *m = m.max(d.abs());
+                }
+                for (m, d) in e.dp[c].iter_mut().zip(&l.dp[c]) {
+                    *m = m.max(d.abs());
+                }
+            }
+        }
         finite.then(|| SectionLinear {
             x_ref: *x_ref,
             f0: at.eta,
             a,
             b: at.sensitivity,
             limits: limits.into(),
+            envelope,
         })
     }
 
@@ -162,234 +183,64 @@ impl<M: Model> Nmpc<M> {
             np,
             dx: x - l.x_ref,
             limits: &l.limits,
+            envelope: &l.envelope,
             bounds: self.limit_bounds(),
         };
-        // The least-squares p of the tracking part alone: the answer when it leaves the
-        // box and the limits alone, as it mostly does.
-        let Some(step) = model.newton_step(&model.tracking_derivatives(), &[true; MAX_PARAMS])
-        else {
+        // The least-squares p of the tracking part alone: the answer when it stays in the
+        // box and leaves the limits alone, as it mostly does.
+        let Some(qp) = model.tracking_qp() else {
             return out;
         };
-        let mut clamped = [0.0; MAX_PARAMS];
-        let mut cut = false;
+        let mut p = [0.0; MAX_PARAMS];
         for k in 0..np {
-            let v = p0[k] + step[k];
-            cut |= v.abs() > bound;
-            clamped[k] = v.clamp(-bound, bound);
+            p[k] = qp.unconstrained[k];
         }
-        let at_clamped = model.derivatives(&clamped);
-        if !cut && at_clamped.penalty == 0.0 {
-            return FirstIterate {
-                p: clamped,
-                on_limit: false,
-            };
-        }
-        // Else the model's minimiser over the box: a projected Newton method on its
-        // convex piecewise-quadratic cost, from the better of the clamped step and the
-        // anchor's own `p` (far from the target the model is poor and `p0` often wins).
-        let mut start = p0;
-        for v in start.iter_mut() {
-            *v = v.clamp(-bound, bound);
-        }
-        let at_start = model.derivatives(&start);
-        let (mut p, mut cur) = if at_clamped.cost <= at_start.cost {
-            (clamped, at_clamped)
-        } else {
-            (start, at_start)
-        };
-        for _ in 0..MODEL_ITERATIONS {
-            let mut free = [false; MAX_PARAMS];
-            for k in 0..np {
-                let held =
-                    (p[k] <= -bound && cur.grad[k] > 0.0) || (p[k] >= bound && cur.grad[k] < 0.0);
-                free[k] = !held;
-            }
-            let Some(step) = model.newton_step(&cur, &free) else {
+        // Else the model's minimiser over the box with the limits held (a dual active-set
+        // method from the unconstrained minimiser: add the most violated constraint, drop
+        // one whose multiplier turns negative; at most `np` are active at once).
+        let mut working = [Constraint::default(); MAX_PARAMS];
+        let mut active = 0;
+        for _ in 0..QP_ITERATIONS {
+            let Some(violated) = model.most_violated(&p, bound) else {
                 break;
             };
-            let size = (0..np).map(|k| p[k].abs()).fold(0.0, f64::max);
-            if step.amax() <= 1e-12 * (1.0 + size) {
+            if active == np {
                 break;
             }
-            // Backtracking: the Newton step of one piece may overshoot into another.
-            let mut t = 1.0;
-            let mut accepted = None;
-            for _ in 0..30 {
-                let mut trial = p;
-                for k in 0..np {
-                    trial[k] = (p[k] + t * step[k]).clamp(-bound, bound);
-                }
-                let at = model.derivatives(&trial);
-                if at.cost < cur.cost {
-                    accepted = Some((trial, at));
+            working[active] = violated;
+            active += 1;
+            loop {
+                let Some((next, lambda)) = qp.solve_on(&working[..active], np) else {
+                    active -= 1;
                     break;
+                };
+                let (worst, least) = (0..active).map(|i| (i, lambda[i])).fold((0, 0.0), |m, c| {
+                    if c.1 < m.1 {
+                        c
+                    } else {
+                        m
+                    }
+                });
+                if least < 0.0 {
+                    working.copy_within(worst + 1..active, worst);
+                    active -= 1;
+                    continue;
                 }
-                t *= 0.5;
-            }
-            let Some((trial, at)) = accepted else {
-                break;
-            };
-            let decrease = cur.cost - at.cost;
-            p = trial;
-            cur = at;
-            if decrease <= 1e-14 * cur.cost {
+                p = next;
                 break;
             }
+        }
+        for v in p.iter_mut().take(np) {
+            *v = v.clamp(-bound, bound);
         }
         if p.iter().all(|v| v.is_finite()) {
             FirstIterate {
                 p,
-                on_limit: cur.penalty > 0.0,
+                on_limit: working[..active].iter().any(|c| c.limit),
             }
         } else {
             out
         }
-    }
-}
-
-/// Where a decision starts.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct FirstIterate {
-    /// The parameters (entries past `n_params` are zero).
-    pub p: [f64; MAX_PARAMS],
-    /// The linear model's minimiser lies on a limit (its penalty is positive there).
-    pub on_limit: bool,
-}
-
-/// Most projected Newton iterations on the linear model's cost (each costs no
-/// prediction; a handful suffice: the pieces the limits make are few).
-const MODEL_ITERATIONS: usize = 20;
-
-/// The cost of the linear model of one decision: `||r0 + B (p - p0)||^2_Q` plus the
-/// limits' penalties `(w (|c + D p| - bound))^2` where positive, `c` the limited
-/// quantities at `x` with `p = 0`, at the final penalty weight.
-struct LinearCost<'a> {
-    r0: Eta,
-    b: SMatrix<f64, MAX_ETA, MAX_PARAMS>,
-    p0: [f64; MAX_PARAMS],
-    q: [f64; MAX_ETA],
-    n_eta: usize,
-    np: usize,
-    /// `x - x_ref`.
-    dx: State,
-    limits: &'a [LimitLinear],
-    bounds: [Option<(f64, f64)>; 3],
-}
-
-/// The linear model's cost at one `p`, with its gradient and (exact) Hessian.
-#[derive(Clone, Copy)]
-struct ModelPoint {
-    cost: f64,
-    grad: PVec,
-    hess: PMat,
-    /// The limits' part of `cost`.
-    penalty: f64,
-}
-
-impl LinearCost<'_> {
-    /// The tracking part's derivatives at `p0` (the limits left out).
-    fn tracking_derivatives(&self) -> ModelPoint {
-        let (n, np) = (self.n_eta, self.np);
-        let mut hess = PMat::zeros();
-        let mut grad = PVec::zeros();
-        for i in 0..np {
-            for j in 0..np {
-                hess[(i, j)] = 2.0
-                    * (0..n)
-                        .map(|e| self.q[e] * self.b[(e, i)] * self.b[(e, j)])
-                        .sum::<f64>();
-            }
-            grad[i] = 2.0
-                * (0..n)
-                    .map(|e| self.q[e] * self.b[(e, i)] * self.r0[e])
-                    .sum::<f64>();
-        }
-        let cost = (0..n).map(|e| self.q[e] * self.r0[e] * self.r0[e]).sum();
-        ModelPoint {
-            cost,
-            grad,
-            hess,
-            penalty: 0.0,
-        }
-    }
-
-    /// The model's cost, gradient and Hessian at `p`.
-    fn derivatives(&self, p: &[f64; MAX_PARAMS]) -> ModelPoint {
-        let (n, np) = (self.n_eta, self.np);
-        let mut e = self.r0;
-        for k in 0..np {
-            e += self.b.column(k) * (p[k] - self.p0[k]);
-        }
-        let mut out = ModelPoint {
-            cost: (0..n).map(|i| self.q[i] * e[i] * e[i]).sum(),
-            grad: PVec::zeros(),
-            hess: PMat::zeros(),
-            penalty: 0.0,
-        };
-        for i in 0..np {
-            out.grad[i] = 2.0
-                * (0..n)
-                    .map(|k| self.q[k] * self.b[(k, i)] * e[k])
-                    .sum::<f64>();
-            for j in 0..np {
-                out.hess[(i, j)] = 2.0
-                    * (0..n)
-                        .map(|k| self.q[k] * self.b[(k, i)] * self.b[(k, j)])
-                        .sum::<f64>();
-            }
-        }
-        for node in self.limits {
-            for (c, limit) in self.bounds.iter().enumerate() {
-                let Some((bound, w)) = *limit else {
-                    continue;
-                };
-                let dp = &node.dp[c];
-                let mut value = node.value[c];
-                for (s, d) in self.dx.iter().zip(&node.dx[c]) {
-                    value += d * s;
-                }
-                for k in 0..np {
-                    value += dp[k] * p[k];
-                }
-                let excess = value.abs() - bound;
-                if excess <= 0.0 {
-                    continue;
-                }
-                let sign = value.signum();
-                out.penalty += w * w * excess * excess;
-                for a in 0..np {
-                    out.grad[a] += 2.0 * w * w * excess * sign * dp[a];
-                    for b in 0..np {
-                        out.hess[(a, b)] += 2.0 * w * w * dp[a] * dp[b];
-                    }
-                }
-            }
-        }
-        out.cost += out.penalty;
-        out
-    }
-
-    /// The Newton step on the free parameters at `at` (a trace-relative ridge keeps the
-    /// system solvable when a bump barely moves eta); `None` if it is not finite.
-    fn newton_step(&self, at: &ModelPoint, free: &[bool; MAX_PARAMS]) -> Option<PVec> {
-        let np = self.np;
-        let mut h = PMat::identity();
-        let mut g = PVec::zeros();
-        let trace: f64 = (0..np).map(|i| at.hess[(i, i)]).sum();
-        for i in 0..np {
-            if !free[i] {
-                continue;
-            }
-            g[i] = at.grad[i];
-            for j in 0..np {
-                if free[j] {
-                    h[(i, j)] = at.hess[(i, j)];
-                }
-            }
-            h[(i, i)] += 1e-12 * trace + f64::MIN_POSITIVE;
-        }
-        let step = h.cholesky()?.solve(&(-g));
-        step.iter().all(|v| v.is_finite()).then_some(step)
     }
 }
 
@@ -404,4 +255,190 @@ pub(super) struct Anchor {
     pub eta: Eta,
     /// `d eta(t_{k+1}) / dp` there.
     pub sensitivity: SMatrix<f64, MAX_ETA, MAX_PARAMS>,
+}
+
+/// Where a decision starts.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FirstIterate {
+    /// The parameters (entries past `n_params` are zero).
+    pub p: [f64; MAX_PARAMS],
+    /// The linear model's minimiser lies on a limit (its penalty is positive there).
+    pub on_limit: bool,
+}
+
+/// Most constraints the active-set method adds (each costs a pass over the prediction's
+/// nodes, no prediction; a handful suffice).
+const QP_ITERATIONS: usize = 12;
+
+/// A limit, or a side of the box, crossed by the linear model: `a . p <= b`.
+#[derive(Clone, Copy, Debug, Default)]
+struct Constraint {
+    a: PVec,
+    b: f64,
+    /// A limit (not a side of the box).
+    limit: bool,
+}
+
+/// The linear model of one decision: `eta(t_{k+1}) - eta_f ~ r0 + B (p - p0)` for the
+/// tracking cost `||.||^2_Q`, and the limited quantities `c + D p` (`c` at `x` with
+/// `p = 0`) held within their bounds.
+struct LinearCost<'a> {
+    r0: Eta,
+    b: SMatrix<f64, MAX_ETA, MAX_PARAMS>,
+    p0: [f64; MAX_PARAMS],
+    q: [f64; MAX_ETA],
+    n_eta: usize,
+    np: usize,
+    /// `x - x_ref`.
+    dx: State,
+    limits: &'a [LimitLinear],
+    envelope: &'a [LimitLinear; 3],
+    bounds: [Option<(f64, f64)>; 3],
+}
+
+/// The tracking cost's quadratic: its Hessian's factor and unconstrained minimiser.
+struct TrackingQp {
+    chol: nalgebra::Cholesky<f64, nalgebra::Const<MAX_PARAMS>>,
+    unconstrained: PVec,
+}
+
+impl LinearCost<'_> {
+    /// The tracking part's normal equations (a trace-relative ridge keeps them solvable
+    /// when a bump barely moves eta); `None` if they are not.
+    fn tracking_qp(&self) -> Option<TrackingQp> {
+        let (n, np) = (self.n_eta, self.np);
+        let mut h = PMat::identity();
+        let mut g = PVec::zeros();
+        for i in 0..np {
+            for j in 0..np {
+                h[(i, j)] = (0..n)
+                    .map(|e| self.q[e] * self.b[(e, i)] * self.b[(e, j)])
+                    .sum::<f64>();
+            }
+            g[i] = (0..n)
+                .map(|e| self.q[e] * self.b[(e, i)] * self.r0[e])
+                .sum::<f64>();
+        }
+        let trace: f64 = (0..np).map(|i| h[(i, i)]).sum();
+        for i in 0..np {
+            h[(i, i)] += 1e-12 * trace + f64::MIN_POSITIVE;
+        }
+        let chol = h.cholesky()?;
+        let mut unconstrained = chol.solve(&(-g));
+        for k in 0..np {
+            unconstrained[k] += self.p0[k];
+        }
+        unconstrained
+            .iter()
+            .all(|v| v.is_finite())
+            .then_some(TrackingQp {
+                chol,
+                unconstrained,
+            })
+    }
+
+    /// The constraint the model at `p` violates most (relative to its bound), if any.
+    fn most_violated(&self, p: &[f64; MAX_PARAMS], bound: f64) -> Option<Constraint> {
+        let np = self.np;
+        let mut worst: Option<(f64, Constraint)> = None;
+        let mut consider = |excess: f64, c: Constraint| {
+            if excess > 1e-9 && worst.as_ref().is_none_or(|(e, _)| excess > *e) {
+                worst = Some((excess, c));
+            }
+        };
+        for k in 0..np {
+            let mut a = PVec::zeros();
+            a[k] = p[k].signum();
+            consider(
+                (p[k].abs() - bound) / bound,
+                Constraint {
+                    a,
+                    b: bound,
+                    limit: false,
+                },
+            );
+        }
+        // The quantities whose envelope may pass their bound.
+        let mut open = [false; 3];
+        for (c, limit) in self.bounds.iter().enumerate() {
+            let Some((bound, _)) = *limit else {
+                continue;
+            };
+            let e = &self.envelope[c];
+            let mut reach = e.value[c];
+            for (s, d) in self.dx.iter().zip(&e.dx[c]) {
+                reach += d * s.abs();
+            }
+            for k in 0..np {
+                reach += e.dp[c][k] * p[k].abs();
+            }
+            open[c] = reach > bound;
+        }
+        if !open.iter().any(|o| *o) {
+            return worst.map(|(_, c)| c);
+        }
+        for node in self.limits {
+            for (c, limit) in self.bounds.iter().enumerate() {
+                let Some((bound, _)) = *limit else {
+                    continue;
+                };
+                if !open[c] {
+                    continue;
+                }
+                let dp = &node.dp[c];
+                let mut at_zero = node.value[c];
+                for (s, d) in self.dx.iter().zip(&node.dx[c]) {
+                    at_zero += d * s;
+                }
+                let mut value = at_zero;
+                for k in 0..np {
+                    value += dp[k] * p[k];
+                }
+                let excess = (value.abs() - bound) / bound;
+                if excess > 1e-9 {
+                    // sign (c0 + D p) <= bound.
+                    let sign = value.signum();
+                    let mut a = PVec::zeros();
+                    for k in 0..np {
+                        a[k] = sign * dp[k];
+                    }
+                    let b = bound - sign * at_zero;
+                    consider(excess, Constraint { a, b, limit: true });
+                }
+            }
+        }
+        worst.map(|(_, c)| c)
+    }
+}
+
+impl TrackingQp {
+    /// The tracking cost's minimiser with `working` held as equalities, and their
+    /// multipliers; `None` if the constraints are dependent.
+    fn solve_on(&self, working: &[Constraint], np: usize) -> Option<([f64; MAX_PARAMS], PVec)> {
+        let m = working.len();
+        let mut y = [PVec::zeros(); MAX_PARAMS];
+        for (yi, c) in y.iter_mut().zip(working) {
+            *yi = self.chol.solve(&c.a);
+        }
+        let mut s = PMat::identity();
+        let mut rhs = PVec::zeros();
+        let mut trace = 0.0;
+        for i in 0..m {
+            for j in 0..m {
+                s[(i, j)] = working[i].a.dot(&y[j]);
+            }
+            rhs[i] = working[i].a.dot(&self.unconstrained) - working[i].b;
+            trace += s[(i, i)];
+        }
+        for i in 0..m {
+            s[(i, i)] += 1e-12 * trace;
+        }
+        let lambda = s.cholesky()?.solve(&rhs);
+        let mut p = [0.0; MAX_PARAMS];
+        for k in 0..np {
+            p[k] = self.unconstrained[k] - (0..m).map(|i| lambda[i] * y[i][k]).sum::<f64>();
+        }
+        (p.iter().all(|v| v.is_finite()) && lambda.iter().all(|v| v.is_finite()))
+            .then_some((p, lambda))
+    }
 }

@@ -115,22 +115,7 @@ impl<M: Model> Nmpc<M> {
                     .chain(l.dp.iter().flatten())
             }))
             .all(|v| v.is_finite());
-        let mut envelope = [LimitLinear {
-            value: [0.0; 3],
-            dx: [[0.0; STATE_LEN]; 3],
-            dp: [[0.0; MAX_PARAMS]; 3],
-        }; 3];
-        for (c, e) in envelope.iter_mut().enumerate() {
-            for l in &limits {
-                e.value[c] = e.value[c].max(l.value[c].abs());
-                for (m, d) in e.dx[c].iter_mut().zip(&l.dx[c]) {
-                    *m = m.max(d.abs());
-                }
-                for (m, d) in e.dp[c].iter_mut().zip(&l.dp[c]) {
-                    *m = m.max(d.abs());
-                }
-            }
-        }
+        let envelope = envelope(&limits);
         finite.then(|| SectionLinear {
             x_ref: *x_ref,
             f0: at.eta,
@@ -186,60 +171,9 @@ impl<M: Model> Nmpc<M> {
             envelope: &l.envelope,
             bounds: self.limit_bounds(),
         };
-        // The least-squares p of the tracking part alone: the answer when it stays in the
-        // box and leaves the limits alone, as it mostly does.
-        let Some(qp) = model.tracking_qp() else {
-            return out;
-        };
-        let mut p = [0.0; MAX_PARAMS];
-        for k in 0..np {
-            p[k] = qp.unconstrained[k];
-        }
-        // Else the model's minimiser over the box with the limits held (a dual active-set
-        // method from the unconstrained minimiser: add the most violated constraint, drop
-        // one whose multiplier turns negative; at most `np` are active at once).
-        let mut working = [Constraint::default(); MAX_PARAMS];
-        let mut active = 0;
-        for _ in 0..QP_ITERATIONS {
-            let Some(violated) = model.most_violated(&p, bound) else {
-                break;
-            };
-            if active == np {
-                break;
-            }
-            working[active] = violated;
-            active += 1;
-            loop {
-                let Some((next, lambda)) = qp.solve_on(&working[..active], np) else {
-                    active -= 1;
-                    break;
-                };
-                let (worst, least) = (0..active).map(|i| (i, lambda[i])).fold((0, 0.0), |m, c| {
-                    if c.1 < m.1 {
-                        c
-                    } else {
-                        m
-                    }
-                });
-                if least < 0.0 {
-                    working.copy_within(worst + 1..active, worst);
-                    active -= 1;
-                    continue;
-                }
-                p = next;
-                break;
-            }
-        }
-        for v in p.iter_mut().take(np) {
-            *v = v.clamp(-bound, bound);
-        }
-        if p.iter().all(|v| v.is_finite()) {
-            FirstIterate {
-                p,
-                on_limit: working[..active].iter().any(|c| c.limit),
-            }
-        } else {
-            out
+        match model.minimise(bound) {
+            Some((p, on_limit)) => FirstIterate { p, on_limit },
+            None => out,
         }
     }
 }
@@ -262,8 +196,29 @@ pub(super) struct Anchor {
 pub struct FirstIterate {
     /// The parameters (entries past `n_params` are zero).
     pub p: [f64; MAX_PARAMS],
-    /// The linear model's minimiser lies on a limit (its penalty is positive there).
+    /// The linear model's minimiser lies on a limit (one is active there).
     pub on_limit: bool,
+}
+
+/// Per limited quantity, the largest `|value|`, `|dx_j|` and `|dp_k|` over `nodes`.
+fn envelope(nodes: &[LimitLinear]) -> [LimitLinear; 3] {
+    let mut envelope = [LimitLinear {
+        value: [0.0; 3],
+        dx: [[0.0; STATE_LEN]; 3],
+        dp: [[0.0; MAX_PARAMS]; 3],
+    }; 3];
+    for (c, e) in envelope.iter_mut().enumerate() {
+        for l in nodes {
+            e.value[c] = e.value[c].max(l.value[c].abs());
+            for (m, d) in e.dx[c].iter_mut().zip(&l.dx[c]) {
+                *m = m.max(d.abs());
+            }
+            for (m, d) in e.dp[c].iter_mut().zip(&l.dp[c]) {
+                *m = m.max(d.abs());
+            }
+        }
+    }
+    envelope
 }
 
 /// Most constraints the active-set method adds (each costs a pass over the prediction's
@@ -303,6 +258,65 @@ struct TrackingQp {
 }
 
 impl LinearCost<'_> {
+    /// The model's minimiser over the box `|p_k| <= bound` with the limits held, and
+    /// whether a limit is active there. The least-squares p of the tracking part alone
+    /// is the answer when it stays in the box and off the limits, as it mostly does;
+    /// else a dual active-set method from it adds the most violated constraint and
+    /// drops one whose multiplier turns negative (at most `np` are active at once).
+    /// `None` if the tracking part's normal equations cannot be solved.
+    fn minimise(&self, bound: f64) -> Option<([f64; MAX_PARAMS], bool)> {
+        let np = self.np;
+        let qp = self.tracking_qp()?;
+        let mut p = [0.0; MAX_PARAMS];
+        for k in 0..np {
+            p[k] = qp.unconstrained[k];
+        }
+        let mut working = [Constraint::default(); MAX_PARAMS];
+        let mut active = 0;
+        for _ in 0..QP_ITERATIONS {
+            let Some(violated) = self.most_violated(&p, bound) else {
+                break;
+            };
+            if active == np {
+                break;
+            }
+            working[active] = violated;
+            active += 1;
+            let mut dependent = false;
+            loop {
+                let Some((next, lambda)) = qp.solve_on(&working[..active], np) else {
+                    // The new constraint depends on the others: keep the last answer.
+                    active -= 1;
+                    dependent = true;
+                    break;
+                };
+                let (worst, least) = (0..active).map(|i| (i, lambda[i])).fold((0, 0.0), |m, c| {
+                    if c.1 < m.1 {
+                        c
+                    } else {
+                        m
+                    }
+                });
+                if least < 0.0 {
+                    working.copy_within(worst + 1..active, worst);
+                    active -= 1;
+                    continue;
+                }
+                p = next;
+                break;
+            }
+            if dependent {
+                break;
+            }
+        }
+        for v in p.iter_mut().take(np) {
+            *v = v.clamp(-bound, bound);
+        }
+        p.iter()
+            .all(|v| v.is_finite())
+            .then(|| (p, working[..active].iter().any(|c| c.limit)))
+    }
+
     /// The tracking part's normal equations (a trace-relative ridge keeps them solvable
     /// when a bump barely moves eta); `None` if they are not.
     fn tracking_qp(&self) -> Option<TrackingQp> {
@@ -440,5 +454,107 @@ impl TrackingQp {
         }
         (p.iter().all(|v| v.is_finite()) && lambda.iter().all(|v| v.is_finite()))
             .then_some((p, lambda))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A two-parameter model with limits in several directions.
+    fn nodes() -> Vec<LimitLinear> {
+        let mut dx = [[0.0; STATE_LEN]; 3];
+        dx[2][2] = 0.5;
+        [
+            (0.05, [1.0, 0.3]),
+            (-0.02, [0.2, 1.0]),
+            (0.0, [1.0, -1.0]),
+            (0.1, [0.7, 0.7]),
+        ]
+        .iter()
+        .map(|&(v, d)| LimitLinear {
+            value: [0.0, 0.0, v],
+            dx,
+            dp: [[0.0; MAX_PARAMS], [0.0; MAX_PARAMS], [d[0], d[1], 0.0, 0.0]],
+        })
+        .collect()
+    }
+
+    #[test]
+    fn the_model_minimiser_is_the_constrained_minimum_of_a_dense_grid() {
+        // The active-set answer must be feasible and no feasible grid point may be
+        // lower (within the grid's resolution), for targets that put the unconstrained
+        // minimiser inside, beyond one limit, beyond two, and beyond the box.
+        let nodes = nodes();
+        let env = envelope(&nodes);
+        let mut b = SMatrix::<f64, MAX_ETA, MAX_PARAMS>::zeros();
+        b[(0, 0)] = 1.0;
+        b[(0, 1)] = 0.4;
+        b[(1, 0)] = -0.3;
+        b[(1, 1)] = 1.2;
+        let (bound, limit) = (1.0, 0.4);
+        let mut dx = State::zeros();
+        dx[2] = 0.1;
+        for r in [
+            [0.05, -0.02],
+            [-0.6, -0.1],
+            [-0.7, -0.9],
+            [3.0, -2.5],
+            [0.2, 0.9],
+        ] {
+            let model = LinearCost {
+                r0: Eta::new(r[0], r[1], 0.0, 0.0),
+                b,
+                p0: [0.0; MAX_PARAMS],
+                q: [1.0, 0.5, 0.0, 0.0],
+                n_eta: 2,
+                np: 2,
+                dx,
+                limits: &nodes,
+                envelope: &env,
+                bounds: [None, None, Some((limit, 1.0))],
+            };
+            let cost = |p: &[f64; MAX_PARAMS]| {
+                let e = model.r0 + b.column(0) * p[0] + b.column(1) * p[1];
+                e[0] * e[0] + 0.5 * e[1] * e[1]
+            };
+            let feasible = |p: &[f64; MAX_PARAMS], slack: f64| {
+                p.iter().all(|v| v.abs() <= bound + slack)
+                    && nodes.iter().all(|n| {
+                        let v =
+                            n.value[2] + n.dx[2][2] * dx[2] + n.dp[2][0] * p[0] + n.dp[2][1] * p[1];
+                        v.abs() <= limit + slack
+                    })
+            };
+            let (p, on_limit) = model.minimise(bound).expect("solvable");
+            assert!(feasible(&p, 1e-9), "{r:?}: {p:?} infeasible");
+            let n = 801;
+            let mut grid_min = f64::INFINITY;
+            for i in 0..n {
+                for j in 0..n {
+                    let at = |k: usize| -bound + 2.0 * bound * k as f64 / (n - 1) as f64;
+                    let g = [at(i), at(j), 0.0, 0.0];
+                    if feasible(&g, 0.0) {
+                        grid_min = grid_min.min(cost(&g));
+                    }
+                }
+            }
+            assert!(
+                cost(&p) <= grid_min + 1e-9,
+                "{r:?}: {} vs grid {grid_min}",
+                cost(&p)
+            );
+            // A limit is reported active exactly when the unconstrained answer breaks one.
+            let free = model.tracking_qp().unwrap().unconstrained;
+            let free = [free[0], free[1], 0.0, 0.0];
+            let breaks = nodes.iter().any(|n| {
+                let v =
+                    n.value[2] + n.dx[2][2] * dx[2] + n.dp[2][0] * free[0] + n.dp[2][1] * free[1];
+                v.abs() > limit
+            });
+            if !breaks {
+                assert!(!on_limit, "{r:?}");
+            }
+        }
     }
 }

@@ -170,11 +170,7 @@ fn the_first_iterate_knows_the_input_limit() {
         "{} N",
         at.max_abs_input
     );
-    let ecp = common::ecp505_nmpc(NmpcConfig {
-        n_params: 2,
-        input_limit: 2.0,
-        ..NmpcConfig::default()
-    });
+    let ecp = ecp505_with_a_2_n_limit();
     let mut on_limit = 0;
     for x in limited_states() {
         let first = ecp.first_iterate(&x, 0);
@@ -191,6 +187,15 @@ fn the_first_iterate_knows_the_input_limit() {
         on_limit >= 4,
         "the model must see the limit on four of these states"
     );
+}
+
+/// The ECP 505's NMPC with `np = 2` and a 2 N input limit (10 N nominal).
+fn ecp505_with_a_2_n_limit() -> pendulab_core::control::Nmpc<pendulab_core::model::Ecp505> {
+    common::ecp505_nmpc(NmpcConfig {
+        n_params: 2,
+        input_limit: 2.0,
+        ..NmpcConfig::default()
+    })
 }
 
 /// States from which a 2 N input limit binds on the ECP 505.
@@ -212,11 +217,7 @@ fn with_the_input_limit_binding_the_answer_is_the_box_minimum() {
     // The penalty stages (re-weighted without predictions, skipped when the limit
     // barely binds) and the wall learned from trials must still end at the minimum
     // of the whole penalised cost on the box.
-    let ctl = common::ecp505_nmpc(NmpcConfig {
-        n_params: 2,
-        input_limit: 2.0,
-        ..NmpcConfig::default()
-    });
+    let ctl = ecp505_with_a_2_n_limit();
     let mut binding = 0;
     for x in limited_states() {
         let grid_min = common::box_grid_min_np2(&ctl, &x, 161);

@@ -27,7 +27,8 @@ const STEP_ATOL: f64 = 1e-15;
 const FREE_STEP: f64 = 3e-4;
 /// The trust radius a Levenberg-Marquardt stage starts with, relative to `p_bound`.
 const TRUST_START: f64 = 0.1;
-/// Penalty share of the cost below which the continuation jumps to the final weight.
+/// Penalty share of the cost below which a limit barely binds: the continuation jumps
+/// to the final weight, and a step models the limit one-sided.
 const SKIP_SHARE: f64 = 1e-2;
 /// The least Levenberg-Marquardt damping (a step at it counts as undamped).
 const LAMBDA_MIN: f64 = 1e-10;

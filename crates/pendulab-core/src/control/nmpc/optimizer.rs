@@ -430,11 +430,9 @@ impl<M: Model> Nmpc<M> {
         let mut evaluations = 0;
         let mut iterations = 0;
         let mut status = SolveStatus::MaxIterations;
-        // The best point seen: the bracket's logic rests on the sign of `J'`, which a
-        // cost underflowing to denormals no longer has.
-        let mut best = (p, cur);
         while iterations < self.config.max_iterations {
             let g = cur.grad[0];
+            // A cost underflowing to denormals leaves `J'` no reliable sign for the bracket.
             if cur.cost <= 1e-30
                 || g == 0.0
                 || (p[0] <= -bound && g > 0.0)
@@ -496,16 +494,10 @@ impl<M: Model> Nmpc<M> {
             prev = Some((p[0], g));
             p[0] = trial;
             cur = next;
-            if cur.cost < best.1.cost {
-                best = (p, cur);
-            }
             if moved <= scalar_rtol(&cur) * p[0].abs() + STEP_ATOL {
                 status = SolveStatus::Converged;
                 break;
             }
-        }
-        if best.1.cost < cur.cost {
-            (p, cur) = best;
         }
         StageResult {
             p,

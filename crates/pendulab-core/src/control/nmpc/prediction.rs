@@ -236,10 +236,7 @@ impl<M: Model> Nmpc<M> {
                 y: &y_node,
                 j: &j_node,
             };
-            if let Some(t) = trace.as_deref_mut() {
-                t.push(limit_node::<NE, NP, NA>(&node));
-            }
-            Self::constrain::<NE, NP, NA>(&mut lim, node, &limits, weight);
+            Self::constrain::<NE, NP, NA>(&mut lim, node, &limits, weight, trace.as_deref_mut());
             r0 = r1;
             d0 = d1;
         }
@@ -252,10 +249,7 @@ impl<M: Model> Nmpc<M> {
             y: &y,
             j: &j_end,
         };
-        if let Some(t) = trace {
-            t.push(limit_node::<NE, NP, NA>(&node));
-        }
-        Self::constrain::<NE, NP, NA>(&mut lim, node, &limits, weight);
+        Self::constrain::<NE, NP, NA>(&mut lim, node, &limits, weight, trace);
 
         let mut eta_end = Eta::zeros();
         let mut sens = SMatrix::<f64, MAX_ETA, MAX_PARAMS>::zeros();
@@ -364,14 +358,19 @@ impl<M: Model> Nmpc<M> {
         (dy, j)
     }
 
-    /// Add the actuated-limit and input residuals of one node of the prediction.
+    /// Add the actuated-limit and input residuals of one node of the prediction (and,
+    /// with `trace`, record its limited quantities).
     #[inline]
     fn constrain<const NE: usize, const NP: usize, const NA: usize>(
         lim: &mut LimitResiduals,
         node: Node<'_, NA>,
         limits: &[Option<(f64, f64)>; 3],
         weight: f64,
+        trace: Option<&mut Vec<LimitNode>>,
     ) {
+        if let Some(t) = trace {
+            t.push(limit_node::<NE, NP, NA>(&node));
+        }
         let Node { r, d, y, j } = node;
         lim.max_abs_qa = lim.max_abs_qa.max(r.pos.abs());
         if let Some((bound, w)) = limits[0] {

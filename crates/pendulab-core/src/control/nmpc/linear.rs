@@ -3,9 +3,10 @@
 //! starts from once the sequence has settled (the previous target) and `p = 0`.
 //!
 //! It is computed once per setting (`A` by central differences of predictions, `B` from
-//! the prediction's own sensitivities), so a decision pays nothing for it: the least-
-//! squares `p` of the linear model is a few multiply-adds, and it competes with the warm
-//! start by the linear model's cost, at no prediction.
+//! the prediction's own sensitivities), together with the limited quantities at every
+//! node of the prediction, so a decision pays nothing for it: the model's minimiser with
+//! the limits held is a least-squares solve, and where a limit binds a few steps of an
+//! active-set method, at no prediction.
 
 use super::cache::SettingsCache;
 use super::prediction::{PMat, PVec};
@@ -35,7 +36,7 @@ pub struct SectionLinear {
     /// Per limited quantity, the largest `|value|`, `|dx_j|` and `|dp_k|` over the nodes:
     /// a bound on the quantity's model that settles most decisions without visiting
     /// every node.
-    envelope: [LimitLinear; 3],
+    envelope: LimitLinear,
 }
 
 /// The limited quantities of one node of the prediction (`q_a_ref`, `q_a_ref'`, `u`, as
@@ -201,14 +202,14 @@ pub struct FirstIterate {
 }
 
 /// Per limited quantity, the largest `|value|`, `|dx_j|` and `|dp_k|` over `nodes`.
-fn envelope(nodes: &[LimitLinear]) -> [LimitLinear; 3] {
-    let mut envelope = [LimitLinear {
+fn envelope(nodes: &[LimitLinear]) -> LimitLinear {
+    let mut e = LimitLinear {
         value: [0.0; 3],
         dx: [[0.0; STATE_LEN]; 3],
         dp: [[0.0; MAX_PARAMS]; 3],
-    }; 3];
-    for (c, e) in envelope.iter_mut().enumerate() {
-        for l in nodes {
+    };
+    for l in nodes {
+        for c in 0..3 {
             e.value[c] = e.value[c].max(l.value[c].abs());
             for (m, d) in e.dx[c].iter_mut().zip(&l.dx[c]) {
                 *m = m.max(d.abs());
@@ -218,7 +219,7 @@ fn envelope(nodes: &[LimitLinear]) -> [LimitLinear; 3] {
             }
         }
     }
-    envelope
+    e
 }
 
 /// Most constraints the active-set method adds (each costs a pass over the prediction's
@@ -247,7 +248,7 @@ struct LinearCost<'a> {
     /// `x - x_ref`.
     dx: State,
     limits: &'a [LimitLinear],
-    envelope: &'a [LimitLinear; 3],
+    envelope: &'a LimitLinear,
     bounds: [Option<(f64, f64)>; 3],
 }
 
@@ -378,7 +379,7 @@ impl LinearCost<'_> {
             let Some((bound, _)) = *limit else {
                 continue;
             };
-            let e = &self.envelope[c];
+            let e = self.envelope;
             let mut reach = e.value[c];
             for (s, d) in self.dx.iter().zip(&e.dx[c]) {
                 reach += d * s.abs();

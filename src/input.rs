@@ -17,24 +17,54 @@ pub const EXIT_INTERRUPTED: u8 = 130;
 pub struct BadInput(pub String);
 
 /// A file or folder that could not be read or written: exit status 2, naming the path.
+///
+/// The system's reason is part of the message and not a separate cause, so that a
+/// chain of causes never prints it twice.
 #[derive(Debug, thiserror::Error)]
-#[error("{path}: {what}: {source}")]
+#[error("{path}: {what}: {}", io_reason(.reason))]
 pub struct IoFailure {
     /// The path.
     pub path: PathBuf,
     /// What was being done.
     pub what: String,
     /// The system's reason.
-    pub source: std::io::Error,
+    pub reason: std::io::Error,
+}
+
+/// An I/O error's words without a repeated inner error (`Broken pipe (os error 32)`).
+fn io_reason(e: &std::io::Error) -> String {
+    let text = e.to_string();
+    match std::error::Error::source(e).map(|s| s.to_string()) {
+        Some(inner) if text.contains(&inner) => text,
+        Some(inner) => format!("{text}: {inner}"),
+        None => text,
+    }
+}
+
+/// The error and its causes on one line, each said once: a cause whose words are
+/// already in the message (an `IoFailure` wrapped with context) is not repeated.
+pub fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if s.is_empty() || out.contains(&s) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&s);
+    }
+    out
 }
 
 impl IoFailure {
     /// Wrap an I/O error with the path and the operation.
-    pub fn new(path: &Path, what: &str, source: std::io::Error) -> Self {
+    pub fn new(path: &Path, what: &str, reason: std::io::Error) -> Self {
         Self {
             path: path.to_path_buf(),
             what: what.into(),
-            source,
+            reason,
         }
     }
 }

@@ -3,7 +3,7 @@
 //! label width so stacked plots line up, and a minimum span from the quantity's
 //! physical scale so a still machine is drawn still.
 
-use egui_plot::{uniform_grid_spacer, GridInput, GridMark, Plot};
+use egui_plot::{uniform_grid_spacer, AxisHints, GridInput, GridMark, Plot};
 use std::ops::RangeInclusive;
 
 /// Width of the y axis (pixels): wide enough for the longest label.
@@ -45,27 +45,52 @@ pub fn nice_step(x: f64) -> f64 {
         .unwrap_or(10.0 * p)
 }
 
-/// Grid steps whose labelled one is about eight minimum spacings apart, so x labels
-/// (which egui_plot shows only when 60 px apart) appear at 1-2-5 values.
+/// Label spacing of the x axis (points): egui_plot fades a label in over this range.
+const X_LABELS: (f32, f32) = (44.0, 45.0);
+/// The same for y: labels are fully drawn from 15 points apart.
+const Y_LABELS: (f32, f32) = (14.0, 15.0);
+
+/// Grid steps whose labelled one is the first 1-2-5 value at least `spacing` points
+/// apart; `base` is egui_plot's smallest grid step (8 points, in data units).
+fn steps(input: GridInput, spacing: f32) -> [f64; 3] {
+    let label = nice_step(input.base_step_size * spacing as f64 / 8.0);
+    [label, label * 10.0, label * 100.0]
+}
+
 fn x_steps(input: GridInput) -> [f64; 3] {
-    let label = nice_step(7.6 * input.base_step_size);
-    [label, label * 10.0, label * 100.0]
+    steps(input, X_LABELS.1 + 20.0)
 }
 
-/// The same for y, whose labels egui_plot shows from 20 px apart (three spacings).
 fn y_steps(input: GridInput) -> [f64; 3] {
-    let label = nice_step(2.7 * input.base_step_size);
-    [label, label * 10.0, label * 100.0]
+    // Labels 15 to 38 points apart: a plot 60 points high still has two.
+    steps(input, Y_LABELS.1)
 }
 
-/// The plot with tick labels on both axes and a fixed y-axis width.
+/// The plot with tick labels on both axes (every labelled step drawn in full, never
+/// faded to nothing) and a fixed y-axis width.
 pub fn with_ticks(plot: Plot<'_>) -> Plot<'_> {
-    plot.x_axis_formatter(fmt)
+    plot.custom_x_axes(vec![AxisHints::new_x()
+        .formatter(fmt)
+        .label_spacing(X_LABELS.0..=X_LABELS.1)])
+        .custom_y_axes(vec![AxisHints::new_y()
+            .formatter(fmt_y)
+            .label_spacing(Y_LABELS.0..=Y_LABELS.1)
+            .min_thickness(Y_AXIS_WIDTH)])
         .x_grid_spacer(uniform_grid_spacer(x_steps))
-        .y_axis_formatter(fmt_y)
         .y_grid_spacer(uniform_grid_spacer(y_steps))
-        .y_axis_min_width(Y_AXIS_WIDTH)
         .show_axes([true, true])
+}
+
+/// The labelled ticks a y axis of `height` points over `[lo, hi]` shows (tests).
+pub fn y_labels(lo: f64, hi: f64, height: f32) -> Vec<f64> {
+    let base = (hi - lo) / height as f64 * 8.0;
+    let [step, ..] = y_steps(GridInput {
+        bounds: (lo, hi),
+        base_step_size: base,
+    });
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|k| k as f64 * step).collect()
 }
 
 /// `[lo, hi]` covering `[min, max]` and at least `min_half` either side of its centre.
@@ -102,6 +127,18 @@ mod tests {
         assert_eq!(nice_step(3.0), 5.0);
         assert_eq!(nice_step(6.0), 10.0);
         assert_eq!(nice_step(1.0), 1.0);
+    }
+
+    #[test]
+    fn a_short_plot_of_a_large_range_still_labels_both_sides_of_zero() {
+        // The reaction wheel's speed: limits at +-400 rad/s in a plot 70 points high
+        // (its only label had been "0").
+        let labels = y_labels(-440.0, 440.0, 70.0);
+        assert!(labels.len() >= 3, "{labels:?}");
+        assert!(labels.iter().any(|v| *v < 0.0) && labels.iter().any(|v| *v > 0.0));
+        // Labelled steps are at least the full-strength spacing apart.
+        let step = labels[1] - labels[0];
+        assert!(step / 880.0 * 70.0 >= Y_LABELS.1 as f64, "{step}");
     }
 
     #[test]

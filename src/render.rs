@@ -5,8 +5,48 @@
 
 use anyhow::{Context, Result};
 
+/// Give Mesa a runtime folder of its own when the environment has none (a headless
+/// machine, CI, a cron job): without one, its window-system code prints "error:
+/// XDG_RUNTIME_DIR is invalid or not set" on every device it opens, burying the one
+/// line a refusal is. The folder is private (0700) and made once per process.
+pub fn ensure_runtime_dir() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let valid = std::env::var_os("XDG_RUNTIME_DIR")
+            .map(std::path::PathBuf::from)
+            .is_some_and(|p| p.is_absolute() && p.is_dir());
+        if valid {
+            return;
+        }
+        let dir = std::env::temp_dir().join(format!("pendulab-runtime-{}", uid()));
+        if std::fs::create_dir_all(&dir).is_ok() {
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+            }
+            // Set before any renderer thread exists (it is read when a device opens).
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        }
+    });
+}
+
+/// The user's id (the runtime folder is per user, as the system's would be).
+fn uid() -> u32 {
+    #[cfg(unix)]
+    {
+        // SAFETY: getuid has no preconditions and cannot fail.
+        unsafe { libc::getuid() }
+    }
+    #[cfg(not(unix))]
+    {
+        0
+    }
+}
+
 /// Fail loudly, naming the package to install, when wgpu finds no adapter at all.
 pub fn ensure_adapter() -> Result<()> {
+    ensure_runtime_dir();
     let instance = wgpu::Instance::default();
     let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
     if adapters.is_empty() {

@@ -4,7 +4,7 @@
 
 use crate::input::{BadInput, IoFailure};
 use crate::output::ResultSet;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -80,22 +80,46 @@ pub fn check_tools(format: Format) -> Result<()> {
 
 enum Sink {
     Gif(gif::Encoder<std::io::BufWriter<std::fs::File>>),
-    Mp4(Child),
+    Mp4 {
+        child: Child,
+        /// ffmpeg's standard error, read on a thread so that it can never fill its pipe.
+        stderr: Option<std::thread::JoinHandle<String>>,
+    },
 }
 
-/// A recording being written: frames go in one at a time; `finish` makes the file whole.
+/// Shortest time a GIF frame may be shown (hundredths of a second): browsers show a
+/// delay of 0 or 1 as 10, so a shorter frame would slow the whole recording down.
+const GIF_MIN_DELAY: u32 = 2;
+
+/// A recording being written: frames go in one at a time, each shown for its own slice
+/// of time; `finish` makes the file whole.
+///
+/// The output has a clock of its own (hundredths of a second for a GIF, `1/fps` for an
+/// MP4). Frame `k` is shown from `E_k` to `E_k + d_k` (`E` the time pushed so far), for
+/// `round(E_k + d_k) - round(E_k)` ticks: rounding never accumulates, so the recording
+/// lasts as long as the frames it was given, within one tick.
 pub struct Recorder {
     set: Option<ResultSet>,
-    name: String,
     path: PathBuf,
     sink: Option<Sink>,
     size: (u32, u32),
     fps: f64,
     frames: usize,
+    /// Seconds pushed so far.
+    elapsed: f64,
+    /// Ticks written so far.
+    ticks: u64,
+    /// A GIF frame waiting for its delay to reach [`GIF_MIN_DELAY`].
+    held: Option<Frame>,
+}
+
+fn pipe_error(path: &Path, e: std::io::Error) -> anyhow::Error {
+    IoFailure::new(path, "cannot write", e).into()
 }
 
 impl Recorder {
-    /// Start a recording of `size` frames at `fps` into `path`.
+    /// Start a recording of `size` frames at `fps` into `path` (an MP4 of an odd size is
+    /// padded by a pixel to the even size H.264 needs).
     pub fn create(path: &Path, size: (u32, u32), fps: f64) -> Result<Self> {
         let format = Format::of(path)?;
         check_tools(format)?;
@@ -115,16 +139,17 @@ impl Recorder {
                     size.1 as u16,
                     &[],
                 )
-                .map_err(|e| IoFailure::new(path, "cannot write", std::io::Error::other(e)))?;
+                .map_err(|e| pipe_error(path, std::io::Error::other(e)))?;
                 e.set_repeat(gif::Repeat::Infinite)
-                    .map_err(|e| IoFailure::new(path, "cannot write", std::io::Error::other(e)))?;
+                    .map_err(|e| pipe_error(path, std::io::Error::other(e)))?;
                 Sink::Gif(e)
             }
             Format::Mp4 => {
                 drop(file);
-                let child = Command::new("ffmpeg")
+                let mut child = Command::new("ffmpeg")
                     .args([
                         "-y",
+                        "-nostdin",
                         "-loglevel",
                         "error",
                         "-f",
@@ -137,25 +162,45 @@ impl Recorder {
                     .arg("-r")
                     .arg(format!("{fps}"))
                     .args([
-                        "-i", "-", "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4",
+                        "-i",
+                        "-",
+                        "-an",
+                        // H.264 in yuv420p needs even sides: pad, never fail.
+                        "-vf",
+                        "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+                        "-c:v",
+                        "libx264",
+                        "-pix_fmt",
+                        "yuv420p",
+                        "-f",
+                        "mp4",
                     ])
                     .arg(&temp)
                     .stdin(Stdio::piped())
                     .stdout(Stdio::null())
                     .stderr(Stdio::piped())
                     .spawn()
-                    .context("starting ffmpeg")?;
-                Sink::Mp4(child)
+                    .map_err(|e| IoFailure::new(Path::new("ffmpeg"), "cannot start", e))?;
+                let stderr = child.stderr.take().map(|mut err| {
+                    std::thread::spawn(move || {
+                        let mut text = String::new();
+                        let _ = std::io::Read::read_to_string(&mut err, &mut text);
+                        text
+                    })
+                });
+                Sink::Mp4 { child, stderr }
             }
         };
         Ok(Self {
             set: Some(set),
-            name,
             path: path.to_path_buf(),
             sink: Some(sink),
             size,
             fps,
             frames: 0,
+            elapsed: 0.0,
+            ticks: 0,
+            held: None,
         })
     }
 
@@ -164,40 +209,116 @@ impl Recorder {
         self.frames
     }
 
-    /// Encode one frame (and let it go).
+    /// Seconds the recording lasts so far.
+    pub fn duration(&self) -> f64 {
+        self.elapsed
+    }
+
+    /// Ticks of the output's clock per second.
+    fn tick_rate(&self) -> f64 {
+        match self.sink {
+            Some(Sink::Gif(_)) => 100.0,
+            _ => self.fps,
+        }
+    }
+
+    /// Encode one frame shown for `1/fps` (and let it go).
     pub fn push(&mut self, frame: Frame) -> Result<()> {
+        let d = 1.0 / self.fps;
+        self.push_for(frame, d)
+    }
+
+    /// Encode one frame shown for `seconds` (and let it go).
+    pub fn push_for(&mut self, frame: Frame, seconds: f64) -> Result<()> {
         let (w, h) = self.size;
         let img = if frame.0.dimensions() == (w, h) {
             frame
         } else {
-            Frame::new(image::imageops::resize(
-                &frame.0,
-                w,
-                h,
-                image::imageops::FilterType::Triangle,
-            ))
+            let resized =
+                image::imageops::resize(&frame.0, w, h, image::imageops::FilterType::Triangle);
+            drop(frame);
+            Frame::new(resized)
         };
-        let fail = |e: std::io::Error| IoFailure::new(&self.path, "cannot write", e);
-        match self.sink.as_mut().expect("not finished") {
-            Sink::Gif(enc) => {
-                let mut rgba = img.0.as_raw().clone();
-                let mut f = gif::Frame::from_rgba_speed(w as u16, h as u16, &mut rgba, 20);
-                // GIF delays are hundredths of a second.
-                f.delay = (100.0 / self.fps).round().max(1.0) as u16;
-                enc.write_frame(&f)
-                    .map_err(|e| fail(std::io::Error::other(e)))?;
+        let rate = self.tick_rate();
+        let seconds = if seconds.is_finite() {
+            seconds.max(0.0)
+        } else {
+            0.0
+        };
+        match self.sink {
+            Some(Sink::Gif(_)) => {
+                // The frame held so far is shown until this one starts.
+                if let Some(prev) = self.held.take() {
+                    let due = (self.elapsed * rate).round() as u64;
+                    let delay = due.saturating_sub(self.ticks) as u32;
+                    if delay >= GIF_MIN_DELAY {
+                        self.write_gif(prev, delay)?;
+                        self.held = Some(img);
+                    } else {
+                        // Too short to show: the earlier frame stays up longer.
+                        self.held = Some(prev);
+                    }
+                } else {
+                    self.held = Some(img);
+                }
+                self.elapsed += seconds;
             }
-            Sink::Mp4(child) => {
-                let stdin = child.stdin.as_mut().expect("piped");
-                stdin.write_all(img.0.as_raw()).map_err(fail)?;
+            Some(Sink::Mp4 { .. }) => {
+                self.elapsed += seconds;
+                let due = (self.elapsed * rate).round() as u64;
+                let copies = due.saturating_sub(self.ticks);
+                for _ in 0..copies {
+                    self.write_mp4(&img)?;
+                }
+                self.ticks += copies;
+                if copies > 0 {
+                    self.frames += 1;
+                }
             }
+            None => unreachable!("not finished"),
         }
+        Ok(())
+    }
+
+    fn write_gif(&mut self, mut img: Frame, delay: u32) -> Result<()> {
+        let (w, h) = self.size;
+        let Some(Sink::Gif(enc)) = self.sink.as_mut() else {
+            unreachable!("a GIF")
+        };
+        let mut rgba = std::mem::take(&mut img.0).into_raw();
+        drop(img);
+        let mut f = gif::Frame::from_rgba_speed(w as u16, h as u16, &mut rgba, 20);
+        f.delay = delay.min(u16::MAX as u32) as u16;
+        enc.write_frame(&f)
+            .map_err(|e| pipe_error(&self.path, std::io::Error::other(e)))?;
+        self.ticks += delay as u64;
         self.frames += 1;
+        Ok(())
+    }
+
+    fn write_mp4(&mut self, img: &Frame) -> Result<()> {
+        let Some(Sink::Mp4 { child, .. }) = self.sink.as_mut() else {
+            unreachable!("an MP4")
+        };
+        let stdin = child.stdin.as_mut().expect("piped");
+        if let Err(e) = stdin.write_all(img.0.as_raw()) {
+            // ffmpeg stopped reading: its own words say why, once.
+            return Err(match self.sink.take() {
+                Some(Sink::Mp4 { child, stderr }) => ffmpeg_failure(&self.path, child, stderr)
+                    .unwrap_or_else(|| pipe_error(&self.path, e)),
+                _ => pipe_error(&self.path, e),
+            });
+        }
         Ok(())
     }
 
     /// Close the file and commit it (whole, or absent on any failure).
     pub fn finish(mut self) -> Result<()> {
+        if let Some(img) = self.held.take() {
+            let due = (self.elapsed * 100.0).round() as u64;
+            let delay = (due.saturating_sub(self.ticks) as u32).max(GIF_MIN_DELAY);
+            self.write_gif(img, delay)?;
+        }
         match self.sink.take().expect("finished once") {
             Sink::Gif(enc) => {
                 let w = enc
@@ -208,26 +329,46 @@ impl Recorder {
                     .sync_all()
                     .map_err(|e| IoFailure::new(&self.path, "cannot write", e))?;
             }
-            Sink::Mp4(mut child) => {
+            Sink::Mp4 { mut child, stderr } => {
                 drop(child.stdin.take());
-                let out = child.wait_with_output().context("waiting for ffmpeg")?;
-                if !out.status.success() {
-                    anyhow::bail!(
-                        "ffmpeg failed on {}: {}",
-                        self.path.display(),
-                        String::from_utf8_lossy(&out.stderr).trim()
-                    );
+                if let Some(e) = ffmpeg_failure(&self.path, child, stderr) {
+                    return Err(e);
                 }
             }
         }
-        let _ = &self.name;
         self.set.take().expect("once").commit()
+    }
+}
+
+/// Wait for ffmpeg; its failure, in its own words, if it failed.
+fn ffmpeg_failure(
+    path: &Path,
+    mut child: Child,
+    stderr: Option<std::thread::JoinHandle<String>>,
+) -> Option<anyhow::Error> {
+    drop(child.stdin.take());
+    let status = child.wait();
+    let text = stderr.and_then(|h| h.join().ok()).unwrap_or_default();
+    match status {
+        Ok(s) if s.success() => None,
+        Ok(s) => {
+            let said = text.trim();
+            let said = if said.is_empty() {
+                format!("it exited with {s}")
+            } else {
+                // The last lines are the reason; a screenful of them helps nobody.
+                let lines: Vec<&str> = said.lines().collect();
+                lines[lines.len().saturating_sub(3)..].join(" / ")
+            };
+            Some(BadInput(format!("{}: ffmpeg failed: {said}", path.display())).into())
+        }
+        Err(e) => Some(IoFailure::new(Path::new("ffmpeg"), "cannot wait for it", e).into()),
     }
 }
 
 impl Drop for Recorder {
     fn drop(&mut self) {
-        if let Some(Sink::Mp4(mut child)) = self.sink.take() {
+        if let Some(Sink::Mp4 { mut child, .. }) = self.sink.take() {
             let _ = child.kill();
             let _ = child.wait();
         }

@@ -8,7 +8,8 @@ use pendulab::app::PendulabApp;
 use pendulab_core::preset::Preset;
 use pendulab_core::Controller;
 
-const SIZE: egui::Vec2 = egui::vec2(1280.0, 800.0);
+/// The app's default window size: wide enough for both side panels.
+const SIZE: egui::Vec2 = egui::vec2(1400.0, 900.0);
 
 fn app(name: &str) -> PendulabApp {
     PendulabApp::headless(Preset::load(name, &[]).unwrap(), name)
@@ -377,8 +378,9 @@ fn dragging_a_time_plot_pans_it_and_a_double_click_follows_the_run_again() {
         .build_eframe(|_| a);
     h.run();
     assert_eq!(h.state().chosen_time_range(), None, "following the run");
-    // The first time plot sits below the scene, in the centre column.
-    let at = egui::pos2(640.0, 440.0);
+    // The middle of the first time plot.
+    let plots = h.state().drawn().plots.expect("plots drawn");
+    let at = egui::pos2(plots.center().x, plots.top() + 0.12 * plots.height());
     h.drag_at(at);
     h.step();
     h.hover_at(at + egui::vec2(-120.0, 0.0));
@@ -466,6 +468,53 @@ fn file_actions_have_a_path_field_and_show_failures_in_the_window() {
 }
 
 #[test]
+fn path_windows_take_their_prefilled_path_with_enter_close_with_esc_and_ask_before_making_folders()
+{
+    let dir = tempfile::tempdir().unwrap();
+    let here = std::env::current_dir().unwrap();
+    let mut h = harness(app("ecp505-stabilize"));
+    // Esc closes a window and does nothing.
+    h.key_press(egui::Key::W);
+    h.run();
+    assert!(h.state().prompt.is_some(), "W opens Save");
+    h.key_press(egui::Key::Escape);
+    h.run();
+    assert!(h.state().prompt.is_none(), "Esc closes it");
+    // Enter takes the prefilled path as it stands (the field has focus from the start).
+    h.key_press(egui::Key::W);
+    h.run();
+    let prefilled = h.state().prompt.as_ref().unwrap().path.clone();
+    assert_eq!(
+        std::path::PathBuf::from(&prefilled),
+        here.join("preset.toml")
+    );
+    let target = dir.path().join("prefilled.toml");
+    h.state_mut().prompt.as_mut().unwrap().path = target.display().to_string();
+    h.run();
+    h.key_press(egui::Key::Enter);
+    h.run();
+    assert!(target.is_file(), "Enter saved to the path in the field");
+    assert!(h.state().prompt.is_none());
+    // A path in a folder that does not exist: asked first, nothing made until then.
+    let deep = dir.path().join("new").join("deeper").join("p.toml");
+    h.key_press(egui::Key::W);
+    h.run();
+    h.state_mut().prompt.as_mut().unwrap().path = deep.display().to_string();
+    h.run();
+    h.key_press(egui::Key::Enter);
+    h.run();
+    assert!(
+        !dir.path().join("new").exists(),
+        "no folder made without asking"
+    );
+    h.get_by_label_contains("does not exist");
+    h.get_by_label("Create the folder and save").click();
+    h.run();
+    assert!(deep.is_file(), "made and saved once asked");
+    assert!(h.state().prompt.is_none());
+}
+
+#[test]
 fn the_machine_menu_loads_a_machines_default_preset_and_presets_explain_themselves() {
     let mut h = harness(app("ecp505-stabilize"));
     h.get_by_label("Machine").click();
@@ -533,6 +582,7 @@ fn scene_harness(name: &str, t: f64) -> Harness<'static> {
                     hint: None,
                     ghost: None,
                 },
+                &mut pendulab::app::scene::Camera::default(),
             );
         })
 }
@@ -680,44 +730,120 @@ fn copy_then_paste_round_trips_the_state_and_a_bad_paste_is_refused() {
     }
 }
 
-#[test]
-fn the_record_toggle_records_the_window_and_saves_a_gif() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut h = wgpu_harness(app("furuta-stabilize"));
-    h.get_by_label("Record").click();
-    // A recording repaints every frame: step the harness rather than run it to rest.
-    h.run_steps(2);
-    assert!(h.state().recording.as_ref().is_some_and(|r| r.is_running()));
+/// Fail the test (instead of hanging CI) if it has not finished in `seconds`.
+fn watchdog(seconds: u64) -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let d = done.clone();
+    std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_secs(seconds));
+        if !d.load(std::sync::atomic::Ordering::SeqCst) {
+            eprintln!("watchdog: the test hung for {seconds} s (the UI thread is stuck)");
+            std::process::exit(101);
+        }
+    });
+    done
+}
+
+/// The delays of a GIF's frames (hundredths of a second) and its size.
+fn gif_delays(path: &std::path::Path) -> (Vec<u16>, (u16, u16)) {
+    let mut d = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(path).unwrap())
+        .unwrap();
+    let size = (d.width(), d.height());
+    let mut out = Vec::new();
+    while let Some(f) = d.read_next_frame().unwrap() {
+        out.push(f.delay);
+    }
+    (out, size)
+}
+
+/// Record with F9 while playing at `speed` for `frames` frames, stop with F9 while it
+/// still plays, save to `file`; the simulated time the recording covered.
+fn record_while_playing(
+    h: &mut Harness<'_, PendulabApp>,
+    speed: pendulab::app::Speed,
+    frames: usize,
+    file: &std::path::Path,
+) -> f64 {
+    h.state_mut().command(Command::Speed(speed));
     h.get_by_label("Play").click();
-    // 30 frames of 1/60 s: 0.5 s of simulated time, about 12 frames at 25 per second.
-    h.run_steps(30);
+    h.run_steps(2);
+    h.key_press(egui::Key::F9);
+    h.step();
+    assert!(h.state().recording.as_ref().is_some_and(|r| r.is_running()));
+    let t_start = h.state().time;
+    h.run_steps(frames);
+    h.get_by_label_contains("REC");
+    let stop = std::time::Instant::now();
+    h.key_press(egui::Key::F9);
+    h.step();
+    let t_stop = h.state().time;
     assert!(
-        !h.get_all_by_label_contains("REC")
-            .collect::<Vec<_>>()
-            .is_empty(),
-        "the indicator shows"
+        stop.elapsed() < std::time::Duration::from_secs(1),
+        "stopping took {:?}",
+        stop.elapsed()
     );
-    h.get_by_label("Record").click();
-    h.get_by_label("Pause").click();
-    // A window shows its content from its second frame.
+    assert!(h.state().playing, "stopped while the run still plays");
+    // The run goes on while the last screenshots arrive and the path window opens.
     h.run_steps(4);
     assert!(h
         .state()
         .prompt
         .as_ref()
         .is_some_and(|p| p.action == pendulab::app::files::FileAction::SaveRecording));
-    let out = dir.path().join("live.gif");
-    set_field(&mut h, "file", out.to_str().unwrap());
+    // The run still plays: step the harness, it never settles.
+    h.get_by_label("file").focus();
+    h.step();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.step();
+    h.get_by_label("file").type_text(file.to_str().unwrap());
+    h.step();
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+    h.state_mut().wait_for_saves();
     assert!(h.state().recording.is_none(), "saved and cleared");
-    let mut opts = gif::DecodeOptions::new();
-    opts.set_color_output(gif::ColorOutput::RGBA);
-    let mut d = opts.read_info(std::fs::File::open(&out).unwrap()).unwrap();
-    assert_eq!((d.width(), d.height()), (1280, 800));
-    let mut n = 0;
-    while d.read_next_frame().unwrap().is_some() {
-        n += 1;
-    }
-    assert!((8..=16).contains(&n), "{n} frames");
+    let (msg, is_err) = h.state().message.clone().unwrap();
+    assert!(!is_err && msg.starts_with("saved"), "{msg}");
+    t_stop - t_start
+}
+
+#[test]
+fn stopping_a_recording_while_playing_returns_at_once_and_the_gif_lasts_what_it_shows() {
+    let done = watchdog(120);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("live.gif");
+    let mut h = wgpu_harness(app("furuta-stabilize"));
+    let simulated = record_while_playing(&mut h, pendulab::app::Speed::Times(1.0), 30, &out);
+    let (delays, size) = gif_delays(&out);
+    assert_eq!(size, (1400, 900));
+    let seconds = delays.iter().map(|d| *d as f64).sum::<f64>() / 100.0;
+    // Within one frame (1/25 s) of the simulated time it covered.
+    assert!(
+        (seconds - simulated).abs() <= 0.04 + 1e-9,
+        "{seconds} s of GIF for {simulated} s simulated ({} frames)",
+        delays.len()
+    );
+    assert!((10..=15).contains(&delays.len()), "{} frames", delays.len());
+    done.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+#[test]
+fn a_window_that_draws_fewer_frames_than_the_recording_wants_still_records_real_time() {
+    let done = watchdog(120);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fast.gif");
+    let mut h = wgpu_harness(app("ecp505-stabilize"));
+    // At 10x the deterministic clock moves 1/6 s per frame: the window draws 6 frames
+    // per simulated second, fewer than the 25 a recording takes.
+    let simulated = record_while_playing(&mut h, pendulab::app::Speed::Times(10.0), 24, &out);
+    assert!(simulated > 3.5, "{simulated}");
+    let (delays, _) = gif_delays(&out);
+    let seconds = delays.iter().map(|d| *d as f64).sum::<f64>() / 100.0;
+    assert!(
+        (seconds - simulated).abs() <= 0.04 + 1e-9,
+        "{seconds} s of GIF for {simulated} s simulated"
+    );
+    done.store(true, std::sync::atomic::Ordering::SeqCst);
 }
 
 /// The state a run of `preset` reaches at `t` (a plain core simulation).
@@ -892,4 +1018,192 @@ fn the_analysis_tab_compares_two_controllers_on_a_basin() {
         case.controller.kind,
         pendulab_core::preset::ControllerKind::Nmpc
     );
+}
+
+/// A wgpu harness of `a` at `w` x `h` points.
+fn sized(a: PendulabApp, w: f32, h: f32) -> Harness<'static, PendulabApp> {
+    pendulab::render::ensure_adapter().expect("snapshot tests need a wgpu adapter");
+    Harness::builder()
+        .with_size(egui::vec2(w, h))
+        .with_pixels_per_point(1.0)
+        .wgpu()
+        .build_eframe(|_| a)
+}
+
+#[test]
+fn the_layout_fits_a_projector_at_every_size_and_nothing_is_cut_off() {
+    let mut results = egui_kittest::SnapshotResults::new();
+    for (w, hgt) in [
+        (640.0, 400.0),
+        (800.0, 600.0),
+        (1024.0, 768.0),
+        (1280.0, 720.0),
+    ] {
+        for scrubbed in [false, true] {
+            let mut a = app("cart-pole-stabilize");
+            a.advance(3.0);
+            let mut h = sized(a, w, hgt);
+            if scrubbed {
+                h.state_mut().scrub_to(1.5);
+            }
+            h.run();
+            let d = h.state().drawn().clone();
+            let window = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(w, hgt));
+            let case = format!("{w}x{hgt}{}", if scrubbed { " scrubbing" } else { "" });
+            let scene = d.scene.expect("the scene is drawn");
+            let plots = d.plots.expect("plots are drawn");
+            let centre = d.centre.expect("a centre");
+            let share = scene.area() / window.area();
+            let least = match (w as u32, hgt as u32) {
+                (1024, 768) | (1280, 720) => 0.40,
+                (800, 600) => 0.30,
+                _ => 0.20,
+            };
+            assert!(
+                share >= least,
+                "{case}: the scene has {share:.2} of the window"
+            );
+            assert!(!d.plot_kinds.is_empty(), "{case}: no plot");
+            assert!(plots.height() >= 60.0, "{case}: plots {plots:?}");
+            for r in [scene, plots, d.scrubber.unwrap()] {
+                assert!(
+                    centre.expand(1.0).contains_rect(r),
+                    "{case}: {r:?} outside the centre {centre:?}"
+                );
+            }
+            // Narrow windows fold the side panels away; nothing runs under them.
+            assert!(d.params.is_none() && d.section.is_none(), "{case}");
+            // Every control is whole and inside the window; the scrubber's inside the centre.
+            let mut names = vec![
+                "Play",
+                "Step",
+                "Reset",
+                "Record",
+                "Save as preset...",
+                "Compare with...",
+                "kick >",
+                "Parameters",
+                "Section",
+            ];
+            if scrubbed {
+                names.extend(["Continue from here", "Back to the end"]);
+            }
+            for name in names {
+                let r = h.get_by_label(name).rect();
+                assert!(window.contains_rect(r), "{case}: {name} at {r:?}");
+            }
+            for name in ["Save as preset..."].iter().chain(if scrubbed {
+                &["Continue from here", "Back to the end"][..]
+            } else {
+                &[][..]
+            }) {
+                let r = h.get_by_label(name).rect();
+                assert!(
+                    centre.contains_rect(r),
+                    "{case}: {name} at {r:?} leaves the centre"
+                );
+                assert!(
+                    d.scrubber.unwrap().expand(1.0).contains_rect(r),
+                    "{case}: {name} outside the scrubber"
+                );
+            }
+            h.snapshot(format!(
+                "layout_{}x{}{}",
+                w as u32,
+                hgt as u32,
+                if scrubbed { "_scrubbing" } else { "" }
+            ));
+            results.extend_harness(&mut h);
+        }
+    }
+}
+
+#[test]
+fn narrow_windows_open_the_side_panels_on_demand_and_wide_ones_show_them() {
+    let mut h = sized(app("ecp505-stabilize"), 1024.0, 768.0);
+    h.run();
+    assert!(h.state().drawn().params.is_none());
+    h.key_press(egui::Key::OpenBracket);
+    h.run();
+    assert!(h.state().drawn().params.is_some(), "[ opens the parameters");
+    h.get_by_label("tau_c");
+    h.get_by_label("Section").click();
+    h.run();
+    assert!(
+        h.state().drawn().section.is_some(),
+        "the tab opens the section"
+    );
+    h.key_press(egui::Key::CloseBracket);
+    h.key_press(egui::Key::OpenBracket);
+    h.run();
+    assert!(h.state().drawn().params.is_none() && h.state().drawn().section.is_none());
+    let mut wide = harness(app("ecp505-stabilize"));
+    wide.run();
+    let d = wide.state().drawn().clone();
+    assert!(
+        d.params.is_some() && d.section.is_some(),
+        "1400 wide shows both"
+    );
+    assert!(
+        !d.plots.unwrap().intersects(d.section.unwrap()),
+        "plots stop at the right panel"
+    );
+}
+
+#[test]
+fn the_scene_zooms_about_the_pointer_pans_with_shift_drag_and_a_double_click_fits() {
+    let mut a = app("cart-pole-stabilize");
+    a.advance(1.0);
+    let mut h = harness(a);
+    h.run();
+    let scene = h.state().drawn().scene.unwrap();
+    let at = scene.center();
+    h.hover_at(at);
+    h.step();
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, 200.0),
+        phase: egui::TouchPhase::Move,
+        modifiers: egui::Modifiers::NONE,
+        source: egui::MouseWheelSource::Wheel,
+    });
+    h.run();
+    let z = h.state().camera.zoom;
+    assert!(z > 1.2, "scrolling up zooms in: {z}");
+    // A drag with the right button pans (as Shift+drag does), and pushes nothing.
+    let right = egui::PointerButton::Secondary;
+    h.event(egui::Event::PointerButton {
+        pos: at,
+        button: right,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    for k in 1..=6 {
+        h.event(egui::Event::PointerMoved(
+            at + egui::vec2(20.0 * k as f32, 0.0),
+        ));
+        h.step();
+    }
+    h.event(egui::Event::PointerButton {
+        pos: at + egui::vec2(120.0, 0.0),
+        button: right,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.run();
+    assert!(
+        h.state().camera.pan[0] < 0.0,
+        "dragging right moves the view left: {:?}",
+        h.state().camera.pan
+    );
+    assert_eq!(
+        h.state().inline_worker().unwrap().simulation().user_torque,
+        0.0,
+        "panning pushes nothing"
+    );
+    // F fits again (as does a double click).
+    h.key_press(egui::Key::F);
+    h.run();
+    assert!(h.state().camera.is_fitted());
 }

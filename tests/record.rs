@@ -154,8 +154,7 @@ fn bad_recordings_are_refused_and_write_nothing() {
     }
 }
 
-#[test]
-fn an_mp4_through_ffmpeg_has_its_frames() {
+fn need_ffmpeg() {
     let have = |tool: &str| {
         Command::new(tool)
             .arg("-version")
@@ -166,6 +165,143 @@ fn an_mp4_through_ffmpeg_has_its_frames() {
         have("ffmpeg") && have("ffprobe"),
         "the MP4 test needs ffmpeg and ffprobe (Debian: apt-get install ffmpeg; .ci/run installs it)"
     );
+}
+
+/// `width,height,frames` of an MP4's video, as ffprobe reads them.
+fn probe(path: &Path) -> String {
+    let probe = Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-count_frames",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+            "stream=width,height,nb_read_frames",
+            "-of",
+            "csv=p=0",
+        ])
+        .arg(path)
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&probe.stdout).trim().to_string()
+}
+
+/// The delays of a GIF's frames (hundredths of a second).
+fn gif_delays(path: &Path) -> Vec<u16> {
+    let mut d = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(path).unwrap())
+        .unwrap();
+    let mut out = Vec::new();
+    while let Some(f) = d.read_next_frame().unwrap() {
+        out.push(f.delay);
+    }
+    out
+}
+
+#[test]
+fn an_odd_sized_mp4_is_padded_to_even_and_ffprobe_reads_its_frames() {
+    need_ffmpeg();
+    let dir = tempfile::tempdir().unwrap();
+    let o = pendulab(
+        &[
+            "record",
+            "ecp505-stabilize",
+            "--size",
+            "725x313",
+            "--to",
+            "0.4",
+            "--fps",
+            "10",
+            "--out",
+            "x.mp4",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(probe(&dir.path().join("x.mp4")), "726,314,4");
+}
+
+#[test]
+fn a_gif_at_thirty_frames_a_second_lasts_what_it_shows() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = pendulab(
+        &[
+            "record",
+            "ecp505-stabilize",
+            "--size",
+            "240x200",
+            "--to",
+            "1",
+            "--fps",
+            "30",
+            "--view",
+            "scene",
+            "--out",
+            "x.gif",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let delays = gif_delays(&dir.path().join("x.gif"));
+    assert_eq!(delays.len(), 30);
+    // 1/30 s is 3.33 hundredths: the delays alternate so that the total is exact.
+    assert_eq!(
+        delays.iter().map(|d| *d as u32).sum::<u32>(),
+        100,
+        "{delays:?}"
+    );
+    assert!(delays.iter().all(|d| (3..=4).contains(d)), "{delays:?}");
+}
+
+#[test]
+fn ffmpegs_own_error_reaches_the_user_once_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = dir.path().join("bin");
+    std::fs::create_dir(&bin).unwrap();
+    // An ffmpeg that answers -version but fails on any real work, as a broken install.
+    let fake = bin.join("ffmpeg");
+    std::fs::write(
+        &fake,
+        "#!/bin/sh\nif [ \"$1\" = -version ]; then echo ffmpeg fake; exit 0; fi\necho 'Unknown encoder libx264' >&2\nexit 1\n",
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args([
+            "record",
+            "ecp505-stabilize",
+            "--to",
+            "2",
+            "--size",
+            "320x240",
+            "--out",
+            "x.mp4",
+        ])
+        .env("PATH", path)
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert_eq!(err.matches("Unknown encoder libx264").count(), 1, "{err}");
+    assert!(
+        err.contains("ffmpeg failed") && !err.contains("Broken pipe"),
+        "{err}"
+    );
+    assert!(!dir.path().join("x.mp4").exists());
+}
+
+#[test]
+fn an_mp4_through_ffmpeg_has_its_frames() {
+    need_ffmpeg();
     let dir = tempfile::tempdir().unwrap();
     let o = pendulab(
         &[
@@ -183,23 +319,7 @@ fn an_mp4_through_ffmpeg_has_its_frames() {
         dir.path(),
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let probe = Command::new("ffprobe")
-        .args([
-            "-v",
-            "error",
-            "-count_frames",
-            "-select_streams",
-            "v:0",
-            "-show_entries",
-            "stream=nb_read_frames,width,height",
-            "-of",
-            "csv=p=0",
-            "run.mp4",
-        ])
-        .current_dir(dir.path())
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&probe.stdout).trim().to_string();
+    let text = probe(&dir.path().join("run.mp4"));
     assert_eq!(text, "320,240,12", "ffprobe: {text}");
 }
 

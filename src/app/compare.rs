@@ -103,6 +103,7 @@ pub struct ComparePrompt {
     pub text: String,
     /// Why the last try was refused.
     pub error: Option<String>,
+    focused: bool,
 }
 
 impl ComparePrompt {
@@ -111,6 +112,7 @@ impl ComparePrompt {
         Self {
             text: text.to_string(),
             error: None,
+            focused: false,
         }
     }
 
@@ -119,10 +121,16 @@ impl ComparePrompt {
         split_list(&self.text)
     }
 
-    /// Show the window.
+    /// Show the window: Enter compares with the text as it stands, Esc closes.
     pub fn ui(&mut self, ctx: &egui::Context, base: &Preset, comparing: bool) -> CompareOutcome {
         let mut outcome = CompareOutcome::Open;
         let mut open = true;
+        let (enter_key, escape) = ctx.input(|i| {
+            (
+                i.key_pressed(egui::Key::Enter),
+                i.key_pressed(egui::Key::Escape),
+            )
+        });
         egui::Window::new("Compare with...")
             .open(&mut open)
             .collapsible(false)
@@ -153,7 +161,12 @@ impl ComparePrompt {
                         .desired_width(440.0)
                         .hint_text("controller.kind=lqr, controller.lqr_r=0.02"),
                 );
-                let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+                if !self.focused {
+                    edit.request_focus();
+                    self.focused = true;
+                }
+                let focus_elsewhere = ui.ctx().memory(|m| m.focused()).is_some_and(|id| id != edit.id);
+                let enter = enter_key && (edit.has_focus() || edit.lost_focus() || !focus_elsewhere);
                 if let Some(e) = &self.error {
                     ui.colored_label(Color32::from_rgb(230, 70, 70), e);
                 }
@@ -169,7 +182,7 @@ impl ComparePrompt {
                     }
                 });
             });
-        if !open {
+        if !open || escape {
             outcome = CompareOutcome::Cancelled;
         }
         outcome

@@ -101,6 +101,9 @@ pub struct PathPrompt {
     pub path: String,
     /// The last failure, shown in the window.
     pub error: Option<String>,
+    /// A folder the path needs that does not exist: the window asks before making it.
+    pub missing: Option<PathBuf>,
+    focused: bool,
 }
 
 /// What the user did in the window.
@@ -111,6 +114,15 @@ pub enum PromptOutcome {
     Cancelled,
     /// Act on this path.
     Confirmed(PathBuf),
+    /// Make the missing folder, then act on this path.
+    CreateAndConfirm(PathBuf),
+}
+
+/// The folder that saving to `path` would have to create, if any: the parent of a file
+/// (or of a result folder, which is itself made).
+pub fn missing_folder(path: &std::path::Path) -> Option<PathBuf> {
+    let parent = crate::input::parent_dir(path);
+    (!parent.exists()).then(|| parent.to_path_buf())
 }
 
 impl PathPrompt {
@@ -120,13 +132,21 @@ impl PathPrompt {
             action,
             path: action.default_path().display().to_string(),
             error: None,
+            missing: None,
+            focused: false,
         }
     }
 
-    /// Show the window.
+    /// Show the window: Enter takes the path in the field (prefilled), Esc closes it.
     pub fn ui(&mut self, ctx: &egui::Context) -> PromptOutcome {
         let mut outcome = PromptOutcome::Open;
         let mut open = true;
+        let (enter, escape) = ctx.input(|i| {
+            (
+                i.key_pressed(egui::Key::Enter),
+                i.key_pressed(egui::Key::Escape),
+            )
+        });
         egui::Window::new(self.action.title())
             .id(egui::Id::unique("path prompt"))
             .collapsible(false)
@@ -138,10 +158,28 @@ impl PathPrompt {
                     let r = ui
                         .add(egui::TextEdit::singleline(&mut self.path).desired_width(380.0))
                         .labelled_by(l.id);
-                    if r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
+                    if !self.focused {
+                        // Typing goes to the path at once; Enter takes it as it stands.
+                        r.request_focus();
+                        self.focused = true;
+                    }
+                    if r.changed() {
+                        self.missing = None;
+                    }
+                    let focus_elsewhere = ui.ctx().memory(|m| m.focused()).is_some_and(|id| id != r.id);
+                    if enter && (r.has_focus() || r.lost_focus() || !focus_elsewhere) {
                         outcome = PromptOutcome::Confirmed(PathBuf::from(self.path.trim()));
                     }
                 });
+                if let Some(dir) = self.missing.clone() {
+                    ui.label(
+                        RichText::new(format!("The folder {} does not exist.", dir.display()))
+                            .color(Color32::from_rgb(230, 160, 60)),
+                    );
+                    if ui.button("Create the folder and save").clicked() {
+                        outcome = PromptOutcome::CreateAndConfirm(PathBuf::from(self.path.trim()));
+                    }
+                }
                 ui.horizontal(|ui| {
                     if ui.button("Browse...").on_hover_text("The system's file dialog, where the desktop has one").clicked() {
                         match self.action.browse(&self.path) {
@@ -165,7 +203,7 @@ impl PathPrompt {
                     ui.label(RichText::new(e).color(Color32::from_rgb(230, 70, 70)));
                 }
             });
-        if !open {
+        if !open || escape {
             outcome = PromptOutcome::Cancelled;
         }
         outcome

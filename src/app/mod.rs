@@ -9,6 +9,8 @@ pub mod analysis_tab;
 pub mod compare;
 pub mod files;
 pub mod history;
+pub mod keys;
+pub mod layout;
 pub mod params;
 pub mod persistence;
 pub mod plots;
@@ -16,7 +18,10 @@ pub mod recording;
 pub mod scene;
 pub mod timeline;
 mod top_bar;
+mod window;
 pub mod worker;
+
+pub use window::Drawn;
 
 pub use worker::Speed;
 
@@ -45,6 +50,9 @@ pub struct Launch {
     /// Speed to start at.
     pub speed: Option<Speed>,
 }
+
+/// How much larger type is in presentation mode.
+pub const PRESENT_ZOOM: f32 = 1.5;
 
 /// Messages that arrive from callbacks (screenshots) for the message bar.
 type Inbox = Arc<Mutex<Vec<(String, bool)>>>;
@@ -102,6 +110,8 @@ pub struct PendulabApp {
     pub recording: Option<recording::Recording>,
     /// Record the scene only (not the whole window).
     pub record_scene_only: bool,
+    /// Recordings being encoded on their own threads.
+    saving: Vec<recording::SaveJob>,
     /// Where the scene was drawn last (pixels), to crop scene-only recordings.
     scene_rect: Option<egui::Rect>,
     /// The second controller beside the first, while one runs.
@@ -110,6 +120,18 @@ pub struct PendulabApp {
     pub compare_prompt: Option<compare::ComparePrompt>,
     lqr_cache: LqrCache,
     lqr_cache_compare: LqrCache,
+    /// The user's zoom and pan of the scene.
+    pub camera: scene::Camera,
+    /// Presentation mode.
+    present: bool,
+    zoom_before_present: Option<f32>,
+    /// The keys overlay is open.
+    pub keys_shown: bool,
+    /// The user's choice of showing the side panels (`None`: by the window's width).
+    show_params: Option<bool>,
+    show_section: Option<bool>,
+    last_wide: Option<bool>,
+    drawn: Drawn,
 }
 
 impl PendulabApp {
@@ -148,11 +170,20 @@ impl PendulabApp {
             scrub: None,
             recording: None,
             record_scene_only: false,
+            saving: Vec::new(),
             scene_rect: None,
             compare: None,
             compare_prompt: None,
             lqr_cache: LqrCache::default(),
             lqr_cache_compare: LqrCache::default(),
+            camera: scene::Camera::default(),
+            present: false,
+            zoom_before_present: None,
+            keys_shown: false,
+            show_params: None,
+            show_section: None,
+            last_wide: None,
+            drawn: Drawn::default(),
         }
     }
 
@@ -498,11 +529,11 @@ impl PendulabApp {
                 .map(|_| format!("loaded {}", path.display())),
             FileAction::Save => crate::output::write_atomic(path, self.preset.to_toml().as_bytes())
                 .map(|_| format!("saved {}", path.display()))
-                .map_err(|e| format!("{e:#}")),
+                .map_err(|e| crate::input::message(&e)),
             FileAction::ExportCsv => self
                 .export_csv(path)
                 .map(|_| format!("wrote trajectory.csv and section.csv in {}", path.display()))
-                .map_err(|e| format!("{e:#}")),
+                .map_err(|e| crate::input::message(&e)),
             FileAction::ExportStudy => self
                 .analysis
                 .export(path)
@@ -512,7 +543,7 @@ impl PendulabApp {
                         path.display()
                     )
                 })
-                .map_err(|e| format!("{e:#}")),
+                .map_err(|e| crate::input::message(&e)),
             FileAction::Screenshot => self
                 .screenshot(path, ctx)
                 .map(|_| format!("saving {}", path.display())),
@@ -529,19 +560,10 @@ impl PendulabApp {
                                     path.display()
                                 )
                             })
-                            .map_err(|e| format!("{e:#}"))
+                            .map_err(|e| crate::input::message(&e))
                     })
             }
-            FileAction::SaveRecording => match self.recording.as_mut() {
-                None => Err("no recording to save".to_string()),
-                Some(r) => r
-                    .save(path)
-                    .map(|n| {
-                        self.recording = None;
-                        format!("saved {n} frames in {}", path.display())
-                    })
-                    .map_err(|e| format!("{e:#}")),
-            },
+            FileAction::SaveRecording => self.save_recording(path),
         };
         match done {
             Ok(msg) => {
@@ -559,7 +581,8 @@ impl PendulabApp {
         if crate::input::extension(path).as_deref() != Some("png") {
             return Err(format!("{}: a screenshot is a .png file", path.display()));
         }
-        crate::input::check_output_file("screenshot", path).map_err(|e| format!("{e:#}"))?;
+        crate::input::check_output_file("screenshot", path)
+            .map_err(|e| crate::input::message(&e))?;
         let ctx = ctx.ok_or("no window to take a screenshot of")?;
         let inbox = self.inbox.clone();
         let path = path.to_path_buf();
@@ -570,7 +593,7 @@ impl PendulabApp {
                     .and_then(|png| crate::output::write_atomic(&path, &png));
                 let msg = match result {
                     Ok(()) => (format!("saved {}", path.display()), false),
-                    Err(e) => (format!("screenshot: {e:#}"), true),
+                    Err(e) => (format!("screenshot: {}", crate::input::message(&e)), true),
                 };
                 inbox.lock().unwrap_or_else(|e| e.into_inner()).push(msg);
             }),
@@ -620,7 +643,21 @@ impl PendulabApp {
         set.commit()
     }
 
+    /// Copy and paste (the system's clipboard), and every key of [`keys::BINDINGS`].
     fn keyboard(&mut self, ctx: &egui::Context) {
+        let escape = ctx.input(|i| i.key_pressed(egui::Key::Escape));
+        if self.keys_shown && (escape || keys::pressed(ctx).contains(&keys::Action::Keys)) {
+            self.keys_shown = false;
+            return;
+        }
+        // A window that asks for something takes the keys (Enter, Esc) itself.
+        if self.prompt.is_some() || self.compare_prompt.is_some() {
+            return;
+        }
+        if escape && self.present {
+            self.set_presenting(ctx, false);
+            return;
+        }
         if ctx.egui_wants_keyboard_input() {
             return;
         }
@@ -647,33 +684,179 @@ impl PendulabApp {
                 self.message = Some((e, true));
             }
         }
-        let (left, right) = ctx.input(|i| {
-            (
-                i.key_pressed(egui::Key::ArrowLeft),
-                i.key_pressed(egui::Key::ArrowRight),
-            )
-        });
-        if left {
-            self.scrub_by(-1.0);
+        for action in keys::pressed(ctx) {
+            self.act(ctx, action);
         }
-        if right {
-            self.scrub_by(1.0);
+    }
+
+    /// Carry out a key's action (the top bar's buttons call the same).
+    pub fn act(&mut self, ctx: &egui::Context, action: keys::Action) {
+        use keys::Action as A;
+        match action {
+            A::PlayPause => self.toggle_play(),
+            A::Step => self.step(),
+            A::Reset => self.reset(),
+            A::Back => self.scrub_by(-1.0),
+            A::Forward => self.scrub_by(1.0),
+            A::BackToEnd => self.unscrub(),
+            A::ContinueHere => self.continue_here(),
+            A::Open => self.ask(FileAction::Open),
+            A::Save => self.ask(FileAction::Save),
+            A::SaveMoment => self.ask(FileAction::SaveState),
+            A::ExportCsv => self.ask(FileAction::ExportCsv),
+            A::Screenshot => self.ask(FileAction::Screenshot),
+            A::Record => self.toggle_recording(),
+            A::Present => {
+                let on = !self.present;
+                self.set_presenting(ctx, on);
+            }
+            A::Keys => self.keys_shown = !self.keys_shown,
+            A::ToggleParameters => {
+                self.show_params = Some(!self.params_open(ctx));
+            }
+            A::ToggleSection => {
+                self.show_section = Some(!self.section_open(ctx));
+            }
+            A::Analysis => self.analysis_shown = !self.analysis_shown,
+            A::PreviousPreset | A::NextPreset => {
+                let i = SHIPPED
+                    .iter()
+                    .position(|p| p.name == self.preset_label)
+                    .unwrap_or(0);
+                let n = SHIPPED.len();
+                let j = if action == A::NextPreset {
+                    (i + 1) % n
+                } else {
+                    (i + n - 1) % n
+                };
+                let _ = self.load_preset_text(SHIPPED[j].text, SHIPPED[j].name);
+            }
+            A::Faster | A::Slower => {
+                let choices = Speed::CHOICES;
+                let i = choices.iter().position(|s| *s == self.speed).unwrap_or(3);
+                let j = if action == A::Faster {
+                    (i + 1).min(choices.len() - 1)
+                } else {
+                    i.saturating_sub(1)
+                };
+                self.speed = choices[j];
+                self.send(Command::Speed(self.speed));
+                self.message = Some((format!("speed {}", self.speed.label()), false));
+            }
+            A::PlotWindow => {
+                self.window = self.window.next();
+                self.axis.manual = None;
+            }
+            A::Follow => {
+                self.axis.manual = None;
+                self.camera.fit();
+            }
+            A::KickLeft | A::KickRight => {
+                let sign = if action == A::KickLeft { -1.0 } else { 1.0 };
+                self.send(Command::Kick {
+                    magnitude: sign * self.params.kick,
+                    length: 0.05,
+                });
+            }
+            A::Compare => {
+                let text = self
+                    .compare
+                    .as_ref()
+                    .map_or("controller.kind=lqr".to_string(), |c| c.with.join(", "));
+                self.compare_prompt = Some(compare::ComparePrompt::new(&text));
+            }
+            A::Theme => {
+                let dark = ctx.theme() == egui::Theme::Dark;
+                ctx.set_theme(if dark {
+                    egui::Theme::Light
+                } else {
+                    egui::Theme::Dark
+                });
+            }
         }
-        let (space, s, r) = ctx.input(|i| {
-            (
-                i.key_pressed(egui::Key::Space),
-                i.key_pressed(egui::Key::S),
-                i.key_pressed(egui::Key::R),
-            )
-        });
-        if space {
-            self.toggle_play();
+    }
+
+    /// Presentation mode on or off: full screen, the scene and two plots, large type.
+    pub fn set_presenting(&mut self, ctx: &egui::Context, on: bool) {
+        if on == self.present {
+            return;
         }
-        if s {
-            self.step();
+        self.present = on;
+        if on {
+            self.zoom_before_present = Some(ctx.zoom_factor());
+            ctx.set_zoom_factor(ctx.zoom_factor() * PRESENT_ZOOM);
+            ctx.send_viewport_cmd(egui::ViewportCommand::Fullscreen(true));
+        } else {
+            ctx.set_zoom_factor(self.zoom_before_present.take().unwrap_or(1.0));
+            ctx.send_viewport_cmd(egui::ViewportCommand::Fullscreen(false));
         }
-        if r {
-            self.reset();
+    }
+
+    /// Is the window wide enough for the side panels beside the centre?
+    fn wide(ctx: &egui::Context) -> bool {
+        ctx.content_rect().width() >= layout::WIDE
+    }
+
+    /// Is the parameters panel open (the user's choice, else by the window's width)?
+    pub fn params_open(&self, ctx: &egui::Context) -> bool {
+        !self.present && self.show_params.unwrap_or_else(|| Self::wide(ctx))
+    }
+
+    /// Is the section and solver panel open?
+    pub fn section_open(&self, ctx: &egui::Context) -> bool {
+        !self.present && self.show_section.unwrap_or_else(|| Self::wide(ctx))
+    }
+
+    /// Is presentation mode on?
+    pub fn presenting(&self) -> bool {
+        self.present
+    }
+
+    /// Where the last frame put the scene, the plots and the panels (tests measure it).
+    pub fn drawn(&self) -> &Drawn {
+        &self.drawn
+    }
+
+    /// The keys overlay.
+    fn keys_overlay(&mut self, ctx: &egui::Context) {
+        if !self.keys_shown {
+            return;
+        }
+        let mut open = true;
+        egui::Window::new("Keys")
+            .collapsible(false)
+            .resizable(false)
+            .open(&mut open)
+            .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
+            .show(ctx, |ui| {
+                egui::Grid::new("keys grid")
+                    .num_columns(4)
+                    .spacing([16.0, 4.0])
+                    .show(ui, |ui| {
+                        for (i, b) in keys::BINDINGS.iter().enumerate() {
+                            ui.monospace(egui::RichText::new(b.label).strong());
+                            ui.label(b.what);
+                            if i % 2 == 1 {
+                                ui.end_row();
+                            }
+                        }
+                        ui.end_row();
+                        ui.monospace(egui::RichText::new("Ctrl+C / Ctrl+V").strong());
+                        ui.label("copy / paste the state (system clipboard)");
+                        ui.monospace(egui::RichText::new("Esc").strong());
+                        ui.label("close this, leave presentation mode");
+                        ui.end_row();
+                    });
+                ui.label(
+                    egui::RichText::new(
+                        "In the scene: drag pushes the machine, Shift+drag pans, scroll zooms, double-click fits.",
+                    )
+                    .small()
+                    .weak(),
+                );
+            });
+        if !open {
+            self.keys_shown = false;
         }
     }
 
@@ -739,7 +922,26 @@ impl PendulabApp {
                 }
             }
             PromptOutcome::Confirmed(path) => {
+                if prompt.action != FileAction::Open {
+                    if let Some(dir) = files::missing_folder(&path) {
+                        // Saving would make folders: ask first.
+                        prompt.missing = Some(dir);
+                        self.prompt = Some(prompt);
+                        return;
+                    }
+                }
                 if let Err(e) = self.perform(prompt.action, &path, Some(ctx)) {
+                    prompt.error = Some(e);
+                    self.prompt = Some(prompt);
+                }
+            }
+            PromptOutcome::CreateAndConfirm(path) => {
+                let made = files::missing_folder(&path).map_or(Ok(()), |d| {
+                    std::fs::create_dir_all(&d)
+                        .map_err(|e| format!("{}: cannot create the folder: {e}", d.display()))
+                });
+                if let Err(e) = made.and_then(|_| self.perform(prompt.action, &path, Some(ctx))) {
+                    prompt.missing = None;
                     prompt.error = Some(e);
                     self.prompt = Some(prompt);
                 }
@@ -761,7 +963,8 @@ impl PendulabApp {
             (!self.playing && self.time == self.preset.start_time && self.history.len() <= 1)
                 .then_some("press Space (or Play) to start; drag the machine to push it")
         };
-        scene::show(
+        let mut camera = self.camera;
+        let out = scene::show(
             ui,
             &scene::SceneInput {
                 preset: &self.preset,
@@ -773,7 +976,10 @@ impl PendulabApp {
                 hint,
                 ghost: self.ghost(m.scrubbed.then_some(m.t)),
             },
-        )
+            &mut camera,
+        );
+        self.camera = camera;
+        out
     }
 
     /// The comparison's settings and state at the moment shown (`t`: a scrubbed time).
@@ -789,6 +995,7 @@ impl PendulabApp {
     /// Just the machine, filling `ui` (recordings of the scene for slides).
     pub fn scene_only(&mut self, ui: &mut egui::Ui) {
         let m = self.moment();
+        let mut camera = self.camera;
         scene::show(
             ui,
             &scene::SceneInput {
@@ -801,26 +1008,103 @@ impl PendulabApp {
                 hint: None,
                 ghost: self.ghost(m.scrubbed.then_some(m.t)),
             },
+            &mut camera,
         );
+        self.camera = camera;
     }
 
-    /// Start or stop the live recording; stopping asks where to save it.
+    /// Start or stop the live recording; stopping asks where to save it. Neither
+    /// waits: the frames still on their way are stored by the recording's own thread.
     pub fn toggle_recording(&mut self) {
+        let t = self.time;
         match self.recording.as_mut() {
             Some(r) if r.is_running() => {
-                r.stop();
+                r.stop(t);
                 self.ask(FileAction::SaveRecording);
             }
-            _ => match recording::Recording::start(self.time, self.record_scene_only) {
+            _ => match recording::Recording::start(t, self.record_scene_only) {
                 Ok(r) => {
                     self.recording = Some(r);
                     self.message = Some((
-                        "recording: one frame per 1/25 s of simulated time".into(),
+                        format!(
+                            "recording (F9 stops): up to {} frames per second of simulated time, each shown for as long as it lasted",
+                            recording::FPS
+                        ),
                         false,
                     ));
                 }
-                Err(e) => self.message = Some((format!("cannot record: {e:#}"), true)),
+                Err(e) => {
+                    self.message = Some((
+                        format!("cannot record: {}", crate::input::message(&e)),
+                        true,
+                    ))
+                }
             },
+        }
+    }
+
+    /// Save the stopped recording to `path` on a thread of its own; the outcome reaches
+    /// the message bar when it is done. The path is checked first, so a bad one is
+    /// refused in the window at once.
+    fn save_recording(&mut self, path: &Path) -> Result<String, String> {
+        if self.recording.is_none() {
+            return Err("no recording to save".to_string());
+        }
+        crate::video::Format::of(path)
+            .and_then(crate::video::check_tools)
+            .and_then(|_| crate::input::check_output_file("recording", path))
+            .map_err(|e| crate::input::message(&e))?;
+        let r = self.recording.take().expect("checked");
+        let job = r
+            .save_in_background(path.to_path_buf())
+            .map_err(|e| crate::input::message(&e))?;
+        self.saving.push(job);
+        Ok(format!("saving the recording to {} ...", path.display()))
+    }
+
+    /// Take in the recordings that finished saving.
+    fn poll_saves(&mut self) {
+        let (done, going): (Vec<_>, Vec<_>) = std::mem::take(&mut self.saving)
+            .into_iter()
+            .partition(|j| j.is_finished());
+        self.saving = going;
+        for job in done {
+            self.finish_save(job);
+        }
+    }
+
+    fn finish_save(&mut self, job: recording::SaveJob) {
+        let path = job.path.clone();
+        match job.wait() {
+            Ok(s) => {
+                self.message = Some((
+                    format!(
+                        "saved {} frames ({:.2} s) in {}",
+                        s.frames,
+                        s.seconds,
+                        path.display()
+                    ),
+                    false,
+                ))
+            }
+            Err((back, e)) => {
+                // The frames are kept: the user can try another path.
+                if let Some(r) = back {
+                    self.recording = Some(*r);
+                    let mut p = PathPrompt::new(FileAction::SaveRecording);
+                    p.path = path.display().to_string();
+                    p.error = Some(e.clone());
+                    self.prompt = Some(p);
+                }
+                self.message = Some((format!("the recording was not saved: {e}"), true));
+            }
+        }
+    }
+
+    /// Wait for every recording being saved (tests, and before the app closes).
+    pub fn wait_for_saves(&mut self) {
+        for job in std::mem::take(&mut self.saving) {
+            self.finish_save(job);
         }
     }
 
@@ -1021,6 +1305,7 @@ pub fn default_preset() -> Preset {
 impl eframe::App for PendulabApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         self.absorb();
+        self.poll_saves();
         let ctx = ui.ctx().clone();
         for msg in self
             .inbox
@@ -1030,158 +1315,27 @@ impl eframe::App for PendulabApp {
         {
             self.message = Some(msg);
         }
+        // Crossing the width at which the side panels fit resets the user's choice.
+        let wide = Self::wide(&ctx);
+        if self.last_wide != Some(wide) {
+            self.last_wide = Some(wide);
+            self.show_params = None;
+            self.show_section = None;
+        }
         self.keyboard(&ctx);
         self.prompt_ui(&ctx);
         self.compare_prompt_ui(&ctx);
+        self.keys_overlay(&ctx);
+        self.drawn = Drawn {
+            window: ctx.content_rect(),
+            ..Drawn::default()
+        };
 
-        egui::Panel::top("top bar").show(ui, |ui| self.top_bar(ui));
-        // The message bar keeps its height whether or not there is a message.
-        egui::Panel::top("message").show(ui, |ui| {
-            ui.horizontal(|ui| {
-                if let Some(err) = &self.sim_error {
-                    ui.colored_label(egui::Color32::from_rgb(230, 70, 70), err);
-                } else if let Some((msg, is_err)) = self.message.clone() {
-                    let color = if is_err { egui::Color32::from_rgb(230, 70, 70) } else { ui.visuals().weak_text_color() };
-                    ui.colored_label(color, msg);
-                    if ui.small_button("dismiss").clicked() {
-                        self.message = None;
-                    }
-                } else {
-                    ui.label(egui::RichText::new("Space: play/pause   S: step one tau_c   R: reset   Left/Right: look back one tau_c   Ctrl+C / Ctrl+V: copy / paste the state   drag the machine to push it").small().weak());
-                }
-            });
-        });
-        egui::Panel::left("parameters")
-            .resizable(true)
-            .default_size(300.0)
-            .show(ui, |ui| {
-                ui.heading("Parameters");
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    let preset = self.preset.clone();
-                    let changes = self.params.ui(ui, &preset);
-                    self.apply(changes);
-                });
-            });
-        egui::Panel::right("section").resizable(true).default_size(340.0).show(ui, |ui| {
-            ui.heading("Poincare section");
-            ui.label(egui::RichText::new("eta(t_k) at each decision instant; contraction towards eta_f means stability").small().weak());
-            let unact = self.preset.machine.unactuated();
-            if unact.len() > 1 {
-                ui.horizontal(|ui| {
-                    ui.label("plane");
-                    for (i, c) in unact.iter().enumerate() {
-                        ui.selectable_value(&mut self.section_pair, i, format!("{0}, {0}'", c.name));
-                    }
-                });
-            }
-            let h = (ui.available_height() - 190.0).max(160.0);
-            let cursor = self.scrub.map(|_| self.moment().t);
-            let other = self.compare.as_ref().map(|c| plots::Other { history: &c.history, label: &c.label });
-            plots::section_plot(ui, &self.history, &self.preset, h, self.section_pair.min(unact.len() - 1), cursor, other);
-            ui.separator();
-            self.solver_panel(ui);
-        });
-        egui::CentralPanel::default().show(ui, |ui| {
-            ui.horizontal_wrapped(|ui| {
-                ui.selectable_value(&mut self.analysis_shown, false, "Live");
-                ui.selectable_value(&mut self.analysis_shown, true, "Analysis");
-                ui.separator();
-                ui.strong(&self.preset.name);
-                ui.separator();
-                let kick = self.params.kick;
-                let tip = format!("{kick} N m on the first unactuated joint for 50 ms");
-                if ui.button("kick <").on_hover_text(&tip).clicked() {
-                    self.send(Command::Kick {
-                        magnitude: -kick,
-                        length: 0.05,
-                    });
-                }
-                if ui.button("kick >").on_hover_text(&tip).clicked() {
-                    self.send(Command::Kick {
-                        magnitude: kick,
-                        length: 0.05,
-                    });
-                }
-                ui.separator();
-                if ui
-                    .button("Compare with...")
-                    .on_hover_text("Run a second controller beside this one, from the same state")
-                    .clicked()
-                {
-                    let text = self
-                        .compare
-                        .as_ref()
-                        .map_or("controller.kind=lqr".to_string(), |c| c.with.join(", "));
-                    self.compare_prompt = Some(compare::ComparePrompt::new(&text));
-                }
-            });
-            if let Some(c) = &self.compare {
-                let colour = plots::RUN_COLOURS[1];
-                let mut stop = false;
-                ui.horizontal(|ui| {
-                    ui.label(
-                        egui::RichText::new("this run")
-                            .color(plots::RUN_COLOURS[0])
-                            .strong(),
-                    );
-                    ui.label(egui::RichText::new(self.status_text()).small());
-                    ui.label("vs");
-                    ui.label(egui::RichText::new(&c.label).color(colour).strong())
-                        .on_hover_text(c.with.join(", "));
-                    ui.label(
-                        egui::RichText::new(c.status_text(self.playing))
-                            .small()
-                            .color(colour),
-                    );
-                    stop = ui.small_button("stop comparing").clicked();
-                });
-                if stop {
-                    self.stop_comparing();
-                }
-            }
-            if self.analysis_shown {
-                let preset = self.preset.clone();
-                let (case, export) = self.analysis.ui(ui, &preset);
-                if export {
-                    self.ask(FileAction::ExportStudy);
-                }
-                if let Some(case) = case {
-                    // A clicked cell becomes the live run.
-                    self.preset_label = "analysis case".into();
-                    self.reset_to(case);
-                    self.analysis_shown = false;
-                }
-                return;
-            }
-            self.description(ui);
-            let scene_h = (ui.available_height() * 0.40).max(180.0);
-            let (rect, _) = ui.allocate_exact_size(
-                egui::vec2(ui.available_width(), scene_h),
-                egui::Sense::hover(),
-            );
-            self.scene_rect = Some(rect);
-            let mut scene_ui = ui.new_child(egui::UiBuilder::new().max_rect(rect));
-            let out = self.scene_view(&mut scene_ui);
-            if let Some(t) = out.drag_torque {
-                self.send(Command::UserTorque(t));
-            }
-            self.scrubber_ui(ui);
-            let cursor = self.scrub.map(|_| self.moment().t);
-            let other = self.compare.as_ref().map(|c| plots::Other {
-                history: &c.history,
-                label: &c.label,
-            });
-            plots::time_plots(
-                ui,
-                &self.history,
-                &self.preset,
-                self.time,
-                self.window,
-                &mut self.axis,
-                cursor,
-                other,
-            );
-        });
+        if self.present {
+            self.presentation_ui(ui);
+        } else {
+            self.window_ui(ui);
+        }
 
         if let Some(r) = self.recording.as_mut().filter(|r| r.is_running()) {
             let ppp = ctx.pixels_per_point();
@@ -1193,6 +1347,9 @@ impl eframe::App for PendulabApp {
             });
             r.tick(&ctx, self.time, crop);
             ctx.request_repaint();
+        }
+        if !self.saving.is_empty() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }
         if self.playing && matches!(self.link, SimLink::Inline { .. }) {
             ctx.request_repaint();

@@ -4,11 +4,17 @@
 //! The time axes are linked. They follow the run in a window of the last seconds until
 //! the user drags or scrolls one of them (pan and zoom in time, while playing or
 //! paused); a double click returns to following the run.
+//!
+//! Each plot's legend is a row above it, never over the data; while the pointer is on
+//! any time plot (or a moment is scrubbed) every row reads out its traces' values at
+//! that time. Hovering a point of the section shows its `k`, `t` and `eta`. Colours
+//! come from the Okabe-Ito palette, and a comparison's traces are dashed as well as
+//! coloured, so no pair is told apart by hue alone.
 
 use super::history::{Channel, History};
 use crate::plot_axes::{span, with_ticks};
 use egui::{Color32, Id, Ui};
-use egui_plot::{HLine, Legend, Line, LineStyle, Plot, PlotPoints, Points, VLine};
+use egui_plot::{HLine, Line, LineStyle, MarkerShape, Plot, PlotPoints, Points, VLine};
 use pendulab_core::control::{wrap_angle, Mode};
 use pendulab_core::preset::Preset;
 use pendulab_core::simulation::BoundKind;
@@ -46,35 +52,111 @@ impl Window {
             Window::All => (0.0, now.max(1.0)),
         }
     }
+
+    /// The next choice (the key cycles through them).
+    pub fn next(&self) -> Window {
+        let i = Self::CHOICES.iter().position(|w| w == self).unwrap_or(0);
+        Self::CHOICES[(i + 1) % Self::CHOICES.len()]
+    }
 }
 
-/// Follow the run, or a time range the user chose.
+/// Follow the run, or a time range the user chose; and where the pointer is.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TimeAxis {
     /// The range when not following.
     pub manual: Option<(f64, f64)>,
+    /// The time under the pointer on a time plot (last frame), for the read-outs.
+    pub hover: Option<f64>,
 }
 
-const LIMIT: Color32 = Color32::from_rgb(210, 60, 60);
+/// The time plots, in the order they are stacked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlotKind {
+    /// The unactuated coordinates and their rates.
+    Unactuated,
+    /// The actuated coordinate (or its speed), its reference and its limit.
+    Actuated,
+    /// The input and its limit.
+    Input,
+    /// The decisions: `p_k` and `log10` of the cost.
+    Decisions,
+}
+
+impl PlotKind {
+    /// All of them, in order.
+    pub const ALL: [PlotKind; 4] = [
+        PlotKind::Unactuated,
+        PlotKind::Actuated,
+        PlotKind::Input,
+        PlotKind::Decisions,
+    ];
+
+    /// The first `n` that fit, most telling first: the unactuated motion, the input,
+    /// the actuated coordinate, the decisions; shown in their usual order.
+    pub fn fitting(n: usize) -> Vec<PlotKind> {
+        let priority = [
+            PlotKind::Unactuated,
+            PlotKind::Input,
+            PlotKind::Actuated,
+            PlotKind::Decisions,
+        ];
+        let chosen = &priority[..n.clamp(1, 4)];
+        Self::ALL
+            .into_iter()
+            .filter(|k| chosen.contains(k))
+            .collect()
+    }
+}
+
+/// The smallest height of one time plot with its legend row (points).
+pub const MIN_PLOT_HEIGHT: f32 = 84.0;
+/// Height of a legend row.
+const LEGEND_H: f32 = 16.0;
+
+const LIMIT: Color32 = Color32::from_rgb(213, 94, 0);
+/// The floor of the cost plot: a cost below it (rounding noise, or exactly 0) is drawn
+/// on it, with its own marker.
+pub const COST_FLOOR: f64 = 1e-20;
 
 /// One colour per run where runs are overlaid (a comparison): the first run's, then
-/// the others'.
+/// the others' (Okabe-Ito: sky blue, reddish purple, bluish green, orange, vermillion).
 pub const RUN_COLOURS: [Color32; 5] = [
-    Color32::from_rgb(80, 160, 240),
-    Color32::from_rgb(235, 90, 130),
-    Color32::from_rgb(90, 200, 120),
-    Color32::from_rgb(240, 170, 50),
-    Color32::from_rgb(170, 110, 240),
+    Color32::from_rgb(86, 180, 233),
+    Color32::from_rgb(204, 121, 167),
+    Color32::from_rgb(0, 158, 115),
+    Color32::from_rgb(230, 159, 0),
+    Color32::from_rgb(213, 94, 0),
 ];
+/// The first run's channels: angles sky blue, rates orange, a second link's angle
+/// bluish green and rate yellow.
 const COLOURS: [Color32; 4] = [
-    Color32::from_rgb(80, 160, 240),
-    Color32::from_rgb(240, 160, 60),
-    Color32::from_rgb(90, 200, 120),
-    Color32::from_rgb(200, 90, 200),
+    Color32::from_rgb(86, 180, 233),
+    Color32::from_rgb(230, 159, 0),
+    Color32::from_rgb(0, 158, 115),
+    Color32::from_rgb(240, 228, 66),
 ];
+const ACTUATED: Color32 = Color32::from_rgb(0, 158, 115);
+const INPUT: Color32 = Color32::from_rgb(230, 159, 0);
+const REFERENCE: Color32 = Color32::from_rgb(160, 160, 160);
+const P_COLOURS: [Color32; 4] = [
+    Color32::from_rgb(204, 121, 167),
+    Color32::from_rgb(86, 180, 233),
+    Color32::from_rgb(240, 228, 66),
+    Color32::from_rgb(0, 158, 115),
+];
+/// The scrubbed moment's line.
+const CURSOR: Color32 = Color32::from_rgb(240, 228, 66);
 
-fn line<'a>(name: &str, pts: Vec<[f64; 2]>, color: Color32) -> Line<'a> {
-    Line::new(name.to_string(), PlotPoints::from(pts)).color(color)
+/// A trace of a time plot: what its legend says, how it looks, and its value at the
+/// read-out time.
+struct Trace {
+    name: String,
+    colour: Color32,
+    style: LineStyle,
+    points: Vec<[f64; 2]>,
+    value: Option<f64>,
+    unit: String,
+    markers: bool,
 }
 
 /// `(min, max)` of the second column.
@@ -85,12 +167,35 @@ fn extent(pts: &[[f64; 2]]) -> (f64, f64) {
         })
 }
 
+/// A value for a read-out: four significant figures, scientific when small or large.
+pub fn readout(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.abs() >= 1e4 || v.abs() < 1e-3 {
+        format!("{v:+.3e}")
+    } else {
+        let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
+        format!("{v:+.digits$}")
+    }
+}
+
+/// The value of `channel` at time `t`, if `t` lies within the history.
+fn value_at(history: &History, channel: Channel, t: f64) -> Option<f64> {
+    let (t0, t1) = history.time_span()?;
+    if t < t0 - 1e-9 || t > t1 + 1e-9 {
+        return None;
+    }
+    history
+        .index_at(t)
+        .map(|i| history.value(channel, i))
+        .filter(|v| v.is_finite())
+}
+
 fn time_plot<'a>(id: &str, height: f32, (t0, t1): (f64, f64), (y0, y1): (f64, f64)) -> Plot<'a> {
     with_ticks(Plot::new(id.to_string()))
         .height(height)
-        .legend(Legend::default())
-        .link_axis(Id::unique("time axis"), [true, false])
-        .link_cursor(Id::unique("time axis"), [true, false])
+        .link_axis(Id::unique("pendulab time axis"), [true, false])
+        .link_cursor(Id::unique("pendulab time axis"), [true, false])
         .default_x_bounds(t0, t1)
         .include_y(y0)
         .include_y(y1)
@@ -100,6 +205,8 @@ fn time_plot<'a>(id: &str, height: f32, (t0, t1): (f64, f64), (y0, y1): (f64, f6
         .allow_scroll([true, false])
         .allow_boxed_zoom(false)
         .allow_double_click_reset(false)
+        .show_x(false)
+        .show_y(false)
         .set_margin_fraction(egui::vec2(0.0, 0.08))
 }
 
@@ -108,6 +215,7 @@ fn time_plot<'a>(id: &str, height: f32, (t0, t1): (f64, f64), (y0, y1): (f64, f6
 struct Interaction {
     moved: Option<(f64, f64)>,
     reset: bool,
+    hover: Option<f64>,
 }
 
 /// A swing-up's switch as a plot marker: when, and whether it caught (else it swung).
@@ -123,49 +231,142 @@ fn markers(history: &History, range: (f64, f64)) -> Vec<Marker> {
         .collect()
 }
 
-/// Draw one time plot, applying the range in force and noting the user's gestures.
-fn show_time_plot<'a>(
+/// A legend row: coloured marks and names (with values at the read-out time), painted
+/// in a fixed height and cut with an ellipsis where the row ends; the whole legend is
+/// in its tooltip.
+fn legend_row(ui: &mut Ui, items: &[(Color32, String)], time: Option<f64>) {
+    let width = ui.available_width();
+    let (rect, resp) = ui.allocate_exact_size(egui::vec2(width, LEGEND_H), egui::Sense::hover());
+    let painter = ui.painter_at(rect);
+    let font = egui::TextStyle::Small.resolve(ui.style());
+    let text_colour = ui.visuals().text_color();
+    let mut x = rect.left() + crate::plot_axes::Y_AXIS_WIDTH;
+    let y = rect.center().y;
+    let mut all = Vec::new();
+    // The read-out's time goes last: on a narrow plot the traces' values come first.
+    let time_text = time.map(|t| format!("t = {t:.3} s"));
+    let n = items.len();
+    for (i, (colour, text)) in items.iter().enumerate() {
+        all.push(text.clone());
+        let g = painter.layout_no_wrap(text.clone(), font.clone(), text_colour);
+        let need = 16.0 + g.size().x + 12.0;
+        if x + need > rect.right() {
+            painter.text(
+                egui::pos2(x, y),
+                egui::Align2::LEFT_CENTER,
+                "...",
+                font.clone(),
+                text_colour,
+            );
+            all.extend(items[i + 1..n].iter().map(|(_, t)| t.clone()));
+            x = rect.right();
+            break;
+        }
+        painter.line_segment(
+            [egui::pos2(x, y), egui::pos2(x + 12.0, y)],
+            egui::Stroke::new(3.0, *colour),
+        );
+        painter.galley(egui::pos2(x + 16.0, y - g.size().y / 2.0), g, text_colour);
+        x += need;
+    }
+    if let Some(s) = time_text {
+        all.push(s.clone());
+        let g = painter.layout_no_wrap(s, font.clone(), text_colour);
+        if x + g.size().x <= rect.right() {
+            painter.galley(egui::pos2(x, y - g.size().y / 2.0), g, text_colour);
+        }
+    }
+    resp.on_hover_text(all.join("\n"));
+}
+
+/// One time plot: its legend row with read-outs, then the plot with its traces,
+/// limit lines and markers; applies the range in force and notes the user's gestures.
+#[allow(clippy::too_many_arguments)]
+fn draw_time_plot(
     ui: &mut Ui,
-    plot: Plot<'a>,
+    id: &str,
+    height: f32,
     range: (f64, f64),
-    cursor: Option<f64>,
-    switches: &[Marker],
+    y: (f64, f64),
+    traces: Vec<Trace>,
+    hlines: Vec<(String, f64)>,
+    ctx: &PlotContext,
     act: &mut Interaction,
-    add: impl FnOnce(&mut egui_plot::PlotUi<'a>) + 'a,
+    time_label: bool,
 ) {
-    let switches = switches.to_vec();
+    let items: Vec<(Color32, String)> = traces
+        .iter()
+        .map(|tr| {
+            let text = match (ctx.readout_at, tr.value) {
+                (Some(_), Some(v)) if v == f64::NEG_INFINITY => {
+                    format!("{} below the floor", tr.name)
+                }
+                (Some(_), Some(v)) => format!("{} {} {}", tr.name, readout(v), tr.unit),
+                (Some(_), None) => format!("{} -", tr.name),
+                (None, _) if tr.unit.is_empty() => tr.name.clone(),
+                (None, _) => format!("{} ({})", tr.name, tr.unit),
+            };
+            (tr.colour, text)
+        })
+        .chain(hlines.iter().take(1).map(|(n, _)| (LIMIT, n.clone())))
+        .collect();
+    legend_row(ui, &items, if ctx.first { ctx.readout_at } else { None });
+    let mut plot = time_plot(id, (height - LEGEND_H).max(40.0), range, y);
+    if time_label {
+        plot = plot.x_axis_label("t (s)");
+    }
+    let switches = ctx.switches.clone();
+    let cursor = ctx.cursor;
     let resp = plot.show(ui, move |p| {
         p.set_plot_bounds_x(range.0..=range.1);
-        add(p);
-        for (i, (t, caught)) in switches.iter().enumerate() {
-            // One legend entry per kind of marker.
-            let first = switches[..i].iter().all(|m| m.1 != *caught);
-            let name = match (first, caught) {
-                (true, true) => "catch",
-                (true, false) => "swing",
-                _ => "",
-            };
+        for (name, v) in hlines {
+            p.hline(
+                HLine::new(name, v)
+                    .color(LIMIT)
+                    .style(LineStyle::dashed_loose()),
+            );
+        }
+        for tr in traces {
+            if tr.markers {
+                p.points(
+                    Points::new(tr.name, PlotPoints::from(tr.points))
+                        .radius(3.0)
+                        .shape(if tr.style == LineStyle::Solid {
+                            MarkerShape::Circle
+                        } else {
+                            MarkerShape::Diamond
+                        })
+                        .color(tr.colour),
+                );
+            } else {
+                p.line(
+                    Line::new(tr.name, PlotPoints::from(tr.points))
+                        .color(tr.colour)
+                        .style(tr.style),
+                );
+            }
+        }
+        for (t, caught) in switches.iter() {
             let colour = if *caught {
-                Color32::from_rgb(90, 200, 120)
+                Color32::from_rgb(0, 158, 115)
             } else {
                 Color32::from_gray(150)
             };
             p.vline(
-                VLine::new(name, *t)
+                VLine::new("", *t)
                     .color(colour)
                     .style(LineStyle::dashed_dense())
                     .width(1.5),
             );
         }
         if let Some(t) = cursor {
-            p.vline(
-                VLine::new("", t)
-                    .color(Color32::from_rgb(230, 80, 160))
-                    .width(1.5),
-            );
+            p.vline(VLine::new("", t).color(CURSOR).width(1.5));
         }
     });
     let r = &resp.response;
+    if let Some(pos) = r.hover_pos() {
+        act.hover = Some(resp.transform.value_from_position(pos).x);
+    }
     // A quick third click (a triple click) counts as the double click it contains.
     if r.double_clicked() || r.triple_clicked() {
         act.reset = true;
@@ -178,6 +379,15 @@ fn show_time_plot<'a>(
     }
 }
 
+/// What every time plot of a frame shares.
+struct PlotContext {
+    readout_at: Option<f64>,
+    /// The first plot's legend also says the read-out's time.
+    first: bool,
+    cursor: Option<f64>,
+    switches: Vec<Marker>,
+}
+
 /// A second run drawn beside the first: its history and its label.
 #[derive(Clone, Copy)]
 pub struct Other<'a> {
@@ -187,7 +397,8 @@ pub struct Other<'a> {
     pub label: &'a str,
 }
 
-/// The four time plots, stacked (with a comparison's traces in the second run colour).
+/// The time plots `kinds`, stacked in the space left (with a comparison's traces
+/// dashed in the second run's colour); the last carries the time axis' label.
 #[allow(clippy::too_many_arguments)]
 pub fn time_plots(
     ui: &mut Ui,
@@ -198,6 +409,7 @@ pub fn time_plots(
     axis: &mut TimeAxis,
     cursor: Option<f64>,
     other: Option<Other<'_>>,
+    kinds: &[PlotKind],
 ) {
     let m = preset.machine;
     let limits = preset.limits();
@@ -207,8 +419,9 @@ pub fn time_plots(
         let pad = 0.012 * (b - a);
         (a - pad, b + pad)
     });
-    let height = ((ui.available_height() - 24.0) / 4.0).max(60.0);
-    let columns = (ui.available_width() as usize).max(100);
+    let n = kinds.len().max(1) as f32;
+    let height = ((ui.available_height() - 20.0) / n).max(MIN_PLOT_HEIGHT * 0.75);
+    let columns = ((ui.available_width() - crate::plot_axes::Y_AXIS_WIDTH) as usize).max(100);
     let d = |c| history.decimated(c, range.0, range.1, columns);
     let od = |c| other.map(|o| o.history.decimated(c, range.0, range.1, columns));
     let tag = other.map_or(String::new(), |o| format!(" [{}]", o.label));
@@ -219,250 +432,179 @@ pub fn time_plots(
     if let Some(o) = other {
         switches.extend(markers(o.history, range));
     }
-
-    // The unactuated coordinates and their rates.
-    let mut lines = Vec::new();
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for i in 2..2 * m.dof() {
-        let pts = d(Channel::State(i));
-        let (a, b) = extent(&pts);
-        lo = lo.min(a);
-        hi = hi.max(b);
-        let name = if i % 2 == 0 {
-            names[i].clone()
-        } else {
-            format!("{}'", &names[i - 1])
-        };
-        lines.push((
-            format!("{name} ({})", m.state_unit(i)),
-            pts,
-            COLOURS[(i - 2) % 4],
-        ));
-        if let Some(pts) = od(Channel::State(i)) {
-            let (a, b) = extent(&pts);
-            lo = lo.min(a);
-            hi = hi.max(b);
-            // The comparison's angles in its colour, its rates a shade lighter.
-            let c = if i % 2 == 0 {
-                second
-            } else {
-                second.gamma_multiply(0.6)
-            };
-            lines.push((format!("{name}{tag}"), pts, c));
-        }
-    }
-    let y = span(lo, hi, 0.02 * limits.angle);
-    show_time_plot(
-        ui,
-        time_plot("unactuated", height, range, y),
-        range,
+    let readout_at = axis.hover.or(cursor);
+    let mut ctx = PlotContext {
+        readout_at,
+        first: true,
         cursor,
-        &switches,
-        &mut act,
-        move |p| {
-            for (name, pts, c) in lines {
-                p.line(line(&name, pts, c));
-            }
-        },
-    );
-
-    // The actuated coordinate: its position with the reference and the stroke, or its
-    // speed with the speed limit.
-    let qa = m.actuated();
-    let speed = limits.actuated.filter(|b| b.kind == BoundKind::Speed);
-    let (pts, name, unit) = if speed.is_some() {
-        (
-            d(Channel::State(1)),
-            format!("{}'", qa.name),
-            qa.rate_unit(),
-        )
-    } else {
-        (d(Channel::State(0)), qa.name.to_string(), qa.unit())
+        switches,
     };
-    let reference = (preset.uses_nmpc() && speed.is_none()).then(|| d(Channel::Reference));
-    let other_pts = od(Channel::State(if speed.is_some() { 1 } else { 0 }));
-    let (mut a, mut b) = extent(&pts);
-    if let Some(o) = &other_pts {
-        let (c, d) = extent(o);
-        a = a.min(c);
-        b = b.max(d);
-    }
-    let other_name = format!("{name}{tag}");
-    let scale = limits.actuated.map_or(1.0, |b| b.value);
-    let y = span(a, b, 0.05 * scale.clamp(0.02, 1.0));
-    show_time_plot(
-        ui,
-        time_plot("actuated", height, range, y),
-        range,
-        cursor,
-        &switches,
-        &mut act,
-        move |p| {
-            p.line(line(&format!("{name} ({unit})"), pts, COLOURS[2]));
-            if let Some(o) = other_pts {
-                p.line(line(&other_name, o, second));
-            }
-            if let Some(r) = reference {
-                p.line(
-                    line(
-                        &format!("{}_ref ({unit})", qa.name),
-                        r,
-                        Color32::from_rgb(160, 160, 160),
-                    )
-                    .style(LineStyle::dashed_dense()),
+    let at = |h: &History, c| readout_at.and_then(|t| value_at(h, c, t));
+    let last = kinds.len().saturating_sub(1);
+
+    for (row, kind) in kinds.iter().enumerate() {
+        let time_label = row == last;
+        ctx.first = row == 0;
+        match kind {
+            PlotKind::Unactuated => {
+                let mut traces = Vec::new();
+                for i in 2..2 * m.dof() {
+                    let name = if i % 2 == 0 {
+                        names[i].clone()
+                    } else {
+                        format!("{}'", &names[i - 1])
+                    };
+                    traces.push(Trace {
+                        name: name.clone(),
+                        colour: COLOURS[(i - 2) % 4],
+                        style: LineStyle::Solid,
+                        points: d(Channel::State(i)),
+                        value: at(history, Channel::State(i)),
+                        unit: m.state_unit(i).to_string(),
+                        markers: false,
+                    });
+                    if let (Some(pts), Some(o)) = (od(Channel::State(i)), other) {
+                        // The comparison's angles dashed, its rates dotted.
+                        traces.push(Trace {
+                            name: format!("{name}{tag}"),
+                            colour: second,
+                            style: if i % 2 == 0 {
+                                LineStyle::dashed_loose()
+                            } else {
+                                LineStyle::dotted_dense()
+                            },
+                            points: pts,
+                            value: at(o.history, Channel::State(i)),
+                            unit: m.state_unit(i).to_string(),
+                            markers: false,
+                        });
+                    }
+                }
+                let (lo, hi) = traces
+                    .iter()
+                    .map(|t| extent(&t.points))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |x, y| {
+                        (x.0.min(y.0), x.1.max(y.1))
+                    });
+                let y = span(lo, hi, 0.02 * limits.angle);
+                draw_time_plot(
+                    ui,
+                    "unactuated",
+                    height,
+                    range,
+                    y,
+                    traces,
+                    Vec::new(),
+                    &ctx,
+                    &mut act,
+                    time_label,
                 );
             }
-            if let Some(b) = limits.actuated {
-                for l in [-b.value, b.value] {
-                    p.hline(
-                        HLine::new(b.name.replace('_', " "), l)
-                            .color(LIMIT)
-                            .style(LineStyle::dashed_loose()),
-                    );
+            PlotKind::Actuated => {
+                // Its position with the reference and the stroke, or its speed with the
+                // speed limit.
+                let qa = m.actuated();
+                let speed = limits.actuated.filter(|b| b.kind == BoundKind::Speed);
+                let (channel, name, unit) = if speed.is_some() {
+                    (Channel::State(1), format!("{}'", qa.name), qa.rate_unit())
+                } else {
+                    (Channel::State(0), qa.name.to_string(), qa.unit())
+                };
+                let mut traces = vec![Trace {
+                    name: name.clone(),
+                    colour: ACTUATED,
+                    style: LineStyle::Solid,
+                    points: d(channel),
+                    value: at(history, channel),
+                    unit: unit.to_string(),
+                    markers: false,
+                }];
+                if let (Some(pts), Some(o)) = (od(channel), other) {
+                    traces.push(Trace {
+                        name: format!("{name}{tag}"),
+                        colour: second,
+                        style: LineStyle::dashed_loose(),
+                        points: pts,
+                        value: at(o.history, channel),
+                        unit: unit.to_string(),
+                        markers: false,
+                    });
                 }
-            }
-        },
-    );
-
-    // The input with its limits.
-    let pts = d(Channel::Input);
-    let other_pts = od(Channel::Input);
-    let (mut a, mut b) = extent(&pts);
-    if let Some(o) = &other_pts {
-        let (c, d) = extent(o);
-        a = a.min(c);
-        b = b.max(d);
-    }
-    let y = span(a, b, 0.02 * limits.input);
-    let other_name = format!("{}{tag}", m.input.symbol);
-    show_time_plot(
-        ui,
-        time_plot("input", height, range, y),
-        range,
-        cursor,
-        &switches,
-        &mut act,
-        move |p| {
-            p.line(line(
-                &format!("{} ({})", m.input.symbol, m.input.unit),
-                pts,
-                Color32::from_rgb(240, 150, 40),
-            ));
-            if let Some(o) = other_pts {
-                p.line(line(&other_name, o, second));
-            }
-            for l in [-limits.input, limits.input] {
-                p.hline(
-                    HLine::new(format!("{} limit", m.input.name), l)
-                        .color(LIMIT)
-                        .style(LineStyle::dashed_loose()),
+                if preset.uses_nmpc() && speed.is_none() {
+                    traces.push(Trace {
+                        name: format!("{}_ref", qa.name),
+                        colour: REFERENCE,
+                        style: LineStyle::dashed_dense(),
+                        points: d(Channel::Reference),
+                        value: at(history, Channel::Reference),
+                        unit: unit.to_string(),
+                        markers: false,
+                    });
+                }
+                let (a, b) = traces
+                    .iter()
+                    .map(|t| extent(&t.points))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |x, y| {
+                        (x.0.min(y.0), x.1.max(y.1))
+                    });
+                let scale = limits.actuated.map_or(1.0, |b| b.value);
+                let mut y = span(a, b, 0.05 * scale.clamp(0.02, 1.0));
+                let mut hlines = Vec::new();
+                if let Some(b) = limits.actuated {
+                    // The limit is always in view, so the axis has labels at its scale.
+                    y = (y.0.min(-b.value), y.1.max(b.value));
+                    for l in [-b.value, b.value] {
+                        hlines.push((format!("{} +-{}", b.name.replace('_', " "), b.value), l));
+                    }
+                }
+                draw_time_plot(
+                    ui, "actuated", height, range, y, traces, hlines, &ctx, &mut act, time_label,
                 );
             }
-        },
-    );
-
-    // Decisions: p_k and log10 of the cost, side by side (their scales differ).
-    let mut ps: [Vec<[f64; 2]>; 4] = Default::default();
-    let mut cost = Vec::new();
-    let mut other_ps: [Vec<[f64; 2]>; 4] = Default::default();
-    let mut other_cost = Vec::new();
-    let runs = std::iter::once((history, &mut ps, &mut cost))
-        .chain(other.map(|o| (o.history, &mut other_ps, &mut other_cost)));
-    for (h, ps, cost) in runs {
-        for s in h
-            .section
-            .iter()
-            .filter(|s| s.t >= range.0 && s.t <= range.1)
-        {
-            if let Some(dec) = s.decision {
-                for (series, p) in ps.iter_mut().zip(dec.p).take(dec.n_params) {
-                    series.push([s.t, p]);
+            PlotKind::Input => {
+                let mut traces = vec![Trace {
+                    name: m.input.symbol.to_string(),
+                    colour: INPUT,
+                    style: LineStyle::Solid,
+                    points: d(Channel::Input),
+                    value: at(history, Channel::Input),
+                    unit: m.input.unit.to_string(),
+                    markers: false,
+                }];
+                if let (Some(pts), Some(o)) = (od(Channel::Input), other) {
+                    traces.push(Trace {
+                        name: format!("{}{tag}", m.input.symbol),
+                        colour: second,
+                        style: LineStyle::dashed_loose(),
+                        points: pts,
+                        value: at(o.history, Channel::Input),
+                        unit: m.input.unit.to_string(),
+                        markers: false,
+                    });
                 }
-                if dec.cost > 0.0 && dec.cost.is_finite() {
-                    cost.push([s.t, dec.cost.log10()]);
-                }
+                let (a, b) = traces
+                    .iter()
+                    .map(|t| extent(&t.points))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |x, y| {
+                        (x.0.min(y.0), x.1.max(y.1))
+                    });
+                let y = span(a, b, 0.02 * limits.input);
+                let hlines = [-limits.input, limits.input]
+                    .into_iter()
+                    .map(|l| (format!("{} limit +-{}", m.input.name, limits.input), l))
+                    .collect();
+                draw_time_plot(
+                    ui, "input", height, range, y, traces, hlines, &ctx, &mut act, time_label,
+                );
+            }
+            PlotKind::Decisions => {
+                decision_plots(
+                    ui, history, preset, other, &tag, height, range, &ctx, &mut act, time_label,
+                );
             }
         }
     }
-    let other_tag = tag.clone();
-    let (a, b) = ps
-        .iter()
-        .chain(other_ps.iter())
-        .map(|v| extent(v))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |x, y| {
-            (x.0.min(y.0), x.1.max(y.1))
-        });
-    let yp = span(a, b, 0.01 * preset.controller.p_bound);
-    let (mut a, mut b) = extent(&cost);
-    let (c, d) = extent(&other_cost);
-    a = a.min(c);
-    b = b.max(d);
-    let yc = span(a, b, 1.0);
-    let colors = [
-        Color32::from_rgb(200, 90, 200),
-        Color32::from_rgb(90, 200, 200),
-        Color32::from_rgb(200, 200, 90),
-        Color32::from_rgb(120, 200, 90),
-    ];
-    ui.columns(2, |cols| {
-        show_time_plot(
-            &mut cols[0],
-            time_plot("decisions p", height, range, yp),
-            range,
-            cursor,
-            &switches,
-            &mut act,
-            move |p| {
-                for (i, pts) in ps.into_iter().enumerate() {
-                    if !pts.is_empty() {
-                        p.points(
-                            Points::new(
-                                format!("p{} ({})", i + 1, qa.unit()),
-                                PlotPoints::from(pts),
-                            )
-                            .radius(3.0)
-                            .color(colors[i]),
-                        );
-                    }
-                }
-                for (i, pts) in other_ps.into_iter().enumerate() {
-                    if !pts.is_empty() {
-                        p.points(
-                            Points::new(format!("p{}{other_tag}", i + 1), PlotPoints::from(pts))
-                                .radius(3.0)
-                                .shape(egui_plot::MarkerShape::Diamond)
-                                .color(second),
-                        );
-                    }
-                }
-            },
-        );
-        show_time_plot(
-            &mut cols[1],
-            time_plot("decisions cost", height, range, yc),
-            range,
-            cursor,
-            &switches,
-            &mut act,
-            move |p| {
-                if !cost.is_empty() {
-                    p.points(
-                        Points::new("log10 cost", PlotPoints::from(cost))
-                            .radius(3.0)
-                            .color(Color32::from_gray(170)),
-                    );
-                }
-                if !other_cost.is_empty() {
-                    p.points(
-                        Points::new(format!("log10 cost{tag}"), PlotPoints::from(other_cost))
-                            .radius(3.0)
-                            .shape(egui_plot::MarkerShape::Diamond)
-                            .color(second),
-                    );
-                }
-            },
-        );
-    });
+    axis.hover = act.hover;
     if act.reset {
         axis.manual = None;
     } else if let Some(r) = act.moved {
@@ -470,8 +612,160 @@ pub fn time_plots(
     }
 }
 
+/// `p_k` and `log10` of the cost, side by side (their scales differ); a cost under
+/// [`COST_FLOOR`] (or exactly 0) sits on the floor with its own marker.
+#[allow(clippy::too_many_arguments)]
+fn decision_plots(
+    ui: &mut Ui,
+    history: &History,
+    preset: &Preset,
+    other: Option<Other<'_>>,
+    tag: &str,
+    height: f32,
+    range: (f64, f64),
+    ctx: &PlotContext,
+    act: &mut Interaction,
+    time_label: bool,
+) {
+    let qa = preset.machine.actuated();
+    let floor = COST_FLOOR.log10();
+    let runs = std::iter::once((history, "")).chain(other.map(|o| (o.history, tag)));
+    let mut p_traces = Vec::new();
+    let mut cost_traces = Vec::new();
+    for (run, (h, tag)) in runs.enumerate() {
+        let mut ps: [Vec<[f64; 2]>; 4] = Default::default();
+        let (mut cost, mut floored) = (Vec::new(), Vec::new());
+        let mut n_params = 0;
+        for s in h
+            .section
+            .iter()
+            .filter(|s| s.t >= range.0 && s.t <= range.1)
+        {
+            if let Some(dec) = s.decision {
+                n_params = n_params.max(dec.n_params);
+                for (series, p) in ps.iter_mut().zip(dec.p).take(dec.n_params) {
+                    series.push([s.t, p]);
+                }
+                if dec.cost.is_finite() && dec.cost >= 0.0 {
+                    if dec.cost > COST_FLOOR {
+                        cost.push([s.t, dec.cost.log10()]);
+                    } else {
+                        floored.push([s.t, floor]);
+                    }
+                }
+            }
+        }
+        // The decision in force at the read-out time.
+        let dec_at = ctx.readout_at.and_then(|t| {
+            h.section
+                .iter()
+                .rev()
+                .find(|s| s.t <= t + 1e-9)
+                .and_then(|s| s.decision)
+        });
+        let style = if run == 0 {
+            LineStyle::Solid
+        } else {
+            LineStyle::dashed_loose()
+        };
+        for (i, pts) in ps.into_iter().enumerate().take(n_params) {
+            p_traces.push(Trace {
+                name: format!("p{}{tag}", i + 1),
+                colour: if run == 0 {
+                    P_COLOURS[i]
+                } else {
+                    RUN_COLOURS[1]
+                },
+                style,
+                points: pts,
+                value: dec_at.map(|d| d.p[i]),
+                unit: qa.unit().to_string(),
+                markers: true,
+            });
+        }
+        let colour = if run == 0 {
+            Color32::from_gray(170)
+        } else {
+            RUN_COLOURS[1]
+        };
+        cost_traces.push(Trace {
+            name: format!("log10 cost{tag}"),
+            colour,
+            style,
+            points: cost,
+            value: dec_at.map(|d| {
+                if d.cost > COST_FLOOR {
+                    d.cost.log10()
+                } else {
+                    f64::NEG_INFINITY
+                }
+            }),
+            unit: String::new(),
+            markers: true,
+        });
+        if !floored.is_empty() {
+            cost_traces.push(Trace {
+                name: format!("below 1e-20{tag}"),
+                colour: RUN_COLOURS[4],
+                style: LineStyle::dashed_loose(),
+                points: floored,
+                value: None,
+                unit: String::new(),
+                markers: true,
+            });
+        }
+    }
+    let yp = p_traces
+        .iter()
+        .map(|t| extent(&t.points))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |x, y| {
+            (x.0.min(y.0), x.1.max(y.1))
+        });
+    let yp = span(yp.0, yp.1, 0.01 * preset.controller.p_bound);
+    let yc = cost_traces
+        .iter()
+        .map(|t| extent(&t.points))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |x, y| {
+            (x.0.min(y.0), x.1.max(y.1))
+        });
+    let yc = span(yc.0, yc.1, 1.0);
+    let cost_floor_line = if yc.0 <= floor + 1.0 {
+        vec![("floor 1e-20".to_string(), floor)]
+    } else {
+        Vec::new()
+    };
+    ui.columns(2, |cols| {
+        draw_time_plot(
+            &mut cols[0],
+            "decisions p",
+            height,
+            range,
+            yp,
+            p_traces,
+            Vec::new(),
+            ctx,
+            act,
+            time_label,
+        );
+        draw_time_plot(
+            &mut cols[1],
+            "decisions cost",
+            height,
+            range,
+            yc,
+            cost_traces,
+            cost_floor_line,
+            ctx,
+            act,
+            time_label,
+        );
+    });
+}
+
 /// The Poincare section: `eta(t_k)` in the plane of unactuated coordinate `pair`
 /// (its angle and rate), with the level sets of `||eta - eta_f||_Q` around every target.
+/// Hovering near a point shows its `k`, `t` and `eta`.
+#[allow(clippy::too_many_arguments)]
 pub fn section_plot(
     ui: &mut Ui,
     history: &History,
@@ -524,18 +818,38 @@ pub fn section_plot(
         .collect();
     let (x0, x1) = extent(&all);
     let xs = span(x0, x1, 0.02 * limits.angle);
-    with_ticks(Plot::new("poincare"))
-        .height(height)
-        .legend(Legend::default())
+    let items: Vec<(Color32, String)> = [
+        (RUN_COLOURS[0], "eta(t_k)".to_string()),
+        (Color32::from_rgb(0, 158, 115), "eta_f".to_string()),
+        (
+            Color32::from_gray(110),
+            "||eta - eta_f||_Q levels".to_string(),
+        ),
+    ]
+    .into_iter()
+    .chain(
+        other_pts
+            .as_ref()
+            .map(|(_, l)| (RUN_COLOURS[1], format!("eta(t_k) [{l}]"))),
+    )
+    .collect();
+    legend_row(ui, &items, None);
+    let at_cursor = cursor.and_then(|t| history.section.iter().rev().find(|s| s.t <= t + 1e-9));
+    let latest = at_cursor.map(at).or(pts.last().copied());
+    let marked = pts.clone();
+    let resp = with_ticks(Plot::new("poincare"))
+        .height((height - LEGEND_H).max(60.0))
         .x_axis_label(format!("{} ({})", coord.name, coord.unit()))
         .y_axis_label(format!("{}' ({})", coord.name, coord.rate_unit()))
         .data_aspect((qb / qa).sqrt().max(1e-3) as f32)
         .include_x(xs.0)
         .include_x(xs.1)
+        .show_x(false)
+        .show_y(false)
         .set_margin_fraction(egui::vec2(0.1, 0.1))
         .show(ui, |p| {
-            for (k, tf) in targets.iter().enumerate() {
-                for (i, f) in [1.0, 0.5, 0.25, 0.125].into_iter().enumerate() {
+            for tf in &targets {
+                for f in [1.0, 0.5, 0.25, 0.125] {
                     let r = r0 * f;
                     let ellipse: Vec<[f64; 2]> = (0..=96)
                         .map(|j| {
@@ -546,13 +860,8 @@ pub fn section_plot(
                             ]
                         })
                         .collect();
-                    let name = if i == 0 && k == 0 {
-                        "||eta - eta_f||_Q levels"
-                    } else {
-                        ""
-                    };
                     p.line(
-                        Line::new(name.to_string(), PlotPoints::from(ellipse))
+                        Line::new("", PlotPoints::from(ellipse))
                             .color(Color32::from_gray(110))
                             .style(LineStyle::dotted_dense())
                             .width(1.0),
@@ -560,51 +869,118 @@ pub fn section_plot(
                 }
             }
             if pts.len() > 1 {
-                p.line(line("eta(t_k), in order", pts.clone(), COLOURS[0]));
+                p.line(Line::new("", PlotPoints::from(pts.clone())).color(RUN_COLOURS[0]));
             }
             p.points(
-                Points::new("eta(t_k)", PlotPoints::from(pts.clone()))
+                Points::new("eta(t_k)", PlotPoints::from(pts))
                     .radius(2.5)
-                    .color(COLOURS[0]),
+                    .color(RUN_COLOURS[0]),
             );
-            if let Some((o, label)) = &other_pts {
+            if let Some((o, _)) = &other_pts {
                 if o.len() > 1 {
-                    p.line(line(
-                        &format!("[{label}] in order"),
-                        o.clone(),
-                        RUN_COLOURS[1].gamma_multiply(0.7),
-                    ));
+                    p.line(
+                        Line::new("", PlotPoints::from(o.clone()))
+                            .color(RUN_COLOURS[1])
+                            .style(LineStyle::dashed_loose()),
+                    );
                 }
                 p.points(
-                    Points::new(format!("eta(t_k) [{label}]"), PlotPoints::from(o.clone()))
+                    Points::new("", PlotPoints::from(o.clone()))
                         .radius(2.5)
-                        .shape(egui_plot::MarkerShape::Diamond)
+                        .shape(MarkerShape::Diamond)
                         .color(RUN_COLOURS[1]),
                 );
             }
             p.points(
                 Points::new("eta_f", PlotPoints::from(targets.clone()))
                     .radius(6.0)
-                    .shape(egui_plot::MarkerShape::Cross)
-                    .color(Color32::from_rgb(90, 200, 90)),
+                    .shape(MarkerShape::Cross)
+                    .color(Color32::from_rgb(0, 158, 115)),
             );
-            let at_cursor =
-                cursor.and_then(|t| history.section.iter().rev().find(|s| s.t <= t + 1e-9));
-            let latest = at_cursor.map(at).or(pts.last().copied());
             if let Some(last) = latest {
                 p.points(
-                    Points::new(
-                        if at_cursor.is_some() {
-                            "at the cursor"
-                        } else {
-                            "latest"
-                        },
-                        PlotPoints::from(vec![last]),
-                    )
-                    .radius(6.0)
-                    .filled(false)
-                    .color(Color32::from_rgb(240, 80, 80)),
+                    Points::new("", PlotPoints::from(vec![last]))
+                        .radius(6.0)
+                        .filled(false)
+                        .color(LIMIT),
                 );
             }
         });
+    // The point under the pointer (within 12 px), read out.
+    if let Some(pos) = resp.response.hover_pos() {
+        let nearest = marked
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let s = resp
+                    .transform
+                    .position_from_point(&egui_plot::PlotPoint::new(p[0], p[1]));
+                (i, s.distance(pos))
+            })
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .filter(|(_, d)| *d <= 12.0);
+        if let Some((i, _)) = nearest {
+            let s = &history.section[i];
+            let names = m.state_names();
+            let eta: Vec<String> = (2..2 * m.dof())
+                .map(|j| {
+                    let name = if j % 2 == 0 {
+                        names[j].clone()
+                    } else {
+                        format!("{}'", names[j - 1])
+                    };
+                    format!("{name} = {} {}", readout(s.state[j]), m.state_unit(j))
+                })
+                .collect();
+            let text = format!(
+                "k = {}\nt = {:.3} s\n{}\n||eta - eta_f||_Q = {}",
+                s.k,
+                s.t,
+                eta.join("\n"),
+                readout(s.eta_error_q)
+            );
+            resp.response.on_hover_text_at_pointer(text);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn readouts_have_four_figures_and_a_sign() {
+        assert_eq!(readout(0.012346), "+0.01235");
+        assert_eq!(readout(-1.5), "-1.500");
+        assert_eq!(readout(123.456), "+123.5");
+        assert_eq!(readout(0.0), "0");
+        assert_eq!(readout(5e-104), "+5.000e-104");
+        assert_eq!(readout(-25000.0), "-2.500e4");
+    }
+
+    #[test]
+    fn fewer_plots_keep_the_most_telling_in_their_order() {
+        assert_eq!(PlotKind::fitting(4), PlotKind::ALL.to_vec());
+        assert_eq!(
+            PlotKind::fitting(2),
+            vec![PlotKind::Unactuated, PlotKind::Input]
+        );
+        assert_eq!(
+            PlotKind::fitting(3),
+            vec![PlotKind::Unactuated, PlotKind::Actuated, PlotKind::Input]
+        );
+        assert_eq!(PlotKind::fitting(0), vec![PlotKind::Unactuated]);
+    }
+
+    #[test]
+    fn the_window_key_cycles_through_the_choices() {
+        let mut w = Window::Last(5);
+        let mut seen = vec![w];
+        for _ in 0..4 {
+            w = w.next();
+            seen.push(w);
+        }
+        assert_eq!(&seen[..4], &Window::CHOICES);
+        assert_eq!(seen[4], Window::Last(5));
+    }
 }

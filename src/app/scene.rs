@@ -96,7 +96,7 @@ const ACCENT: Color32 = Color32::from_rgb(70, 140, 230);
 const LIMIT: Color32 = Color32::from_rgb(210, 60, 60);
 const INPUT: Color32 = Color32::from_rgb(240, 150, 40);
 const INPUT_MAX: Color32 = Color32::from_rgb(230, 50, 50);
-const PUSH: Color32 = Color32::from_rgb(230, 80, 160);
+const PUSH: Color32 = Color32::from_rgb(240, 228, 66);
 
 fn colour(role: Role, p: &Palette) -> Color32 {
     match role {
@@ -116,41 +116,131 @@ fn colour(role: Role, p: &Palette) -> Color32 {
     }
 }
 
-/// Metres to pixels for a view fitted into `rect`.
+/// Metres to pixels: the world point `centre` at the middle of `rect`, `scale` pixels
+/// per metre.
 #[derive(Clone, Copy)]
 struct Fit {
-    origin: Pos2,
+    middle: Pos2,
     scale: f32,
-    x0: f64,
-    y1: f64,
+    centre: [f64; 2],
 }
 
 impl Fit {
+    /// `extent` fitted whole into `rect`.
     fn new(extent: [f64; 4], rect: Rect) -> Self {
         let (w, h) = (extent[2] - extent[0], extent[3] - extent[1]);
         let scale = (rect.width() / w as f32)
             .min(rect.height() / h as f32)
             .max(1e-3);
-        let used = Vec2::new(w as f32 * scale, h as f32 * scale);
-        let origin = rect.center() - used / 2.0;
         Self {
-            origin,
+            middle: rect.center(),
             scale,
-            x0: extent[0],
-            y1: extent[3],
+            centre: [0.5 * (extent[0] + extent[2]), 0.5 * (extent[1] + extent[3])],
         }
     }
 
     fn at(&self, p: [f64; 2]) -> Pos2 {
-        self.origin
+        self.middle
             + Vec2::new(
-                ((p[0] - self.x0) as f32) * self.scale,
-                ((self.y1 - p[1]) as f32) * self.scale,
+                ((p[0] - self.centre[0]) as f32) * self.scale,
+                ((self.centre[1] - p[1]) as f32) * self.scale,
             )
+    }
+
+    /// The world point at pixel `pos`.
+    fn world(&self, pos: Pos2) -> [f64; 2] {
+        let d = pos - self.middle;
+        [
+            self.centre[0] + (d.x / self.scale) as f64,
+            self.centre[1] - (d.y / self.scale) as f64,
+        ]
     }
 
     fn px(&self, m: f64) -> f32 {
         m as f32 * self.scale
+    }
+}
+
+/// The user's view of the scene: a zoom on the automatic view and a shift of its
+/// centre (metres). The automatic view shows the whole machine, or, when that would
+/// draw it small (a cart on a long track), fits its height and follows it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Magnification of the automatic view (1: none).
+    pub zoom: f64,
+    /// Shift of the view's centre (m).
+    pub pan: [f64; 2],
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Self {
+            zoom: 1.0,
+            pan: [0.0, 0.0],
+        }
+    }
+}
+
+impl Camera {
+    /// Back to the automatic view.
+    pub fn fit(&mut self) {
+        *self = Self::default();
+    }
+
+    /// Is it the automatic view?
+    pub fn is_fitted(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// The bounding box `[x0, y0, x1, y1]` of the shapes that move with the machine.
+fn moving_extent(view: &View) -> Option<[f64; 4]> {
+    let mut b = [
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    let mut grow = |p: [f64; 2], r: f64| {
+        b[0] = b[0].min(p[0] - r);
+        b[1] = b[1].min(p[1] - r);
+        b[2] = b[2].max(p[0] + r);
+        b[3] = b[3].max(p[1] + r);
+    };
+    for s in view.shapes.iter().filter(|s| is_moving_part(s)) {
+        match s {
+            Shape::Line { a, b, .. } => {
+                grow(*a, 0.0);
+                grow(*b, 0.0);
+            }
+            Shape::Circle { c, r, .. } => grow(*c, *r),
+            Shape::Polygon { points, .. } => points.iter().for_each(|p| grow(*p, 0.0)),
+            _ => {}
+        }
+    }
+    (b[0].is_finite() && b[2] > b[0]).then_some(b)
+}
+
+/// The automatic view of `extent` in `area`: the whole of it, or its full height
+/// following the machine (centred on `machine`, kept within the extent) when the whole
+/// would be drawn at less than 80 % of that scale.
+fn auto_fit(extent: [f64; 4], machine: Option<[f64; 4]>, area: Rect) -> Fit {
+    let whole = Fit::new(extent, area);
+    let (w, h) = (extent[2] - extent[0], extent[3] - extent[1]);
+    let tall = area.height() / h as f32;
+    let Some(mb) = machine else {
+        return whole;
+    };
+    if whole.scale >= 0.8 * tall || w as f32 * tall <= area.width() {
+        return whole;
+    }
+    let scale = tall;
+    let half = (area.width() / scale) as f64 / 2.0;
+    let cx = (0.5 * (mb[0] + mb[2])).clamp(extent[0] + half, extent[2] - half);
+    Fit {
+        middle: area.center(),
+        scale,
+        centre: [cx, 0.5 * (extent[1] + extent[3])],
     }
 }
 
@@ -276,9 +366,11 @@ fn is_moving_part(s: &Shape) -> bool {
     )
 }
 
-/// Draw the machine and handle dragging it.
-pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
-    let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::drag());
+/// Draw the machine and handle dragging it (to push it), scrolling (zoom about the
+/// pointer), Shift-dragging or dragging with the middle or right button (pan), and
+/// double-clicking (back to the automatic view).
+pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOutput {
+    let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
     let painter = ui.painter_at(rect);
     let dark = ui.visuals().dark_mode;
     let pal = palette(dark, ui);
@@ -291,13 +383,57 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
         input.reference,
         input.push,
     );
-    let top = 40.0;
+    let top = 36.0_f32.min(0.25 * rect.height());
     let area = Rect::from_min_max(
         rect.min + Vec2::new(10.0, top),
         rect.max - Vec2::new(10.0, 10.0),
     );
     let main = &scene.views[0];
-    let fit = Fit::new(main.extent, area);
+    if response.double_clicked() {
+        camera.fit();
+    }
+    let auto = auto_fit(main.extent, moving_extent(main), area);
+    let mut fit = Fit {
+        scale: auto.scale * camera.zoom as f32,
+        centre: [
+            auto.centre[0] + camera.pan[0],
+            auto.centre[1] + camera.pan[1],
+        ],
+        ..auto
+    };
+    if let Some(pos) = response.hover_pos() {
+        let (scroll, pinch) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
+        let factor = (scroll as f64 * 0.003).exp() * pinch as f64;
+        if factor != 1.0 && factor.is_finite() {
+            // The point under the pointer stays under it.
+            let w = fit.world(pos);
+            camera.zoom = (camera.zoom * factor).clamp(0.1, 50.0);
+            fit.scale = auto.scale * camera.zoom as f32;
+            let d = pos - fit.middle;
+            fit.centre = [
+                w[0] - (d.x / fit.scale) as f64,
+                w[1] + (d.y / fit.scale) as f64,
+            ];
+            camera.pan = [
+                fit.centre[0] - auto.centre[0],
+                fit.centre[1] - auto.centre[1],
+            ];
+        }
+    }
+    let panning = ui.input(|i| {
+        i.modifiers.shift
+            || i.pointer.button_down(egui::PointerButton::Secondary)
+            || i.pointer.button_down(egui::PointerButton::Middle)
+    });
+    if response.dragged() && panning {
+        let d = response.drag_delta();
+        camera.pan[0] -= (d.x / fit.scale) as f64;
+        camera.pan[1] += (d.y / fit.scale) as f64;
+        fit.centre = [
+            auto.centre[0] + camera.pan[0],
+            auto.centre[1] + camera.pan[1],
+        ];
+    }
 
     // Ghost of the target attitude.
     if preset.controller.kind != ControllerKind::None {
@@ -390,7 +526,7 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
         rect.left_top() + Vec2::new(8.0, 6.0),
         Align2::LEFT_TOP,
         format!(
-            "{}   {} = {:+.3} {}\n{limit}drag the machine to push it",
+            "{}   {} = {:+.3} {}\n{limit}drag: push   Shift+drag: pan   scroll: zoom",
             coords.join("   "),
             m.input.symbol,
             input.input,
@@ -408,18 +544,33 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
             PUSH,
         );
     }
-    if let Some(hint) = input.hint {
-        painter.text(
-            rect.center_bottom() + Vec2::new(0.0, -14.0),
-            Align2::CENTER_BOTTOM,
-            hint,
-            FontId::proportional(15.0),
-            ui.visuals().strong_text_color(),
+    if let Some(hint) = input.hint.filter(|_| rect.height() >= 240.0) {
+        // Wrapped to the scene's width: a narrow scene shows all of it on two lines.
+        let colour = ui.visuals().strong_text_color();
+        let galley = painter.layout(
+            hint.to_string(),
+            FontId::proportional(14.0),
+            colour,
+            (rect.width() - 20.0).max(40.0),
         );
+        let pos = egui::pos2(
+            rect.center().x - galley.size().x / 2.0,
+            rect.bottom() - 10.0 - galley.size().y,
+        );
+        painter.galley(pos, galley, colour);
     }
 
+    if !camera.is_fitted() {
+        painter.text(
+            rect.right_bottom() + Vec2::new(-8.0, -6.0),
+            Align2::RIGHT_BOTTOM,
+            format!("zoom {:.2}x: double-click or F fits", camera.zoom),
+            FontId::proportional(11.0),
+            pal.label,
+        );
+    }
     let mut out = SceneOutput::default();
-    if response.dragged() {
+    if response.dragged() && !panning {
         if let Some(pos) = response.interact_pointer_pos() {
             let grab = fit.at(scene.grab);
             let width = main.extent[2] - main.extent[0];
@@ -427,7 +578,7 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>) -> SceneOutput {
             let scale = m.push_scale;
             out.drag_torque = Some((scale * dx / (0.25 * width)).clamp(-2.0 * scale, 2.0 * scale));
         }
-    } else if response.drag_stopped() {
+    } else if response.drag_stopped() || (panning && response.drag_started()) {
         out.drag_torque = Some(0.0);
     }
     out

@@ -190,10 +190,17 @@ impl PendulabApp {
             );
             return;
         };
+        let one_line = super::layout::scrub_lines(ui.available_width()) == 1;
+        // Room for the time and the buttons beside the slider (three when scrubbed).
+        let buttons = if self.scrub.is_some() { 540.0 } else { 270.0 };
         ui.horizontal(|ui| {
             let mut t = self.scrub.unwrap_or(self.time).clamp(lo, hi);
-            let l = ui.label("time").on_hover_text("Drag to look back through the run (it pauses); Left/Right step one decision interval");
-            ui.spacing_mut().slider_width = (ui.available_width() - 420.0).max(120.0);
+            let l = ui.label("time").on_hover_text(super::keys::tip(
+                super::keys::Action::Back,
+                "Drag to look back through the run (it pauses); Left/Right step one decision interval",
+            ));
+            let room = if one_line { buttons } else { 110.0 };
+            ui.spacing_mut().slider_width = (ui.available_width() - room).max(60.0);
             let r = ui
                 .add(egui::Slider::new(&mut t, lo..=hi.max(lo + 1e-9)).show_value(false))
                 .labelled_by(l.id);
@@ -201,25 +208,42 @@ impl PendulabApp {
                 self.scrub_to(t);
             }
             ui.monospace(format!("{:9.3} s", self.moment().t));
-            if self.scrub.is_some() {
-                if ui
-                    .button("Continue from here")
-                    .on_hover_text("A fresh run from this moment (the history after it is dropped): change a setting, then Play")
-                    .clicked()
-                {
-                    self.continue_here();
-                }
-                if ui.button("Back to the end").clicked() {
-                    self.unscrub();
-                }
-            }
-            if ui
-                .button("Save as preset...")
-                .on_hover_text("The settings and this moment's state as a preset that `pendulab run` reproduces")
-                .clicked()
-            {
-                self.ask(super::files::FileAction::SaveState);
+            if one_line {
+                self.scrubber_buttons(ui);
             }
         });
+        if !one_line {
+            ui.horizontal(|ui| self.scrubber_buttons(ui));
+        }
+    }
+
+    fn scrubber_buttons(&mut self, ui: &mut egui::Ui) {
+        use super::keys::{tip, Action};
+        if self.scrub.is_some() {
+            if ui
+                .button("Continue from here")
+                .on_hover_text(tip(Action::ContinueHere, "A fresh run from this moment (the history after it is dropped): change a setting, then Play"))
+                .clicked()
+            {
+                self.continue_here();
+            }
+            if ui
+                .button("Back to the end")
+                .on_hover_text(tip(Action::BackToEnd, "Show the latest moment again"))
+                .clicked()
+            {
+                self.unscrub();
+            }
+        }
+        if ui
+            .button("Save as preset...")
+            .on_hover_text(tip(
+                Action::SaveMoment,
+                "The settings and this moment's state as a preset that `pendulab run` reproduces",
+            ))
+            .clicked()
+        {
+            self.ask(super::files::FileAction::SaveState);
+        }
     }
 }

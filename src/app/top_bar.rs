@@ -1,16 +1,21 @@
 //! The top bar: machine and preset menus, file actions, play controls, speed, plot
-//! window, time and status.
+//! window, time and status. It wraps onto a second line on a narrow window rather than
+//! cutting anything off; every control's tooltip names its key.
 
 use super::files::FileAction;
+use super::keys::{tip, Action};
 use super::plots::Window;
 use super::worker::{Command, Speed};
 use super::PendulabApp;
 use pendulab_core::machine::MACHINES;
 use pendulab_core::preset::{Preset, SHIPPED};
 
+/// Narrowest window (points) whose top bar shows the file and view buttons themselves.
+pub const COMPACT: f32 = 1360.0;
+
 impl PendulabApp {
     pub(super) fn top_bar(&mut self, ui: &mut egui::Ui) {
-        egui::MenuBar::new().ui(ui, |ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.menu_button("Machine", |ui| {
                 for m in MACHINES {
                     let current = m.id == self.preset.machine.id;
@@ -55,42 +60,60 @@ impl PendulabApp {
                     }
                 }
             });
-            if ui.button("Open...").clicked() {
-                self.ask(FileAction::Open);
-            }
-            if ui.button("Save...").clicked() {
-                self.ask(FileAction::Save);
-            }
-            if ui.button("Export CSV...").clicked() {
-                self.ask(FileAction::ExportCsv);
-            }
-            if ui.button("Screenshot...").clicked() {
-                self.ask(FileAction::Screenshot);
+            let ctx = ui.ctx().clone();
+            // A narrow window folds the file actions and the view's buttons into menus.
+            let compact = ctx.content_rect().width() < COMPACT;
+            let files = [
+                ("Open...", Action::Open, "Open a preset file"),
+                ("Save...", Action::Save, "Save the settings as a preset"),
+                (
+                    "Export CSV...",
+                    Action::ExportCsv,
+                    "Write the run as trajectory.csv and section.csv",
+                ),
+                ("Screenshot...", Action::Screenshot, "Save the window as a PNG"),
+            ];
+            if compact {
+                ui.menu_button("File", |ui| {
+                    for (label, action, what) in files {
+                        if ui.button(label).on_hover_text(tip(action, what)).clicked() {
+                            self.act(&ctx, action);
+                            ui.close();
+                        }
+                    }
+                });
+            } else {
+                for (label, action, what) in files {
+                    if ui.button(label).on_hover_text(tip(action, what)).clicked() {
+                        self.act(&ctx, action);
+                    }
+                }
             }
             ui.separator();
             if ui
                 .button(if self.playing { "Pause" } else { "Play" })
-                .on_hover_text("Space")
+                .on_hover_text(tip(Action::PlayPause, "Play or pause"))
                 .clicked()
             {
                 self.toggle_play();
             }
             if ui
                 .button("Step")
-                .on_hover_text("Advance exactly one tau_c (S)")
+                .on_hover_text(tip(Action::Step, "Advance exactly one tau_c"))
                 .clicked()
             {
                 self.step();
             }
             if ui
                 .button("Reset")
-                .on_hover_text("Back to the initial state (R)")
+                .on_hover_text(tip(Action::Reset, "Back to the initial state"))
                 .clicked()
             {
                 self.reset();
             }
             let speed_label = ui.label("speed");
             egui::ComboBox::from_id_salt("speed")
+                .width(56.0)
                 .selected_text(self.speed.label())
                 .show_ui(ui, |ui| {
                     for s in Speed::CHOICES {
@@ -101,9 +124,15 @@ impl PendulabApp {
                     }
                 })
                 .response
-                .labelled_by(speed_label.id);
-            let window_label = ui.label("plot window");
+                .labelled_by(speed_label.id)
+                .on_hover_text(format!(
+                    "{} / {}",
+                    tip(Action::Faster, "Faster"),
+                    tip(Action::Slower, "slower")
+                ));
+            let window_label = ui.label("window");
             egui::ComboBox::from_id_salt("window")
+                .width(56.0)
                 .selected_text(self.window.label())
                 .show_ui(ui, |ui| {
                     for w in Window::CHOICES {
@@ -114,11 +143,12 @@ impl PendulabApp {
                     }
                 })
                 .response
-                .labelled_by(window_label.id);
+                .labelled_by(window_label.id)
+                .on_hover_text(tip(Action::PlotWindow, "The time the plots show"));
             if self.axis.manual.is_some()
                 && ui
                     .button("follow")
-                    .on_hover_text("The time axes show a range you chose; follow the run again (or double-click a plot)")
+                    .on_hover_text(tip(Action::Follow, "The time axes show a range you chose; follow the run again (or double-click a plot)"))
                     .clicked()
             {
                 self.axis.manual = None;
@@ -127,7 +157,7 @@ impl PendulabApp {
             let recording = self.recording.as_ref().is_some_and(|r| r.is_running());
             if ui
                 .selectable_label(recording, "Record")
-                .on_hover_text("Record the window (or the scene) at 25 frames per second of simulated time; stop to save a GIF or MP4")
+                .on_hover_text(tip(Action::Record, "Record the window (or the scene), each frame shown for the simulated time it lasted; stop to save a GIF or MP4"))
                 .clicked()
             {
                 self.toggle_recording();
@@ -145,7 +175,7 @@ impl PendulabApp {
                     .on_hover_text("Record just the machine (for slides)");
             }
             ui.separator();
-            ui.monospace(format!("t = {:8.3} s", self.time));
+            ui.monospace(format!("t = {:.3} s", self.time));
             let text = self.status_text();
             let color = match text.as_str() {
                 "running" => egui::Color32::from_rgb(70, 140, 230),
@@ -161,15 +191,31 @@ impl PendulabApp {
             );
             ui.separator();
             let dark = ui.visuals().dark_mode;
-            if ui
-                .button(if dark { "Light" } else { "Dark" })
-                .clicked()
-            {
-                ui.ctx().set_theme(if dark {
-                    egui::Theme::Light
-                } else {
-                    egui::Theme::Dark
+            let view = [
+                (if dark { "Light" } else { "Dark" }, Action::Theme, "Light or dark"),
+                (
+                    "Present",
+                    Action::Present,
+                    "Full screen: the scene and two plots, large (Esc leaves)",
+                ),
+                ("?", Action::Keys, "Every key"),
+            ];
+            if compact {
+                ui.menu_button("View", |ui| {
+                    for (label, action, what) in view {
+                        let label = if label == "?" { "Keys..." } else { label };
+                        if ui.button(label).on_hover_text(tip(action, what)).clicked() {
+                            self.act(&ctx, action);
+                            ui.close();
+                        }
+                    }
                 });
+            } else {
+                for (label, action, what) in view {
+                    if ui.button(label).on_hover_text(tip(action, what)).clicked() {
+                        self.act(&ctx, action);
+                    }
+                }
             }
         });
     }

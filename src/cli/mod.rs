@@ -99,6 +99,8 @@ fn presets() {
 
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
+    // Before any thread: the renderer's runtime folder, if the session has none.
+    crate::render::ensure_runtime_dir();
     let cli = Cli::parse();
     let result = match cli.command {
         None => crate::app::run_native(crate::app::Launch::default()),
@@ -116,7 +118,7 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", escape(&format!("{e:#}")));
+            eprintln!("error: {}", escape(&crate::input::message(&e)));
             ExitCode::from(exit_code(&e))
         }
     }

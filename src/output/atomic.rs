@@ -48,7 +48,7 @@ fn unregister(path: &Path) {
 }
 
 /// Is process `pid` alive?
-fn alive(pid: u32) -> bool {
+pub fn alive(pid: u32) -> bool {
     if pid == std::process::id() {
         return true;
     }
@@ -97,6 +97,7 @@ pub fn prepare_dir(dir: &Path) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
         return Err(BadInput(format!("{}: exists and is not a folder", dir.display())).into());
     }
+    refuse_missing_parent(dir)?;
     std::fs::create_dir_all(dir)
         .map_err(|e| IoFailure::new(dir, "cannot create the output folder", e))?;
     let probe = dir.join(format!(".pendulab-probe.tmp-{}", std::process::id()));
@@ -258,8 +259,24 @@ impl Drop for ResultSet {
     }
 }
 
-/// Write one file atomically (a set of one).
+/// Refuse a path whose folder does not exist: a result folder is made, never the
+/// folders above it (a mistyped path must not grow a tree of folders).
+pub fn refuse_missing_parent(path: &Path) -> Result<()> {
+    let parent = crate::input::parent_dir(path);
+    if !parent.is_dir() {
+        return Err(BadInput(format!(
+            "{}: the folder {} does not exist (pendulab makes no folders above what it writes)",
+            path.display(),
+            parent.display()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// Write one file atomically (a set of one), into a folder that exists.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    refuse_missing_parent(path)?;
     let name = path
         .file_name()
         .ok_or_else(|| BadInput(format!("{}: the path has no file name", path.display())))?

@@ -81,6 +81,14 @@ pub fn with_ticks(plot: Plot<'_>) -> Plot<'_> {
         .show_axes([true, true])
 }
 
+/// Outline a plot drawn without its filled background (the live app's plots: on a
+/// software rasteriser a fill is one more pass over every pixel of the plot).
+pub fn frame(ui: &egui::Ui, rect: egui::Rect) {
+    let stroke = ui.visuals().widgets.noninteractive.bg_stroke;
+    ui.painter()
+        .rect_stroke(rect, 0.0, stroke, egui::StrokeKind::Inside);
+}
+
 /// The labelled ticks a y axis of `height` points over `[lo, hi]` shows (tests).
 pub fn y_labels(lo: f64, hi: f64, height: f32) -> Vec<f64> {
     let base = (hi - lo) / height as f64 * 8.0;

@@ -59,6 +59,16 @@ pub fn ensure_adapter() -> Result<()> {
     Ok(())
 }
 
+/// Are all of this machine's graphics adapters software rasterisers (or is there none)?
+pub fn software_only() -> bool {
+    ensure_runtime_dir();
+    let instance = wgpu::Instance::default();
+    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+    adapters
+        .iter()
+        .all(|a| a.get_info().device_type == wgpu::DeviceType::Cpu)
+}
+
 /// A harness that renders an eframe app offscreen at 1 pixel per point.
 pub fn app_harness<A: eframe::App + 'static>(
     app: A,

@@ -23,6 +23,12 @@ pub enum Channel {
 }
 
 /// One channel's samples and its min/max pyramid (level k holds buckets of 2^k samples).
+///
+/// Appending updates only the buckets the new samples fall in, level by level from the
+/// one below (twice the samples' number of min/max in all, not one per level each);
+/// thinning by two drops the lowest level, since a bucket of 2^k kept samples lies
+/// within the bucket of 2^(k+1) samples it came from (the envelope keeps the dropped
+/// samples' extremes, so a spike never vanishes from a plot).
 #[derive(Clone, Debug, Default)]
 struct Series {
     values: Vec<f64>,
@@ -30,43 +36,68 @@ struct Series {
 }
 
 impl Series {
-    fn push(&mut self, value: f64) {
-        let v = value as f32;
-        let i = self.values.len();
-        self.values.push(value);
-        let n = i + 1;
+    /// Append values and bring the pyramid up to date.
+    fn extend(&mut self, values: impl IntoIterator<Item = f64>) {
+        let from = self.values.len();
+        self.values.extend(values);
+        self.update(from);
+    }
+
+    /// Recompute the buckets that hold samples from index `from` on.
+    fn update(&mut self, from: usize) {
+        let n = self.values.len();
+        if n <= from {
+            return;
+        }
         // Level k (buckets of 2^k samples) exists once there are more than 2^(k-1).
         let mut k = 1;
         while (1usize << (k - 1)) < n {
             if self.levels.len() < k {
-                // A new level starts with the samples already below it.
-                let first = if k == 1 {
-                    (self.values[0] as f32, self.values[0] as f32)
-                } else {
-                    self.levels[k - 2][0]
-                };
-                self.levels.push(vec![first]);
+                self.levels.push(Vec::new());
             }
-            let level = &mut self.levels[k - 1];
-            let idx = i >> k;
-            if idx == level.len() {
-                level.push((v, v));
-            } else {
-                let b = &mut level[idx];
-                b.0 = b.0.min(v);
-                b.1 = b.1.max(v);
+            let (below, this) = self.levels.split_at_mut(k - 1);
+            let level = &mut this[0];
+            // A level made just now is filled from its first bucket.
+            let first = (from >> k).min(level.len());
+            let last = (n - 1) >> k;
+            level.truncate(first);
+            for b in first..=last {
+                let bucket = if k == 1 {
+                    let lo = b << 1;
+                    let hi = (lo + 1).min(n - 1);
+                    let (x, y) = (self.values[lo] as f32, self.values[hi] as f32);
+                    (x.min(y), x.max(y))
+                } else {
+                    let child = &below[k - 2];
+                    let (x, y) = (
+                        child[2 * b],
+                        child.get(2 * b + 1).copied().unwrap_or(child[2 * b]),
+                    );
+                    (x.0.min(y.0), x.1.max(y.1))
+                };
+                level.push(bucket);
             }
             k += 1;
         }
     }
 
-    fn rebuild(&mut self) {
-        let values = std::mem::take(&mut self.values);
-        self.levels.clear();
-        self.values.reserve(values.len());
-        for v in values {
-            self.push(v);
+    /// Keep every other sample; the pyramid follows without a rebuild.
+    fn halve(&mut self) {
+        halve(&mut self.values);
+        if !self.levels.is_empty() {
+            self.levels.remove(0);
         }
+        // A level whose buckets would hold all the samples goes.
+        let n = self.values.len();
+        while !self.levels.is_empty() && (1usize << (self.levels.len() - 1)) >= n {
+            self.levels.pop();
+        }
+    }
+
+    /// Rebuild everything (after cutting the samples short).
+    fn rebuild(&mut self) {
+        self.levels.clear();
+        self.update(0);
     }
 
     fn bytes(&self) -> usize {
@@ -108,9 +139,9 @@ impl Default for History {
     }
 }
 
-/// Samples held before thinning (about 160 MB with the pyramids at three degrees of
-/// freedom, 130 MB at two).
-pub const CAPACITY: usize = 1 << 20;
+/// Samples held before thinning (about 80 MB with the pyramids at three degrees of
+/// freedom, 65 MB at two).
+pub const CAPACITY: usize = 1 << 19;
 /// Section points held before thinning.
 pub const SECTION_CAPACITY: usize = 1 << 16;
 
@@ -179,23 +210,28 @@ impl History {
 
     /// Append samples.
     pub fn extend(&mut self, samples: &[TrajectorySample]) {
-        for s in samples {
-            let n = self.n_state;
-            // Plots never see a non-finite value.
-            if !(s.state.as_slice()[..n].iter().all(|v| v.is_finite())
+        let n = self.n_state;
+        // Plots never see a non-finite value.
+        let finite = |s: &&TrajectorySample| {
+            s.state.as_slice()[..n].iter().all(|v| v.is_finite())
                 && s.input.is_finite()
                 && s.reference.is_finite()
-                && s.push.is_finite())
-            {
-                continue;
-            }
-            self.t.push(s.t);
+                && s.push.is_finite()
+        };
+        let mut rest = samples;
+        while !rest.is_empty() {
+            // Up to the capacity, then thin, then the rest.
+            let room = (self.capacity + 1).saturating_sub(self.t.len()).max(1);
+            let (now, later) = rest.split_at(room.min(rest.len()));
+            rest = later;
+            let kept: Vec<&TrajectorySample> = now.iter().filter(finite).collect();
+            self.t.extend(kept.iter().map(|s| s.t));
             for i in 0..n {
-                self.series[i].push(s.state[i]);
+                self.series[i].extend(kept.iter().map(|s| s.state[i]));
             }
-            self.series[n].push(s.input);
-            self.series[n + 1].push(s.reference);
-            self.series[n + 2].push(s.push);
+            self.series[n].extend(kept.iter().map(|s| s.input));
+            self.series[n + 1].extend(kept.iter().map(|s| s.reference));
+            self.series[n + 2].extend(kept.iter().map(|s| s.push));
             if self.t.len() > self.capacity {
                 self.thin();
             }
@@ -227,8 +263,7 @@ impl History {
     fn thin(&mut self) {
         halve(&mut self.t);
         for s in &mut self.series {
-            halve(&mut s.values);
-            s.rebuild();
+            s.halve();
         }
         self.thinned += 1;
     }
@@ -292,8 +327,8 @@ impl History {
         if n <= 2 * columns {
             return (i0..i1).map(|i| [self.t[i], series.values[i]]).collect();
         }
-        // The level whose buckets give about one per column.
-        let k = ((n / columns) as f64).log2().floor() as usize;
+        // The level whose buckets give at most one per column (two points each).
+        let k = ((n as f64 / columns as f64).log2().ceil()).max(0.0) as usize;
         let k = k.min(series.levels.len());
         if k == 0 {
             return (i0..i1).map(|i| [self.t[i], series.values[i]]).collect();
@@ -417,6 +452,45 @@ mod tests {
             !d.is_empty() && d.len() <= 40 && d.iter().all(|p| p[0] < 0.5),
             "{d:?}"
         );
+    }
+
+    #[test]
+    fn the_pyramid_grown_in_chunks_equals_one_built_at_once_and_thinning_keeps_envelopes() {
+        let values: Vec<f64> = (0..5000)
+            .map(|i| ((i * 7919) % 1013) as f64 - 500.0)
+            .collect();
+        let mut chunked = Series::default();
+        let mut start = 0;
+        for (k, len) in [1usize, 2, 3, 700, 1, 1290, 3003].iter().enumerate() {
+            let end = (start + len).min(values.len());
+            chunked.extend(values[start..end].iter().copied());
+            start = end;
+            let mut whole = Series::default();
+            whole.extend(values[..end].iter().copied());
+            assert_eq!(chunked.levels, whole.levels, "after chunk {k}");
+        }
+        // Every bucket of every level is the min and max of its samples.
+        for (k, level) in chunked.levels.iter().enumerate() {
+            let size = 1usize << (k + 1);
+            for (b, &(lo, hi)) in level.iter().enumerate() {
+                let part = &values[b * size..((b + 1) * size).min(values.len())];
+                let min = part.iter().copied().fold(f64::INFINITY, f64::min) as f32;
+                let max = part.iter().copied().fold(f64::NEG_INFINITY, f64::max) as f32;
+                assert_eq!((lo, hi), (min, max), "level {k} bucket {b}");
+            }
+        }
+        // After thinning, each bucket still covers the kept samples it holds.
+        chunked.halve();
+        let kept = &chunked.values;
+        for (k, level) in chunked.levels.iter().enumerate() {
+            let size = 1usize << (k + 1);
+            assert_eq!(level.len(), kept.len().div_ceil(size), "level {k}");
+            for (b, &(lo, hi)) in level.iter().enumerate() {
+                for v in &kept[b * size..((b + 1) * size).min(kept.len())] {
+                    assert!(lo <= *v as f32 && *v as f32 <= hi, "level {k} bucket {b}");
+                }
+            }
+        }
     }
 
     #[test]

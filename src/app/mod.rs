@@ -8,6 +8,7 @@
 pub mod analysis_tab;
 pub mod compare;
 pub mod files;
+pub mod frame_stats;
 pub mod history;
 pub mod keys;
 pub mod layout;
@@ -132,6 +133,10 @@ pub struct PendulabApp {
     show_section: Option<bool>,
     last_wide: Option<bool>,
     drawn: Drawn,
+    frame_stats: Option<frame_stats::FrameStats>,
+    governor: Option<frame_stats::Governor>,
+    /// Drawn in a window (whose clear colour is the panels' fill, so they need none).
+    native: bool,
 }
 
 impl PendulabApp {
@@ -184,6 +189,9 @@ impl PendulabApp {
             show_section: None,
             last_wide: None,
             drawn: Drawn::default(),
+            frame_stats: None,
+            governor: None,
+            native: false,
         }
     }
 
@@ -200,8 +208,18 @@ impl PendulabApp {
             (None, None) => (default_preset(), SHIPPED[0].name.to_string()),
         };
         let ctx = cc.egui_ctx.clone();
-        let link = SimLink::spawn(preset.clone(), move || ctx.request_repaint());
+        // The run asks for a frame at most every interval the governor keeps (25 frames
+        // a second where drawing is cheap); input still repaints at once.
+        let governor = frame_stats::Governor::default();
+        let interval = governor.shared();
+        let link = SimLink::spawn(preset.clone(), move || {
+            let us = interval.load(std::sync::atomic::Ordering::Relaxed);
+            ctx.request_repaint_after(std::time::Duration::from_micros(us));
+        });
         let mut app = Self::with_link(preset, label, link);
+        app.governor = Some(governor);
+        app.frame_stats = frame_stats::FrameStats::from_env();
+        app.native = true;
         if let Some((_, p)) = restored {
             app.speed = p.start_speed();
             app.window = p.window;
@@ -410,8 +428,9 @@ impl PendulabApp {
         }
     }
 
-    fn take(&mut self, b: worker::Batch) {
+    fn take(&mut self, mut b: worker::Batch) {
         if b.handled < self.discard_before {
+            self.link.recycle(std::mem::take(&mut b.samples));
             return;
         }
         if b.reset {
@@ -447,6 +466,7 @@ impl PendulabApp {
         }
         self.reference = b.reference.filter(|v| v.is_finite());
         self.sim_error = b.error;
+        self.link.recycle(b.samples);
     }
 
     fn converged(&self) -> bool {
@@ -1354,6 +1374,20 @@ impl eframe::App for PendulabApp {
         if self.playing && matches!(self.link, SimLink::Inline { .. }) {
             ctx.request_repaint();
         }
+        if let Some(s) = self.frame_stats.as_mut() {
+            s.frame(self.time, self.playing);
+        }
+        let governed = self.playing && self.speed != Speed::Max;
+        if let Some(g) = self.governor.as_mut() {
+            g.frame(governed);
+        }
+    }
+
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        // The panels' own colour: the window's panels then draw no background, which on
+        // a software rasteriser is most of a frame's cost (each full-window fill is one
+        // more pass over every pixel).
+        visuals.panel_fill.to_normalized_gamma_f32()
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
@@ -1374,6 +1408,23 @@ fn icon() -> Option<egui::IconData> {
     })
 }
 
+/// The renderer of the window: wgpu (as the screenshots and UI tests), except where the
+/// only graphics adapter is a software rasteriser, on which eframe's GL renderer was
+/// measured to draw this app's frames at a third of wgpu's CPU cost (README, *Speed*).
+/// `PENDULAB_RENDERER=wgpu` or `glow` chooses.
+pub fn window_renderer() -> eframe::Renderer {
+    match std::env::var("PENDULAB_RENDERER").ok().as_deref() {
+        Some("wgpu") => return eframe::Renderer::Wgpu,
+        Some("glow") => return eframe::Renderer::Glow,
+        _ => {}
+    }
+    if crate::render::software_only() {
+        eframe::Renderer::Glow
+    } else {
+        eframe::Renderer::Wgpu
+    }
+}
+
 /// Open the desktop app.
 pub fn run_native(launch: Launch) -> anyhow::Result<()> {
     let _ = env_logger::try_init();
@@ -1383,8 +1434,14 @@ pub fn run_native(launch: Launch) -> anyhow::Result<()> {
     if let Some(icon) = icon() {
         viewport = viewport.with_icon(icon);
     }
+    let renderer = window_renderer();
+    log::info!("drawing the window with {renderer:?}");
     let options = eframe::NativeOptions {
         viewport,
+        renderer,
+        // Dithering costs every pixel a noise function: measurable under a software
+        // rasteriser, invisible at 8 bits per channel in this app's flat colours.
+        dithering: false,
         ..Default::default()
     };
     eframe::run_native(

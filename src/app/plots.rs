@@ -193,6 +193,7 @@ fn value_at(history: &History, channel: Channel, t: f64) -> Option<f64> {
 
 fn time_plot<'a>(id: &str, height: f32, (t0, t1): (f64, f64), (y0, y1): (f64, f64)) -> Plot<'a> {
     with_ticks(Plot::new(id.to_string()))
+        .show_background(false)
         .height(height)
         .link_axis(Id::unique("pendulab time axis"), [true, false])
         .link_cursor(Id::unique("pendulab time axis"), [true, false])
@@ -319,11 +320,13 @@ fn draw_time_plot(
     let cursor = ctx.cursor;
     let resp = plot.show(ui, move |p| {
         p.set_plot_bounds_x(range.0..=range.1);
+        // Solid: a dashed line is hundreds of segments, each costing a software
+        // rasteriser as much as a whole trace.
         for (name, v) in hlines {
             p.hline(
                 HLine::new(name, v)
-                    .color(LIMIT)
-                    .style(LineStyle::dashed_loose()),
+                    .color(LIMIT.gamma_multiply(0.7))
+                    .width(1.0),
             );
         }
         for tr in traces {
@@ -352,18 +355,14 @@ fn draw_time_plot(
             } else {
                 Color32::from_gray(150)
             };
-            p.vline(
-                VLine::new("", *t)
-                    .color(colour)
-                    .style(LineStyle::dashed_dense())
-                    .width(1.5),
-            );
+            p.vline(VLine::new("", *t).color(colour).width(1.5));
         }
         if let Some(t) = cursor {
             p.vline(VLine::new("", t).color(CURSOR).width(1.5));
         }
     });
     let r = &resp.response;
+    crate::plot_axes::frame(ui, r.rect);
     if let Some(pos) = r.hover_pos() {
         act.hover = Some(resp.transform.value_from_position(pos).x);
     }
@@ -421,7 +420,9 @@ pub fn time_plots(
     });
     let n = kinds.len().max(1) as f32;
     let height = ((ui.available_height() - 20.0) / n).max(MIN_PLOT_HEIGHT * 0.75);
-    let columns = ((ui.available_width() - crate::plot_axes::Y_AXIS_WIDTH) as usize).max(100);
+    // One min/max pair per two pixel columns: a trace is never more points than the
+    // plot is pixels wide, and its envelope is kept.
+    let columns = ((ui.available_width() - crate::plot_axes::Y_AXIS_WIDTH) as usize / 2).max(50);
     let d = |c| history.decimated(c, range.0, range.1, columns);
     let od = |c| other.map(|o| o.history.decimated(c, range.0, range.1, columns));
     let tag = other.map_or(String::new(), |o| format!(" [{}]", o.label));
@@ -471,7 +472,7 @@ pub fn time_plots(
                             style: if i % 2 == 0 {
                                 LineStyle::dashed_loose()
                             } else {
-                                LineStyle::dotted_dense()
+                                LineStyle::dotted_loose()
                             },
                             points: pts,
                             value: at(o.history, Channel::State(i)),
@@ -534,7 +535,7 @@ pub fn time_plots(
                     traces.push(Trace {
                         name: format!("{}_ref", qa.name),
                         colour: REFERENCE,
-                        style: LineStyle::dashed_dense(),
+                        style: LineStyle::Solid,
                         points: d(Channel::Reference),
                         value: at(history, Channel::Reference),
                         unit: unit.to_string(),
@@ -838,6 +839,7 @@ pub fn section_plot(
     let latest = at_cursor.map(at).or(pts.last().copied());
     let marked = pts.clone();
     let resp = with_ticks(Plot::new("poincare"))
+        .show_background(false)
         .height((height - LEGEND_H).max(60.0))
         .x_axis_label(format!("{} ({})", coord.name, coord.unit()))
         .y_axis_label(format!("{}' ({})", coord.name, coord.rate_unit()))
@@ -851,9 +853,9 @@ pub fn section_plot(
             for tf in &targets {
                 for f in [1.0, 0.5, 0.25, 0.125] {
                     let r = r0 * f;
-                    let ellipse: Vec<[f64; 2]> = (0..=96)
+                    let ellipse: Vec<[f64; 2]> = (0..=48)
                         .map(|j| {
-                            let t = j as f64 / 96.0 * std::f64::consts::TAU;
+                            let t = j as f64 / 48.0 * std::f64::consts::TAU;
                             [
                                 tf[0] + r / qa.sqrt() * t.cos(),
                                 tf[1] + r / qb.sqrt() * t.sin(),
@@ -862,8 +864,7 @@ pub fn section_plot(
                         .collect();
                     p.line(
                         Line::new("", PlotPoints::from(ellipse))
-                            .color(Color32::from_gray(110))
-                            .style(LineStyle::dotted_dense())
+                            .color(Color32::from_gray(90))
                             .width(1.0),
                     );
                 }
@@ -906,6 +907,7 @@ pub fn section_plot(
                 );
             }
         });
+    crate::plot_axes::frame(ui, resp.response.rect);
     // The point under the pointer (within 12 px), read out.
     if let Some(pos) = resp.response.hover_pos() {
         let nearest = marked

@@ -451,17 +451,27 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
             );
         }
     }
-    // Trail of the tip, fading with age.
+    // Trail of the tip, fading with age: a few paths of one shade each (a segment of
+    // its own shade per point would be hundreds of shapes).
+    const SHADES: usize = 8;
     let n = input.trail.len();
-    for (i, w) in input.trail.windows(2).enumerate() {
-        let alpha = ((i as f32 / n as f32) * 160.0) as u8;
-        painter.line_segment(
-            [fit.at(w[0]), fit.at(w[1])],
-            Stroke::new(
-                1.5,
-                Color32::from_rgba_unmultiplied(ACCENT.r(), ACCENT.g(), ACCENT.b(), alpha),
-            ),
-        );
+    if n >= 2 {
+        let per = n.div_ceil(SHADES);
+        for k in 0..SHADES {
+            let (a, b) = (k * per, ((k + 1) * per + 1).min(n));
+            if b <= a + 1 {
+                continue;
+            }
+            let alpha = (((k + 1) as f32 / SHADES as f32) * 160.0) as u8;
+            let pts: Vec<Pos2> = input.trail[a..b].iter().map(|p| fit.at(*p)).collect();
+            painter.add(EShape::line(
+                pts,
+                Stroke::new(
+                    1.5,
+                    Color32::from_rgba_unmultiplied(ACCENT.r(), ACCENT.g(), ACCENT.b(), alpha),
+                ),
+            ));
+        }
     }
     // The comparison's machine, translucent, under the first run's.
     if let Some((gp, gx)) = input.ghost {

@@ -48,16 +48,37 @@ impl Default for Drawn {
 const ERROR: Color32 = Color32::from_rgb(230, 70, 70);
 
 impl PendulabApp {
+    /// A panel's frame: without a fill in a window (the clear colour is the fill), with
+    /// one when rendered offscreen (whose canvas starts transparent). The pixels are the
+    /// same either way.
+    fn panel_frame(&self, ui: &Ui, central: bool) -> egui::Frame {
+        let f = if central {
+            egui::Frame::central_panel(ui.style())
+        } else {
+            egui::Frame::side_top_panel(ui.style())
+        };
+        if self.native {
+            f.fill(Color32::TRANSPARENT)
+        } else {
+            f
+        }
+    }
+
     /// The whole window (not presenting).
     pub(super) fn window_ui(&mut self, ui: &mut Ui) {
         let ctx = ui.ctx().clone();
-        egui::Panel::top("top bar").show(ui, |ui| self.top_bar(ui));
-        egui::Panel::top("message").show(ui, |ui| self.message_line(ui));
+        egui::Panel::top("top bar")
+            .frame(self.panel_frame(ui, false))
+            .show(ui, |ui| self.top_bar(ui));
+        egui::Panel::top("message")
+            .frame(self.panel_frame(ui, false))
+            .show(ui, |ui| self.message_line(ui));
         let params_open = self.params_open(&ctx);
         let section_open = self.section_open(&ctx);
         let width = ctx.content_rect().width();
         if params_open {
             let r = egui::Panel::left("parameters")
+                .frame(self.panel_frame(ui, false))
                 .resizable(true)
                 .default_size(300.0_f32.min(0.34 * width))
                 .show(ui, |ui| {
@@ -81,15 +102,18 @@ impl PendulabApp {
         }
         if section_open {
             let r = egui::Panel::right("section")
+                .frame(self.panel_frame(ui, false))
                 .resizable(true)
                 .default_size(340.0_f32.min(0.36 * width))
                 .show(ui, |ui| self.section_panel(ui));
             self.drawn.section = Some(r.response.rect);
         }
-        egui::CentralPanel::default().show(ui, |ui| {
-            self.drawn.centre = Some(ui.max_rect());
-            self.centre_ui(ui, params_open, section_open);
-        });
+        egui::CentralPanel::default()
+            .frame(self.panel_frame(ui, true))
+            .show(ui, |ui| {
+                self.drawn.centre = Some(ui.max_rect());
+                self.centre_ui(ui, params_open, section_open);
+            });
     }
 
     /// The message line: the simulation's error, the last message, or the key hint.
@@ -335,40 +359,42 @@ impl PendulabApp {
     /// Presentation mode: the preset's name and description as a caption, the scene
     /// and two plots, the time and status; Esc leaves.
     pub(super) fn presentation_ui(&mut self, ui: &mut Ui) {
-        egui::CentralPanel::default().show(ui, |ui| {
-            self.drawn.centre = Some(ui.max_rect());
-            let text = if self.preset.description.is_empty() {
-                self.preset.machine.about.to_string()
-            } else {
-                self.preset.description.clone()
-            };
-            ui.horizontal(|ui| {
-                ui.label(RichText::new(&self.preset.name).heading().strong());
-                ui.label(
-                    RichText::new(format!("t = {:.2} s   {}", self.time, self.status_text()))
-                        .heading()
-                        .monospace(),
+        egui::CentralPanel::default()
+            .frame(self.panel_frame(ui, true))
+            .show(ui, |ui| {
+                self.drawn.centre = Some(ui.max_rect());
+                let text = if self.preset.description.is_empty() {
+                    self.preset.machine.about.to_string()
+                } else {
+                    self.preset.description.clone()
+                };
+                ui.horizontal(|ui| {
+                    ui.label(RichText::new(&self.preset.name).heading().strong());
+                    ui.label(
+                        RichText::new(format!("t = {:.2} s   {}", self.time, self.status_text()))
+                            .heading()
+                            .monospace(),
+                    );
+                });
+                ui.add(egui::Label::new(RichText::new(text).size(15.0)).wrap());
+                ui.add_space(4.0);
+                let mut area = ui.available_rect_before_wrap();
+                area.max.y -= 18.0;
+                let window = ui.ctx().content_rect().size();
+                let body = layout::body(area, window, 2);
+                let kinds = if body.n_plots >= 2 {
+                    vec![PlotKind::Unactuated, PlotKind::Input]
+                } else {
+                    vec![PlotKind::Unactuated]
+                };
+                self.body_ui(ui, &body, kinds, false);
+                ui.painter().text(
+                    egui::pos2(area.left(), area.bottom() + 2.0),
+                    egui::Align2::LEFT_TOP,
+                    "Esc leaves presentation   Space play/pause   R reset   ? keys",
+                    egui::FontId::proportional(11.0),
+                    ui.visuals().weak_text_color(),
                 );
             });
-            ui.add(egui::Label::new(RichText::new(text).size(15.0)).wrap());
-            ui.add_space(4.0);
-            let mut area = ui.available_rect_before_wrap();
-            area.max.y -= 18.0;
-            let window = ui.ctx().content_rect().size();
-            let body = layout::body(area, window, 2);
-            let kinds = if body.n_plots >= 2 {
-                vec![PlotKind::Unactuated, PlotKind::Input]
-            } else {
-                vec![PlotKind::Unactuated]
-            };
-            self.body_ui(ui, &body, kinds, false);
-            ui.painter().text(
-                egui::pos2(area.left(), area.bottom() + 2.0),
-                egui::Align2::LEFT_TOP,
-                "Esc leaves presentation   Space play/pause   R reset   ? keys",
-                egui::FontId::proportional(11.0),
-                ui.visuals().weak_text_color(),
-            );
-        });
     }
 }

@@ -26,6 +26,30 @@ use std::time::{Duration, Instant};
 /// Most samples produced and not yet taken by the UI (the simulation waits beyond).
 pub const MAX_PENDING: usize = 50_000;
 
+/// Sample buffers the UI has emptied, handed back to the worker: at any speed the same
+/// few buffers go round, instead of a fresh allocation of megabytes for every batch
+/// (whose churn grew the resident memory of a long run at speed "max").
+pub type Pool = Arc<Mutex<Vec<Vec<pendulab_core::TrajectorySample>>>>;
+
+/// Buffers kept in the pool.
+const POOL_SIZE: usize = 4;
+
+/// Give an emptied buffer back.
+pub fn recycle(pool: &Pool, mut v: Vec<pendulab_core::TrajectorySample>) {
+    v.clear();
+    let mut p = pool.lock().unwrap_or_else(|e| e.into_inner());
+    if p.len() < POOL_SIZE && v.capacity() > 0 {
+        p.push(v);
+    }
+}
+
+fn fresh(pool: &Pool) -> Vec<pendulab_core::TrajectorySample> {
+    pool.lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .pop()
+        .unwrap_or_default()
+}
+
 /// How fast simulated time runs against the wall clock.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Speed {
@@ -165,13 +189,20 @@ pub struct Batch {
 }
 
 impl Batch {
-    /// Fold a newer batch into this one (the mailbox holds one merged batch).
-    fn merge(&mut self, newer: Batch) {
+    /// Fold a newer batch into this one (the mailbox holds one merged batch); emptied
+    /// buffers go back to `pool`.
+    fn merge(&mut self, mut newer: Batch, pool: &Pool) {
         if newer.reset {
+            recycle(pool, std::mem::take(&mut self.samples));
             *self = newer;
             return;
         }
-        self.samples.extend(newer.samples);
+        if self.samples.is_empty() {
+            std::mem::swap(&mut self.samples, &mut newer.samples);
+        } else {
+            self.samples.extend_from_slice(&newer.samples);
+        }
+        recycle(pool, std::mem::take(&mut newer.samples));
         self.section.extend(newer.section);
         self.switches.extend(newer.switches);
         match (&mut self.compare, newer.compare) {
@@ -245,6 +276,7 @@ pub struct Worker {
     switches_sent: usize,
     compare: Option<Comparison>,
     compare_removed: bool,
+    pool: Pool,
 }
 
 fn build(preset: &Preset) -> Simulation {
@@ -270,7 +302,13 @@ impl Worker {
             switches_sent: 0,
             compare: None,
             compare_removed: false,
+            pool: Pool::default(),
         }
+    }
+
+    /// The pool its sample buffers come from and go back to.
+    pub fn pool(&self) -> Pool {
+        self.pool.clone()
     }
 
     /// The comparison run's simulation, if one runs (read only).
@@ -493,7 +531,7 @@ impl Worker {
         let t = self.sim.time();
         Batch {
             reset: std::mem::take(&mut self.reset),
-            samples: std::mem::take(&mut self.out.trajectory),
+            samples: std::mem::replace(&mut self.out.trajectory, fresh(&self.pool)),
             section: std::mem::take(&mut self.out.section),
             time: self.time(),
             status: Some(self.sim.status()),
@@ -542,6 +580,8 @@ pub enum SimLink {
         tx: Sender<Command>,
         /// What the thread has published.
         mailbox: Mailbox,
+        /// Where emptied sample buffers go back.
+        pool: Pool,
     },
     /// The worker runs in the UI thread, advanced by `frame_dt` of simulated time per
     /// frame while playing: a deterministic clock for tests and screenshots.
@@ -559,11 +599,13 @@ impl SimLink {
         let (tx, rx) = mpsc::channel::<Command>();
         let mailbox: Mailbox = Arc::new(Mutex::new(None));
         let m = mailbox.clone();
+        let worker = Worker::new(preset);
+        let pool = worker.pool();
         std::thread::Builder::new()
             .name("pendulab-simulation".into())
-            .spawn(move || thread_main(Worker::new(preset), rx, m, wake))
+            .spawn(move || thread_main(worker, rx, m, wake))
             .expect("the simulation thread starts");
-        Self::Thread { tx, mailbox }
+        Self::Thread { tx, mailbox, pool }
     }
 
     /// An inline worker with a deterministic clock.
@@ -571,6 +613,14 @@ impl SimLink {
         Self::Inline {
             worker: Box::new(Worker::new(preset)),
             frame_dt: 1.0 / 60.0,
+        }
+    }
+
+    /// Give a batch's emptied sample buffer back to the worker.
+    pub fn recycle(&self, samples: Vec<pendulab_core::TrajectorySample>) {
+        match self {
+            Self::Thread { pool, .. } => recycle(pool, samples),
+            Self::Inline { worker, .. } => recycle(&worker.pool, samples),
         }
     }
 
@@ -632,8 +682,11 @@ fn thread_main(mut worker: Worker, rx: Receiver<Command>, mailbox: Mailbox, wake
     let mut last = Instant::now();
     let mut dirty = false;
     loop {
-        // Hold on the command channel while idle: a paused simulation costs nothing.
-        let wait = if worker.playing() || dirty {
+        // Hold on the command channel while idle: a paused simulation costs nothing. At
+        // speed "max" there is no wait: the slices of simulation are the only pause.
+        let wait = if worker.playing() && worker.speed() == Speed::Max {
+            Duration::ZERO
+        } else if worker.playing() || dirty {
             tick
         } else {
             Duration::from_millis(250)
@@ -670,7 +723,7 @@ fn thread_main(mut worker: Worker, rx: Receiver<Command>, mailbox: Mailbox, wake
             if held + worker.pending() <= MAX_PENDING || slot.is_none() || worker.reset {
                 let batch = worker.take_batch();
                 match slot.as_mut() {
-                    Some(b) => b.merge(batch),
+                    Some(b) => b.merge(batch, &worker.pool),
                     None => *slot = Some(batch),
                 }
                 drop(slot);
@@ -692,7 +745,7 @@ mod tests {
     #[test]
     fn a_slow_consumer_bounds_what_waits_and_commands_still_act() {
         let link = SimLink::spawn(preset(), || {});
-        let SimLink::Thread { tx, mailbox } = &link else {
+        let SimLink::Thread { tx, mailbox, .. } = &link else {
             unreachable!()
         };
         tx.send(Command::Speed(Speed::Max)).unwrap();

@@ -97,10 +97,25 @@ fn presets() {
     }
 }
 
+/// Keep large blocks in the heap instead of mapping and unmapping them: the window's
+/// renderer and the simulation's batches allocate megabytes every frame, and glibc's
+/// default (a fresh `mmap`, zeroed by the kernel, for each) was measured to spend a
+/// third of the UI thread in page faults under a software rasteriser.
+fn tune_allocator() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets allocator parameters; called before any other thread.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 64 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 256 << 20);
+    }
+}
+
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
-    // Before any thread: the renderer's runtime folder, if the session has none.
+    // Before any thread: the renderer's runtime folder, if the session has none, and
+    // the allocator's thresholds.
     crate::render::ensure_runtime_dir();
+    tune_allocator();
     let cli = Cli::parse();
     let result = match cli.command {
         None => crate::app::run_native(crate::app::Launch::default()),

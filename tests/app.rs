@@ -246,7 +246,7 @@ fn snapshot_poincare_section_of_the_limit_cycle() {
         .with_pixels_per_point(1.0)
         .wgpu()
         .build_ui(move |ui| {
-            pendulab::app::plots::section_plot(ui, &history, &preset, 400.0, 0, None, None)
+            pendulab::app::plots::section_plot(ui, &history, &preset, 400.0, 0, None, None);
         });
     h.run();
     h.snapshot("poincare_limit_cycle");
@@ -1206,4 +1206,197 @@ fn the_scene_zooms_about_the_pointer_pans_with_shift_drag_and_a_double_click_fit
     h.key_press(egui::Key::F);
     h.run();
     assert!(h.state().camera.is_fitted());
+}
+
+#[test]
+fn presentation_mode_shows_the_scene_two_plots_and_the_description_large_and_esc_leaves() {
+    let mut a = app("ecp505-disturbance");
+    a.advance(3.0);
+    let mut h = sized(a, 1280.0, 720.0);
+    h.run();
+    let zoom = h.ctx.zoom_factor();
+    h.key_press(egui::Key::F5);
+    h.run();
+    assert!(h.state().presenting());
+    assert_eq!(
+        h.ctx.zoom_factor(),
+        zoom * pendulab::app::PRESENT_ZOOM,
+        "large type"
+    );
+    let d = h.state().drawn().clone();
+    assert_eq!(
+        d.plot_kinds,
+        vec![
+            pendulab::app::plots::PlotKind::Unactuated,
+            pendulab::app::plots::PlotKind::Input
+        ]
+    );
+    assert!(d.params.is_none() && d.section.is_none() && d.scrubber.is_none());
+    // The caption wraps: its node holds the text as its value.
+    assert!(
+        h.query_all_by(|n| n
+            .value()
+            .is_some_and(|v| v.contains("struck by torque impulses")))
+            .next()
+            .is_some(),
+        "the description is the caption"
+    );
+    assert!(h.query_all_by_label("Step").next().is_none(), "no top bar");
+    h.snapshot("presentation_1280x720");
+    h.key_press(egui::Key::Escape);
+    h.run();
+    assert!(!h.state().presenting());
+    assert_eq!(h.ctx.zoom_factor(), zoom);
+    h.get_by_label("Step");
+}
+
+#[test]
+fn every_key_is_in_the_overlay_and_the_tooltips_name_them() {
+    let mut h = harness(app("ecp505-stabilize"));
+    h.run();
+    h.key_press(egui::Key::Questionmark);
+    h.run();
+    assert!(h.state().keys_shown);
+    for b in pendulab::app::keys::BINDINGS {
+        h.get_by_label(b.what);
+    }
+    h.key_press(egui::Key::Escape);
+    h.run();
+    assert!(!h.state().keys_shown, "Esc closes the overlay");
+    for (button, key) in [
+        ("Step", "(S)"),
+        ("Reset", "(R)"),
+        ("Record", "(F9)"),
+        ("Present", "(F5)"),
+        ("Save...", "(W)"),
+    ] {
+        h.get_by_label(button).hover();
+        h.run();
+        assert!(
+            h.query_all_by_label_contains(key).next().is_some(),
+            "{button}'s tooltip names {key}"
+        );
+        h.hover_at(egui::pos2(700.0, 890.0));
+        h.run();
+    }
+    // A key does what its button does.
+    h.key_press(egui::Key::S);
+    h.run();
+    assert!((sim_time(&h) - 0.5).abs() < 1e-9);
+    h.key_press(egui::Key::PageDown);
+    h.run();
+    assert_eq!(
+        h.state().preset_label,
+        "ecp505-deadbeat",
+        "PageDown loads the next preset"
+    );
+}
+
+#[test]
+fn a_target_that_is_no_equilibrium_is_said_in_the_field() {
+    let preset = Preset::load(
+        "ecp505-stabilize",
+        &["controller.targets.0.xi_f=[0.08,0.0]".into()],
+    )
+    .unwrap();
+    let w = preset.target_warnings();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].contains("theta accelerates") && w[0].contains("s = 0.08"),
+        "{w:?}"
+    );
+    let mut h = harness(PendulabApp::headless(preset, "off-centre"));
+    h.run();
+    h.get_by_label_contains("warning: controller.targets.0: no equilibrium of the model");
+    // The shipped presets hold their targets (the limit cycle's sequence is not checked).
+    for p in pendulab_core::preset::SHIPPED {
+        let preset = Preset::load(p.name, &[]).unwrap();
+        assert!(
+            preset.target_warnings().is_empty(),
+            "{}: {:?}",
+            p.name,
+            preset.target_warnings()
+        );
+    }
+}
+
+#[test]
+fn hovering_a_time_plot_reads_out_every_trace_at_that_time_and_a_section_point_its_k_t_and_eta() {
+    let mut a = app("ecp505-stabilize");
+    a.advance(4.0);
+    let mut h = harness(a);
+    h.run();
+    let plots = h.state().drawn().plots.unwrap();
+    // Over the first plot: the read-out time is the pointer's.
+    let at = egui::pos2(
+        plots.left() + 0.3 * plots.width(),
+        plots.top() + 0.15 * plots.height(),
+    );
+    h.hover_at(at);
+    h.run();
+    h.hover_at(at + egui::vec2(1.0, 0.0));
+    h.run();
+    let legend = h
+        .get_by_label_contains("theta' ")
+        .value()
+        .unwrap_or_default();
+    let t: f64 = legend
+        .split("t = ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no time in {legend:?}"));
+    // The values are the history's at that time (as the read-out rounds them).
+    let hist = &h.state().history;
+    let i = hist.index_at(t).unwrap();
+    let theta = hist.value(pendulab::app::history::Channel::State(2), i);
+    let want = format!("theta {} rad", pendulab::app::plots::readout(theta));
+    assert!(legend.contains(&want), "{legend:?} lacks {want:?}");
+    // Every plot's row reads out at the same time (the input's here).
+    let f = hist.value(pendulab::app::history::Channel::Input, i);
+    h.get_by_label_contains(&format!("F {} N", pendulab::app::plots::readout(f)));
+    // A section point under the pointer: its k, t and eta.
+    let p = h.state().history.section[2];
+    let transform = h
+        .state()
+        .drawn()
+        .section_transform
+        .expect("the section was drawn");
+    let pos = transform.position_from_point(&egui_plot::PlotPoint::new(p.state[2], p.state[3]));
+    h.hover_at(pos);
+    h.run();
+    h.hover_at(pos + egui::vec2(0.5, 0.0));
+    h.run();
+    let tip: String = h
+        .get_all_by_label_contains("k = 2")
+        .filter_map(|n| n.value())
+        .max_by_key(|v| v.len())
+        .unwrap_or_default();
+    assert!(tip.contains(&format!("t = {:.3} s", p.t)), "{tip}");
+    assert!(
+        tip.contains(&format!(
+            "theta = {} rad",
+            pendulab::app::plots::readout(p.state[2])
+        )),
+        "{tip}"
+    );
+}
+
+#[test]
+fn a_cost_of_zero_or_rounding_noise_sits_on_the_floor_and_every_axis_has_labels() {
+    // From the upright at rest the NMPC's cost is exactly 0: the plot's floor takes it.
+    let mut a = PendulabApp::headless(
+        Preset::load("ecp505-stabilize", &["initial.theta=0.0".into()]).unwrap(),
+        "still",
+    );
+    a.advance(2.0);
+    assert!(a
+        .history
+        .section
+        .iter()
+        .any(|s| s.decision.is_some_and(|d| d.cost == 0.0)));
+    let mut h = harness(a);
+    h.run();
+    h.get_by_label_contains("below 1e-20");
+    h.get_by_label_contains("floor 1e-20");
 }

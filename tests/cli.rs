@@ -129,7 +129,19 @@ fn bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
     let cases: &[(&[&str], &[&str])] = &[
         (
             &["run", "no-such-preset"],
-            &["unknown preset", "no-such-preset", "ecp505-stabilize"],
+            &[
+                "unknown preset",
+                "no-such-preset",
+                "`pendulab presets` lists the 22",
+            ],
+        ),
+        (
+            &["run", "cart-pole-stabilise"],
+            &["unknown preset", "did you mean `cart-pole-stabilize`?"],
+        ),
+        (
+            &["run", "mine/missing.toml"],
+            &["mine/missing.toml: no such file"],
         ),
         (
             &["run", "ecp505-stabilize", "--set", "plant.m3=1"],
@@ -246,4 +258,145 @@ fn presets_command_lists_the_shipped_presets() {
     ] {
         assert!(text.contains(name), "{text}");
     }
+}
+
+#[test]
+fn every_refusal_is_one_short_line_naming_the_option_signed_numbers_included() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["app", "ecp505-stabilize", "--speed", "-2"],
+            "--speed -2: a multiple of real time",
+        ),
+        (
+            &[
+                "analyze",
+                "contraction",
+                "ecp505-stabilize",
+                "--radii",
+                "-1",
+                "--out",
+                "o",
+            ],
+            "--radii -1: not a whole number",
+        ),
+        (
+            &[
+                "analyze",
+                "robustness",
+                "ecp505-stabilize",
+                "--seed",
+                "-3",
+                "--out",
+                "o",
+            ],
+            "--seed -3: not a seed",
+        ),
+        (
+            &[
+                "screenshot",
+                "ecp505-stabilize",
+                "--time",
+                "1",
+                "--size",
+                "-5x10",
+                "--out",
+                "a.png",
+            ],
+            "--size -5x10",
+        ),
+        (
+            &[
+                "record",
+                "ecp505-stabilize",
+                "--size",
+                "-5x10",
+                "--out",
+                "a.gif",
+            ],
+            "--size -5x10",
+        ),
+        (
+            &["screenshot", "ecp505-stabilize", "--time", "1"],
+            "missing --out",
+        ),
+        (
+            &["screenshot", "ecp505-stabilize", "--out", "a.png"],
+            "missing --time",
+        ),
+        (&["compare", "ecp505-stabilize"], "missing --with"),
+        (
+            &["run", "ecp505-stabilize", "--frobnicate"],
+            "unexpected argument --frobnicate",
+        ),
+        (
+            &["run", "ecp505-stabilize", "--out", "not/there/out"],
+            "the folder not/there does not exist",
+        ),
+        (
+            &[
+                "screenshot",
+                "ecp505-stabilize",
+                "--time",
+                "1",
+                "--out",
+                "not/there/a.png",
+            ],
+            "does not exist",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = pendulab(args, dir.path());
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
+        assert!(err.contains(needle), "{args:?}: {err:?} lacks {needle:?}");
+        assert!(
+            err.trim().len() <= 200,
+            "{args:?}: {} characters: {err}",
+            err.trim().len()
+        );
+    }
+    assert!(!dir.path().join("not").exists(), "no folder was made");
+}
+
+#[test]
+fn a_target_that_is_no_equilibrium_is_warned_about_on_the_terminal_and_in_the_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = pendulab(
+        &[
+            "run",
+            "ecp505-stabilize",
+            "--set",
+            "controller.targets.0.xi_f=[0.08,0.0]",
+            "--duration",
+            "2",
+            "--out",
+            "o",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with("warning: controller.targets.0: no equilibrium"),
+        "{}",
+        stderr(&o)
+    );
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("o/summary.json")).unwrap()).unwrap();
+    let w = s["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 1);
+    assert!(
+        w[0].as_str().unwrap().contains("theta accelerates"),
+        "{w:?}"
+    );
+    // A target that can be held gives none.
+    let o = pendulab(
+        &["run", "ecp505-stabilize", "--duration", "1", "--out", "p"],
+        dir.path(),
+    );
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("p/summary.json")).unwrap()).unwrap();
+    assert_eq!(s["warnings"], serde_json::json!([]));
 }

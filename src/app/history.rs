@@ -143,7 +143,7 @@ impl Default for History {
 /// freedom, 65 MB at two).
 pub const CAPACITY: usize = 1 << 19;
 /// Section points held before thinning.
-pub const SECTION_CAPACITY: usize = 1 << 16;
+pub const SECTION_CAPACITY: usize = 1 << 14;
 
 impl History {
     /// An empty history for a machine with `dof` degrees of freedom.

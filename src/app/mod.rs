@@ -50,6 +50,8 @@ pub struct Launch {
     pub play: bool,
     /// Speed to start at.
     pub speed: Option<Speed>,
+    /// Start in presentation mode.
+    pub present: bool,
 }
 
 /// How much larger type is in presentation mode.
@@ -210,6 +212,8 @@ impl PendulabApp {
         let ctx = cc.egui_ctx.clone();
         // The run asks for a frame at most every interval the governor keeps (25 frames
         // a second where drawing is cheap); input still repaints at once.
+        // Frames folders of recordings that a killed app left behind.
+        recording::Recording::clean_stale();
         let governor = frame_stats::Governor::default();
         let interval = governor.shared();
         let link = SimLink::spawn(preset.clone(), move || {
@@ -235,6 +239,9 @@ impl PendulabApp {
         if launch.play {
             app.link.send(Command::Play);
             app.playing = true;
+        }
+        if launch.present {
+            app.set_presenting(&cc.egui_ctx, true);
         }
         app
     }

@@ -521,6 +521,17 @@ impl ParamsPanel {
                 }
             });
         }
+        // A target the controller's model cannot hold: said where it is set.
+        for w in applied.target_warnings() {
+            ui.add(
+                egui::Label::new(
+                    RichText::new(format!("warning: {w}"))
+                        .small()
+                        .color(Color32::from_rgb(230, 159, 0)),
+                )
+                .wrap(),
+            );
+        }
         if let Some(i) = remove {
             let mut p = applied.clone();
             p.controller.targets.remove(i);

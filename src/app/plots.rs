@@ -114,6 +114,8 @@ pub const MIN_PLOT_HEIGHT: f32 = 84.0;
 const LEGEND_H: f32 = 16.0;
 
 const LIMIT: Color32 = Color32::from_rgb(213, 94, 0);
+/// Decision instants the section draws (the latest).
+pub const SECTION_DRAWN: usize = 1000;
 /// The floor of the cost plot: a cost below it (rounding noise, or exactly 0) is drawn
 /// on it, with its own marker.
 pub const COST_FLOOR: f64 = 1e-20;
@@ -277,6 +279,9 @@ fn legend_row(ui: &mut Ui, items: &[(Color32, String)], time: Option<f64>) {
             painter.galley(egui::pos2(x, y - g.size().y / 2.0), g, text_colour);
         }
     }
+    // The row reads as one label (screen readers, and the UI tests).
+    let text = all.join("   ");
+    resp.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Label, true, &text));
     resp.on_hover_text(all.join("\n"));
 }
 
@@ -637,11 +642,10 @@ fn decision_plots(
         let mut ps: [Vec<[f64; 2]>; 4] = Default::default();
         let (mut cost, mut floored) = (Vec::new(), Vec::new());
         let mut n_params = 0;
-        for s in h
-            .section
-            .iter()
-            .filter(|s| s.t >= range.0 && s.t <= range.1)
-        {
+        // The section is in time order: only the points in range are looked at.
+        let i0 = h.section.partition_point(|s| s.t < range.0);
+        let i1 = h.section.partition_point(|s| s.t <= range.1);
+        for s in &h.section[i0..i1.max(i0)] {
             if let Some(dec) = s.decision {
                 n_params = n_params.max(dec.n_params);
                 for (series, p) in ps.iter_mut().zip(dec.p).take(dec.n_params) {
@@ -775,7 +779,7 @@ pub fn section_plot(
     pair: usize,
     cursor: Option<f64>,
     other: Option<Other<'_>>,
-) {
+) -> Option<egui_plot::PlotTransform> {
     let m = preset.machine;
     let (a, b) = (2 + 2 * pair, 3 + 2 * pair);
     // A swing-up turns through the bottom: whole turns do not count on the section.
@@ -789,10 +793,17 @@ pub fn section_plot(
         };
         [angle, s.state[b]]
     };
-    let pts: Vec<[f64; 2]> = history.section.iter().map(at).collect();
+    // The latest SECTION_DRAWN decision instants: a long run's tens of thousands of
+    // points piled on the target would cost every frame a marker each.
+    let latest_of = |h: &'_ History| h.section.len().saturating_sub(SECTION_DRAWN);
+    let first = latest_of(history);
+    let pts: Vec<[f64; 2]> = history.section[first..].iter().map(at).collect();
     let other_pts: Option<(Vec<[f64; 2]>, String)> = other.map(|o| {
         (
-            o.history.section.iter().map(at).collect(),
+            o.history.section[latest_of(o.history)..]
+                .iter()
+                .map(at)
+                .collect(),
             o.label.to_string(),
         )
     });
@@ -806,8 +817,10 @@ pub fn section_plot(
     let coord = &m.unactuated()[pair];
     let limits = preset.limits();
     // The radius of the first point from its target sets the levels' scale.
-    let r0 = pts
+    let r0 = history
+        .section
         .first()
+        .map(at)
         .zip(targets.last())
         .map(|(e, tf)| (qa * (e[0] - tf[0]).powi(2) + qb * (e[1] - tf[1]).powi(2)).sqrt())
         .filter(|r| *r > 1e-9)
@@ -922,7 +935,7 @@ pub fn section_plot(
             .min_by(|x, y| x.1.total_cmp(&y.1))
             .filter(|(_, d)| *d <= 12.0);
         if let Some((i, _)) = nearest {
-            let s = &history.section[i];
+            let s = &history.section[first + i];
             let names = m.state_names();
             let eta: Vec<String> = (2..2 * m.dof())
                 .map(|j| {
@@ -941,9 +954,10 @@ pub fn section_plot(
                 eta.join("\n"),
                 readout(s.eta_error_q)
             );
-            resp.response.on_hover_text_at_pointer(text);
+            resp.response.clone().on_hover_text_at_pointer(text);
         }
     }
+    Some(resp.transform)
 }
 
 #[cfg(test)]

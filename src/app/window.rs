@@ -10,7 +10,7 @@ use super::PendulabApp;
 use egui::{Color32, Rect, RichText, Ui};
 
 /// Where the last frame put things (points), for tests and the layout's figures.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Drawn {
     /// The window.
     pub window: Rect,
@@ -28,6 +28,8 @@ pub struct Drawn {
     pub section: Option<Rect>,
     /// The centre panel.
     pub centre: Option<Rect>,
+    /// Where the section's plot put its points (screen from plot coordinates).
+    pub section_transform: Option<egui_plot::PlotTransform>,
 }
 
 impl Default for Drawn {
@@ -41,6 +43,7 @@ impl Default for Drawn {
             params: None,
             section: None,
             centre: None,
+            section_transform: None,
         }
     }
 }
@@ -183,7 +186,7 @@ impl PendulabApp {
             history: &c.history,
             label: &c.label,
         });
-        plots::section_plot(
+        self.drawn.section_transform = plots::section_plot(
             ui,
             &self.history,
             &self.preset,

@@ -39,13 +39,13 @@ pub enum AnalyzeKind {
         #[command(flatten)]
         out: OutArgs,
         /// Decisions per evaluation of the section map.
-        #[arg(long, default_value_t = 2)]
+        #[arg(long, default_value_t = 2, allow_negative_numbers = true, value_parser = crate::input::count)]
         k0: usize,
         /// Radii on the grid.
-        #[arg(long, default_value_t = 64)]
+        #[arg(long, default_value_t = 64, allow_negative_numbers = true, value_parser = crate::input::count)]
         radii: usize,
         /// Angles sampled per radius.
-        #[arg(long, default_value_t = 256)]
+        #[arg(long, default_value_t = 256, allow_negative_numbers = true, value_parser = crate::input::count)]
         angles: usize,
         /// Largest radius r = ||eta - eta_f||^2_Q.
         #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
@@ -65,7 +65,7 @@ pub enum AnalyzeKind {
         #[command(flatten)]
         out: OutArgs,
         /// Cells along each axis.
-        #[arg(long, default_value_t = 41)]
+        #[arg(long, default_value_t = 41, allow_negative_numbers = true, value_parser = crate::input::count)]
         n: usize,
         /// The angle spans +-theta_max (rad), at most plant.angle_limit.
         #[arg(long, default_value_t = 0.6, allow_hyphen_values = true)]
@@ -77,7 +77,7 @@ pub enum AnalyzeKind {
         #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
         s0: f64,
         /// Decisions per run.
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, default_value_t = 20, allow_negative_numbers = true, value_parser = crate::input::count)]
         decisions: usize,
         #[command(flatten)]
         with: StudyWith,
@@ -98,17 +98,17 @@ pub enum AnalyzeKind {
         #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
         span: f64,
         /// Cells along each axis of the grid.
-        #[arg(long, default_value_t = 21)]
+        #[arg(long, default_value_t = 21, allow_negative_numbers = true, value_parser = crate::input::count)]
         n: usize,
         /// Monte-Carlo samples instead of a grid (with --params).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true, value_parser = crate::input::count)]
         samples: Option<usize>,
         /// Parameters sampled in Monte-Carlo mode, comma-separated (with --samples;
         /// default: the robustness axes and the first other parameter).
         #[arg(long, value_delimiter = ',')]
         params: Option<Vec<String>>,
         /// Seed of the Monte-Carlo draws.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = crate::input::seed)]
         seed: u64,
         #[command(flatten)]
         with: StudyWith,
@@ -123,10 +123,10 @@ pub enum AnalyzeKind {
         #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
         max_magnitude: f64,
         /// Magnitudes on the grid.
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, default_value_t = 20, allow_negative_numbers = true, value_parser = crate::input::count)]
         magnitudes: usize,
         /// Impulse times within one tau_c.
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = 10, allow_negative_numbers = true, value_parser = crate::input::count)]
         phases: usize,
     },
 }

@@ -19,8 +19,12 @@ pub struct AppArgs {
     #[arg(long)]
     pub play: bool,
     /// Speed: a multiple of real time in [0.1, 10], or `max`.
-    #[arg(long, value_name = "X")]
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
     pub speed: Option<String>,
+    /// Open in presentation mode: full screen, the scene and two plots, large type
+    /// (F5 or Esc leaves it).
+    #[arg(long)]
+    pub present: bool,
 }
 
 /// Parse `--speed`.
@@ -66,5 +70,6 @@ pub fn run(args: AppArgs) -> Result<()> {
         preset,
         play: args.play,
         speed,
+        present: args.present,
     })
 }

@@ -97,6 +97,29 @@ fn presets() {
     }
 }
 
+/// The command named on the command line (`run`, `analyze basin`), for the help hint.
+fn command_words(args: &[String]) -> Option<String> {
+    let first = args.get(1)?;
+    let known = [
+        "app",
+        "run",
+        "screenshot",
+        "record",
+        "compare",
+        "analyze",
+        "presets",
+    ];
+    if !known.contains(&first.as_str()) {
+        return None;
+    }
+    if first == "analyze" {
+        if let Some(kind) = args.get(2).filter(|k| !k.starts_with('-')) {
+            return Some(format!("analyze {kind}"));
+        }
+    }
+    Some(first.clone())
+}
+
 /// Keep large blocks in the heap instead of mapping and unmapping them: the window's
 /// renderer and the simulation's batches allocate megabytes every frame, and glibc's
 /// default (a fresh `mmap`, zeroed by the kernel, for each) was measured to spend a
@@ -116,7 +139,25 @@ pub fn main() -> ExitCode {
     // the allocator's thresholds.
     crate::render::ensure_runtime_dir();
     tune_allocator();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                let _ = e.print();
+                return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+            }
+            let args: Vec<String> = std::env::args().collect();
+            let command = command_words(&args);
+            eprintln!("error: {}", crate::input::clap_line(&e, command.as_deref()));
+            return ExitCode::from(crate::input::EXIT_BAD_INPUT);
+        }
+    };
     let result = match cli.command {
         None => crate::app::run_native(crate::app::Launch::default()),
         Some(Command::App(args)) => app::run(args),

@@ -47,7 +47,12 @@ pub struct RecordArgs {
     )]
     pub fps: String,
     /// Frame size in pixels, each side 200 to 4096.
-    #[arg(long, default_value = "960x600", value_name = "WIDTHxHEIGHT")]
+    #[arg(
+        long,
+        default_value = "960x600",
+        value_name = "WIDTHxHEIGHT",
+        allow_hyphen_values = true
+    )]
     pub size: String,
     /// The whole window, or the machine alone.
     #[arg(long, value_enum, default_value = "window")]

@@ -116,7 +116,7 @@ pub fn simulate_files(
     let summary = Summary::new(&sim, preset.simulation.tolerance);
     set.write(
         &name("summary.json"),
-        &summary_json(&summary, m, &preset.name, opts),
+        &summary_json(&summary, m, &preset.name, &preset.target_warnings(), opts),
     )?;
     Ok(summary)
 }
@@ -135,6 +135,9 @@ pub fn run(args: RunArgs) -> Result<()> {
         extra.push(format!("simulation.duration={d:?}"));
     }
     let preset = args.preset.load(&extra)?;
+    for w in preset.target_warnings() {
+        eprintln!("warning: {}", escape(&w));
+    }
     let m = preset.machine;
     let np = preset.output_params();
     let steps = (preset.simulation.duration / preset.simulation.dt).round() as u64;

@@ -25,7 +25,12 @@ pub struct ScreenshotArgs {
     #[arg(long, value_name = "FILE.png")]
     pub out: PathBuf,
     /// Window size in pixels, each side 200 to 4096.
-    #[arg(long, default_value = "1280x800", value_name = "WIDTHxHEIGHT")]
+    #[arg(
+        long,
+        default_value = "1280x800",
+        value_name = "WIDTHxHEIGHT",
+        allow_hyphen_values = true
+    )]
     pub size: String,
 }
 

@@ -365,6 +365,7 @@ pub fn summary_json(
     summary: &Summary,
     m: &MachineSpec,
     preset_name: &str,
+    warnings: &[String],
     opts: OutputOptions,
 ) -> Vec<u8> {
     use serde_json::{json, Map, Value};
@@ -432,6 +433,7 @@ pub fn summary_json(
             }),
         );
     }
+    o.insert("warnings".into(), json!(warnings));
     o.insert("machine".into(), json!(m.id));
     o.insert("preset".into(), json!(preset_name));
     let mut text = serde_json::to_vec_pretty(&Value::Object(o)).expect("a summary serialises");

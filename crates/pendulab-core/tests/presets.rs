@@ -186,11 +186,15 @@ fn errors_in_a_file_give_its_line() {
 }
 
 #[test]
-fn unknown_preset_lists_the_shipped_ones() {
+fn unknown_preset_suggests_the_nearest_shipped_ones() {
     let e = Preset::load("ecp505-nope", &[]).unwrap_err();
     let text = e.to_string();
     assert!(
-        text.contains("ecp505-nope") && text.contains("ecp505-stabilize"),
+        text.contains("ecp505-nope") && text.contains("ecp505-") && text.contains("did you mean"),
+        "{text}"
+    );
+    assert!(
+        text.contains("`pendulab presets`") && text.len() <= 200,
         "{text}"
     );
 }

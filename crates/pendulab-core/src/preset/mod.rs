@@ -73,15 +73,17 @@ pub enum PresetError {
         /// What is wrong.
         message: String,
     },
-    /// Neither a shipped preset nor a readable file.
-    #[error("unknown preset `{name}`: not a shipped preset ({shipped}) and not a readable file ({reason})")]
+    /// A name that is no shipped preset (and no file of that name exists).
+    #[error(
+        "unknown preset `{name}`: {suggestion}(`pendulab presets` lists the {count} shipped ones)"
+    )]
     Unknown {
         /// The name given.
         name: String,
-        /// Shipped preset names.
-        shipped: String,
-        /// Why the file could not be read.
-        reason: String,
+        /// The nearest shipped names, as "did you mean `a` or `b`? ", or empty.
+        suggestion: String,
+        /// How many presets are shipped.
+        count: usize,
     },
     /// A file that exists but cannot be a preset (not a regular file, too large).
     #[error("{path}: {reason}")]
@@ -256,6 +258,53 @@ impl Preset {
     /// The target sequence.
     pub fn targets(&self) -> &[Target] {
         &self.controller.targets
+    }
+
+    /// Why the NMPC cannot settle on its target: a single target that is no equilibrium
+    /// of the controller's model (its unactuated coordinates accelerate with the actuated
+    /// one held at `xi_f`, or it asks an unactuated rate to stay non-zero). The run is
+    /// accepted, and then cycles with period `tau_c` about the target instead of
+    /// settling; each warning names the entry. A target sequence (a limit cycle) passes
+    /// through its targets and is not checked.
+    pub fn target_warnings(&self) -> Vec<String> {
+        let targets = self.targets();
+        if !self.uses_nmpc() || targets.len() != 1 {
+            return Vec::new();
+        }
+        let t = &targets[0];
+        let m = self.machine;
+        let mut x = crate::model::State::zeros();
+        x[0] = t.xi_f[0];
+        x[1] = t.xi_f[1];
+        for i in 0..t.n_eta {
+            x[2 + i] = t.eta_f[i];
+        }
+        let model = self.controller_model();
+        let z = model.pfl(&x, 0.0).z;
+        let names = m.state_names();
+        let qa = m.actuated();
+        let mut out = Vec::new();
+        for (i, c) in m.unactuated().iter().enumerate() {
+            let rate = t.eta_f[2 * i + 1];
+            if rate != 0.0 {
+                out.push(format!(
+                    "controller.targets.0: eta_f's {} = {rate} is no equilibrium: a moving {} cannot be held, so the run cycles with period tau_c instead of settling",
+                    names[3 + 2 * i],
+                    c.name
+                ));
+            } else if z[i].abs() > 1e-6 {
+                out.push(format!(
+                    "controller.targets.0: no equilibrium of the model: at {} = {}, {} accelerates at {:.3e} {}/s^2 with {} held, so the run cycles with period tau_c instead of settling",
+                    qa.name,
+                    t.xi_f[0],
+                    c.name,
+                    z[i],
+                    c.unit(),
+                    qa.name
+                ));
+            }
+        }
+        out
     }
 
     /// Does the NMPC run (alone, or as the swing-up's catch)?

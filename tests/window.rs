@@ -1,0 +1,163 @@
+//! The app in a real window under Xvfb (the window's own renderer, the system's
+//! clipboard and keyboard): what the offscreen harness cannot show. Needs `Xvfb`,
+//! `xdotool` and `xclip` (Debian: `apt-get install xvfb xdotool xclip`; `.ci/run`
+//! installs them).
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn have(tool: &str) -> bool {
+    Command::new("sh")
+        .args(["-c", &format!("command -v {tool}")])
+        .stdout(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// An Xvfb of the test's own, and everything started on it.
+struct Screen {
+    display: String,
+    children: Vec<Child>,
+}
+
+impl Screen {
+    fn new() -> Self {
+        for tool in ["Xvfb", "xdotool", "xclip"] {
+            assert!(
+                have(tool),
+                "the window tests need {tool} (Debian: apt-get install xvfb xdotool xclip; .ci/run installs them)"
+            );
+        }
+        // A display number no other test or session uses.
+        let n = 120 + std::process::id() % 500;
+        let display = format!(":{n}");
+        let server = Command::new("Xvfb")
+            .args([
+                display.as_str(),
+                "-screen",
+                "0",
+                "1600x1000x24",
+                "-nolisten",
+                "tcp",
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("Xvfb starts");
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while !Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() {
+            assert!(Instant::now() < deadline, "Xvfb did not come up");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Self {
+            display,
+            children: vec![server],
+        }
+    }
+
+    fn run(&self, tool: &str, args: &[&str]) -> String {
+        let o = Command::new(tool)
+            .args(args)
+            .env("DISPLAY", &self.display)
+            .output()
+            .expect("the tool runs");
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    }
+
+    /// The app's window, opened with `args`, focused; its home is `home`.
+    fn app(&mut self, args: &[&str], home: &Path) -> String {
+        let child = Command::new(env!("CARGO_BIN_EXE_pendulab"))
+            .arg("app")
+            .args(args)
+            .env("DISPLAY", &self.display)
+            .env("HOME", home)
+            .env_remove("WAYLAND_DISPLAY")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("the app starts");
+        self.children.push(child);
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            let id = self.run("xdotool", &["search", "--name", "^pendulab$"]);
+            if let Some(id) = id.lines().next() {
+                let id = id.to_string();
+                // Its first frames, then the keyboard's focus.
+                std::thread::sleep(Duration::from_millis(1500));
+                self.run("xdotool", &["windowfocus", "--sync", &id]);
+                return id;
+            }
+            assert!(Instant::now() < deadline, "no window appeared");
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
+    fn key(&self, keys: &str) {
+        self.run("xdotool", &["key", "--clearmodifiers", keys]);
+    }
+
+    /// The clipboard's text once it contains `needle` (waiting up to 10 s).
+    fn clipboard_with(&self, needle: &str) -> String {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        loop {
+            let text = self.run("xclip", &["-o", "-selection", "clipboard"]);
+            if text.contains(needle) || Instant::now() > deadline {
+                return text;
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+}
+
+impl Drop for Screen {
+    fn drop(&mut self) {
+        for c in self.children.iter_mut().rev() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+#[test]
+fn copy_reaches_and_paste_comes_from_the_system_clipboard() {
+    let home = tempfile::tempdir().unwrap();
+    let mut screen = Screen::new();
+    screen.app(&["ecp505-stabilize"], home.path());
+    // Ctrl+C in the app: an editor or a chat gets the state.
+    screen.key("ctrl+c");
+    let copied = screen.clipboard_with("[initial]");
+    assert!(
+        copied.starts_with("# pendulab: the ECP 505") && copied.contains("theta = 0.3"),
+        "the clipboard holds {copied:?}"
+    );
+    // A state copied elsewhere, pasted into the app: Reset starts from it, and copying
+    // again shows it came through.
+    let mut xclip = Command::new("xclip")
+        .args(["-i", "-selection", "clipboard"])
+        .env("DISPLAY", &screen.display)
+        .stdin(Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Write;
+        xclip
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(b"[initial]\ntheta = 0.123\n")
+            .unwrap();
+    }
+    let _ = xclip.wait();
+    assert!(screen.clipboard_with("0.123").contains("theta = 0.123"));
+    screen.key("ctrl+v");
+    std::thread::sleep(Duration::from_millis(500));
+    screen.key("r");
+    std::thread::sleep(Duration::from_millis(500));
+    screen.key("ctrl+c");
+    let again = screen.clipboard_with("# pendulab");
+    assert!(
+        again.starts_with("# pendulab") && again.contains("theta = 0.123"),
+        "the paste came from the system clipboard: {again:?}"
+    );
+}

@@ -362,6 +362,18 @@ mod tests {
     }
 
     #[test]
+    fn frames_folders_of_apps_no_longer_running_are_removed_and_live_ones_kept() {
+        // A process id that cannot be running (beyond the kernel's pid_max).
+        let dead = std::env::temp_dir().join(format!("{DIR_PREFIX}{}-0", 4_194_305 + 7));
+        std::fs::create_dir_all(&dead).unwrap();
+        std::fs::write(dead.join("frame-000000.png"), b"x").unwrap();
+        let live = Recording::start(0.0, false).unwrap();
+        Recording::clean_stale();
+        assert!(!dead.exists(), "a killed app's frames go");
+        assert!(live.dir().exists(), "a running recording's stay");
+    }
+
+    #[test]
     fn a_stop_returns_at_once_even_with_a_screenshot_on_its_way() {
         let mut r = Recording::start(0.0, false).unwrap();
         let ctx = egui::Context::default();

@@ -98,8 +98,10 @@ pub fn parse_number(flag: &str, text: &str, lo: f64, hi: f64) -> Result<f64> {
         .map_err(|_| BadInput(format!("{flag} = {}: not a number", escape(text))))?;
     if !v.is_finite() || v < lo || v > hi {
         return Err(BadInput(format!(
-            "{flag} = {}: must be in [{lo}, {hi}]",
-            escape(text)
+            "{flag} = {}: must be in [{}, {}]",
+            escape(text),
+            pendulab_core::fmt::number(lo),
+            pendulab_core::fmt::number(hi)
         ))
         .into());
     }

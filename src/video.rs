@@ -3,7 +3,7 @@
 //! kept once it is encoded, so memory does not grow with the recording's length.
 
 use crate::input::{BadInput, IoFailure};
-use crate::output::ResultSet;
+use crate::output::atomic::AtomicFile;
 use anyhow::Result;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -99,7 +99,7 @@ const GIF_MIN_DELAY: u32 = 2;
 /// `round(E_k + d_k) - round(E_k)` ticks: rounding never accumulates, so the recording
 /// lasts as long as the frames it was given, within one tick.
 pub struct Recorder {
-    set: Option<ResultSet>,
+    set: Option<AtomicFile>,
     path: PathBuf,
     sink: Option<Sink>,
     size: (u32, u32),
@@ -123,14 +123,15 @@ impl Recorder {
     pub fn create(path: &Path, size: (u32, u32), fps: f64) -> Result<Self> {
         let format = Format::of(path)?;
         check_tools(format)?;
-        let name = path
-            .file_name()
-            .ok_or_else(|| BadInput(format!("{}: no file name", path.display())))?
-            .to_string_lossy()
-            .to_string();
-        let mut set = ResultSet::new(crate::input::parent_dir(path))?;
-        let file = set.create(&name)?;
-        let temp = set.temp_path(&name).expect("just created");
+        if path.file_name().is_none() {
+            return Err(BadInput(format!("{}: no file name", path.display())).into());
+        }
+        let mut set = AtomicFile::create(path)?;
+        let file = set
+            .file()
+            .try_clone()
+            .map_err(|e| IoFailure::new(path, "cannot write", e))?;
+        let temp = set.temp_path().to_path_buf();
         let sink = match format {
             Format::Gif => {
                 let mut e = gif::Encoder::new(

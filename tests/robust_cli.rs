@@ -199,10 +199,9 @@ fn sigterm_and_sigint_remove_the_temporary_files() {
             .stderr(std::process::Stdio::null())
             .spawn()
             .unwrap();
-        let out = dir.path().join("res");
-        // Wait until the run is writing its temporary files.
+        // Wait until the run is writing its set, in the folder beside `res`.
         let start = std::time::Instant::now();
-        while !(out.is_dir() && names(&out).iter().any(|n| n.contains(".tmp-"))) {
+        while !names(dir.path()).iter().any(|n| n.starts_with(".res.new-")) {
             assert!(start.elapsed().as_secs() < 20, "the run never started");
             std::thread::sleep(std::time::Duration::from_millis(20));
         }
@@ -213,7 +212,11 @@ fn sigterm_and_sigint_remove_the_temporary_files() {
         assert!(status.success());
         let code = child.wait().unwrap().code();
         assert_eq!(code, Some(130), "SIG{signal}");
-        assert!(names(&out).is_empty(), "SIG{signal} left {:?}", names(&out));
+        assert!(
+            names(dir.path()).is_empty(),
+            "SIG{signal} left {:?}",
+            names(dir.path())
+        );
     }
 }
 

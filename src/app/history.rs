@@ -142,6 +142,8 @@ impl Default for History {
 /// Samples held before thinning (about 80 MB with the pyramids at three degrees of
 /// freedom, 65 MB at two).
 pub const CAPACITY: usize = 1 << 19;
+/// Samples a headless app (screenshots, recordings, tests) holds before thinning.
+pub const HEADLESS_CAPACITY: usize = 1 << 17;
 /// Section points held before thinning.
 pub const SECTION_CAPACITY: usize = 1 << 14;
 

@@ -139,6 +139,8 @@ pub struct PendulabApp {
     governor: Option<frame_stats::Governor>,
     /// Drawn in a window (whose clear colour is the panels' fill, so they need none).
     native: bool,
+    /// Samples a history holds before it thins.
+    history_capacity: usize,
 }
 
 impl PendulabApp {
@@ -194,6 +196,7 @@ impl PendulabApp {
             frame_stats: None,
             governor: None,
             native: false,
+            history_capacity: history::CAPACITY,
         }
     }
 
@@ -252,15 +255,25 @@ impl PendulabApp {
         Self::with_link(preset, label.to_string(), link)
     }
 
+    /// An empty history of this app's capacity.
+    fn fresh_history(&self, dof: usize) -> History {
+        History::with_capacity(dof, self.history_capacity, history::SECTION_CAPACITY)
+    }
+
     /// The time range the plots show when the user chose one (`None`: following the run).
     pub fn chosen_time_range(&self) -> Option<(f64, f64)> {
         self.axis.manual
     }
 
     /// The app with an inline simulation and a deterministic clock (tests, screenshots).
+    /// Its history holds fewer samples than a window's ([`history::HEADLESS_CAPACITY`]):
+    /// a picture shows a window of the run, and a screenshot at any time stays within a
+    /// few tens of megabytes.
     pub fn headless(preset: Preset, label: &str) -> Self {
         let link = SimLink::inline(preset.clone());
         let mut app = Self::with_link(preset, label.to_string(), link);
+        app.history_capacity = history::HEADLESS_CAPACITY;
+        app.history = app.fresh_history(app.preset.machine.dof());
         app.show_timing = false;
         app.absorb();
         app
@@ -402,7 +415,7 @@ impl PendulabApp {
         } else {
             self.params.forget();
         }
-        self.history = History::new(preset.machine.dof());
+        self.history = self.fresh_history(preset.machine.dof());
         self.preset = preset.clone();
         self.trail.clear();
         self.axis = TimeAxis::default();

@@ -220,32 +220,7 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
 
 /// Refuse an output folder that could not take the files, without creating it.
 fn check_out(out: &std::path::Path) -> Result<()> {
-    if out.exists() && !out.is_dir() {
-        return Err(BadInput(format!(
-            "--out {}: exists and is not a folder",
-            out.display()
-        ))
-        .into());
-    }
-    let mut probe = out;
-    while !probe.exists() {
-        match probe.parent().filter(|p| !p.as_os_str().is_empty()) {
-            Some(p) => probe = p,
-            None => {
-                probe = std::path::Path::new(".");
-                break;
-            }
-        }
-    }
-    if !probe.is_dir() {
-        return Err(BadInput(format!(
-            "--out {}: {} is not a folder",
-            out.display(),
-            probe.display()
-        ))
-        .into());
-    }
-    Ok(())
+    crate::output::atomic::check_result_dir(out)
 }
 
 fn prepare(

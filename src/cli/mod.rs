@@ -158,6 +158,9 @@ pub fn main() -> ExitCode {
             return ExitCode::from(crate::input::EXIT_BAD_INPUT);
         }
     };
+    // SIGINT and SIGTERM end every command the same way: temporary files removed, one
+    // line, exit status 130 (the app's window included, when started from a terminal).
+    crate::output::atomic::install_interrupt_handler();
     let result = match cli.command {
         None => crate::app::run_native(crate::app::Launch::default()),
         Some(Command::App(args)) => app::run(args),

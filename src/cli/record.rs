@@ -7,6 +7,7 @@ use crate::app::PendulabApp;
 use crate::input::{check_output_file, escape, parse_number, parse_size, BadInput};
 use crate::video::{Format, Frame, Recorder};
 use anyhow::Result;
+use pendulab_core::fmt::number;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -85,12 +86,20 @@ fn plan(args: &RecordArgs, start: f64, end: f64) -> Result<Plan> {
         None => end,
     };
     if t1 <= t0 {
-        return Err(BadInput(format!("--to {t1}: must be after --from {t0}")).into());
+        return Err(BadInput(format!(
+            "--to {}: must be after --from {}",
+            number(t1),
+            number(t0)
+        ))
+        .into());
     }
     let frames = ((t1 - t0) * fps).round() as u64;
     if !(1..=MAX_FRAMES).contains(&frames) {
         return Err(BadInput(format!(
-            "--from {t0} --to {t1} at --fps {fps}: {frames} frames, must be 1 to {MAX_FRAMES}"
+            "--from {} --to {} at --fps {}: {frames} frames, must be 1 to {MAX_FRAMES}",
+            number(t0),
+            number(t1),
+            number(fps)
         ))
         .into());
     }

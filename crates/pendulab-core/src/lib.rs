@@ -25,6 +25,7 @@ pub mod analysis;
 pub mod control;
 pub mod disturbance;
 pub mod family;
+pub mod fmt;
 pub mod integrate;
 pub mod machine;
 pub mod model;

@@ -22,16 +22,57 @@ pub struct Riccati {
     pub residual: f64,
 }
 
-/// The eigenvalues of a square matrix, sorted by real part.
-pub fn eigenvalues(m: &DMatrix<f64>) -> Vec<(f64, f64)> {
-    let mut e: Vec<(f64, f64)> = m
-        .clone()
+/// Most sweeps of the QR algorithm (nalgebra's default is unbounded: a matrix of
+/// non-finite or wildly scaled entries never converges, and the process hung).
+const MAX_QR_SWEEPS: usize = 10_000;
+
+/// Which setting a failed Riccati solve is due to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LqrCause {
+    /// The input weight `R` (too small against the dynamics: `B R^-1 B^T` overflows or
+    /// dwarfs everything else).
+    InputWeight,
+    /// The state weights `Q` (a mode left free, or weights so spread that no solution is
+    /// accurate).
+    StateWeight,
+}
+
+/// A Riccati equation that cannot be solved, with the setting that causes it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LqrError {
+    /// The setting to change.
+    pub cause: LqrCause,
+    /// Why.
+    pub why: String,
+}
+
+impl std::fmt::Display for LqrError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.why)
+    }
+}
+
+fn fail(cause: LqrCause, why: impl Into<String>) -> LqrError {
+    LqrError {
+        cause,
+        why: why.into(),
+    }
+}
+
+/// The eigenvalues of a square matrix, sorted by real part; `None` if its entries are
+/// not finite or the QR algorithm does not converge within its bound of sweeps.
+pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<(f64, f64)>> {
+    if !m.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let schur = nalgebra::Schur::try_new(m.clone(), f64::EPSILON, MAX_QR_SWEEPS)?;
+    let mut e: Vec<(f64, f64)> = schur
         .complex_eigenvalues()
         .iter()
         .map(|z| (z.re, z.im))
         .collect();
     e.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    e
+    Some(e)
 }
 
 fn norm1(m: &DMatrix<f64>) -> f64 {
@@ -91,22 +132,40 @@ fn residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: f64, p: &DM
     res.norm() / (1.0 + p.norm())
 }
 
+/// Largest ratio of `|B R^-1 B^T|` to the rest of the Hamiltonian that leaves its sign
+/// function accurate in double precision.
+const MAX_INPUT_DOMINANCE: f64 = 1e13;
+
 /// Solve the continuous-time algebraic Riccati equation for `(A, B, Q, r)`; `Err` names
-/// why there is no stabilising solution.
+/// why there is no stabilising solution and which weight causes it. Every iteration is
+/// bounded, so no weight, however extreme, keeps it from returning.
 pub fn solve_care(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     q: &DMatrix<f64>,
     r: f64,
-) -> Result<Riccati, String> {
+) -> Result<Riccati, LqrError> {
+    use LqrCause::{InputWeight, StateWeight};
     let n = a.nrows();
     let bb = b * b.transpose() / r;
+    let rest = a.norm().max(q.norm()).max(1e-300);
+    if !bb.iter().all(|v| v.is_finite()) || bb.norm() > MAX_INPUT_DOMINANCE * rest {
+        return Err(fail(
+            InputWeight,
+            format!(
+                "the input weight is too small for this machine: B R^-1 B^T is {:.1e} against {:.1e} for the dynamics and the state weights, beyond what double precision solves (raise it to about 1/input_limit^2 or at least {:.0e})",
+                bb.norm(),
+                rest,
+                r * bb.norm() / (MAX_INPUT_DOMINANCE * rest)
+            ),
+        ));
+    }
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
     h.view_mut((0, n), (n, n)).copy_from(&(-&bb));
     h.view_mut((n, 0), (n, n)).copy_from(&(-q));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let w = sign(&h).ok_or("the Hamiltonian is singular: a mode stays on the imaginary axis (a coordinate the weights leave free, or one the input cannot reach)")?;
+    let w = sign(&h).ok_or_else(|| fail(StateWeight, "the Hamiltonian is singular: a mode stays on the imaginary axis (a coordinate the weights leave free, or one the input cannot reach)"))?;
     let id = DMatrix::<f64>::identity(n, n);
     let mut m = DMatrix::<f64>::zeros(2 * n, n);
     m.view_mut((0, 0), (n, n))
@@ -118,10 +177,15 @@ pub fn solve_care(
         .copy_from(&(-(w.view((0, 0), (n, n)) + &id)));
     rhs.view_mut((n, 0), (n, n))
         .copy_from(&(-w.view((n, 0), (n, n))));
-    let mut p = m
-        .svd(true, true)
+    if !m.iter().chain(rhs.iter()).all(|v| v.is_finite()) {
+        return Err(fail(StateWeight, "the Hamiltonian's sign function did not converge (the weights leave a mode on the imaginary axis)"));
+    }
+    let svd = m
+        .try_svd(true, true, f64::EPSILON, MAX_QR_SWEEPS)
+        .ok_or_else(|| fail(StateWeight, "the Riccati equation has no accurate solution for these weights"))?;
+    let mut p = svd
         .solve(&rhs, 1e-14)
-        .map_err(|e| format!("the Riccati equation has no solution here ({e})"))?;
+        .map_err(|e| fail(StateWeight, format!("the Riccati equation has no solution here ({e})")))?;
     p = (&p + p.transpose()) * 0.5;
     // Newton-Kleinman: each step solves the Lyapunov equation of the closed loop.
     for _ in 0..6 {
@@ -139,12 +203,22 @@ pub fn solve_care(
     }
     let k = b.transpose() * &p / r;
     let res = residual(a, b, q, r, &p);
-    let closed = eigenvalues(&(a - b * &k));
+    let closed = eigenvalues(&(a - b * &k)).ok_or_else(|| {
+        fail(
+            StateWeight,
+            "the closed loop's eigenvalues cannot be computed: the weights are too far apart for an accurate solution",
+        )
+    })?;
     if !p.iter().all(|v| v.is_finite()) || closed.iter().any(|e| e.0 >= 0.0) {
-        return Err(format!(
+        return Err(fail(StateWeight, format!(
             "no stabilising gain: the closed loop would keep eigenvalues {:?} (the linearisation is not stabilisable from the input, or the weights leave a mode free)",
             closed.iter().filter(|e| e.0 >= 0.0).collect::<Vec<_>>()
-        ));
+        )));
+    }
+    if !(res <= 1e-6) {
+        return Err(fail(StateWeight, format!(
+            "the Riccati equation's solution is not accurate at these weights (relative residual {res:.1e}): bring them closer together"
+        )));
     }
     Ok(Riccati {
         p,
@@ -180,9 +254,9 @@ impl Lqr {
         q: &[f64],
         r: f64,
         cyclic: bool,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, LqrError> {
         let n = 2 * model.dof();
-        let u_f = equilibrium_input(model, x_f)?;
+        let u_f = equilibrium_input(model, x_f).map_err(|e| fail(LqrCause::StateWeight, e))?;
         let (a6, b6) = linearisation_at(model, x_f, u_f);
         let keep: Vec<usize> = (0..n).filter(|&i| !(cyclic && i == 0)).collect();
         let m = keep.len();
@@ -194,7 +268,7 @@ impl Lqr {
         for (i, &j) in keep.iter().enumerate() {
             k[j] = sol.k[(0, i)];
         }
-        let eigenvalues = eigenvalues(&(&a - &b * &sol.k));
+        let eigenvalues = eigenvalues(&(&a - &b * &sol.k)).unwrap_or_default();
         Ok(Self {
             k,
             x_f: *x_f,

@@ -6,7 +6,7 @@ mod lqr;
 mod nmpc;
 mod swing_up;
 
-pub use lqr::{eigenvalues, equilibrium_input, solve_care, Lqr, Riccati};
+pub use lqr::{eigenvalues, equilibrium_input, solve_care, Lqr, LqrCause, LqrError, Riccati};
 pub use nmpc::{DecisionReport, Nmpc, NmpcConfig, NmpcControl, Prediction, SolveStatus};
 pub use swing_up::{wrap_angle, CatchActuated, Mode, SwingUp, SwingUpConfig};
 

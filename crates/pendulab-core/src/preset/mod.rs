@@ -407,7 +407,13 @@ impl Preset {
         let model = self.controller_model();
         crate::control::equilibrium_input(model.as_ref(), &x_f).map_err(|e| (at_target, e))?;
         let (q, r) = self.lqr_weights();
-        Lqr::new(model.as_ref(), &x_f, &q, r, cyclic).map_err(|e| ("controller.lqr_q", e))
+        Lqr::new(model.as_ref(), &x_f, &q, r, cyclic).map_err(|e| {
+            let field = match e.cause {
+                crate::control::LqrCause::InputWeight => "controller.lqr_r",
+                crate::control::LqrCause::StateWeight => "controller.lqr_q",
+            };
+            (field, e.why)
+        })
     }
 
     /// The swing-up defaults of this machine (the preset must allow a swing-up).

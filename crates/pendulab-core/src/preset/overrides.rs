@@ -50,16 +50,73 @@ pub fn variant_label(overrides: &[String]) -> String {
     }
 }
 
+/// Longest key of an override (characters): the deepest field's path is a few dozen.
+pub const MAX_KEY_LEN: usize = 128;
+/// Most segments of a key (`controller.targets.0.eta_f.3` has five).
+pub const MAX_KEY_DEPTH: usize = 8;
+/// Longest value of an override (characters).
+pub const MAX_VALUE_LEN: usize = 16 * 1024;
+/// Deepest nesting of brackets and braces in a value (a target list is three deep).
+pub const MAX_VALUE_NESTING: usize = 8;
+
+/// The override as it may be shown in a message: control characters escaped, cut to a
+/// readable length.
+fn shown(spec: &str) -> String {
+    let escaped: String = spec.chars().flat_map(char::escape_default).collect();
+    if escaped.chars().count() > 80 {
+        let head: String = escaped.chars().take(60).collect();
+        format!("{head}... ({} characters)", spec.chars().count())
+    } else {
+        escaped
+    }
+}
+
 /// Apply one `KEY=VALUE` override (dotted TOML path; numeric segments index arrays).
+/// The key's length and depth and the value's length and nesting are bounded before
+/// anything is parsed, and a control character (a newline would smuggle a second line
+/// of TOML in) is refused.
 pub fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), PresetError> {
     let err = |message: String| PresetError::Override {
-        spec: spec.into(),
+        spec: shown(spec),
         message,
     };
+    if let Some(c) = spec.chars().find(|c| c.is_control()) {
+        return Err(err(format!(
+            "contains the control character {}: an override is one line of text",
+            c.escape_default()
+        )));
+    }
     let (key, raw) = spec
         .split_once('=')
         .ok_or_else(|| err("expected KEY=VALUE, e.g. plant.m2=1.7".into()))?;
     let (key, raw) = (key.trim(), raw.trim());
+    if key.chars().count() > MAX_KEY_LEN || key.split('.').count() > MAX_KEY_DEPTH {
+        return Err(err(format!(
+            "the key is longer than any field's path (at most {MAX_KEY_LEN} characters and {MAX_KEY_DEPTH} dotted parts)"
+        )));
+    }
+    if raw.chars().count() > MAX_VALUE_LEN {
+        return Err(err(format!(
+            "the value is longer than any field takes (at most {MAX_VALUE_LEN} characters)"
+        )));
+    }
+    let mut depth = 0usize;
+    let mut deepest = 0usize;
+    for c in raw.chars() {
+        match c {
+            '[' | '{' => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            ']' | '}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    if deepest > MAX_VALUE_NESTING {
+        return Err(err(format!(
+            "the value nests {deepest} deep, more than any field (at most {MAX_VALUE_NESTING})"
+        )));
+    }
     if key.is_empty() || key.split('.').any(str::is_empty) {
         return Err(err(
             "the key must be a dotted path such as controller.tau_c".into(),
@@ -172,5 +229,23 @@ mod tests {
             variant_label(&["controller.kind=lqr".into(), "controller.tau_c=0.8".into()]),
             "lqr tau_c=0.8"
         );
+    }
+
+    #[test]
+    fn keys_and_values_out_of_all_proportion_are_refused_at_once_and_shown_short() {
+        let mut t = toml::Table::new();
+        let deep = format!("{}=1", vec!["a"; 10_000].join("."));
+        let start = std::time::Instant::now();
+        let e = apply_override(&mut t, &deep).unwrap_err().to_string();
+        assert!(start.elapsed() < std::time::Duration::from_millis(50));
+        assert!(e.contains("longer than any field's path") && e.len() < 200, "{e}");
+        let nested = format!("controller.q={}", "[".repeat(5000));
+        let e = apply_override(&mut t, &nested).unwrap_err().to_string();
+        assert!(e.contains("nests") && e.len() < 200, "{e}");
+        let e = apply_override(&mut t, "plant.m1=0.2\n[plant]\nm2=5").unwrap_err().to_string();
+        assert!(e.contains("control character \\n"), "{e}");
+        assert!(t.is_empty(), "nothing was applied");
+        // Real paths pass.
+        apply_override(&mut t, "controller.targets.0.eta_f=[0.0, 0.1]").unwrap();
     }
 }

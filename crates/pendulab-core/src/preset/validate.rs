@@ -2,6 +2,7 @@
 //! is refused with a message naming the field, the value and the range, so nothing a
 //! user can type reaches the simulation as an overflow.
 
+use crate::fmt::number;
 use super::{ControllerKind, Preset, PresetError};
 use crate::disturbance::DisturbanceKind;
 use crate::family::{FAMILY_NAMES, MAX_PARAMS};
@@ -27,56 +28,40 @@ fn invalid(field: &str, value: impl std::fmt::Display, rule: impl Into<String>) 
 /// `lo <= v <= hi` (finite).
 fn within(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), PresetError> {
     if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else if !v.is_finite() {
-        Err(invalid(
-            field,
-            v,
-            format!("must be a finite number in [{lo}, {hi}] {unit}")
-                .trim_end()
-                .to_string(),
-        ))
-    } else {
-        Err(invalid(
-            field,
-            v,
-            format!("must be in [{lo}, {hi}] {unit}")
-                .trim_end()
-                .to_string(),
-        ))
+        return Ok(());
     }
+    let finite = if v.is_finite() { "" } else { "a finite number " };
+    Err(invalid(
+        field,
+        number(v),
+        format!("must be {finite}in [{}, {}] {unit}", number(lo), number(hi))
+            .trim_end()
+            .to_string(),
+    ))
 }
 
 /// `lo < v <= hi` (finite).
 fn above(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), PresetError> {
     if v.is_finite() && v > lo && v <= hi {
-        Ok(())
-    } else if !v.is_finite() {
-        Err(invalid(
-            field,
-            v,
-            format!("must be a finite number in ({lo}, {hi}] {unit}")
-                .trim_end()
-                .to_string(),
-        ))
-    } else {
-        Err(invalid(
-            field,
-            v,
-            format!("must be in ({lo}, {hi}] {unit}")
-                .trim_end()
-                .to_string(),
-        ))
+        return Ok(());
     }
+    let finite = if v.is_finite() { "" } else { "a finite number " };
+    Err(invalid(
+        field,
+        number(v),
+        format!("must be {finite}in ({}, {}] {unit}", number(lo), number(hi))
+            .trim_end()
+            .to_string(),
+    ))
 }
 
 fn rule(field: &str, v: f64, ok: bool, why: impl Into<String>) -> Result<(), PresetError> {
     if ok && v.is_finite() {
         Ok(())
     } else if !v.is_finite() {
-        Err(invalid(field, v, "must be a finite number"))
+        Err(invalid(field, number(v), "must be a finite number"))
     } else {
-        Err(invalid(field, v, why))
+        Err(invalid(field, number(v), why))
     }
 }
 
@@ -93,7 +78,7 @@ fn param(field: &str, p: &Param, v: f64) -> Result<(), PresetError> {
         return Ok(());
     }
     if !v.is_finite() {
-        return Err(invalid(field, v, "must be a finite number"));
+        return Err(invalid(field, number(v), "must be a finite number"));
     }
     let what = match p.unit {
         "kg" => "a mass ",
@@ -108,7 +93,7 @@ fn param(field: &str, p: &Param, v: f64) -> Result<(), PresetError> {
     };
     Err(invalid(
         field,
-        v,
+        number(v),
         format!("{what}must be in {}", p.range_text()),
     ))
 }
@@ -561,6 +546,7 @@ impl Preset {
         self.build_lqr().map(|_| ()).map_err(|(field, why)| {
             let value = match field {
                 "controller.lqr_q" => format!("{:?}", self.lqr_weights().0),
+                "controller.lqr_r" => crate::fmt::number(self.lqr_weights().1),
                 _ => format!(
                     "{:?}",
                     self.lqr_target_state().as_slice()[..names.len()].to_vec()

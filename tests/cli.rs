@@ -51,12 +51,31 @@ fn run_writes_trajectory_section_and_summary() {
         assert!(summary[key].as_f64().unwrap() > 0.0, "{key}");
     }
     assert!(summary["final_state"][2].as_f64().unwrap().abs() < 1e-6);
-    // No temporary file is left behind.
-    let names: Vec<String> = std::fs::read_dir(&out)
+    // No temporary file is left behind: the three files and the set's manifest.
+    let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(names.len(), 3, "{names:?}");
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            ".pendulab-set",
+            "section.csv",
+            "summary.json",
+            "trajectory.csv"
+        ]
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join(".pendulab-set")).unwrap(),
+        "section.csv\nsummary.json\ntrajectory.csv\n"
+    );
+    let siblings: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(siblings.is_empty(), "{siblings:?}");
 }
 
 #[test]

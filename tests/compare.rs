@@ -42,6 +42,8 @@ fn files(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        // The set's manifest is part of every result folder.
+        .filter(|n| n != ".pendulab-set")
         .collect();
     v.sort();
     v

@@ -7,8 +7,8 @@ use crate::app::PendulabApp;
 use crate::input::{check_output_file, escape, parse_number, parse_size, BadInput};
 use crate::video::{Format, Frame, Recorder};
 use anyhow::Result;
-use pendulab_core::fmt::number;
 use clap::{Args, ValueEnum};
+use pendulab_core::fmt::number;
 use std::path::PathBuf;
 
 /// Most frames in one recording.

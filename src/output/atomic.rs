@@ -310,6 +310,10 @@ fn exchange(a: &Path, b: &Path) -> std::io::Result<bool> {
     }
 }
 
+/// The file in a result folder that lists the set's own entries, one per line: the next
+/// set into the folder replaces exactly those, and carries over everything else.
+pub const MANIFEST: &str = ".pendulab-set";
+
 /// A set of files written together into one folder (names may have one subfolder,
 /// `nmpc/summary.json`: a comparison's set), which replaces the folder's set whole.
 pub struct ResultSet {
@@ -333,8 +337,8 @@ impl ResultSet {
             .to_string_lossy()
             .to_string();
         let seq = SEQUENCE.fetch_add(1, Ordering::Relaxed);
-        let stage = crate::input::parent_dir(dir)
-            .join(format!(".{name}.new-{}-{seq}", std::process::id()));
+        let stage =
+            crate::input::parent_dir(dir).join(format!(".{name}.new-{}-{seq}", std::process::id()));
         {
             let mut temps = TEMPS.lock().unwrap_or_else(|e| e.into_inner());
             std::fs::create_dir(&stage)
@@ -359,8 +363,7 @@ impl ResultSet {
         let temp = self.stage.join(name);
         let target = self.path(name);
         if let Some(sub) = temp.parent().filter(|p| *p != self.stage) {
-            std::fs::create_dir_all(sub)
-                .map_err(|e| IoFailure::new(&target, "cannot write", e))?;
+            std::fs::create_dir_all(sub).map_err(|e| IoFailure::new(&target, "cannot write", e))?;
         }
         let file = File::create(&temp).map_err(|e| IoFailure::new(&target, "cannot write", e))?;
         self.files.push(name.to_string());
@@ -399,13 +402,19 @@ impl ResultSet {
     /// Replace the destination with the set, in one step.
     pub fn commit(mut self) -> Result<()> {
         let fail = |what: &str, e: std::io::Error| IoFailure::new(&self.dir, what, e);
+        let own = self.own();
+        std::fs::write(self.stage.join(MANIFEST), format!("{}\n", own.join("\n")))
+            .map_err(|e| fail("cannot write the results", e))?;
         sync_tree(&self.stage).map_err(|e| fail("cannot write the results", e))?;
         hook("staged");
         // A file of the set whose name a folder has (or the other way round) is refused
         // before anything changes: that is not an earlier result to replace.
         for name in self.own() {
             let (ours, theirs) = (self.stage.join(&name), self.dir.join(&name));
-            if let (Ok(a), Ok(b)) = (std::fs::symlink_metadata(&ours), std::fs::symlink_metadata(&theirs)) {
+            if let (Ok(a), Ok(b)) = (
+                std::fs::symlink_metadata(&ours),
+                std::fs::symlink_metadata(&theirs),
+            ) {
                 if a.is_dir() != b.is_dir() {
                     let what = if b.is_dir() { "a folder" } else { "a file" };
                     return Err(IoFailure::new(
@@ -417,14 +426,21 @@ impl ResultSet {
                 }
             }
         }
-        // What else the destination holds goes with it into the new folder.
+        // What else the destination holds goes with it into the new folder: all but the
+        // earlier set's own entries (its manifest lists them).
         if self.dir.is_dir() {
-            let own = self.own();
+            let earlier: Vec<String> = std::fs::read_to_string(self.dir.join(MANIFEST))
+                .map(|t| t.lines().map(str::to_string).collect())
+                .unwrap_or_default();
             let entries =
                 std::fs::read_dir(&self.dir).map_err(|e| fail("cannot read the folder", e))?;
             for e in entries.flatten() {
                 let name = e.file_name().to_string_lossy().to_string();
-                if own.contains(&name) || temp_owner(&name).is_some() {
+                if own.contains(&name)
+                    || earlier.contains(&name)
+                    || name == MANIFEST
+                    || temp_owner(&name).is_some()
+                {
                     continue;
                 }
                 link_tree(&e.path(), &self.stage.join(&name)).map_err(|err| {
@@ -594,14 +610,26 @@ mod tests {
         let mut set = ResultSet::new(&out).unwrap();
         set.write("summary.json", b"new").unwrap();
         set.write("trajectory.csv", b"t").unwrap();
-        assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), b"old", "untouched until the commit");
+        assert_eq!(
+            std::fs::read(out.join("summary.json")).unwrap(),
+            b"old",
+            "untouched until the commit"
+        );
         set.commit().unwrap();
         assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), b"new");
         assert_eq!(std::fs::read(out.join("trajectory.csv")).unwrap(), b"t");
         assert_eq!(std::fs::read(out.join("notes.txt")).unwrap(), b"mine");
         assert_eq!(std::fs::read(out.join("figures/a.png")).unwrap(), b"png");
-        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().flatten().map(|e| e.file_name()).collect();
-        assert_eq!(left, vec![std::ffi::OsString::from("out")], "no sibling left");
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name())
+            .collect();
+        assert_eq!(
+            left,
+            vec![std::ffi::OsString::from("out")],
+            "no sibling left"
+        );
         // Dropped uncommitted: nothing changes, nothing is left.
         let mut set = ResultSet::new(&out).unwrap();
         set.write("summary.json", b"newer").unwrap();
@@ -622,10 +650,16 @@ mod tests {
         std::fs::create_dir(&aside).unwrap();
         std::fs::write(aside.join("summary.json"), b"old").unwrap();
         assert_eq!(recover(&out), 2);
-        assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), b"old", "put back");
+        assert_eq!(
+            std::fs::read(out.join("summary.json")).unwrap(),
+            b"old",
+            "put back"
+        );
         assert!(!half.exists());
         // A live process's sibling is left alone.
-        let live = dir.path().join(format!(".out.new-{}-99", std::process::id()));
+        let live = dir
+            .path()
+            .join(format!(".out.new-{}-99", std::process::id()));
         std::fs::create_dir(&live).unwrap();
         assert_eq!(recover(&out), 0);
         assert!(live.exists());

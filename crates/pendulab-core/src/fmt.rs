@@ -33,7 +33,14 @@ mod tests {
         ] {
             assert_eq!(number(v), s);
         }
-        for v in [1e300, 5e-324, 0.1, 1.0 / 3.0, -2.5e-12, 9.007199254740993e15] {
+        for v in [
+            1e300,
+            5e-324,
+            0.1,
+            1.0 / 3.0,
+            -2.5e-12,
+            9.007199254740993e15,
+        ] {
             assert_eq!(number(v).parse::<f64>().unwrap(), v, "{v}");
             assert!(number(v).len() <= 24, "{}", number(v));
         }

@@ -182,10 +182,18 @@ pub fn solve_care(
     }
     let svd = m
         .try_svd(true, true, f64::EPSILON, MAX_QR_SWEEPS)
-        .ok_or_else(|| fail(StateWeight, "the Riccati equation has no accurate solution for these weights"))?;
-    let mut p = svd
-        .solve(&rhs, 1e-14)
-        .map_err(|e| fail(StateWeight, format!("the Riccati equation has no solution here ({e})")))?;
+        .ok_or_else(|| {
+            fail(
+                StateWeight,
+                "the Riccati equation has no accurate solution for these weights",
+            )
+        })?;
+    let mut p = svd.solve(&rhs, 1e-14).map_err(|e| {
+        fail(
+            StateWeight,
+            format!("the Riccati equation has no solution here ({e})"),
+        )
+    })?;
     p = (&p + p.transpose()) * 0.5;
     // Newton-Kleinman: each step solves the Lyapunov equation of the closed loop.
     for _ in 0..6 {
@@ -215,7 +223,7 @@ pub fn solve_care(
             closed.iter().filter(|e| e.0 >= 0.0).collect::<Vec<_>>()
         )));
     }
-    if !(res <= 1e-6) {
+    if res.is_nan() || res > 1e-6 {
         return Err(fail(StateWeight, format!(
             "the Riccati equation's solution is not accurate at these weights (relative residual {res:.1e}): bring them closer together"
         )));

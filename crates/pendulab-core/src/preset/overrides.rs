@@ -238,11 +238,16 @@ mod tests {
         let start = std::time::Instant::now();
         let e = apply_override(&mut t, &deep).unwrap_err().to_string();
         assert!(start.elapsed() < std::time::Duration::from_millis(50));
-        assert!(e.contains("longer than any field's path") && e.len() < 200, "{e}");
+        assert!(
+            e.contains("longer than any field's path") && e.len() < 200,
+            "{e}"
+        );
         let nested = format!("controller.q={}", "[".repeat(5000));
         let e = apply_override(&mut t, &nested).unwrap_err().to_string();
         assert!(e.contains("nests") && e.len() < 200, "{e}");
-        let e = apply_override(&mut t, "plant.m1=0.2\n[plant]\nm2=5").unwrap_err().to_string();
+        let e = apply_override(&mut t, "plant.m1=0.2\n[plant]\nm2=5")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("control character \\n"), "{e}");
         assert!(t.is_empty(), "nothing was applied");
         // Real paths pass.

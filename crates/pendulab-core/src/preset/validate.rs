@@ -2,10 +2,10 @@
 //! is refused with a message naming the field, the value and the range, so nothing a
 //! user can type reaches the simulation as an overflow.
 
-use crate::fmt::number;
 use super::{ControllerKind, Preset, PresetError};
 use crate::disturbance::DisturbanceKind;
 use crate::family::{FAMILY_NAMES, MAX_PARAMS};
+use crate::fmt::number;
 use crate::machine::{CoordKind, Param};
 use crate::model::{Model, State};
 use crate::simulation::BoundKind;
@@ -30,7 +30,11 @@ fn within(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), Prese
     if v.is_finite() && v >= lo && v <= hi {
         return Ok(());
     }
-    let finite = if v.is_finite() { "" } else { "a finite number " };
+    let finite = if v.is_finite() {
+        ""
+    } else {
+        "a finite number "
+    };
     Err(invalid(
         field,
         number(v),
@@ -45,7 +49,11 @@ fn above(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), Preset
     if v.is_finite() && v > lo && v <= hi {
         return Ok(());
     }
-    let finite = if v.is_finite() { "" } else { "a finite number " };
+    let finite = if v.is_finite() {
+        ""
+    } else {
+        "a finite number "
+    };
     Err(invalid(
         field,
         number(v),

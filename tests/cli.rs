@@ -419,3 +419,167 @@ fn a_target_that_is_no_equilibrium_is_warned_about_on_the_terminal_and_in_the_su
         serde_json::from_slice(&std::fs::read(dir.path().join("p/summary.json")).unwrap()).unwrap();
     assert_eq!(s["warnings"], serde_json::json!([]));
 }
+
+/// Run pendulab, failing (not hanging) if it takes more than `limit`.
+fn pendulab_within(args: &[&str], cwd: &Path, limit: std::time::Duration) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            panic!("{args:?} did not finish within {limit:?}: a hang");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn weights_that_used_to_hang_the_riccati_solver_are_refused_at_once_naming_lqr_r() {
+    let dir = tempfile::tempdir().unwrap();
+    let limit = std::time::Duration::from_secs(20);
+    let cases: &[&[&str]] = &[
+        &[
+            "run",
+            "ecp505-stabilize",
+            "--set",
+            "controller.kind=lqr",
+            "--set",
+            "controller.lqr_r=1e-300",
+            "--out",
+            "o",
+        ],
+        &[
+            "run",
+            "double-cart-pole-stabilize",
+            "--set",
+            "controller.kind=lqr",
+            "--set",
+            "controller.lqr_r=5e-324",
+            "--out",
+            "o",
+        ],
+        &[
+            "run",
+            "furuta-stabilize",
+            "--set",
+            "controller.kind=lqr",
+            "--set",
+            "controller.lqr_r=5e-324",
+            "--out",
+            "o",
+        ],
+        &[
+            "run",
+            "pendubot-stabilize",
+            "--set",
+            "controller.kind=lqr",
+            "--set",
+            "controller.lqr_r=5e-324",
+            "--out",
+            "o",
+        ],
+        &[
+            "compare",
+            "ecp505-stabilize",
+            "--with",
+            "controller.kind=lqr,controller.lqr_r=1e-300",
+            "--out",
+            "o",
+        ],
+        &[
+            "app",
+            "ecp505-stabilize",
+            "--set",
+            "controller.kind=lqr",
+            "--set",
+            "controller.lqr_r=1e-300",
+        ],
+    ];
+    for args in cases {
+        let o = pendulab_within(args, dir.path(), limit);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("controller.lqr_r"), "{args:?}: {err}");
+        assert!(
+            !err.contains("controller.lqr_q"),
+            "{args:?}: blames the state weights: {err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.trim().len() <= 200, "{args:?}: {err}");
+    }
+    // Numbers in refusals are short, however extreme the value.
+    for args in [
+        &[
+            "run",
+            "ecp505-stabilize",
+            "--duration",
+            "1e300",
+            "--out",
+            "o",
+        ][..],
+        &[
+            "run",
+            "ecp505-stabilize",
+            "--set",
+            "plant.angle_limit=5e-324",
+            "--out",
+            "o",
+        ][..],
+        &[
+            "record",
+            "ecp505-stabilize",
+            "--fps",
+            "1e-300",
+            "--out",
+            "o.gif",
+        ][..],
+    ] {
+        let o = pendulab_within(args, dir.path(), limit);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.trim().len() <= 200,
+            "{args:?}: {} characters: {err}",
+            err.trim().len()
+        );
+        assert!(!err.contains("00000000000"), "{args:?}: {err}");
+    }
+    // A --set with 10,000 dotted parts is refused at once, not by a stack overflow.
+    let key = format!("{}=1", vec!["a"; 10_000].join("."));
+    let o = pendulab_within(
+        &["run", "ecp505-stabilize", "--set", &key, "--out", "o"],
+        dir.path(),
+        limit,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("longer than any field's path"),
+        "{}",
+        stderr(&o)
+    );
+    // A value with a newline is refused, not half applied.
+    let o = pendulab_within(
+        &[
+            "run",
+            "ecp505-stabilize",
+            "--set",
+            "plant.m1=0.2\n[plant]\nm2=5",
+            "--out",
+            "o",
+        ],
+        dir.path(),
+        limit,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("control character"), "{}", stderr(&o));
+    assert!(!dir.path().join("o").exists());
+}

@@ -393,3 +393,200 @@ fn an_unwritable_output_is_status_2_naming_the_path() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("a-file"));
 }
+
+/// Peak resident memory (kB) of a finished `pendulab` run of `args`.
+#[cfg(target_os = "linux")]
+fn peak_rss_kb(args: &[&str], cwd: &Path) -> i64 {
+    let child = Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut status = 0;
+    // SAFETY: wait4 on our own child fills the status and usage it is given.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let r = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
+    assert_eq!(r, child.id() as i32);
+    assert!(
+        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
+        "{args:?}"
+    );
+    usage.ru_maxrss
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_screenshot_far_into_a_run_takes_no_more_memory_than_one_near_its_start_plus_64_mb() {
+    let dir = tempfile::tempdir().unwrap();
+    let near = peak_rss_kb(
+        &[
+            "screenshot",
+            "ecp505-stabilize",
+            "--time",
+            "10",
+            "--size",
+            "400x300",
+            "--out",
+            "a.png",
+        ],
+        dir.path(),
+    );
+    let far = peak_rss_kb(
+        &[
+            "screenshot",
+            "ecp505-stabilize",
+            "--time",
+            "2000",
+            "--size",
+            "400x300",
+            "--out",
+            "b.png",
+        ],
+        dir.path(),
+    );
+    assert!(
+        far - near <= 64 * 1024,
+        "{near} kB at 10 s, {far} kB at 2000 s"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn every_command_interrupted_by_sigint_or_sigterm_exits_130_saying_so() {
+    let long: &[&[&str]] = &[
+        &[
+            "analyze",
+            "basin",
+            "ecp505-stabilize",
+            "--n",
+            "80",
+            "--out",
+            "o",
+        ],
+        &[
+            "analyze",
+            "contraction",
+            "ecp505-stabilize",
+            "--radii",
+            "200",
+            "--angles",
+            "200",
+            "--out",
+            "o",
+        ],
+        &[
+            "screenshot",
+            "ecp505-stabilize",
+            "--time",
+            "100000",
+            "--out",
+            "a.png",
+        ],
+        &[
+            "record",
+            "ecp505-stabilize",
+            "--from",
+            "50000",
+            "--to",
+            "50001",
+            "--out",
+            "a.gif",
+        ],
+        &[
+            "run",
+            "ecp505-stabilize",
+            "--duration",
+            "100000",
+            "--every",
+            "1000",
+            "--out",
+            "o",
+        ],
+        &[
+            "compare",
+            "ecp505-stabilize",
+            "--with",
+            "controller.kind=lqr",
+            "--duration",
+            "100000",
+            "--out",
+            "o",
+        ],
+    ];
+    for args in long {
+        for signal in ["INT", "TERM"] {
+            let dir = tempfile::tempdir().unwrap();
+            let mut child = Command::new(env!("CARGO_BIN_EXE_pendulab"))
+                .args(*args)
+                .current_dir(dir.path())
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap();
+            std::thread::sleep(std::time::Duration::from_millis(700));
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "{args:?} ended before the signal"
+            );
+            let ok = Command::new("kill")
+                .args([format!("-{signal}"), child.id().to_string()])
+                .status()
+                .unwrap();
+            assert!(ok.success());
+            let o = child.wait_with_output().unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(130), "{args:?} SIG{signal}: {err}");
+            let last = err.trim().lines().last().unwrap_or("");
+            assert!(
+                last.starts_with("interrupted"),
+                "{args:?} SIG{signal}: {err}"
+            );
+            assert!(
+                names(dir.path()).is_empty(),
+                "{args:?} SIG{signal} left {:?}",
+                names(dir.path())
+            );
+        }
+    }
+}
+
+#[test]
+fn a_renderer_without_a_runtime_folder_says_nothing_of_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args([
+            "screenshot",
+            "ecp505-stabilize",
+            "--time",
+            "0.1",
+            "--size",
+            "300x200",
+            "--out",
+            "a.png",
+        ])
+        .env_remove("XDG_RUNTIME_DIR")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    // A refusal of a rendering command is one line too.
+    let o = Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args([
+            "record",
+            "ecp505-stabilize",
+            "--size",
+            "10x10",
+            "--out",
+            "a.gif",
+        ])
+        .env_remove("XDG_RUNTIME_DIR")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+}

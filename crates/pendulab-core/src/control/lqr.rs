@@ -153,19 +153,25 @@ pub fn solve_care(
         return Err(fail(
             InputWeight,
             format!(
-                "the input weight is too small for this machine: B R^-1 B^T is {:.1e} against {:.1e} for the dynamics and the state weights, beyond what double precision solves (raise it to about 1/input_limit^2 or at least {:.0e})",
-                bb.norm(),
+                "too small: B B^T / R is {} against {:.1e} for A and Q (1/input_limit^2 is the usual weight)",
+                crate::fmt::number(bb.norm()),
                 rest,
-                r * bb.norm() / (MAX_INPUT_DOMINANCE * rest)
             ),
         ));
     }
+    // Past this share the input weight, not the state weights, makes the problem
+    // ill-conditioned: a failure from here on is the input weight's.
+    let blame = if bb.norm() > 1e6 * rest {
+        InputWeight
+    } else {
+        StateWeight
+    };
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
     h.view_mut((0, n), (n, n)).copy_from(&(-&bb));
     h.view_mut((n, 0), (n, n)).copy_from(&(-q));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let w = sign(&h).ok_or_else(|| fail(StateWeight, "the Hamiltonian is singular: a mode stays on the imaginary axis (a coordinate the weights leave free, or one the input cannot reach)"))?;
+    let w = sign(&h).ok_or_else(|| fail(blame, "the Hamiltonian is singular: a mode stays on the imaginary axis (a coordinate the weights leave free, or one the input cannot reach)"))?;
     let id = DMatrix::<f64>::identity(n, n);
     let mut m = DMatrix::<f64>::zeros(2 * n, n);
     m.view_mut((0, 0), (n, n))
@@ -178,7 +184,7 @@ pub fn solve_care(
     rhs.view_mut((n, 0), (n, n))
         .copy_from(&(-w.view((n, 0), (n, n))));
     if !m.iter().chain(rhs.iter()).all(|v| v.is_finite()) {
-        return Err(fail(StateWeight, "the Hamiltonian's sign function did not converge (the weights leave a mode on the imaginary axis)"));
+        return Err(fail(blame, "the Hamiltonian's sign function did not converge (the weights leave a mode on the imaginary axis)"));
     }
     let svd = m
         .try_svd(true, true, f64::EPSILON, MAX_QR_SWEEPS)
@@ -190,7 +196,7 @@ pub fn solve_care(
         })?;
     let mut p = svd.solve(&rhs, 1e-14).map_err(|e| {
         fail(
-            StateWeight,
+            blame,
             format!("the Riccati equation has no solution here ({e})"),
         )
     })?;
@@ -213,18 +219,37 @@ pub fn solve_care(
     let res = residual(a, b, q, r, &p);
     let closed = eigenvalues(&(a - b * &k)).ok_or_else(|| {
         fail(
-            StateWeight,
+            blame,
             "the closed loop's eigenvalues cannot be computed: the weights are too far apart for an accurate solution",
         )
     })?;
     if !p.iter().all(|v| v.is_finite()) || closed.iter().any(|e| e.0 >= 0.0) {
-        return Err(fail(StateWeight, format!(
-            "no stabilising gain: the closed loop would keep eigenvalues {:?} (the linearisation is not stabilisable from the input, or the weights leave a mode free)",
-            closed.iter().filter(|e| e.0 >= 0.0).collect::<Vec<_>>()
-        )));
+        let unstable: Vec<String> = closed
+            .iter()
+            .filter(|e| e.0 >= 0.0)
+            .map(|e| {
+                if e.1 == 0.0 {
+                    format!("{:.3}", e.0)
+                } else {
+                    format!("{:.3}{:+.3}i", e.0, e.1)
+                }
+            })
+            .collect();
+        let why = if blame == InputWeight {
+            "an input weight this small leaves no accurate solution: raise it"
+        } else {
+            "a mode the input cannot reach, or the weights leave free"
+        };
+        return Err(fail(
+            blame,
+            format!(
+                "no stabilising gain, the closed loop keeps {} ({why})",
+                unstable.join(", ")
+            ),
+        ));
     }
     if res.is_nan() || res > 1e-6 {
-        return Err(fail(StateWeight, format!(
+        return Err(fail(blame, format!(
             "the Riccati equation's solution is not accurate at these weights (relative residual {res:.1e}): bring them closer together"
         )));
     }

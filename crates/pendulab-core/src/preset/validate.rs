@@ -18,10 +18,11 @@ pub const MAX_DISTURBANCES: usize = 10_000;
 pub const MAX_FREE_POSITION: f64 = 1e6;
 
 fn invalid(field: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> PresetError {
+    // Limits and values are printed with their shortest digits, however extreme.
     PresetError::Invalid {
         field: field.into(),
-        value: value.to_string(),
-        rule: rule.into(),
+        value: crate::fmt::compact(&value.to_string()),
+        rule: crate::fmt::compact(&rule.into()),
     }
 }
 
@@ -148,6 +149,8 @@ impl Preset {
             .actuated
             .filter(|b| b.kind == BoundKind::Speed)
             .map(|b| b.value);
+        // The actuated limit's field, named in the rules that depend on it.
+        let limit_name = limits.actuated.map_or("", |b| b.name);
         physical("plant", self.plant_model().as_ref(), stroke.unwrap_or(0.0))?;
         for (p, v) in m.params.iter().zip(&self.model) {
             if let Some(v) = v {
@@ -290,8 +293,8 @@ impl Preset {
                         t.xi_f[0],
                         t.xi_f[0].abs() < st,
                         format!(
-                            "the target {} must lie inside the travel limits (|{}| < {st})",
-                            qa.name, qa.name
+                            "the target {} must lie inside the travel limits (|{}| < plant.{} = {st})",
+                            qa.name, qa.name, limit_name
                         ),
                     )?,
                     None => within(
@@ -308,8 +311,8 @@ impl Preset {
                         t.xi_f[1],
                         t.xi_f[1].abs() < sp,
                         format!(
-                            "the target speed must lie inside the speed limit (|{}_dot| < {sp})",
-                            qa.name
+                            "the target speed must lie inside the speed limit (|{}_dot| < plant.{} = {sp})",
+                            qa.name, limit_name
                         ),
                     )?,
                     None => within(
@@ -328,7 +331,7 @@ impl Preset {
                             *v,
                             v.abs() < limits.angle,
                             format!(
-                                "the target {} must lie inside the fall angle (|{}| < {})",
+                                "the target {} must lie inside the fall angle (|{}| < plant.angle_limit = {})",
                                 coord.name, coord.name, limits.angle
                             ),
                         )?;
@@ -413,7 +416,7 @@ impl Preset {
                         v,
                         v.abs() < st,
                         format!(
-                            "the {} must start inside its travel limits (|{name}| < {st})",
+                            "the {} must start inside its travel limits (|{name}| < plant.{limit_name} = {st})",
                             coord.label
                         ),
                     )?,
@@ -432,7 +435,7 @@ impl Preset {
                     v,
                     v.abs() < sp,
                     format!(
-                        "the {} must start below its speed limit (|{name}| < {sp})",
+                        "the {} must start below its speed limit (|{name}| < plant.{limit_name} = {sp})",
                         coord.label
                     ),
                 )?;
@@ -458,7 +461,7 @@ impl Preset {
                     v,
                     v.abs() <= limits.angle,
                     format!(
-                        "the {} must start within the fall angle (|{name}| <= {})",
+                        "the {} must start within the fall angle (|{name}| <= plant.angle_limit = {})",
                         coord.label, limits.angle
                     ),
                 )?;

@@ -396,6 +396,7 @@ fn an_unwritable_output_is_status_2_naming_the_path() {
 
 /// Peak resident memory (kB) of a finished `pendulab` run of `args`.
 #[cfg(target_os = "linux")]
+#[allow(clippy::zombie_processes)] // reaped by wait4, which also gives its usage
 fn peak_rss_kb(args: &[&str], cwd: &Path) -> i64 {
     let child = Command::new(env!("CARGO_BIN_EXE_pendulab"))
         .args(args)

@@ -76,6 +76,15 @@ impl ComparedGrids {
     }
 }
 
+/// Text in a CSV cell: quoted when it holds a comma or a quote.
+fn csv_text(t: &str) -> String {
+    if t.contains([',', '"', '\n']) {
+        format!("\"{}\"", t.replace('"', "\"\""))
+    } else {
+        t.to_string()
+    }
+}
+
 fn opt(v: Option<f64>) -> String {
     v.filter(|x| x.is_finite())
         .map_or(String::new(), |x| x.to_string())
@@ -162,23 +171,40 @@ impl AnalysisResult {
         let case = case_header(m);
         match self {
             Self::Contraction(c) => {
-                if c.n_eta == 2 {
-                    s.push_str("r,psi,ratio,worst_angle\n");
+                let worst = if c.n_eta == 2 {
+                    "worst_angle".to_string()
                 } else {
-                    let dirs: Vec<String> =
-                        m.eta_names().iter().map(|n| format!("worst_{n}")).collect();
-                    let _ = writeln!(s, "r,psi,ratio,{}", dirs.join(","));
-                }
+                    m.eta_names()
+                        .iter()
+                        .map(|n| format!("worst_{n}"))
+                        .collect::<Vec<_>>()
+                        .join(",")
+                };
+                let _ = writeln!(s, "r,psi,ratio,psi_completed,{worst},directions,failed,failure");
                 for row in &c.rows {
-                    let _ = write!(s, "{},{},{}", row.r, opt(row.psi), opt(row.ratio()));
+                    let _ = write!(
+                        s,
+                        "{},{},{},{}",
+                        row.r,
+                        row.psi,
+                        row.ratio(),
+                        row.psi_completed
+                            .map_or("none".to_string(), |v| v.to_string())
+                    );
                     if c.n_eta == 2 {
-                        let _ = writeln!(s, ",{}", row.worst_angle);
+                        let _ = write!(s, ",{}", row.worst_angle);
                     } else {
                         for d in &row.worst_direction[..c.n_eta] {
                             let _ = write!(s, ",{d}");
                         }
-                        s.push('\n');
                     }
+                    let _ = writeln!(
+                        s,
+                        ",{},{},{}",
+                        row.directions,
+                        row.failed,
+                        csv_text(row.failure.as_deref().unwrap_or("none"))
+                    );
                 }
             }
             Self::ReturnMap(points) => {
@@ -260,7 +286,10 @@ impl AnalysisResult {
                 "mu": finite(c.mu),
                 "rho": finite(c.rho),
                 "radii": c.rows.len(),
-                "r_max": c.rows.last().map(|r| r.r),
+                "r_max": c.r_max,
+                "directions": c.samples.len(),
+                "failed_directions": c.samples.iter().filter(|d| d.outcome != "completed").count(),
+                "radii_with_failures": c.rows.iter().filter(|r| r.failed > 0).count(),
                 "note": NOT_A_PROOF,
             }),
             Self::ReturnMap(points) => {
@@ -328,6 +357,13 @@ impl AnalysisResult {
                 let pts = |f: &dyn Fn(&pendulab_core::analysis::ContractionRow) -> Option<f64>| -> Vec<[f64; 2]> {
                     c.rows.iter().filter_map(|r| f(r).filter(|v| v.is_finite()).map(|v| [r.r, v])).collect()
                 };
+                // Radii where a direction failed: Psi is infinite there, drawn on the axis.
+                let failed: Vec<[f64; 2]> = c
+                    .rows
+                    .iter()
+                    .filter(|r| r.failed > 0)
+                    .map(|r| [r.r, 0.0])
+                    .collect();
                 let r_max = c.rows.last().map_or(1.0, |r| r.r);
                 plot_axes::with_ticks(Plot::new("contraction"))
                     .height(height)
@@ -364,15 +400,26 @@ impl AnalysisResult {
                         p.line(
                             Line::new(
                                 format!("Psi(r), k0 = {}", c.k0),
-                                PlotPoints::from(pts(&|r| r.psi)),
+                                PlotPoints::from(pts(&|r| Some(r.psi))),
                             )
                             .color(Color32::from_rgb(240, 150, 40)),
                         );
                         p.points(
-                            Points::new("samples", PlotPoints::from(pts(&|r| r.psi)))
+                            Points::new("samples", PlotPoints::from(pts(&|r| Some(r.psi))))
                                 .radius(2.5)
                                 .color(Color32::from_rgb(240, 150, 40)),
                         );
+                        if !failed.is_empty() {
+                            p.points(
+                                Points::new(
+                                    "a direction failed: Psi infinite (directions.csv)",
+                                    PlotPoints::from(failed.clone()),
+                                )
+                                .radius(4.0)
+                                .shape(egui_plot::MarkerShape::Cross)
+                                .color(Color32::from_rgb(213, 94, 0)),
+                            );
+                        }
                     });
                 ui.label(
                     egui::RichText::new(format!(
@@ -709,5 +756,28 @@ pub fn write_result(
     set.write("results.csv", &result.csv(m))?;
     set.write("plot.png", &png)?;
     set.write("summary.json", &summary)?;
+    if let AnalysisResult::Contraction(c) = result {
+        set.write("directions.csv", &directions_csv(c, m))?;
+    }
     set.commit()
+}
+
+/// Every direction of a contraction test: where it started on its ellipse and how its
+/// closed loop ended (`completed`, or the failure and its reason; `psi` is then `inf`).
+pub fn directions_csv(c: &ContractionResult, m: &MachineSpec) -> Vec<u8> {
+    let mut s = String::new();
+    let dirs: Vec<String> = m
+        .eta_names()
+        .iter()
+        .map(|n| format!("d_{n}"))
+        .collect();
+    let _ = writeln!(s, "r,direction,{},psi,outcome", dirs.join(","));
+    for d in &c.samples {
+        let _ = write!(s, "{},{}", d.r, d.index);
+        for v in &d.direction[..c.n_eta] {
+            let _ = write!(s, ",{v}");
+        }
+        let _ = writeln!(s, ",{},{}", d.psi, csv_text(&d.outcome));
+    }
+    s.into_bytes()
 }

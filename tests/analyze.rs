@@ -40,7 +40,7 @@ fn contraction_and_basin_write_csv_png_and_summary() {
     assert_eq!(s["rho"].as_f64(), Some(0.02));
     assert!(s["note"].as_str().unwrap().contains("not a proof"));
     let csv = std::fs::read_to_string(dir.path().join("c/results.csv")).unwrap();
-    assert!(csv.starts_with("r,psi,ratio,worst_angle"));
+    assert!(csv.starts_with("r,psi,ratio,psi_completed,worst_angle,directions,failed,failure"));
     assert_eq!(csv.lines().count(), 5);
     let png = image::open(dir.path().join("c/plot.png")).unwrap();
     assert_eq!((png.width(), png.height()), (900, 640));
@@ -160,4 +160,59 @@ fn an_interrupted_study_leaves_no_partial_output() {
         .map(|d| d.flatten().map(|e| e.file_name()).collect())
         .unwrap_or_default();
     assert!(left.is_empty(), "files left behind: {left:?}");
+}
+
+#[test]
+fn the_contraction_test_fills_every_cell_on_every_machine_and_says_why_a_direction_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    for m in pendulab_core::machine::MACHINES {
+        let preset = m.default_preset;
+        let out = format!("c-{}", m.id);
+        let o = pendulab(
+            &["analyze", "contraction", preset, "--radii", "4", "--angles", "8", "--out", &out],
+            dir.path(),
+        );
+        assert!(o.status.success(), "{preset}: {}", String::from_utf8_lossy(&o.stderr));
+        let results = std::fs::read_to_string(dir.path().join(&out).join("results.csv")).unwrap();
+        let mut lines = results.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert!(header.starts_with(&["r", "psi", "ratio", "psi_completed"]), "{header:?}");
+        assert!(header.ends_with(&["directions", "failed", "failure"]), "{header:?}");
+        let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(String::from).collect()).collect();
+        assert_eq!(rows.len(), 4, "{preset}");
+        for row in &rows {
+            assert!(row.iter().all(|c| !c.is_empty()), "{preset}: an empty cell in {row:?}");
+            let psi: f64 = row[1].parse().unwrap();
+            let failed: usize = row[header.len() - 2].parse().unwrap();
+            let failure = &row[header.len() - 1];
+            // A failed direction makes Psi infinite, and says how it failed.
+            assert_eq!(failed > 0, psi.is_infinite(), "{preset}: {row:?}");
+            assert_eq!(failed > 0, failure != "none", "{preset}: {row:?}");
+            if failed > 0 {
+                assert!(
+                    ["fell at", "_limit at", "diverged at"].iter().any(|w| failure.contains(w)),
+                    "{preset}: {failure}"
+                );
+            }
+        }
+        let directions =
+            std::fs::read_to_string(dir.path().join(&out).join("directions.csv")).unwrap();
+        let d: Vec<&str> = directions.lines().skip(1).collect();
+        assert_eq!(d.len(), 4 * 8, "{preset}: one row per direction");
+        for line in d {
+            let (psi, outcome) = {
+                let cells: Vec<&str> = line.rsplitn(3, ',').collect();
+                (cells[1].parse::<f64>().unwrap(), cells[0])
+            };
+            assert_eq!(outcome == "completed", psi.is_finite(), "{preset}: {line}");
+        }
+        let s: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(dir.path().join(&out).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert!(s["r_max"].as_f64().unwrap() > 0.0, "{preset}");
+        assert_eq!(s["directions"], 32, "{preset}");
+        // Every machine's preset contracts on its smallest radii.
+        assert!(s["rho"].as_f64().is_some(), "{preset}: {s}");
+    }
 }

@@ -382,7 +382,18 @@ impl AnalysisTab {
                 drag(ui, "k0", &mut self.contraction.k0, 20);
                 drag(ui, "radii", &mut self.contraction.radii, 512);
                 drag(ui, "angles", &mut self.contraction.angles, 4096);
-                dragf(ui, "r max", &mut self.contraction.r_max, 1e-4, 10.0);
+                // The preset's own scale unless the user sets a radius.
+                let mut auto = self.contraction.r_max.is_none();
+                if ui
+                    .checkbox(&mut auto, "r max from the preset")
+                    .on_hover_text("The ellipse through the state the preset starts from, at most 0.05")
+                    .changed()
+                {
+                    self.contraction.r_max = if auto { None } else { Some(0.05) };
+                }
+                if let Some(r) = self.contraction.r_max.as_mut() {
+                    dragf(ui, "r max", r, 1e-4, 10.0);
+                }
             }
             Kind::ReturnMap => {
                 ui.label("the preset's own run");

@@ -47,9 +47,10 @@ pub enum AnalyzeKind {
         /// Angles sampled per radius.
         #[arg(long, default_value_t = 256, allow_negative_numbers = true, value_parser = crate::input::count)]
         angles: usize,
-        /// Largest radius r = ||eta - eta_f||^2_Q.
-        #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
-        r_max: f64,
+        /// Largest radius r = ||eta - eta_f||^2_Q (default: the preset's own scale, the
+        /// ellipse through the state it starts from, at most 0.05).
+        #[arg(long, allow_hyphen_values = true)]
+        r_max: Option<f64>,
     },
     /// The one-step return map of the preset's own run.
     ReturnMap {

@@ -16,7 +16,7 @@ fn preset(sets: &[&str]) -> Preset {
 const SMALL: ContractionOptions = ContractionOptions {
     k0: 2,
     radii: 4,
-    r_max: 0.02,
+    r_max: Some(0.02),
     angles: 16,
 };
 
@@ -32,8 +32,9 @@ fn stabilise_preset_contracts_on_a_small_radius() {
     assert!(mu < 1.0, "mu = {mu}");
     assert_eq!(r.rho, Some(0.02));
     for row in &r.rows {
-        assert!(row.psi.unwrap() < row.r, "Psi({}) = {:?}", row.r, row.psi);
-        assert!(row.psi.unwrap() <= mu * row.r * (1.0 + 1e-12));
+        assert!(row.psi < row.r, "Psi({}) = {:?}", row.r, row.psi);
+        assert!(row.psi <= mu * row.r * (1.0 + 1e-12));
+        assert_eq!((row.failed, row.failure.clone()), (0, None));
     }
     // The sup is the sup: no sampled point of the ellipse exceeds it.
     let q = [1.0, 0.1];
@@ -44,7 +45,7 @@ fn stabilise_preset_contracts_on_a_small_radius() {
         let e = section_map(&preset(&[]), &eta, 2).unwrap();
         let v = q[0] * e[0] * e[0] + q[1] * e[1] * e[1];
         assert!(
-            v <= r.rows[0].psi.unwrap() * (1.0 + 1e-9),
+            v <= r.rows[0].psi * (1.0 + 1e-9),
             "angle {a}: {v} > Psi"
         );
     }
@@ -276,14 +277,14 @@ fn options_that_make_no_study_are_refused_with_the_reason() {
     assert_eq!(o, "theta_max");
     assert!(r.contains("angle_limit"), "{r}");
     let huge = ContractionOptions {
-        r_max: 1e308,
+        r_max: Some(1e308),
         ..SMALL
     };
     let (o, _) = rule_of(contraction(&p, huge, &progress).unwrap_err());
     assert_eq!(o, "r_max");
     // An ellipse that starts beyond the fall angle is refused too.
     let beyond = ContractionOptions {
-        r_max: 1.5,
+        r_max: Some(1.5),
         ..SMALL
     };
     let (_, r) = rule_of(contraction(&p, beyond, &progress).unwrap_err());

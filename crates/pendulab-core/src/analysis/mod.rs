@@ -15,7 +15,8 @@ mod robustness;
 
 pub use basin::{basin, basin_case, BasinOptions};
 pub use contraction::{
-    contraction, section_map, ContractionOptions, ContractionResult, ContractionRow,
+    auto_r_max, contraction, section_map, section_map_or_why, ContractionOptions,
+    ContractionResult, ContractionRow, DirectionSample,
 };
 pub use disturbance::{disturbance, DisturbanceMargin, DisturbanceOptions, MAX_IMPULSE};
 pub use return_map::{return_map, ReturnPoint};

@@ -180,7 +180,10 @@ impl AnalysisResult {
                         .collect::<Vec<_>>()
                         .join(",")
                 };
-                let _ = writeln!(s, "r,psi,ratio,psi_completed,{worst},directions,failed,failure");
+                let _ = writeln!(
+                    s,
+                    "r,psi,ratio,psi_completed,{worst},directions,failed,failure"
+                );
                 for row in &c.rows {
                     let _ = write!(
                         s,
@@ -766,11 +769,7 @@ pub fn write_result(
 /// closed loop ended (`completed`, or the failure and its reason; `psi` is then `inf`).
 pub fn directions_csv(c: &ContractionResult, m: &MachineSpec) -> Vec<u8> {
     let mut s = String::new();
-    let dirs: Vec<String> = m
-        .eta_names()
-        .iter()
-        .map(|n| format!("d_{n}"))
-        .collect();
+    let dirs: Vec<String> = m.eta_names().iter().map(|n| format!("d_{n}")).collect();
     let _ = writeln!(s, "r,direction,{},psi,outcome", dirs.join(","));
     for d in &c.samples {
         let _ = write!(s, "{},{}", d.r, d.index);

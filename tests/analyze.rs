@@ -169,19 +169,44 @@ fn the_contraction_test_fills_every_cell_on_every_machine_and_says_why_a_directi
         let preset = m.default_preset;
         let out = format!("c-{}", m.id);
         let o = pendulab(
-            &["analyze", "contraction", preset, "--radii", "4", "--angles", "8", "--out", &out],
+            &[
+                "analyze",
+                "contraction",
+                preset,
+                "--radii",
+                "4",
+                "--angles",
+                "8",
+                "--out",
+                &out,
+            ],
             dir.path(),
         );
-        assert!(o.status.success(), "{preset}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{preset}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let results = std::fs::read_to_string(dir.path().join(&out).join("results.csv")).unwrap();
         let mut lines = results.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-        assert!(header.starts_with(&["r", "psi", "ratio", "psi_completed"]), "{header:?}");
-        assert!(header.ends_with(&["directions", "failed", "failure"]), "{header:?}");
-        let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(String::from).collect()).collect();
+        assert!(
+            header.starts_with(&["r", "psi", "ratio", "psi_completed"]),
+            "{header:?}"
+        );
+        assert!(
+            header.ends_with(&["directions", "failed", "failure"]),
+            "{header:?}"
+        );
+        let rows: Vec<Vec<String>> = lines
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect();
         assert_eq!(rows.len(), 4, "{preset}");
         for row in &rows {
-            assert!(row.iter().all(|c| !c.is_empty()), "{preset}: an empty cell in {row:?}");
+            assert!(
+                row.iter().all(|c| !c.is_empty()),
+                "{preset}: an empty cell in {row:?}"
+            );
             let psi: f64 = row[1].parse().unwrap();
             let failed: usize = row[header.len() - 2].parse().unwrap();
             let failure = &row[header.len() - 1];
@@ -190,7 +215,9 @@ fn the_contraction_test_fills_every_cell_on_every_machine_and_says_why_a_directi
             assert_eq!(failed > 0, failure != "none", "{preset}: {row:?}");
             if failed > 0 {
                 assert!(
-                    ["fell at", "_limit at", "diverged at"].iter().any(|w| failure.contains(w)),
+                    ["fell at", "_limit at", "diverged at"]
+                        .iter()
+                        .any(|w| failure.contains(w)),
                     "{preset}: {failure}"
                 );
             }

@@ -370,3 +370,33 @@ fn the_difference_map_is_the_difference_of_the_two_separate_grids() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--samples"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_comparison_that_cannot_be_written_leaves_no_folder_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    // A name the file system takes, whose set's own folder beside it it cannot.
+    let name = "c".repeat(250);
+    let o = pendulab(
+        &[
+            "compare",
+            "ecp505-stabilize",
+            "--with",
+            "controller.kind=lqr",
+            "--duration",
+            "0.5",
+            "--out",
+            &name,
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o).trim().lines().last().map(|l| l.len() <= 400),
+        Some(true)
+    );
+    assert!(
+        std::fs::read_dir(dir.path()).unwrap().next().is_none(),
+        "nothing is left: {:?}",
+        files(dir.path())
+    );
+}

@@ -386,7 +386,9 @@ impl AnalysisTab {
                 let mut auto = self.contraction.r_max.is_none();
                 if ui
                     .checkbox(&mut auto, "r max from the preset")
-                    .on_hover_text("The ellipse through the state the preset starts from, at most 0.05")
+                    .on_hover_text(
+                        "The ellipse through the state the preset starts from, at most 0.05",
+                    )
                     .changed()
                 {
                     self.contraction.r_max = if auto { None } else { Some(0.05) };

@@ -35,7 +35,7 @@ fn studies(c: &mut Criterion) {
             k0: 1,
             radii: 64,
             angles: 256,
-            r_max: 0.05,
+            r_max: Some(0.05),
         };
         b.iter(|| contraction(&preset, opts, &progress).unwrap())
     });

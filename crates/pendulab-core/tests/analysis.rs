@@ -44,10 +44,7 @@ fn stabilise_preset_contracts_on_a_small_radius() {
         let eta = [(r0 / q[0]).sqrt() * a.cos(), (r0 / q[1]).sqrt() * a.sin()];
         let e = section_map(&preset(&[]), &eta, 2).unwrap();
         let v = q[0] * e[0] * e[0] + q[1] * e[1] * e[1];
-        assert!(
-            v <= r.rows[0].psi * (1.0 + 1e-9),
-            "angle {a}: {v} > Psi"
-        );
+        assert!(v <= r.rows[0].psi * (1.0 + 1e-9), "angle {a}: {v} > Psi");
     }
 }
 

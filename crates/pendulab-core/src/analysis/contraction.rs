@@ -305,22 +305,27 @@ pub fn contraction(
             .map(|v| *v.as_ref().expect("checked"))
             .enumerate()
             .fold((0, f64::MIN), |a, (i, v)| if v > a.1 { (i, v) } else { a });
-        let done = |psi: f64, a: f64, d: [f64; MAX_ETA], tried: usize, fail: Option<(usize, String)>| {
-            let (failed, failure) = match fail {
-                Some((k, why)) => (k, Some(why)),
-                None => (0, None),
+        let done =
+            |psi: f64, a: f64, d: [f64; MAX_ETA], tried: usize, fail: Option<(usize, String)>| {
+                let (failed, failure) = match fail {
+                    Some((k, why)) => (k, Some(why)),
+                    None => (0, None),
+                };
+                ContractionRow {
+                    r: radius(j),
+                    psi: if failure.is_some() {
+                        f64::INFINITY
+                    } else {
+                        psi
+                    },
+                    psi_completed: Some(psi),
+                    worst_angle: a,
+                    worst_direction: d,
+                    directions: tried,
+                    failed,
+                    failure,
+                }
             };
-            ContractionRow {
-                r: radius(j),
-                psi: if failure.is_some() { f64::INFINITY } else { psi },
-                psi_completed: Some(psi),
-                worst_angle: a,
-                worst_direction: d,
-                directions: tried,
-                failed,
-                failure,
-            }
-        };
         if n != 2 {
             return done(best, 0.0, dir(best_i), na, None);
         }
@@ -338,7 +343,13 @@ pub fn contraction(
                 (Err(why), _) | (_, Err(why)) => {
                     // A direction between two that held failed: Psi is infinite there.
                     let a = if f1.is_err() { a1 } else { a2 };
-                    let mut row = done(best.0, a, direction(2, na, 0, a), tried, Some((1, why.clone())));
+                    let mut row = done(
+                        best.0,
+                        a,
+                        direction(2, na, 0, a),
+                        tried,
+                        Some((1, why.clone())),
+                    );
                     row.worst_angle = a.rem_euclid(std::f64::consts::TAU);
                     return row;
                 }

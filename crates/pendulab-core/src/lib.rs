@@ -28,6 +28,7 @@ pub mod family;
 pub mod fmt;
 pub mod integrate;
 pub mod machine;
+pub mod math;
 pub mod model;
 pub mod preset;
 pub mod real;

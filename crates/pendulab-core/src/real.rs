@@ -47,9 +47,9 @@ impl Real for f64 {
     }
     #[inline]
     fn sin_cos(self) -> (Self, Self) {
-        // glibc's FMA sincos: an inlined polynomial was tried and is slower where the
-        // result feeds a dependent chain (every RK4 stage), being latency-bound.
-        f64::sin_cos(self)
+        // The same bits on every target (crate::math). An inlined polynomial was tried
+        // and is slower where the result feeds a dependent chain (every RK4 stage).
+        crate::math::sin_cos(self)
     }
 }
 
@@ -95,7 +95,7 @@ impl<const K: usize> Real for Dual<K> {
     }
     #[inline]
     fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = self.re.sin_cos();
+        let (s, c) = crate::math::sin_cos(self.re);
         (self.map(s, c), self.map(c, -s))
     }
 }

@@ -54,7 +54,7 @@ impl Rng {
             let v = 2.0 * self.uniform() - 1.0;
             let r2 = u * u + v * v;
             if r2 > 0.0 && r2 < 1.0 {
-                let k = (-2.0 * r2.ln() / r2).sqrt();
+                let k = (-2.0 * crate::math::ln(r2) / r2).sqrt();
                 self.spare = Some(v * k);
                 return u * k;
             }

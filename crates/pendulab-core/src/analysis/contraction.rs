@@ -194,8 +194,9 @@ fn r_cap(preset: &Preset) -> f64 {
 fn direction(n: usize, count: usize, i: usize, angle: f64) -> [f64; MAX_ETA] {
     let mut u = [0.0; MAX_ETA];
     if n == 2 {
-        u[0] = angle.cos();
-        u[1] = angle.sin();
+        let (s, c) = crate::math::sin_cos(angle);
+        u[0] = c;
+        u[1] = s;
         return u;
     }
     let mut rng = Rng::new(0x5eed_0000 + (i as u64) * 7919 + count as u64);

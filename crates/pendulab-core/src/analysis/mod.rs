@@ -172,7 +172,7 @@ fn classify(preset: &Preset, sim: &Simulation, rec: &Records) -> CaseResult {
         .map(|k| rec.section[k].t);
     let useful = errors.iter().take_while(|e| **e > 1e-10).count();
     let contraction_rate = (useful >= 2 && errors[0] > 0.0)
-        .then(|| (errors[useful - 1] / errors[0]).powf(1.0 / (useful - 1) as f64));
+        .then(|| crate::math::powf(errors[useful - 1] / errors[0], 1.0 / (useful - 1) as f64));
     let peaks = sim.peaks();
     CaseResult {
         outcome,

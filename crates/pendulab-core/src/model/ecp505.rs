@@ -156,12 +156,12 @@ impl UnderactuatedSystem for Ecp505 {
     fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
         let p = &self.params;
         let (s, th) = (q[0], q[1]);
-        let (sn, cs) = th.sin_cos();
+        let (sn, cs) = crate::math::sin_cos(th);
         p.m1 * p.g * (p.l0 * cs - s * sn) + p.m2 * p.g * p.lc * cs
     }
 
     fn accelerations(&self, x: &State, u: f64, ext: &Vec3) -> Vec3 {
-        self.accelerations_sc(x, u, ext, x[2].sin_cos())
+        self.accelerations_sc(x, u, ext, crate::math::sin_cos(x[2]))
     }
 
     #[inline(always)]
@@ -180,7 +180,7 @@ impl UnderactuatedSystem for Ecp505 {
     fn linearise(&self, x: &State, v: f64) -> Pfl {
         let (p, k) = (&self.params, &self.k);
         let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
-        let (sn, cs) = th.sin_cos();
+        let (sn, cs) = crate::math::sin_cos(th);
         let num = k.ag * sn + k.m1g * s * cs
             - 2.0 * p.m1 * s * sd * td
             - p.friction_theta * td
@@ -192,12 +192,12 @@ impl UnderactuatedSystem for Ecp505 {
 
     #[inline]
     fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        self.z_jacobian(x, v, x[2].sin_cos())
+        self.z_jacobian(x, v, crate::math::sin_cos(x[2]))
     }
 
     #[inline]
     fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        self.full_jacobian(x, v, x[2].sin_cos())
+        self.full_jacobian(x, v, crate::math::sin_cos(x[2]))
     }
 
     #[inline(always)]

@@ -149,7 +149,7 @@ impl TrigAnchor {
             let (sd, cd) = small_sin_cos(d);
             (self.sin * cd + self.cos * sd, self.cos * cd - self.sin * sd)
         } else {
-            angle.sin_cos()
+            crate::math::sin_cos(angle)
         }
     }
 
@@ -173,7 +173,7 @@ impl TrigAnchor {
             self.near(angle)
         } else {
             self.chained = 0;
-            angle.sin_cos()
+            crate::math::sin_cos(angle)
         };
         *self = Self {
             angle,

@@ -139,6 +139,7 @@ pub fn seed(text: &str) -> std::result::Result<u64, String> {
         .map_err(|_| "not a seed (a whole number from 0 to 18446744073709551615)".to_string())
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// A clap error as one line naming the option, the value and what is wrong (clap's own
 /// message is several lines of usage).
 pub fn clap_line(e: &clap::Error, command: Option<&str>) -> String {

@@ -7,11 +7,20 @@
 //! (the egui app), then [`cli`] (the commands, which drive the app for `app`,
 //! `screenshot` and `record`).
 
+//!
+//! The same library builds for the browser (`wasm32`): the app and what it needs; the
+//! command line, files and the offscreen renderer are the desktop's.
+
 pub mod app;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 pub mod input;
+pub mod link;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod output;
 pub mod plot_axes;
+pub mod records;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod render;
 pub mod study;
 pub mod video;

@@ -3,7 +3,7 @@
 //! on a machine without a GPU). The `screenshot` command, the analyses' plots and the
 //! tests all render through here.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 /// Give Mesa a runtime folder of its own when the environment has none (a headless
 /// machine, CI, a cron job): without one, its window-system code prints "error:
@@ -111,21 +111,4 @@ pub fn render_ui(
         .map_err(|e| anyhow::anyhow!("rendering failed: {e}"))
 }
 
-/// An image as PNG bytes.
-pub fn png(image: &image::RgbaImage) -> Result<Vec<u8>> {
-    let mut bytes = Vec::new();
-    image
-        .write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )
-        .context("encoding the PNG")?;
-    Ok(bytes)
-}
-
-/// An egui screenshot as an image.
-pub fn from_color_image(image: &egui::ColorImage) -> Result<image::RgbaImage> {
-    let [w, h] = image.size;
-    let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-    image::RgbaImage::from_raw(w as u32, h as u32, rgba).context("bad screenshot size")
-}
+pub use crate::video::{from_color_image, png};

@@ -2,6 +2,7 @@
 //! and `pendulab analyze`, on every machine (axes and columns named from its
 //! description).
 
+#[cfg(not(target_arch = "wasm32"))]
 use crate::output::ResultSet;
 use crate::plot_axes;
 use egui::{Color32, Ui};
@@ -732,6 +733,7 @@ click to load this case ({a})",
     clicked
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// Render a result's plot into a PNG (offscreen wgpu).
 pub fn plot_png(
     result: &AnalysisResult,
@@ -746,6 +748,7 @@ pub fn plot_png(
     crate::render::png(&image)
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// Write `results.csv`, `plot.png` and `summary.json` into `dir`, all or nothing.
 pub fn write_result(
     result: &AnalysisResult,

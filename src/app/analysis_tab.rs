@@ -1,5 +1,8 @@
-//! The Analysis tab: pick a study, set its options, run it on a background thread with
-//! progress and Cancel while the live simulation goes on, and draw the result.
+//! The Analysis tab: pick a study, set its options, run it with progress and Cancel
+//! while the live simulation goes on, and draw the result. On the desktop a study runs
+//! on a background thread on every core; in the browser, which has no threads, it runs on
+//! the page's thread in slices of a few milliseconds a frame ([`analysis::Slices`]): one
+//! computation ([`compute`]), two drivers.
 
 use crate::study::{AnalysisResult, ComparedGrids};
 use egui::Ui;
@@ -9,8 +12,10 @@ use pendulab_core::analysis::{
 };
 use pendulab_core::preset::{split_list, variant_label, Preset};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc::{self, Receiver};
 use std::sync::Arc;
+
+/// Time a sliced study may take of each frame (the browser).
+pub const SLICE: std::time::Duration = std::time::Duration::from_millis(8);
 
 /// The studies offered.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -47,12 +52,114 @@ impl Kind {
     }
 }
 
-/// A study running in the background.
+/// What a study is asked: its kind, preset, options and variant.
+#[derive(Clone)]
+pub struct Request {
+    kind: Kind,
+    preset: Preset,
+    variant: Option<(Vec<String>, Preset)>,
+    contraction: ContractionOptions,
+    basin: BasinOptions,
+    robustness: RobustnessGridOptions,
+    disturbance: DisturbanceOptions,
+}
+
+/// Compute the study `r` asks for, reporting to `progress`.
+pub fn compute(r: &Request, progress: &Progress<'_>) -> Result<AnalysisResult, AnalysisError> {
+    let (kind, p) = (r.kind, &r.preset);
+    let grid = |q: &Preset| match kind {
+        Kind::Basin => analysis::basin(q, r.basin, progress),
+        _ => analysis::robustness_grid(q, &r.robustness, progress),
+    };
+    match (kind, &r.variant) {
+        (Kind::Basin | Kind::Robustness, Some((with, q))) => grid(p).and_then(|first| {
+            let second = grid(q)?;
+            let name = if kind == Kind::Basin {
+                "basin"
+            } else {
+                "robustness"
+            };
+            let labels = [p.controller.kind.name().to_string(), variant_label(with)];
+            ComparedGrids::new(name, labels, with.clone(), first, second)
+                .map(|c| AnalysisResult::Compared(Box::new(c)))
+        }),
+        (Kind::Contraction, _) => {
+            analysis::contraction(p, r.contraction, progress).map(AnalysisResult::Contraction)
+        }
+        (Kind::ReturnMap, _) => analysis::return_map(p).map(AnalysisResult::ReturnMap),
+        (Kind::Basin, None) => grid(p).map(AnalysisResult::Basin),
+        (Kind::Robustness, None) => grid(p).map(AnalysisResult::Robustness),
+        (Kind::Disturbance, _) => {
+            analysis::disturbance(p, r.disturbance, progress).map(AnalysisResult::Disturbance)
+        }
+    }
+}
+
+/// How a study runs: on its own thread (the desktop), or in slices on this one.
+enum Driver {
+    #[cfg(not(target_arch = "wasm32"))]
+    Thread(std::sync::mpsc::Receiver<Result<AnalysisResult, AnalysisError>>),
+    Sliced {
+        request: Box<Request>,
+        slices: analysis::Slices,
+    },
+}
+
+/// A study running.
 struct Job {
     cancel: Arc<AtomicBool>,
     done: Arc<AtomicUsize>,
     total: Arc<AtomicUsize>,
-    rx: Receiver<Result<AnalysisResult, AnalysisError>>,
+    driver: Driver,
+}
+
+impl Job {
+    /// The study's result if it has one now (a slice of work first, when sliced).
+    fn poll(&mut self) -> Option<Result<AnalysisResult, AnalysisError>> {
+        match &mut self.driver {
+            #[cfg(not(target_arch = "wasm32"))]
+            Driver::Thread(rx) => match rx.try_recv() {
+                Ok(r) => Some(r),
+                Err(std::sync::mpsc::TryRecvError::Empty) => None,
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                    Some(Err(AnalysisError::Cancelled))
+                }
+            },
+            Driver::Sliced { request, slices } => {
+                slices.begin(web_time::Instant::now() + SLICE);
+                let (done, total) = (self.done.clone(), self.total.clone());
+                let report = move |n: usize, of: usize| {
+                    done.store(n, Ordering::Relaxed);
+                    total.store(of, Ordering::Relaxed);
+                };
+                let progress = Progress {
+                    cancel: &self.cancel,
+                    report: &report,
+                    slices: Some(slices),
+                };
+                match compute(request, &progress) {
+                    Err(AnalysisError::Pending) => None,
+                    r => Some(r),
+                }
+            }
+        }
+    }
+
+    /// Wait for the result (tests; a sliced study is sliced until done).
+    fn wait(mut self) -> Result<AnalysisResult, AnalysisError> {
+        loop {
+            #[cfg(not(target_arch = "wasm32"))]
+            if let Driver::Thread(rx) = &self.driver {
+                return rx
+                    .recv()
+                    .map_err(|_| AnalysisError::Cancelled)
+                    .and_then(|r| r);
+            }
+            if let Some(r) = self.poll() {
+                return r;
+            }
+        }
+    }
 }
 
 /// The tab's state.
@@ -75,6 +182,8 @@ pub struct AnalysisTab {
     pending_preset: Option<Preset>,
     /// The machine the options were set for (their defaults follow the machine).
     machine: &'static str,
+    /// Run studies in slices on the calling thread (the browser; tests of it).
+    pub sliced: bool,
     /// A variant to study beside the preset's controller (basin and robustness): its
     /// overrides as typed; empty for none.
     pub with: String,
@@ -112,6 +221,7 @@ impl Default for AnalysisTab {
             pending_preset: None,
             machine: "",
             with: String::new(),
+            sliced: cfg!(target_arch = "wasm32"),
         }
     }
 }
@@ -141,75 +251,83 @@ impl AnalysisTab {
         let cancel = Arc::new(AtomicBool::new(false));
         let done = Arc::new(AtomicUsize::new(0));
         let total = Arc::new(AtomicUsize::new(0));
-        let (tx, rx) = mpsc::channel();
-        let (kind, p) = (self.kind, preset.clone());
-        let (c, b, r, d) = (
-            self.contraction,
-            self.basin,
-            self.robustness.clone(),
-            self.disturbance,
-        );
-        let (cancel2, done2, total2, ctx) =
-            (cancel.clone(), done.clone(), total.clone(), ctx.clone());
-        std::thread::spawn(move || {
-            let report = |n: usize, of: usize| {
-                done2.store(n, Ordering::Relaxed);
-                total2.store(of, Ordering::Relaxed);
-                if n % 16 == 0 || n == of {
-                    ctx.request_repaint();
-                }
-            };
-            let progress = Progress {
-                cancel: &cancel2,
-                report: &report,
-            };
-            let grid = |q: &Preset| match kind {
-                Kind::Basin => analysis::basin(q, b, &progress),
-                _ => analysis::robustness_grid(q, &r, &progress),
-            };
-            let result = match (kind, variant) {
-                (Kind::Basin | Kind::Robustness, Some((with, q))) => grid(&p).and_then(|first| {
-                    let second = grid(&q)?;
-                    let name = if kind == Kind::Basin {
-                        "basin"
-                    } else {
-                        "robustness"
-                    };
-                    let labels = [p.controller.kind.name().to_string(), variant_label(&with)];
-                    ComparedGrids::new(name, labels, with, first, second)
-                        .map(|c| AnalysisResult::Compared(Box::new(c)))
-                }),
-                (Kind::Contraction, _) => {
-                    analysis::contraction(&p, c, &progress).map(AnalysisResult::Contraction)
-                }
-                (Kind::ReturnMap, _) => analysis::return_map(&p).map(AnalysisResult::ReturnMap),
-                (Kind::Basin, None) => grid(&p).map(AnalysisResult::Basin),
-                (Kind::Robustness, None) => grid(&p).map(AnalysisResult::Robustness),
-                (Kind::Disturbance, _) => {
-                    analysis::disturbance(&p, d, &progress).map(AnalysisResult::Disturbance)
-                }
-            };
-            let _ = tx.send(result);
-            ctx.request_repaint();
-        });
+        let request = Request {
+            kind: self.kind,
+            preset: preset.clone(),
+            variant,
+            contraction: self.contraction,
+            basin: self.basin,
+            robustness: self.robustness.clone(),
+            disturbance: self.disturbance,
+        };
+        let driver = if self.sliced {
+            Driver::Sliced {
+                request: Box::new(request),
+                slices: analysis::Slices::default(),
+            }
+        } else {
+            self.thread(request, &cancel, &done, &total, ctx)
+        };
         self.message = None;
         self.job = Some(Job {
             cancel,
             done,
             total,
-            rx,
+            driver,
         });
         self.pending_preset = Some(preset.clone());
+    }
+
+    /// Run the study on a thread of its own, on every core.
+    #[cfg(not(target_arch = "wasm32"))]
+    fn thread(
+        &self,
+        request: Request,
+        cancel: &Arc<AtomicBool>,
+        done: &Arc<AtomicUsize>,
+        total: &Arc<AtomicUsize>,
+        ctx: &egui::Context,
+    ) -> Driver {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (cancel, done, total, ctx) = (cancel.clone(), done.clone(), total.clone(), ctx.clone());
+        std::thread::spawn(move || {
+            let report = |n: usize, of: usize| {
+                done.store(n, Ordering::Relaxed);
+                total.store(of, Ordering::Relaxed);
+                if n % 16 == 0 || n == of {
+                    ctx.request_repaint();
+                }
+            };
+            let progress = Progress {
+                cancel: &cancel,
+                report: &report,
+                slices: None,
+            };
+            let _ = tx.send(compute(&request, &progress));
+            ctx.request_repaint();
+        });
+        Driver::Thread(rx)
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    fn thread(
+        &self,
+        request: Request,
+        _: &Arc<AtomicBool>,
+        _: &Arc<AtomicUsize>,
+        _: &Arc<AtomicUsize>,
+        _: &egui::Context,
+    ) -> Driver {
+        Driver::Sliced {
+            request: Box::new(request),
+            slices: analysis::Slices::default(),
+        }
     }
 
     /// Wait for the running study (tests).
     pub fn wait(&mut self) {
         if let Some(job) = self.job.take() {
-            let r = job
-                .rx
-                .recv()
-                .map_err(|_| AnalysisError::Cancelled)
-                .and_then(|r| r);
+            let r = job.wait();
             self.finish(r);
         }
     }
@@ -223,6 +341,7 @@ impl AnalysisTab {
             Err(AnalysisError::Cancelled) => {
                 self.message = Some("cancelled; the previous result is kept".into())
             }
+            Err(AnalysisError::Pending) => self.message = Some("stopped before the end".into()),
             Err(e) => self.message = Some(format!("cannot run: {e}")),
         }
     }
@@ -279,11 +398,17 @@ impl AnalysisTab {
     pub fn ui(&mut self, ui: &mut Ui, preset: &Preset) -> (Option<Preset>, bool) {
         self.follow_machine(preset);
         let mut export = false;
-        if let Some(job) = &self.job {
-            if let Ok(r) = job.rx.try_recv() {
-                self.job = None;
-                self.finish(r);
-            }
+        if let Some(r) = self.job.as_mut().and_then(Job::poll) {
+            self.job = None;
+            self.finish(r);
+        }
+        if self
+            .job
+            .as_ref()
+            .is_some_and(|j| matches!(j.driver, Driver::Sliced { .. }))
+        {
+            // The next slice comes with the next frame.
+            ui.ctx().request_repaint();
         }
         let mut load = None;
         ui.horizontal(|ui| {
@@ -351,6 +476,7 @@ impl AnalysisTab {
     }
 
     /// Write the current result's three files into `dir`.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn export(&self, dir: &std::path::Path) -> anyhow::Result<()> {
         let (result, base) = self
             .result

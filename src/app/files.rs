@@ -67,6 +67,7 @@ impl FileAction {
     }
 
     /// The system's file dialog (None if cancelled or if none exists).
+    #[cfg(not(target_arch = "wasm32"))]
     fn browse(&self, current: &str) -> Option<PathBuf> {
         let start = PathBuf::from(current);
         let mut d = rfd::FileDialog::new();
@@ -181,6 +182,7 @@ impl PathPrompt {
                     }
                 }
                 ui.horizontal(|ui| {
+                    #[cfg(not(target_arch = "wasm32"))]
                     if ui.button("Browse...").on_hover_text("The system's file dialog, where the desktop has one").clicked() {
                         match self.action.browse(&self.path) {
                             Some(p) => {

@@ -5,6 +5,8 @@
 //! (scene, plots, section, solver panel) only read it. Every view is labelled from the
 //! machine's description, so the app shows any machine of the catalogue.
 
+#[cfg(not(target_arch = "wasm32"))]
+mod actions;
 pub mod analysis_tab;
 pub mod compare;
 pub mod files;
@@ -12,21 +14,26 @@ pub mod frame_stats;
 pub mod history;
 pub mod keys;
 pub mod layout;
+pub mod page;
 pub mod params;
 pub mod persistence;
 pub mod plots;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod recording;
 pub mod scene;
 pub mod timeline;
 mod top_bar;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
 mod window;
 pub mod worker;
 
 pub use window::Drawn;
 
+pub use page::launch_from_link;
 pub use worker::Speed;
 
-use files::{FileAction, PathPrompt, PromptOutcome};
+use files::{FileAction, PathPrompt};
 use history::History;
 use params::{Change, ParamsPanel};
 use pendulab_core::machine::MachineSpec;
@@ -37,7 +44,7 @@ use pendulab_core::stats;
 use persistence::{restore, Persisted, STORAGE_KEY};
 use plots::{TimeAxis, Window};
 use std::collections::VecDeque;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use worker::{Command, SimLink};
 
@@ -52,7 +59,14 @@ pub struct Launch {
     pub speed: Option<Speed>,
     /// Start in presentation mode.
     pub present: bool,
+    /// Play to this simulated time at once and pause there (a link's `until`).
+    pub until: Option<f64>,
+    /// A message for the message line (why a link could not be opened).
+    pub message: Option<String>,
 }
+
+/// Frames per second of simulated time a live recording takes at most.
+pub const RECORDING_FPS: f64 = 25.0;
 
 /// How much larger type is in presentation mode.
 pub const PRESENT_ZOOM: f32 = 1.5;
@@ -110,10 +124,18 @@ pub struct PendulabApp {
     /// The scrubbed time, when the views show a moment of the history.
     pub scrub: Option<f64>,
     /// The live recording, if one is running or waits to be saved.
+    #[cfg(not(target_arch = "wasm32"))]
     pub recording: Option<recording::Recording>,
+    /// The live recording (in memory, downloaded as a GIF when it stops).
+    #[cfg(target_arch = "wasm32")]
+    pub recording: Option<web::WebRecording>,
+    /// What the page sends in (a picked preset file).
+    #[cfg(target_arch = "wasm32")]
+    web_inbox: web::WebInbox,
     /// Record the scene only (not the whole window).
     pub record_scene_only: bool,
     /// Recordings being encoded on their own threads.
+    #[cfg(not(target_arch = "wasm32"))]
     saving: Vec<recording::SaveJob>,
     /// Where the scene was drawn last (pixels), to crop scene-only recordings.
     scene_rect: Option<egui::Rect>,
@@ -178,7 +200,10 @@ impl PendulabApp {
             discard_before: 0,
             scrub: None,
             recording: None,
+            #[cfg(target_arch = "wasm32")]
+            web_inbox: web::WebInbox::default(),
             record_scene_only: false,
+            #[cfg(not(target_arch = "wasm32"))]
             saving: Vec::new(),
             scene_rect: None,
             compare: None,
@@ -212,20 +237,15 @@ impl PendulabApp {
             (None, Some((p, stored))) => (p.clone(), stored.preset_label.clone()),
             (None, None) => (default_preset(), SHIPPED[0].name.to_string()),
         };
-        let ctx = cc.egui_ctx.clone();
-        // The run asks for a frame at most every interval the governor keeps (25 frames
-        // a second where drawing is cheap); input still repaints at once.
-        // Frames folders of recordings that a killed app left behind.
-        recording::Recording::clean_stale();
-        let governor = frame_stats::Governor::default();
-        let interval = governor.shared();
-        let link = SimLink::spawn(preset.clone(), move || {
-            let us = interval.load(std::sync::atomic::Ordering::Relaxed);
-            ctx.request_repaint_after(std::time::Duration::from_micros(us));
-        });
+        let (link, governor) = Self::live_link(cc, preset.clone());
         let mut app = Self::with_link(preset, label, link);
-        app.governor = Some(governor);
-        app.frame_stats = frame_stats::FrameStats::from_env();
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            // Frames folders of recordings that a killed app left behind.
+            recording::Recording::clean_stale();
+            app.frame_stats = frame_stats::FrameStats::from_env();
+        }
+        app.governor = governor;
         app.native = true;
         if let Some((_, p)) = restored {
             app.speed = p.start_speed();
@@ -246,10 +266,44 @@ impl PendulabApp {
         if launch.present {
             app.set_presenting(&cc.egui_ctx, true);
         }
+        if let Some(t) = launch.until {
+            app.send(Command::RunUntil(t));
+            app.playing = true;
+        }
+        if let Some(m) = launch.message {
+            app.message = Some((m, true));
+        }
         app
     }
 
+    /// The simulation of a window: on its own thread, which asks for a frame at most
+    /// every interval the governor keeps (25 frames a second where drawing is cheap;
+    /// input still repaints at once), or in the browser on the page's thread in slices.
+    #[cfg(not(target_arch = "wasm32"))]
+    fn live_link(
+        cc: &eframe::CreationContext<'_>,
+        preset: Preset,
+    ) -> (SimLink, Option<frame_stats::Governor>) {
+        let ctx = cc.egui_ctx.clone();
+        let governor = frame_stats::Governor::default();
+        let interval = governor.shared();
+        let link = SimLink::spawn(preset, move || {
+            let us = interval.load(std::sync::atomic::Ordering::Relaxed);
+            ctx.request_repaint_after(std::time::Duration::from_micros(us));
+        });
+        (link, Some(governor))
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    fn live_link(
+        _: &eframe::CreationContext<'_>,
+        preset: Preset,
+    ) -> (SimLink, Option<frame_stats::Governor>) {
+        (SimLink::sliced(preset), None)
+    }
+
     /// The app on a background simulation thread without eframe's storage (tests).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn threaded(preset: Preset, label: &str, ctx: egui::Context) -> Self {
         let link = SimLink::spawn(preset.clone(), move || ctx.request_repaint());
         Self::with_link(preset, label.to_string(), link)
@@ -301,10 +355,7 @@ impl PendulabApp {
 
     /// The inline worker (headless app only), to inspect the simulation in tests.
     pub fn inline_worker(&self) -> Option<&worker::Worker> {
-        match &self.link {
-            SimLink::Inline { worker, .. } => Some(worker),
-            SimLink::Thread { .. } => None,
-        }
+        self.link.local_worker()
     }
 
     /// Show the whole run in the plots.
@@ -436,7 +487,7 @@ impl PendulabApp {
     }
 
     fn absorb_batches_now(&mut self) {
-        if matches!(self.link, SimLink::Inline { .. }) {
+        if matches!(self.link, SimLink::Inline { .. } | SimLink::Sliced { .. }) {
             self.absorb();
         }
     }
@@ -551,109 +602,9 @@ impl PendulabApp {
         }
     }
 
-    /// Open the path window for `action`.
-    pub fn ask(&mut self, action: FileAction) {
-        self.prompt = Some(PathPrompt::new(action));
-    }
-
-    /// Carry out a file action on `path`; the outcome goes to the message bar.
-    pub fn perform(
-        &mut self,
-        action: FileAction,
-        path: &Path,
-        ctx: Option<&egui::Context>,
-    ) -> Result<(), String> {
-        let done = match action {
-            FileAction::Open => self
-                .open_path(path.to_path_buf())
-                .map(|_| format!("loaded {}", path.display())),
-            FileAction::Save => crate::output::write_atomic(path, self.preset.to_toml().as_bytes())
-                .map(|_| format!("saved {}", path.display()))
-                .map_err(|e| crate::input::message(&e)),
-            FileAction::ExportCsv => self
-                .export_csv(path)
-                .map(|_| format!("wrote trajectory.csv and section.csv in {}", path.display()))
-                .map_err(|e| crate::input::message(&e)),
-            FileAction::ExportStudy => self
-                .analysis
-                .export(path)
-                .map(|_| {
-                    format!(
-                        "wrote results.csv, plot.png and summary.json in {}",
-                        path.display()
-                    )
-                })
-                .map_err(|e| crate::input::message(&e)),
-            FileAction::Screenshot => self
-                .screenshot(path, ctx)
-                .map(|_| format!("saving {}", path.display())),
-            FileAction::SaveState => {
-                let p = self.moment_preset();
-                p.validate()
-                    .map_err(|e| format!("this moment cannot be a preset: {e}"))
-                    .and_then(|_| {
-                        crate::output::write_atomic(path, p.to_toml().as_bytes())
-                            .map(|_| {
-                                format!(
-                                    "saved the settings and the state at t = {} s in {}",
-                                    p.start_time,
-                                    path.display()
-                                )
-                            })
-                            .map_err(|e| crate::input::message(&e))
-                    })
-            }
-            FileAction::SaveRecording => self.save_recording(path),
-        };
-        match done {
-            Ok(msg) => {
-                self.message = Some((msg, false));
-                Ok(())
-            }
-            Err(e) => {
-                self.message = Some((e.clone(), true));
-                Err(e)
-            }
-        }
-    }
-
-    fn screenshot(&mut self, path: &Path, ctx: Option<&egui::Context>) -> Result<(), String> {
-        if crate::input::extension(path).as_deref() != Some("png") {
-            return Err(format!("{}: a screenshot is a .png file", path.display()));
-        }
-        crate::input::check_output_file("screenshot", path)
-            .map_err(|e| crate::input::message(&e))?;
-        let ctx = ctx.ok_or("no window to take a screenshot of")?;
-        let inbox = self.inbox.clone();
-        let path = path.to_path_buf();
-        ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
-            egui::ScreenshotCallback::new(move |image| {
-                let result = crate::render::from_color_image(&image)
-                    .and_then(|img| crate::render::png(&img))
-                    .and_then(|png| crate::output::write_atomic(&path, &png));
-                let msg = match result {
-                    Ok(()) => (format!("saved {}", path.display()), false),
-                    Err(e) => (format!("screenshot: {}", crate::input::message(&e)), true),
-                };
-                inbox.lock().unwrap_or_else(|e| e.into_inner()).push(msg);
-            }),
-        ));
-        Ok(())
-    }
-
-    fn open_path(&mut self, path: PathBuf) -> Result<(), String> {
-        let (text, source) = pendulab_core::preset::shipped::read(&path.display().to_string())
-            .map_err(|e| e.to_string())?;
-        self.load_preset_text(&text, &source)?;
-        self.recent.retain(|p| p != &path);
-        self.recent.insert(0, path);
-        self.recent.truncate(8);
-        Ok(())
-    }
-
-    /// Write the history as `trajectory.csv` and `section.csv` into `dir`.
-    pub fn export_csv(&self, dir: &Path) -> anyhow::Result<()> {
-        use crate::output::run_files::{section_row, trajectory_header, Row};
+    /// The history as the text of `trajectory.csv` and `section.csv`.
+    pub fn csv_files(&self) -> (Vec<u8>, Vec<u8>) {
+        use crate::records::{section_header, section_row, trajectory_header, Row};
         let m = self.preset.machine;
         let mut traj = Row::default();
         let mut text = trajectory_header(m).into_bytes();
@@ -669,7 +620,7 @@ impl PendulabApp {
             text.extend_from_slice(traj.bytes());
         }
         let np = self.preset.output_params();
-        let mut section = crate::output::section_header(m, np).into_bytes();
+        let mut section = section_header(m, np).into_bytes();
         section.push(b'\n');
         let mut row = Row::default();
         for p in &self.history.section {
@@ -677,10 +628,7 @@ impl PendulabApp {
             section_row(&mut row, p, 2 * m.dof(), np, false);
             section.extend_from_slice(row.bytes());
         }
-        let mut set = crate::output::ResultSet::new(dir)?;
-        set.write("trajectory.csv", &text)?;
-        set.write("section.csv", &section)?;
-        set.commit()
+        (text, section)
     }
 
     /// Copy and paste (the system's clipboard), and every key of [`keys::BINDINGS`].
@@ -949,46 +897,6 @@ impl PendulabApp {
         .unwrap_or_default()
     }
 
-    fn prompt_ui(&mut self, ctx: &egui::Context) {
-        let Some(mut prompt) = self.prompt.take() else {
-            return;
-        };
-        match prompt.ui(ctx) {
-            PromptOutcome::Open => self.prompt = Some(prompt),
-            PromptOutcome::Cancelled => {
-                if prompt.action == FileAction::SaveRecording {
-                    self.recording = None;
-                    self.message = Some(("recording discarded".into(), false));
-                }
-            }
-            PromptOutcome::Confirmed(path) => {
-                if prompt.action != FileAction::Open {
-                    if let Some(dir) = files::missing_folder(&path) {
-                        // Saving would make folders: ask first.
-                        prompt.missing = Some(dir);
-                        self.prompt = Some(prompt);
-                        return;
-                    }
-                }
-                if let Err(e) = self.perform(prompt.action, &path, Some(ctx)) {
-                    prompt.error = Some(e);
-                    self.prompt = Some(prompt);
-                }
-            }
-            PromptOutcome::CreateAndConfirm(path) => {
-                let made = files::missing_folder(&path).map_or(Ok(()), |d| {
-                    std::fs::create_dir_all(&d)
-                        .map_err(|e| format!("{}: cannot create the folder: {e}", d.display()))
-                });
-                if let Err(e) = made.and_then(|_| self.perform(prompt.action, &path, Some(ctx))) {
-                    prompt.missing = None;
-                    prompt.error = Some(e);
-                    self.prompt = Some(prompt);
-                }
-            }
-        }
-    }
-
     /// The scene of the moment shown (the latest, or the scrubbed one).
     fn scene_view(&mut self, ui: &mut egui::Ui) -> scene::SceneOutput {
         let m = self.moment();
@@ -1051,101 +959,6 @@ impl PendulabApp {
             &mut camera,
         );
         self.camera = camera;
-    }
-
-    /// Start or stop the live recording; stopping asks where to save it. Neither
-    /// waits: the frames still on their way are stored by the recording's own thread.
-    pub fn toggle_recording(&mut self) {
-        let t = self.time;
-        match self.recording.as_mut() {
-            Some(r) if r.is_running() => {
-                r.stop(t);
-                self.ask(FileAction::SaveRecording);
-            }
-            _ => match recording::Recording::start(t, self.record_scene_only) {
-                Ok(r) => {
-                    self.recording = Some(r);
-                    self.message = Some((
-                        format!(
-                            "recording (F9 stops): up to {} frames per second of simulated time, each shown for as long as it lasted",
-                            recording::FPS
-                        ),
-                        false,
-                    ));
-                }
-                Err(e) => {
-                    self.message = Some((
-                        format!("cannot record: {}", crate::input::message(&e)),
-                        true,
-                    ))
-                }
-            },
-        }
-    }
-
-    /// Save the stopped recording to `path` on a thread of its own; the outcome reaches
-    /// the message bar when it is done. The path is checked first, so a bad one is
-    /// refused in the window at once.
-    fn save_recording(&mut self, path: &Path) -> Result<String, String> {
-        if self.recording.is_none() {
-            return Err("no recording to save".to_string());
-        }
-        crate::video::Format::of(path)
-            .and_then(crate::video::check_tools)
-            .and_then(|_| crate::input::check_output_file("recording", path))
-            .map_err(|e| crate::input::message(&e))?;
-        let r = self.recording.take().expect("checked");
-        let job = r
-            .save_in_background(path.to_path_buf())
-            .map_err(|e| crate::input::message(&e))?;
-        self.saving.push(job);
-        Ok(format!("saving the recording to {} ...", path.display()))
-    }
-
-    /// Take in the recordings that finished saving.
-    fn poll_saves(&mut self) {
-        let (done, going): (Vec<_>, Vec<_>) = std::mem::take(&mut self.saving)
-            .into_iter()
-            .partition(|j| j.is_finished());
-        self.saving = going;
-        for job in done {
-            self.finish_save(job);
-        }
-    }
-
-    fn finish_save(&mut self, job: recording::SaveJob) {
-        let path = job.path.clone();
-        match job.wait() {
-            Ok(s) => {
-                self.message = Some((
-                    format!(
-                        "saved {} frames ({:.2} s) in {}",
-                        s.frames,
-                        s.seconds,
-                        path.display()
-                    ),
-                    false,
-                ))
-            }
-            Err((back, e)) => {
-                // The frames are kept: the user can try another path.
-                if let Some(r) = back {
-                    self.recording = Some(*r);
-                    let mut p = PathPrompt::new(FileAction::SaveRecording);
-                    p.path = path.display().to_string();
-                    p.error = Some(e.clone());
-                    self.prompt = Some(p);
-                }
-                self.message = Some((format!("the recording was not saved: {e}"), true));
-            }
-        }
-    }
-
-    /// Wait for every recording being saved (tests, and before the app closes).
-    pub fn wait_for_saves(&mut self) {
-        for job in std::mem::take(&mut self.saving) {
-            self.finish_save(job);
-        }
     }
 
     /// The preset's description above the scene, in a fixed height so the layout does
@@ -1344,9 +1157,15 @@ pub fn default_preset() -> Preset {
 
 impl eframe::App for PendulabApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        #[cfg(target_arch = "wasm32")]
+        web::PAGE_CTX.with(|c| {
+            if c.borrow().is_none() {
+                *c.borrow_mut() = Some(ctx.clone());
+            }
+        });
         self.absorb();
         self.poll_saves();
-        let ctx = ui.ctx().clone();
         for msg in self
             .inbox
             .lock()
@@ -1388,10 +1207,11 @@ impl eframe::App for PendulabApp {
             r.tick(&ctx, self.time, crop);
             ctx.request_repaint();
         }
+        #[cfg(not(target_arch = "wasm32"))]
         if !self.saving.is_empty() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }
-        if self.playing && matches!(self.link, SimLink::Inline { .. }) {
+        if self.playing && matches!(self.link, SimLink::Inline { .. } | SimLink::Sliced { .. }) {
             ctx.request_repaint();
         }
         if let Some(s) = self.frame_stats.as_mut() {
@@ -1401,6 +1221,8 @@ impl eframe::App for PendulabApp {
         if let Some(g) = self.governor.as_mut() {
             g.frame(governed);
         }
+        #[cfg(target_arch = "wasm32")]
+        self.publish_page_state();
     }
 
     fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
@@ -1415,6 +1237,7 @@ impl eframe::App for PendulabApp {
     }
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// The window icon (`assets/icon.png`).
 fn icon() -> Option<egui::IconData> {
     let img = image::load_from_memory(include_bytes!("../../assets/icon.png"))
@@ -1428,6 +1251,7 @@ fn icon() -> Option<egui::IconData> {
     })
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// The renderer of the window: wgpu (as the screenshots and UI tests), except where the
 /// only graphics adapter is a software rasteriser, on which eframe's GL renderer was
 /// measured to draw this app's frames at a third of wgpu's CPU cost (README, *Speed*).
@@ -1445,6 +1269,7 @@ pub fn window_renderer() -> eframe::Renderer {
     }
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// Open the desktop app.
 pub fn run_native(launch: Launch) -> anyhow::Result<()> {
     let _ = env_logger::try_init();

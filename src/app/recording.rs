@@ -19,8 +19,8 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// Frames per second of simulated time of a live recording.
-pub const FPS: f64 = 25.0;
+/// Frames per second of simulated time of a live recording, at most.
+pub const FPS: f64 = super::RECORDING_FPS;
 
 /// How long the writer waits, after a stop, for screenshots still on their way.
 const GRACE: Duration = Duration::from_secs(1);

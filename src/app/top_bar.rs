@@ -2,6 +2,7 @@
 //! window, time and status. It wraps onto a second line on a narrow window rather than
 //! cutting anything off; every control's tooltip names its key.
 
+#[cfg(not(target_arch = "wasm32"))]
 use super::files::FileAction;
 use super::keys::{tip, Action};
 use super::plots::Window;
@@ -49,6 +50,7 @@ impl PendulabApp {
                         }
                     }
                 }
+                #[cfg(not(target_arch = "wasm32"))]
                 if !self.recent.is_empty() {
                     ui.separator();
                     ui.label("Recent files");

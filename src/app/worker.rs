@@ -19,9 +19,11 @@ use pendulab_core::preset::{ControllerKind, Preset};
 use pendulab_core::simulation::{Records, RunStatus, Switch};
 use pendulab_core::Simulation;
 use std::panic::AssertUnwindSafe;
+#[cfg(not(target_arch = "wasm32"))]
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+use web_time::Instant;
 
 /// Most samples produced and not yet taken by the UI (the simulation waits beyond).
 pub const MAX_PENDING: usize = 50_000;
@@ -116,6 +118,9 @@ pub enum Command {
     },
     /// The torque of a mouse drag (0 when released).
     UserTorque(f64),
+    /// Play as fast as possible to simulated time `t`, then hold there (a link's
+    /// `until`).
+    RunUntil(f64),
     /// Panic inside the worker (to test that the app survives it).
     #[doc(hidden)]
     Crash,
@@ -141,6 +146,7 @@ pub struct RunBatch {
 }
 
 impl RunBatch {
+    #[cfg(not(target_arch = "wasm32"))]
     fn merge(&mut self, newer: RunBatch) {
         if newer.reset {
             *self = newer;
@@ -191,6 +197,7 @@ pub struct Batch {
 impl Batch {
     /// Fold a newer batch into this one (the mailbox holds one merged batch); emptied
     /// buffers go back to `pool`.
+    #[cfg(not(target_arch = "wasm32"))]
     fn merge(&mut self, mut newer: Batch, pool: &Pool) {
         if newer.reset {
             recycle(pool, std::mem::take(&mut self.samples));
@@ -277,6 +284,8 @@ pub struct Worker {
     compare: Option<Comparison>,
     compare_removed: bool,
     pool: Pool,
+    /// Play to this time as fast as possible, then hold (`RunUntil`).
+    until: Option<f64>,
 }
 
 fn build(preset: &Preset) -> Simulation {
@@ -303,6 +312,7 @@ impl Worker {
             compare: None,
             compare_removed: false,
             pool: Pool::default(),
+            until: None,
         }
     }
 
@@ -487,6 +497,10 @@ impl Worker {
                     c.sim.user_torque = t;
                 }
             }
+            Command::RunUntil(t) => {
+                self.until = Some(t);
+                self.playing = true;
+            }
             Command::Crash => panic!("simulated crash of the simulation thread"),
         }
     }
@@ -497,6 +511,9 @@ impl Worker {
         if !self.playing() {
             return;
         }
+        if self.until.is_some() {
+            return self.advance_for(Duration::from_millis(8));
+        }
         let mut now = self.time();
         let end = now + seconds;
         while self.playing() && now < end - 0.5 * self.sim.dt() && self.pending() < MAX_PENDING {
@@ -506,13 +523,24 @@ impl Worker {
         }
     }
 
-    /// Simulate for about `budget` of wall time (speed "max"), within [`MAX_PENDING`].
+    /// Simulate for about `budget` of wall time (speed "max"), within [`MAX_PENDING`];
+    /// a `RunUntil` time is reached exactly, and the run holds there.
     pub fn advance_for(&mut self, budget: Duration) {
         let start = Instant::now();
         while self.playing() && start.elapsed() < budget && self.pending() < MAX_PENDING {
-            let t = self.time() + 0.05;
+            let limit = self.until.unwrap_or(f64::INFINITY);
+            let t = (self.time() + 0.05).min(limit);
             self.run_until(t);
+            if self.time() >= limit - 0.5 * self.sim.dt() {
+                self.until = None;
+                self.playing = false;
+            }
         }
+    }
+
+    /// Is it playing to a `RunUntil` time?
+    pub fn running_until(&self) -> bool {
+        self.until.is_some()
     }
 
     /// The time both runs have reached (the later of the two: a run that ended early
@@ -570,11 +598,13 @@ impl Worker {
 }
 
 /// The batch the thread has published and the UI has not taken yet.
+#[cfg(not(target_arch = "wasm32"))]
 type Mailbox = Arc<Mutex<Option<Batch>>>;
 
 /// The UI's handle on the simulation.
 pub enum SimLink {
     /// A background thread owns the worker.
+    #[cfg(not(target_arch = "wasm32"))]
     Thread {
         /// Commands to the thread.
         tx: Sender<Command>,
@@ -582,6 +612,14 @@ pub enum SimLink {
         mailbox: Mailbox,
         /// Where emptied sample buffers go back.
         pool: Pool,
+    },
+    /// The worker runs on the UI thread against the wall clock, a slice of at most
+    /// [`SLICE`] each frame (the browser, which has no threads).
+    Sliced {
+        /// The worker.
+        worker: Box<Worker>,
+        /// When the last slice ran.
+        last: Instant,
     },
     /// The worker runs in the UI thread, advanced by `frame_dt` of simulated time per
     /// frame while playing: a deterministic clock for tests and screenshots.
@@ -593,8 +631,29 @@ pub enum SimLink {
     },
 }
 
+/// Wall time the browser's worker may take of each frame.
+pub const SLICE: Duration = Duration::from_millis(8);
+
 impl SimLink {
+    /// The worker on the UI thread against the wall clock, in slices (the browser).
+    pub fn sliced(preset: Preset) -> Self {
+        Self::Sliced {
+            worker: Box::new(Worker::new(preset)),
+            last: Instant::now(),
+        }
+    }
+
+    /// The worker, when it runs on this thread.
+    pub fn local_worker(&self) -> Option<&Worker> {
+        match self {
+            Self::Inline { worker, .. } | Self::Sliced { worker, .. } => Some(worker),
+            #[cfg(not(target_arch = "wasm32"))]
+            Self::Thread { .. } => None,
+        }
+    }
+
     /// Start the simulation thread on `preset`; it wakes the UI through `wake`.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn spawn(preset: Preset, wake: impl Fn() + Send + 'static) -> Self {
         let (tx, rx) = mpsc::channel::<Command>();
         let mailbox: Mailbox = Arc::new(Mutex::new(None));
@@ -619,26 +678,43 @@ impl SimLink {
     /// Give a batch's emptied sample buffer back to the worker.
     pub fn recycle(&self, samples: Vec<pendulab_core::TrajectorySample>) {
         match self {
+            #[cfg(not(target_arch = "wasm32"))]
             Self::Thread { pool, .. } => recycle(pool, samples),
-            Self::Inline { worker, .. } => recycle(&worker.pool, samples),
+            Self::Inline { worker, .. } | Self::Sliced { worker, .. } => {
+                recycle(&worker.pool, samples)
+            }
         }
     }
 
     /// Send a command.
     pub fn send(&mut self, cmd: Command) {
         match self {
+            #[cfg(not(target_arch = "wasm32"))]
             Self::Thread { tx, .. } => {
                 let _ = tx.send(cmd);
             }
-            Self::Inline { worker, .. } => worker.guarded(|w| w.handle(cmd)),
+            Self::Inline { worker, .. } | Self::Sliced { worker, .. } => {
+                worker.guarded(|w| w.handle(cmd))
+            }
         }
     }
 
     /// Collect what the simulation produced (one frame's worth for the inline clock).
     pub fn poll(&mut self) -> Option<Batch> {
         match self {
+            #[cfg(not(target_arch = "wasm32"))]
             Self::Thread { mailbox, .. } => {
                 mailbox.lock().unwrap_or_else(|e| e.into_inner()).take()
+            }
+            Self::Sliced { worker, last } => {
+                let now = Instant::now();
+                let wall = now.duration_since(*last).min(Duration::from_millis(100));
+                *last = now;
+                worker.guarded(|w| match w.speed() {
+                    Speed::Times(x) if !w.running_until() => w.advance(wall.as_secs_f64() * x),
+                    _ => w.advance_for(SLICE),
+                });
+                Some(worker.take_batch())
             }
             Self::Inline { worker, frame_dt } => {
                 let dt = *frame_dt;
@@ -677,6 +753,7 @@ impl SimLink {
     }
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 fn thread_main(mut worker: Worker, rx: Receiver<Command>, mailbox: Mailbox, wake: impl Fn()) {
     let tick = Duration::from_millis(8);
     let mut last = Instant::now();
@@ -734,7 +811,7 @@ fn thread_main(mut worker: Worker, rx: Receiver<Command>, mailbox: Mailbox, wake
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(target_arch = "wasm32")))]
 mod tests {
     use super::*;
 

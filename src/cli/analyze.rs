@@ -185,7 +185,7 @@ fn bad(e: AnalysisError) -> anyhow::Error {
     match e {
         AnalysisError::Preset(p) => p.into(),
         AnalysisError::Invalid { .. } => BadInput(format!("analysis option {e}")).into(),
-        AnalysisError::Cancelled => crate::input::Interrupted.into(),
+        AnalysisError::Cancelled | AnalysisError::Pending => crate::input::Interrupted.into(),
     }
 }
 
@@ -207,6 +207,7 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
     let progress = Progress {
         cancel: &cancel,
         report: &report,
+        slices: None,
     };
     let (result, machine, out) = compute(args.kind, &progress, &bar)?;
     bar.finish_and_clear();

@@ -71,5 +71,6 @@ pub fn run(args: AppArgs) -> Result<()> {
         play: args.play,
         speed,
         present: args.present,
+        ..Default::default()
     })
 }

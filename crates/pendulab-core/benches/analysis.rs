@@ -16,6 +16,7 @@ fn studies(c: &mut Criterion) {
     let progress = Progress {
         cancel: &cancel,
         report: &report,
+        slices: None,
     };
     let mut g = c.benchmark_group("analysis");
     g.sample_size(10)

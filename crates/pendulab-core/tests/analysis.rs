@@ -26,6 +26,7 @@ fn stabilise_preset_contracts_on_a_small_radius() {
     let progress = Progress {
         cancel: &cancel,
         report: &report,
+        slices: None,
     };
     let r = contraction(&preset(&[]), SMALL, &progress).unwrap();
     let mu = r.mu.unwrap();
@@ -54,6 +55,7 @@ fn a_failing_setup_reports_no_contraction() {
     let progress = Progress {
         cancel: &cancel,
         report: &report,
+        slices: None,
     };
     // The controller believes the pendulum is a third heavier than it is.
     let r = contraction(&preset(&["model.m2=2.4"]), SMALL, &progress).unwrap();
@@ -67,6 +69,7 @@ fn basin_holds_a_neighbourhood_of_the_origin_and_is_symmetric() {
     let progress = Progress {
         cancel: &cancel,
         report: &report,
+        slices: None,
     };
     let opts = BasinOptions {
         n_theta: 9,
@@ -110,6 +113,7 @@ fn results_do_not_depend_on_the_number_of_threads() {
             let progress = Progress {
                 cancel: &cancel,
                 report: &report,
+                slices: None,
             };
             let opts = BasinOptions {
                 n_theta: 5,
@@ -146,6 +150,7 @@ fn cancel_stops_promptly() {
     let progress = Progress {
         cancel: &cancel,
         report: &report,
+        slices: None,
     };
     let opts = BasinOptions {
         n_theta: 30,
@@ -167,6 +172,7 @@ fn zero_error_cell_reproduces_the_nominal_run_exactly() {
     let progress = Progress {
         cancel: &cancel,
         report: &report,
+        slices: None,
     };
     let p = preset(&["simulation.duration=5"]);
     let opts = RobustnessGridOptions {
@@ -193,6 +199,7 @@ fn disturbance_margins_grow_to_a_limit() {
     let progress = Progress {
         cancel: &cancel,
         report: &report,
+        slices: None,
     };
     let opts = DisturbanceOptions {
         max_magnitude: 2.0,
@@ -217,6 +224,7 @@ fn bad_options_are_refused() {
     let progress = Progress {
         cancel: &cancel,
         report: &report,
+        slices: None,
     };
     let bad = ContractionOptions { k0: 0, ..SMALL };
     assert!(matches!(
@@ -251,6 +259,7 @@ fn options_that_make_no_study_are_refused_with_the_reason() {
     let progress = Progress {
         cancel: &cancel,
         report: &report,
+        slices: None,
     };
     let p = preset(&[]);
     let same = RobustnessGridOptions {
@@ -300,6 +309,7 @@ fn the_studies_run_on_every_machine_over_its_own_parameters() {
     let progress = Progress {
         cancel: &cancel,
         report: &report,
+        slices: None,
     };
     for m in pendulab_core::machine::MACHINES {
         let p = Preset::load(m.default_preset, &["simulation.duration=4".into()]).unwrap();

@@ -14,6 +14,7 @@ use crate::model::{eta, Eta, MAX_ETA};
 use crate::preset::Preset;
 use crate::rng::Rng;
 use crate::simulation::RunStatus;
+use std::sync::atomic::AtomicBool;
 
 /// Options of the contraction test.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -146,23 +147,33 @@ const PROBE_HALVINGS: usize = 6;
 /// the acrobot holds a far smaller ellipse than the one through its start, whose rates
 /// are large under `Q`). Always below the largest ellipse inside the fall angle.
 pub fn auto_r_max(preset: &Preset, k0: usize) -> f64 {
+    let quiet = AtomicBool::new(false);
+    let progress = Progress::new(&quiet, &|_, _| {});
+    probe_r_max(preset, k0, &progress).unwrap_or_else(|_| start_scale(preset))
+}
+
+/// [`auto_r_max`], its closed loops run as the study's are (in parallel, or in slices).
+fn probe_r_max(preset: &Preset, k0: usize, progress: &Progress<'_>) -> Result<f64, AnalysisError> {
     let start = start_scale(preset);
-    let mut r = start;
-    for _ in 0..PROBE_HALVINGS {
-        let holds = (0..PROBE_DIRECTIONS).all(|i| {
-            let a = i as f64 * std::f64::consts::TAU / PROBE_DIRECTIONS as f64;
-            let d = direction(preset.machine.n_eta(), PROBE_DIRECTIONS, i, a);
-            psi_at(preset, k0, r, &d).is_ok()
-        });
-        if holds {
-            break;
-        }
-        r *= 0.5;
-    }
+    let n = preset.machine.n_eta();
+    let level = |l: usize| start * 0.5f64.powi(l as i32);
+    let holds = run_cases(PROBE_HALVINGS * PROBE_DIRECTIONS, progress, |c| {
+        let (l, i) = (c / PROBE_DIRECTIONS, c % PROBE_DIRECTIONS);
+        let a = i as f64 * std::f64::consts::TAU / PROBE_DIRECTIONS as f64;
+        psi_at(preset, k0, level(l), &direction(n, PROBE_DIRECTIONS, i, a)).is_ok()
+    })?;
+    let first = (0..PROBE_HALVINGS)
+        .find(|&l| {
+            holds[l * PROBE_DIRECTIONS..(l + 1) * PROBE_DIRECTIONS]
+                .iter()
+                .all(|h| *h)
+        })
+        .unwrap_or(PROBE_HALVINGS - 1);
+    let mut r = level(first);
     if r < start {
         r = (2.0 * r).min(start);
     }
-    r.min(0.9 * r_cap(preset))
+    Ok(r.min(0.9 * r_cap(preset)))
 }
 
 /// The squared Q-norm of the preset's start (at most 0.05), or 1 % of the largest
@@ -256,7 +267,7 @@ pub fn contraction(
             }
             r
         }
-        None => auto_r_max(preset, opts.k0),
+        None => probe_r_max(preset, opts.k0, progress)?,
     };
     let (nr, na) = (opts.radii, opts.angles);
     let radius = |j: usize| r_max * (j + 1) as f64 / nr as f64;

@@ -50,6 +50,9 @@ pub enum AnalysisError {
     /// The preset is not valid.
     #[error(transparent)]
     Preset(#[from] PresetError),
+    /// Not finished within this slice of time ([`Slices`]): call again to go on.
+    #[error("not finished yet")]
+    Pending,
 }
 
 pub(crate) fn invalid(option: &str, value: impl ToString, rule: &str) -> AnalysisError {
@@ -66,14 +69,81 @@ pub struct Progress<'a> {
     pub cancel: &'a AtomicBool,
     /// Called with `(runs done, runs in all)` from any thread.
     pub report: &'a (dyn Fn(usize, usize) + Sync),
+    /// Run in slices of time on the calling thread (the browser, which has no threads)
+    /// instead of on all cores.
+    pub slices: Option<&'a Slices>,
 }
 
-/// Run `n` independent cases in parallel, in case order.
-pub(crate) fn run_cases<T: Send>(
+impl<'a> Progress<'a> {
+    /// Progress on all cores, reported to `report`, stopped by `cancel`.
+    pub fn new(cancel: &'a AtomicBool, report: &'a (dyn Fn(usize, usize) + Sync)) -> Self {
+        Self {
+            cancel,
+            report,
+            slices: None,
+        }
+    }
+}
+
+/// A study run in slices of time on one thread: each call of the study computes the
+/// cases that fit before the slice's deadline and keeps them; the study returns
+/// [`AnalysisError::Pending`] until a call finds every case done, and a later call with
+/// the same `Slices` goes on where the last stopped (the study's own steps between its
+/// batches of cases are cheap, and are simply done again). The browser calls it once a
+/// frame, so the page stays responsive with no thread.
+#[derive(Default)]
+pub struct Slices {
+    memo: std::sync::Mutex<Vec<Box<dyn std::any::Any + Send>>>,
+    call: AtomicUsize,
+    deadline: std::sync::Mutex<Option<web_time::Instant>>,
+}
+
+impl Slices {
+    /// Begin a slice that ends at `deadline` (before each call of the study).
+    pub fn begin(&self, deadline: web_time::Instant) {
+        *self.deadline.lock().unwrap_or_else(|e| e.into_inner()) = Some(deadline);
+        self.call.store(0, Ordering::Relaxed);
+    }
+
+    fn deadline(&self) -> Option<web_time::Instant> {
+        *self.deadline.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// Run `n` independent cases, in case order: in parallel, or in slices of time on this
+/// thread ([`Slices`]).
+pub(crate) fn run_cases<T: Send + Clone + 'static>(
     n: usize,
     progress: &Progress<'_>,
     f: impl Fn(usize) -> T + Sync,
 ) -> Result<Vec<T>, AnalysisError> {
+    if let Some(slices) = progress.slices {
+        let k = slices.call.fetch_add(1, Ordering::Relaxed);
+        let deadline = slices.deadline();
+        let mut memo = slices.memo.lock().unwrap_or_else(|e| e.into_inner());
+        if memo.len() <= k {
+            memo.push(Box::new(vec![None::<T>; n]));
+        }
+        let slot = memo[k]
+            .downcast_mut::<Vec<Option<T>>>()
+            .expect("a study calls its batches in the same order each time");
+        let mut done = slot.iter().filter(|v| v.is_some()).count();
+        for (i, v) in slot.iter_mut().enumerate() {
+            if v.is_some() {
+                continue;
+            }
+            if progress.cancel.load(Ordering::Relaxed) {
+                return Err(AnalysisError::Cancelled);
+            }
+            if deadline.is_some_and(|d| web_time::Instant::now() >= d) {
+                return Err(AnalysisError::Pending);
+            }
+            *v = Some(f(i));
+            done += 1;
+            (progress.report)(done, n);
+        }
+        return Ok(slot.iter().map(|v| v.clone().expect("done")).collect());
+    }
     let done = AtomicUsize::new(0);
     let out: Vec<Option<T>> = (0..n)
         .into_par_iter()

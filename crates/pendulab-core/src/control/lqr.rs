@@ -91,7 +91,9 @@ fn sign(h: &DMatrix<f64>) -> Option<DMatrix<f64>> {
         // |det Z|^(1/n) from the LU factors' logarithms, so it neither overflows nor
         // underflows.
         let u = lu.u();
-        let log_det: f64 = (0..u.nrows()).map(|i| crate::math::ln(u[(i, i)].abs())).sum();
+        let log_det: f64 = (0..u.nrows())
+            .map(|i| crate::math::ln(u[(i, i)].abs()))
+            .sum();
         let c = crate::math::exp(-log_det / n);
         let c = if c.is_finite() && c > 0.0 { c } else { 1.0 };
         let next = (&z * c + inv / c) * 0.5;

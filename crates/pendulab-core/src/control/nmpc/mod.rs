@@ -29,7 +29,7 @@ use crate::machine::FromParams;
 use crate::model::{xi, Model, Pfl, State, Vec2, Vec3, MAX_ETA};
 use cache::SettingsCache;
 use std::sync::Arc;
-use std::time::Instant;
+use web_time::Instant;
 
 /// Settings of the NMPC (the `[controller]` table of a preset, resolved on a machine).
 #[derive(Clone, Debug, PartialEq)]

@@ -1,0 +1,386 @@
+//! The browser's side of the app: downloads instead of files, the page's file picker for
+//! presets, GIF recordings encoded in memory and downloaded when they stop, screenshots as
+//! PNG downloads, and the state the page API reads (`window.pendulab`).
+
+use super::files::FileAction;
+use super::PendulabApp;
+use crate::video::{Frame, GifFrames};
+use std::cell::RefCell;
+use std::sync::{Arc, Mutex};
+use wasm_bindgen::JsCast;
+
+thread_local! {
+    /// The state `window.pendulab.state()` returns, as JSON, refreshed every frame.
+    pub static PAGE_STATE: RefCell<String> = const { RefCell::new(String::new()) };
+    /// Fragments `window.pendulab.load()` asked for, opened on the next frame.
+    pub static PAGE_LOADS: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) };
+    /// The egui context, so the page API can ask for a frame.
+    pub static PAGE_CTX: RefCell<Option<egui::Context>> = const { RefCell::new(None) };
+    /// Downloads offered so far (the end-to-end test reads them).
+    pub static DOWNLOADS: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) };
+}
+
+/// What arrives from the page between frames.
+pub enum WebEvent {
+    /// A preset file the user picked: its name and text (or why it could not be read).
+    Opened(String, Result<String, String>),
+    /// A message for the message line.
+    Message(String, bool),
+}
+
+/// The events waiting for the next frame.
+pub type WebInbox = Arc<Mutex<Vec<WebEvent>>>;
+
+/// Offer `bytes` as a download named `name`.
+pub fn download(name: &str, mime: &str, bytes: &[u8]) -> Result<(), String> {
+    let js = |e: wasm_bindgen::JsValue| format!("{e:?}");
+    let window = web_sys::window().ok_or("no window")?;
+    let document = window.document().ok_or("no document")?;
+    let array = js_sys::Uint8Array::from(bytes);
+    let parts = js_sys::Array::new();
+    parts.push(&array.buffer());
+    let opts = web_sys::BlobPropertyBag::new();
+    opts.set_type(mime);
+    let blob = web_sys::Blob::new_with_u8_array_sequence_and_options(&parts, &opts).map_err(js)?;
+    let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(js)?;
+    let a: web_sys::HtmlAnchorElement = document
+        .create_element("a")
+        .map_err(js)?
+        .dyn_into()
+        .map_err(|_| "not an anchor".to_string())?;
+    a.set_href(&url);
+    a.set_download(name);
+    a.click();
+    DOWNLOADS.with(|d| d.borrow_mut().push(name.to_string()));
+    // The browser has the blob once the click is handled; the URL is kept until then.
+    let later = wasm_bindgen::closure::Closure::once_into_js(move || {
+        let _ = web_sys::Url::revoke_object_url(&url);
+    });
+    let _ =
+        window.set_timeout_with_callback_and_timeout_and_arguments_0(later.unchecked_ref(), 10_000);
+    Ok(())
+}
+
+/// The page's address without its fragment.
+pub fn page_base() -> String {
+    web_sys::window()
+        .and_then(|w| {
+            let l = w.location();
+            Some(format!("{}{}", l.origin().ok()?, l.pathname().ok()?))
+        })
+        .unwrap_or_default()
+}
+
+/// A name for files of the preset in force.
+fn stem(app: &PendulabApp) -> String {
+    let s: String = app
+        .preset_label
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    if s.trim_matches('-').is_empty() {
+        "pendulab".into()
+    } else {
+        s
+    }
+}
+
+/// A recording in memory: frames stamped with the simulated time they show, each encoded
+/// when the next arrives (its duration is then known), so only one frame is held.
+pub struct WebRecording {
+    /// Record the scene only (cropped from the window).
+    pub scene_only: bool,
+    next: f64,
+    running: bool,
+    shared: Arc<Mutex<RecState>>,
+}
+
+#[derive(Default)]
+struct RecState {
+    gif: Option<GifFrames<Vec<u8>>>,
+    pending: Option<(Frame, f64)>,
+    stored: usize,
+    error: Option<String>,
+}
+
+impl RecState {
+    fn take(&mut self, img: image::RgbaImage, t: f64) {
+        let size = img.dimensions();
+        if self.gif.is_none() {
+            match GifFrames::new(Vec::new(), size) {
+                Ok(g) => self.gif = Some(g),
+                Err(e) => {
+                    self.error = Some(e.to_string());
+                    return;
+                }
+            }
+        }
+        let gif = self.gif.as_mut().expect("made");
+        let frame = crate::video::fitted(Frame::new(img), (size.0, size.1));
+        if let Some((prev, t0)) = self.pending.take() {
+            if let Err(e) = gif.push_for(prev, t - t0) {
+                self.error = Some(e.to_string());
+            }
+        }
+        self.pending = Some((frame, t));
+        self.stored += 1;
+    }
+}
+
+impl WebRecording {
+    /// Start recording from simulated time `t`.
+    pub fn start(t: f64, scene_only: bool) -> Self {
+        Self {
+            scene_only,
+            next: t,
+            running: true,
+            shared: Arc::default(),
+        }
+    }
+
+    /// Is it still taking frames?
+    pub fn is_running(&self) -> bool {
+        self.running
+    }
+
+    /// Frames taken so far.
+    pub fn frames(&self) -> usize {
+        self.shared.lock().map_or(0, |s| s.stored)
+    }
+
+    /// Ask for a frame if simulated time `t` has reached the next one (at most
+    /// [`super::recording_fps`] a simulated second).
+    pub fn tick(&mut self, ctx: &egui::Context, t: f64, crop: Option<egui::Rect>) {
+        if !self.running || t + 1e-9 < self.next {
+            return;
+        }
+        let step = 1.0 / super::RECORDING_FPS;
+        self.next = if t - self.next > step {
+            t + step
+        } else {
+            self.next + step
+        };
+        let shared = self.shared.clone();
+        let crop = if self.scene_only { crop } else { None };
+        ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
+            egui::ScreenshotCallback::new(move |image| {
+                let Ok(mut img) = crate::video::from_color_image(&image) else {
+                    return;
+                };
+                if let Some(r) = crop {
+                    let (x, y) = (r.min.x.max(0.0) as u32, r.min.y.max(0.0) as u32);
+                    let w = (r.width() as u32).min(img.width().saturating_sub(x)).max(1);
+                    let h = (r.height() as u32)
+                        .min(img.height().saturating_sub(y))
+                        .max(1);
+                    img = image::imageops::crop_imm(&img, x, y, w, h).to_image();
+                }
+                if let Ok(mut s) = shared.lock() {
+                    s.take(img, t);
+                }
+            }),
+        ));
+    }
+
+    /// Stop at simulated time `t` and give the GIF's bytes (the last frame lasts until
+    /// `t`), or why there is none.
+    pub fn finish(mut self, t: f64) -> Result<(Vec<u8>, usize, f64), String> {
+        self.running = false;
+        let mut s = self.shared.lock().map_err(|_| "the recording broke")?;
+        if let Some(e) = s.error.take() {
+            return Err(e);
+        }
+        let (frame, t0) = s.pending.take().ok_or("the recording has no frame")?;
+        let mut gif = s.gif.take().ok_or("the recording has no frame")?;
+        gif.push_for(frame, (t - t0).max(1.0 / super::RECORDING_FPS))
+            .map_err(|e| e.to_string())?;
+        let (frames, seconds) = (gif.frames() + 1, gif.duration());
+        let bytes = gif.finish().map_err(|e| e.to_string())?;
+        Ok((bytes, frames, seconds))
+    }
+}
+
+impl PendulabApp {
+    /// Carry out a file action: in the browser, a download (or the page's file picker
+    /// for *Open*); the outcome goes to the message line.
+    pub fn ask(&mut self, action: FileAction) {
+        let stem = stem(self);
+        let done: Result<String, String> = match action {
+            FileAction::Open => {
+                self.pick_preset();
+                Ok("choose a preset file".into())
+            }
+            FileAction::Save => {
+                let name = format!("{stem}.toml");
+                download(&name, "application/toml", self.preset.to_toml().as_bytes())
+                    .map(|_| format!("downloaded {name}"))
+            }
+            FileAction::SaveState => {
+                let p = self.moment_preset();
+                p.validate()
+                    .map_err(|e| format!("this moment cannot be a preset: {e}"))
+                    .and_then(|_| {
+                        let name = format!("{stem}-t{:.3}.toml", p.start_time);
+                        download(&name, "application/toml", p.to_toml().as_bytes())
+                            .map(|_| format!("downloaded {name}"))
+                    })
+            }
+            FileAction::ExportCsv => {
+                let (trajectory, section) = self.csv_files();
+                download("trajectory.csv", "text/csv", &trajectory)
+                    .and_then(|_| download("section.csv", "text/csv", &section))
+                    .map(|_| "downloaded trajectory.csv and section.csv".to_string())
+            }
+            FileAction::ExportStudy => match &self.analysis.result {
+                None => Err("no result to export".into()),
+                Some((r, base)) => {
+                    let m = base.machine;
+                    let mut summary = serde_json::to_vec_pretty(&r.summary(m)).unwrap_or_default();
+                    summary.push(b'\n');
+                    let mut out = download("results.csv", "text/csv", &r.csv(m))
+                        .and_then(|_| download("summary.json", "application/json", &summary));
+                    if let crate::study::AnalysisResult::Contraction(c) = r {
+                        out = out.and_then(|_| {
+                            download(
+                                "directions.csv",
+                                "text/csv",
+                                &crate::study::directions_csv(c, m),
+                            )
+                        });
+                    }
+                    out.map(|_| "downloaded results.csv and summary.json".to_string())
+                }
+            },
+            FileAction::Screenshot => {
+                let inbox = self.web_inbox.clone();
+                let name = format!("{stem}.png");
+                super::web::with_ctx(|ctx| {
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
+                        egui::ScreenshotCallback::new(move |image| {
+                            let msg = crate::video::from_color_image(&image)
+                                .and_then(|img| crate::video::png(&img))
+                                .map_err(|e| e.to_string())
+                                .and_then(|png| download(&name, "image/png", &png))
+                                .map(|_| (format!("downloaded {name}"), false))
+                                .unwrap_or_else(|e| (format!("screenshot: {e}"), true));
+                            if let Ok(mut i) = inbox.lock() {
+                                i.push(WebEvent::Message(msg.0, msg.1));
+                            }
+                        }),
+                    ))
+                });
+                Ok("taking a screenshot".into())
+            }
+            FileAction::SaveRecording => {
+                self.toggle_recording();
+                return;
+            }
+        };
+        self.message = Some(match done {
+            Ok(m) => (m, false),
+            Err(e) => (e, true),
+        });
+    }
+
+    /// The page's file picker; the preset arrives with a later frame.
+    fn pick_preset(&mut self) {
+        let inbox = self.web_inbox.clone();
+        wasm_bindgen_futures::spawn_local(async move {
+            let picked = rfd::AsyncFileDialog::new()
+                .add_filter("pendulab preset", &["toml"])
+                .pick_file()
+                .await;
+            let Some(file) = picked else {
+                return;
+            };
+            let name = file.file_name();
+            let bytes = file.read().await;
+            let text = if bytes.len() as u64 > pendulab_core::preset::shipped::MAX_PRESET_BYTES {
+                Err(format!("{name}: too large for a preset"))
+            } else {
+                String::from_utf8(bytes).map_err(|_| format!("{name}: not UTF-8 text"))
+            };
+            if let Ok(mut i) = inbox.lock() {
+                i.push(WebEvent::Opened(name, text));
+            }
+            with_ctx(|ctx| ctx.request_repaint());
+        });
+    }
+
+    /// Start the recording, or stop it and download its GIF.
+    pub fn toggle_recording(&mut self) {
+        let t = self.time;
+        match self.recording.take() {
+            Some(r) if r.is_running() => {
+                self.message = Some(match r.finish(t) {
+                    Ok((bytes, frames, seconds)) => {
+                        let name = format!("{}.gif", stem(self));
+                        match download(&name, "image/gif", &bytes) {
+                            Ok(()) => (
+                                format!("downloaded {name}: {frames} frames, {seconds:.2} s"),
+                                false,
+                            ),
+                            Err(e) => (format!("the recording was not saved: {e}"), true),
+                        }
+                    }
+                    Err(e) => (format!("the recording was not saved: {e}"), true),
+                });
+            }
+            _ => {
+                self.recording = Some(WebRecording::start(t, self.record_scene_only));
+                self.message = Some((
+                    "recording (F9 stops and downloads a GIF): each frame shown for as long as it lasted"
+                        .into(),
+                    false,
+                ));
+            }
+        }
+    }
+
+    /// Nothing to ask for in a window: the browser's actions are immediate.
+    pub(super) fn prompt_ui(&mut self, _: &egui::Context) {}
+
+    /// Take in what the page sent (a picked preset, a message) and the page API's loads;
+    /// publish the state it reads.
+    pub(super) fn poll_saves(&mut self) {
+        let events: Vec<WebEvent> = self
+            .web_inbox
+            .lock()
+            .map(|mut i| std::mem::take(&mut *i))
+            .unwrap_or_default();
+        for e in events {
+            match e {
+                WebEvent::Opened(name, Ok(text)) => {
+                    let _ = self.load_preset_text(&text, &name);
+                }
+                WebEvent::Opened(_, Err(e)) => self.message = Some((e, true)),
+                WebEvent::Message(m, is_err) => self.message = Some((m, is_err)),
+            }
+        }
+        let loads = PAGE_LOADS.with(|l| std::mem::take(&mut *l.borrow_mut()));
+        for f in loads {
+            let _ = self.open_link(&f);
+        }
+    }
+
+    /// Refresh what `window.pendulab.state()` returns.
+    pub(super) fn publish_page_state(&self) {
+        let s = self.page_state().to_string();
+        PAGE_STATE.with(|p| *p.borrow_mut() = s);
+    }
+}
+
+/// Run `f` with the app's egui context, if the app has started.
+pub fn with_ctx(f: impl FnOnce(&egui::Context)) {
+    PAGE_CTX.with(|c| {
+        if let Some(ctx) = c.borrow().as_ref() {
+            f(ctx);
+        }
+    });
+}

@@ -66,6 +66,8 @@ pub enum Action {
     Compare,
     /// Light or dark.
     Theme,
+    /// The link of this experiment to the clipboard.
+    CopyLink,
 }
 
 /// A key, its modifiers, how it is written, and what it does.
@@ -197,6 +199,12 @@ pub const BINDINGS: &[Binding] = &[
         "presentation mode (Esc leaves)",
     ),
     bind(Action::Theme, Key::T, "T", "light or dark"),
+    bind(
+        Action::CopyLink,
+        Key::L,
+        "L",
+        "copy the link of this experiment",
+    ),
     bind(
         Action::Keys,
         Key::Questionmark,

@@ -101,6 +101,10 @@ pub struct PendulabApp {
     trail: VecDeque<[f64; 2]>,
     /// The last message to the user (text, is it an error).
     pub message: Option<(String, bool)>,
+    /// Frames drawn since the window opened (the page API reports it: frame rate).
+    pub frames_drawn: u64,
+    /// Seconds the last frame took on this thread before painting (eframe's measure).
+    pub frame_cpu: Option<f32>,
     inbox: Inbox,
     recent: Vec<PathBuf>,
     /// Show wall-clock solve times (off in headless renders, which must be reproducible).
@@ -188,6 +192,8 @@ impl PendulabApp {
             axis: TimeAxis::default(),
             trail: VecDeque::new(),
             message: None,
+            frames_drawn: 0,
+            frame_cpu: None,
             inbox: Inbox::default(),
             recent: Vec::new(),
             show_timing: true,
@@ -753,6 +759,7 @@ impl PendulabApp {
                     .map_or("controller.kind=lqr".to_string(), |c| c.with.join(", "));
                 self.compare_prompt = Some(compare::ComparePrompt::new(&text));
             }
+            A::CopyLink => self.copy_link(ctx),
             A::Theme => {
                 let dark = ctx.theme() == egui::Theme::Dark;
                 ctx.set_theme(if dark {
@@ -1156,8 +1163,9 @@ pub fn default_preset() -> Preset {
 }
 
 impl eframe::App for PendulabApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
+        self.frame_cpu = frame.info().cpu_usage;
         #[cfg(target_arch = "wasm32")]
         web::PAGE_CTX.with(|c| {
             if c.borrow().is_none() {
@@ -1221,6 +1229,7 @@ impl eframe::App for PendulabApp {
         if let Some(g) = self.governor.as_mut() {
             g.frame(governed);
         }
+        self.frames_drawn += 1;
         #[cfg(target_arch = "wasm32")]
         self.publish_page_state();
     }

@@ -16,7 +16,13 @@ pub fn launch_from_link(fragment: &str) -> Launch {
     }
     match opened(fragment) {
         Ok((launch, _)) => launch,
+        // The default preset itself, not the last session's: the link asked for an
+        // experiment, and the page says which one it shows instead.
         Err(why) => Launch {
+            preset: Some((
+                super::default_preset(),
+                pendulab_core::preset::SHIPPED[0].name.to_string(),
+            )),
             message: Some(format!(
                 "the link could not be opened ({why}): showing the default preset"
             )),
@@ -53,6 +59,21 @@ pub fn parse_speed(text: &str) -> Result<Speed, String> {
             "speed={}: a multiple of real time in [0.1, 10], or max",
             crate::input::escape(text)
         )),
+    }
+}
+
+/// The address links start with: the page's own (without its fragment) on the web, the
+/// site's address the user gave (`PENDULAB_WEB_URL`) on the desktop.
+pub fn link_base() -> Option<String> {
+    #[cfg(target_arch = "wasm32")]
+    {
+        let l = web_sys::window()?.location();
+        let href = l.href().ok()?;
+        Some(href.split('#').next().unwrap_or(&href).to_string())
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        crate::link::web_base()
     }
 }
 
@@ -101,9 +122,30 @@ impl PendulabApp {
         )
     }
 
+    /// Put the link of the settings in force on the clipboard, or say why there is none.
+    pub fn copy_link(&mut self, ctx: &egui::Context) {
+        match link_base() {
+            Some(base) => {
+                let link = self.link(&base);
+                ctx.copy_text(link.clone());
+                self.message = Some((
+                    format!("copied the link ({} characters)", link.len()),
+                    false,
+                ));
+            }
+            None => {
+                self.message = Some((
+                    "Copy link needs the web app's address: set PENDULAB_WEB_URL to it".into(),
+                    true,
+                ))
+            }
+        }
+    }
+
     /// What `window.pendulab.state()` returns: the preset's label, the machine, the
     /// simulated time, the state in the CSV's column order (full precision), the status,
-    /// whether it plays, the speed and the settings in force as preset TOML.
+    /// whether it plays, the speed and the settings in force as preset TOML; with the
+    /// message line's text and the frames drawn (for course pages and tests).
     pub fn page_state(&self) -> serde_json::Value {
         let n = 2 * self.preset.machine.dof();
         serde_json::json!({
@@ -115,6 +157,9 @@ impl PendulabApp {
             "playing": self.playing,
             "speed": self.speed.label(),
             "settings": self.preset.to_toml(),
+            "message": self.message.as_ref().map(|m| m.0.clone()),
+            "frames": self.frames_drawn,
+            "frame_cpu_ms": self.frame_cpu.map(|c| f64::from(c) * 1e3),
         })
     }
 }
@@ -126,7 +171,12 @@ mod tests {
     #[test]
     fn a_bad_link_opens_the_default_preset_with_its_reason() {
         let l = launch_from_link("#preset=nope&play");
-        assert!(l.preset.is_none());
+        let (p, label) = l.preset.unwrap();
+        assert_eq!(
+            (label.as_str(), &p),
+            ("ecp505-stabilize", &super::super::default_preset())
+        );
+        assert!(!l.play);
         let m = l.message.unwrap();
         assert!(
             m.contains("unknown preset `nope`") && m.contains("default preset"),

@@ -11,6 +11,13 @@ use super::PendulabApp;
 use pendulab_core::machine::MACHINES;
 use pendulab_core::preset::{Preset, SHIPPED};
 
+/// What *Record* does: the desktop saves a GIF or an MP4 (through ffmpeg); a browser
+/// has no ffmpeg, so the page downloads a GIF.
+#[cfg(not(target_arch = "wasm32"))]
+const RECORD_TIP: &str = "Record the window (or the scene), each frame shown for the simulated time it lasted; stop to save a GIF or MP4";
+#[cfg(target_arch = "wasm32")]
+const RECORD_TIP: &str = "Record the window (or the scene), each frame shown for the simulated time it lasted; stop to download it as a GIF";
+
 /// Narrowest window (points) whose top bar shows the file and view buttons themselves.
 pub const COMPACT: f32 = 1360.0;
 
@@ -159,7 +166,7 @@ impl PendulabApp {
             let recording = self.recording.as_ref().is_some_and(|r| r.is_running());
             if ui
                 .selectable_label(recording, "Record")
-                .on_hover_text(tip(Action::Record, "Record the window (or the scene), each frame shown for the simulated time it lasted; stop to save a GIF or MP4"))
+                .on_hover_text(tip(Action::Record, RECORD_TIP))
                 .clicked()
             {
                 self.toggle_recording();
@@ -175,6 +182,17 @@ impl PendulabApp {
             } else {
                 ui.checkbox(&mut self.record_scene_only, "scene only")
                     .on_hover_text("Record just the machine (for slides)");
+            }
+            if super::page::link_base().is_some()
+                && ui
+                    .button("Copy link")
+                    .on_hover_text(tip(
+                        Action::CopyLink,
+                        "Copy a link that opens this experiment (its settings, a branch's initial state included) in the web app",
+                    ))
+                    .clicked()
+            {
+                self.act(&ctx, Action::CopyLink);
             }
             ui.separator();
             ui.monospace(format!("t = {:.3} s", self.time));

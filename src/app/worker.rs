@@ -631,8 +631,11 @@ pub enum SimLink {
     },
 }
 
-/// Wall time the browser's worker may take of each frame.
+/// Wall time the browser's worker takes of each frame at least (at speed max).
 pub const SLICE: Duration = Duration::from_millis(8);
+
+/// Wall time the browser's worker takes of a frame at most.
+pub const MAX_SLICE: Duration = Duration::from_millis(50);
 
 impl SimLink {
     /// The worker on the UI thread against the wall clock, in slices (the browser).
@@ -710,9 +713,14 @@ impl SimLink {
                 let now = Instant::now();
                 let wall = now.duration_since(*last).min(Duration::from_millis(100));
                 *last = now;
+                // At speed max (or playing to a time) the simulation takes 60 % of the
+                // page's time, between SLICE and MAX_SLICE a frame: where drawing is
+                // slow (a software rasteriser) it still gets most of the thread, and a
+                // click is answered within a frame.
+                let budget = wall.mul_f64(0.6).clamp(SLICE, MAX_SLICE);
                 worker.guarded(|w| match w.speed() {
                     Speed::Times(x) if !w.running_until() => w.advance(wall.as_secs_f64() * x),
-                    _ => w.advance_for(SLICE),
+                    _ => w.advance_for(budget),
                 });
                 Some(worker.take_batch())
             }

@@ -1,11 +1,12 @@
 //! The command line: `pendulab` (the app), `pendulab app`, `run`, `compare`,
-//! `screenshot`, `record`, `analyze`, `presets`. Each command lives in its own file; they share input
+//! `screenshot`, `record`, `analyze`, `link`, `presets`. Each command lives in its own file; they share input
 //! parsing ([`crate::input`]), writing ([`crate::output`]) and rendering
 //! ([`crate::render`]) with the app.
 
 pub mod analyze;
 pub mod app;
 pub mod compare;
+pub mod link;
 pub mod record;
 pub mod run;
 pub mod screenshot;
@@ -40,6 +41,8 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Stability and robustness studies: contraction, return-map, basin, robustness, disturbance.
     Analyze(analyze::AnalyzeArgs),
+    /// Print the web app's link that opens a preset with overrides (as the app's Copy link).
+    Link(link::LinkArgs),
     /// List the shipped presets, by machine.
     Presets,
 }
@@ -107,6 +110,7 @@ fn command_words(args: &[String]) -> Option<String> {
         "record",
         "compare",
         "analyze",
+        "link",
         "presets",
     ];
     if !known.contains(&first.as_str()) {
@@ -169,6 +173,7 @@ pub fn main() -> ExitCode {
         Some(Command::Record(args)) => record::run(args),
         Some(Command::Analyze(args)) => analyze::run(args),
         Some(Command::Compare(args)) => compare::run(args),
+        Some(Command::Link(args)) => link::run(args),
         Some(Command::Presets) => {
             presets();
             Ok(())

@@ -3,4 +3,6 @@
 //! here exists only on `wasm32`; on other targets this crate is empty.
 
 #[cfg(target_arch = "wasm32")]
+mod fonts;
+#[cfg(target_arch = "wasm32")]
 mod web;

@@ -38,7 +38,10 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
         .start(
             canvas,
             eframe::WebOptions::default(),
-            Box::new(move |cc| Ok(Box::new(PendulabApp::new(cc, launch)))),
+            Box::new(move |cc| {
+                cc.egui_ctx.set_fonts(crate::fonts::default_fonts());
+                Ok(Box::new(PendulabApp::new(cc, launch)))
+            }),
         )
         .await
 }

@@ -27,6 +27,7 @@ pub use robustness::{
 use crate::preset::{ControllerKind, Preset, PresetError};
 use crate::simulation::{Records, RunStatus, Simulation};
 use crate::stats;
+#[cfg(not(target_arch = "wasm32"))]
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use thiserror::Error;
@@ -145,8 +146,12 @@ pub(crate) fn run_cases<T: Send + Clone + 'static>(
         return Ok(slot.iter().map(|v| v.clone().expect("done")).collect());
     }
     let done = AtomicUsize::new(0);
-    let out: Vec<Option<T>> = (0..n)
-        .into_par_iter()
+    // Threads on the desktop; the browser's one thread runs the cases in order.
+    #[cfg(not(target_arch = "wasm32"))]
+    let cases = (0..n).into_par_iter();
+    #[cfg(target_arch = "wasm32")]
+    let cases = 0..n;
+    let out: Vec<Option<T>> = cases
         .map(|i| {
             if progress.cancel.load(Ordering::Relaxed) {
                 return None;

@@ -1,0 +1,80 @@
+//! `pendulab link`: print the web app's link that opens a preset with overrides, exactly
+//! as the app's *Copy link* writes it (the same [`crate::link::Link`]).
+
+use super::PresetArgs;
+use crate::input::{escape, BadInput};
+use crate::link::Link;
+use clap::Args;
+
+/// `pendulab link PRESET [--set ...] [--base URL]`.
+#[derive(Args, Debug)]
+pub struct LinkArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
+    /// The web app's address (where `dist/` is served); default: `PENDULAB_WEB_URL`.
+    #[arg(long, value_name = "URL")]
+    pub base: Option<String>,
+    /// The link starts the run.
+    #[arg(long)]
+    pub play: bool,
+    /// The run's speed: a multiple of real time in [0.1, 10], or `max`.
+    #[arg(long, value_name = "SPEED", allow_hyphen_values = true)]
+    pub speed: Option<String>,
+    /// Play to this simulated time at once and pause there (seconds).
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
+    pub until: Option<String>,
+}
+
+/// The site's address: `http(s)://` or `file://`, without a fragment or spaces.
+fn base(args: &LinkArgs) -> anyhow::Result<String> {
+    let (b, from) = match (&args.base, crate::link::web_base()) {
+        (Some(b), _) => (b.trim().to_string(), "--base"),
+        (None, Some(b)) => (b, "PENDULAB_WEB_URL"),
+        (None, None) => {
+            return Err(BadInput(
+                "a link needs the web app's address: give --base URL (where dist/ is served) or set PENDULAB_WEB_URL".into(),
+            )
+            .into())
+        }
+    };
+    let scheme = ["http://", "https://", "file://"]
+        .iter()
+        .any(|s| b.starts_with(s));
+    if !scheme || b.contains('#') || b.chars().any(char::is_whitespace) {
+        return Err(BadInput(format!(
+            "{from} {}: an address starting with http://, https:// or file://, without `#` or spaces",
+            escape(&b)
+        ))
+        .into());
+    }
+    Ok(b)
+}
+
+/// Print the link.
+pub fn run(args: LinkArgs) -> anyhow::Result<()> {
+    let base = base(&args)?;
+    // Validated exactly as `run` validates it.
+    let preset = args.preset.load(&[])?;
+    let mut link = if pendulab_core::preset::shipped(&args.preset.preset).is_some() {
+        Link {
+            preset: Some(args.preset.preset.clone()),
+            sets: args.preset.sets.clone(),
+            ..Default::default()
+        }
+    } else {
+        // A file: the link carries the preset whole, its overrides applied.
+        Link::of(&preset, "")
+    };
+    link.play = args.play;
+    if let Some(s) = &args.speed {
+        crate::app::page::parse_speed(s).map_err(|e| BadInput(format!("--{e}")))?;
+        link.speed = Some(s.trim().to_string());
+    }
+    if let Some(t) = &args.until {
+        let parsed = Link::parse(&format!("until={}", crate::link::encode(t)))
+            .map_err(|e| BadInput(format!("--{e}")))?;
+        link.until = parsed.until;
+    }
+    println!("{base}{}", link.fragment());
+    Ok(())
+}

@@ -1401,3 +1401,37 @@ fn a_cost_of_zero_or_rounding_noise_sits_on_the_floor_and_every_axis_has_labels(
     h.get_by_label_contains("below 1e-20");
     h.get_by_label_contains("floor 1e-20");
 }
+
+#[test]
+fn copy_link_of_a_branch_opens_the_same_run_bit_for_bit() {
+    let mut a = app("ecp505-disturbance");
+    a.advance(3.0);
+    let mut h = harness(a);
+    h.state_mut().scrub_to(2.3);
+    h.run();
+    h.get_by_label("Continue from here").click();
+    h.run();
+    set_field(&mut h, "tau_c", "0.4");
+    let base = "https://example.org/course/pendulab/";
+    let link = h.state().link(base);
+    let fragment = link
+        .strip_prefix(base)
+        .expect("the link starts with the base");
+    assert!(fragment.starts_with("#toml="), "{fragment}");
+    // Opened in another window: the branch's settings, initial state and start time.
+    let mut b = app("cart-pole-stabilize");
+    b.open_link(fragment).unwrap();
+    assert_eq!(b.preset, h.state().preset);
+    assert!((b.preset.start_time - 2.3).abs() < 1e-9);
+    assert_eq!(b.time, h.state().time);
+    // And played on, the same bits as the branch itself.
+    h.state_mut().advance(1.5);
+    b.advance(1.5);
+    assert!(b.time > 3.7, "played on: {}", b.time);
+    assert_eq!(b.time, h.state().time);
+    assert_eq!(
+        b.page_state()["x"],
+        h.state().page_state()["x"],
+        "bit for bit"
+    );
+}

@@ -3,7 +3,8 @@
 //!
 //! Layers, each using only those below it: [`input`] (parsing and the user's errors),
 //! [`output`] (result sets and run files), [`render`] (offscreen PNG), [`plot_axes`] and
-//! [`study`] (analysis results as files and plots), [`video`] (recordings), then [`app`]
+//! [`study`] (analysis results as files and plots), [`video`] (recordings), [`lesson`]
+//! (lesson files and their checks), then [`app`]
 //! (the egui app), then [`cli`] (the commands, which drive the app for `app`,
 //! `screenshot` and `record`).
 
@@ -15,6 +16,7 @@ pub mod app;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 pub mod input;
+pub mod lesson;
 pub mod link;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod output;

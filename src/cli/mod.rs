@@ -1,11 +1,12 @@
 //! The command line: `pendulab` (the app), `pendulab app`, `run`, `compare`,
-//! `screenshot`, `record`, `analyze`, `link`, `presets`. Each command lives in its own file; they share input
+//! `screenshot`, `record`, `analyze`, `link`, `lesson`, `presets`. Each command lives in its own file; they share input
 //! parsing ([`crate::input`]), writing ([`crate::output`]) and rendering
 //! ([`crate::render`]) with the app.
 
 pub mod analyze;
 pub mod app;
 pub mod compare;
+pub mod lesson;
 pub mod link;
 pub mod record;
 pub mod run;
@@ -41,6 +42,8 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Stability and robustness studies: contraction, return-map, basin, robustness, disturbance.
     Analyze(analyze::AnalyzeArgs),
+    /// Lessons: `pendulab lesson check FILE...` runs every step headless; `lesson list`.
+    Lesson(lesson::LessonArgs),
     /// Print the web app's link that opens a preset with overrides (as the app's Copy link).
     Link(link::LinkArgs),
     /// List the shipped presets, by machine.
@@ -111,6 +114,7 @@ fn command_words(args: &[String]) -> Option<String> {
         "compare",
         "analyze",
         "link",
+        "lesson",
         "presets",
     ];
     if !known.contains(&first.as_str()) {
@@ -165,6 +169,16 @@ pub fn main() -> ExitCode {
     // SIGINT and SIGTERM end every command the same way: temporary files removed, one
     // line, exit status 130 (the app's window included, when started from a terminal).
     crate::output::atomic::install_interrupt_handler();
+    if let Some(Command::Lesson(args)) = cli.command {
+        // Its own exit status: 1 when a step fails its check, 2 for a file that cannot be read.
+        return match lesson::run(args) {
+            Ok(code) => code,
+            Err(e) => {
+                eprintln!("error: {}", escape(&crate::input::message(&e)));
+                ExitCode::from(exit_code(&e))
+            }
+        };
+    }
     let result = match cli.command {
         None => crate::app::run_native(crate::app::Launch::default()),
         Some(Command::App(args)) => app::run(args),
@@ -174,6 +188,7 @@ pub fn main() -> ExitCode {
         Some(Command::Analyze(args)) => analyze::run(args),
         Some(Command::Compare(args)) => compare::run(args),
         Some(Command::Link(args)) => link::run(args),
+        Some(Command::Lesson(_)) => unreachable!("handled above"),
         Some(Command::Presets) => {
             presets();
             Ok(())

@@ -1,0 +1,105 @@
+//! `pendulab lesson check FILE...`: run every step of lessons headless, so their text and
+//! the behaviour they describe cannot drift apart.
+
+use crate::input::BadInput;
+use crate::lesson::{check, Lesson};
+use clap::{Args, Subcommand};
+
+/// `pendulab lesson ...`.
+#[derive(Args, Debug)]
+pub struct LessonArgs {
+    #[command(subcommand)]
+    pub command: LessonCommand,
+}
+
+/// What to do with lessons.
+#[derive(Subcommand, Debug)]
+pub enum LessonCommand {
+    /// Run every step: with a solution the start must not satisfy `expect` and the solution
+    /// must; without one the start must. Exit 1 naming each step that fails.
+    Check {
+        /// Lesson files (Markdown), or shipped lessons by name (see `pendulab lesson list`).
+        #[arg(required = true, value_name = "FILE")]
+        files: Vec<String>,
+    },
+    /// List the shipped lessons.
+    List,
+}
+
+/// A file, or a shipped lesson by name.
+fn open(name: &str) -> anyhow::Result<Lesson> {
+    let path = std::path::Path::new(name);
+    let lesson = if path.exists() {
+        Lesson::load(path)
+    } else if let Some(l) = crate::lesson::SHIPPED
+        .iter()
+        .find(|l| l.name == name || format!("{}.md", l.name) == name)
+    {
+        Lesson::shipped(l)
+    } else {
+        return Err(BadInput(format!(
+            "{}: no such file, and not a shipped lesson (see `pendulab lesson list`)",
+            crate::input::escape(name)
+        ))
+        .into());
+    };
+    lesson.map_err(|e| BadInput(e.to_string()).into())
+}
+
+/// Run the command.
+pub fn run(args: LessonArgs) -> anyhow::Result<std::process::ExitCode> {
+    match args.command {
+        LessonCommand::List => {
+            for l in crate::lesson::SHIPPED {
+                let title = Lesson::shipped(l).map(|l| l.title).unwrap_or_default();
+                println!("{:<32} {title}", l.name);
+            }
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+        LessonCommand::Check { files } => {
+            let lessons = files
+                .iter()
+                .map(|f| open(f))
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            let mut failed = 0;
+            let mut steps = 0;
+            for l in &lessons {
+                for (i, s) in l.steps.iter().enumerate() {
+                    steps += 1;
+                    let at = format!("{}:{}: step {} `{}`", l.source, s.line, i + 1, s.title);
+                    match check(s) {
+                        Ok(c) => match c.failure {
+                            None => {
+                                let what = match &c.solution {
+                                    Some(v) => {
+                                        format!("start not yet ({}); solution holds ({v})", c.start)
+                                    }
+                                    None => format!("holds ({})", c.start),
+                                };
+                                println!("ok   {at}: {what}");
+                            }
+                            Some(f) => {
+                                failed += 1;
+                                println!("FAIL {at}: {f}");
+                            }
+                        },
+                        Err(e) => {
+                            failed += 1;
+                            println!("FAIL {at}: {e}");
+                        }
+                    }
+                }
+            }
+            println!(
+                "{} lesson(s), {steps} step(s): {} passed, {failed} failed",
+                lessons.len(),
+                steps - failed
+            );
+            Ok(if failed == 0 {
+                std::process::ExitCode::SUCCESS
+            } else {
+                std::process::ExitCode::from(1)
+            })
+        }
+    }
+}

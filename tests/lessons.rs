@@ -1,0 +1,95 @@
+//! Lessons: every shipped lesson passes its own check, the folder and the shipped list
+//! agree, and `pendulab lesson check` fails a broken copy naming the step and values.
+
+use pendulab::lesson::{check, Lesson, SHIPPED};
+use std::process::Command;
+
+#[test]
+fn every_shipped_lesson_passes_its_check() {
+    assert!(SHIPPED.len() >= 8);
+    for l in SHIPPED {
+        let lesson = Lesson::shipped(l).unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            !lesson.title.is_empty() && !lesson.intro.is_empty(),
+            "{}",
+            l.name
+        );
+        for s in &lesson.steps {
+            let c = check(s).unwrap_or_else(|e| panic!("{}: {}: {e}", l.name, s.title));
+            assert_eq!(c.failure, None, "{}: {}", l.name, s.title);
+            assert!(
+                !s.text.is_empty(),
+                "{}: {}: a step says something",
+                l.name,
+                s.title
+            );
+        }
+    }
+}
+
+#[test]
+fn the_lessons_folder_holds_exactly_the_shipped_lessons() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/lessons");
+    let mut files: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    let shipped: Vec<String> = SHIPPED.iter().map(|l| format!("{}.md", l.name)).collect();
+    assert_eq!(
+        files, shipped,
+        "lessons/ and lesson::SHIPPED list the same files, in order"
+    );
+}
+
+fn pendulab(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn lesson_check_fails_a_broken_copy_naming_the_step_and_its_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = SHIPPED
+        .iter()
+        .find(|l| l.name == "03-tau-c-and-the-input")
+        .unwrap();
+    // The "solution" is a value that still asks too much of the motor.
+    let broken = good.text.replace(
+        "solution = [\"controller.tau_c=1.3\"]",
+        "solution = [\"controller.tau_c=0.6\"]",
+    );
+    assert_ne!(broken, good.text);
+    let file = dir.path().join("broken.md");
+    std::fs::write(&file, &broken).unwrap();
+    let o = pendulab(&["lesson", "check", file.to_str().unwrap(), "02-one-decision"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(
+        out.contains("FAIL")
+            && out.contains("broken.md:7: step 1")
+            && out.contains("status = \"fell\""),
+        "{out}"
+    );
+    assert!(out.contains("ok   lessons/02-one-decision.md"), "{out}");
+    assert!(out.contains("3 step(s): 2 passed, 1 failed"), "{out}");
+    // A file that is no lesson: exit 2, its line and the rule.
+    let bad = dir.path().join("bad.md");
+    std::fs::write(
+        &bad,
+        "# L\n\n## S\n\n```toml\npreset = \"ecp505-stabilize\"\nexpect = \"max_abs_x < 1\"\n```\n",
+    )
+    .unwrap();
+    let o = pendulab(&["lesson", "check", bad.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("bad.md:7:") && e.contains("`max_abs_x` is not a field"),
+        "{e}"
+    );
+    let o = pendulab(&["lesson", "check", "no-such-lesson"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("pendulab lesson list"));
+}

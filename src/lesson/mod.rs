@@ -144,7 +144,10 @@ impl Step {
     }
 }
 
-fn heading<'a>(line: &'a str, level: usize) -> Option<&'a str> {
+/// A step as read: its heading's line, its title, and its numbered lines.
+type RawStep = (usize, String, Vec<(usize, String)>);
+
+fn heading(line: &str, level: usize) -> Option<&str> {
     let hashes = "#".repeat(level);
     let rest = line.strip_prefix(&hashes)?;
     if rest.starts_with('#') {
@@ -176,7 +179,7 @@ impl Lesson {
         }
         let mut title = None;
         let mut intro = String::new();
-        let mut raw: Vec<(usize, String, Vec<(usize, String)>)> = Vec::new();
+        let mut raw: Vec<RawStep> = Vec::new();
         let mut fence: Option<String> = None;
         for (i, line) in text.lines().enumerate() {
             let n = i + 1;

@@ -1435,3 +1435,75 @@ fn copy_link_of_a_branch_opens_the_same_run_bit_for_bit() {
         "bit for bit"
     );
 }
+
+/// Frames until `done` holds (the lesson check runs on its own thread).
+fn run_until(h: &mut Harness<'_, PendulabApp>, done: impl Fn(&PendulabApp) -> bool) {
+    for _ in 0..500 {
+        h.run();
+        if done(h.state()) {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    panic!("timed out");
+}
+
+#[test]
+fn a_lesson_step_starts_checks_the_live_settings_and_its_solution_completes_it() {
+    use pendulab::app::lessons::Check;
+    let checked = |a: &PendulabApp| matches!(a.lessons.check, Check::Done { .. });
+    let mut h = wgpu_harness(app("ecp505-stabilize"));
+    h.key_press(egui::Key::G);
+    h.run();
+    assert!(h.state().lessons.open);
+    let i = h
+        .state()
+        .lessons
+        .lessons
+        .iter()
+        .position(|l| l.source == "lessons/03-tau-c-and-the-input.md")
+        .unwrap();
+    h.state_mut().lessons.current = i;
+    h.run();
+    h.get_by_label("Start this step").click();
+    run_until(&mut h, checked);
+    assert_eq!(
+        h.state().preset.controller.tau_c,
+        0.5,
+        "the step's settings"
+    );
+    assert_eq!(h.state().preset.simulation.duration, 6.0);
+    assert!(!h.state().lessons.is_done(i, 0));
+    h.get_by_label_contains("not yet: status = \"fell\"");
+    // A change the student makes is checked again: still too short.
+    let changed = Preset::load(
+        "cart-pole-short-tau-c",
+        &[
+            "simulation.duration=6.0".into(),
+            "controller.tau_c=0.6".into(),
+        ],
+    )
+    .unwrap();
+    h.state_mut()
+        .load_preset_text(&changed.to_toml(), "student")
+        .unwrap();
+    run_until(&mut h, |a| {
+        checked(a) && a.preset.controller.tau_c == 0.6 && {
+            let Check::Done { toml, .. } = &a.lessons.check else {
+                return false;
+            };
+            toml.contains("tau_c = 0.6")
+        }
+    });
+    assert!(!h.state().lessons.is_done(i, 0));
+    h.get_by_label("Show solution").click();
+    run_until(&mut h, |a| a.lessons.is_done(i, 0));
+    assert_eq!(h.state().preset.controller.tau_c, 1.3);
+    h.get_by_label_contains("done: status = \"completed\"");
+    h.run();
+    h.snapshot("lesson_step_done");
+    // Progress is remembered with the session.
+    let stored = h.state().save_state();
+    let (_, p) = pendulab::app::persistence::restore(&stored).unwrap();
+    assert_eq!(p.lessons_done["lessons/03-tau-c-and-the-input.md"], [0]);
+}

@@ -16,6 +16,10 @@ if ! wasm-bindgen --version 2>/dev/null | grep -q " $version\$"; then
   # resolves from crates.io.
   cargo install --quiet wasm-bindgen-cli --version "$version"
 fi
+# The flags of .cargo/config.toml, and the source paths in panic locations shortened
+# (the crates' registry folder and this checkout's): 70 KB less wasm.
+registry="${CARGO_HOME:-$HOME/.cargo}/registry/src"
+export CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUSTFLAGS="-C target-feature=+simd128 --remap-path-prefix=$registry/= --remap-path-prefix=$PWD/="
 cargo build --quiet --target wasm32-unknown-unknown -p pendulab-web --profile web
 rm -rf "$out.tmp"
 mkdir -p "$out.tmp"

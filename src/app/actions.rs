@@ -60,6 +60,13 @@ impl PendulabApp {
                     })
             }
             FileAction::SaveRecording => self.save_recording(path),
+            FileAction::OpenLesson => crate::lesson::Lesson::load(path)
+                .map(|l| {
+                    let msg = format!("opened the lesson {}", l.title);
+                    self.lessons.add(l);
+                    msg
+                })
+                .map_err(|e| e.to_string()),
         };
         match done {
             Ok(msg) => {
@@ -133,7 +140,7 @@ impl PendulabApp {
                 }
             }
             PromptOutcome::Confirmed(path) => {
-                if prompt.action != FileAction::Open {
+                if !matches!(prompt.action, FileAction::Open | FileAction::OpenLesson) {
                     if let Some(dir) = files::missing_folder(&path) {
                         // Saving would make folders: ask first.
                         prompt.missing = Some(dir);

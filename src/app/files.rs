@@ -23,6 +23,8 @@ pub enum FileAction {
     SaveState,
     /// The live recording as a GIF or an MP4.
     SaveRecording,
+    /// Open a lesson file.
+    OpenLesson,
 }
 
 impl FileAction {
@@ -36,13 +38,14 @@ impl FileAction {
             Self::ExportStudy => "Export results.csv, plot.png and summary.json into a folder",
             Self::SaveState => "Save the settings and this moment as a preset",
             Self::SaveRecording => "Save the recording (.gif, or .mp4 with ffmpeg)",
+            Self::OpenLesson => "Open a lesson",
         }
     }
 
     /// The confirm button.
     pub fn verb(&self) -> &'static str {
         match self {
-            Self::Open => "Open",
+            Self::Open | Self::OpenLesson => "Open",
             Self::Save | Self::Screenshot | Self::SaveState | Self::SaveRecording => "Save",
             Self::ExportCsv | Self::ExportStudy => "Export",
         }
@@ -58,6 +61,7 @@ impl FileAction {
         let here = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
         here.join(match self {
             Self::Open | Self::Save => "preset.toml",
+            Self::OpenLesson => "lesson.md",
             Self::SaveState => "moment.toml",
             Self::SaveRecording => "pendulab.gif",
             Self::ExportCsv => "pendulab-export",
@@ -76,6 +80,7 @@ impl FileAction {
         }
         match self {
             Self::Open => d.add_filter("pendulab preset", &["toml"]).pick_file(),
+            Self::OpenLesson => d.add_filter("lesson (Markdown)", &["md"]).pick_file(),
             Self::Save | Self::SaveState => d
                 .add_filter("pendulab preset", &["toml"])
                 .set_file_name("preset.toml")

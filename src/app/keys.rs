@@ -68,6 +68,8 @@ pub enum Action {
     Theme,
     /// The link of this experiment to the clipboard.
     CopyLink,
+    /// The Lessons window.
+    Lessons,
 }
 
 /// A key, its modifiers, how it is written, and what it does.
@@ -199,6 +201,7 @@ pub const BINDINGS: &[Binding] = &[
         "presentation mode (Esc leaves)",
     ),
     bind(Action::Theme, Key::T, "T", "light or dark"),
+    bind(Action::Lessons, Key::G, "G", "the lessons (a guided tour)"),
     bind(
         Action::CopyLink,
         Key::L,

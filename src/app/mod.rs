@@ -14,6 +14,8 @@ pub mod frame_stats;
 pub mod history;
 pub mod keys;
 pub mod layout;
+pub mod lessons;
+pub mod markdown;
 pub mod page;
 pub mod params;
 pub mod persistence;
@@ -103,6 +105,8 @@ pub struct PendulabApp {
     pub message: Option<(String, bool)>,
     /// Frames drawn since the window opened (the page API reports it: frame rate).
     pub frames_drawn: u64,
+    /// The lessons, the step shown and the steps done.
+    pub lessons: lessons::Lessons,
     /// Seconds the last frame took on this thread before painting (eframe's measure).
     pub frame_cpu: Option<f32>,
     inbox: Inbox,
@@ -193,6 +197,7 @@ impl PendulabApp {
             trail: VecDeque::new(),
             message: None,
             frames_drawn: 0,
+            lessons: Default::default(),
             frame_cpu: None,
             inbox: Inbox::default(),
             recent: Vec::new(),
@@ -257,6 +262,7 @@ impl PendulabApp {
             app.speed = p.start_speed();
             app.window = p.window;
             app.recent = p.recent;
+            app.lessons.done = p.lessons_done;
             if launch.preset.is_none() {
                 app.params.kick = p.kick;
             }
@@ -760,6 +766,7 @@ impl PendulabApp {
                 self.compare_prompt = Some(compare::ComparePrompt::new(&text));
             }
             A::CopyLink => self.copy_link(ctx),
+            A::Lessons => self.lessons.open = !self.lessons.open,
             A::Theme => {
                 let dark = ctx.theme() == egui::Theme::Dark;
                 ctx.set_theme(if dark {
@@ -892,7 +899,8 @@ impl PendulabApp {
         }
     }
 
-    fn save_state(&self) -> String {
+    /// The session as eframe stores it (JSON of [`Persisted`]).
+    pub fn save_state(&self) -> String {
         serde_json::to_string(&Persisted {
             preset_toml: self.preset.to_toml(),
             preset_label: self.preset_label.clone(),
@@ -900,6 +908,7 @@ impl PendulabApp {
             window: self.window,
             recent: self.recent.clone(),
             kick: self.params.kick,
+            lessons_done: self.lessons.done.clone(),
         })
         .unwrap_or_default()
     }
@@ -1202,6 +1211,7 @@ impl eframe::App for PendulabApp {
             self.presentation_ui(ui);
         } else {
             self.window_ui(ui);
+            self.lessons_window(&ctx);
         }
 
         if let Some(r) = self.recording.as_mut().filter(|r| r.is_running()) {

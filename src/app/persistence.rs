@@ -26,6 +26,9 @@ pub struct Persisted {
     pub recent: Vec<PathBuf>,
     /// Kick size (N m).
     pub kick: f64,
+    /// Lesson steps done, by lesson source (absent in sessions stored before lessons).
+    #[serde(default)]
+    pub lessons_done: std::collections::BTreeMap<String, Vec<usize>>,
 }
 
 impl Persisted {

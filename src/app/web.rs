@@ -26,6 +26,8 @@ pub enum WebEvent {
     Opened(String, Result<String, String>),
     /// A message for the message line.
     Message(String, bool),
+    /// A lesson file the user picked: its name and text (or why it could not be read).
+    OpenedLesson(String, Result<String, String>),
 }
 
 /// The events waiting for the next frame.
@@ -281,6 +283,12 @@ impl PendulabApp {
                 self.toggle_recording();
                 return;
             }
+            FileAction::OpenLesson => {
+                self.pick_text("lesson (Markdown)", &["md"], |name, text| {
+                    WebEvent::OpenedLesson(name, text)
+                });
+                Ok("choose a lesson file".into())
+            }
         };
         self.message = Some(match done {
             Ok(m) => (m, false),
@@ -290,10 +298,20 @@ impl PendulabApp {
 
     /// The page's file picker; the preset arrives with a later frame.
     fn pick_preset(&mut self) {
+        self.pick_text("pendulab preset", &["toml"], WebEvent::Opened);
+    }
+
+    /// The page's file picker for a text file; `event` carries it to a later frame.
+    fn pick_text(
+        &mut self,
+        what: &'static str,
+        extensions: &'static [&'static str],
+        event: impl FnOnce(String, Result<String, String>) -> WebEvent + 'static,
+    ) {
         let inbox = self.web_inbox.clone();
         wasm_bindgen_futures::spawn_local(async move {
             let picked = rfd::AsyncFileDialog::new()
-                .add_filter("pendulab preset", &["toml"])
+                .add_filter(what, extensions)
                 .pick_file()
                 .await;
             let Some(file) = picked else {
@@ -302,12 +320,12 @@ impl PendulabApp {
             let name = file.file_name();
             let bytes = file.read().await;
             let text = if bytes.len() as u64 > pendulab_core::preset::shipped::MAX_PRESET_BYTES {
-                Err(format!("{name}: too large for a preset"))
+                Err(format!("{name}: too large"))
             } else {
                 String::from_utf8(bytes).map_err(|_| format!("{name}: not UTF-8 text"))
             };
             if let Ok(mut i) = inbox.lock() {
-                i.push(WebEvent::Opened(name, text));
+                i.push(event(name, text));
             }
             with_ctx(|ctx| ctx.request_repaint());
         });
@@ -359,7 +377,18 @@ impl PendulabApp {
                 WebEvent::Opened(name, Ok(text)) => {
                     let _ = self.load_preset_text(&text, &name);
                 }
-                WebEvent::Opened(_, Err(e)) => self.message = Some((e, true)),
+                WebEvent::Opened(_, Err(e)) | WebEvent::OpenedLesson(_, Err(e)) => {
+                    self.message = Some((e, true))
+                }
+                WebEvent::OpenedLesson(name, Ok(text)) => {
+                    match crate::lesson::Lesson::parse(&text, &name, None) {
+                        Ok(l) => {
+                            self.message = Some((format!("opened the lesson {}", l.title), false));
+                            self.lessons.add(l);
+                        }
+                        Err(e) => self.message = Some((e.to_string(), true)),
+                    }
+                }
                 WebEvent::Message(m, is_err) => self.message = Some((m, is_err)),
             }
         }

@@ -219,6 +219,13 @@ impl PendulabApp {
                 self.show_params = Some(!params_open);
             }
             if ui
+                .selectable_label(self.lessons.open, "Lessons")
+                .on_hover_text(tip(Action::Lessons, "Guided steps through the method"))
+                .clicked()
+            {
+                self.lessons.open = !self.lessons.open;
+            }
+            if ui
                 .selectable_label(section_open, "Section")
                 .on_hover_text(tip(
                     Action::ToggleSection,

@@ -1,0 +1,361 @@
+//! The *Lessons* window: a lesson's text rendered from its Markdown, *Start this step*
+//! loading the step's settings, the step's check on the settings in force (run again
+//! whenever they change), *Show solution*, and the steps done (remembered between
+//! sessions).
+//!
+//! The check is the step's `expect` on the `summary.json` of the settings in force, run
+//! as `pendulab run` would (off the UI thread on the desktop); what the student
+//! changes in the app (parameters, the preset, a solution) is what is checked.
+
+use super::PendulabApp;
+use crate::lesson::{summary_of, verdict, Lesson, Step, Verdict};
+use egui::{Color32, RichText, Ui};
+use pendulab_core::preset::Preset;
+use std::collections::BTreeMap;
+
+/// Where a step's check is.
+#[derive(Debug)]
+pub enum Check {
+    /// No step started.
+    Idle,
+    /// Running on these settings (TOML).
+    Running {
+        /// The settings being checked.
+        toml: String,
+        /// The result, when the thread sends it.
+        #[cfg(not(target_arch = "wasm32"))]
+        rx: std::sync::mpsc::Receiver<Result<Verdict, String>>,
+    },
+    /// Checked on these settings.
+    Done {
+        /// The settings checked.
+        toml: String,
+        /// What the check found (or why it could not run).
+        result: Result<Verdict, String>,
+    },
+}
+
+/// The lessons and where the student is.
+pub struct Lessons {
+    /// The lessons on offer: the shipped ones, then files opened.
+    pub lessons: Vec<Lesson>,
+    /// The lesson shown.
+    pub current: usize,
+    /// Its step shown.
+    pub step: usize,
+    /// The step whose check runs on the live settings (lesson, step), once started.
+    pub active: Option<(usize, usize)>,
+    /// Steps done, by lesson source.
+    pub done: BTreeMap<String, Vec<usize>>,
+    /// The active step's check.
+    pub check: Check,
+    /// The window is open.
+    pub open: bool,
+}
+
+impl Default for Lessons {
+    fn default() -> Self {
+        let lessons = crate::lesson::SHIPPED
+            .iter()
+            .filter_map(|l| match Lesson::shipped(l) {
+                Ok(l) => Some(l),
+                Err(e) => {
+                    log::error!("shipped lesson {}: {e}", l.name);
+                    None
+                }
+            })
+            .collect();
+        Self {
+            lessons,
+            current: 0,
+            step: 0,
+            active: None,
+            done: BTreeMap::new(),
+            check: Check::Idle,
+            open: false,
+        }
+    }
+}
+
+impl Lessons {
+    /// Is this step done?
+    pub fn is_done(&self, lesson: usize, step: usize) -> bool {
+        self.lessons
+            .get(lesson)
+            .and_then(|l| self.done.get(&l.source))
+            .is_some_and(|d| d.contains(&step))
+    }
+
+    fn mark_done(&mut self, lesson: usize, step: usize) {
+        if let Some(l) = self.lessons.get(lesson) {
+            let d = self.done.entry(l.source.clone()).or_default();
+            if !d.contains(&step) {
+                d.push(step);
+                d.sort_unstable();
+            }
+        }
+    }
+
+    /// Add a lesson (a teacher's file) and show it.
+    pub fn add(&mut self, lesson: Lesson) {
+        match self.lessons.iter().position(|l| l.source == lesson.source) {
+            Some(i) => {
+                self.lessons[i] = lesson;
+                self.current = i;
+            }
+            None => {
+                self.lessons.push(lesson);
+                self.current = self.lessons.len() - 1;
+            }
+        }
+        self.step = 0;
+        self.open = true;
+    }
+
+    fn step_of(&self, (l, s): (usize, usize)) -> Option<&Step> {
+        self.lessons.get(l)?.steps.get(s)
+    }
+
+    /// Run the active step's check on `preset` if it has not been checked on it yet;
+    /// take a finished check's result.
+    pub fn poll(&mut self, preset: &Preset) {
+        let Some(active) = self.active else {
+            return;
+        };
+        #[cfg(not(target_arch = "wasm32"))]
+        if let Check::Running { toml, rx } = &self.check {
+            if let Ok(result) = rx.try_recv() {
+                self.check = Check::Done {
+                    toml: toml.clone(),
+                    result,
+                };
+            }
+        }
+        if let Check::Done { result: Ok(v), .. } = &self.check {
+            if v.holds {
+                self.mark_done(active.0, active.1);
+            }
+        }
+        let toml = preset.to_toml();
+        let current = match &self.check {
+            Check::Running { toml: t, .. } | Check::Done { toml: t, .. } => *t == toml,
+            Check::Idle => false,
+        };
+        if current {
+            return;
+        }
+        let Some(step) = self.step_of(active).cloned() else {
+            return;
+        };
+        let preset = preset.clone();
+        let run = move || verdict(&step, &summary_of(&preset, None));
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let (tx, rx) = std::sync::mpsc::channel();
+            std::thread::Builder::new()
+                .name("pendulab-lesson-check".into())
+                .spawn(move || {
+                    let _ = tx.send(run());
+                })
+                .expect("the check's thread starts");
+            self.check = Check::Running { toml, rx };
+        }
+        // The browser has one thread: a step's run takes a fraction of a second there.
+        #[cfg(target_arch = "wasm32")]
+        {
+            self.check = Check::Done {
+                toml,
+                result: run(),
+            };
+        }
+    }
+}
+
+/// What the window asks the app to do.
+enum Ask {
+    Load(Box<Preset>, String),
+    Error(String),
+    #[cfg(not(target_arch = "wasm32"))]
+    OpenFile,
+}
+
+impl PendulabApp {
+    /// The Lessons window, when open.
+    pub(super) fn lessons_window(&mut self, ctx: &egui::Context) {
+        self.lessons.poll(&self.preset);
+        if matches!(self.lessons.check, Check::Running { .. }) {
+            ctx.request_repaint_after(std::time::Duration::from_millis(100));
+        }
+        if !self.lessons.open {
+            return;
+        }
+        let mut open = true;
+        let mut ask = None;
+        let width = (ctx.content_rect().width() * 0.32).clamp(300.0, 460.0);
+        egui::Window::new("Lessons")
+            .open(&mut open)
+            .default_width(width)
+            .default_height(ctx.content_rect().height() * 0.7)
+            .anchor(egui::Align2::RIGHT_TOP, [-12.0, 60.0])
+            .show(ctx, |ui| ask = self.lessons_ui(ui));
+        self.lessons.open = open;
+        match ask {
+            Some(Ask::Load(p, label)) => {
+                self.scrub = None;
+                self.preset_label = label;
+                self.reset_to(*p);
+            }
+            Some(Ask::Error(e)) => self.message = Some((e, true)),
+            #[cfg(not(target_arch = "wasm32"))]
+            Some(Ask::OpenFile) => self.ask(super::files::FileAction::OpenLesson),
+            None => {}
+        }
+    }
+
+    fn lessons_ui(&mut self, ui: &mut Ui) -> Option<Ask> {
+        let mut ask = None;
+        let l = &mut self.lessons;
+        if l.lessons.is_empty() {
+            ui.label("no lessons");
+            return None;
+        }
+        ui.horizontal(|ui| {
+            let title = l.lessons[l.current].title.replace('`', "");
+            let label = ui.label("lesson");
+            egui::ComboBox::from_id_salt("lesson")
+                .width(ui.available_width() - 70.0)
+                .selected_text(title)
+                .show_ui(ui, |ui| {
+                    for i in 0..l.lessons.len() {
+                        let n = l.lessons[i].steps.len();
+                        let done = (0..n).filter(|&s| l.is_done(i, s)).count();
+                        let text = format!("{} ({done}/{n})", l.lessons[i].title.replace('`', ""));
+                        if ui.selectable_label(i == l.current, text).clicked() {
+                            l.current = i;
+                            l.step = 0;
+                        }
+                    }
+                })
+                .response
+                .labelled_by(label.id);
+            #[cfg(not(target_arch = "wasm32"))]
+            if ui
+                .button("Open...")
+                .on_hover_text("Open a lesson file (Markdown)")
+                .clicked()
+            {
+                ask = Some(Ask::OpenFile);
+            }
+        });
+        let lesson = l.lessons[l.current].clone();
+        let n = lesson.steps.len();
+        l.step = l.step.min(n - 1);
+        ui.horizontal(|ui| {
+            if ui.add_enabled(l.step > 0, egui::Button::new("<")).clicked() {
+                l.step -= 1;
+            }
+            ui.label(format!("step {} of {n}", l.step + 1));
+            if ui
+                .add_enabled(l.step + 1 < n, egui::Button::new(">"))
+                .clicked()
+            {
+                l.step += 1;
+            }
+            for s in 0..n {
+                let mark = if l.is_done(l.current, s) { "done" } else { "-" };
+                let text = RichText::new(mark).small();
+                let text = if s == l.step {
+                    text.strong()
+                } else {
+                    text.weak()
+                };
+                if ui.selectable_label(s == l.step, text).clicked() {
+                    l.step = s;
+                }
+            }
+        });
+        ui.separator();
+        let step = lesson.steps[l.step].clone();
+        let here = (l.current, l.step);
+        let active = l.active == Some(here);
+        ui.heading(&step.title);
+        ui.horizontal_wrapped(|ui| {
+            if ui
+                .button(if active {
+                    "Restart this step"
+                } else {
+                    "Start this step"
+                })
+                .on_hover_text(format!(
+                    "Load {} with {}",
+                    step.preset,
+                    if step.set.is_empty() {
+                        "its own settings".to_string()
+                    } else {
+                        step.set.join(", ")
+                    }
+                ))
+                .clicked()
+            {
+                match Preset::load(&step.preset, &step.start_overrides()) {
+                    Ok(p) => {
+                        l.active = Some(here);
+                        l.check = Check::Idle;
+                        ask = Some(Ask::Load(Box::new(p), format!("lesson: {}", step.title)));
+                    }
+                    Err(e) => ask = Some(Ask::Error(e.to_string())),
+                }
+            }
+            if let Some(sol) = step.solution_overrides().filter(|_| active) {
+                if ui
+                    .button("Show solution")
+                    .on_hover_text(step.solution.clone().unwrap_or_default().join(", "))
+                    .clicked()
+                {
+                    match Preset::load(&step.preset, &sol) {
+                        Ok(p) => {
+                            ask = Some(Ask::Load(
+                                Box::new(p),
+                                format!("lesson: {} (solution)", step.title),
+                            ))
+                        }
+                        Err(e) => ask = Some(Ask::Error(e.to_string())),
+                    }
+                }
+            }
+        });
+        if active {
+            let (text, colour) = match &l.check {
+                Check::Idle | Check::Running { .. } => ("checking...".to_string(), Color32::GRAY),
+                Check::Done { result: Ok(v), .. } if v.holds => {
+                    (format!("done: {v}"), Color32::from_rgb(60, 170, 90))
+                }
+                Check::Done { result: Ok(v), .. } => {
+                    (format!("not yet: {v}"), Color32::from_rgb(220, 140, 40))
+                }
+                Check::Done { result: Err(e), .. } => {
+                    (format!("cannot check: {e}"), Color32::from_rgb(220, 70, 60))
+                }
+            };
+            ui.label(RichText::new(text).color(colour))
+                .on_hover_text(format!("expect: {}", step.expect_text));
+        } else {
+            ui.label(
+                RichText::new(format!("expect: {}", step.expect_text))
+                    .small()
+                    .weak(),
+            );
+        }
+        ui.separator();
+        egui::ScrollArea::vertical()
+            .id_salt("lesson text")
+            .show(ui, |ui| {
+                if l.step == 0 && !lesson.intro.is_empty() {
+                    super::markdown::show(ui, &lesson.intro);
+                    ui.separator();
+                }
+                super::markdown::show(ui, &step.text);
+            });
+        ask
+    }
+}

@@ -175,7 +175,6 @@ impl Lessons {
 enum Ask {
     Load(Box<Preset>, String),
     Error(String),
-    #[cfg(not(target_arch = "wasm32"))]
     OpenFile,
 }
 
@@ -206,7 +205,6 @@ impl PendulabApp {
                 self.reset_to(*p);
             }
             Some(Ask::Error(e)) => self.message = Some((e, true)),
-            #[cfg(not(target_arch = "wasm32"))]
             Some(Ask::OpenFile) => self.ask(super::files::FileAction::OpenLesson),
             None => {}
         }
@@ -238,7 +236,6 @@ impl PendulabApp {
                 })
                 .response
                 .labelled_by(label.id);
-            #[cfg(not(target_arch = "wasm32"))]
             if ui
                 .button("Open...")
                 .on_hover_text("Open a lesson file (Markdown)")

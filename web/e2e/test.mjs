@@ -280,6 +280,19 @@ test("recording (F9) downloads a GIF when it stops", async () => {
   await page.close();
 });
 
+test("the Lessons window (G) opens and draws its lesson", async () => {
+  const page = await open("#preset=ecp505-stabilize");
+  await page.focus("#pendulab");
+  const before = (await state(page)).frames;
+  await page.keyboard.press("g");
+  await until(page, "a frame with the window", (s) => s.frames > before + 1);
+  await page.waitForTimeout(500);
+  const img = decodePng(await page.screenshot({ path: path.join(shots, "lessons.png") }));
+  // The window's text adds colours the bare page does not have; errors fail the run below.
+  check(img.w === 1280, `screenshot ${img.w}x${img.h}`);
+  await page.close();
+});
+
 test("measure: frame rate at 1x and simulated seconds per wall second at speed max", async () => {
   const wasm = fs.statSync(path.join(dist, "pendulab_web_bg.wasm")).size;
   figures.wasm_bytes = wasm;

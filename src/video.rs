@@ -151,6 +151,19 @@ pub fn from_color_image(image: &egui::ColorImage) -> Result<image::RgbaImage> {
         .ok_or_else(|| anyhow::anyhow!("bad screenshot size"))
 }
 
+/// The part of `img` inside `rect` (pixels), clamped to the image and at least 1x1:
+/// the scene of a window's frame, for recordings of the scene only.
+pub fn crop(img: &image::RgbaImage, rect: egui::Rect) -> image::RgbaImage {
+    let (x, y) = (rect.min.x.max(0.0) as u32, rect.min.y.max(0.0) as u32);
+    let w = (rect.width() as u32)
+        .min(img.width().saturating_sub(x))
+        .max(1);
+    let h = (rect.height() as u32)
+        .min(img.height().saturating_sub(y))
+        .max(1);
+    image::imageops::crop_imm(img, x, y, w, h).to_image()
+}
+
 /// `frame` at `size` (resized if it is not, e.g. a window that changed size).
 pub fn fitted(frame: Frame, (w, h): (u32, u32)) -> Frame {
     if frame.0.dimensions() == (w, h) {

@@ -129,12 +129,7 @@ fn store(dir: &Path, k: usize, image: &egui::ColorImage, crop: Option<egui::Rect
         return false;
     };
     if let Some(r) = crop {
-        let (x, y) = (r.min.x.max(0.0) as u32, r.min.y.max(0.0) as u32);
-        let cw = (r.width() as u32).min(img.width().saturating_sub(x)).max(1);
-        let ch = (r.height() as u32)
-            .min(img.height().saturating_sub(y))
-            .max(1);
-        img = image::imageops::crop_imm(&img, x, y, cw, ch).to_image();
+        img = crate::video::crop(&img, r);
     }
     img.save(frame_path(dir, k)).is_ok()
 }

@@ -176,12 +176,7 @@ impl WebRecording {
                     return;
                 };
                 if let Some(r) = crop {
-                    let (x, y) = (r.min.x.max(0.0) as u32, r.min.y.max(0.0) as u32);
-                    let w = (r.width() as u32).min(img.width().saturating_sub(x)).max(1);
-                    let h = (r.height() as u32)
-                        .min(img.height().saturating_sub(y))
-                        .max(1);
-                    img = image::imageops::crop_imm(&img, x, y, w, h).to_image();
+                    img = crate::video::crop(&img, r);
                 }
                 if let Ok(mut s) = shared.lock() {
                     s.take(img, t);

@@ -46,15 +46,16 @@ fn open(name: &str) -> anyhow::Result<Lesson> {
     lesson.map_err(|e| BadInput(e.to_string()).into())
 }
 
-/// Run the command.
-pub fn run(args: LessonArgs) -> anyhow::Result<std::process::ExitCode> {
+/// Run the command: a failed step is an error (exit 1), a file that cannot be read is bad
+/// input (exit 2).
+pub fn run(args: LessonArgs) -> anyhow::Result<()> {
     match args.command {
         LessonCommand::List => {
             for l in crate::lesson::SHIPPED {
                 let title = Lesson::shipped(l).map(|l| l.title).unwrap_or_default();
                 println!("{:<32} {title}", l.name);
             }
-            Ok(std::process::ExitCode::SUCCESS)
+            Ok(())
         }
         LessonCommand::Check { files } => {
             let lessons = files
@@ -95,11 +96,10 @@ pub fn run(args: LessonArgs) -> anyhow::Result<std::process::ExitCode> {
                 lessons.len(),
                 steps - failed
             );
-            Ok(if failed == 0 {
-                std::process::ExitCode::SUCCESS
-            } else {
-                std::process::ExitCode::from(1)
-            })
+            if failed > 0 {
+                anyhow::bail!("{failed} of {steps} step(s) failed their check");
+            }
+            Ok(())
         }
     }
 }

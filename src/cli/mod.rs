@@ -169,16 +169,6 @@ pub fn main() -> ExitCode {
     // SIGINT and SIGTERM end every command the same way: temporary files removed, one
     // line, exit status 130 (the app's window included, when started from a terminal).
     crate::output::atomic::install_interrupt_handler();
-    if let Some(Command::Lesson(args)) = cli.command {
-        // Its own exit status: 1 when a step fails its check, 2 for a file that cannot be read.
-        return match lesson::run(args) {
-            Ok(code) => code,
-            Err(e) => {
-                eprintln!("error: {}", escape(&crate::input::message(&e)));
-                ExitCode::from(exit_code(&e))
-            }
-        };
-    }
     let result = match cli.command {
         None => crate::app::run_native(crate::app::Launch::default()),
         Some(Command::App(args)) => app::run(args),
@@ -188,7 +178,7 @@ pub fn main() -> ExitCode {
         Some(Command::Analyze(args)) => analyze::run(args),
         Some(Command::Compare(args)) => compare::run(args),
         Some(Command::Link(args)) => link::run(args),
-        Some(Command::Lesson(_)) => unreachable!("handled above"),
+        Some(Command::Lesson(args)) => lesson::run(args),
         Some(Command::Presets) => {
             presets();
             Ok(())

@@ -1489,10 +1489,10 @@ fn a_lesson_step_starts_checks_the_live_settings_and_its_solution_completes_it()
         .unwrap();
     run_until(&mut h, |a| {
         checked(a) && a.preset.controller.tau_c == 0.6 && {
-            let Check::Done { toml, .. } = &a.lessons.check else {
+            let Check::Done { preset, .. } = &a.lessons.check else {
                 return false;
             };
-            toml.contains("tau_c = 0.6")
+            preset.controller.tau_c == 0.6
         }
     });
     assert!(!h.state().lessons.is_done(i, 0));

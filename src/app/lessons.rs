@@ -18,10 +18,10 @@ use std::collections::BTreeMap;
 pub enum Check {
     /// No step started.
     Idle,
-    /// Running on these settings (TOML).
+    /// Running on these settings.
     Running {
         /// The settings being checked.
-        toml: String,
+        preset: Box<Preset>,
         /// The result, when the thread sends it.
         #[cfg(not(target_arch = "wasm32"))]
         rx: std::sync::mpsc::Receiver<Result<Verdict, String>>,
@@ -29,7 +29,7 @@ pub enum Check {
     /// Checked on these settings.
     Done {
         /// The settings checked.
-        toml: String,
+        preset: Box<Preset>,
         /// What the check found (or why it could not run).
         result: Result<Verdict, String>,
     },
@@ -37,8 +37,11 @@ pub enum Check {
 
 /// The lessons and where the student is.
 pub struct Lessons {
-    /// The lessons on offer: the shipped ones, then files opened.
+    /// The lessons on offer: the shipped ones (read when the window first opens), then
+    /// files opened.
     pub lessons: Vec<Lesson>,
+    /// Have the shipped lessons been read?
+    loaded: bool,
     /// The lesson shown.
     pub current: usize,
     /// Its step shown.
@@ -55,18 +58,9 @@ pub struct Lessons {
 
 impl Default for Lessons {
     fn default() -> Self {
-        let lessons = crate::lesson::SHIPPED
-            .iter()
-            .filter_map(|l| match Lesson::shipped(l) {
-                Ok(l) => Some(l),
-                Err(e) => {
-                    log::error!("shipped lesson {}: {e}", l.name);
-                    None
-                }
-            })
-            .collect();
         Self {
-            lessons,
+            lessons: Vec::new(),
+            loaded: false,
             current: 0,
             step: 0,
             active: None,
@@ -78,6 +72,26 @@ impl Default for Lessons {
 }
 
 impl Lessons {
+    /// Read the shipped lessons, once (each step's settings are validated, so not at
+    /// every start of the app).
+    pub fn load_shipped(&mut self) {
+        if self.loaded {
+            return;
+        }
+        self.loaded = true;
+        let shipped = crate::lesson::SHIPPED
+            .iter()
+            .filter_map(|l| match Lesson::shipped(l) {
+                Ok(l) => Some(l),
+                Err(e) => {
+                    log::error!("shipped lesson {}: {e}", l.name);
+                    None
+                }
+            });
+        let opened = std::mem::take(&mut self.lessons);
+        self.lessons = shipped.chain(opened).collect();
+    }
+
     /// Is this step done?
     pub fn is_done(&self, lesson: usize, step: usize) -> bool {
         self.lessons
@@ -98,6 +112,7 @@ impl Lessons {
 
     /// Add a lesson (a teacher's file) and show it.
     pub fn add(&mut self, lesson: Lesson) {
+        self.load_shipped();
         match self.lessons.iter().position(|l| l.source == lesson.source) {
             Some(i) => {
                 self.lessons[i] = lesson;
@@ -123,12 +138,13 @@ impl Lessons {
             return;
         };
         #[cfg(not(target_arch = "wasm32"))]
-        if let Check::Running { toml, rx } = &self.check {
+        if let Check::Running { rx, .. } = &self.check {
             if let Ok(result) = rx.try_recv() {
-                self.check = Check::Done {
-                    toml: toml.clone(),
-                    result,
-                };
+                if let Check::Running { preset, .. } =
+                    std::mem::replace(&mut self.check, Check::Idle)
+                {
+                    self.check = Check::Done { preset, result };
+                }
             }
         }
         if let Check::Done { result: Ok(v), .. } = &self.check {
@@ -136,9 +152,8 @@ impl Lessons {
                 self.mark_done(active.0, active.1);
             }
         }
-        let toml = preset.to_toml();
         let current = match &self.check {
-            Check::Running { toml: t, .. } | Check::Done { toml: t, .. } => *t == toml,
+            Check::Running { preset: p, .. } | Check::Done { preset: p, .. } => **p == *preset,
             Check::Idle => false,
         };
         if current {
@@ -147,6 +162,7 @@ impl Lessons {
         let Some(step) = self.step_of(active).cloned() else {
             return;
         };
+        let checked = Box::new(preset.clone());
         let preset = preset.clone();
         let run = move || verdict(&step, &summary_of(&preset, None));
         #[cfg(not(target_arch = "wasm32"))]
@@ -158,13 +174,16 @@ impl Lessons {
                     let _ = tx.send(run());
                 })
                 .expect("the check's thread starts");
-            self.check = Check::Running { toml, rx };
+            self.check = Check::Running {
+                preset: checked,
+                rx,
+            };
         }
         // The browser has one thread: a step's run takes a fraction of a second there.
         #[cfg(target_arch = "wasm32")]
         {
             self.check = Check::Done {
-                toml,
+                preset: checked,
                 result: run(),
             };
         }
@@ -188,6 +207,7 @@ impl PendulabApp {
         if !self.lessons.open {
             return;
         }
+        self.lessons.load_shipped();
         let mut open = true;
         let mut ask = None;
         let width = (ctx.content_rect().width() * 0.32).clamp(300.0, 460.0);

@@ -297,6 +297,37 @@ pub struct Setup {
     pub section: SectionRule,
 }
 
+/// Which NMPC decisions a simulation captures for the inspector (see
+/// [`Simulation::set_capture`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Capture {
+    /// None (a decision then costs nothing more).
+    #[default]
+    Off,
+    /// The decision at section index `k` only.
+    Decision(u64),
+    /// Every decision (the latest is kept).
+    Every,
+}
+
+/// A decision as the controller took it, with the optimiser's predictions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CapturedDecision {
+    /// Decision (section) index `k`.
+    pub k: u64,
+    /// `t_k` (s).
+    pub t: f64,
+    /// The state the controller decided from: the measured one (the true one plus any
+    /// sensor noise), as the NMPC sees it (a swing-up's catch takes whole turns off).
+    pub measured: State,
+    /// The true state.
+    pub state: State,
+    /// The decision.
+    pub report: DecisionReport,
+    /// The optimiser's predictions, in order.
+    pub iterates: Vec<crate::control::Iterate>,
+}
+
 /// A controller change waiting for the next decision instant.
 enum PendingController {
     /// New NMPC settings (its plan and warm start carry over).
@@ -338,6 +369,8 @@ pub struct Simulation {
     stats: RunStats,
     switches: Vec<Switch>,
     switch_count: u64,
+    capture: Capture,
+    captured: Option<CapturedDecision>,
 }
 
 impl Simulation {
@@ -390,6 +423,8 @@ impl Simulation {
             // Room for every kept switch up front: a swing-up's steps allocate nothing.
             switches: Vec::with_capacity(if swings { MAX_SWITCHES } else { 0 }),
             switch_count: 0,
+            capture: Capture::Off,
+            captured: None,
         }
     }
 
@@ -492,6 +527,28 @@ impl Simulation {
         self.pending = Some(PendingController::Replace { controller, rule });
     }
 
+    /// Capture NMPC decisions for the inspector: the decision is taken once more with its
+    /// predictions recorded (the same computation from the same controller state, so
+    /// the same answer).
+    pub fn set_capture(&mut self, capture: Capture) {
+        self.capture = capture;
+    }
+
+    /// The last decision captured (see [`Self::set_capture`]).
+    pub fn captured(&self) -> Option<&CapturedDecision> {
+        self.captured.as_ref()
+    }
+
+    /// Take the last decision captured.
+    pub fn take_captured(&mut self) -> Option<CapturedDecision> {
+        self.captured.take()
+    }
+
+    /// Section index of the next decision instant (decisions taken so far).
+    pub fn decisions(&self) -> u64 {
+        self.section_index
+    }
+
     /// Is a controller change waiting for the next decision instant?
     pub fn has_pending_controller(&self) -> bool {
         self.pending.is_some()
@@ -580,7 +637,29 @@ impl Simulation {
                 }
                 None => {}
             }
+            let k = self.section_index;
+            let wanted = match self.capture {
+                Capture::Off => false,
+                Capture::Decision(j) => j == k,
+                Capture::Every => true,
+            };
+            // Before the decision: its controller state (warm starts) is the decision's.
+            let seen = self.controller.nmpc_view(&measured);
+            let traced = self.controller.nmpc().filter(|_| wanted).map(|n| {
+                let index = (n.decisions() % n.config().targets.len() as u64) as usize;
+                n.decision_traced(&seen, index)
+            });
             let decision = self.controller.decide(&measured, t);
+            if let (Some((report, iterates)), Some(_)) = (traced, decision) {
+                self.captured = Some(CapturedDecision {
+                    k,
+                    t,
+                    measured: seen,
+                    state: self.state,
+                    report,
+                    iterates,
+                });
+            }
             if decision.is_some_and(|d| !d.is_finite()) {
                 self.end(RunStatus::Diverged {
                     t,
@@ -588,7 +667,6 @@ impl Simulation {
                 });
                 return;
             }
-            let k = self.section_index;
             let error = self.section_error(&self.state, k);
             out.section(&SectionPoint {
                 k,

@@ -10,6 +10,7 @@
 mod basin;
 mod contraction;
 mod disturbance;
+mod inspect;
 mod return_map;
 mod robustness;
 
@@ -19,6 +20,10 @@ pub use contraction::{
     ContractionResult, ContractionRow, DirectionSample,
 };
 pub use disturbance::{disturbance, DisturbanceMargin, DisturbanceOptions, MAX_IMPULSE};
+pub use inspect::{
+    inspect, inspect_run, member_path, InspectOptions, Inspection, Landscape, Member, WhatHappened,
+    MAX_GRID, MAX_GRID_2D, MAX_MEMBERS, MIN_GRID,
+};
 pub use return_map::{return_map, ReturnPoint};
 pub use robustness::{
     monte_carlo, parameters, perturbed, robustness_grid, RobustnessGridOptions, Sample,

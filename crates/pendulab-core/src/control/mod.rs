@@ -7,7 +7,9 @@ mod nmpc;
 mod swing_up;
 
 pub use lqr::{eigenvalues, equilibrium_input, solve_care, Lqr, LqrCause, LqrError, Riccati};
-pub use nmpc::{DecisionReport, Nmpc, NmpcConfig, NmpcControl, Prediction, SolveStatus};
+pub use nmpc::{
+    DecisionReport, Iterate, Nmpc, NmpcConfig, NmpcControl, PathNode, Prediction, SolveStatus,
+};
 pub use swing_up::{wrap_angle, CatchActuated, Mode, SwingUp, SwingUpConfig};
 
 use crate::family::RefPoint;
@@ -177,6 +179,15 @@ impl Controller {
             Self::Nmpc(n) => Some(n.as_ref()),
             Self::SwingUp(s) => s.catch.nmpc(),
             Self::None { .. } | Self::Lqr { .. } => None,
+        }
+    }
+
+    /// The state the NMPC decides from when this controller measures `x` (a swing-up's
+    /// catch sees whole turns taken off).
+    pub fn nmpc_view(&self, x: &State) -> State {
+        match self {
+            Self::SwingUp(s) => s.view(x),
+            _ => *x,
         }
     }
 

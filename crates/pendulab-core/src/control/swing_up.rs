@@ -214,7 +214,7 @@ impl SwingUp {
     }
 
     /// The state the catch controller sees (whole turns taken off).
-    fn view(&self, x: &State) -> State {
+    pub fn view(&self, x: &State) -> State {
         x - self.offset
     }
 

@@ -28,6 +28,7 @@ use crate::family::{Basis, RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::machine::FromParams;
 use crate::model::{xi, Model, Pfl, State, Vec2, Vec3, MAX_ETA};
 use cache::SettingsCache;
+use optimizer::Trace;
 use std::sync::Arc;
 use web_time::Instant;
 
@@ -130,6 +131,34 @@ pub struct DecisionReport {
     pub max_abs_input_pred: f64,
     /// Wall time of the decision (microseconds).
     pub solve_us: f64,
+}
+
+/// One prediction the optimiser made during a decision, in the order it made them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Iterate {
+    /// The parameters predicted at (entries past `n_params` are zero).
+    pub p: [f64; MAX_PARAMS],
+    /// Cost there with the limits' penalty at its final weight (as the landscape shows).
+    pub cost: f64,
+    /// The penalty's part of `cost`.
+    pub penalty: f64,
+    /// The penalty weight of the optimiser's stage (1 in the final stage).
+    pub weight: f64,
+}
+
+/// One node of a prediction over `[t_k, t_k + tau_c]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathNode {
+    /// Time since `t_k` (s).
+    pub tau: f64,
+    /// The reference `q_a_ref`.
+    pub q_a_ref: f64,
+    /// Its speed `q_a_ref'`.
+    pub q_a_ref_vel: f64,
+    /// The input the controller's model needs to follow it (before saturation).
+    pub input: f64,
+    /// The predicted `eta` (CSV order; entries past `n_eta` are zero).
+    pub eta: [f64; MAX_ETA],
 }
 
 impl DecisionReport {
@@ -328,12 +357,64 @@ impl<M: Model> Nmpc<M> {
     /// The decision from `x` towards target `index`, with the prediction it rests on:
     /// the first iterate, then the optimiser.
     fn solve(&self, x: &State, index: usize) -> (DecisionReport, Prediction) {
+        self.solve_traced(x, index, &mut Trace(None))
+    }
+
+    /// [`Self::solve`], recording the optimiser's predictions in `trace`.
+    fn solve_traced(
+        &self,
+        x: &State,
+        index: usize,
+        trace: &mut Trace<'_>,
+    ) -> (DecisionReport, Prediction) {
         let index = index % self.config.targets.len();
         let target = self.config.targets[index];
         let first = self.first_iterate(x, index);
-        let (mut report, pred) = self.optimize_full(x, &target, &first.p, first.on_limit);
+        let (mut report, pred) = self.optimize_full(x, &target, &first.p, first.on_limit, trace);
         report.target = index;
         (report, pred)
+    }
+
+    /// [`Self::decision`] with every prediction the optimiser made, in order (as many
+    /// as the report's `evaluations`).
+    pub fn decision_traced(&self, x: &State, index: usize) -> (DecisionReport, Vec<Iterate>) {
+        let mut list = Vec::with_capacity(2 * self.config.max_iterations + 2);
+        let report = self.solve_traced(x, index, &mut Trace(Some(&mut list))).0;
+        (report, list)
+    }
+
+    /// The prediction from `x` towards `target` for `p`, with its path: the reference,
+    /// the model's input and `eta` at every RK4 node (`prediction_steps + 1` of them).
+    pub fn prediction_path(
+        &self,
+        x: &State,
+        target: &Target,
+        p: &[f64],
+    ) -> (Prediction, Vec<PathNode>) {
+        let (pred, nodes) = self.predict_traced(x, target, p);
+        let h = self.config.tau_c / self.config.prediction_steps.max(1) as f64;
+        let path = nodes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| PathNode {
+                tau: i as f64 * h,
+                q_a_ref: n.value[0],
+                q_a_ref_vel: n.value[1],
+                input: n.value[2],
+                eta: n.eta,
+            })
+            .collect();
+        (pred, path)
+    }
+
+    /// The family member `p`'s reference from `x` towards `target` at `tau` into the
+    /// interval.
+    pub fn member_reference(&self, x: &State, target: &Target, p: &[f64], tau: f64) -> RefPoint {
+        let xi0 = xi(x);
+        let xi_f = self.end_of_interval(&xi0, target);
+        let np = self.family.n_params();
+        self.family
+            .eval(&xi0, &xi_f, &p[..np], self.config.tau_c, tau)
     }
 
     /// Take the decision at `t_k = t` from the measured state `x` and start tracking it.
@@ -447,6 +528,13 @@ pub trait NmpcControl: Send {
     fn first_iterate(&self, x: &State, index: usize) -> FirstIterate;
     /// The decision `decide` would take, without taking it (see [`Nmpc::decision`]).
     fn decision(&self, x: &State, index: usize) -> DecisionReport;
+    /// The same with the optimiser's predictions (see [`Nmpc::decision_traced`]).
+    fn decision_traced(&self, x: &State, index: usize) -> (DecisionReport, Vec<Iterate>);
+    /// One prediction with its path (see [`Nmpc::prediction_path`]).
+    fn prediction_path(&self, x: &State, target: &Target, p: &[f64])
+        -> (Prediction, Vec<PathNode>);
+    /// A family member's reference (see [`Nmpc::member_reference`]).
+    fn member_reference(&self, x: &State, target: &Target, p: &[f64], tau: f64) -> RefPoint;
     /// The section map's linearisation at each target (see [`SectionLinear`]).
     fn linearisation(&self) -> &[Option<SectionLinear>];
     /// Decisions taken so far.
@@ -487,6 +575,20 @@ impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
     }
     fn decision(&self, x: &State, index: usize) -> DecisionReport {
         Nmpc::decision(self, x, index)
+    }
+    fn decision_traced(&self, x: &State, index: usize) -> (DecisionReport, Vec<Iterate>) {
+        Nmpc::decision_traced(self, x, index)
+    }
+    fn prediction_path(
+        &self,
+        x: &State,
+        target: &Target,
+        p: &[f64],
+    ) -> (Prediction, Vec<PathNode>) {
+        Nmpc::prediction_path(self, x, target, p)
+    }
+    fn member_reference(&self, x: &State, target: &Target, p: &[f64], tau: f64) -> RefPoint {
+        Nmpc::member_reference(self, x, target, p, tau)
     }
     fn linearisation(&self) -> &[Option<SectionLinear>] {
         &self.linear

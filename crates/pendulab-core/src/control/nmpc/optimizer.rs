@@ -4,7 +4,7 @@
 //! prediction; the result carries its status, iterations and predictions.
 
 use super::prediction::{PMat, PVec};
-use super::{DecisionReport, Nmpc, Prediction, SolveStatus};
+use super::{DecisionReport, Iterate, Nmpc, Prediction, SolveStatus};
 use crate::control::Target;
 use crate::family::MAX_PARAMS;
 use crate::model::{Model, State, MAX_ETA};
@@ -76,7 +76,45 @@ struct StageResult {
     evaluations: usize,
 }
 
+/// Where a decision's predictions are recorded (nowhere in a simulation's decisions:
+/// the inspector's alone pay for the list).
+pub(super) struct Trace<'a>(pub Option<&'a mut Vec<Iterate>>);
+
+impl Trace<'_> {
+    /// Record the prediction at `p` made at penalty weight `weight`, its cost and penalty
+    /// restated at the final weight (every penalty term scales by the weight squared).
+    #[inline]
+    fn record(&mut self, p: &[f64], pred: &Prediction, weight: f64) {
+        if let Some(list) = self.0.as_deref_mut() {
+            let mut at = [0.0; MAX_PARAMS];
+            at[..p.len()].copy_from_slice(p);
+            let penalty = pred.penalty / (weight * weight);
+            list.push(Iterate {
+                p: at,
+                cost: pred.cost - pred.penalty + penalty,
+                penalty,
+                weight,
+            });
+        }
+    }
+}
+
 impl<M: Model> Nmpc<M> {
+    /// A prediction of the optimiser's, recorded in `trace`.
+    #[inline]
+    fn predict_logged(
+        &self,
+        x: &State,
+        target: &Target,
+        p: &[f64],
+        weight: f64,
+        trace: &mut Trace<'_>,
+    ) -> Prediction {
+        let pred = self.predict_weighted(x, target, p, weight);
+        trace.record(p, &pred, weight);
+        pred
+    }
+
     /// Solve for `p` from state `x` towards `target`, starting from `warm`.
     ///
     /// The constraint penalties are raised in stages (x1e-3, x1e-2, x1e-1, x1) from the
@@ -86,7 +124,8 @@ impl<M: Model> Nmpc<M> {
     /// finite prediction can be had (from the warm start or from `p = 0`), the report's
     /// status is [`SolveStatus::NotFinite`].
     pub fn optimize(&self, x: &State, target: &Target, warm: &[f64]) -> DecisionReport {
-        self.optimize_full(x, target, warm, false).0
+        self.optimize_full(x, target, warm, false, &mut Trace(None))
+            .0
     }
 
     /// [`Self::optimize`], with the prediction the answer rests on. With `on_limit` (the
@@ -102,6 +141,7 @@ impl<M: Model> Nmpc<M> {
         target: &Target,
         warm: &[f64],
         on_limit: bool,
+        trace: &mut Trace<'_>,
     ) -> (DecisionReport, Prediction) {
         let np = self.family.n_params();
         let bound = self.config.p_bound;
@@ -110,10 +150,10 @@ impl<M: Model> Nmpc<M> {
             p[k] = warm.get(k).copied().unwrap_or(0.0).clamp(-bound, bound);
         }
         let (mut evaluations, mut iterations) = (1, 0);
-        let mut first = self.predict_weighted(x, target, &p[..np], 1.0);
+        let mut first = self.predict_logged(x, target, &p[..np], 1.0, trace);
         if !first.cost.is_finite() && p.iter().any(|v| *v != 0.0) {
             p = [0.0; MAX_PARAMS];
-            first = self.predict_weighted(x, target, &p[..np], 1.0);
+            first = self.predict_logged(x, target, &p[..np], 1.0, trace);
             evaluations += 1;
         }
         if !first.cost.is_finite() {
@@ -121,7 +161,7 @@ impl<M: Model> Nmpc<M> {
         }
         let mut direct = None;
         if on_limit && first.penalty > 0.0 {
-            let stage = self.solve_stage(x, target, p, first, 1.0);
+            let stage = self.solve_stage(x, target, p, first, 1.0, trace);
             iterations += stage.iterations;
             evaluations += stage.evaluations;
             if stage.status == SolveStatus::Converged || stage.prediction.penalty == 0.0 {
@@ -140,7 +180,7 @@ impl<M: Model> Nmpc<M> {
         let mut weight = 1e-3;
         let staged = loop {
             let start = carried.0.reweighted(weight / carried.1);
-            let stage = self.solve_stage(x, target, p, start, weight);
+            let stage = self.solve_stage(x, target, p, start, weight, trace);
             p = stage.p;
             iterations += stage.iterations;
             evaluations += stage.evaluations;
@@ -206,10 +246,11 @@ impl<M: Model> Nmpc<M> {
         mut p: [f64; MAX_PARAMS],
         mut cur: Prediction,
         weight: f64,
+        trace: &mut Trace<'_>,
     ) -> StageResult {
         let np = self.family.n_params();
         if np == 1 {
-            return self.solve_scalar(x, target, p, cur, weight);
+            return self.solve_scalar(x, target, p, cur, weight, trace);
         }
         let bound = self.config.p_bound;
         let mut evaluations = 0;
@@ -295,7 +336,7 @@ impl<M: Model> Nmpc<M> {
                 for k in 0..np {
                     trial[k] = (p[k] + step[k]).clamp(-bound, bound);
                 }
-                let next = self.predict_weighted(x, target, &trial[..np], weight);
+                let next = self.predict_logged(x, target, &trial[..np], weight, trace);
                 evaluations += 1;
                 if cur.penalty == 0.0 && next.penalty > 0.0 && next.penalty.is_finite() {
                     // Pool the trial's residuals into one: r = sqrt(penalty), J = grad / 2r.
@@ -423,6 +464,7 @@ impl<M: Model> Nmpc<M> {
         mut p: [f64; MAX_PARAMS],
         mut cur: Prediction,
         weight: f64,
+        trace: &mut Trace<'_>,
     ) -> StageResult {
         let bound = self.config.p_bound;
         let (mut left, mut right) = (-bound, bound);
@@ -480,7 +522,7 @@ impl<M: Model> Nmpc<M> {
                 status = SolveStatus::Converged;
                 break;
             }
-            let next = self.predict_weighted(x, target, &[trial], weight);
+            let next = self.predict_logged(x, target, &[trial], weight, trace);
             evaluations += 1;
             if !next.cost.is_finite() {
                 if trial > p[0] {

@@ -407,6 +407,8 @@ impl<M: Model> Nmpc<M> {
 pub(super) struct LimitNode {
     /// `q_a_ref`, `q_a_ref'` and `u`.
     pub value: [f64; 3],
+    /// The predicted `eta` at the node (CSV order).
+    pub eta: [f64; MAX_ETA],
     /// Their derivatives with respect to `p`.
     pub dp: [[f64; MAX_PARAMS]; 3],
 }
@@ -414,8 +416,11 @@ pub(super) struct LimitNode {
 /// A node's limited quantities.
 fn limit_node<const NE: usize, const NP: usize, const NA: usize>(node: &Node<'_, NA>) -> LimitNode {
     let Node { r, d, y, j } = *node;
+    let mut eta = [0.0; MAX_ETA];
+    eta[..NE].copy_from_slice(&y.as_slice()[..NE]);
     LimitNode {
         value: [r.pos, r.vel, j.u],
+        eta,
         dp: [
             d.map(|dk| dk.pos),
             d.map(|dk| dk.vel),

@@ -1,0 +1,381 @@
+//! Inside one decision (the inspector): the cost landscape `J(p)` over the box with
+//! the optimiser's iterates, the family's members around the answer, and the
+//! prediction the answer rests on, set beside what the plant then did.
+//!
+//! Everything is computed from a [`CapturedDecision`] (the state the controller decided
+//! from, and its predictions in order) and the controller that took it: a landscape
+//! point is one prediction at the final penalty weight, exactly what the optimiser
+//! minimised.
+
+use super::{invalid, AnalysisError};
+use crate::control::{q_norm, NmpcControl, PathNode, Target};
+use crate::family::MAX_PARAMS;
+use crate::model::{Eta, State, MAX_ETA};
+use crate::preset::Preset;
+use crate::simulation::{Capture, CapturedDecision, Records, Simulation};
+use web_time::Instant;
+
+/// Most points along an axis of a landscape.
+pub const MAX_GRID: usize = 256;
+/// Most predictions of a two-parameter landscape (64 x 64).
+pub const MAX_GRID_2D: usize = 64;
+/// Least points along an axis.
+pub const MIN_GRID: usize = 3;
+/// Most members of the family's fan per parameter.
+pub const MAX_MEMBERS: usize = 16;
+
+/// What to compute of a decision.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InspectOptions {
+    /// Points per axis of the landscape (`None`: 101 for one parameter, 41 for a map).
+    pub grid: Option<usize>,
+    /// The two parameters a map of `np >= 3` is a slice over (0-based), through the answer.
+    pub slice: [usize; 2],
+    /// Members of the fan per parameter, each parameter moved across its box with the
+    /// others at the answer.
+    pub members: usize,
+}
+
+impl Default for InspectOptions {
+    fn default() -> Self {
+        Self {
+            grid: None,
+            slice: [0, 1],
+            members: 5,
+        }
+    }
+}
+
+impl InspectOptions {
+    /// Points per axis for `n_params` parameters, checked against the bounds.
+    pub fn grid_for(&self, n_params: usize) -> Result<usize, AnalysisError> {
+        let two = n_params >= 2;
+        let n = self.grid.unwrap_or(if two { 41 } else { 101 });
+        let most = if two { MAX_GRID_2D } else { MAX_GRID };
+        if !(MIN_GRID..=most).contains(&n) {
+            let rule = if two {
+                format!("a map of two parameters has {MIN_GRID} to {most} points a side ({most} x {most} predictions at most)")
+            } else {
+                format!("a curve has {MIN_GRID} to {most} points")
+            };
+            return Err(invalid("grid", n, &rule));
+        }
+        Ok(n)
+    }
+
+    /// Check the options for a controller of `n_params` parameters.
+    fn check(&self, n_params: usize) -> Result<(), AnalysisError> {
+        self.grid_for(n_params)?;
+        if n_params >= 3 {
+            let [a, b] = self.slice;
+            if a == b || a >= n_params || b >= n_params {
+                return Err(invalid(
+                    "slice",
+                    format!("{},{}", a + 1, b + 1),
+                    &format!("two different parameters between 1 and {n_params}"),
+                ));
+            }
+        }
+        if !(1..=MAX_MEMBERS).contains(&self.members) {
+            return Err(invalid(
+                "members",
+                self.members,
+                &format!("1 to {MAX_MEMBERS} members per parameter"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The cost over the box (a curve for one parameter, a map or a slice of one for more).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Landscape {
+    /// The parameters along the axes (0-based; one or two).
+    pub axes: Vec<usize>,
+    /// The grid's values along each axis, `-p_bound` to `p_bound`.
+    pub values: Vec<f64>,
+    /// `J(p)` (tracking plus penalty) at every point: `i + n j` for value `i` of the
+    /// first axis and `j` of the second.
+    pub cost: Vec<f64>,
+    /// The limits' penalty at every point (0 where no limit binds).
+    pub penalty: Vec<f64>,
+    /// The point the grid goes through: the other parameters stay at the answer.
+    pub through: [f64; MAX_PARAMS],
+    /// Wall time of the grid (s).
+    pub seconds: f64,
+}
+
+impl Landscape {
+    /// Points along an axis.
+    pub fn n(&self) -> usize {
+        self.values.len()
+    }
+
+    /// The parameters at grid point `index`.
+    pub fn point(&self, index: usize) -> [f64; MAX_PARAMS] {
+        let n = self.n();
+        let mut p = self.through;
+        p[self.axes[0]] = self.values[index % n];
+        if let Some(&b) = self.axes.get(1) {
+            p[b] = self.values[index / n];
+        }
+        p
+    }
+
+    /// The grid point of least cost (the first of equals), if any cost is finite.
+    pub fn min(&self) -> Option<(usize, f64)> {
+        self.cost
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|(_, c)| c.is_finite())
+            .fold(None, |best: Option<(usize, f64)>, (i, c)| match best {
+                Some((_, b)) if b <= c => best,
+                _ => Some((i, c)),
+            })
+    }
+}
+
+/// A member of the family's fan: a reference over the interval.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Member {
+    /// Its parameters.
+    pub p: [f64; MAX_PARAMS],
+    /// The parameter moved from the answer (`None` for the answer itself).
+    pub moved: Option<usize>,
+    /// `q_a_ref` at the path's times.
+    pub q_a_ref: Vec<f64>,
+}
+
+/// One decision, seen from inside.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Inspection {
+    /// The decision and the optimiser's predictions.
+    pub decision: CapturedDecision,
+    /// Parameters in use `np`.
+    pub n_params: usize,
+    /// Entries of eta.
+    pub n_eta: usize,
+    /// Half-width of the box.
+    pub p_bound: f64,
+    /// `tau_c` (s).
+    pub tau_c: f64,
+    /// The target aimed at.
+    pub target: Target,
+    /// The weight `Q` (diagonal).
+    pub q: [f64; MAX_ETA],
+    /// The input limit the prediction is held to.
+    pub input_limit: f64,
+    /// The stroke limit, if any.
+    pub stroke_limit: Option<f64>,
+    /// A fresh prediction's cost at the answer (final penalty weight).
+    pub answer_cost: f64,
+    /// Its penalty part.
+    pub answer_penalty: f64,
+    /// The optimiser predicted at the answer itself at the final weight (else its last
+    /// step was a Gauss-Newton step taken unpredicted, and the decision's cost is that
+    /// step's estimate).
+    pub answer_predicted: bool,
+    /// The answer's prediction over the interval.
+    pub path: Vec<PathNode>,
+    /// The cost over the box.
+    pub landscape: Landscape,
+    /// The answer (first) and the fan around it.
+    pub family: Vec<Member>,
+}
+
+impl Inspection {
+    /// The answer `p_k` (entries past `n_params` are zero).
+    pub fn answer(&self) -> [f64; MAX_PARAMS] {
+        self.decision.report.p
+    }
+
+    /// The predicted `eta(t_{k+1})`.
+    pub fn predicted_end(&self) -> Eta {
+        Eta::from(self.decision.report.predicted_eta)
+    }
+
+    /// `||F(eta_k, p_k) - eta(t_{k+1})||_Q`: how far the prediction was from what the
+    /// plant did, given the state reached at `t_{k+1}`.
+    pub fn prediction_error(&self, end: &State) -> f64 {
+        let mut e = self.predicted_end();
+        for i in 0..self.n_eta {
+            e[i] -= end[2 + i];
+        }
+        q_norm(&self.q, &e, self.n_eta)
+    }
+}
+
+/// The prediction for `p` from the decision's state: what would have happened with that
+/// member (a click on the landscape).
+pub fn member_path(
+    nmpc: &dyn NmpcControl,
+    decision: &CapturedDecision,
+    p: &[f64; MAX_PARAMS],
+) -> Vec<PathNode> {
+    let target = nmpc.config().targets[decision.report.target % nmpc.config().targets.len()];
+    nmpc.prediction_path(&decision.measured, &target, &p[..nmpc.config().n_params])
+        .1
+}
+
+/// Look inside `decision`, taken by `nmpc` (whose settings must be the decision's).
+pub fn inspect(
+    nmpc: &dyn NmpcControl,
+    decision: CapturedDecision,
+    options: &InspectOptions,
+) -> Result<Inspection, AnalysisError> {
+    let cfg = nmpc.config();
+    let np = cfg.n_params;
+    options.check(np)?;
+    let n = options.grid_for(np)?;
+    let target = cfg.targets[decision.report.target % cfg.targets.len()];
+    let x = decision.measured;
+    let answer = decision.report.p;
+    let (at_answer, path) = nmpc.prediction_path(&x, &target, &answer[..np]);
+
+    let start = Instant::now();
+    let bound = cfg.p_bound;
+    let values: Vec<f64> = (0..n)
+        .map(|i| -bound + 2.0 * bound * i as f64 / (n - 1) as f64)
+        .collect();
+    let axes = match np {
+        1 => vec![0],
+        2 => vec![0, 1],
+        _ => options.slice.to_vec(),
+    };
+    let points = n.pow(axes.len() as u32);
+    let mut landscape = Landscape {
+        axes,
+        values,
+        cost: Vec::with_capacity(points),
+        penalty: Vec::with_capacity(points),
+        through: answer,
+        seconds: 0.0,
+    };
+    for i in 0..points {
+        let p = landscape.point(i);
+        let pred = nmpc.predict(&x, &target, &p[..np]);
+        landscape.cost.push(pred.cost);
+        landscape.penalty.push(pred.penalty);
+    }
+    landscape.seconds = start.elapsed().as_secs_f64();
+
+    let taus: Vec<f64> = path.iter().map(|node| node.tau).collect();
+    let member = |p: [f64; MAX_PARAMS], moved| Member {
+        p,
+        moved,
+        q_a_ref: taus
+            .iter()
+            .map(|&tau| nmpc.member_reference(&x, &target, &p[..np], tau).pos)
+            .collect(),
+    };
+    let mut family = vec![member(answer, None)];
+    let m = options.members;
+    for k in 0..np {
+        for j in 0..m {
+            let mut p = answer;
+            p[k] = if m == 1 {
+                0.0
+            } else {
+                -bound + 2.0 * bound * j as f64 / (m - 1) as f64
+            };
+            family.push(member(p, Some(k)));
+        }
+    }
+
+    Ok(Inspection {
+        n_params: np,
+        n_eta: target.n_eta,
+        p_bound: bound,
+        tau_c: cfg.tau_c,
+        target,
+        q: cfg.q,
+        input_limit: cfg.input_limit,
+        stroke_limit: cfg.stroke_limit,
+        answer_cost: at_answer.cost,
+        answer_penalty: at_answer.penalty,
+        answer_predicted: decision
+            .iterates
+            .iter()
+            .any(|it| it.weight == 1.0 && it.p == answer),
+        path,
+        landscape,
+        family,
+        decision,
+    })
+}
+
+/// What the plant did over the inspected interval.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct WhatHappened {
+    /// `(t, state)` at every plant step from `t_k` to `t_{k+1}`.
+    pub samples: Vec<(f64, State)>,
+    /// The state at `t_{k+1}` (`None` if the run ended first).
+    pub end: Option<State>,
+}
+
+/// Run `preset` to its decision `k` and look inside it; then run on over the interval
+/// to see what the plant did.
+pub fn inspect_run(
+    preset: &Preset,
+    k: u64,
+    options: &InspectOptions,
+) -> Result<(Inspection, WhatHappened), AnalysisError> {
+    let mut sim = preset.build();
+    if sim.controller.nmpc().is_none() {
+        return Err(invalid(
+            "controller.kind",
+            sim.controller.kind_name(),
+            "only the NMPC (or a swing-up that catches with it) takes decisions to inspect",
+        ));
+    }
+    options.check(sim.controller.nmpc().map_or(1, |n| n.config().n_params))?;
+    sim.set_capture(Capture::Decision(k));
+    let mut out = Records::section_only();
+    while !sim.status().is_finished() && sim.decisions() <= k {
+        sim.step(&mut out);
+    }
+    let Some(decision) = sim.take_captured() else {
+        let count = sim.decisions();
+        let rule = if k < count {
+            format!("decision {k} was not the NMPC's (a swing-up was swinging then)")
+        } else {
+            let last = count.saturating_sub(1);
+            format!("the run has {count} decisions (0 to {last})")
+        };
+        return Err(invalid("decision", k, &rule));
+    };
+    let nmpc = sim
+        .controller
+        .nmpc()
+        .expect("the controller that took the decision");
+    let inspection = inspect(nmpc, decision, options)?;
+
+    let mut records = Records::default();
+    // The step that took the decision is in no record yet: the run continues from its end.
+    let mut outcome = WhatHappened {
+        samples: vec![(inspection.decision.t, inspection.decision.state)],
+        end: None,
+    };
+    let view = |sim: &Simulation, x: &State| sim.controller.nmpc_view(x);
+    while !sim.status().is_finished() && sim.decisions() <= k + 1 {
+        sim.step(&mut records);
+        for s in records.trajectory.drain(..) {
+            outcome.samples.push((s.t, view(&sim, &s.state)));
+        }
+        if let Some(point) = records.section.drain(..).next() {
+            outcome.end = Some(view(&sim, &point.state));
+            outcome.samples.pop();
+            outcome.samples.push((point.t, view(&sim, &point.state)));
+            break;
+        }
+    }
+    // A run that completes at `t_{k+1}` takes no decision there, but its state is known.
+    let t_end = inspection.decision.t + inspection.tau_c;
+    if outcome.end.is_none() && (sim.time() - t_end).abs() < 0.5 * sim.dt() {
+        let x = view(&sim, &sim.state());
+        outcome.samples.push((sim.time(), x));
+        outcome.end = Some(x);
+    }
+    Ok((inspection, outcome))
+}

@@ -246,7 +246,7 @@ fn snapshot_poincare_section_of_the_limit_cycle() {
         .with_pixels_per_point(1.0)
         .wgpu()
         .build_ui(move |ui| {
-            pendulab::app::plots::section_plot(ui, &history, &preset, 400.0, 0, None, None);
+            pendulab::app::plots::section_plot(ui, &history, &preset, 400.0, 0, None, None, None);
         });
     h.run();
     h.snapshot("poincare_limit_cycle");
@@ -581,6 +581,7 @@ fn scene_harness(name: &str, t: f64) -> Harness<'static> {
                     push: 0.0,
                     hint: None,
                     ghost: None,
+                    family: &[],
                 },
                 &mut pendulab::app::scene::Camera::default(),
             );
@@ -1506,4 +1507,100 @@ fn a_lesson_step_starts_checks_the_live_settings_and_its_solution_completes_it()
     let stored = h.state().save_state();
     let (_, p) = pendulab::app::persistence::restore(&stored).unwrap();
     assert_eq!(p.lessons_done["lessons/03-tau-c-and-the-input.md"], [0]);
+}
+
+#[test]
+fn the_inspector_shows_the_latest_decision_as_taken_and_a_click_shows_a_members_prediction() {
+    let mut h = wgpu_harness(app("ecp505-stabilize"));
+    h.key_press(egui::Key::D);
+    h.run();
+    assert!(h.state().inspector.open);
+    h.state_mut().advance(1.2);
+    h.run();
+    let result = h.state().inspector.result.as_ref().expect("an inspection");
+    let ins = result.inspection.as_ref().unwrap();
+    assert!(result.exact, "captured as the run took it");
+    // The latest decision (t_k = 1.0 s), the run's own.
+    let last = *h.state().history.section.last().unwrap();
+    assert_eq!(ins.decision.k, last.k);
+    assert_eq!(ins.decision.report.p, last.decision.unwrap().p);
+    assert_eq!(
+        ins.decision.iterates.len(),
+        last.decision.unwrap().evaluations
+    );
+    h.get_by_label_contains("decision k = 2 at t_k = 1.000 s");
+    h.get_by_label_contains("prediction error at t_k+1: the run has not got there yet");
+    h.state_mut().advance(0.6);
+    h.run();
+    // The latest (decision 3) has no end yet; decision 2's error is known.
+    h.get_by_label_contains("decision k = 3 at t_k = 1.500 s");
+    h.get_by_label_contains("(decision 2's was");
+    // Scrubbed back into decision 2's interval: its own error, solved again.
+    h.state_mut().scrub_to(1.2);
+    h.run();
+    h.run();
+    h.get_by_label_contains("decision k = 2 at t_k = 1.000 s");
+    h.get_by_label_contains("prediction error at t_k+1: ||F(eta_k, p_k) - eta(t_k+1)||_Q =");
+    assert!(!h.state().inspector.result.as_ref().unwrap().exact);
+    h.snapshot("inspector_np1");
+    // A member asked for: its prediction comes back from the worker.
+    let p = [0.1, 0.0, 0.0, 0.0];
+    h.state_mut().command(Command::InspectMember(p));
+    h.run();
+    let m = h
+        .state()
+        .inspector
+        .member
+        .as_ref()
+        .expect("the member's prediction");
+    assert_eq!(m.p, p);
+    assert_eq!(m.path.len(), 41);
+    // Closing it stops the capture.
+    h.key_press(egui::Key::D);
+    h.run();
+    assert!(!h.state().inspector.open);
+    assert!(h.state().inspector.result.is_none());
+}
+
+#[test]
+fn the_inspector_maps_two_parameters_and_a_scrubbed_decision_is_solved_again() {
+    let mut h = wgpu_harness(app("cart-pole-stabilize"));
+    h.state_mut().advance(1.05);
+    h.key_press(egui::Key::D);
+    h.run();
+    h.run();
+    let result = h.state().inspector.result.as_ref().expect("an inspection");
+    assert!(
+        !result.exact,
+        "decided before the inspector opened: solved again"
+    );
+    let ins = result.inspection.as_ref().unwrap();
+    assert_eq!(ins.landscape.axes, vec![0, 1]);
+    assert_eq!(ins.landscape.cost.len(), 41 * 41);
+    let last = *h.state().history.section.last().unwrap();
+    let taken = last.decision.unwrap();
+    for i in 0..2 {
+        assert!(
+            (ins.decision.report.p[i] - taken.p[i]).abs() < 1e-6,
+            "the same answer from a cold start: {:?} vs {:?}",
+            ins.decision.report.p,
+            taken.p
+        );
+    }
+    h.snapshot("inspector_np2");
+    // Scrubbing back to the first interval shows decision 0.
+    h.state_mut().scrub_to(0.2);
+    h.run();
+    h.run();
+    let ins = h
+        .state()
+        .inspector
+        .result
+        .as_ref()
+        .unwrap()
+        .inspection
+        .as_ref()
+        .unwrap();
+    assert_eq!(ins.decision.k, 0);
+    assert_eq!(ins.decision.t, 0.0);
 }

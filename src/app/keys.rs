@@ -70,6 +70,8 @@ pub enum Action {
     CopyLink,
     /// The Lessons window.
     Lessons,
+    /// The inspector (inside a decision).
+    Inspector,
 }
 
 /// A key, its modifiers, how it is written, and what it does.
@@ -202,6 +204,12 @@ pub const BINDINGS: &[Binding] = &[
     ),
     bind(Action::Theme, Key::T, "T", "light or dark"),
     bind(Action::Lessons, Key::G, "G", "the lessons (a guided tour)"),
+    bind(
+        Action::Inspector,
+        Key::D,
+        "D",
+        "inside a decision (the inspector)",
+    ),
     bind(
         Action::CopyLink,
         Key::L,

@@ -12,6 +12,7 @@ pub mod compare;
 pub mod files;
 pub mod frame_stats;
 pub mod history;
+pub mod inspector;
 pub mod keys;
 pub mod layout;
 pub mod lessons;
@@ -107,6 +108,8 @@ pub struct PendulabApp {
     pub frames_drawn: u64,
     /// The lessons, the step shown and the steps done.
     pub lessons: lessons::Lessons,
+    /// Inside a decision.
+    pub inspector: inspector::Inspector,
     /// Seconds the last frame took on this thread before painting (eframe's measure).
     pub frame_cpu: Option<f32>,
     inbox: Inbox,
@@ -198,6 +201,7 @@ impl PendulabApp {
             message: None,
             frames_drawn: 0,
             lessons: Default::default(),
+            inspector: Default::default(),
             frame_cpu: None,
             inbox: Inbox::default(),
             recent: Vec::new(),
@@ -523,6 +527,12 @@ impl PendulabApp {
         self.history.extend(&b.samples);
         self.history.extend_section(&b.section);
         self.history.extend_switches(&b.switches);
+        if let Some(i) = b.inspection {
+            self.inspector.result = Some(i);
+        }
+        if b.member.is_some() {
+            self.inspector.member = b.member;
+        }
         if let (Some(c), Some(rb)) = (self.compare.as_mut(), b.compare) {
             c.take(rb);
         }
@@ -767,6 +777,7 @@ impl PendulabApp {
             }
             A::CopyLink => self.copy_link(ctx),
             A::Lessons => self.lessons.open = !self.lessons.open,
+            A::Inspector => self.inspector.open = !self.inspector.open,
             A::Theme => {
                 let dark = ctx.theme() == egui::Theme::Dark;
                 ctx.set_theme(if dark {
@@ -939,6 +950,7 @@ impl PendulabApp {
                 push: m.push,
                 hint,
                 ghost: self.ghost(m.scrubbed.then_some(m.t)),
+                family: &self.family_ghosts(m.t),
             },
             &mut camera,
         );
@@ -971,6 +983,7 @@ impl PendulabApp {
                 push: m.push,
                 hint: None,
                 ghost: self.ghost(m.scrubbed.then_some(m.t)),
+                family: &[],
             },
             &mut camera,
         );
@@ -1212,6 +1225,7 @@ impl eframe::App for PendulabApp {
         } else {
             self.window_ui(ui);
             self.lessons_window(&ctx);
+            self.inspector_window(&ctx);
         }
 
         if let Some(r) = self.recording.as_mut().filter(|r| r.is_running()) {

@@ -401,6 +401,37 @@ pub struct Other<'a> {
     pub label: &'a str,
 }
 
+/// The inspected decision drawn over the live views: its prediction, its family and
+/// its predicted input (see [`super::inspector`]).
+#[derive(Clone, Debug, Default)]
+pub struct Overlay {
+    /// The predicted `eta` over the interval: `(state entry, points)`.
+    pub eta: Vec<(usize, Vec<[f64; 2]>)>,
+    /// The family's members, one polyline (they share both ends, so each is drawn back
+    /// and forth after the last without a stray segment).
+    pub family: Vec<[f64; 2]>,
+    /// The predicted input.
+    pub input: Vec<[f64; 2]>,
+    /// On the section: `eta(t_k)` and the predicted `F` in each unactuated plane.
+    pub arrows: Vec<([f64; 2], [f64; 2])>,
+}
+
+/// The overlay's colour (Okabe-Ito blue).
+const PREDICTED: Color32 = Color32::from_rgb(86, 180, 233);
+
+/// A trace of the overlay (dashed, no read-out).
+fn predicted(name: String, points: Vec<[f64; 2]>, unit: &str) -> Trace {
+    Trace {
+        name,
+        colour: PREDICTED,
+        style: LineStyle::dashed_loose(),
+        points,
+        value: None,
+        unit: unit.to_string(),
+        markers: false,
+    }
+}
+
 /// The time plots `kinds`, stacked in the space left (with a comparison's traces
 /// dashed in the second run's colour); the last carries the time axis' label.
 #[allow(clippy::too_many_arguments)]
@@ -414,6 +445,7 @@ pub fn time_plots(
     cursor: Option<f64>,
     other: Option<Other<'_>>,
     kinds: &[PlotKind],
+    overlay: Option<&Overlay>,
 ) {
     let m = preset.machine;
     let limits = preset.limits();
@@ -486,6 +518,18 @@ pub fn time_plots(
                         });
                     }
                 }
+                for (i, pts) in overlay.map_or(&[][..], |o| &o.eta[..]) {
+                    let name = if i % 2 == 0 {
+                        names[*i].clone()
+                    } else {
+                        format!("{}'", &names[i - 1])
+                    };
+                    traces.push(predicted(
+                        format!("{name} predicted"),
+                        pts.clone(),
+                        m.state_unit(*i),
+                    ));
+                }
                 let (lo, hi) = traces
                     .iter()
                     .map(|t| extent(&t.points))
@@ -546,6 +590,12 @@ pub fn time_plots(
                         unit: unit.to_string(),
                         markers: false,
                     });
+                    if let Some(o) = overlay.filter(|o| !o.family.is_empty()) {
+                        let mut fan = predicted("the family".into(), o.family.clone(), unit);
+                        fan.style = LineStyle::Solid;
+                        fan.colour = PREDICTED.gamma_multiply(0.45);
+                        traces.push(fan);
+                    }
                 }
                 let (a, b) = traces
                     .iter()
@@ -587,6 +637,13 @@ pub fn time_plots(
                         unit: m.input.unit.to_string(),
                         markers: false,
                     });
+                }
+                if let Some(o) = overlay.filter(|o| !o.input.is_empty()) {
+                    traces.push(predicted(
+                        format!("{} predicted", m.input.symbol),
+                        o.input.clone(),
+                        m.input.unit,
+                    ));
                 }
                 let (a, b) = traces
                     .iter()
@@ -779,7 +836,9 @@ pub fn section_plot(
     pair: usize,
     cursor: Option<f64>,
     other: Option<Other<'_>>,
+    overlay: Option<&Overlay>,
 ) -> Option<egui_plot::PlotTransform> {
+    let arrow = overlay.and_then(|o| o.arrows.get(pair).copied());
     let m = preset.machine;
     let (a, b) = (2 + 2 * pair, 3 + 2 * pair);
     // A swing-up turns through the bottom: whole turns do not count on the section.
@@ -890,6 +949,18 @@ pub fn section_plot(
                     .radius(2.5)
                     .color(RUN_COLOURS[0]),
             );
+            if let Some((from, to)) = arrow {
+                p.arrows(
+                    egui_plot::Arrows::new("predicted F(eta_k, p_k)", vec![from], vec![to])
+                        .color(PREDICTED),
+                );
+                p.points(
+                    Points::new("predicted F(eta_k, p_k)", vec![to])
+                        .shape(MarkerShape::Diamond)
+                        .radius(4.0)
+                        .color(PREDICTED),
+                );
+            }
             if let Some((o, _)) = &other_pts {
                 if o.len() > 1 {
                     p.line(

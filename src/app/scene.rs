@@ -26,6 +26,9 @@ pub struct SceneInput<'a> {
     pub hint: Option<&'a str>,
     /// A second run's machine to draw as a ghost (its settings and state), if any.
     pub ghost: Option<(&'a Preset, State)>,
+    /// The inspected decision's family: the actuated coordinate of each member now,
+    /// drawn as faint ghosts of the actuated part.
+    pub family: &'a [f64],
 }
 
 /// What the user did in the scene.
@@ -347,16 +350,21 @@ fn is_link(s: &Shape) -> bool {
     )
 }
 
-/// Is this shape part of the moving machine (what a comparison's ghost shows)?
-fn is_moving_part(s: &Shape) -> bool {
-    let role = match s {
+/// The role of a shape.
+fn role_of(s: &Shape) -> Role {
+    match s {
         Shape::Line { role, .. }
         | Shape::Circle { role, .. }
         | Shape::Polygon { role, .. }
         | Shape::Arrow { role, .. }
         | Shape::Arc { role, .. }
         | Shape::Text { role, .. } => *role,
-    };
+    }
+}
+
+/// Is this shape part of the moving machine (what a comparison's ghost shows)?
+fn is_moving_part(s: &Shape) -> bool {
+    let role = role_of(s);
     matches!(
         role,
         Role::Body | Role::Link | Role::Weight | Role::Joint | Role::Actuated
@@ -471,6 +479,24 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
                     Color32::from_rgba_unmultiplied(ACCENT.r(), ACCENT.g(), ACCENT.b(), alpha),
                 ),
             ));
+        }
+    }
+    // The family's members, the actuated part alone, faint.
+    for q in input.family {
+        let mut x = input.state;
+        x[0] = *q;
+        if x.iter().all(|v| v.is_finite()) {
+            let g = picture(preset, &x, 0.0, None, 0.0);
+            let mut v = g.views[0].clone();
+            v.shapes.retain(|s| role_of(s) == Role::Actuated);
+            paint(
+                &painter,
+                &v,
+                &fit,
+                &pal,
+                Some(Color32::from_rgba_unmultiplied(86, 180, 233, 60)),
+                11.0,
+            );
         }
     }
     // The comparison's machine, translucent, under the first run's.

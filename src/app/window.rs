@@ -182,6 +182,7 @@ impl PendulabApp {
         }
         let h = (ui.available_height() - 190.0).max(160.0);
         let cursor = self.scrub.map(|_| self.moment().t);
+        let overlay = self.inspector_overlay();
         let other = self.compare.as_ref().map(|c| plots::Other {
             history: &c.history,
             label: &c.label,
@@ -194,6 +195,7 @@ impl PendulabApp {
             self.section_pair.min(unact.len() - 1),
             cursor,
             other,
+            overlay.as_ref(),
         );
         ui.separator();
         egui::ScrollArea::vertical()
@@ -224,6 +226,16 @@ impl PendulabApp {
                 .clicked()
             {
                 self.lessons.open = !self.lessons.open;
+            }
+            if ui
+                .selectable_label(self.inspector.open, "Decision")
+                .on_hover_text(tip(
+                    Action::Inspector,
+                    "Inside a decision: the cost over the box, the family, the prediction",
+                ))
+                .clicked()
+            {
+                self.inspector.open = !self.inspector.open;
             }
             if ui
                 .selectable_label(section_open, "Section")
@@ -348,6 +360,7 @@ impl PendulabApp {
         let mut p = ui.new_child(egui::UiBuilder::new().max_rect(frame));
         p.set_clip_rect(body.plots.intersect(ui.clip_rect()));
         let cursor = self.scrub.map(|_| self.moment().t);
+        let overlay = self.inspector_overlay();
         let other = self.compare.as_ref().map(|c| plots::Other {
             history: &c.history,
             label: &c.label,
@@ -362,6 +375,7 @@ impl PendulabApp {
             cursor,
             other,
             &kinds,
+            overlay.as_ref(),
         );
         ui.advance_cursor_after_rect(body.plots.union(body.scene));
     }

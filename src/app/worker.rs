@@ -13,11 +13,15 @@
 //! produced and the UI has not yet taken exceeds [`MAX_PENDING`] samples. Commands are
 //! handled every few milliseconds whatever the speed.
 
+use pendulab_core::analysis::{inspect, member_path, InspectOptions, Inspection};
+use pendulab_core::control::PathNode;
 use pendulab_core::disturbance::Disturbance;
+use pendulab_core::family::MAX_PARAMS;
 use pendulab_core::model::State;
 use pendulab_core::preset::{ControllerKind, Preset};
-use pendulab_core::simulation::{Records, RunStatus, Switch};
+use pendulab_core::simulation::{Capture, CapturedDecision, Records, RunStatus, Switch};
 use pendulab_core::Simulation;
+use pendulab_core::{Controller, SectionPoint};
 use std::panic::AssertUnwindSafe;
 #[cfg(not(target_arch = "wasm32"))]
 use std::sync::mpsc::{self, Receiver, Sender};
@@ -121,10 +125,46 @@ pub enum Command {
     /// Play as fast as possible to simulated time `t`, then hold there (a link's
     /// `until`).
     RunUntil(f64),
+    /// Look inside decisions (the inspector), or stop (`None`).
+    Inspect(Option<Box<InspectRequest>>),
+    /// The prediction of the inspected decision for other parameters `p`.
+    InspectMember([f64; MAX_PARAMS]),
     /// Panic inside the worker (to test that the app survives it).
     #[doc(hidden)]
     Crash,
 }
+
+/// Which decision the inspector shows, and how.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InspectRequest {
+    /// Grid, slice and fan.
+    pub options: InspectOptions,
+    /// `None`: the latest decision, as the run takes them; else this recorded decision,
+    /// solved again from its recorded state with the settings in force.
+    pub at: Option<SectionPoint>,
+}
+
+/// A decision seen from inside, for the inspector.
+#[derive(Clone, Debug)]
+pub struct InspectorResult {
+    /// The inspection, or why there is none.
+    pub inspection: Result<Inspection, String>,
+    /// Captured as the run took it (else solved again from a recorded state: the
+    /// controller starts cold there, so its iterates may differ from the run's).
+    pub exact: bool,
+}
+
+/// The prediction for a member of the family chosen on the landscape.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MemberResult {
+    /// Its parameters.
+    pub p: [f64; MAX_PARAMS],
+    /// Its prediction over the interval.
+    pub path: Vec<PathNode>,
+}
+
+/// Least wall time between two inspections of the latest decision while playing.
+const INSPECT_EVERY: Duration = Duration::from_millis(200);
 
 /// What one run has done since the last batch (the comparison's part of a batch).
 #[derive(Clone, Debug, Default)]
@@ -192,6 +232,10 @@ pub struct Batch {
     pub compare: Option<RunBatch>,
     /// The comparison was removed.
     pub compare_removed: bool,
+    /// A new inspection of a decision.
+    pub inspection: Option<Box<InspectorResult>>,
+    /// A member's prediction asked for.
+    pub member: Option<MemberResult>,
 }
 
 impl Batch {
@@ -217,6 +261,12 @@ impl Batch {
             (slot, b) => *slot = b,
         }
         self.compare_removed |= newer.compare_removed;
+        if newer.inspection.is_some() {
+            self.inspection = newer.inspection;
+        }
+        if newer.member.is_some() {
+            self.member = newer.member;
+        }
         self.time = newer.time;
         self.status = newer.status;
         self.playing = newer.playing;
@@ -286,6 +336,19 @@ pub struct Worker {
     pool: Pool,
     /// Play to this time as fast as possible, then hold (`RunUntil`).
     until: Option<f64>,
+    /// The inspector's request, while it is open.
+    inspect: Option<InspectRequest>,
+    /// The decision inspected last (`k`, `t_k`), and when.
+    inspected: Option<(u64, f64, Instant)>,
+    /// The decision shown and the controller that took it (a recorded one's: built from
+    /// the settings in force).
+    inspected_decision: Option<(CapturedDecision, Option<Controller>)>,
+    /// An inspection for the next batch.
+    inspection: Option<Box<InspectorResult>>,
+    /// A member's prediction for the next batch.
+    member: Option<MemberResult>,
+    /// The run's latest section point (the decision shown before any is captured).
+    last_point: Option<SectionPoint>,
 }
 
 fn build(preset: &Preset) -> Simulation {
@@ -313,6 +376,12 @@ impl Worker {
             compare_removed: false,
             pool: Pool::default(),
             until: None,
+            inspect: None,
+            inspected: None,
+            inspected_decision: None,
+            inspection: None,
+            member: None,
+            last_point: None,
         }
     }
 
@@ -381,10 +450,126 @@ impl Worker {
         }
     }
 
+    /// Inspect the latest decision the run has taken, if it is new (and, while playing,
+    /// not within [`INSPECT_EVERY`] of the last).
+    fn refresh_inspection(&mut self) {
+        let Some(req) = self.inspect.as_ref().filter(|r| r.at.is_none()) else {
+            return;
+        };
+        self.sim.set_capture(Capture::Every);
+        let Some(c) = self.sim.captured() else {
+            // Decisions taken before the inspector opened were not captured: the latest
+            // is solved again from its recorded state until the run takes another.
+            let recorded = self.last_point.filter(|p| p.decision.is_some());
+            if let (None, Some(point)) = (self.inspected, recorded) {
+                let options = req.options;
+                self.inspected = Some((u64::MAX, point.t, Instant::now()));
+                self.inspect_recorded(&options, &point);
+                return;
+            }
+            if self.inspected.is_none() && self.sim.controller.nmpc().is_none() {
+                self.inspected = Some((u64::MAX, f64::NAN, Instant::now()));
+                self.inspection = Some(Box::new(InspectorResult {
+                    inspection: Err(format!(
+                        "controller.kind = {}: only the NMPC takes decisions to look inside",
+                        self.sim.controller.kind_name()
+                    )),
+                    exact: true,
+                }));
+            }
+            return;
+        };
+        if let Some((k, t, at)) = self.inspected {
+            let same = k == c.k && t == c.t;
+            if same || (self.playing() && at.elapsed() < INSPECT_EVERY) {
+                return;
+            }
+        }
+        let Some(nmpc) = self.sim.controller.nmpc() else {
+            return;
+        };
+        let decision = c.clone();
+        self.inspected = Some((c.k, c.t, Instant::now()));
+        let inspection = inspect(nmpc, decision.clone(), &req.options).map_err(|e| e.to_string());
+        self.inspected_decision = Some((decision, None));
+        self.inspection = Some(Box::new(InspectorResult {
+            inspection,
+            exact: true,
+        }));
+    }
+
+    /// Inspect a recorded decision: solved again from its state with the settings in force.
+    fn inspect_recorded(&mut self, options: &InspectOptions, point: &SectionPoint) {
+        let controller = self.preset.build_controller();
+        let result = match controller.nmpc() {
+            None => Err(format!(
+                "controller.kind = {}: only the NMPC takes decisions to look inside",
+                controller.kind_name()
+            )),
+            Some(nmpc) => {
+                let seen = controller.nmpc_view(&point.state);
+                let m = nmpc.config().targets.len();
+                let target = point
+                    .decision
+                    .map_or((point.k % m as u64) as usize, |d| d.target);
+                let (report, iterates) = nmpc.decision_traced(&seen, target);
+                let decision = CapturedDecision {
+                    k: point.k,
+                    t: point.t,
+                    measured: seen,
+                    state: point.state,
+                    report,
+                    iterates,
+                };
+                let out = inspect(nmpc, decision.clone(), options).map_err(|e| e.to_string());
+                self.inspected_decision = Some((decision, None));
+                out
+            }
+        };
+        if let Some((_, slot)) = self.inspected_decision.as_mut() {
+            *slot = Some(controller);
+        }
+        self.inspection = Some(Box::new(InspectorResult {
+            inspection: result,
+            exact: false,
+        }));
+    }
+
     /// Carry out one command.
     pub fn handle(&mut self, cmd: Command) {
         self.handled += 1;
         match cmd {
+            Command::Inspect(None) => {
+                self.inspect = None;
+                self.inspected = None;
+                self.inspected_decision = None;
+                self.sim.set_capture(Capture::Off);
+            }
+            Command::Inspect(Some(req)) => {
+                self.inspected = None;
+                match &req.at {
+                    Some(point) => {
+                        self.sim.set_capture(Capture::Off);
+                        self.inspect_recorded(&req.options, point);
+                    }
+                    None => self.sim.set_capture(Capture::Every),
+                }
+                self.inspect = Some(*req);
+            }
+            Command::InspectMember(p) => {
+                if let Some((decision, own)) = &self.inspected_decision {
+                    let nmpc = match own {
+                        Some(c) => c.nmpc(),
+                        None => self.sim.controller.nmpc(),
+                    };
+                    if let Some(n) = nmpc {
+                        self.member = Some(MemberResult {
+                            p,
+                            path: member_path(n, decision, &p),
+                        });
+                    }
+                }
+            }
             Command::Play => self.playing = true,
             Command::Pause => self.playing = false,
             Command::Step => {
@@ -395,6 +580,8 @@ impl Worker {
             Command::Reset(preset) => {
                 self.preset = *preset;
                 self.sim = build(&self.preset);
+                self.inspected = None;
+                self.last_point = None;
                 self.out.clear();
                 self.reset = true;
                 self.switches_sent = 0;
@@ -406,6 +593,8 @@ impl Worker {
             Command::Continue(preset) => {
                 self.preset = *preset;
                 self.sim = build(&self.preset);
+                self.inspected = None;
+                self.last_point = None;
                 self.out.clear();
                 self.switches_sent = 0;
                 self.error = None;
@@ -424,6 +613,8 @@ impl Worker {
                 self.compare = Some(Comparison::new(*p));
                 // Both start again together from the first run's initial state.
                 self.sim = build(&self.preset);
+                self.inspected = None;
+                self.last_point = None;
                 self.out.clear();
                 self.reset = true;
                 self.switches_sent = 0;
@@ -555,6 +746,10 @@ impl Worker {
 
     /// Everything new since the last batch.
     pub fn take_batch(&mut self) -> Batch {
+        if let Some(p) = self.out.section.last() {
+            self.last_point = Some(*p);
+        }
+        self.refresh_inspection();
         let state = self.sim.state();
         let t = self.sim.time();
         Batch {
@@ -577,6 +772,8 @@ impl Worker {
             handled: self.handled,
             compare: self.compare.as_mut().map(Comparison::take),
             compare_removed: std::mem::take(&mut self.compare_removed),
+            inspection: self.inspection.take(),
+            member: self.member.take(),
         }
     }
 

@@ -1,11 +1,12 @@
 //! The command line: `pendulab` (the app), `pendulab app`, `run`, `compare`,
-//! `screenshot`, `record`, `analyze`, `link`, `lesson`, `presets`. Each command lives in its own file; they share input
+//! `screenshot`, `record`, `analyze`, `inspect`, `link`, `lesson`, `presets`. Each command lives in its own file; they share input
 //! parsing ([`crate::input`]), writing ([`crate::output`]) and rendering
 //! ([`crate::render`]) with the app.
 
 pub mod analyze;
 pub mod app;
 pub mod compare;
+pub mod inspect;
 pub mod lesson;
 pub mod link;
 pub mod record;
@@ -42,6 +43,8 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Stability and robustness studies: contraction, return-map, basin, robustness, disturbance.
     Analyze(analyze::AnalyzeArgs),
+    /// Look inside one NMPC decision: landscape, iterates, family, prediction, picture.
+    Inspect(inspect::InspectArgs),
     /// Lessons: `pendulab lesson check FILE...` runs every step headless; `lesson list`.
     Lesson(lesson::LessonArgs),
     /// Print the web app's link that opens a preset with overrides (as the app's Copy link).
@@ -179,6 +182,7 @@ pub fn main() -> ExitCode {
         Some(Command::Compare(args)) => compare::run(args),
         Some(Command::Link(args)) => link::run(args),
         Some(Command::Lesson(args)) => lesson::run(args),
+        Some(Command::Inspect(args)) => inspect::run(args),
         Some(Command::Presets) => {
             presets();
             Ok(())

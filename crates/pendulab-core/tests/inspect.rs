@@ -77,9 +77,9 @@ fn every_stabilize_preset_is_inspected_as_its_run_decided() {
             let end = happened.end.expect("the interval ends inside the run");
             assert_eq!(end, records.section[k as usize + 1].state);
             assert!(ins.prediction_error(&end).is_finite());
-            assert_eq!(happened.samples.first().unwrap().0, d.t);
+            assert_eq!(happened.samples.first().unwrap().t, d.t);
             assert_eq!(
-                happened.samples.last().unwrap().0,
+                happened.samples.last().unwrap().t,
                 records.section[k as usize + 1].t
             );
         }

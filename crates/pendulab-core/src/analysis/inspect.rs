@@ -12,7 +12,7 @@ use crate::control::{q_norm, NmpcControl, PathNode, Target};
 use crate::family::MAX_PARAMS;
 use crate::model::{Eta, State, MAX_ETA};
 use crate::preset::Preset;
-use crate::simulation::{Capture, CapturedDecision, Records, Simulation};
+use crate::simulation::{Capture, CapturedDecision, Records, Simulation, TrajectorySample};
 use web_time::Instant;
 
 /// Most points along an axis of a landscape.
@@ -297,7 +297,8 @@ pub fn inspect(
         answer_predicted: decision
             .iterates
             .iter()
-            .any(|it| it.weight == 1.0 && it.p == answer),
+            // A stage's weight changes nothing where no limit binds.
+            .any(|it| it.p == answer && (it.weight == 1.0 || it.penalty == 0.0)),
         path,
         landscape,
         family,
@@ -308,8 +309,8 @@ pub fn inspect(
 /// What the plant did over the inspected interval.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct WhatHappened {
-    /// `(t, state)` at every plant step from `t_k` to `t_{k+1}`.
-    pub samples: Vec<(f64, State)>,
+    /// Every plant step from `t_k` to `t_{k+1}` (the state as the NMPC sees it).
+    pub samples: Vec<TrajectorySample>,
     /// The state at `t_{k+1}` (`None` if the run ended first).
     pub end: Option<State>,
 }
@@ -331,9 +332,11 @@ pub fn inspect_run(
     }
     options.check(sim.controller.nmpc().map_or(1, |n| n.config().n_params))?;
     sim.set_capture(Capture::Decision(k));
-    let mut out = Records::section_only();
+    let mut records = Records::default();
     while !sim.status().is_finished() && sim.decisions() <= k {
-        sim.step(&mut out);
+        // Only the last step's sample is kept: the one at t_k.
+        records.trajectory.clear();
+        sim.step(&mut records);
     }
     let Some(decision) = sim.take_captured() else {
         let count = sim.decisions();
@@ -351,30 +354,45 @@ pub fn inspect_run(
         .expect("the controller that took the decision");
     let inspection = inspect(nmpc, decision, options)?;
 
-    let mut records = Records::default();
-    // The step that took the decision is in no record yet: the run continues from its end.
-    let mut outcome = WhatHappened {
-        samples: vec![(inspection.decision.t, inspection.decision.state)],
-        end: None,
+    records.section.clear();
+    let mut outcome = WhatHappened::default();
+    let view = |sim: &Simulation, s: &TrajectorySample| TrajectorySample {
+        state: sim.controller.nmpc_view(&s.state),
+        ..*s
     };
-    let view = |sim: &Simulation, x: &State| sim.controller.nmpc_view(x);
+    for s in records.trajectory.drain(..) {
+        outcome.samples.push(view(&sim, &s));
+    }
     while !sim.status().is_finished() && sim.decisions() <= k + 1 {
         sim.step(&mut records);
-        for s in records.trajectory.drain(..) {
-            outcome.samples.push((s.t, view(&sim, &s.state)));
-        }
         if let Some(point) = records.section.drain(..).next() {
-            outcome.end = Some(view(&sim, &point.state));
-            outcome.samples.pop();
-            outcome.samples.push((point.t, view(&sim, &point.state)));
+            outcome.end = Some(sim.controller.nmpc_view(&point.state));
+            // The sample at t_{k+1} belongs to the next interval, but shows its start.
+            for s in records.trajectory.drain(..) {
+                outcome.samples.push(view(&sim, &s));
+            }
             break;
+        }
+        for s in records.trajectory.drain(..) {
+            outcome.samples.push(view(&sim, &s));
         }
     }
     // A run that completes at `t_{k+1}` takes no decision there, but its state is known.
     let t_end = inspection.decision.t + inspection.tau_c;
     if outcome.end.is_none() && (sim.time() - t_end).abs() < 0.5 * sim.dt() {
-        let x = view(&sim, &sim.state());
-        outcome.samples.push((sim.time(), x));
+        let x = sim.controller.nmpc_view(&sim.state());
+        let last = outcome.samples.last().copied();
+        outcome.samples.push(TrajectorySample {
+            t: sim.time(),
+            state: x,
+            ..last.unwrap_or(TrajectorySample {
+                t: 0.0,
+                state: x,
+                input: 0.0,
+                reference: x[0],
+                push: 0.0,
+            })
+        });
         outcome.end = Some(x);
     }
     Ok((inspection, outcome))

@@ -267,3 +267,40 @@ fn inspect_refuses_with_the_reason_and_writes_nothing() {
         text(&o.stderr)
     );
 }
+
+#[test]
+fn inspect_runs_on_every_machines_stabilize_preset() {
+    let tmp = tempfile::tempdir().unwrap();
+    for m in pendulab_core::machine::MACHINES {
+        // Each machine's default preset is its -stabilize one.
+        let name = m.default_preset.to_string();
+        assert!(name.ends_with("-stabilize"), "{name}");
+        let out = tmp.path().join(&name);
+        let o = pendulab(&[
+            "inspect",
+            &name,
+            "--decision",
+            "1",
+            "--grid",
+            "5",
+            "--no-timing",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{name}: {}", text(&o.stderr));
+        let d = json(&out);
+        let np = d["settings"]["n_params"].as_u64().unwrap() as usize;
+        let land = rows(&read(&out, "landscape.csv"));
+        assert_eq!(land.len() - 1, 5usize.pow(np.min(2) as u32), "{name}");
+        let it = rows(&read(&out, "iterates.csv"));
+        assert_eq!(
+            it.len() - 1,
+            d["answer"]["predictions"].as_u64().unwrap() as usize,
+            "{name}"
+        );
+        assert!(
+            d["prediction_error_q"].as_f64().unwrap().is_finite(),
+            "{name}"
+        );
+    }
+}

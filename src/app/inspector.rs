@@ -28,7 +28,7 @@ const MEASURED: Color32 = Color32::from_rgb(150, 150, 150);
 /// A member chosen on the landscape (reddish purple).
 const MEMBER: Color32 = Color32::from_rgb(204, 121, 167);
 /// Where a limit binds.
-const BINDING: Color32 = Color32::from_rgba_premultiplied(110, 40, 40, 70);
+const BINDING: Color32 = Color32::from_rgba_premultiplied(90, 40, 0, 70);
 
 /// The inspector's window state.
 #[derive(Default)]
@@ -62,6 +62,8 @@ pub struct InspectorView<'a> {
     pub previous_error: Option<(u64, f64)>,
     /// The machine (names and units).
     pub machine: &'static MachineSpec,
+    /// Show the landscape's wall time (off in headless renders, which must repeat).
+    pub timing: bool,
 }
 
 /// `p` as text.
@@ -96,13 +98,12 @@ pub fn draw(ui: &mut Ui, view: &InspectorView<'_>) -> Option<[f64; MAX_PARAMS]> 
         l.n().to_string()
     };
     ui.horizontal_wrapped(|ui| {
-        ui.label(
-            RichText::new(format!(
-                "landscape: {grid} predictions in {:.1} ms",
-                l.seconds * 1e3
-            ))
-            .small(),
-        );
+        let time = if view.timing {
+            format!(" in {:.1} ms", l.seconds * 1e3)
+        } else {
+            String::new()
+        };
+        ui.label(RichText::new(format!("landscape: {grid} predictions{time}")).small());
         if !view.exact {
             ui.label(
                 RichText::new(
@@ -295,10 +296,14 @@ fn landscape(
     let (a0, a1) = (l.axes[0], l.axes[1]);
     let n = l.n();
     let logs: Vec<f64> = l.cost.iter().map(|c| log(*c)).collect();
+    // The colours span the cost where no limit binds (the walls' penalty would take
+    // the whole scale), or everywhere when a limit binds everywhere.
+    let free = l.penalty.contains(&0.0);
     let (lo, hi) = logs
         .iter()
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), v| {
+        .zip(&l.penalty)
+        .filter(|(v, p)| v.is_finite() && (!free || **p == 0.0))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), (v, _)| {
             (a.min(*v), z.max(*v))
         });
     // Six decades of colour below the top: a dead-beat minimum (1e-20) would otherwise
@@ -338,7 +343,7 @@ fn landscape(
                 let shade = Heatmap::new(binding, n)
                     .custom_mapping(Box::new(|v: f64| {
                         if v > 0.0 {
-                            Color32::from_rgba_unmultiplied(255, 255, 255, 90)
+                            Color32::from_rgba_unmultiplied(213, 94, 0, 110)
                         } else {
                             Color32::TRANSPARENT
                         }
@@ -883,6 +888,7 @@ impl PendulabApp {
             member: self.inspector.member.as_ref(),
             previous_error,
             machine: self.preset.machine,
+            timing: self.show_timing,
         };
         draw(ui, &view)
     }

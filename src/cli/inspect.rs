@@ -106,7 +106,7 @@ pub fn run(args: InspectArgs) -> Result<()> {
         "decision.json",
         &decision_json(&ins, &happened, &preset, args.no_timing),
     )?;
-    let image = picture(&ins, &happened, m, size)?;
+    let image = picture(&ins, &happened, m, size, !args.no_timing)?;
     set.write("inspect.png", &crate::render::png(&image)?)?;
     set.commit()?;
     let error = happened
@@ -323,6 +323,7 @@ fn picture(
     happened: &WhatHappened,
     machine: &'static MachineSpec,
     size: (u32, u32),
+    timing: bool,
 ) -> Result<image::RgbaImage> {
     let ins = ins.clone();
     let happened = happened.clone();
@@ -335,6 +336,7 @@ fn picture(
             member: None,
             previous_error: None,
             machine,
+            timing,
         };
         draw(ui, &view);
     })

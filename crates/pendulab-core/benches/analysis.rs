@@ -1,10 +1,14 @@
 //! Speed of the studies on all cores: a 100 x 100 basin of 10-s closed loops, and the
 //! contraction test for one k0 on 64 radii x 256 angles.
 //!
-//! `cargo bench -p pendulab-core --bench analysis`
+//! `cargo bench -p pendulab-core --bench analysis` (the inspector's landscapes alone:
+//! `cargo bench -p pendulab-core --bench analysis -- inspect`)
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use pendulab_core::analysis::{basin, contraction, BasinOptions, ContractionOptions, Progress};
+use pendulab_core::analysis::{
+    basin, contraction, inspect, inspect_run, BasinOptions, ContractionOptions, InspectOptions,
+    Progress,
+};
 use pendulab_core::preset::Preset;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -43,5 +47,24 @@ fn studies(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, studies);
+/// The inspector's landscape of one decision (one prediction per grid point, on one
+/// core): the ECP 505's np = 1 curve of 101 points and np = 2 map of 41 x 41.
+fn inspector(c: &mut Criterion) {
+    let mut g = c.benchmark_group("inspect");
+    g.sample_size(20).measurement_time(Duration::from_secs(5));
+    for (np, label) in [(1, "np = 1, 101 points"), (2, "np = 2, 41 x 41 points")] {
+        let preset =
+            Preset::load("ecp505-stabilize", &[format!("controller.n_params={np}")]).unwrap();
+        let options = InspectOptions::default();
+        let (ins, _) = inspect_run(&preset, 1, &options).unwrap();
+        let controller = preset.build_controller();
+        let nmpc = controller.nmpc().unwrap();
+        g.bench_function(label, |b| {
+            b.iter(|| inspect(nmpc, ins.decision.clone(), &options).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, studies, inspector);
 criterion_main!(benches);

@@ -1003,6 +1003,7 @@ fn the_analysis_tab_compares_two_controllers_on_a_basin() {
         cancel: &std::sync::atomic::AtomicBool::new(false),
         report: &|_, _| {},
         slices: None,
+        shard: None,
     };
     let lqr = Preset::load("cart-pole-stabilize", &["controller.kind=lqr".into()]).unwrap();
     let a = pendulab_core::analysis::basin(&preset, tab.basin, &progress).unwrap();

@@ -136,6 +136,8 @@ impl Job {
                     cancel: &self.cancel,
                     report: &report,
                     slices: Some(slices),
+                    #[cfg(not(target_arch = "wasm32"))]
+                    shard: None,
                 };
                 match compute(request, &progress) {
                     Err(AnalysisError::Pending) => None,
@@ -302,6 +304,8 @@ impl AnalysisTab {
                 cancel: &cancel,
                 report: &report,
                 slices: None,
+                #[cfg(not(target_arch = "wasm32"))]
+                shard: None,
             };
             let _ = tx.send(compute(&request, &progress));
             ctx.request_repaint();

@@ -27,6 +27,50 @@ pub struct OutArgs {
     /// Output folder (results.csv, plot.png, summary.json).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Compute only part I of N of the study's cases (round-robin in the study's case
+    /// order) into a partial result set; `pendulab merge` combines the N parts.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+}
+
+/// Parse `--shard I/N` (1 <= I <= N <= 10000) into `(I - 1, N)`.
+pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
+    let bad = |why: &str| BadInput(format!("--shard {}: {why}", escape(text)));
+    let (i, n) = text
+        .split_once('/')
+        .ok_or_else(|| bad("give the part and the number of parts, e.g. 2/8"))?;
+    let num = |v: &str| v.trim().parse::<usize>().ok();
+    let (Some(i), Some(n)) = (num(i), num(n)) else {
+        return Err(bad("give the part and the number of parts as whole numbers, e.g. 2/8").into());
+    };
+    if !(1..=10_000).contains(&n) || !(1..=n).contains(&i) {
+        return Err(bad("the part must be 1 to N, and N 1 to 10000").into());
+    }
+    Ok((i - 1, n))
+}
+
+impl AnalyzeKind {
+    /// The study's output options.
+    pub fn out(&self) -> &OutArgs {
+        match self {
+            Self::Contraction { out, .. }
+            | Self::ReturnMap { out, .. }
+            | Self::Basin { out, .. }
+            | Self::Robustness { out, .. }
+            | Self::Disturbance { out, .. } => out,
+        }
+    }
+
+    /// The study's name on the command line.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Contraction { .. } => "contraction",
+            Self::ReturnMap { .. } => "return-map",
+            Self::Basin { .. } => "basin",
+            Self::Robustness { .. } => "robustness",
+            Self::Disturbance { .. } => "disturbance",
+        }
+    }
 }
 
 /// The studies.
@@ -204,17 +248,115 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
+    let shard = args
+        .kind
+        .out()
+        .shard
+        .as_deref()
+        .map(parse_shard)
+        .transpose()?;
+    if let Some((i, n)) = shard {
+        if matches!(args.kind, AnalyzeKind::ReturnMap { .. }) {
+            return Err(BadInput(format!(
+                "--shard {}/{n}: return-map is one run of the preset; it has no cases to split",
+                i + 1
+            ))
+            .into());
+        }
+        return run_part(args.kind, i, n, &cancel, &report, &bar);
+    }
     let progress = Progress {
         cancel: &cancel,
         report: &report,
         slices: None,
+        shard: None,
     };
-    let (result, machine, out) = compute(args.kind, &progress, &bar)?;
+    let (result, machine, out) = compute(args.kind, &progress, &bar, None)?;
     bar.finish_and_clear();
     write_result(&result, machine, &out)?;
     eprintln!(
         "{}: wrote results.csv, plot.png and summary.json in {}",
         result.kind(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// The command line's words after `analyze`, without `--shard` and `--out` (what every
+/// part of one study shares).
+fn study_words() -> Vec<String> {
+    let all: Vec<String> = std::env::args().collect();
+    let from = all
+        .iter()
+        .position(|a| a == "analyze")
+        .map_or(all.len(), |i| i + 1);
+    let mut words = Vec::new();
+    let mut skip = false;
+    for a in &all[from..] {
+        if skip {
+            skip = false;
+            continue;
+        }
+        if a == "--shard" || a == "--out" {
+            skip = true;
+            continue;
+        }
+        if a.starts_with("--shard=") || a.starts_with("--out=") {
+            continue;
+        }
+        words.push(a.clone());
+    }
+    words
+}
+
+/// Compute part `i` of `n` of the study and write it as a partial result set:
+/// `part.json` (the study, its settings, which part) and `cases.bin` (its cases' exact
+/// results).
+fn run_part(
+    kind: AnalyzeKind,
+    i: usize,
+    n: usize,
+    cancel: &AtomicBool,
+    report: &(dyn Fn(usize, usize) + Sync),
+    bar: &indicatif::ProgressBar,
+) -> Result<()> {
+    let sharding = analysis::Sharding::part(i, n);
+    let progress = Progress {
+        cancel,
+        report,
+        slices: None,
+        shard: Some(&sharding),
+    };
+    let study = kind.name();
+    let preset = match &kind {
+        AnalyzeKind::Contraction { preset, .. }
+        | AnalyzeKind::ReturnMap { preset, .. }
+        | AnalyzeKind::Basin { preset, .. }
+        | AnalyzeKind::Robustness { preset, .. }
+        | AnalyzeKind::Disturbance { preset, .. } => preset.load(&[])?,
+    };
+    let (_, _, out) = compute(kind, &progress, bar, Some(&preset))?;
+    bar.finish_and_clear();
+    let batches = sharding.recorded();
+    let cases: usize = batches.iter().map(|b| b.cases.len()).sum();
+    let part = serde_json::json!({
+        "pendulab_part": 1,
+        "study": study,
+        "part": i + 1,
+        "parts": n,
+        "words": study_words(),
+        "preset": preset.to_toml(),
+        "cases": cases,
+    });
+    let mut json = serde_json::to_vec_pretty(&part)?;
+    json.push(b'\n');
+    let mut set = crate::output::ResultSet::new(&out)?;
+    set.write("part.json", &json)?;
+    set.write("cases.bin", &analysis::Sharding::encode(&batches))?;
+    set.commit()?;
+    eprintln!(
+        "{study}: part {}/{n} ({cases} cases) written to {}; pendulab merge combines the {n} parts",
+        i + 1,
         out.display()
     );
     Ok(())
@@ -230,17 +372,24 @@ fn prepare(
     out: &OutArgs,
     bar: &indicatif::ProgressBar,
     name: &str,
+    given: Option<&Preset>,
 ) -> Result<(Preset, PathBuf)> {
-    let p = preset.load(&[])?;
+    let p = match given {
+        Some(p) => p.clone(),
+        None => preset.load(&[])?,
+    };
     check_out(&out.out)?;
     bar.set_message(name.to_string());
     Ok((p, out.out.clone()))
 }
 
-fn compute(
+/// Run the study `kind` asks for (its part, or its replay, as `progress` says), on
+/// `given` instead of the preset it names if given.
+pub fn compute(
     kind: AnalyzeKind,
     progress: &Progress<'_>,
     bar: &indicatif::ProgressBar,
+    given: Option<&Preset>,
 ) -> Result<(AnalysisResult, &'static MachineSpec, PathBuf)> {
     let (result, preset, dir) = match kind {
         AnalyzeKind::Contraction {
@@ -251,7 +400,7 @@ fn compute(
             angles,
             r_max,
         } => {
-            let (p, dir) = prepare(&preset, &out, bar, "contraction")?;
+            let (p, dir) = prepare(&preset, &out, bar, "contraction", given)?;
             let opts = analysis::ContractionOptions {
                 k0,
                 radii,
@@ -262,7 +411,7 @@ fn compute(
             (AnalysisResult::Contraction(r), p, dir)
         }
         AnalyzeKind::ReturnMap { preset, out } => {
-            let (p, dir) = prepare(&preset, &out, bar, "return map")?;
+            let (p, dir) = prepare(&preset, &out, bar, "return map", given)?;
             let r = analysis::return_map(&p).map_err(bad)?;
             (AnalysisResult::ReturnMap(r), p, dir)
         }
@@ -276,7 +425,7 @@ fn compute(
             decisions,
             with,
         } => {
-            let (p, dir) = prepare(&preset, &out, bar, "basin")?;
+            let (p, dir) = prepare(&preset, &out, bar, "basin", given)?;
             let variant = with.variant(&p)?;
             let opts = analysis::BasinOptions {
                 n_theta: n,
@@ -307,7 +456,7 @@ fn compute(
             seed,
             with,
         } => {
-            let (p, dir) = prepare(&preset, &out, bar, "robustness")?;
+            let (p, dir) = prepare(&preset, &out, bar, "robustness", given)?;
             let variant = with.variant(&p)?;
             let axes = p.machine.robustness_axes;
             match samples {
@@ -359,7 +508,7 @@ fn compute(
             magnitudes,
             phases,
         } => {
-            let (p, dir) = prepare(&preset, &out, bar, "disturbance")?;
+            let (p, dir) = prepare(&preset, &out, bar, "disturbance", given)?;
             let opts = analysis::DisturbanceOptions {
                 max_magnitude,
                 magnitudes,

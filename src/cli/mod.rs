@@ -9,6 +9,7 @@ pub mod compare;
 pub mod inspect;
 pub mod lesson;
 pub mod link;
+pub mod merge;
 pub mod record;
 pub mod run;
 pub mod screenshot;
@@ -47,6 +48,8 @@ pub enum Command {
     Inspect(inspect::InspectArgs),
     /// Lessons: `pendulab lesson check FILE...` runs every step headless; `lesson list`.
     Lesson(lesson::LessonArgs),
+    /// Combine the parts of a study computed with `analyze ... --shard I/N` into its files.
+    Merge(merge::MergeArgs),
     /// Print the web app's link that opens a preset with overrides (as the app's Copy link).
     Link(link::LinkArgs),
     /// List the shipped presets, by machine.
@@ -183,6 +186,7 @@ pub fn main() -> ExitCode {
         Some(Command::Link(args)) => link::run(args),
         Some(Command::Lesson(args)) => lesson::run(args),
         Some(Command::Inspect(args)) => inspect::run(args),
+        Some(Command::Merge(args)) => merge::run(args),
         Some(Command::Presets) => {
             presets();
             Ok(())

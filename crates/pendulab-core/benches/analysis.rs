@@ -21,6 +21,7 @@ fn studies(c: &mut Criterion) {
         cancel: &cancel,
         report: &report,
         slices: None,
+        shard: None,
     };
     let mut g = c.benchmark_group("analysis");
     g.sample_size(10)

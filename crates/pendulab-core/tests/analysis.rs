@@ -27,6 +27,7 @@ fn stabilise_preset_contracts_on_a_small_radius() {
         cancel: &cancel,
         report: &report,
         slices: None,
+        shard: None,
     };
     let r = contraction(&preset(&[]), SMALL, &progress).unwrap();
     let mu = r.mu.unwrap();
@@ -56,6 +57,7 @@ fn a_failing_setup_reports_no_contraction() {
         cancel: &cancel,
         report: &report,
         slices: None,
+        shard: None,
     };
     // The controller believes the pendulum is a third heavier than it is.
     let r = contraction(&preset(&["model.m2=2.4"]), SMALL, &progress).unwrap();
@@ -70,6 +72,7 @@ fn basin_holds_a_neighbourhood_of_the_origin_and_is_symmetric() {
         cancel: &cancel,
         report: &report,
         slices: None,
+        shard: None,
     };
     let opts = BasinOptions {
         n_theta: 9,
@@ -114,6 +117,7 @@ fn results_do_not_depend_on_the_number_of_threads() {
                 cancel: &cancel,
                 report: &report,
                 slices: None,
+                shard: None,
             };
             let opts = BasinOptions {
                 n_theta: 5,
@@ -151,6 +155,7 @@ fn cancel_stops_promptly() {
         cancel: &cancel,
         report: &report,
         slices: None,
+        shard: None,
     };
     let opts = BasinOptions {
         n_theta: 30,
@@ -173,6 +178,7 @@ fn zero_error_cell_reproduces_the_nominal_run_exactly() {
         cancel: &cancel,
         report: &report,
         slices: None,
+        shard: None,
     };
     let p = preset(&["simulation.duration=5"]);
     let opts = RobustnessGridOptions {
@@ -200,6 +206,7 @@ fn disturbance_margins_grow_to_a_limit() {
         cancel: &cancel,
         report: &report,
         slices: None,
+        shard: None,
     };
     let opts = DisturbanceOptions {
         max_magnitude: 2.0,
@@ -225,6 +232,7 @@ fn bad_options_are_refused() {
         cancel: &cancel,
         report: &report,
         slices: None,
+        shard: None,
     };
     let bad = ContractionOptions { k0: 0, ..SMALL };
     assert!(matches!(
@@ -260,6 +268,7 @@ fn options_that_make_no_study_are_refused_with_the_reason() {
         cancel: &cancel,
         report: &report,
         slices: None,
+        shard: None,
     };
     let p = preset(&[]);
     let same = RobustnessGridOptions {
@@ -310,6 +319,7 @@ fn the_studies_run_on_every_machine_over_its_own_parameters() {
         cancel: &cancel,
         report: &report,
         slices: None,
+        shard: None,
     };
     for m in pendulab_core::machine::MACHINES {
         let p = Preset::load(m.default_preset, &["simulation.duration=4".into()]).unwrap();

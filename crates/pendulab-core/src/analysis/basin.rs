@@ -2,7 +2,7 @@
 
 use super::{
     axis, check_count, check_range, ensure_closed_loop, invalid, run_case, run_cases,
-    AnalysisError, GridCell, GridResult, Progress,
+    AnalysisError, GridCell, GridResult, Progress, Split,
 };
 use crate::preset::Preset;
 
@@ -90,7 +90,7 @@ pub fn basin(
         ));
     }
     let (nx, ny) = (opts.n_theta, opts.n_theta_dot);
-    let cells = run_cases(nx * ny, progress, |c| {
+    let cells = run_cases(nx * ny, progress, Split::Cases, |c| {
         let (i, j) = (c % nx, c / nx);
         let (x, y) = (axis(nx, opts.theta_max, i), axis(ny, opts.theta_dot_max, j));
         let p = basin_case(preset, &opts, x, y);

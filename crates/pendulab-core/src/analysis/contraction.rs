@@ -8,7 +8,7 @@
 
 use super::{
     check_count, check_range, ensure_closed_loop, invalid, run_cases, simulate, AnalysisError,
-    Progress,
+    Progress, Split,
 };
 use crate::model::{eta, Eta, MAX_ETA};
 use crate::preset::Preset;
@@ -43,7 +43,7 @@ impl Default for ContractionOptions {
 }
 
 /// One radius of the contraction test.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContractionRow {
     /// `r = ||eta - eta_f||^2_Q`.
     pub r: f64,
@@ -157,11 +157,16 @@ fn probe_r_max(preset: &Preset, k0: usize, progress: &Progress<'_>) -> Result<f6
     let start = start_scale(preset);
     let n = preset.machine.n_eta();
     let level = |l: usize| start * 0.5f64.powi(l as i32);
-    let holds = run_cases(PROBE_HALVINGS * PROBE_DIRECTIONS, progress, |c| {
-        let (l, i) = (c / PROBE_DIRECTIONS, c % PROBE_DIRECTIONS);
-        let a = i as f64 * std::f64::consts::TAU / PROBE_DIRECTIONS as f64;
-        psi_at(preset, k0, level(l), &direction(n, PROBE_DIRECTIONS, i, a)).is_ok()
-    })?;
+    let holds = run_cases(
+        PROBE_HALVINGS * PROBE_DIRECTIONS,
+        progress,
+        Split::Whole,
+        |c| {
+            let (l, i) = (c / PROBE_DIRECTIONS, c % PROBE_DIRECTIONS);
+            let a = i as f64 * std::f64::consts::TAU / PROBE_DIRECTIONS as f64;
+            psi_at(preset, k0, level(l), &direction(n, PROBE_DIRECTIONS, i, a)).is_ok()
+        },
+    )?;
     let first = (0..PROBE_HALVINGS)
         .find(|&l| {
             holds[l * PROBE_DIRECTIONS..(l + 1) * PROBE_DIRECTIONS]
@@ -273,7 +278,7 @@ pub fn contraction(
     let radius = |j: usize| r_max * (j + 1) as f64 / nr as f64;
     let angle = |i: usize| i as f64 * std::f64::consts::TAU / na as f64;
     let dir = |i: usize| direction(n, na, i, angle(i));
-    let evaluated = run_cases(nr * na, progress, |c| {
+    let evaluated = run_cases(nr * na, progress, Split::Rows(na), |c| {
         psi_at(preset, opts.k0, radius(c / na), &dir(c % na))
     })?;
     let samples: Vec<DirectionSample> = evaluated
@@ -293,7 +298,7 @@ pub fn contraction(
     // Refine each radius's maximum by golden-section search around the best sample
     // (on the circle of angles when eta has two entries); a radius where a direction
     // failed has Psi infinite, worst at its first failure.
-    let rows = run_cases(nr, progress, |j| {
+    let rows = run_cases(nr, progress, Split::Cases, |j| {
         let row = &evaluated[j * na..(j + 1) * na];
         let failed = row.iter().filter(|v| v.is_err()).count();
         let completed = row

@@ -3,7 +3,7 @@
 
 use super::{
     check_count, check_range, ensure_closed_loop, run_case, run_cases, AnalysisError, Outcome,
-    Progress,
+    Progress, Split,
 };
 use crate::disturbance::{Disturbance, DisturbanceKind};
 use crate::preset::Preset;
@@ -69,7 +69,7 @@ pub fn disturbance(
     let (nm, np) = (opts.magnitudes, opts.phases);
     let magnitude = |i: usize| opts.max_magnitude * (i + 1) as f64 / nm as f64;
     let phase = |j: usize| tau * j as f64 / np as f64;
-    let outcomes = run_cases(nm * np, progress, |c| {
+    let outcomes = run_cases(nm * np, progress, Split::Cases, |c| {
         let (i, j) = (c % nm, c / nm);
         let mut p = preset.clone();
         p.disturbances.clear();

@@ -78,6 +78,9 @@ pub struct Progress<'a> {
     /// Run in slices of time on the calling thread (the browser, which has no threads)
     /// instead of on all cores.
     pub slices: Option<&'a Slices>,
+    /// Compute one part of the study's cases, or replay merged parts (see [`Sharding`]).
+    #[cfg(not(target_arch = "wasm32"))]
+    pub shard: Option<&'a Sharding>,
 }
 
 impl<'a> Progress<'a> {
@@ -87,6 +90,8 @@ impl<'a> Progress<'a> {
             cancel,
             report,
             slices: None,
+            #[cfg(not(target_arch = "wasm32"))]
+            shard: None,
         }
     }
 }
@@ -116,13 +121,258 @@ impl Slices {
     }
 }
 
+/// How a batch of a study's cases is split between shards: the unit of the split is a
+/// case, or a row of `w` consecutive cases (a later batch reads the row whole), or
+/// nothing (a small batch later ones depend on: every shard computes it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Split {
+    /// Every shard computes every case.
+    Whole,
+    /// Case `c` is unit `c`.
+    Cases,
+    /// Case `c` is unit `c / w`.
+    Rows(usize),
+}
+
+#[cfg_attr(target_arch = "wasm32", allow(dead_code))]
+impl Split {
+    /// The unit case `c` belongs to (`None`: every shard's).
+    fn unit(self, c: usize) -> Option<usize> {
+        match self {
+            Split::Whole => None,
+            Split::Cases => Some(c),
+            Split::Rows(w) => Some(c / w.max(1)),
+        }
+    }
+
+    /// Units in a batch of `n` cases.
+    fn units(self, n: usize) -> usize {
+        match self {
+            Split::Whole => 0,
+            Split::Cases => n,
+            Split::Rows(w) => n.div_ceil(w.max(1)),
+        }
+    }
+}
+
+/// The cases of one batch a shard computed: `(case index, its result's exact bytes)`.
+#[cfg(not(target_arch = "wasm32"))]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ShardBatch {
+    /// Cases in the whole batch.
+    pub n: usize,
+    /// Every shard computed this batch whole.
+    pub whole: bool,
+    /// The cases computed here, in order.
+    pub cases: Vec<(usize, Vec<u8>)>,
+}
+
+/// A study split across machines: part `index` of `count` computes, of each batch of
+/// cases, the units `u` with `u % count == index` (round-robin over the study's case
+/// order; a contraction test's unit is a radius) and records them; merged parts are
+/// replayed through the same study, which then computes nothing and writes exactly the
+/// files an unsharded run writes.
+#[cfg(not(target_arch = "wasm32"))]
+pub struct Sharding {
+    mode: ShardMode,
+    batch: AtomicUsize,
+    recorded: std::sync::Mutex<Vec<ShardBatch>>,
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+enum ShardMode {
+    Part { index: usize, count: usize },
+    Replay(Vec<ShardBatch>),
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+impl Sharding {
+    /// Compute part `index` (0-based) of `count`.
+    pub fn part(index: usize, count: usize) -> Self {
+        Self {
+            mode: ShardMode::Part { index, count },
+            batch: AtomicUsize::new(0),
+            recorded: Default::default(),
+        }
+    }
+
+    /// Replay batches merged from every part.
+    pub fn replay(batches: Vec<ShardBatch>) -> Self {
+        Self {
+            mode: ShardMode::Replay(batches),
+            batch: AtomicUsize::new(0),
+            recorded: Default::default(),
+        }
+    }
+
+    /// The batches this part computed, in the study's order.
+    pub fn recorded(&self) -> Vec<ShardBatch> {
+        self.recorded
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
+    }
+
+    /// A part's batches as bytes (exact: every float keeps its bits).
+    pub fn encode(batches: &[ShardBatch]) -> Vec<u8> {
+        bincode::serialize(batches).expect("batches encode")
+    }
+
+    /// Batches from [`Self::encode`]'s bytes.
+    pub fn decode(bytes: &[u8]) -> Result<Vec<ShardBatch>, String> {
+        bincode::deserialize(bytes).map_err(|e| e.to_string())
+    }
+
+    /// Merge the parts' batches (each part's list, in part order) into whole batches:
+    /// `Err` names the first case no part or two parts hold.
+    pub fn merge(parts: &[Vec<ShardBatch>]) -> Result<Vec<ShardBatch>, String> {
+        let Some(first) = parts.first() else {
+            return Err("no parts".into());
+        };
+        let mut out = Vec::with_capacity(first.len());
+        for (k, b) in first.iter().enumerate() {
+            if parts.iter().any(|p| p.len() != first.len()) {
+                return Err("the parts hold different numbers of batches".into());
+            }
+            if b.whole {
+                out.push(b.clone());
+                continue;
+            }
+            let mut slots: Vec<Option<Vec<u8>>> = vec![None; b.n];
+            for (i, part) in parts.iter().enumerate() {
+                let pb = &part[k];
+                if pb.n != b.n || pb.whole {
+                    return Err(format!("part {} has another batch {k}", i + 1));
+                }
+                for (c, bytes) in &pb.cases {
+                    let slot = slots
+                        .get_mut(*c)
+                        .ok_or_else(|| format!("part {} holds case {c} of {}", i + 1, b.n))?;
+                    if slot.is_some() {
+                        return Err(format!("case {c} of batch {k} is in two parts"));
+                    }
+                    *slot = Some(bytes.clone());
+                }
+            }
+            let mut cases = Vec::with_capacity(b.n);
+            for (c, v) in slots.into_iter().enumerate() {
+                cases.push((
+                    c,
+                    v.ok_or_else(|| format!("case {c} of batch {k} is in no part"))?,
+                ));
+            }
+            out.push(ShardBatch {
+                n: b.n,
+                whole: false,
+                cases,
+            });
+        }
+        Ok(out)
+    }
+}
+
 /// Run `n` independent cases, in case order: in parallel, or in slices of time on this
-/// thread ([`Slices`]).
+/// thread ([`Slices`]), or the shard's part of them ([`Sharding`]).
+#[cfg(not(target_arch = "wasm32"))]
+pub(crate) fn run_cases<T>(
+    n: usize,
+    progress: &Progress<'_>,
+    split: Split,
+    f: impl Fn(usize) -> T + Sync,
+) -> Result<Vec<T>, AnalysisError>
+where
+    T: Send + Clone + 'static + serde::Serialize + serde::de::DeserializeOwned,
+{
+    let Some(sharding) = progress.shard else {
+        return run_cases_here(n, progress, |_| true, f)
+            .map(|v| v.into_iter().map(|o| o.expect("every case")).collect());
+    };
+    let k = sharding.batch.fetch_add(1, Ordering::Relaxed);
+    let bad = |why: String| AnalysisError::Invalid {
+        option: "shard".into(),
+        value: String::new(),
+        rule: why,
+    };
+    match &sharding.mode {
+        ShardMode::Replay(batches) => {
+            let b = batches
+                .get(k)
+                .filter(|b| b.n == n && b.cases.len() == n)
+                .ok_or_else(|| bad(format!("the parts do not hold batch {k} of {n} cases")))?;
+            let out: Result<Vec<T>, _> = b
+                .cases
+                .iter()
+                .map(|(_, bytes)| bincode::deserialize(bytes))
+                .collect();
+            (progress.report)(n, n);
+            out.map_err(|e| bad(format!("a part's case does not read back: {e}")))
+        }
+        ShardMode::Part { index, count } => {
+            let units = split.units(n);
+            if split != Split::Whole && units < *count {
+                return Err(invalid(
+                    "shard",
+                    format!("{}/{count}", index + 1),
+                    &format!(
+                        "the study splits into {units} parts (a batch of {n} cases); use at most {units} shards"
+                    ),
+                ));
+            }
+            let mine = |c: usize| split.unit(c).is_none_or(|u| u % count == *index);
+            let got = run_cases_here(n, progress, mine, f)?;
+            let mut batch = ShardBatch {
+                n,
+                whole: split == Split::Whole,
+                cases: Vec::new(),
+            };
+            for (c, v) in got.iter().enumerate() {
+                if let Some(v) = v {
+                    let bytes = bincode::serialize(v)
+                        .map_err(|e| bad(format!("a case does not encode: {e}")))?;
+                    batch.cases.push((c, bytes));
+                }
+            }
+            sharding
+                .recorded
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push(batch);
+            // The other parts' cases are not here: later batches of this part read only
+            // its own units (the split follows the study's dependencies), and the study's
+            // result is not written. Stand-ins keep the study's code unchanged.
+            let stand_in = got
+                .iter()
+                .flatten()
+                .next()
+                .cloned()
+                .expect("a part has cases");
+            Ok(got
+                .into_iter()
+                .map(|v| v.unwrap_or_else(|| stand_in.clone()))
+                .collect())
+        }
+    }
+}
+
+/// [`run_cases`] on the browser: in order, or in slices of time.
+#[cfg(target_arch = "wasm32")]
 pub(crate) fn run_cases<T: Send + Clone + 'static>(
     n: usize,
     progress: &Progress<'_>,
+    _split: Split,
     f: impl Fn(usize) -> T + Sync,
 ) -> Result<Vec<T>, AnalysisError> {
+    run_cases_here(n, progress, |_| true, f)
+        .map(|v| v.into_iter().map(|o| o.expect("every case")).collect())
+}
+
+/// The cases `wanted` of `n` (others `None`), in parallel or in slices of time.
+fn run_cases_here<T: Send + Clone + 'static>(
+    n: usize,
+    progress: &Progress<'_>,
+    wanted: impl Fn(usize) -> bool + Sync,
+    f: impl Fn(usize) -> T + Sync,
+) -> Result<Vec<Option<T>>, AnalysisError> {
     if let Some(slices) = progress.slices {
         let k = slices.call.fetch_add(1, Ordering::Relaxed);
         let deadline = slices.deadline();
@@ -135,7 +385,7 @@ pub(crate) fn run_cases<T: Send + Clone + 'static>(
             .expect("a study calls its batches in the same order each time");
         let mut done = slot.iter().filter(|v| v.is_some()).count();
         for (i, v) in slot.iter_mut().enumerate() {
-            if v.is_some() {
+            if v.is_some() || !wanted(i) {
                 continue;
             }
             if progress.cancel.load(Ordering::Relaxed) {
@@ -148,7 +398,7 @@ pub(crate) fn run_cases<T: Send + Clone + 'static>(
             done += 1;
             (progress.report)(done, n);
         }
-        return Ok(slot.iter().map(|v| v.clone().expect("done")).collect());
+        return Ok(slot.clone());
     }
     let done = AtomicUsize::new(0);
     // Threads on the desktop; the browser's one thread runs the cases in order.
@@ -156,25 +406,26 @@ pub(crate) fn run_cases<T: Send + Clone + 'static>(
     let cases = (0..n).into_par_iter();
     #[cfg(target_arch = "wasm32")]
     let cases = 0..n;
+    let total = (0..n).filter(|&i| wanted(i)).count();
     let out: Vec<Option<T>> = cases
         .map(|i| {
-            if progress.cancel.load(Ordering::Relaxed) {
+            if progress.cancel.load(Ordering::Relaxed) || !wanted(i) {
                 return None;
             }
             let r = f(i);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-            (progress.report)(d, n);
+            (progress.report)(d, total);
             Some(r)
         })
         .collect();
     if progress.cancel.load(Ordering::Relaxed) {
         return Err(AnalysisError::Cancelled);
     }
-    Ok(out.into_iter().map(|o| o.expect("not cancelled")).collect())
+    Ok(out)
 }
 
 /// How a closed-loop case ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     /// The section settled on its targets.
@@ -203,7 +454,7 @@ impl Outcome {
 }
 
 /// The figures of one closed-loop case.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CaseResult {
     /// How it ended.
     pub outcome: Outcome,
@@ -372,7 +623,7 @@ pub(crate) fn axis(n: usize, half: f64, k: usize) -> f64 {
 }
 
 /// One cell of a grid study.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GridCell {
     /// Column (first axis) index.
     pub i: usize,

@@ -3,7 +3,7 @@
 
 use super::{
     axis, check_count, check_range, ensure_closed_loop, invalid, run_case, run_cases,
-    AnalysisError, CaseResult, GridCell, GridResult, Progress,
+    AnalysisError, CaseResult, GridCell, GridResult, Progress, Split,
 };
 use crate::preset::Preset;
 use crate::rng::Rng;
@@ -77,7 +77,7 @@ pub fn robustness_grid(
     check_count("n", opts.n, 1, 1000)?;
     check_span(opts.span_percent)?;
     let n = opts.n;
-    let cells = run_cases(n * n, progress, |c| {
+    let cells = run_cases(n * n, progress, Split::Cases, |c| {
         let (i, j) = (c % n, c / n);
         let (x, y) = (axis(n, opts.span_percent, i), axis(n, opts.span_percent, j));
         let p = perturbed(preset, &[&opts.x, &opts.y], &[x, y]);
@@ -99,7 +99,7 @@ pub fn robustness_grid(
 }
 
 /// One Monte-Carlo sample.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sample {
     /// Percent errors, one per parameter.
     pub errors: Vec<f64>,
@@ -142,7 +142,7 @@ pub fn monte_carlo(
         })
         .collect();
     let names: Vec<&str> = params.iter().map(String::as_str).collect();
-    run_cases(samples, progress, |c| {
+    run_cases(samples, progress, Split::Cases, |c| {
         let p = perturbed(preset, &names, &draws[c]);
         Sample {
             errors: draws[c].clone(),

@@ -92,6 +92,20 @@ pub fn simulate_files(
     also: &mut dyn RecordSink,
     progress: impl FnMut(f64) -> bool,
 ) -> Result<Summary> {
+    simulate_files_with(set, prefix, preset, None, opts, also, progress)
+}
+
+/// [`simulate_files`] with `controller` in place of the preset's (a Python controller:
+/// the plant, limits, disturbances and section stay the preset's).
+pub fn simulate_files_with(
+    set: &mut ResultSet,
+    prefix: &str,
+    preset: &Preset,
+    controller: Option<pendulab_core::Controller>,
+    opts: OutputOptions,
+    also: &mut dyn RecordSink,
+    progress: impl FnMut(f64) -> bool,
+) -> Result<Summary> {
     let m = preset.machine;
     let np = preset.output_params();
     let name = |f: &str| {
@@ -111,6 +125,9 @@ pub fn simulate_files(
     ];
     let mut sink = CsvSink::new(m, np, opts, files, paths);
     let mut sim = preset.build();
+    if let Some(c) = controller {
+        sim.controller = c;
+    }
     sim.run_to_end(&mut Tee(&mut sink, also), progress);
     sink.finish()?;
     let summary = Summary::new(&sim, preset.simulation.tolerance);

@@ -455,3 +455,39 @@ fn a_plant_step_is_the_rk4_step_of_the_derivative_on_every_machine() {
         }
     }
 }
+
+#[test]
+fn the_exact_linearisation_agrees_with_central_differences_on_every_machine() {
+    use pendulab_core::model::linearisation_at;
+    for m in pendulab_core::machine::MACHINES {
+        let preset = pendulab_core::preset::Preset::nominal(m);
+        let model = preset.plant_model();
+        let n = 2 * model.dof();
+        let mut x = pendulab_core::State::zeros();
+        for i in 0..n {
+            x[i] = 0.1 + 0.07 * i as f64;
+        }
+        let (a, b) = model.linearisation_exact(&x, 0.4);
+        let (fa, fb) = linearisation_at(model.as_ref(), &x, 0.4);
+        for i in 0..n {
+            for j in 0..n {
+                let tol = 1e-6 * (1.0 + fa[(i, j)].abs());
+                assert!(
+                    (a[(i, j)] - fa[(i, j)]).abs() < tol,
+                    "{} A[{i},{j}]: {} vs {}",
+                    m.id,
+                    a[(i, j)],
+                    fa[(i, j)]
+                );
+            }
+            assert!(
+                (b[i] - fb[i]).abs() < 1e-6 * (1.0 + fb[i].abs()),
+                "{} B[{i}]",
+                m.id
+            );
+        }
+        // Position rows are exactly the rates.
+        assert_eq!(a[(0, 1)], 1.0);
+        assert_eq!(b[0], 0.0);
+    }
+}

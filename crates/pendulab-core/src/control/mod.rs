@@ -113,13 +113,30 @@ pub enum Controller {
     },
     /// Energy swing-up, then a catch controller.
     SwingUp(Box<SwingUp>),
+    /// A controller from outside pendulab (a Python callable): asked for the input once
+    /// per plant step; the section is still marked every `tau_c`.
+    External {
+        /// The controller.
+        control: Box<dyn ExternalControl>,
+        /// Section period (s).
+        tau_c: f64,
+    },
+}
+
+/// A controller written outside pendulab: the input for the measured state at `t`,
+/// asked once per plant step and held over it (saturated by the simulation like any
+/// other controller's). A failure is a non-finite input; the controller keeps its own
+/// account of why.
+pub trait ExternalControl: Send {
+    /// The input at `t` for the measured state `x` (before saturation).
+    fn input(&self, x: &State, t: f64) -> f64;
 }
 
 impl Controller {
     /// Decision period `tau_c` (s).
     pub fn tau_c(&self) -> f64 {
         match self {
-            Self::None { tau_c } | Self::Lqr { tau_c, .. } => *tau_c,
+            Self::None { tau_c } | Self::Lqr { tau_c, .. } | Self::External { tau_c, .. } => *tau_c,
             Self::Nmpc(n) => n.config().tau_c,
             Self::SwingUp(s) => s.catch.tau_c(),
         }
@@ -132,6 +149,7 @@ impl Controller {
             Self::Nmpc(_) => "nmpc",
             Self::Lqr { .. } => "lqr",
             Self::SwingUp(_) => "swing-up",
+            Self::External { .. } => "external",
         }
     }
 
@@ -147,7 +165,7 @@ impl Controller {
     /// Decide at a decision instant `t_k` from the measured state.
     pub fn decide(&mut self, x: &State, t: f64) -> Option<DecisionReport> {
         match self {
-            Self::None { .. } | Self::Lqr { .. } => None,
+            Self::None { .. } | Self::Lqr { .. } | Self::External { .. } => None,
             Self::Nmpc(n) => Some(n.decide(x, t)),
             Self::SwingUp(s) => s.decide(x, t),
         }
@@ -161,13 +179,14 @@ impl Controller {
             Self::Nmpc(n) => n.input(x, t),
             Self::Lqr { lqr, .. } => lqr.input(x),
             Self::SwingUp(s) => s.input(x, t),
+            Self::External { control, .. } => control.input(x, t),
         }
     }
 
     /// The current reference for `q_a` at `t`, if the controller tracks one.
     pub fn reference(&self, t: f64) -> Option<RefPoint> {
         match self {
-            Self::None { .. } | Self::Lqr { .. } => None,
+            Self::None { .. } | Self::Lqr { .. } | Self::External { .. } => None,
             Self::Nmpc(n) => Some(n.reference(t)),
             Self::SwingUp(s) => s.reference(t),
         }
@@ -178,7 +197,7 @@ impl Controller {
         match self {
             Self::Nmpc(n) => Some(n.as_ref()),
             Self::SwingUp(s) => s.catch.nmpc(),
-            Self::None { .. } | Self::Lqr { .. } => None,
+            Self::None { .. } | Self::Lqr { .. } | Self::External { .. } => None,
         }
     }
 
@@ -196,7 +215,7 @@ impl Controller {
         match self {
             Self::Nmpc(n) => Some(n.as_mut()),
             Self::SwingUp(s) => s.catch.nmpc_mut(),
-            Self::None { .. } | Self::Lqr { .. } => None,
+            Self::None { .. } | Self::Lqr { .. } | Self::External { .. } => None,
         }
     }
 
@@ -205,7 +224,7 @@ impl Controller {
         match self {
             Self::Lqr { lqr, .. } => Some(lqr),
             Self::SwingUp(s) => s.catch.lqr(),
-            Self::None { .. } | Self::Nmpc(_) => None,
+            Self::None { .. } | Self::Nmpc(_) | Self::External { .. } => None,
         }
     }
 

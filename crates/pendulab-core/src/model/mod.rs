@@ -467,6 +467,10 @@ pub trait Model: Send + Sync {
     }
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn Model>;
+    /// The exact linearisation `A = d x'/d x`, `B = d x'/d u` at `(x, u)`, from the
+    /// equations evaluated in dual numbers (zero past `2 dof`).
+    fn linearisation_exact(&self, x: &State, u: f64)
+        -> (SMatrix<f64, STATE_LEN, STATE_LEN>, State);
 
     /// Kinetic energy `T = q'^T M q' / 2`.
     fn kinetic_energy(&self, x: &State) -> f64 {
@@ -590,6 +594,14 @@ impl<S: UnderactuatedSystem> Model for S {
         self.linearise_along(x, v, node, trig)
     }
 
+    fn linearisation_exact(
+        &self,
+        x: &State,
+        u: f64,
+    ) -> (SMatrix<f64, STATE_LEN, STATE_LEN>, State) {
+        exact_linearisation(self, x, u)
+    }
+
     fn clone_box(&self) -> Box<dyn Model> {
         Box::new(self.clone())
     }
@@ -599,6 +611,60 @@ impl Clone for Box<dyn Model> {
     fn clone(&self) -> Self {
         self.clone_box()
     }
+}
+
+/// `A = d x'/d x` and `B = d x'/d u` of `x' = (q', M(q)^-1 (u e_a - h(q, q')))` at
+/// `(x, u)`, exactly: `M` and `h` in dual numbers seeded on the state (CSV order), then
+/// `d q''/d x_j = M^-1 (-d h/d x_j - d M/d x_j q'')` and `d q''/d u = M^-1 e_a`.
+pub fn exact_linearisation<S: UnderactuatedSystem>(
+    s: &S,
+    x: &State,
+    u: f64,
+) -> (SMatrix<f64, STATE_LEN, STATE_LEN>, State) {
+    let n = S::DOF;
+    // Seeds in CSV order: q_i is state 2 i, q_i' is 2 i + 1.
+    let mut q = [Dual::<STATE_LEN>::cst(0.0); MAX_DOF];
+    let mut qd = q;
+    for j in 0..n {
+        q[j] = Dual::seed(x[2 * j], 2 * j);
+        qd[j] = Dual::seed(x[2 * j + 1], 2 * j + 1);
+    }
+    let e = s.equations(&q, &qd);
+    let mut m = [[0.0; MAX_DOF]; MAX_DOF];
+    let mut rhs = [0.0; MAX_DOF];
+    for i in 0..n {
+        for k in 0..n {
+            m[i][k] = e.m[i][k].re;
+        }
+        rhs[i] = -e.h[i].re;
+    }
+    rhs[0] += u;
+    let acc = solve_small(&m, &rhs, n);
+    let mut a = SMatrix::<f64, STATE_LEN, STATE_LEN>::zeros();
+    for i in 0..n {
+        a[(2 * i, 2 * i + 1)] = 1.0;
+    }
+    for col in 0..2 * n {
+        let mut r = [0.0; MAX_DOF];
+        for i in 0..n {
+            r[i] = -e.h[i].du[col];
+            for k in 0..n {
+                r[i] -= e.m[i][k].du[col] * acc[k];
+            }
+        }
+        let d = solve_small(&m, &r, n);
+        for i in 0..n {
+            a[(2 * i + 1, col)] = d[i];
+        }
+    }
+    let mut e0 = [0.0; MAX_DOF];
+    e0[0] = 1.0;
+    let d = solve_small(&m, &e0, n);
+    let mut b = State::zeros();
+    for i in 0..n {
+        b[2 * i + 1] = d[i];
+    }
+    (a, b)
 }
 
 /// The linearisation `A = d x'/d x`, `B = d x'/d u` at `x` with `u = 0`.

@@ -1,0 +1,218 @@
+"""pendulab from Python: the machines, the low-dimensional NMPC of Chemori & Alamir,
+your own controller on the same simulation the app uses, and the studies.
+
+    >>> import pendulab
+    >>> r = pendulab.run("ecp505-stabilize", set=["controller.tau_c=0.4"])
+    >>> r.summary["status"], r.trajectory["theta"][-1]
+
+Everything goes through pendulab's own code: `run` gives exactly the files
+`pendulab run` writes, the studies exactly `pendulab analyze`'s, and a bad override the
+command line's message (as a ValueError).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Callable, Dict, Iterable, List, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _pendulab
+from ._pendulab import ControllerError, Model, Simulation, __version__
+
+__all__ = [
+    "ControllerError",
+    "Model",
+    "Run",
+    "Simulation",
+    "__version__",
+    "basin",
+    "contraction",
+    "decision",
+    "disturbance",
+    "lqr",
+    "machine",
+    "machines",
+    "model",
+    "preset",
+    "presets",
+    "robustness",
+    "run",
+]
+
+Controller = Callable[[float, np.ndarray], float]
+
+
+def machines() -> List[dict]:
+    """Every machine: its coordinates, state names and units, input, parameters (names,
+    units, ranges, defaults) and shipped presets."""
+    return _pendulab.machines()
+
+
+def machine(id: str) -> dict:
+    """One machine by its id (`ecp505`, `cart-pole`, ...)."""
+    for m in _pendulab.machines():
+        if m["id"] == id:
+            return m
+    ids = ", ".join(m["id"] for m in _pendulab.machines())
+    raise ValueError(f"unknown machine `{id}`: the machines are {ids}")
+
+
+def presets() -> List[str]:
+    """The shipped presets' names."""
+    return list(_pendulab.presets())
+
+
+def preset(name: str, set: Sequence[str] = ()) -> str:
+    """The preset `name` (a shipped name or a TOML file) with `--set` overrides, as the
+    TOML `pendulab run` simulates; a bad override raises ValueError with the command
+    line's message."""
+    return _pendulab.preset_toml(name, list(set))
+
+
+def _set_list(set: Union[Sequence[str], str, None]) -> List[str]:
+    if set is None:
+        return []
+    if isinstance(set, str):
+        return [set]
+    return list(set)
+
+
+class Run:
+    """A run's results: `trajectory` and `section` (numpy columns under the CSV's names),
+    `summary` (the dict of `summary.json`), `files` (the files' exact bytes)."""
+
+    def __init__(self, d: dict):
+        self.trajectory: Dict[str, np.ndarray] = d["trajectory"]
+        self.section: Dict[str, np.ndarray] = d["section"]
+        self.summary: dict = d["summary"]
+        self.files: Dict[str, bytes] = d["files"]
+        self.preset: str = d["preset"]
+
+    def save(self, out: Union[str, os.PathLike]) -> None:
+        """Write the three files into the folder `out` (as `pendulab run --out` does)."""
+        os.makedirs(out, exist_ok=True)
+        for name, data in self.files.items():
+            with open(os.path.join(out, name), "wb") as f:
+                f.write(data)
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return f"<pendulab.Run {s.get('status')} after {s.get('final_time')} s, {s.get('decisions')} decisions>"
+
+
+def run(
+    preset: str,
+    set: Union[Sequence[str], str, None] = None,
+    duration: Optional[float] = None,
+    controller: Optional[Controller] = None,
+    out: Union[str, os.PathLike, None] = None,
+    no_timing: bool = False,
+) -> Run:
+    """Simulate `preset` as `pendulab run` does.
+
+    `set`: `--set` overrides (`["controller.tau_c=0.5", "plant.m2=1.7"]`); `duration`
+    overrides `simulation.duration`; `controller`: your own controller, a callable
+    `u = f(t, x)` (`x` in the CSV's state order, a fresh numpy array each call) or an
+    object with `__call__` and optional `reset()`, asked once per plant step and held
+    over it, saturated at the machine's input limit like the built-in controllers; it
+    replaces the preset's controller (the section is still marked every `tau_c`). If it
+    raises, or returns NaN or more than one number, `ControllerError` names the step and
+    nothing is written. `out` also writes the files there; `no_timing` writes decision
+    times as 0 (byte-identical repeats)."""
+    d = _pendulab.run_files(
+        preset,
+        _set_list(set),
+        duration,
+        controller,
+        None if out is None else os.fspath(out),
+        no_timing,
+    )
+    return Run(d)
+
+
+def model(preset: str, set: Union[Sequence[str], str, None] = None, which: str = "plant") -> Model:
+    """The model of `preset` (`which="controller"` for the controller's own): `M(q)`,
+    `h(q, q')`, the PFL's `(Psi, Z)`, accelerations and the exact linearisation `(A, B)`."""
+    return _pendulab.model(preset, _set_list(set), which)
+
+
+def decision(preset: str, x: Sequence[float], set: Union[Sequence[str], str, None] = None, target: int = 0) -> dict:
+    """The NMPC's decision from state `x` with the preset's settings: `p`, `cost`,
+    `iterations`, `predictions`, `status`, `predicted_eta`, the optimiser's `iterates`."""
+    return _pendulab.decision(preset, [float(v) for v in x], _set_list(set), target)
+
+
+def lqr(preset: str, set: Union[Sequence[str], str, None] = None) -> dict:
+    """The preset's LQR: `K`, `x_f`, `u_f` with `u = u_f - K (x - x_f)`."""
+    return _pendulab.lqr(preset, _set_list(set))
+
+
+def _progress(progress):
+    """A callback `(done, total)`: the caller's, a tqdm bar when tqdm is installed
+    (`progress=None`), or none (`progress=False`)."""
+    if progress is False:
+        return None, None
+    if callable(progress):
+        return progress, None
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        return None, None
+    bar = tqdm(total=0, unit="runs", leave=False)
+
+    def update(done: int, total: int) -> None:
+        if bar.total != total:
+            bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    return update, bar
+
+
+def _study(kind: str, preset: str, set, progress, **options) -> dict:
+    words = [kind, preset]
+    for s in _set_list(set):
+        words += ["--set", s]
+    for key, value in options.items():
+        if value is None:
+            continue
+        flag = "--" + key.replace("_", "-")
+        if isinstance(value, (list, tuple)):
+            value = ",".join(str(v) for v in value)
+        words += [flag, str(value)]
+    cb, bar = _progress(progress)
+    try:
+        return _pendulab.study(words, cb)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def contraction(preset: str, set=None, progress=None, **options) -> dict:
+    """Proposition 1's contraction test (`pendulab analyze contraction`): options
+    `k0`, `radii`, `angles`, `r_max`. Returns `results` (columns of results.csv),
+    `directions` (of directions.csv) and `summary`."""
+    return _study("contraction", preset, set, progress, **options)
+
+
+def basin(preset: str, set=None, progress=None, **options) -> dict:
+    """The basin of attraction (`pendulab analyze basin`): options `n`, `theta_max`,
+    `theta_dot_max`, `s0`, `decisions`, `with_` (a variant, `"controller.kind=lqr"`)."""
+    if "with_" in options:
+        options["with"] = options.pop("with_")
+    return _study("basin", preset, set, progress, **options)
+
+
+def robustness(preset: str, set=None, progress=None, **options) -> dict:
+    """Robustness to plant parameters (`pendulab analyze robustness`): a grid (`x`, `y`,
+    `span`, `n`) or Monte-Carlo (`samples`, `params`, `seed`)."""
+    if "with_" in options:
+        options["with"] = options.pop("with_")
+    return _study("robustness", preset, set, progress, **options)
+
+
+def disturbance(preset: str, set=None, progress=None, **options) -> dict:
+    """Disturbance margins (`pendulab analyze disturbance`): options `max_magnitude`,
+    `magnitudes`, `phases`."""
+    return _study("disturbance", preset, set, progress, **options)

@@ -1,0 +1,924 @@
+//! `pendulab._pendulab`: the extension under the `pendulab` Python package. It reuses
+//! the command line's own code paths (preset loading and `--set`, `pendulab run`'s
+//! files, `pendulab analyze`'s studies), so what Python gets is what the command line
+//! writes, bit for bit; `py/pendulab/__init__.py` wraps it in Python objects.
+
+use numpy::{PyArray1, PyArray2};
+use pendulab::cli::run::simulate_files_with;
+use pendulab::output::{OutputOptions, ResultSet};
+use pendulab_core::control::ExternalControl;
+use pendulab_core::machine::{MachineSpec, MACHINES};
+use pendulab_core::preset::{Preset, SHIPPED};
+use pendulab_core::simulation::{Discard, Records};
+use pendulab_core::{Controller, State};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+create_exception!(
+    _pendulab,
+    ControllerError,
+    PyRuntimeError,
+    "A Python controller failed: it raised, or its input was not one finite number."
+);
+
+/// An error of the user's input as the command line says it, as a `ValueError`.
+fn value_error(e: anyhow::Error) -> PyErr {
+    PyValueError::new_err(pendulab::input::message(&e))
+}
+
+/// The preset `name_or_path` with `--set` overrides, validated as the command line does.
+fn load(preset: &str, set: &[String]) -> PyResult<Preset> {
+    pendulab::input::load_preset(preset, set).map_err(value_error)
+}
+
+/// A JSON value as a Python object (through the `json` module, exactly).
+fn json_to_py(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
+    let json = py.import("json")?;
+    Ok(json.call_method1("loads", (text,))?.unbind())
+}
+
+/// The catalogue: every machine with its coordinates, state, input, parameters and presets.
+#[pyfunction]
+fn machines(py: Python<'_>) -> PyResult<Py<PyAny>> {
+    let list = PyList::empty(py);
+    for m in MACHINES {
+        let d = PyDict::new(py);
+        d.set_item("id", m.id)?;
+        d.set_item("name", m.name)?;
+        d.set_item("about", m.about)?;
+        d.set_item("source", m.source)?;
+        d.set_item("state", m.state_names())?;
+        d.set_item(
+            "units",
+            (0..2 * m.dof())
+                .map(|i| m.state_unit(i))
+                .collect::<Vec<_>>(),
+        )?;
+        d.set_item("actuated", m.actuated().name)?;
+        d.set_item(
+            "unactuated",
+            m.unactuated().iter().map(|c| c.name).collect::<Vec<_>>(),
+        )?;
+        let input = PyDict::new(py);
+        input.set_item("name", m.input.name)?;
+        input.set_item("symbol", m.input.symbol)?;
+        input.set_item("unit", m.input.unit)?;
+        d.set_item("input", input)?;
+        let params = PyList::empty(py);
+        for p in m.params.iter() {
+            let q = PyDict::new(py);
+            q.set_item("name", p.name)?;
+            q.set_item("unit", p.unit)?;
+            q.set_item("default", p.default)?;
+            q.set_item("min", p.min)?;
+            q.set_item("max", p.max)?;
+            params.append(q)?;
+        }
+        d.set_item("parameters", params)?;
+        d.set_item("default_preset", m.default_preset)?;
+        let presets: Vec<&str> = SHIPPED
+            .iter()
+            .filter(|s| preset_machine(s.name) == Some(m.id))
+            .map(|s| s.name)
+            .collect();
+        d.set_item("presets", presets)?;
+        list.append(d)?;
+    }
+    Ok(list.into_any().unbind())
+}
+
+/// The machine a shipped preset is for.
+fn preset_machine(name: &str) -> Option<&'static str> {
+    Preset::load(name, &[]).ok().map(|p| p.machine.id)
+}
+
+/// The shipped presets' names.
+#[pyfunction]
+fn presets() -> Vec<&'static str> {
+    SHIPPED.iter().map(|s| s.name).collect()
+}
+
+/// The preset with its overrides applied, as TOML (what `pendulab run` simulates).
+#[pyfunction]
+#[pyo3(signature = (preset, set = Vec::new()))]
+fn preset_toml(preset: &str, set: Vec<String>) -> PyResult<String> {
+    Ok(load(preset, &set)?.to_toml())
+}
+
+/// A Python callable as pendulab's controller: `u = f(t, x)` once per plant step.
+struct PyControl {
+    f: Py<PyAny>,
+    n: usize,
+    t0: f64,
+    dt: f64,
+    input: &'static str,
+    /// The first failure: the message and the exception, if it raised.
+    failure: Mutex<Option<(String, Option<PyErr>)>>,
+    calls: AtomicU64,
+}
+
+impl PyControl {
+    fn new(f: Py<PyAny>, preset: &Preset) -> Self {
+        Self {
+            f,
+            n: 2 * preset.machine.dof(),
+            t0: preset.start_time,
+            dt: preset.simulation.dt,
+            input: preset.machine.input.name,
+            failure: Mutex::new(None),
+            calls: AtomicU64::new(0),
+        }
+    }
+
+    fn fail(&self, why: String, err: Option<PyErr>) -> f64 {
+        let mut slot = self.failure.lock().unwrap_or_else(|e| e.into_inner());
+        if slot.is_none() {
+            *slot = Some((why, err));
+        }
+        f64::NAN
+    }
+
+    /// Raise the failure, if there was one.
+    fn check(&self, py: Python<'_>) -> PyResult<()> {
+        let taken = self
+            .failure
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take();
+        match taken {
+            None => Ok(()),
+            Some((why, cause)) => {
+                let e = ControllerError::new_err(why);
+                if let Some(c) = cause {
+                    e.set_cause(py, Some(c));
+                }
+                Err(e)
+            }
+        }
+    }
+
+    /// Call `reset()` on the controller, if it has one.
+    fn reset(&self, py: Python<'_>) -> PyResult<()> {
+        let f = self.f.bind(py);
+        if f.hasattr("reset")? {
+            f.call_method0("reset")?;
+        }
+        Ok(())
+    }
+}
+
+impl ExternalControl for PyControl {
+    fn input(&self, x: &State, t: f64) -> f64 {
+        if self
+            .failure
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .is_some()
+        {
+            return f64::NAN;
+        }
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        let step = ((t - self.t0) / self.dt).round() as u64;
+        let at = format!("at step {step} (t = {t} s)");
+        Python::attach(|py| {
+            let state = PyArray1::from_slice(py, &x.as_slice()[..self.n]);
+            let out = match self.f.bind(py).call1((t, state)) {
+                Ok(v) => v,
+                Err(e) => {
+                    let what = e.to_string();
+                    return self.fail(format!("the controller raised {at}: {what}"), Some(e));
+                }
+            };
+            let value = match out.extract::<f64>() {
+                Ok(v) => v,
+                Err(_) => {
+                    // One number, or an array holding exactly one.
+                    let size = out.getattr("size").and_then(|s| s.extract::<usize>()).ok();
+                    let shape = out
+                        .getattr("shape")
+                        .map(|s| s.to_string())
+                        .unwrap_or_else(|_| out.get_type().to_string());
+                    match size {
+                        Some(1) => match out
+                            .call_method1("reshape", (1,))
+                            .and_then(|a| a.get_item(0))
+                            .and_then(|v| v.extract::<f64>())
+                        {
+                            Ok(v) => v,
+                            Err(_) => {
+                                return self.fail(
+                                    format!("the controller returned {shape} {at}: the input ({}) is one number", self.input),
+                                    None,
+                                )
+                            }
+                        },
+                        _ => {
+                            return self.fail(
+                                format!("the controller returned {} of shape {shape} {at}: the input ({}) is one number", out.get_type(), self.input),
+                                None,
+                            )
+                        }
+                    }
+                }
+            };
+            if !value.is_finite() {
+                return self.fail(
+                    format!("the controller returned {value} {at}: the input ({}) must be a finite number", self.input),
+                    None,
+                );
+            }
+            value
+        })
+    }
+}
+
+/// The controller for a run: the preset's, or a Python callable.
+fn controller_for(
+    py: Python<'_>,
+    preset: &Preset,
+    f: Option<Py<PyAny>>,
+) -> PyResult<Option<(Controller, Arc<PyControl>)>> {
+    let Some(f) = f else {
+        return Ok(None);
+    };
+    if !f.bind(py).is_callable() {
+        return Err(PyValueError::new_err(
+            "controller: give a callable u = f(t, x) (or an object with __call__ and optional reset)",
+        ));
+    }
+    let ctl = Arc::new(PyControl::new(f, preset));
+    ctl.reset(py)?;
+    let control = Box::new(Shared(ctl.clone()));
+    Ok(Some((
+        Controller::External {
+            control,
+            tau_c: preset.controller.tau_c,
+        },
+        ctl,
+    )))
+}
+
+/// A shared Python controller (the run holds one end, the caller the other).
+struct Shared(Arc<PyControl>);
+
+impl ExternalControl for Shared {
+    fn input(&self, x: &State, t: f64) -> f64 {
+        self.0.input(x, t)
+    }
+}
+
+/// A folder of its own for a run's files when the caller gives none.
+fn scratch() -> PathBuf {
+    static N: AtomicU64 = AtomicU64::new(0);
+    std::env::temp_dir().join(format!(
+        "pendulab-py-{}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ))
+}
+
+/// Columns of a CSV text as numpy arrays under its header's names: whole numbers as
+/// int64, others as float64 (an empty cell is NaN), parsed exactly.
+fn columns(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let mut cols: Vec<Vec<&str>> = vec![Vec::new(); header.len()];
+    for line in lines {
+        for (c, v) in cols.iter_mut().zip(line.split(',')) {
+            c.push(v);
+        }
+    }
+    let d = PyDict::new(py);
+    for (name, c) in header.iter().zip(&cols) {
+        let ints: Option<Vec<i64>> = c.iter().map(|v| v.parse::<i64>().ok()).collect();
+        match ints {
+            Some(v) if !v.is_empty() => d.set_item(*name, PyArray1::from_vec(py, v))?,
+            _ => {
+                let v: Vec<f64> = c
+                    .iter()
+                    .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
+                    .collect();
+                d.set_item(*name, PyArray1::from_vec(py, v))?
+            }
+        }
+    }
+    Ok(d.into_any().unbind())
+}
+
+/// `pendulab run` from Python: the three files' bytes (and their columns), written to
+/// `out` too when given.
+#[pyfunction]
+#[pyo3(signature = (preset, set = Vec::new(), duration = None, controller = None, out = None, no_timing = false))]
+fn run_files(
+    py: Python<'_>,
+    preset: &str,
+    mut set: Vec<String>,
+    duration: Option<f64>,
+    controller: Option<Py<PyAny>>,
+    out: Option<PathBuf>,
+    no_timing: bool,
+) -> PyResult<Py<PyAny>> {
+    if let Some(d) = duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "duration {d}: a positive number of seconds"
+            )));
+        }
+        set.push(format!("simulation.duration={d:?}"));
+    }
+    let preset = load(preset, &set)?;
+    let ctl = controller_for(py, &preset, controller)?;
+    let dir = out.clone().unwrap_or_else(scratch);
+    if out.is_some() {
+        pendulab::output::atomic::check_result_dir(&dir).map_err(value_error)?;
+    }
+    let opts = OutputOptions {
+        no_timing,
+        every: 1,
+    };
+    let result = match ctl {
+        // A Python controller needs the interpreter on this thread at every step.
+        Some((c, handle)) => {
+            let failed = || {
+                handle
+                    .failure
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .is_some()
+            };
+            let r = write_run(&dir, &preset, Some(c), opts, &failed);
+            handle.check(py)?;
+            r
+        }
+        None => py.detach(|| write_run(&dir, &preset, None, opts, &|| false)),
+    };
+    result.map_err(|e| PyRuntimeError::new_err(pendulab::input::message(&e)))?;
+    let read = |name: &str| -> PyResult<String> {
+        std::fs::read_to_string(dir.join(name))
+            .map_err(|e| PyRuntimeError::new_err(format!("{name}: {e}")))
+    };
+    let (traj, sec, summary) = (
+        read("trajectory.csv")?,
+        read("section.csv")?,
+        read("summary.json")?,
+    );
+    if out.is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let d = PyDict::new(py);
+    d.set_item("trajectory", columns(py, &traj)?)?;
+    d.set_item("section", columns(py, &sec)?)?;
+    d.set_item("summary", json_to_py(py, &summary)?)?;
+    let files = PyDict::new(py);
+    files.set_item(
+        "trajectory.csv",
+        pyo3::types::PyBytes::new(py, traj.as_bytes()),
+    )?;
+    files.set_item("section.csv", pyo3::types::PyBytes::new(py, sec.as_bytes()))?;
+    files.set_item(
+        "summary.json",
+        pyo3::types::PyBytes::new(py, summary.as_bytes()),
+    )?;
+    d.set_item("files", files)?;
+    d.set_item("preset", preset.to_toml())?;
+    Ok(d.into_any().unbind())
+}
+
+/// The run's files into `dir`, committed together; nothing (not even the folder, if it
+/// was not there) when `failed` says the controller failed.
+fn write_run(
+    dir: &Path,
+    preset: &Preset,
+    controller: Option<Controller>,
+    opts: OutputOptions,
+    failed: &dyn Fn() -> bool,
+) -> anyhow::Result<()> {
+    let existed = dir.exists();
+    let mut set = ResultSet::new(dir)?;
+    let r = simulate_files_with(&mut set, "", preset, controller, opts, &mut Discard, |_| {
+        true
+    });
+    if r.is_err() || failed() {
+        drop(set);
+        if !existed {
+            let _ = std::fs::remove_dir(dir);
+        }
+        r?;
+        anyhow::bail!("the controller failed");
+    }
+    set.commit()
+}
+
+/// A closed loop stepped from Python.
+#[pyclass(unsendable)]
+struct Simulation {
+    preset: Preset,
+    sim: pendulab_core::Simulation,
+    records: Records,
+    control: Option<Arc<PyControl>>,
+    f: Option<Py<PyAny>>,
+}
+
+impl Simulation {
+    fn build(
+        py: Python<'_>,
+        preset: Preset,
+        f: Option<Py<PyAny>>,
+    ) -> PyResult<(pendulab_core::Simulation, Option<Arc<PyControl>>)> {
+        let mut sim = preset.build();
+        sim.set_duration(f64::INFINITY);
+        let ctl = controller_for(py, &preset, f.as_ref().map(|f| f.clone_ref(py)))?;
+        let handle = ctl.map(|(c, h)| {
+            sim.controller = c;
+            h
+        });
+        Ok((sim, handle))
+    }
+
+    fn state_array<'py>(&self, py: Python<'py>, x: &State) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &x.as_slice()[..2 * self.preset.machine.dof()])
+    }
+}
+
+#[pymethods]
+impl Simulation {
+    #[new]
+    #[pyo3(signature = (preset, set = Vec::new(), controller = None))]
+    fn new(
+        py: Python<'_>,
+        preset: &str,
+        set: Vec<String>,
+        controller: Option<Py<PyAny>>,
+    ) -> PyResult<Self> {
+        let preset = load(preset, &set)?;
+        let (sim, control) = Self::build(
+            py,
+            preset.clone(),
+            controller.as_ref().map(|f| f.clone_ref(py)),
+        )?;
+        Ok(Self {
+            preset,
+            sim,
+            records: Records::default(),
+            control,
+            f: controller,
+        })
+    }
+
+    /// Advance `n` plant steps; returns the state.
+    #[pyo3(signature = (n = 1))]
+    fn step<'py>(&mut self, py: Python<'py>, n: u64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        for _ in 0..n {
+            if self.sim.status().is_finished() {
+                break;
+            }
+            self.sim.step(&mut self.records);
+            if let Some(c) = &self.control {
+                c.check(py)?;
+            }
+        }
+        Ok(self.state_array(py, &self.sim.state()))
+    }
+
+    /// Advance `seconds` of simulated time; returns the state.
+    fn run<'py>(&mut self, py: Python<'py>, seconds: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        if !(seconds.is_finite() && seconds >= 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "seconds {seconds}: a number of seconds, 0 or more"
+            )));
+        }
+        let steps = (seconds / self.sim.dt()).round() as u64;
+        self.step(py, steps)
+    }
+
+    /// The true state (CSV order).
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.state_array(py, &self.sim.state())
+    }
+
+    /// Simulated time (s).
+    #[getter]
+    fn t(&self) -> f64 {
+        self.sim.time()
+    }
+
+    /// Plant step (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.sim.dt()
+    }
+
+    /// "running", "fell", the limit's name or "diverged".
+    #[getter]
+    fn status(&self) -> &'static str {
+        self.sim.status().name()
+    }
+
+    /// State names (CSV order).
+    #[getter]
+    fn names(&self) -> Vec<String> {
+        self.preset.machine.state_names()
+    }
+
+    /// Start again from the preset's initial state, or from `state` at time 0, with the
+    /// same settings (the controller starts fresh; its `reset` is called).
+    #[pyo3(signature = (state = None))]
+    fn reset(&mut self, py: Python<'_>, state: Option<Vec<f64>>) -> PyResult<()> {
+        let mut preset = self.preset.clone();
+        if let Some(x) = state {
+            let n = 2 * preset.machine.dof();
+            if x.len() != n || x.iter().any(|v| !v.is_finite()) {
+                return Err(PyValueError::new_err(format!(
+                    "state: {n} finite numbers ({}), got {} values",
+                    preset.machine.state_names().join(", "),
+                    x.len()
+                )));
+            }
+            for (i, v) in x.iter().enumerate() {
+                preset.initial[i] = *v;
+            }
+        }
+        let f = self.f.as_ref().map(|f| f.clone_ref(py));
+        let (sim, control) = Self::build(py, preset, f)?;
+        self.sim = sim;
+        self.control = control;
+        self.records = Records::default();
+        Ok(())
+    }
+
+    /// A torque impulse on the first unactuated joint, now (N m for `length` s).
+    #[pyo3(signature = (magnitude, length = 0.05))]
+    fn kick(&mut self, magnitude: f64, length: f64) -> PyResult<()> {
+        if !(magnitude.is_finite() && length.is_finite() && length > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "kick({magnitude}, {length}): a finite torque and a positive length"
+            )));
+        }
+        self.sim.kick(magnitude, length);
+        Ok(())
+    }
+
+    /// A torque held on the first unactuated joint until changed (N m).
+    #[getter]
+    fn get_torque(&self) -> f64 {
+        self.sim.user_torque
+    }
+
+    #[setter]
+    fn set_torque(&mut self, v: f64) -> PyResult<()> {
+        if !v.is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "torque {v}: a finite number"
+            )));
+        }
+        self.sim.user_torque = v;
+        Ok(())
+    }
+
+    /// The steps taken so far: `t`, the state columns, the input, the reference, the push.
+    fn trajectory(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let m = self.preset.machine;
+        let d = PyDict::new(py);
+        let tr = &self.records.trajectory;
+        d.set_item(
+            "t",
+            PyArray1::from_vec(py, tr.iter().map(|s| s.t).collect()),
+        )?;
+        for (i, name) in m.state_names().iter().enumerate() {
+            d.set_item(
+                name,
+                PyArray1::from_vec(py, tr.iter().map(|s| s.state[i]).collect()),
+            )?;
+        }
+        d.set_item(
+            m.input.name,
+            PyArray1::from_vec(py, tr.iter().map(|s| s.input).collect()),
+        )?;
+        d.set_item(
+            format!("{}_ref", m.actuated().name),
+            PyArray1::from_vec(py, tr.iter().map(|s| s.reference).collect()),
+        )?;
+        d.set_item(
+            m.push_column,
+            PyArray1::from_vec(py, tr.iter().map(|s| s.push).collect()),
+        )?;
+        Ok(d.into_any().unbind())
+    }
+}
+
+/// `(A, B)` as numpy arrays.
+type Pair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// A machine's model (the plant's, or the controller's own).
+#[pyclass(frozen)]
+struct Model {
+    model: Box<dyn pendulab_core::Model>,
+    machine: &'static MachineSpec,
+}
+
+impl Model {
+    fn state(&self, x: &[f64]) -> PyResult<State> {
+        let n = 2 * self.machine.dof();
+        if x.len() != n || x.iter().any(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "x: {n} finite numbers ({}), got {} values",
+                self.machine.state_names().join(", "),
+                x.len()
+            )));
+        }
+        let mut s = State::zeros();
+        s.as_mut_slice()[..n].copy_from_slice(x);
+        Ok(s)
+    }
+
+    fn of_q(&self, q: &[f64], qd: Option<&[f64]>) -> PyResult<State> {
+        let n = self.machine.dof();
+        let bad = |what: &str, len: usize| {
+            PyValueError::new_err(format!("{what}: {n} finite numbers, got {len} values"))
+        };
+        if q.len() != n || q.iter().any(|v| !v.is_finite()) {
+            return Err(bad("q", q.len()));
+        }
+        let mut s = State::zeros();
+        for i in 0..n {
+            s[2 * i] = q[i];
+        }
+        if let Some(qd) = qd {
+            if qd.len() != n || qd.iter().any(|v| !v.is_finite()) {
+                return Err(bad("qd", qd.len()));
+            }
+            for i in 0..n {
+                s[2 * i + 1] = qd[i];
+            }
+        }
+        Ok(s)
+    }
+}
+
+#[pymethods]
+impl Model {
+    /// Degrees of freedom.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.machine.dof()
+    }
+
+    /// `M(q)` (coordinates in order `q_a, q_na...`).
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vec<f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let x = self.of_q(&q, None)?;
+        let m = self.model.mass_matrix(&x);
+        let n = self.dof();
+        let rows: Vec<Vec<f64>> = (0..n)
+            .map(|i| (0..n).map(|j| m[(i, j)]).collect())
+            .collect();
+        Ok(PyArray2::from_vec2(py, &rows).expect("square"))
+    }
+
+    /// `h(q, q')`: Coriolis, centrifugal, gravity and friction forces.
+    fn bias<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vec<f64>,
+        qd: Vec<f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let x = self.of_q(&q, Some(&qd))?;
+        let h = self.model.bias(&x);
+        Ok(PyArray1::from_slice(py, &h.as_slice()[..self.dof()]))
+    }
+
+    /// The partial feedback linearisation at `x` for `q_a'' = v`: `(Psi(x, v), Z)`, the
+    /// input that gives it and the unactuated accelerations that follow.
+    fn pfl<'py>(
+        &self,
+        py: Python<'py>,
+        x: Vec<f64>,
+        v: f64,
+    ) -> PyResult<(f64, Bound<'py, PyArray1<f64>>)> {
+        let s = self.state(&x)?;
+        let p = self.model.pfl(&s, v);
+        Ok((p.u, PyArray1::from_slice(py, &p.z[..self.dof() - 1])))
+    }
+
+    /// The accelerations `q''` under input `u`.
+    #[pyo3(signature = (x, u = 0.0))]
+    fn acceleration<'py>(
+        &self,
+        py: Python<'py>,
+        x: Vec<f64>,
+        u: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let s = self.state(&x)?;
+        let a = self
+            .model
+            .acceleration(&s, u, &pendulab_core::model::Vec3::zeros());
+        Ok(PyArray1::from_slice(py, &a.as_slice()[..self.dof()]))
+    }
+
+    /// `(A, B)` of `x' = f(x, u)` at `(x, u)`, exact (dual numbers), for python-control
+    /// or scipy: `A` is `2 dof x 2 dof`, `B` is `2 dof x 1`.
+    #[pyo3(signature = (x, u = 0.0))]
+    fn linearize<'py>(&self, py: Python<'py>, x: Vec<f64>, u: f64) -> PyResult<Pair<'py>> {
+        if !u.is_finite() {
+            return Err(PyValueError::new_err(format!("u {u}: a finite number")));
+        }
+        let s = self.state(&x)?;
+        let (a, b) = self.model.linearisation_exact(&s, u);
+        let n = 2 * self.dof();
+        let rows: Vec<Vec<f64>> = (0..n)
+            .map(|i| (0..n).map(|j| a[(i, j)]).collect())
+            .collect();
+        let col: Vec<Vec<f64>> = (0..n).map(|i| vec![b[i]]).collect();
+        Ok((
+            PyArray2::from_vec2(py, &rows).expect("square"),
+            PyArray2::from_vec2(py, &col).expect("a column"),
+        ))
+    }
+}
+
+/// The model of `preset` (`which`: "plant", or "controller" for the controller's own).
+#[pyfunction]
+#[pyo3(signature = (preset, set = Vec::new(), which = "plant"))]
+fn model(preset: &str, set: Vec<String>, which: &str) -> PyResult<Model> {
+    let p = load(preset, &set)?;
+    let model = match which {
+        "plant" => p.plant_model(),
+        "controller" => p.controller_model(),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "which {other:?}: \"plant\" or \"controller\""
+            )))
+        }
+    };
+    Ok(Model {
+        model,
+        machine: p.machine,
+    })
+}
+
+/// The NMPC's decision from state `x` towards target `target` with the preset's
+/// settings, as a run's first decision takes it (no warm start).
+#[pyfunction]
+#[pyo3(signature = (preset, x, set = Vec::new(), target = 0))]
+fn decision(
+    py: Python<'_>,
+    preset: &str,
+    x: Vec<f64>,
+    set: Vec<String>,
+    target: usize,
+) -> PyResult<Py<PyAny>> {
+    let p = load(preset, &set)?;
+    let n = 2 * p.machine.dof();
+    if x.len() != n || x.iter().any(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "x: {n} finite numbers ({}), got {} values",
+            p.machine.state_names().join(", "),
+            x.len()
+        )));
+    }
+    let c = p.build_controller();
+    let Some(nmpc) = c.nmpc() else {
+        return Err(PyValueError::new_err(format!(
+            "controller.kind = {}: only the NMPC takes decisions",
+            p.controller.kind.name()
+        )));
+    };
+    let m = nmpc.config().targets.len();
+    if target >= m {
+        return Err(PyValueError::new_err(format!(
+            "target {target}: the preset has {m} target(s) (0 to {})",
+            m - 1
+        )));
+    }
+    let mut s = State::zeros();
+    s.as_mut_slice()[..n].copy_from_slice(&x);
+    let (r, iterates) = nmpc.decision_traced(&s, target);
+    let np = r.n_params;
+    let d = PyDict::new(py);
+    d.set_item("p", PyArray1::from_slice(py, &r.p[..np]))?;
+    d.set_item("cost", r.cost)?;
+    d.set_item("iterations", r.iterations)?;
+    d.set_item("predictions", r.evaluations)?;
+    d.set_item("status", format!("{:?}", r.status).to_lowercase())?;
+    let ne = n - 2;
+    d.set_item(
+        "predicted_eta",
+        PyArray1::from_slice(py, &r.predicted_eta[..ne]),
+    )?;
+    d.set_item("max_abs_input_pred", r.max_abs_input_pred)?;
+    let it: Vec<Vec<f64>> = iterates.iter().map(|i| i.p[..np].to_vec()).collect();
+    d.set_item(
+        "iterates",
+        PyArray2::from_vec2(py, &it).unwrap_or_else(|_| PyArray2::zeros(py, [0, np], false)),
+    )?;
+    Ok(d.into_any().unbind())
+}
+
+/// The LQR of the preset's linearisation: `K`, `x_f`, `u_f` (`u = u_f - K (x - x_f)`)
+/// and the weights it was designed with (`Q`'s diagonal, `R`).
+#[pyfunction]
+#[pyo3(signature = (preset, set = Vec::new()))]
+fn lqr(py: Python<'_>, preset: &str, set: Vec<String>) -> PyResult<Py<PyAny>> {
+    let p = load(preset, &set)?;
+    let l = p
+        .build_lqr()
+        .map_err(|(field, why)| PyValueError::new_err(format!("{field}: {why}")))?;
+    let n = 2 * p.machine.dof();
+    let d = PyDict::new(py);
+    d.set_item("K", PyArray1::from_slice(py, &l.k[..n]))?;
+    d.set_item("x_f", PyArray1::from_slice(py, &l.x_f.as_slice()[..n]))?;
+    d.set_item("u_f", l.u_f)?;
+    let (q, r) = p.lqr_weights();
+    d.set_item("Q", PyArray1::from_vec(py, q))?;
+    d.set_item("R", r)?;
+    Ok(d.into_any().unbind())
+}
+
+/// `pendulab analyze` from Python: the study's `results.csv` columns, `summary.json`
+/// and (a contraction test) `directions.csv`, exactly as the command line computes
+/// them. `words` are the command line's after `analyze` (the wrapper builds them).
+#[pyfunction]
+#[pyo3(signature = (words, progress = None))]
+fn study(py: Python<'_>, words: Vec<String>, progress: Option<Py<PyAny>>) -> PyResult<Py<PyAny>> {
+    use clap::Parser;
+    let mut argv = vec!["pendulab".to_string(), "analyze".into()];
+    argv.extend(words);
+    argv.push("--out".into());
+    argv.push(scratch().display().to_string());
+    let cli = pendulab::cli::Cli::try_parse_from(&argv)
+        .map_err(|e| PyValueError::new_err(pendulab::input::clap_line(&e, Some("analyze"))))?;
+    let Some(pendulab::cli::Command::Analyze(a)) = cli.command else {
+        return Err(PyValueError::new_err("not a study"));
+    };
+    let cancel = AtomicBool::new(false);
+    let last = Mutex::new(std::time::Instant::now());
+    let report = |done: usize, total: usize| {
+        let Some(cb) = &progress else { return };
+        {
+            let mut l = last.lock().unwrap_or_else(|e| e.into_inner());
+            if done < total && l.elapsed() < std::time::Duration::from_millis(50) {
+                return;
+            }
+            *l = std::time::Instant::now();
+        }
+        Python::attach(|py| {
+            let stop = cb.call1(py, (done, total)).is_err() || py.check_signals().is_err();
+            if stop {
+                cancel.store(true, Ordering::Relaxed);
+            }
+        });
+    };
+    let bar = indicatif::ProgressBar::hidden();
+    let computed = py.detach(|| {
+        let progress = pendulab_core::analysis::Progress {
+            cancel: &cancel,
+            report: &report,
+            slices: None,
+            shard: None,
+        };
+        pendulab::cli::analyze::compute(a.kind, &progress, &bar, None)
+    });
+    if cancel.load(Ordering::Relaxed) {
+        py.check_signals()?;
+        return Err(PyRuntimeError::new_err("the study was stopped"));
+    }
+    let (result, m, _) = computed.map_err(value_error)?;
+    let d = PyDict::new(py);
+    let csv = String::from_utf8_lossy(&result.csv(m)).into_owned();
+    d.set_item("results", columns(py, &csv)?)?;
+    let summary = serde_json::to_string(&result.summary(m)).unwrap_or_default();
+    d.set_item("summary", json_to_py(py, &summary)?)?;
+    if let pendulab::study::AnalysisResult::Contraction(c) = &result {
+        let dirs = String::from_utf8_lossy(&pendulab::study::directions_csv(c, m)).into_owned();
+        d.set_item("directions", columns(py, &dirs)?)?;
+    }
+    d.set_item("kind", result.kind())?;
+    Ok(d.into_any().unbind())
+}
+
+/// The extension module.
+#[pymodule]
+fn _pendulab(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(machines, m)?)?;
+    m.add_function(wrap_pyfunction!(presets, m)?)?;
+    m.add_function(wrap_pyfunction!(preset_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(run_files, m)?)?;
+    m.add_function(wrap_pyfunction!(model, m)?)?;
+    m.add_function(wrap_pyfunction!(decision, m)?)?;
+    m.add_function(wrap_pyfunction!(lqr, m)?)?;
+    m.add_function(wrap_pyfunction!(study, m)?)?;
+    m.add_class::<Simulation>()?;
+    m.add_class::<Model>()?;
+    m.add("ControllerError", m.py().get_type::<ControllerError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -50,9 +50,9 @@ def main(out="student_lqr.png"):
     print("student K  :", np.array2string(K, precision=4))
     print("pendulab K :", np.array2string(theirs, precision=4))
     runs = {
-        "student LQR (numpy)": pendulab.run(PRESET, set=START + ["controller.kind=lqr"], duration=6, controller=mine),
-        "pendulab LQR": pendulab.run(PRESET, set=START + ["controller.kind=lqr"], duration=6),
-        "NMPC (np = 2, tau_c = 1.3 s)": pendulab.run(PRESET, set=START, duration=6),
+        "student LQR (numpy)": pendulab.run(PRESET, set=START + ["controller.kind=lqr"], duration=10, controller=mine),
+        "pendulab LQR": pendulab.run(PRESET, set=START + ["controller.kind=lqr"], duration=10),
+        "NMPC (np = 2, tau_c = 1.3 s)": pendulab.run(PRESET, set=START, duration=10),
     }
     for name, r in runs.items():
         s = r.summary

@@ -9,7 +9,7 @@ use pendulab::output::{OutputOptions, ResultSet};
 use pendulab_core::control::ExternalControl;
 use pendulab_core::machine::{MachineSpec, MACHINES};
 use pendulab_core::preset::{Preset, SHIPPED};
-use pendulab_core::simulation::{Discard, Records};
+use pendulab_core::simulation::{Records, TrajectorySample};
 use pendulab_core::{Controller, State};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -310,6 +310,38 @@ fn columns(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
     Ok(d.into_any().unbind())
 }
 
+/// A trajectory's columns under `trajectory.csv`'s names.
+fn trajectory_columns(
+    py: Python<'_>,
+    m: &MachineSpec,
+    tr: &[TrajectorySample],
+) -> PyResult<Py<PyAny>> {
+    let d = PyDict::new(py);
+    d.set_item(
+        "t",
+        PyArray1::from_vec(py, tr.iter().map(|s| s.t).collect()),
+    )?;
+    for (i, name) in m.state_names().iter().enumerate() {
+        d.set_item(
+            name,
+            PyArray1::from_vec(py, tr.iter().map(|s| s.state[i]).collect()),
+        )?;
+    }
+    d.set_item(
+        m.input.name,
+        PyArray1::from_vec(py, tr.iter().map(|s| s.input).collect()),
+    )?;
+    d.set_item(
+        format!("{}_ref", m.actuated().name),
+        PyArray1::from_vec(py, tr.iter().map(|s| s.reference).collect()),
+    )?;
+    d.set_item(
+        m.push_column,
+        PyArray1::from_vec(py, tr.iter().map(|s| s.push).collect()),
+    )?;
+    Ok(d.into_any().unbind())
+}
+
 /// `pendulab run` from Python: the three files' bytes (and their columns), written to
 /// `out` too when given.
 #[pyfunction]
@@ -341,6 +373,9 @@ fn run_files(
         no_timing,
         every: 1,
     };
+    // The run's records beside its files: the trajectory's columns come from them, the
+    // same numbers the file holds (it writes each in its shortest exact form).
+    let mut records = Records::default();
     let result = match ctl {
         // A Python controller needs the interpreter on this thread at every step.
         Some((c, handle)) => {
@@ -351,34 +386,36 @@ fn run_files(
                     .unwrap_or_else(|e| e.into_inner())
                     .is_some()
             };
-            let r = write_run(&dir, &preset, Some(c), opts, &failed);
+            let r = write_run(&dir, &preset, Some(c), opts, &mut records, &failed);
             handle.check(py)?;
             r
         }
-        None => py.detach(|| write_run(&dir, &preset, None, opts, &|| false)),
+        None => py.detach(|| write_run(&dir, &preset, None, opts, &mut records, &|| false)),
     };
     result.map_err(|e| PyRuntimeError::new_err(pendulab::input::message(&e)))?;
     let read = |name: &str| -> PyResult<String> {
         std::fs::read_to_string(dir.join(name))
             .map_err(|e| PyRuntimeError::new_err(format!("{name}: {e}")))
     };
-    let (traj, sec, summary) = (
-        read("trajectory.csv")?,
-        read("section.csv")?,
-        read("summary.json")?,
-    );
+    let (sec, summary) = (read("section.csv")?, read("summary.json")?);
     if out.is_none() {
         let _ = std::fs::remove_dir_all(&dir);
     }
     let d = PyDict::new(py);
-    d.set_item("trajectory", columns(py, &traj)?)?;
+    d.set_item(
+        "trajectory",
+        trajectory_columns(py, preset.machine, &records.trajectory)?,
+    )?;
     d.set_item("section", columns(py, &sec)?)?;
     d.set_item("summary", json_to_py(py, &summary)?)?;
     let files = PyDict::new(py);
-    files.set_item(
-        "trajectory.csv",
-        pyo3::types::PyBytes::new(py, traj.as_bytes()),
-    )?;
+    // trajectory.csv is written again from the records when asked for (`Run.files`):
+    // the same rows by the same code as the file's.
+    let text = TrajectoryText {
+        machine: preset.machine,
+        samples: records.trajectory,
+    };
+    d.set_item("trajectory_text", Py::new(py, text)?)?;
     files.set_item("section.csv", pyo3::types::PyBytes::new(py, sec.as_bytes()))?;
     files.set_item(
         "summary.json",
@@ -389,6 +426,31 @@ fn run_files(
     Ok(d.into_any().unbind())
 }
 
+/// A run's trajectory, to write as `trajectory.csv` on demand.
+#[pyclass(frozen)]
+struct TrajectoryText {
+    machine: &'static MachineSpec,
+    samples: Vec<TrajectorySample>,
+}
+
+#[pymethods]
+impl TrajectoryText {
+    /// `trajectory.csv`'s bytes, as `pendulab run` writes them.
+    fn csv<'py>(&self, py: Python<'py>) -> Bound<'py, pyo3::types::PyBytes> {
+        let n = 2 * self.machine.dof();
+        let mut row = pendulab::records::Row::default();
+        let mut out = pendulab::records::trajectory_header(self.machine).into_bytes();
+        out.push(b'\n');
+        out.reserve(self.samples.len() * 16 * (n + 4));
+        for s in &self.samples {
+            row.clear();
+            pendulab::records::trajectory_row(&mut row, s, n);
+            out.extend_from_slice(row.bytes());
+        }
+        pyo3::types::PyBytes::new(py, &out)
+    }
+}
+
 /// The run's files into `dir`, committed together; nothing (not even the folder, if it
 /// was not there) when `failed` says the controller failed.
 fn write_run(
@@ -396,13 +458,12 @@ fn write_run(
     preset: &Preset,
     controller: Option<Controller>,
     opts: OutputOptions,
+    also: &mut Records,
     failed: &dyn Fn() -> bool,
 ) -> anyhow::Result<()> {
     let existed = dir.exists();
     let mut set = ResultSet::new(dir)?;
-    let r = simulate_files_with(&mut set, "", preset, controller, opts, &mut Discard, |_| {
-        true
-    });
+    let r = simulate_files_with(&mut set, "", preset, controller, opts, also, |_| true);
     if r.is_err() || failed() {
         drop(set);
         if !existed {
@@ -583,32 +644,7 @@ impl Simulation {
 
     /// The steps taken so far: `t`, the state columns, the input, the reference, the push.
     fn trajectory(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        let m = self.preset.machine;
-        let d = PyDict::new(py);
-        let tr = &self.records.trajectory;
-        d.set_item(
-            "t",
-            PyArray1::from_vec(py, tr.iter().map(|s| s.t).collect()),
-        )?;
-        for (i, name) in m.state_names().iter().enumerate() {
-            d.set_item(
-                name,
-                PyArray1::from_vec(py, tr.iter().map(|s| s.state[i]).collect()),
-            )?;
-        }
-        d.set_item(
-            m.input.name,
-            PyArray1::from_vec(py, tr.iter().map(|s| s.input).collect()),
-        )?;
-        d.set_item(
-            format!("{}_ref", m.actuated().name),
-            PyArray1::from_vec(py, tr.iter().map(|s| s.reference).collect()),
-        )?;
-        d.set_item(
-            m.push_column,
-            PyArray1::from_vec(py, tr.iter().map(|s| s.push).collect()),
-        )?;
-        Ok(d.into_any().unbind())
+        trajectory_columns(py, self.preset.machine, &self.records.trajectory)
     }
 }
 

@@ -86,8 +86,17 @@ class Run:
         self.trajectory: Dict[str, np.ndarray] = d["trajectory"]
         self.section: Dict[str, np.ndarray] = d["section"]
         self.summary: dict = d["summary"]
-        self.files: Dict[str, bytes] = d["files"]
         self.preset: str = d["preset"]
+        self._files: Dict[str, bytes] = d["files"]
+        self._trajectory_text = d["trajectory_text"]
+
+    @property
+    def files(self) -> Dict[str, bytes]:
+        """The files `pendulab run` writes, name to exact bytes (trajectory.csv is
+        formatted from the run's records when first asked for)."""
+        if "trajectory.csv" not in self._files:
+            self._files = {"trajectory.csv": self._trajectory_text.csv(), **self._files}
+        return self._files
 
     def save(self, out: Union[str, os.PathLike]) -> None:
         """Write the three files into the folder `out` (as `pendulab run --out` does)."""

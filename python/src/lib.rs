@@ -283,7 +283,7 @@ fn scratch() -> PathBuf {
 }
 
 /// Columns of a CSV text as numpy arrays under its header's names: whole numbers as
-/// int64, others as float64 (an empty cell is NaN), parsed exactly.
+/// int64, numbers as float64 (an empty cell is NaN), parsed exactly; words as strings.
 fn columns(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
@@ -294,17 +294,24 @@ fn columns(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
         }
     }
     let d = PyDict::new(py);
+    let np = py.import("numpy")?;
     for (name, c) in header.iter().zip(&cols) {
         let ints: Option<Vec<i64>> = c.iter().map(|v| v.parse::<i64>().ok()).collect();
-        match ints {
-            Some(v) if !v.is_empty() => d.set_item(*name, PyArray1::from_vec(py, v))?,
-            _ => {
-                let v: Vec<f64> = c
-                    .iter()
-                    .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
-                    .collect();
-                d.set_item(*name, PyArray1::from_vec(py, v))?
-            }
+        let floats: Option<Vec<f64>> = c
+            .iter()
+            .map(|v| {
+                if v.is_empty() {
+                    Some(f64::NAN)
+                } else {
+                    v.parse::<f64>().ok()
+                }
+            })
+            .collect();
+        match (ints, floats) {
+            (Some(v), _) if !v.is_empty() => d.set_item(*name, PyArray1::from_vec(py, v))?,
+            (_, Some(v)) => d.set_item(*name, PyArray1::from_vec(py, v))?,
+            // Words (an outcome, a failure): an array of strings.
+            _ => d.set_item(*name, np.call_method1("array", (c.clone(),))?)?,
         }
     }
     Ok(d.into_any().unbind())

@@ -251,11 +251,12 @@ def test_the_studies_are_the_command_lines(tmp_path):
         assert list(got["results"]) == list(cols), kind
         for name, values in cols.items():
             col = got["results"][name]
-            for v, g in zip(values, col):
-                try:
-                    assert float(v) == g or (np.isnan(g) and v in ("", "none", "nan")), (kind, name)
-                except ValueError:
-                    pass
+            assert len(col) == len(values), (kind, name)
+            if col.dtype.kind in "if":
+                for v, g in zip(values, col):
+                    assert (v == "" and np.isnan(g)) or float(v) == g, (kind, name, v, g)
+            else:
+                assert list(col) == values, (kind, name)
         assert seen and seen[-1][0] == seen[-1][1], kind
     with pytest.raises(ValueError, match="--n"):
         pendulab.basin("ecp505-stabilize", n="many")

@@ -36,6 +36,22 @@ fn load(preset: &str, set: &[String]) -> PyResult<Preset> {
     pendulab::input::load_preset(preset, set).map_err(value_error)
 }
 
+/// A state given from Python (`what` names it in the error): one finite number per
+/// state entry of `m`, in CSV order.
+fn state_of(m: &MachineSpec, what: &str, x: &[f64]) -> PyResult<State> {
+    let n = 2 * m.dof();
+    if x.len() != n || x.iter().any(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "{what}: {n} finite numbers ({}), got {} values",
+            m.state_names().join(", "),
+            x.len()
+        )));
+    }
+    let mut s = State::zeros();
+    s.as_mut_slice()[..n].copy_from_slice(x);
+    Ok(s)
+}
+
 /// A JSON value as a Python object (through the `json` module, exactly).
 fn json_to_py(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
     let json = py.import("json")?;
@@ -600,17 +616,7 @@ impl Simulation {
     fn reset(&mut self, py: Python<'_>, state: Option<Vec<f64>>) -> PyResult<()> {
         let mut preset = self.preset.clone();
         if let Some(x) = state {
-            let n = 2 * preset.machine.dof();
-            if x.len() != n || x.iter().any(|v| !v.is_finite()) {
-                return Err(PyValueError::new_err(format!(
-                    "state: {n} finite numbers ({}), got {} values",
-                    preset.machine.state_names().join(", "),
-                    x.len()
-                )));
-            }
-            for (i, v) in x.iter().enumerate() {
-                preset.initial[i] = *v;
-            }
+            preset.initial = state_of(preset.machine, "state", &x)?;
         }
         let f = self.f.as_ref().map(|f| f.clone_ref(py));
         let (sim, control) = Self::build(py, preset, f)?;
@@ -667,17 +673,7 @@ struct Model {
 
 impl Model {
     fn state(&self, x: &[f64]) -> PyResult<State> {
-        let n = 2 * self.machine.dof();
-        if x.len() != n || x.iter().any(|v| !v.is_finite()) {
-            return Err(PyValueError::new_err(format!(
-                "x: {n} finite numbers ({}), got {} values",
-                self.machine.state_names().join(", "),
-                x.len()
-            )));
-        }
-        let mut s = State::zeros();
-        s.as_mut_slice()[..n].copy_from_slice(x);
-        Ok(s)
+        state_of(self.machine, "x", x)
     }
 
     fn of_q(&self, q: &[f64], qd: Option<&[f64]>) -> PyResult<State> {
@@ -821,13 +817,7 @@ fn decision(
 ) -> PyResult<Py<PyAny>> {
     let p = load(preset, &set)?;
     let n = 2 * p.machine.dof();
-    if x.len() != n || x.iter().any(|v| !v.is_finite()) {
-        return Err(PyValueError::new_err(format!(
-            "x: {n} finite numbers ({}), got {} values",
-            p.machine.state_names().join(", "),
-            x.len()
-        )));
-    }
+    let s = state_of(p.machine, "x", &x)?;
     let c = p.build_controller();
     let Some(nmpc) = c.nmpc() else {
         return Err(PyValueError::new_err(format!(
@@ -842,8 +832,6 @@ fn decision(
             m - 1
         )));
     }
-    let mut s = State::zeros();
-    s.as_mut_slice()[..n].copy_from_slice(&x);
     let (r, iterates) = nmpc.decision_traced(&s, target);
     let np = r.n_params;
     let d = PyDict::new(py);

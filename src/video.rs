@@ -4,17 +4,21 @@
 //! memory does not grow with the recording's length; each frame is shown for its own
 //! slice of time.
 
-#[cfg(not(target_arch = "wasm32"))]
-use crate::input::{BadInput, IoFailure};
-#[cfg(not(target_arch = "wasm32"))]
-use crate::output::atomic::AtomicFile;
 use anyhow::Result;
+#[cfg(not(target_arch = "wasm32"))]
+use pendulab_lab::input::{BadInput, IoFailure};
+#[cfg(not(target_arch = "wasm32"))]
+use pendulab_lab::output::atomic::AtomicFile;
 use std::io::Write;
 #[cfg(not(target_arch = "wasm32"))]
 use std::path::{Path, PathBuf};
 #[cfg(not(target_arch = "wasm32"))]
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Frames per second of simulated time a live recording takes at most (the window's
+/// and the page's).
+pub const RECORDING_FPS: f64 = 25.0;
 
 /// Frames alive at once (rendered and not yet encoded); tests read the peak.
 pub static FRAMES_ALIVE: AtomicUsize = AtomicUsize::new(0);
@@ -194,7 +198,7 @@ mod native {
     impl Format {
         /// The format of `path`, or a clear refusal.
         pub fn of(path: &Path) -> Result<Self> {
-            match crate::input::extension(path).as_deref() {
+            match pendulab_lab::input::extension(path).as_deref() {
                 Some("gif") => Ok(Self::Gif),
                 Some("mp4") => Ok(Self::Mp4),
                 _ => Err(BadInput(format!(

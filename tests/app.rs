@@ -273,7 +273,7 @@ fn analysis_tab_runs_a_study_in_the_background_and_loads_a_cell() {
     h.state_mut().analysis.wait();
     h.run();
     let tab = &h.state().analysis;
-    let Some((pendulab::study::AnalysisResult::Basin(g), _)) = &tab.result else {
+    let Some((pendulab_lab::study::AnalysisResult::Basin(g), _)) = &tab.result else {
         panic!("a basin result: {:?}", tab.message)
     };
     assert_eq!(g.cells.len(), 25);
@@ -996,7 +996,7 @@ fn the_analysis_tab_compares_two_controllers_on_a_basin() {
     let ctx = egui::Context::default();
     tab.start(&preset, &ctx);
     tab.wait();
-    let Some((pendulab::study::AnalysisResult::Compared(c), _)) = &tab.result else {
+    let Some((pendulab_lab::study::AnalysisResult::Compared(c), _)) = &tab.result else {
         panic!("a comparison: {:?}", tab.message)
     };
     let progress = pendulab_core::analysis::Progress {

@@ -1,7 +1,7 @@
 //! Lessons: every shipped lesson passes its own check, the folder and the shipped list
 //! agree, and `pendulab lesson check` fails a broken copy naming the step and values.
 
-use pendulab::lesson::{check, Lesson, SHIPPED};
+use pendulab_lab::lesson::{check, Lesson, SHIPPED};
 use std::process::Command;
 
 #[test]

@@ -1,8 +1,8 @@
 //! `pendulab link`: the link it prints opens exactly the preset `run` would simulate, and
 //! bad input is refused as `run` refuses it.
 
-use pendulab::link::Link;
 use pendulab_core::preset::Preset;
+use pendulab_lab::link::Link;
 use std::process::{Command, Output};
 
 fn pendulab(args: &[&str], web_url: Option<&str>) -> Output {

@@ -1,16 +1,19 @@
-//! `pendulab._pendulab`: the extension under the `pendulab` Python package. It reuses
-//! the command line's own code paths (preset loading and `--set`, `pendulab run`'s
-//! files, `pendulab analyze`'s studies), so what Python gets is what the command line
-//! writes, bit for bit; `py/pendulab/__init__.py` wraps it in Python objects.
+//! `pendulab._pendulab`: the extension under the `pendulab` Python package. It is built
+//! on the library the command line is built on ([`pendulab_lab`]: preset loading and
+//! `--set`, a run's files, the studies from typed options), never on the command line
+//! itself, so what Python gets is what the command line writes, bit for bit, and no
+//! window, terminal or signal handler of the command line comes with it;
+//! `py/pendulab/__init__.py` wraps it in Python objects.
 
 use numpy::{PyArray1, PyArray2};
-use pendulab::cli::run::simulate_files_with;
-use pendulab::output::{OutputOptions, ResultSet};
 use pendulab_core::control::ExternalControl;
 use pendulab_core::machine::{MachineSpec, MACHINES};
 use pendulab_core::preset::{Preset, SHIPPED};
 use pendulab_core::simulation::{Records, TrajectorySample};
 use pendulab_core::{Controller, State};
+use pendulab_lab::output::{OutputOptions, ResultSet};
+use pendulab_lab::run::simulate_files_with;
+use pendulab_lab::studies::Study;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -28,12 +31,12 @@ create_exception!(
 
 /// An error of the user's input as the command line says it, as a `ValueError`.
 fn value_error(e: anyhow::Error) -> PyErr {
-    PyValueError::new_err(pendulab::input::message(&e))
+    PyValueError::new_err(pendulab_lab::input::message(&e))
 }
 
 /// The preset `name_or_path` with `--set` overrides, validated as the command line does.
 fn load(preset: &str, set: &[String]) -> PyResult<Preset> {
-    pendulab::input::load_preset(preset, set).map_err(value_error)
+    pendulab_lab::input::load_preset(preset, set).map_err(value_error)
 }
 
 /// A state given from Python (`what` names it in the error): one finite number per
@@ -390,7 +393,7 @@ fn run_files(
     let ctl = controller_for(py, &preset, controller)?;
     let dir = out.clone().unwrap_or_else(scratch);
     if out.is_some() {
-        pendulab::output::atomic::check_result_dir(&dir).map_err(value_error)?;
+        pendulab_lab::output::atomic::check_result_dir(&dir).map_err(value_error)?;
     }
     let opts = OutputOptions {
         no_timing,
@@ -415,7 +418,7 @@ fn run_files(
         }
         None => py.detach(|| write_run(&dir, &preset, None, opts, &mut records, &|| false)),
     };
-    result.map_err(|e| PyRuntimeError::new_err(pendulab::input::message(&e)))?;
+    result.map_err(|e| PyRuntimeError::new_err(pendulab_lab::input::message(&e)))?;
     let read = |name: &str| -> PyResult<String> {
         std::fs::read_to_string(dir.join(name))
             .map_err(|e| PyRuntimeError::new_err(format!("{name}: {e}")))
@@ -461,13 +464,13 @@ impl TrajectoryText {
     /// `trajectory.csv`'s bytes, as `pendulab run` writes them.
     fn csv<'py>(&self, py: Python<'py>) -> Bound<'py, pyo3::types::PyBytes> {
         let n = 2 * self.machine.dof();
-        let mut row = pendulab::records::Row::default();
-        let mut out = pendulab::records::trajectory_header(self.machine).into_bytes();
+        let mut row = pendulab_lab::records::Row::default();
+        let mut out = pendulab_lab::records::trajectory_header(self.machine).into_bytes();
         out.push(b'\n');
         out.reserve(self.samples.len() * 16 * (n + 4));
         for s in &self.samples {
             row.clear();
-            pendulab::records::trajectory_row(&mut row, s, n);
+            pendulab_lab::records::trajectory_row(&mut row, s, n);
             out.extend_from_slice(row.bytes());
         }
         pyo3::types::PyBytes::new(py, &out)
@@ -874,22 +877,177 @@ fn lqr(py: Python<'_>, preset: &str, set: Vec<String>) -> PyResult<Py<PyAny>> {
     Ok(d.into_any().unbind())
 }
 
-/// `pendulab analyze` from Python: the study's `results.csv` columns, `summary.json`
-/// and (a contraction test) `directions.csv`, exactly as the command line computes
-/// them. `words` are the command line's after `analyze` (the wrapper builds them).
-#[pyfunction]
-#[pyo3(signature = (words, progress = None))]
-fn study(py: Python<'_>, words: Vec<String>, progress: Option<Py<PyAny>>) -> PyResult<Py<PyAny>> {
-    use clap::Parser;
-    let mut argv = vec!["pendulab".to_string(), "analyze".into()];
-    argv.extend(words);
-    argv.push("--out".into());
-    argv.push(scratch().display().to_string());
-    let cli = pendulab::cli::Cli::try_parse_from(&argv)
-        .map_err(|e| PyValueError::new_err(pendulab::input::clap_line(&e, Some("analyze"))))?;
-    let Some(pendulab::cli::Command::Analyze(a)) = cli.command else {
-        return Err(PyValueError::new_err("not a study"));
+/// The keyword options of a study, read once each: an unknown one, or one of the wrong
+/// type, is a `ValueError` naming it.
+struct Options<'py> {
+    study: &'static str,
+    given: Option<Bound<'py, PyDict>>,
+    known: Vec<&'static str>,
+}
+
+impl<'py> Options<'py> {
+    fn value(&mut self, key: &'static str) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.known.push(key);
+        match &self.given {
+            None => Ok(None),
+            Some(d) => Ok(d.get_item(key)?.filter(|v| !v.is_none())),
+        }
+    }
+
+    fn typed<T: for<'a> FromPyObject<'a, 'py>>(
+        &mut self,
+        key: &'static str,
+        what: &str,
+    ) -> PyResult<Option<T>> {
+        match self.value(key)? {
+            None => Ok(None),
+            Some(v) => v.extract::<T>().map(Some).map_err(|_| {
+                PyValueError::new_err(format!(
+                    "{}: {key} = {}: {what}",
+                    self.study,
+                    v.repr().map(|r| r.to_string()).unwrap_or_default()
+                ))
+            }),
+        }
+    }
+
+    fn count(&mut self, key: &'static str, default: usize) -> PyResult<usize> {
+        Ok(self
+            .typed::<usize>(key, "a whole number (a count: 0, 1, 2, ...)")?
+            .unwrap_or(default))
+    }
+
+    fn number(&mut self, key: &'static str, default: f64) -> PyResult<f64> {
+        Ok(self.typed::<f64>(key, "a number")?.unwrap_or(default))
+    }
+
+    fn word(&mut self, key: &'static str) -> PyResult<Option<String>> {
+        self.typed::<String>(key, "a string")
+    }
+
+    /// Refuse options this study does not take.
+    fn finish(self) -> PyResult<()> {
+        let Some(d) = self.given else { return Ok(()) };
+        for (k, _) in d.iter() {
+            let k: String = k.extract()?;
+            if !self.known.contains(&k.as_str()) {
+                return Err(PyValueError::new_err(format!(
+                    "{}: unknown option {k:?}; it takes {}",
+                    self.study,
+                    self.known.join(", ")
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The study `kind` with the keyword `options` Python gave, defaults where none was
+/// given (the same defaults as the command line's).
+fn study_of(kind: &str, options: Option<Bound<'_, PyDict>>) -> PyResult<Study> {
+    use pendulab_core::analysis::{
+        BasinOptions, ContractionOptions, DisturbanceOptions, RobustnessGridOptions,
+        MONTE_CARLO_SEED,
     };
+    let study = match kind {
+        "contraction" => "contraction",
+        "basin" => "basin",
+        "robustness" => "robustness",
+        "disturbance" => "disturbance",
+        "return-map" => "return-map",
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "study {other:?}: contraction, basin, robustness, disturbance or return-map"
+            )))
+        }
+    };
+    let mut o = Options {
+        study,
+        given: options,
+        known: Vec::new(),
+    };
+    let s = match study {
+        "contraction" => {
+            let d = ContractionOptions::default();
+            Study::Contraction(ContractionOptions {
+                k0: o.count("k0", d.k0)?,
+                radii: o.count("radii", d.radii)?,
+                angles: o.count("angles", d.angles)?,
+                r_max: o.typed::<f64>("r_max", "a number")?,
+            })
+        }
+        "basin" => {
+            let d = BasinOptions::default();
+            let n = o.count("n", d.n_theta)?;
+            Study::Basin {
+                options: BasinOptions {
+                    n_theta: n,
+                    n_theta_dot: n,
+                    theta_max: o.number("theta_max", d.theta_max)?,
+                    theta_dot_max: o.number("theta_dot_max", d.theta_dot_max)?,
+                    s0: o.number("s0", d.s0)?,
+                    decisions: o.count("decisions", d.decisions)?,
+                },
+                with: o.word("with")?,
+            }
+        }
+        "robustness" => {
+            let d = RobustnessGridOptions::default();
+            let x = o.word("x")?;
+            let y = o.word("y")?;
+            let span = o.number("span", d.span_percent)?;
+            let n = o.count("n", d.n)?;
+            let samples = o.typed::<usize>("samples", "a whole number of samples")?;
+            let params = match o.value("params")? {
+                None => None,
+                Some(v) => Some(match v.extract::<String>() {
+                    Ok(text) => text.split(',').map(|p| p.trim().to_string()).collect(),
+                    Err(_) => v.extract::<Vec<String>>().map_err(|_| {
+                        PyValueError::new_err(
+                            "robustness: params: parameter names (a list of strings)",
+                        )
+                    })?,
+                }),
+            };
+            let seed = o
+                .typed::<u64>(
+                    "seed",
+                    "a seed (a whole number from 0 to 18446744073709551615)",
+                )?
+                .unwrap_or(MONTE_CARLO_SEED);
+            let with = o.word("with")?;
+            Study::robustness(x, y, span, n, samples, params, seed, with).map_err(value_error)?
+        }
+        "disturbance" => {
+            let d = DisturbanceOptions::default();
+            Study::Disturbance(DisturbanceOptions {
+                max_magnitude: o.number("max_magnitude", d.max_magnitude)?,
+                magnitudes: o.count("magnitudes", d.magnitudes)?,
+                phases: o.count("phases", d.phases)?,
+                ..d
+            })
+        }
+        _ => Study::ReturnMap,
+    };
+    o.finish()?;
+    Ok(s)
+}
+
+/// A study from Python: the `results.csv` columns, `summary.json` and (a contraction
+/// test) `directions.csv`, exactly as `pendulab analyze` computes them, from typed
+/// keyword options (the command line's defaults where none is given).
+#[pyfunction]
+#[pyo3(signature = (kind, preset, set = Vec::new(), options = None, progress = None))]
+fn study(
+    py: Python<'_>,
+    kind: &str,
+    preset: &str,
+    set: Vec<String>,
+    options: Option<Bound<'_, PyDict>>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Py<PyAny>> {
+    let study = study_of(kind, options)?;
+    let p = load(preset, &set)?;
     let cancel = AtomicBool::new(false);
     let last = Mutex::new(std::time::Instant::now());
     let report = |done: usize, total: usize| {
@@ -908,7 +1066,6 @@ fn study(py: Python<'_>, words: Vec<String>, progress: Option<Py<PyAny>>) -> PyR
             }
         });
     };
-    let bar = indicatif::ProgressBar::hidden();
     let computed = py.detach(|| {
         let progress = pendulab_core::analysis::Progress {
             cancel: &cancel,
@@ -916,20 +1073,21 @@ fn study(py: Python<'_>, words: Vec<String>, progress: Option<Py<PyAny>>) -> PyR
             slices: None,
             shard: None,
         };
-        pendulab::cli::analyze::compute(a.kind, &progress, &bar, None)
+        pendulab_lab::studies::compute(&study, &p, &progress)
     });
     if cancel.load(Ordering::Relaxed) {
         py.check_signals()?;
         return Err(PyRuntimeError::new_err("the study was stopped"));
     }
-    let (result, m, _) = computed.map_err(value_error)?;
+    let result = computed.map_err(value_error)?;
+    let m = p.machine;
     let d = PyDict::new(py);
     let csv = String::from_utf8_lossy(&result.csv(m)).into_owned();
     d.set_item("results", columns(py, &csv)?)?;
     let summary = serde_json::to_string(&result.summary(m)).unwrap_or_default();
     d.set_item("summary", json_to_py(py, &summary)?)?;
-    if let pendulab::study::AnalysisResult::Contraction(c) = &result {
-        let dirs = String::from_utf8_lossy(&pendulab::study::directions_csv(c, m)).into_owned();
+    if let pendulab_lab::study::AnalysisResult::Contraction(c) = &result {
+        let dirs = String::from_utf8_lossy(&pendulab_lab::study::directions_csv(c, m)).into_owned();
         d.set_item("directions", columns(py, &dirs)?)?;
     }
     d.set_item("kind", result.kind())?;

@@ -258,8 +258,10 @@ def test_the_studies_are_the_command_lines(tmp_path):
             else:
                 assert list(col) == values, (kind, name)
         assert seen and seen[-1][0] == seen[-1][1], kind
-    with pytest.raises(ValueError, match="--n"):
+    with pytest.raises(ValueError, match="basin: n = 'many': a whole number"):
         pendulab.basin("ecp505-stabilize", n="many")
+    with pytest.raises(ValueError, match='basin: unknown option "radii"; it takes n, theta_max'):
+        pendulab.basin("ecp505-stabilize", radii=3)
 
 
 def test_the_students_lqr_example_matches_pendulabs(tmp_path):
@@ -280,3 +282,24 @@ def test_the_students_lqr_example_matches_pendulabs(tmp_path):
     student, builtin = runs["student LQR (numpy)"], runs["pendulab LQR"]
     np.testing.assert_allclose(student.trajectory["theta"], builtin.trajectory["theta"], atol=1e-6)
     assert student.summary["controller"] == "external"
+
+
+def test_python_keeps_its_own_sigint_after_runs_and_studies(tmp_path):
+    # The command line's handler (exit 130, "interrupted after...") is the binary's:
+    # after a run written to a folder and a study, Ctrl+C is still KeyboardInterrupt.
+    code = f"""
+import os, signal, sys, time
+import pendulab
+pendulab.run("ecp505-stabilize", duration=0.5, out={str(tmp_path / 'run')!r})
+pendulab.basin("ecp505-stabilize", n=3, decisions=2, progress=False)
+try:
+    os.kill(os.getpid(), signal.SIGINT)
+    time.sleep(2)
+    print("not interrupted")
+except KeyboardInterrupt:
+    print("KeyboardInterrupt")
+"""
+    done = subprocess.run([os.sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "KeyboardInterrupt", (done.stdout, done.stderr)
+    assert "interrupted after" not in done.stderr

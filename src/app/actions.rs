@@ -23,13 +23,15 @@ impl PendulabApp {
             FileAction::Open => self
                 .open_path(path.to_path_buf())
                 .map(|_| format!("loaded {}", path.display())),
-            FileAction::Save => crate::output::write_atomic(path, self.preset.to_toml().as_bytes())
-                .map(|_| format!("saved {}", path.display()))
-                .map_err(|e| crate::input::message(&e)),
+            FileAction::Save => {
+                pendulab_lab::output::write_atomic(path, self.preset.to_toml().as_bytes())
+                    .map(|_| format!("saved {}", path.display()))
+                    .map_err(|e| pendulab_lab::input::message(&e))
+            }
             FileAction::ExportCsv => self
                 .export_csv(path)
                 .map(|_| format!("wrote trajectory.csv and section.csv in {}", path.display()))
-                .map_err(|e| crate::input::message(&e)),
+                .map_err(|e| pendulab_lab::input::message(&e)),
             FileAction::ExportStudy => self
                 .analysis
                 .export(path)
@@ -39,7 +41,7 @@ impl PendulabApp {
                         path.display()
                     )
                 })
-                .map_err(|e| crate::input::message(&e)),
+                .map_err(|e| pendulab_lab::input::message(&e)),
             FileAction::Screenshot => self
                 .screenshot(path, ctx)
                 .map(|_| format!("saving {}", path.display())),
@@ -48,7 +50,7 @@ impl PendulabApp {
                 p.validate()
                     .map_err(|e| format!("this moment cannot be a preset: {e}"))
                     .and_then(|_| {
-                        crate::output::write_atomic(path, p.to_toml().as_bytes())
+                        pendulab_lab::output::write_atomic(path, p.to_toml().as_bytes())
                             .map(|_| {
                                 format!(
                                     "saved the settings and the state at t = {} s in {}",
@@ -56,11 +58,11 @@ impl PendulabApp {
                                     path.display()
                                 )
                             })
-                            .map_err(|e| crate::input::message(&e))
+                            .map_err(|e| pendulab_lab::input::message(&e))
                     })
             }
             FileAction::SaveRecording => self.save_recording(path),
-            FileAction::OpenLesson => crate::lesson::Lesson::load(path)
+            FileAction::OpenLesson => pendulab_lab::lesson::Lesson::load(path)
                 .map(|l| {
                     let msg = format!("opened the lesson {}", l.title);
                     self.lessons.add(l);
@@ -85,11 +87,11 @@ impl PendulabApp {
         path: &Path,
         ctx: Option<&egui::Context>,
     ) -> Result<(), String> {
-        if crate::input::extension(path).as_deref() != Some("png") {
+        if pendulab_lab::input::extension(path).as_deref() != Some("png") {
             return Err(format!("{}: a screenshot is a .png file", path.display()));
         }
-        crate::input::check_output_file("screenshot", path)
-            .map_err(|e| crate::input::message(&e))?;
+        pendulab_lab::input::check_output_file("screenshot", path)
+            .map_err(|e| pendulab_lab::input::message(&e))?;
         let ctx = ctx.ok_or("no window to take a screenshot of")?;
         let inbox = self.inbox.clone();
         let path = path.to_path_buf();
@@ -97,10 +99,13 @@ impl PendulabApp {
             egui::ScreenshotCallback::new(move |image| {
                 let result = crate::render::from_color_image(&image)
                     .and_then(|img| crate::render::png(&img))
-                    .and_then(|png| crate::output::write_atomic(&path, &png));
+                    .and_then(|png| pendulab_lab::output::write_atomic(&path, &png));
                 let msg = match result {
                     Ok(()) => (format!("saved {}", path.display()), false),
-                    Err(e) => (format!("screenshot: {}", crate::input::message(&e)), true),
+                    Err(e) => (
+                        format!("screenshot: {}", pendulab_lab::input::message(&e)),
+                        true,
+                    ),
                 };
                 inbox.lock().unwrap_or_else(|e| e.into_inner()).push(msg);
             }),
@@ -121,7 +126,7 @@ impl PendulabApp {
     /// Write the history as `trajectory.csv` and `section.csv` into `dir`.
     pub fn export_csv(&self, dir: &Path) -> anyhow::Result<()> {
         let (trajectory, section) = self.csv_files();
-        let mut set = crate::output::ResultSet::new(dir)?;
+        let mut set = pendulab_lab::output::ResultSet::new(dir)?;
         set.write("trajectory.csv", &trajectory)?;
         set.write("section.csv", &section)?;
         set.commit()
@@ -189,7 +194,7 @@ impl PendulabApp {
                 }
                 Err(e) => {
                     self.message = Some((
-                        format!("cannot record: {}", crate::input::message(&e)),
+                        format!("cannot record: {}", pendulab_lab::input::message(&e)),
                         true,
                     ))
                 }
@@ -206,12 +211,12 @@ impl PendulabApp {
         }
         crate::video::Format::of(path)
             .and_then(crate::video::check_tools)
-            .and_then(|_| crate::input::check_output_file("recording", path))
-            .map_err(|e| crate::input::message(&e))?;
+            .and_then(|_| pendulab_lab::input::check_output_file("recording", path))
+            .map_err(|e| pendulab_lab::input::message(&e))?;
         let r = self.recording.take().expect("checked");
         let job = r
             .save_in_background(path.to_path_buf())
-            .map_err(|e| crate::input::message(&e))?;
+            .map_err(|e| pendulab_lab::input::message(&e))?;
         self.saving.push(job);
         Ok(format!("saving the recording to {} ...", path.display()))
     }

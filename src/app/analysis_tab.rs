@@ -4,13 +4,13 @@
 //! the page's thread in slices of a few milliseconds a frame ([`analysis::Slices`]): one
 //! computation ([`compute`]), two drivers.
 
-use crate::study::{AnalysisResult, ComparedGrids};
 use egui::Ui;
 use pendulab_core::analysis::{
     self, AnalysisError, BasinOptions, ContractionOptions, DisturbanceOptions, Progress,
     RobustnessGridOptions,
 };
 use pendulab_core::preset::{split_list, variant_label, Preset};
+use pendulab_lab::study::{AnalysisResult, ComparedGrids};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 
@@ -470,7 +470,7 @@ impl AnalysisTab {
         }
         if let Some((result, base)) = &self.result {
             let h = (ui.available_height() - 50.0).max(200.0);
-            if let Some((i, j)) = result.plot(ui, h, base.machine) {
+            if let Some((i, j)) = crate::study_plot::plot(result, ui, h, base.machine) {
                 load = self.case(i, j);
             }
         } else {
@@ -486,7 +486,7 @@ impl AnalysisTab {
             .result
             .as_ref()
             .ok_or_else(|| anyhow::anyhow!("no result to export"))?;
-        crate::study::write_result(result, base.machine, dir)
+        crate::study_plot::write_result(result, base.machine, dir)
     }
 
     fn options_ui(&mut self, ui: &mut Ui, preset: &Preset) {

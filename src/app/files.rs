@@ -127,7 +127,7 @@ pub enum PromptOutcome {
 /// The folder that saving to `path` would have to create, if any: the parent of a file
 /// (or of a result folder, which is itself made).
 pub fn missing_folder(path: &std::path::Path) -> Option<PathBuf> {
-    let parent = crate::input::parent_dir(path);
+    let parent = pendulab_lab::input::parent_dir(path);
     (!parent.exists()).then(|| parent.to_path_buf())
 }
 

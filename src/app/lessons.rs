@@ -8,9 +8,9 @@
 //! changes in the app (parameters, the preset, a solution) is what is checked.
 
 use super::PendulabApp;
-use crate::lesson::{summary_of, verdict, Lesson, Step, Verdict};
 use egui::{Color32, RichText, Ui};
 use pendulab_core::preset::Preset;
+use pendulab_lab::lesson::{summary_of, verdict, Lesson, Step, Verdict};
 use std::collections::BTreeMap;
 
 /// Where a step's check is.
@@ -79,15 +79,16 @@ impl Lessons {
             return;
         }
         self.loaded = true;
-        let shipped = crate::lesson::SHIPPED
-            .iter()
-            .filter_map(|l| match Lesson::shipped(l) {
-                Ok(l) => Some(l),
-                Err(e) => {
-                    log::error!("shipped lesson {}: {e}", l.name);
-                    None
-                }
-            });
+        let shipped =
+            pendulab_lab::lesson::SHIPPED
+                .iter()
+                .filter_map(|l| match Lesson::shipped(l) {
+                    Ok(l) => Some(l),
+                    Err(e) => {
+                        log::error!("shipped lesson {}: {e}", l.name);
+                        None
+                    }
+                });
         let opened = std::mem::take(&mut self.lessons);
         self.lessons = shipped.chain(opened).collect();
     }

@@ -68,9 +68,6 @@ pub struct Launch {
     pub message: Option<String>,
 }
 
-/// Frames per second of simulated time a live recording takes at most.
-pub const RECORDING_FPS: f64 = 25.0;
-
 /// How much larger type is in presentation mode.
 pub const PRESENT_ZOOM: f32 = 1.5;
 
@@ -626,7 +623,7 @@ impl PendulabApp {
 
     /// The history as the text of `trajectory.csv` and `section.csv`.
     pub fn csv_files(&self) -> (Vec<u8>, Vec<u8>) {
-        use crate::records::{section_header, section_row, trajectory_header, Row};
+        use pendulab_lab::records::{section_header, section_row, trajectory_header, Row};
         let m = self.preset.machine;
         let mut traj = Row::default();
         let mut text = trajectory_header(m).into_bytes();

@@ -5,7 +5,7 @@
 
 use super::worker::Command;
 use super::{Launch, PendulabApp, Speed};
-use crate::link::Link;
+use pendulab_lab::link::Link;
 
 /// How a window opens from a link's fragment: its preset, play, speed and `until`; a
 /// fragment that cannot be opened gives the default preset and the reason.
@@ -57,7 +57,7 @@ pub fn parse_speed(text: &str) -> Result<Speed, String> {
         Ok(v) if v.is_finite() && (0.1..=10.0).contains(&v) => Ok(Speed::Times(v)),
         _ => Err(format!(
             "speed={}: a multiple of real time in [0.1, 10], or max",
-            crate::input::escape(text)
+            pendulab_lab::input::escape(text)
         )),
     }
 }
@@ -73,7 +73,7 @@ pub fn link_base() -> Option<String> {
     }
     #[cfg(not(target_arch = "wasm32"))]
     {
-        crate::link::web_base()
+        pendulab_lab::link::web_base()
     }
 }
 

@@ -120,15 +120,7 @@ pub const SECTION_DRAWN: usize = 1000;
 /// on it, with its own marker.
 pub const COST_FLOOR: f64 = 1e-20;
 
-/// One colour per run where runs are overlaid (a comparison): the first run's, then
-/// the others' (Okabe-Ito: sky blue, reddish purple, bluish green, orange, vermillion).
-pub const RUN_COLOURS: [Color32; 5] = [
-    Color32::from_rgb(86, 180, 233),
-    Color32::from_rgb(204, 121, 167),
-    Color32::from_rgb(0, 158, 115),
-    Color32::from_rgb(230, 159, 0),
-    Color32::from_rgb(213, 94, 0),
-];
+pub use crate::palette::RUN_COLOURS;
 /// The first run's channels: angles sky blue, rates orange, a second link's angle
 /// bluish green and rate yellow.
 const COLOURS: [Color32; 4] = [

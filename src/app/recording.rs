@@ -20,7 +20,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// Frames per second of simulated time of a live recording, at most.
-pub const FPS: f64 = super::RECORDING_FPS;
+pub const FPS: f64 = crate::video::RECORDING_FPS;
 
 /// How long the writer waits, after a stop, for screenshots still on their way.
 const GRACE: Duration = Duration::from_secs(1);
@@ -200,7 +200,7 @@ impl Recording {
             else {
                 continue;
             };
-            if !crate::output::atomic::alive(pid)
+            if !pendulab_lab::output::atomic::alive(pid)
                 && e.path().is_dir()
                 && std::fs::remove_dir_all(e.path()).is_ok()
             {
@@ -318,7 +318,7 @@ impl Recording {
             .spawn(move || match self.save(&p) {
                 Ok(s) => Ok(s),
                 Err(e) => {
-                    let msg = crate::input::message(&e);
+                    let msg = pendulab_lab::input::message(&e);
                     Err(Box::new((self, msg)))
                 }
             })

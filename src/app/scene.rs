@@ -505,7 +505,7 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
             let g = picture(gp, &gx, 0.0, None, 0.0);
             let mut v = g.views[0].clone();
             v.shapes.retain(is_moving_part);
-            let c = crate::app::plots::RUN_COLOURS[1];
+            let c = crate::palette::RUN_COLOURS[1];
             paint(
                 &painter,
                 &v,

@@ -162,7 +162,7 @@ impl WebRecording {
         if !self.running || t + 1e-9 < self.next {
             return;
         }
-        let step = 1.0 / super::RECORDING_FPS;
+        let step = 1.0 / crate::video::RECORDING_FPS;
         self.next = if t - self.next > step {
             t + step
         } else {
@@ -195,7 +195,7 @@ impl WebRecording {
         }
         let (frame, t0) = s.pending.take().ok_or("the recording has no frame")?;
         let mut gif = s.gif.take().ok_or("the recording has no frame")?;
-        gif.push_for(frame, (t - t0).max(1.0 / super::RECORDING_FPS))
+        gif.push_for(frame, (t - t0).max(1.0 / crate::video::RECORDING_FPS))
             .map_err(|e| e.to_string())?;
         let (frames, seconds) = (gif.frames() + 1, gif.duration());
         let bytes = gif.finish().map_err(|e| e.to_string())?;
@@ -242,12 +242,12 @@ impl PendulabApp {
                     summary.push(b'\n');
                     let mut out = download("results.csv", "text/csv", &r.csv(m))
                         .and_then(|_| download("summary.json", "application/json", &summary));
-                    if let crate::study::AnalysisResult::Contraction(c) = r {
+                    if let pendulab_lab::study::AnalysisResult::Contraction(c) = r {
                         out = out.and_then(|_| {
                             download(
                                 "directions.csv",
                                 "text/csv",
-                                &crate::study::directions_csv(c, m),
+                                &pendulab_lab::study::directions_csv(c, m),
                             )
                         });
                     }
@@ -376,7 +376,7 @@ impl PendulabApp {
                     self.message = Some((e, true))
                 }
                 WebEvent::OpenedLesson(name, Ok(text)) => {
-                    match crate::lesson::Lesson::parse(&text, &name, None) {
+                    match pendulab_lab::lesson::Lesson::parse(&text, &name, None) {
                         Ok(l) => {
                             self.message = Some((format!("opened the lesson {}", l.title), false));
                             self.lessons.add(l);

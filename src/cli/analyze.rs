@@ -2,14 +2,17 @@
 //! Every option is checked before anything is written; the three files are written
 //! together when the study is done.
 
+use super::args::{count, seed};
 use super::PresetArgs;
-use crate::input::{escape, BadInput};
-use crate::study::{write_result, AnalysisResult, ComparedGrids};
+use crate::study_plot::write_result;
 use anyhow::Result;
 use clap::{Args, Subcommand};
-use pendulab_core::analysis::{self, AnalysisError, Progress};
+use pendulab_core::analysis::{self, Progress};
 use pendulab_core::machine::MachineSpec;
-use pendulab_core::preset::{split_list, variant_label, Preset};
+use pendulab_core::preset::Preset;
+use pendulab_lab::input::{escape, BadInput};
+use pendulab_lab::studies::{Study, With};
+use pendulab_lab::study::AnalysisResult;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
@@ -83,13 +86,13 @@ pub enum AnalyzeKind {
         #[command(flatten)]
         out: OutArgs,
         /// Decisions per evaluation of the section map.
-        #[arg(long, default_value_t = 2, allow_negative_numbers = true, value_parser = crate::input::count)]
+        #[arg(long, default_value_t = analysis::ContractionOptions::default().k0, allow_negative_numbers = true, value_parser = count)]
         k0: usize,
         /// Radii on the grid.
-        #[arg(long, default_value_t = 64, allow_negative_numbers = true, value_parser = crate::input::count)]
+        #[arg(long, default_value_t = analysis::ContractionOptions::default().radii, allow_negative_numbers = true, value_parser = count)]
         radii: usize,
         /// Angles sampled per radius.
-        #[arg(long, default_value_t = 256, allow_negative_numbers = true, value_parser = crate::input::count)]
+        #[arg(long, default_value_t = analysis::ContractionOptions::default().angles, allow_negative_numbers = true, value_parser = count)]
         angles: usize,
         /// Largest radius r = ||eta - eta_f||^2_Q (default: the preset's own scale, the
         /// ellipse through the state it starts from, at most 0.05).
@@ -110,19 +113,19 @@ pub enum AnalyzeKind {
         #[command(flatten)]
         out: OutArgs,
         /// Cells along each axis.
-        #[arg(long, default_value_t = 41, allow_negative_numbers = true, value_parser = crate::input::count)]
+        #[arg(long, default_value_t = analysis::BasinOptions::default().n_theta, allow_negative_numbers = true, value_parser = count)]
         n: usize,
         /// The angle spans +-theta_max (rad), at most plant.angle_limit.
-        #[arg(long, default_value_t = 0.6, allow_hyphen_values = true)]
+        #[arg(long, default_value_t = analysis::BasinOptions::default().theta_max, allow_hyphen_values = true)]
         theta_max: f64,
         /// Its rate spans +-theta_dot_max (rad/s).
-        #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
+        #[arg(long, default_value_t = analysis::BasinOptions::default().theta_dot_max, allow_hyphen_values = true)]
         theta_dot_max: f64,
         /// Initial actuated coordinate (its unit).
-        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        #[arg(long, default_value_t = analysis::BasinOptions::default().s0, allow_hyphen_values = true)]
         s0: f64,
         /// Decisions per run.
-        #[arg(long, default_value_t = 20, allow_negative_numbers = true, value_parser = crate::input::count)]
+        #[arg(long, default_value_t = analysis::BasinOptions::default().decisions, allow_negative_numbers = true, value_parser = count)]
         decisions: usize,
         #[command(flatten)]
         with: StudyWith,
@@ -140,20 +143,20 @@ pub enum AnalyzeKind {
         #[arg(long)]
         y: Option<String>,
         /// Errors span +-span percent.
-        #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+        #[arg(long, default_value_t = analysis::RobustnessGridOptions::default().span_percent, allow_hyphen_values = true)]
         span: f64,
         /// Cells along each axis of the grid.
-        #[arg(long, default_value_t = 21, allow_negative_numbers = true, value_parser = crate::input::count)]
+        #[arg(long, default_value_t = analysis::RobustnessGridOptions::default().n, allow_negative_numbers = true, value_parser = count)]
         n: usize,
         /// Monte-Carlo samples instead of a grid (with --params).
-        #[arg(long, allow_negative_numbers = true, value_parser = crate::input::count)]
+        #[arg(long, allow_negative_numbers = true, value_parser = count)]
         samples: Option<usize>,
         /// Parameters sampled in Monte-Carlo mode, comma-separated (with --samples;
         /// default: the robustness axes and the first other parameter).
         #[arg(long, value_delimiter = ',')]
         params: Option<Vec<String>>,
         /// Seed of the Monte-Carlo draws.
-        #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = crate::input::seed)]
+        #[arg(long, default_value_t = analysis::MONTE_CARLO_SEED, allow_negative_numbers = true, value_parser = seed)]
         seed: u64,
         #[command(flatten)]
         with: StudyWith,
@@ -165,13 +168,13 @@ pub enum AnalyzeKind {
         #[command(flatten)]
         out: OutArgs,
         /// Largest impulse tried (N m).
-        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+        #[arg(long, default_value_t = analysis::DisturbanceOptions::default().max_magnitude, allow_hyphen_values = true)]
         max_magnitude: f64,
         /// Magnitudes on the grid.
-        #[arg(long, default_value_t = 20, allow_negative_numbers = true, value_parser = crate::input::count)]
+        #[arg(long, default_value_t = analysis::DisturbanceOptions::default().magnitudes, allow_negative_numbers = true, value_parser = count)]
         magnitudes: usize,
         /// Impulse times within one tau_c.
-        #[arg(long, default_value_t = 10, allow_negative_numbers = true, value_parser = crate::input::count)]
+        #[arg(long, default_value_t = analysis::DisturbanceOptions::default().phases, allow_negative_numbers = true, value_parser = count)]
         phases: usize,
     },
 }
@@ -187,49 +190,9 @@ pub struct StudyWith {
 }
 
 impl StudyWith {
-    /// The variant's overrides and preset, if one was asked for.
-    fn variant(&self, base: &Preset) -> Result<Option<(Vec<String>, Preset)>> {
-        let Some(spec) = &self.with else {
-            return Ok(None);
-        };
-        let overrides = split_list(spec);
-        if overrides.is_empty() {
-            return Err(BadInput(format!(
-                "--with {}: give KEY=VALUE overrides, e.g. --with controller.kind=lqr",
-                escape(spec)
-            ))
-            .into());
-        }
-        let p = base
-            .variant(&overrides)
-            .map_err(|e| BadInput(format!("--with {}: {e}", escape(spec))))?;
-        Ok(Some((overrides, p)))
-    }
-}
-
-/// Run a grid study on the preset and, with a variant, on it too, and compare.
-fn grid_pair(
-    kind: &'static str,
-    p: &Preset,
-    variant: Option<(Vec<String>, Preset)>,
-    study: impl Fn(&Preset) -> Result<analysis::GridResult, AnalysisError>,
-    single: fn(analysis::GridResult) -> AnalysisResult,
-) -> Result<AnalysisResult> {
-    let first = study(p).map_err(bad)?;
-    let Some((with, q)) = variant else {
-        return Ok(single(first));
-    };
-    let second = study(&q).map_err(bad)?;
-    let labels = [p.controller.kind.name().to_string(), variant_label(&with)];
-    let c = ComparedGrids::new(kind, labels, with, first, second).map_err(bad)?;
-    Ok(AnalysisResult::Compared(Box::new(c)))
-}
-
-fn bad(e: AnalysisError) -> anyhow::Error {
-    match e {
-        AnalysisError::Preset(p) => p.into(),
-        AnalysisError::Invalid { .. } => BadInput(format!("analysis option {e}")).into(),
-        AnalysisError::Cancelled | AnalysisError::Pending => crate::input::Interrupted.into(),
+    /// The overrides given, as the study takes them.
+    fn with(&self) -> With {
+        self.with.clone()
     }
 }
 
@@ -350,7 +313,7 @@ fn run_part(
     });
     let mut json = serde_json::to_vec_pretty(&part)?;
     json.push(b'\n');
-    let mut set = crate::output::ResultSet::new(&out)?;
+    let mut set = pendulab_lab::output::ResultSet::new(&out)?;
     set.write("part.json", &json)?;
     set.write("cases.bin", &analysis::Sharding::encode(&batches))?;
     set.commit()?;
@@ -364,23 +327,106 @@ fn run_part(
 
 /// Refuse an output folder that could not take the files, without creating it.
 fn check_out(out: &std::path::Path) -> Result<()> {
-    crate::output::atomic::check_result_dir(out)
+    pendulab_lab::output::atomic::check_result_dir(out)
 }
 
+/// The preset a study runs on: `given`, or the one its flags name.
 fn prepare(
     preset: &PresetArgs,
     out: &OutArgs,
     bar: &indicatif::ProgressBar,
     name: &str,
     given: Option<&Preset>,
-) -> Result<(Preset, PathBuf)> {
+) -> Result<Preset> {
     let p = match given {
         Some(p) => p.clone(),
         None => preset.load(&[])?,
     };
     check_out(&out.out)?;
     bar.set_message(name.to_string());
-    Ok((p, out.out.clone()))
+    Ok(p)
+}
+
+impl AnalyzeKind {
+    /// The study the flags ask for, its preset's flags and its output folder.
+    pub fn study(self) -> Result<(Study, PresetArgs, OutArgs)> {
+        Ok(match self {
+            Self::Contraction {
+                preset,
+                out,
+                k0,
+                radii,
+                angles,
+                r_max,
+            } => (
+                Study::Contraction(analysis::ContractionOptions {
+                    k0,
+                    radii,
+                    angles,
+                    r_max,
+                }),
+                preset,
+                out,
+            ),
+            Self::ReturnMap { preset, out } => (Study::ReturnMap, preset, out),
+            Self::Basin {
+                preset,
+                out,
+                n,
+                theta_max,
+                theta_dot_max,
+                s0,
+                decisions,
+                with,
+            } => (
+                Study::Basin {
+                    options: analysis::BasinOptions {
+                        n_theta: n,
+                        n_theta_dot: n,
+                        theta_max,
+                        theta_dot_max,
+                        s0,
+                        decisions,
+                    },
+                    with: with.with(),
+                },
+                preset,
+                out,
+            ),
+            Self::Robustness {
+                preset,
+                out,
+                x,
+                y,
+                span,
+                n,
+                samples,
+                params,
+                seed,
+                with,
+            } => (
+                Study::robustness(x, y, span, n, samples, params, seed, with.with())?,
+                preset,
+                out,
+            ),
+            Self::Disturbance {
+                preset,
+                out,
+                max_magnitude,
+                magnitudes,
+                phases,
+            } => (
+                Study::Disturbance(analysis::DisturbanceOptions {
+                    max_magnitude,
+                    magnitudes,
+                    phases,
+                    ..Default::default()
+                }),
+                preset,
+                out,
+            ),
+        })
+    }
 }
 
 /// Run the study `kind` asks for (its part, or its replay, as `progress` says), on
@@ -391,133 +437,12 @@ pub fn compute(
     bar: &indicatif::ProgressBar,
     given: Option<&Preset>,
 ) -> Result<(AnalysisResult, &'static MachineSpec, PathBuf)> {
-    let (result, preset, dir) = match kind {
-        AnalyzeKind::Contraction {
-            preset,
-            out,
-            k0,
-            radii,
-            angles,
-            r_max,
-        } => {
-            let (p, dir) = prepare(&preset, &out, bar, "contraction", given)?;
-            let opts = analysis::ContractionOptions {
-                k0,
-                radii,
-                angles,
-                r_max,
-            };
-            let r = analysis::contraction(&p, opts, progress).map_err(bad)?;
-            (AnalysisResult::Contraction(r), p, dir)
-        }
-        AnalyzeKind::ReturnMap { preset, out } => {
-            let (p, dir) = prepare(&preset, &out, bar, "return map", given)?;
-            let r = analysis::return_map(&p).map_err(bad)?;
-            (AnalysisResult::ReturnMap(r), p, dir)
-        }
-        AnalyzeKind::Basin {
-            preset,
-            out,
-            n,
-            theta_max,
-            theta_dot_max,
-            s0,
-            decisions,
-            with,
-        } => {
-            let (p, dir) = prepare(&preset, &out, bar, "basin", given)?;
-            let variant = with.variant(&p)?;
-            let opts = analysis::BasinOptions {
-                n_theta: n,
-                n_theta_dot: n,
-                theta_max,
-                theta_dot_max,
-                s0,
-                decisions,
-            };
-            let r = grid_pair(
-                "basin",
-                &p,
-                variant,
-                |q| analysis::basin(q, opts, progress),
-                AnalysisResult::Basin,
-            )?;
-            (r, p, dir)
-        }
-        AnalyzeKind::Robustness {
-            preset,
-            out,
-            x,
-            y,
-            span,
-            n,
-            samples,
-            params,
-            seed,
-            with,
-        } => {
-            let (p, dir) = prepare(&preset, &out, bar, "robustness", given)?;
-            let variant = with.variant(&p)?;
-            let axes = p.machine.robustness_axes;
-            match samples {
-                Some(samples) => {
-                    if variant.is_some() {
-                        return Err(BadInput("--with compares grids: it cannot be used with --samples (Monte-Carlo mode)".into()).into());
-                    }
-                    if x.is_some() || y.is_some() {
-                        return Err(BadInput("--x and --y name a grid's axes; Monte-Carlo mode (--samples) takes --params".into()).into());
-                    }
-                    let params = params.unwrap_or_else(|| {
-                        let mut v: Vec<String> = axes.iter().map(|s| s.to_string()).collect();
-                        if let Some(extra) =
-                            p.machine.params.iter().find(|q| !axes.contains(&q.name))
-                        {
-                            v.push(extra.name.to_string());
-                        }
-                        v
-                    });
-                    let r = analysis::monte_carlo(&p, &params, span, samples, seed, progress)
-                        .map_err(bad)?;
-                    (AnalysisResult::MonteCarlo(params, r), p, dir)
-                }
-                None => {
-                    if params.is_some() {
-                        return Err(BadInput("--params is for Monte-Carlo mode: give --samples N too (a grid takes --x and --y)".into()).into());
-                    }
-                    let opts = analysis::RobustnessGridOptions {
-                        x: x.unwrap_or_else(|| axes[0].to_string()),
-                        y: y.unwrap_or_else(|| axes[1].to_string()),
-                        span_percent: span,
-                        n,
-                    };
-                    let r = grid_pair(
-                        "robustness",
-                        &p,
-                        variant,
-                        |q| analysis::robustness_grid(q, &opts, progress),
-                        AnalysisResult::Robustness,
-                    )?;
-                    (r, p, dir)
-                }
-            }
-        }
-        AnalyzeKind::Disturbance {
-            preset,
-            out,
-            max_magnitude,
-            magnitudes,
-            phases,
-        } => {
-            let (p, dir) = prepare(&preset, &out, bar, "disturbance", given)?;
-            let opts = analysis::DisturbanceOptions {
-                max_magnitude,
-                magnitudes,
-                phases,
-                ..Default::default()
-            };
-            let r = analysis::disturbance(&p, opts, progress).map_err(bad)?;
-            (AnalysisResult::Disturbance(r), p, dir)
-        }
+    let label = match &kind {
+        AnalyzeKind::ReturnMap { .. } => "return map",
+        k => k.name(),
     };
-    Ok((result, preset.machine, dir))
+    let (study, preset, out) = kind.study()?;
+    let p = prepare(&preset, &out, bar, label, given)?;
+    let result = pendulab_lab::studies::compute(&study, &p, progress)?;
+    Ok((result, p.machine, out.out))
 }

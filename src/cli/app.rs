@@ -2,9 +2,9 @@
 
 use super::PresetArgs;
 use crate::app::{Launch, Speed};
-use crate::input::BadInput;
 use anyhow::Result;
 use clap::Args;
+use pendulab_lab::input::BadInput;
 
 /// Arguments of `pendulab app`.
 #[derive(Args, Debug)]
@@ -32,10 +32,10 @@ pub fn parse_speed(text: &str) -> Result<Speed> {
     if text.trim().eq_ignore_ascii_case("max") {
         return Ok(Speed::Max);
     }
-    let v = crate::input::parse_number("--speed", text, 0.1, 10.0).map_err(|_| {
+    let v = pendulab_lab::input::parse_number("--speed", text, 0.1, 10.0).map_err(|_| {
         BadInput(format!(
             "--speed {}: a multiple of real time in [0.1, 10], or max",
-            crate::input::escape(text)
+            pendulab_lab::input::escape(text)
         ))
     })?;
     Ok(Speed::Times(v))

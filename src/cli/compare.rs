@@ -3,17 +3,18 @@
 //! per controller, `comparison.csv` (one row each) and `plot.png` (the first unactuated
 //! angle and the input of all of them, overlaid), committed as one set.
 
-use super::run::{progress_bar, simulate_files};
+use super::run::progress_bar;
 use super::PresetArgs;
-use crate::input::{escape, parse_positive, BadInput};
-use crate::output::run_files::Row;
-use crate::output::{OutputOptions, ResultSet};
 use anyhow::Result;
 use clap::Args;
 use pendulab_core::control::wrap_angle;
 use pendulab_core::machine::MachineSpec;
 use pendulab_core::preset::{split_list, variant_label, Preset};
 use pendulab_core::simulation::{RecordSink, SectionPoint, Summary, TrajectorySample};
+use pendulab_lab::input::{escape, parse_positive, BadInput};
+use pendulab_lab::output::run_files::Row;
+use pendulab_lab::output::{OutputOptions, ResultSet};
+use pendulab_lab::run::simulate_files;
 use std::path::PathBuf;
 
 /// Arguments of `pendulab compare`.
@@ -191,7 +192,7 @@ fn plot_png(
     use egui_plot::{Legend, Line, Plot, PlotPoints};
     let coord = &m.unactuated()[0];
     let img = crate::render::render_ui((1000, 700), move |ui| {
-        let colours = crate::app::plots::RUN_COLOURS;
+        let colours = crate::palette::RUN_COLOURS;
         let h = (ui.available_height() - 30.0) / 2.0;
         let angle = if wrap {
             format!("{} wrapped into (-pi, pi] ({})", coord.name, coord.unit())

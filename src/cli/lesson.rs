@@ -1,9 +1,9 @@
 //! `pendulab lesson check FILE...`: run every step of lessons headless, so their text and
 //! the behaviour they describe cannot drift apart.
 
-use crate::input::BadInput;
-use crate::lesson::{check, Lesson};
 use clap::{Args, Subcommand};
+use pendulab_lab::input::BadInput;
+use pendulab_lab::lesson::{check, Lesson};
 
 /// `pendulab lesson ...`.
 #[derive(Args, Debug)]
@@ -31,7 +31,7 @@ fn open(name: &str) -> anyhow::Result<Lesson> {
     let path = std::path::Path::new(name);
     let lesson = if path.exists() {
         Lesson::load(path)
-    } else if let Some(l) = crate::lesson::SHIPPED
+    } else if let Some(l) = pendulab_lab::lesson::SHIPPED
         .iter()
         .find(|l| l.name == name || format!("{}.md", l.name) == name)
     {
@@ -39,7 +39,7 @@ fn open(name: &str) -> anyhow::Result<Lesson> {
     } else {
         return Err(BadInput(format!(
             "{}: no such file, and not a shipped lesson (see `pendulab lesson list`)",
-            crate::input::escape(name)
+            pendulab_lab::input::escape(name)
         ))
         .into());
     };
@@ -51,7 +51,7 @@ fn open(name: &str) -> anyhow::Result<Lesson> {
 pub fn run(args: LessonArgs) -> anyhow::Result<()> {
     match args.command {
         LessonCommand::List => {
-            for l in crate::lesson::SHIPPED {
+            for l in pendulab_lab::lesson::SHIPPED {
                 let title = Lesson::shipped(l).map(|l| l.title).unwrap_or_default();
                 println!("{:<32} {title}", l.name);
             }

@@ -1,10 +1,10 @@
 //! `pendulab link`: print the web app's link that opens a preset with overrides, exactly
-//! as the app's *Copy link* writes it (the same [`crate::link::Link`]).
+//! as the app's *Copy link* writes it (the same [`pendulab_lab::link::Link`]).
 
 use super::PresetArgs;
-use crate::input::{escape, BadInput};
-use crate::link::Link;
 use clap::Args;
+use pendulab_lab::input::{escape, BadInput};
+use pendulab_lab::link::Link;
 
 /// `pendulab link PRESET [--set ...] [--base URL]`.
 #[derive(Args, Debug)]
@@ -27,7 +27,7 @@ pub struct LinkArgs {
 
 /// The site's address: `http(s)://` or `file://`, without a fragment or spaces.
 fn base(args: &LinkArgs) -> anyhow::Result<String> {
-    let (b, from) = match (&args.base, crate::link::web_base()) {
+    let (b, from) = match (&args.base, pendulab_lab::link::web_base()) {
         (Some(b), _) => (b.trim().to_string(), "--base"),
         (None, Some(b)) => (b, "PENDULAB_WEB_URL"),
         (None, None) => {
@@ -71,7 +71,7 @@ pub fn run(args: LinkArgs) -> anyhow::Result<()> {
         link.speed = Some(s.trim().to_string());
     }
     if let Some(t) = &args.until {
-        let parsed = Link::parse(&format!("until={}", crate::link::encode(t)))
+        let parsed = Link::parse(&format!("until={}", pendulab_lab::link::encode(t)))
             .map_err(|e| BadInput(format!("--{e}")))?;
         link.until = parsed.until;
     }

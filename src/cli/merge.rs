@@ -3,11 +3,11 @@
 //! replayed through the same study, which then computes nothing new.
 
 use super::analyze::{compute, AnalyzeKind};
-use crate::input::{escape, BadInput};
-use crate::study::write_result;
+use crate::study_plot::write_result;
 use anyhow::Result;
 use clap::{Args, Parser};
 use pendulab_core::analysis::{self, Progress, Sharding};
+use pendulab_lab::input::{escape, BadInput};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -81,7 +81,7 @@ fn read_part(dir: &Path) -> Result<Part> {
 
 /// `pendulab merge`.
 pub fn run(args: MergeArgs) -> Result<()> {
-    crate::output::atomic::check_result_dir(&args.out)?;
+    pendulab_lab::output::atomic::check_result_dir(&args.out)?;
     let mut parts = args
         .parts
         .iter()
@@ -156,7 +156,7 @@ pub fn run(args: MergeArgs) -> Result<()> {
         BadInput(format!(
             "the parts' command line `{}` no longer reads: {}",
             escape(&parts[0].words.join(" ")),
-            crate::input::clap_line(&e, Some("analyze"))
+            super::args::clap_line(&e, Some("analyze"))
         ))
     })?;
     let Some(super::Command::Analyze(a)) = cli.command else {

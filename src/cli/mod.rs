@@ -1,10 +1,11 @@
 //! The command line: `pendulab` (the app), `pendulab app`, `run`, `compare`,
 //! `screenshot`, `record`, `analyze`, `inspect`, `link`, `lesson`, `presets`. Each command lives in its own file; they share input
-//! parsing ([`crate::input`]), writing ([`crate::output`]) and rendering
+//! parsing ([`pendulab_lab::input`]), writing ([`pendulab_lab::output`]) and rendering
 //! ([`crate::render`]) with the app.
 
 pub mod analyze;
 pub mod app;
+pub mod args;
 pub mod compare;
 pub mod inspect;
 pub mod lesson;
@@ -14,10 +15,11 @@ pub mod record;
 pub mod run;
 pub mod screenshot;
 
-use crate::input::{escape, exit_code};
+use args::exit_code;
 use clap::{Args, Parser, Subcommand};
 use pendulab_core::machine::MACHINES;
 use pendulab_core::preset::{Preset, SHIPPED};
+use pendulab_lab::input::escape;
 use std::process::ExitCode;
 
 /// pendulab: nonlinear predictive control of under-actuated mechanical systems.
@@ -71,7 +73,7 @@ impl PresetArgs {
     pub fn load(&self, extra: &[String]) -> anyhow::Result<Preset> {
         let mut sets = self.sets.clone();
         sets.extend_from_slice(extra);
-        crate::input::load_preset(&self.preset, &sets)
+        pendulab_lab::input::load_preset(&self.preset, &sets)
     }
 }
 
@@ -89,8 +91,9 @@ impl WithArg {
     pub fn apply(&self, app: &mut crate::app::PendulabApp) -> anyhow::Result<()> {
         if let Some(spec) = &self.with {
             let overrides = pendulab_core::preset::split_list(spec);
-            app.compare_with(&overrides)
-                .map_err(|e| crate::input::BadInput(format!("--with {}: {e}", escape(spec))))?;
+            app.compare_with(&overrides).map_err(|e| {
+                pendulab_lab::input::BadInput(format!("--with {}: {e}", escape(spec)))
+            })?;
         }
         Ok(())
     }
@@ -147,6 +150,17 @@ fn tune_allocator() {
     }
 }
 
+/// SIGINT and SIGTERM: this process's temporary files are removed, one line says what
+/// was written, and the process exits with status 130. Only the binary installs it.
+fn install_interrupt_handler() {
+    let _ = ctrlc::set_handler(|| {
+        pendulab_lab::output::atomic::on_interrupt(|line| {
+            eprintln!("{line}");
+            std::process::exit(i32::from(args::EXIT_INTERRUPTED));
+        });
+    });
+}
+
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
     // Before any thread: the renderer's runtime folder, if the session has none, and
@@ -168,13 +182,13 @@ pub fn main() -> ExitCode {
             }
             let args: Vec<String> = std::env::args().collect();
             let command = command_words(&args);
-            eprintln!("error: {}", crate::input::clap_line(&e, command.as_deref()));
-            return ExitCode::from(crate::input::EXIT_BAD_INPUT);
+            eprintln!("error: {}", args::clap_line(&e, command.as_deref()));
+            return ExitCode::from(args::EXIT_BAD_INPUT);
         }
     };
     // SIGINT and SIGTERM end every command the same way: temporary files removed, one
     // line, exit status 130 (the app's window included, when started from a terminal).
-    crate::output::atomic::install_interrupt_handler();
+    install_interrupt_handler();
     let result = match cli.command {
         None => crate::app::run_native(crate::app::Launch::default()),
         Some(Command::App(args)) => app::run(args),
@@ -195,7 +209,7 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", escape(&crate::input::message(&e)));
+            eprintln!("error: {}", escape(&pendulab_lab::input::message(&e)));
             ExitCode::from(exit_code(&e))
         }
     }

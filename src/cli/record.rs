@@ -4,11 +4,11 @@
 
 use super::PresetArgs;
 use crate::app::PendulabApp;
-use crate::input::{check_output_file, escape, parse_number, parse_size, BadInput};
 use crate::video::{Format, Frame, Recorder};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use pendulab_core::fmt::number;
+use pendulab_lab::input::{check_output_file, escape, parse_number, parse_size, BadInput};
 use std::path::PathBuf;
 
 /// Most frames in one recording.

@@ -3,9 +3,11 @@
 
 use super::PresetArgs;
 use crate::app::PendulabApp;
-use crate::input::{check_output_file, escape, extension, parse_number, parse_size, BadInput};
 use anyhow::Result;
 use clap::Args;
+use pendulab_lab::input::{
+    check_output_file, escape, extension, parse_number, parse_size, BadInput,
+};
 use std::path::PathBuf;
 
 /// Latest time a screenshot can be taken at (s).
@@ -52,7 +54,7 @@ pub fn run(args: ScreenshotArgs) -> Result<()> {
     args.with.apply(&mut app)?;
     app.advance(time);
     let image = crate::render::render_app(app, size)?;
-    crate::output::write_atomic(&args.out, &crate::render::png(&image)?)?;
+    pendulab_lab::output::write_atomic(&args.out, &crate::render::png(&image)?)?;
     eprintln!(
         "{}: wrote {} ({}x{}) at t = {time} s",
         escape(&name),

@@ -180,19 +180,11 @@ def _progress(progress):
 
 
 def _study(kind: str, preset: str, set, progress, **options) -> dict:
-    words = [kind, preset]
-    for s in _set_list(set):
-        words += ["--set", s]
-    for key, value in options.items():
-        if value is None:
-            continue
-        flag = "--" + key.replace("_", "-")
-        if isinstance(value, (list, tuple)):
-            value = ",".join(str(v) for v in value)
-        words += [flag, str(value)]
+    if "with_" in options:
+        options["with"] = options.pop("with_")
     cb, bar = _progress(progress)
     try:
-        return _pendulab.study(words, cb)
+        return _pendulab.study(kind, preset, _set_list(set), options, cb)
     finally:
         if bar is not None:
             bar.close()
@@ -208,16 +200,12 @@ def contraction(preset: str, set=None, progress=None, **options) -> dict:
 def basin(preset: str, set=None, progress=None, **options) -> dict:
     """The basin of attraction (`pendulab analyze basin`): options `n`, `theta_max`,
     `theta_dot_max`, `s0`, `decisions`, `with_` (a variant, `"controller.kind=lqr"`)."""
-    if "with_" in options:
-        options["with"] = options.pop("with_")
     return _study("basin", preset, set, progress, **options)
 
 
 def robustness(preset: str, set=None, progress=None, **options) -> dict:
     """Robustness to plant parameters (`pendulab analyze robustness`): a grid (`x`, `y`,
     `span`, `n`) or Monte-Carlo (`samples`, `params`, `seed`)."""
-    if "with_" in options:
-        options["with"] = options.pop("with_")
     return _study("robustness", preset, set, progress, **options)
 
 

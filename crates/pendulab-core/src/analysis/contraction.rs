@@ -34,7 +34,7 @@ pub struct ContractionOptions {
 impl Default for ContractionOptions {
     fn default() -> Self {
         Self {
-            k0: 1,
+            k0: 2,
             radii: 64,
             r_max: None,
             angles: 256,

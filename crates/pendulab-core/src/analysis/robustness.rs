@@ -54,6 +54,21 @@ pub struct RobustnessGridOptions {
     pub n: usize,
 }
 
+impl Default for RobustnessGridOptions {
+    /// The machine's robustness axes (empty names), +-30 %, 21 cells a side.
+    fn default() -> Self {
+        Self {
+            x: String::new(),
+            y: String::new(),
+            span_percent: 30.0,
+            n: 21,
+        }
+    }
+}
+
+/// The seed of Monte-Carlo draws when none is given.
+pub const MONTE_CARLO_SEED: u64 = 1;
+
 fn check_span(span: f64) -> Result<(), AnalysisError> {
     check_range("span", span, 99.0, " %: parameters keep their sign")
 }

@@ -1,22 +1,17 @@
 //! User input at the edges: parsing flags and fields, loading presets, the errors that
-//! are the user's (exit status 2), and printing user text safely. The commands and the
-//! app both use it.
+//! are the user's, and printing user text safely. The command line, the app and Python
+//! all use it (the command line turns the errors into its exit statuses).
 
 use anyhow::Result;
 use pendulab_core::preset::Preset;
 use std::path::{Path, PathBuf};
 
-/// Exit status for bad input and I/O failures (as clap uses for bad arguments).
-pub const EXIT_BAD_INPUT: u8 = 2;
-/// Exit status after SIGINT/SIGTERM (128 + SIGINT).
-pub const EXIT_INTERRUPTED: u8 = 130;
-
-/// An error that is the user's input: reported with exit status 2.
+/// An error that is the user's input (the command line's exit status 2).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub struct BadInput(pub String);
 
-/// A file or folder that could not be read or written: exit status 2, naming the path.
+/// A file or folder that could not be read or written, naming the path.
 ///
 /// The system's reason is part of the message and not a separate cause, so that a
 /// chain of causes never prints it twice.
@@ -74,22 +69,6 @@ impl IoFailure {
 #[error("interrupted")]
 pub struct Interrupted;
 
-/// The exit status for an error: 2 for input and I/O, 130 when interrupted, 1 else.
-pub fn exit_code(e: &anyhow::Error) -> u8 {
-    if e.downcast_ref::<Interrupted>().is_some() {
-        EXIT_INTERRUPTED
-    } else if e.downcast_ref::<BadInput>().is_some()
-        || e.downcast_ref::<pendulab_core::PresetError>().is_some()
-        || e.downcast_ref::<IoFailure>().is_some()
-        || e.downcast_ref::<pendulab_core::analysis::AnalysisError>()
-            .is_some()
-    {
-        EXIT_BAD_INPUT
-    } else {
-        1
-    }
-}
-
 /// Parse a finite number in `[lo, hi]` given for `flag`.
 pub fn parse_number(flag: &str, text: &str, lo: f64, hi: f64) -> Result<f64> {
     let v: f64 = text
@@ -122,76 +101,6 @@ pub fn parse_positive(flag: &str, text: &str) -> Result<f64> {
         .into());
     }
     Ok(v)
-}
-
-/// A count given on the command line (`--radii 8`): a whole number, 0 or more; the
-/// study then checks its own range.
-pub fn count(text: &str) -> std::result::Result<usize, String> {
-    text.trim()
-        .parse::<usize>()
-        .map_err(|_| "not a whole number (a count: 0, 1, 2, ...)".to_string())
-}
-
-/// A seed given on the command line: a whole number from 0 to 2^64 - 1.
-pub fn seed(text: &str) -> std::result::Result<u64, String> {
-    text.trim()
-        .parse::<u64>()
-        .map_err(|_| "not a seed (a whole number from 0 to 18446744073709551615)".to_string())
-}
-
-#[cfg(not(target_arch = "wasm32"))]
-/// A clap error as one line naming the option, the value and what is wrong (clap's own
-/// message is several lines of usage).
-pub fn clap_line(e: &clap::Error, command: Option<&str>) -> String {
-    use clap::error::{ContextKind, ContextValue, ErrorKind};
-    let ctx = |k: ContextKind| match e.get(k) {
-        Some(ContextValue::String(s)) => Some(s.clone()),
-        Some(ContextValue::Strings(v)) => Some(v.join(", ")),
-        _ => None,
-    };
-    let help = command.map_or("pendulab --help".to_string(), |c| {
-        format!("pendulab {c} --help")
-    });
-    let arg = ctx(ContextKind::InvalidArg).unwrap_or_default();
-    // The option's name without clap's placeholder (`--out <DIR>` -> `--out`).
-    let name = arg.split_whitespace().next().unwrap_or("").to_string();
-    let value = ctx(ContextKind::InvalidValue).unwrap_or_default();
-    let text = match e.kind() {
-        ErrorKind::MissingRequiredArgument => format!("missing {arg} (see `{help}`)"),
-        ErrorKind::ValueValidation | ErrorKind::InvalidValue => {
-            let why = std::error::Error::source(e)
-                .map(|s| s.to_string())
-                .or_else(|| ctx(ContextKind::ValidValue).map(|v| format!("must be one of {v}")))
-                .unwrap_or_else(|| "not a valid value".into());
-            if value.is_empty() {
-                format!("{name}: a value is needed (see `{help}`)")
-            } else {
-                format!("{name} {}: {why}", escape(&value))
-            }
-        }
-        ErrorKind::UnknownArgument => {
-            let hint = ctx(ContextKind::SuggestedArg)
-                .map_or(String::new(), |s| format!(" (did you mean {s}?)"));
-            format!("unexpected argument {}{hint} (see `{help}`)", escape(&arg))
-        }
-        ErrorKind::InvalidSubcommand => {
-            let hint = ctx(ContextKind::SuggestedSubcommand)
-                .map_or(String::new(), |s| format!(" (did you mean {s}?)"));
-            let what = ctx(ContextKind::InvalidSubcommand).unwrap_or_default();
-            format!("unknown command {}{hint} (see `{help}`)", escape(&what))
-        }
-        _ => {
-            let rendered = e.render().to_string();
-            let first = rendered
-                .lines()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("bad arguments")
-                .trim_start_matches("error: ")
-                .to_string();
-            format!("{first} (see `{help}`)")
-        }
-    };
-    text
 }
 
 /// Smallest and largest window side accepted by `--size` (pixels).

@@ -14,9 +14,10 @@
 //! folder steps aside as `.<name>.old-<pid>-<n>` and the new one takes its name; the next
 //! command puts a stepped-aside folder back if the new one never arrived.)
 //!
-//! SIGINT and SIGTERM are handled for every command: the handler removes this process's
-//! temporary files and folders and exits with status 130, saying whether the results had
-//! been written. It waits for a swap in progress, so its word is true.
+//! The command line handles SIGINT and SIGTERM for every command through
+//! [`on_interrupt`]: it removes this process's temporary files and folders and exits
+//! with status 130, saying whether the results had been written. It waits for a swap in
+//! progress, so its word is true.
 //!
 //! Single files (a screenshot, a preset, a recording) are written to `.<name>.tmp-<pid>-<n>`
 //! beside the file and renamed over it, which is one step already.
@@ -27,7 +28,7 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Mutex, Once};
+use std::sync::Mutex;
 
 /// Temporary files and folders of this process, removed by the signal handler.
 static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
@@ -35,32 +36,29 @@ static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 /// destinations swapped in so far.
 static SWAPPED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 static SEQUENCE: AtomicU64 = AtomicU64::new(0);
-static HANDLER: Once = Once::new();
 
-/// Install the SIGINT/SIGTERM handler: it removes this process's temporary files and
-/// folders, says what was written, and exits with status 130. Idempotent.
-pub fn install_interrupt_handler() {
-    HANDLER.call_once(|| {
-        let _ = ctrlc::set_handler(|| {
-            // A swap in progress finishes first, so the message is true.
-            let swapped = SWAPPED.lock().unwrap_or_else(|e| e.into_inner());
-            // Holding the lock keeps a file from being created after the sweep.
-            let temps = TEMPS.lock().unwrap_or_else(|e| e.into_inner());
-            for t in temps.iter() {
-                remove_any(t);
-            }
-            if swapped.is_empty() {
-                eprintln!("interrupted: nothing was written (temporary files removed)");
-            } else {
-                let names: Vec<String> = swapped.iter().map(|p| p.display().to_string()).collect();
-                eprintln!(
-                    "interrupted after the results were written whole in {}",
-                    names.join(", ")
-                );
-            }
-            std::process::exit(crate::input::EXIT_INTERRUPTED as i32);
-        });
-    });
+/// What an interrupted process does before it exits: removes its temporary files and
+/// folders, then hands `exit` the line that says what was written, still holding the
+/// locks (a swap in progress finishes first, and none starts after, so the line is
+/// true). The command line's SIGINT/SIGTERM handler calls it; library code installs no
+/// handler (a Python process keeps its own).
+pub fn on_interrupt(exit: impl FnOnce(&str)) {
+    let swapped = SWAPPED.lock().unwrap_or_else(|e| e.into_inner());
+    // Holding the lock keeps a file from being created after the sweep.
+    let temps = TEMPS.lock().unwrap_or_else(|e| e.into_inner());
+    for t in temps.iter() {
+        remove_any(t);
+    }
+    let line = if swapped.is_empty() {
+        "interrupted: nothing was written (temporary files removed)".to_string()
+    } else {
+        let names: Vec<String> = swapped.iter().map(|p| p.display().to_string()).collect();
+        format!(
+            "interrupted after the results were written whole in {}",
+            names.join(", ")
+        )
+    };
+    exit(&line);
 }
 
 fn remove_any(p: &Path) {
@@ -327,7 +325,6 @@ impl ResultSet {
     /// A set that will become `dir` (its parent must exist; `dir` is not touched until
     /// the commit). Siblings that killed runs left are dealt with first.
     pub fn new(dir: &Path) -> Result<Self> {
-        install_interrupt_handler();
         check_result_dir(dir)?;
         recover(dir);
         clean_stale(dir);
@@ -511,7 +508,6 @@ pub struct AtomicFile {
 impl AtomicFile {
     /// Start writing `path` (its folder must exist).
     pub fn create(path: &Path) -> Result<Self> {
-        install_interrupt_handler();
         refuse_missing_parent(path)?;
         if path.is_dir() {
             return Err(BadInput(format!("{}: is a folder", path.display())).into());

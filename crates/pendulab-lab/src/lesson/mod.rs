@@ -42,7 +42,7 @@ pub struct ShippedLesson {
 
 macro_rules! lessons {
     ($($name:literal),* $(,)?) => {
-        &[$(ShippedLesson { name: $name, text: include_str!(concat!("../../lessons/", $name, ".md")) }),*]
+        &[$(ShippedLesson { name: $name, text: include_str!(concat!("../../../../lessons/", $name, ".md")) }),*]
     };
 }
 

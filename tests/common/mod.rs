@@ -1,0 +1,106 @@
+//! What the command-line tests share: running the binary, reading what it wrote, and
+//! the catalogue's presets by machine (so an added machine is tested without editing
+//! a test).
+#![allow(dead_code)]
+
+use pendulab_core::machine::{MachineSpec, MACHINES};
+use pendulab_core::preset::{Preset, SHIPPED};
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// The `pendulab` binary, ready to be given arguments.
+pub fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_pendulab"));
+    // The web app's address is the user's setting: no test inherits one.
+    c.env_remove("PENDULAB_WEB_URL");
+    c
+}
+
+/// `pendulab ARGS` in the test's folder.
+pub fn pendulab(args: &[&str]) -> Output {
+    bin().args(args).output().expect("the binary runs")
+}
+
+/// `pendulab ARGS` in `cwd`.
+pub fn pendulab_in(args: &[&str], cwd: &Path) -> Output {
+    bin()
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the binary runs")
+}
+
+/// Bytes as text (lossy).
+pub fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// What a command printed on stderr.
+pub fn stderr(o: &Output) -> String {
+    text(&o.stderr)
+}
+
+/// A JSON file.
+pub fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("the file exists"))
+        .expect("the file is JSON")
+}
+
+/// The lines of a CSV text split at its commas.
+pub fn rows(csv: &str) -> Vec<Vec<String>> {
+    csv.lines()
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect()
+}
+
+/// The files of a folder (not the hidden ones), by name, with their bytes.
+pub fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// FNV-1a (64 bits) of `bytes`: the fingerprint the run-file hashes are written in.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// The shipped presets of machine `m`, in catalogue order.
+pub fn presets_of(m: &MachineSpec) -> Vec<&'static str> {
+    SHIPPED
+        .iter()
+        .filter(|p| Preset::load(p.name, &[]).is_ok_and(|q| q.machine.id == m.id))
+        .map(|p| p.name)
+        .collect()
+}
+
+/// Every machine's stabilising preset (`<id>-stabilize`), one per machine of the
+/// catalogue: a machine without one fails here, by name.
+pub fn stabilize_presets() -> Vec<&'static str> {
+    MACHINES
+        .iter()
+        .map(|m| {
+            let name = format!("{}-stabilize", m.id);
+            SHIPPED
+                .iter()
+                .find(|p| p.name == name)
+                .unwrap_or_else(|| panic!("the {} has no shipped preset {name}", m.name))
+                .name
+        })
+        .collect()
+}

@@ -116,6 +116,36 @@ fn preset_machine(name: &str) -> Option<&'static str> {
     Preset::load(name, &[]).ok().map(|p| p.machine.id)
 }
 
+/// Every setting of `[controller]` and `[simulation]`, from their one description:
+/// key, label, unit, range, rule, default, help, which runs read it and when a change
+/// acts in the app.
+#[pyfunction]
+fn settings(py: Python<'_>) -> PyResult<Py<PyAny>> {
+    use pendulab_core::preset::settings::{Acts, SETTINGS};
+    let list = PyList::empty(py);
+    for s in SETTINGS {
+        let d = PyDict::new(py);
+        d.set_item("key", s.key)?;
+        d.set_item("label", s.label)?;
+        d.set_item("unit", s.unit.words())?;
+        d.set_item("range", s.domain.text())?;
+        d.set_item("rule", s.rule)?;
+        d.set_item("default", s.default)?;
+        d.set_item("help", s.help)?;
+        d.set_item("read_by", s.uses.words())?;
+        d.set_item(
+            "acts",
+            match s.acts {
+                Acts::Now => "at once",
+                Acts::NextDecision => "at the next decision instant",
+                Acts::Reset => "on Reset",
+            },
+        )?;
+        list.append(d)?;
+    }
+    Ok(list.into_any().unbind())
+}
+
 /// The shipped presets' names.
 #[pyfunction]
 fn presets() -> Vec<&'static str> {
@@ -1099,6 +1129,7 @@ fn study(
 fn _pendulab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(machines, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
+    m.add_function(wrap_pyfunction!(settings, m)?)?;
     m.add_function(wrap_pyfunction!(preset_toml, m)?)?;
     m.add_function(wrap_pyfunction!(run_files, m)?)?;
     m.add_function(wrap_pyfunction!(model, m)?)?;

@@ -303,3 +303,17 @@ except KeyboardInterrupt:
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "KeyboardInterrupt", (done.stdout, done.stderr)
     assert "interrupted after" not in done.stderr
+
+
+def test_settings_describe_every_field_a_preset_writes_and_the_docstring_lists_them():
+    import tomllib
+
+    keys = {s["key"] for s in pendulab.settings()}
+    for name in pendulab.presets():
+        t = tomllib.loads(pendulab.preset(name))
+        for table in ("controller", "simulation"):
+            for k in t[table]:
+                assert f"{table}.{k}" in keys, (name, table, k)
+    for s in pendulab.settings():
+        assert s["key"] in pendulab.run.__doc__
+        assert s["help"] and s["range"] and s["default"]

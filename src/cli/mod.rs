@@ -64,8 +64,28 @@ pub struct PresetArgs {
     /// A shipped preset's name (see `pendulab presets`) or a TOML file.
     pub preset: String,
     /// Override a field by its dotted TOML path, e.g. `--set plant.m2=1.7`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
+    #[arg(long = "set", value_name = "KEY=VALUE", long_help = set_help())]
     pub sets: Vec<String>,
+}
+
+/// `--set`'s long help: the plant's fields by machine, then every setting of
+/// `[controller]` and `[simulation]` from their one description.
+fn set_help() -> String {
+    let machines: Vec<String> = MACHINES
+        .iter()
+        .map(|m| {
+            let fields: Vec<&str> = m.plant_fields().iter().map(|p| p.name).collect();
+            format!("  {}: plant.{}", m.id, fields.join(", plant."))
+        })
+        .collect();
+    format!(
+        "Override a field by its dotted TOML path, e.g. `--set plant.m2=1.7` (repeat for \
+         several). The plant's fields are its machine's (also `model.<parameter>`, the \
+         controller's own value, and `initial.<state>`):\n{}\n\nThe controller's and the \
+         simulation's fields:\n{}",
+        machines.join("\n"),
+        pendulab_core::preset::settings::help()
+    )
 }
 
 impl PresetArgs {

@@ -14,6 +14,21 @@ pub fn number(v: f64) -> String {
     }
 }
 
+/// A limit as people write it: the shorter of `v`'s plain and scientific forms
+/// (`1e9`, `0.05`, `100`, `1e-9`), both exact.
+pub fn short(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let plain = format!("{v}");
+    let sci = format!("{v:e}");
+    if sci.len() < plain.len() {
+        sci
+    } else {
+        plain
+    }
+}
+
 /// `text` with every number of more than 16 characters (a limit printed from `5e-324`,
 /// `1e300`) rewritten by [`number`]; all else as it was.
 pub fn compact(text: &str) -> String {
@@ -76,6 +91,16 @@ mod tests {
             (0.0, "0"),
         ] {
             assert_eq!(number(v), s);
+        }
+        for (v, s) in [
+            (1e9, "1e9"),
+            (0.05, "0.05"),
+            (100.0, "100"),
+            (1e-9, "1e-9"),
+            (1e3, "1e3"),
+        ] {
+            assert_eq!(short(v), s);
+            assert_eq!(short(v).parse::<f64>().unwrap(), v);
         }
         for v in [
             1e300,

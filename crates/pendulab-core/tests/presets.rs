@@ -386,3 +386,89 @@ fn syntax_errors_are_one_line_with_file_line_and_column() {
     assert_eq!(line, 3);
     assert!(column > 1);
 }
+
+/// A preset on every machine where setting `s` is read.
+fn reading(s: &pendulab_core::preset::settings::Setting) -> Vec<Preset> {
+    use pendulab_core::preset::settings::Uses;
+    let kind = match s.uses {
+        Uses::Lqr => Some("controller.kind=lqr"),
+        Uses::SwingUp => Some("controller.kind=swing-up"),
+        _ => None,
+    };
+    pendulab_core::machine::MACHINES
+        .iter()
+        .filter(|m| s.uses != Uses::SwingUp || m.can_swing_up())
+        .map(|m| {
+            let sets: Vec<String> = kind.iter().map(|k| k.to_string()).collect();
+            let p = Preset::load(m.default_preset, &sets).unwrap();
+            assert!(s.uses.applies(&p), "{} on {}", s.key, m.id);
+            p
+        })
+        .collect()
+}
+
+#[test]
+fn validation_refuses_just_outside_every_described_range_and_names_the_key() {
+    use pendulab_core::preset::settings::{Domain, SETTINGS};
+    let mut checked = 0;
+    for s in SETTINGS {
+        let (lo, lo_open, hi, whole) = match s.domain {
+            Domain::Number { lo, lo_open, hi } => (lo, lo_open, hi, false),
+            Domain::Numbers { lo, lo_open, hi } => (lo, lo_open, hi, false),
+            Domain::Whole { lo, hi } => (lo as f64, false, hi as f64, true),
+            _ => continue,
+        };
+        let list = matches!(s.domain, Domain::Numbers { .. });
+        for base in reading(s) {
+            let n = match s.key {
+                "controller.q" => base.controller.q.len(),
+                _ => 2 * base.machine.dof(),
+            };
+            let mut outside = Vec::new();
+            if hi < 1e300 && (!whole || hi < u64::MAX as f64) {
+                outside.push(if whole { hi + 1.0 } else { hi * 1.5 + 1.0 });
+            }
+            if lo_open {
+                outside.push(lo);
+            } else if lo > 0.0 || !whole {
+                outside.push(if whole { lo - 1.0 } else { lo - 1.0 - lo.abs() });
+            }
+            for v in outside {
+                if whole && v < 0.0 {
+                    continue;
+                }
+                let value = if whole {
+                    format!("{}", v as u64)
+                } else {
+                    format!("{v:?}")
+                };
+                let value = if list {
+                    let mut entries = vec!["1.0".to_string(); n];
+                    entries[0] = value;
+                    format!("[{}]", entries.join(","))
+                } else {
+                    value
+                };
+                let set = format!("{}={value}", s.key);
+                let p = base.to_toml();
+                match Preset::from_toml(&p, "range test", &[set.clone()]) {
+                    Err(PresetError::Invalid { field, rule, .. }) => {
+                        let want = if list {
+                            format!("{}[0]", s.key)
+                        } else {
+                            s.key.to_string()
+                        };
+                        assert_eq!(field, want, "{set} on {}: {rule}", base.machine.id);
+                    }
+                    // A whole number too large for its field is refused as a type error.
+                    Err(PresetError::Field { field, .. }) if whole => {
+                        assert_eq!(field, s.key, "{set}")
+                    }
+                    other => panic!("{set} on {}: {other:?}", base.machine.id),
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 100, "{checked} refusals checked");
+}

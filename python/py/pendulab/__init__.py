@@ -38,6 +38,7 @@ __all__ = [
     "presets",
     "robustness",
     "run",
+    "settings",
 ]
 
 Controller = Callable[[float, np.ndarray], float]
@@ -56,6 +57,25 @@ def machine(id: str) -> dict:
             return m
     ids = ", ".join(m["id"] for m in _pendulab.machines())
     raise ValueError(f"unknown machine `{id}`: the machines are {ids}")
+
+
+def settings() -> List[dict]:
+    """Every field of `[controller]` and `[simulation]` a preset and `set=` take: its
+    `key`, `label`, `unit`, `range`, `rule`, `default`, `help`, which runs read it
+    (`read_by`) and when a change acts in the app (`acts`). The same description the
+    command line validates against and the app's Parameters panel draws."""
+    return _pendulab.settings()
+
+
+def _settings_doc() -> str:
+    """The settings as a numpydoc-style list, for the docstrings that take `set`."""
+    lines = []
+    for s in _pendulab.settings():
+        unit = f" {s['unit']}" if s["unit"] else ""
+        rule = f"; {s['rule']}" if s["rule"] else ""
+        lines.append(f"    {s['key']} : {s['range']}{unit}{rule}, default {s['default']}")
+        lines.append(f"        {s['help']}")
+    return "\n".join(lines)
 
 
 def presets() -> List[str]:
@@ -213,3 +233,7 @@ def disturbance(preset: str, set=None, progress=None, **options) -> dict:
     """Disturbance margins (`pendulab analyze disturbance`): options `max_magnitude`,
     `magnitudes`, `phases`."""
     return _study("disturbance", preset, set, progress, **options)
+
+
+# The settings `set=` takes, written into the docstrings from their one description.
+run.__doc__ = (run.__doc__ or "") + "\n\n    Settings of `set` (and the machine's `plant.*`, `model.*`, `initial.*`):\n\n" + _settings_doc()

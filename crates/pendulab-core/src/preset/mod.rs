@@ -6,6 +6,8 @@
 //! - [`validate`]: every rule and range, with messages naming the field, the value and
 //!   the rule;
 //! - [`overrides`]: `--set KEY=VALUE`;
+//! - [`settings`]: every field of `[controller]` and `[simulation]` described once
+//!   (key, label, unit, range and rule, help, which controllers read it);
 //! - [`shipped`]: the presets embedded in the binary, and loading files.
 //!
 //! Every field has a default (the machine's nominal plant under the default NMPC), so
@@ -13,6 +15,7 @@
 
 pub mod overrides;
 pub mod schema;
+pub mod settings;
 pub mod shipped;
 pub mod validate;
 

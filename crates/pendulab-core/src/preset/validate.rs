@@ -2,10 +2,11 @@
 //! is refused with a message naming the field, the value and the range, so nothing a
 //! user can type reaches the simulation as an overflow.
 
+use super::settings::{described, Domain};
 use super::{ControllerKind, Preset, PresetError};
 use crate::disturbance::DisturbanceKind;
-use crate::family::{FAMILY_NAMES, MAX_PARAMS};
-use crate::fmt::number;
+use crate::family::FAMILY_NAMES;
+use crate::fmt::{number, short};
 use crate::machine::{CoordKind, Param};
 use crate::model::{Model, State};
 use crate::simulation::BoundKind;
@@ -39,7 +40,7 @@ fn within(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), Prese
     Err(invalid(
         field,
         number(v),
-        format!("must be {finite}in [{}, {}] {unit}", number(lo), number(hi))
+        format!("must be {finite}in [{}, {}] {unit}", short(lo), short(hi))
             .trim_end()
             .to_string(),
     ))
@@ -58,7 +59,7 @@ fn above(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), Preset
     Err(invalid(
         field,
         number(v),
-        format!("must be {finite}in ({}, {}] {unit}", number(lo), number(hi))
+        format!("must be {finite}in ({}, {}] {unit}", short(lo), short(hi))
             .trim_end()
             .to_string(),
     ))
@@ -80,6 +81,39 @@ fn count(field: &str, n: usize, lo: usize, hi: usize) -> Result<(), PresetError>
     } else {
         Err(invalid(field, n, format!("must be between {lo} and {hi}")))
     }
+}
+
+/// `v` inside the range the settings description gives `key` (its unit on machine `m`).
+fn range(m: &crate::machine::MachineSpec, key: &str, v: f64) -> Result<(), PresetError> {
+    let s = described(key);
+    let unit = s.unit.on(m);
+    match s.domain {
+        Domain::Number { lo, lo_open, hi } | Domain::Numbers { lo, lo_open, hi } => {
+            if lo_open {
+                above(key, v, lo, hi, &unit)
+            } else {
+                within(key, v, lo, hi, &unit)
+            }
+        }
+        Domain::Whole { lo, hi } => count(key, v as usize, lo as usize, hi as usize),
+        _ => Ok(()),
+    }
+}
+
+/// Entry `i` of the list setting `key` inside its described range (named `key[i]`).
+fn entry(m: &crate::machine::MachineSpec, key: &str, i: usize, v: f64) -> Result<(), PresetError> {
+    let s = described(key);
+    let field = format!("{key}[{i}]");
+    match s.domain {
+        Domain::Numbers { lo, lo_open, hi } if lo_open => above(&field, v, lo, hi, &s.unit.on(m)),
+        Domain::Numbers { lo, hi, .. } => within(&field, v, lo, hi, &s.unit.on(m)),
+        _ => Ok(()),
+    }
+}
+
+/// The described range of list setting `key`, as its rule says it: `[1e-9, 1e9]`.
+fn entry_range(key: &str) -> String {
+    described(key).domain.text()
 }
 
 fn param(field: &str, p: &Param, v: f64) -> Result<(), PresetError> {
@@ -167,7 +201,7 @@ impl Preset {
         }
 
         let s = &self.simulation;
-        above("simulation.dt", s.dt, 0.0, 0.05, "s")?;
+        range(m, "simulation.dt", s.dt)?;
         rule(
             "simulation.dt",
             s.dt,
@@ -190,10 +224,10 @@ impl Preset {
                 s.dt
             ),
         )?;
-        above("simulation.tolerance", s.tolerance, 0.0, 1e3, "")?;
+        range(m, "simulation.tolerance", s.tolerance)?;
 
         let c = &self.controller;
-        above("controller.tau_c", c.tau_c, 0.0, 100.0, "s")?;
+        range(m, "controller.tau_c", c.tau_c)?;
         rule(
             "controller.tau_c",
             c.tau_c,
@@ -237,14 +271,8 @@ impl Preset {
                     ),
                 ));
             }
-            count("controller.n_params", c.n_params, 1, MAX_PARAMS)?;
-            above(
-                "controller.p_bound",
-                c.p_bound,
-                0.0,
-                1e4,
-                m.actuated().unit(),
-            )?;
+            range(m, "controller.n_params", c.n_params as f64)?;
+            range(m, "controller.p_bound", c.p_bound)?;
         }
         if c.kind != ControllerKind::None {
             if c.q.len() != 2 && c.q.len() != n_eta {
@@ -258,10 +286,13 @@ impl Preset {
                 ));
             }
             for (i, q) in c.q.iter().enumerate() {
-                within(&format!("controller.q[{i}]"), *q, 1e-9, 1e9, "").map_err(|e| {
+                entry(m, "controller.q", i, *q).map_err(|e| {
                     with_rule(
                         e,
-                        "Q = diag(q) must be positive definite: each entry in [1e-9, 1e9]",
+                        format!(
+                            "Q = diag(q) must be positive definite: each entry in {}",
+                            entry_range("controller.q")
+                        ),
                     )
                 })?;
             }
@@ -348,15 +379,10 @@ impl Preset {
             }
         }
         if self.uses_nmpc() {
-            within("controller.kp", c.kp, 0.0, 1e6, "1/s^2")?;
-            within("controller.kd", c.kd, 0.0, 1e6, "1/s")?;
-            count(
-                "controller.prediction_steps",
-                c.prediction_steps,
-                1,
-                100_000,
-            )?;
-            count("controller.max_iterations", c.max_iterations, 1, 1000)?;
+            range(m, "controller.kp", c.kp)?;
+            range(m, "controller.kd", c.kd)?;
+            range(m, "controller.prediction_steps", c.prediction_steps as f64)?;
+            range(m, "controller.max_iterations", c.max_iterations as f64)?;
             let room = stroke.or(speed).unwrap_or(f64::INFINITY);
             rule(
                 "controller.stroke_margin",
@@ -375,32 +401,17 @@ impl Preset {
             self.validate_lqr()?;
         }
         if c.kind == ControllerKind::SwingUp {
-            let opt =
-                |field: &str, v: Option<f64>, lo: f64, open: bool, hi: f64, unit: &str| match v {
-                    None => Ok(()),
-                    Some(v) if open => above(field, v, lo, hi, unit),
-                    Some(v) => within(field, v, lo, hi, unit),
-                };
-            let qa = m.actuated();
-            opt("controller.swing_gain", c.swing_gain, 0.0, true, 1e4, "")?;
-            opt(
-                "controller.swing_accel",
-                c.swing_accel,
-                0.0,
-                true,
-                1e6,
-                &format!("{}/s^2", qa.unit()),
-            )?;
-            opt("controller.swing_kp", c.swing_kp, 0.0, false, 1e6, "1/s^2")?;
-            opt("controller.swing_kd", c.swing_kd, 0.0, false, 1e6, "1/s")?;
-            opt(
-                "controller.catch_region",
-                c.catch_region,
-                0.0,
-                true,
-                1e3,
-                "",
-            )?;
+            for (key, v) in [
+                ("controller.swing_gain", c.swing_gain),
+                ("controller.swing_accel", c.swing_accel),
+                ("controller.swing_kp", c.swing_kp),
+                ("controller.swing_kd", c.swing_kd),
+                ("controller.catch_region", c.catch_region),
+            ] {
+                if let Some(v) = v {
+                    range(m, key, v)?;
+                }
+            }
         }
 
         within("initial.t", self.start_time, 0.0, 1e9, "s")?;
@@ -535,22 +546,26 @@ impl Preset {
                 ));
             }
             for (i, v) in q.iter().enumerate() {
-                within(&format!("controller.lqr_q[{i}]"), *v, 0.0, 1e9, "").map_err(|e| {
+                entry(m, "controller.lqr_q", i, *v).map_err(|e| {
                     with_rule(
                         e,
                         format!(
-                            "the weight on {} must be in [0, 1e9] (Q is positive semi-definite)",
-                            names[i]
+                            "the weight on {} must be in {} (Q is positive semi-definite)",
+                            names[i],
+                            entry_range("controller.lqr_q")
                         ),
                     )
                 })?;
             }
         }
         if let Some(r) = c.lqr_r {
-            above("controller.lqr_r", r, 0.0, 1e9, "").map_err(|e| {
+            range(m, "controller.lqr_r", r).map_err(|e| {
                 with_rule(
                     e,
-                    "the input weight must be in (0, 1e9] (R is positive definite)",
+                    format!(
+                        "the input weight must be in {} (R is positive definite)",
+                        entry_range("controller.lqr_r")
+                    ),
                 )
             })?;
         }

@@ -1,0 +1,762 @@
+//! Every field of `[controller]` and `[simulation]` described once, as the plant's
+//! parameters are in [`crate::machine::MachineSpec`]: its key, the label the app shows,
+//! its unit, the values it takes, the rule beyond its range, what it is, which
+//! controllers read it and when a change acts. Validation checks the ranges from here,
+//! the app's Parameters panel draws its fields from here, and `--set`'s help, the
+//! README's table and the Python docstrings are written from here.
+
+use super::{ControllerKind, Preset};
+use crate::fmt::short;
+use crate::machine::MachineSpec;
+
+/// Which runs read a setting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Uses {
+    /// Every run.
+    All,
+    /// Every controller but `none`.
+    Controlled,
+    /// The NMPC, alone or as the swing-up's catch.
+    Nmpc,
+    /// The LQR, alone or as the swing-up's catch.
+    Lqr,
+    /// The energy swing-up.
+    SwingUp,
+}
+
+impl Uses {
+    /// Does `preset` read the setting?
+    pub fn applies(self, preset: &Preset) -> bool {
+        match self {
+            Self::All => true,
+            Self::Controlled => preset.controller.kind != ControllerKind::None,
+            Self::Nmpc => preset.uses_nmpc(),
+            Self::Lqr => preset.uses_lqr(),
+            Self::SwingUp => preset.controller.kind == ControllerKind::SwingUp,
+        }
+    }
+
+    /// Who reads it, in words (the README's and the help's column).
+    pub fn words(self) -> &'static str {
+        match self {
+            Self::All => "every run",
+            Self::Controlled => "every controller but none",
+            Self::Nmpc => "nmpc (and a swing-up caught by it)",
+            Self::Lqr => "lqr (and a swing-up caught by it)",
+            Self::SwingUp => "swing-up",
+        }
+    }
+}
+
+/// When a change made in the app acts on the run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Acts {
+    /// At once.
+    Now,
+    /// At the next decision instant `t_k`.
+    NextDecision,
+    /// On Reset (a new run).
+    Reset,
+}
+
+/// The unit of a setting, which may be the machine's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unit {
+    /// A pure number.
+    None,
+    /// This unit on every machine.
+    Of(&'static str),
+    /// The actuated coordinate's (`m` or `rad`).
+    Actuated,
+    /// The actuated coordinate's per second squared.
+    ActuatedPerS2,
+}
+
+impl Unit {
+    /// The unit on machine `m` ("" for a pure number).
+    pub fn on(self, m: &MachineSpec) -> String {
+        match self {
+            Self::None => String::new(),
+            Self::Of(u) => u.to_string(),
+            Self::Actuated => m.actuated().unit().to_string(),
+            Self::ActuatedPerS2 => format!("{}/s^2", m.actuated().unit()),
+        }
+    }
+
+    /// The unit in words, for any machine.
+    pub fn words(self) -> &'static str {
+        match self {
+            Self::None => "",
+            Self::Of(u) => u,
+            Self::Actuated => "the actuated coordinate's unit",
+            Self::ActuatedPerS2 => "the actuated unit per s^2",
+        }
+    }
+}
+
+/// The values a setting takes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Domain {
+    /// A number in `[lo, hi]` (`(lo, hi]` when `lo_open`).
+    Number {
+        /// Smallest value.
+        lo: f64,
+        /// Is `lo` itself refused?
+        lo_open: bool,
+        /// Largest value.
+        hi: f64,
+    },
+    /// A list of numbers, each in `[lo, hi]` (`(lo, hi]` when `lo_open`); how many the
+    /// rule says.
+    Numbers {
+        /// Smallest entry.
+        lo: f64,
+        /// Is `lo` itself refused?
+        lo_open: bool,
+        /// Largest entry.
+        hi: f64,
+    },
+    /// A whole number in `[lo, hi]`.
+    Whole {
+        /// Smallest value.
+        lo: u64,
+        /// Largest value.
+        hi: u64,
+    },
+    /// `true` or `false`.
+    Flag,
+    /// One of these words.
+    Word(&'static [&'static str]),
+    /// The target sequence (tables of `xi_f` and `eta_f`).
+    Targets,
+}
+
+impl Domain {
+    /// Is `v` inside the range (number domains)?
+    pub fn accepts(&self, v: f64) -> bool {
+        match *self {
+            Self::Number { lo, lo_open, hi } | Self::Numbers { lo, lo_open, hi } => {
+                v.is_finite() && v <= hi && (v > lo || (!lo_open && v == lo))
+            }
+            Self::Whole { lo, hi } => v.is_finite() && v >= lo as f64 && v <= hi as f64,
+            _ => true,
+        }
+    }
+
+    /// The range as people read it: `(0, 100]`, `[1, 100000]`, `true or false`.
+    pub fn text(&self) -> String {
+        match *self {
+            Self::Number { lo, lo_open, hi } | Self::Numbers { lo, lo_open, hi } => format!(
+                "{}{}, {}]",
+                if lo_open { "(" } else { "[" },
+                short(lo),
+                short(hi)
+            ),
+            Self::Whole { lo, hi } => format!("{lo} to {hi}"),
+            Self::Flag => "true or false".into(),
+            Self::Word(words) => words
+                .iter()
+                .map(|w| format!("\"{w}\""))
+                .collect::<Vec<_>>()
+                .join(", "),
+            Self::Targets => "tables { xi_f = [q_a, q_a'], eta_f = [...] }".into(),
+        }
+    }
+}
+
+/// How the app's Parameters panel edits a setting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Widget {
+    /// Not in the panel (set in the preset, by `--set` or from Python).
+    None,
+    /// A text field that takes a number.
+    Text,
+    /// A slider over the whole range (a few whole numbers).
+    Slider,
+    /// A number dragged or typed (a whole number with a wide range).
+    Drag,
+    /// A checkbox.
+    Check,
+    /// One radio button per word.
+    Radio,
+    /// A slider over readable values, 1, 2 and 5 per decade (one per entry).
+    LogSlider,
+    /// The panel's own editor (the targets, the LQR's weights).
+    Own,
+}
+
+/// A setting's value in a preset.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// A number.
+    Number(f64),
+    /// A whole number.
+    Whole(u64),
+    /// A flag.
+    Flag(bool),
+    /// A word.
+    Word(&'static str),
+    /// A list of numbers.
+    Numbers(Vec<f64>),
+    /// Not set: the default the text names applies (the machine's, Bryson's rule).
+    Unset,
+    /// The target list (edited by its own editor).
+    Targets,
+}
+
+/// One field of `[controller]` or `[simulation]`.
+pub struct Setting {
+    /// The dotted key of presets, `--set` and messages: `controller.tau_c`.
+    pub key: &'static str,
+    /// The label in the app.
+    pub label: &'static str,
+    /// Its unit.
+    pub unit: Unit,
+    /// The values it takes.
+    pub domain: Domain,
+    /// A rule beyond the range, in words ("" when none); validation checks it.
+    pub rule: &'static str,
+    /// The default, in words.
+    pub default: &'static str,
+    /// What it is (the panel's tooltip, the help, the README).
+    pub help: &'static str,
+    /// Which runs read it.
+    pub uses: Uses,
+    /// When a change in the app acts.
+    pub acts: Acts,
+    /// How the panel edits it.
+    pub widget: Widget,
+    /// Its value in a preset.
+    pub get: fn(&Preset) -> Value,
+}
+
+impl std::fmt::Debug for Setting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Setting({})", self.key)
+    }
+}
+
+impl Setting {
+    /// The field's name within its table: `tau_c` for `controller.tau_c`.
+    pub fn field(&self) -> &'static str {
+        self.key.split_once('.').map_or(self.key, |(_, f)| f)
+    }
+
+    /// The range with its unit on machine `m`: `(0, 100] s`.
+    pub fn range_on(&self, m: &MachineSpec) -> String {
+        let unit = self.unit.on(m);
+        format!("{} {unit}", self.domain.text())
+            .trim_end()
+            .to_string()
+    }
+
+    /// The range with its unit in words (for any machine).
+    pub fn range_words(&self) -> String {
+        format!("{} {}", self.domain.text(), self.unit.words())
+            .trim_end()
+            .to_string()
+    }
+}
+
+/// A number domain `[lo, hi]`.
+const fn closed(lo: f64, hi: f64) -> Domain {
+    Domain::Number {
+        lo,
+        lo_open: false,
+        hi,
+    }
+}
+
+/// A number domain `(lo, hi]`.
+const fn open(lo: f64, hi: f64) -> Domain {
+    Domain::Number {
+        lo,
+        lo_open: true,
+        hi,
+    }
+}
+
+fn num(v: f64) -> Value {
+    Value::Number(v)
+}
+
+fn opt(v: Option<f64>) -> Value {
+    v.map_or(Value::Unset, Value::Number)
+}
+
+/// The words of [`ControllerKind::ALL`].
+const KINDS: &[&str] = &["nmpc", "lqr", "swing-up", "none"];
+/// The words of the catch controllers.
+const CATCHES: &[&str] = &["nmpc", "lqr"];
+
+/// Every setting of `[controller]` and `[simulation]`, in the order the panel, the
+/// help and the README list them.
+pub static SETTINGS: &[Setting] = &[
+    Setting {
+        key: "controller.kind",
+        label: "kind",
+        unit: Unit::None,
+        domain: Domain::Word(KINDS),
+        rule: "swing-up only on a machine that can swing up",
+        default: "\"nmpc\"",
+        help: "nmpc: the paper's controller; lqr: u = u_f - K (x - x_f) on the linearisation at the first target; swing-up: energy shaping from hanging, then a catch controller; none: u = 0. A new kind takes effect on Reset.",
+        uses: Uses::All,
+        acts: Acts::Reset,
+        widget: Widget::Radio,
+        get: |p| Value::Word(p.controller.kind.name()),
+    },
+    Setting {
+        key: "controller.tau_c",
+        label: "tau_c",
+        unit: Unit::Of("s"),
+        domain: open(0.0, 100.0),
+        rule: "more than two plant steps (2 dt) and a whole number of them",
+        default: "0.5",
+        help: "Decision period: time between decision instants t_k (without the NMPC, the period of the Poincare section).",
+        uses: Uses::All,
+        acts: Acts::NextDecision,
+        widget: Widget::Text,
+        get: |p| num(p.controller.tau_c),
+    },
+    Setting {
+        key: "controller.catch",
+        label: "catch with",
+        unit: Unit::None,
+        domain: Domain::Word(CATCHES),
+        rule: "",
+        default: "\"lqr\"",
+        help: "The controller that takes over near the upright.",
+        uses: Uses::SwingUp,
+        acts: Acts::NextDecision,
+        widget: Widget::Radio,
+        get: |p| Value::Word(p.controller.catch.name()),
+    },
+    Setting {
+        key: "controller.catch_region",
+        label: "catch_region",
+        unit: Unit::None,
+        domain: open(0.0, 1e3),
+        rule: "",
+        default: "the machine's",
+        help: "Catch when ||wrap(eta) - eta_f||_Q (plus the actuated rate, and on two-link machines its angle) falls below this; swing again past angle_limit.",
+        uses: Uses::SwingUp,
+        acts: Acts::NextDecision,
+        widget: Widget::Text,
+        get: |p| opt(p.controller.catch_region),
+    },
+    Setting {
+        key: "controller.swing_gain",
+        label: "swing_gain",
+        unit: Unit::None,
+        domain: open(0.0, 1e4),
+        rule: "",
+        default: "the machine's",
+        help: "Energy gain k: per unit of the relative energy error.",
+        uses: Uses::SwingUp,
+        acts: Acts::NextDecision,
+        widget: Widget::Text,
+        get: |p| opt(p.controller.swing_gain),
+    },
+    Setting {
+        key: "controller.swing_accel",
+        label: "swing_accel",
+        unit: Unit::ActuatedPerS2,
+        domain: open(0.0, 1e6),
+        rule: "",
+        default: "the machine's",
+        help: "Largest commanded actuated acceleration a.",
+        uses: Uses::SwingUp,
+        acts: Acts::NextDecision,
+        widget: Widget::Text,
+        get: |p| opt(p.controller.swing_accel),
+    },
+    Setting {
+        key: "controller.swing_kp",
+        label: "swing_kp",
+        unit: Unit::Of("1/s^2"),
+        domain: closed(0.0, 1e6),
+        rule: "",
+        default: "the machine's",
+        help: "Pull of the actuated coordinate back to its target while swinging.",
+        uses: Uses::SwingUp,
+        acts: Acts::NextDecision,
+        widget: Widget::Text,
+        get: |p| opt(p.controller.swing_kp),
+    },
+    Setting {
+        key: "controller.swing_kd",
+        label: "swing_kd",
+        unit: Unit::Of("1/s"),
+        domain: closed(0.0, 1e6),
+        rule: "",
+        default: "the machine's",
+        help: "Damping of the actuated coordinate while swinging.",
+        uses: Uses::SwingUp,
+        acts: Acts::NextDecision,
+        widget: Widget::Text,
+        get: |p| opt(p.controller.swing_kd),
+    },
+    Setting {
+        key: "controller.lqr_q",
+        label: "Q_lqr",
+        unit: Unit::None,
+        domain: Domain::Numbers {
+            lo: 0.0,
+            lo_open: false,
+            hi: 1e9,
+        },
+        rule: "one entry per state entry in CSV order (Q is positive semi-definite)",
+        default: "Bryson's rule on the machine's scales",
+        help: "Diagonal weight of the LQR's cost on the state, one entry per state entry (CSV order).",
+        uses: Uses::Lqr,
+        acts: Acts::NextDecision,
+        widget: Widget::Own,
+        get: |p| p.controller.lqr_q.clone().map_or(Value::Unset, Value::Numbers),
+    },
+    Setting {
+        key: "controller.lqr_r",
+        label: "R_lqr",
+        unit: Unit::None,
+        domain: open(0.0, 1e9),
+        rule: "R is positive definite",
+        default: "1 / input_limit^2",
+        help: "Weight of the LQR's cost on the input.",
+        uses: Uses::Lqr,
+        acts: Acts::NextDecision,
+        widget: Widget::Own,
+        get: |p| opt(p.controller.lqr_r),
+    },
+    Setting {
+        key: "controller.family",
+        label: "family",
+        unit: Unit::None,
+        domain: Domain::Word(crate::family::FAMILY_NAMES),
+        rule: "",
+        default: "\"hermite-bump\"",
+        help: "The P-family of admissible trajectories for the actuated coordinate.",
+        uses: Uses::Nmpc,
+        acts: Acts::NextDecision,
+        widget: Widget::None,
+        get: |p| {
+            Value::Word(
+                crate::family::FAMILY_NAMES
+                    .iter()
+                    .copied()
+                    .find(|f| *f == p.controller.family)
+                    .unwrap_or("?"),
+            )
+        },
+    },
+    Setting {
+        key: "controller.n_params",
+        label: "np",
+        unit: Unit::None,
+        domain: Domain::Whole {
+            lo: 1,
+            hi: crate::family::MAX_PARAMS as u64,
+        },
+        rule: "",
+        default: "1",
+        help: "Number of free trajectory parameters p (fewer than the entries of eta: contraction; as many: dead-beat on the section).",
+        uses: Uses::Nmpc,
+        acts: Acts::NextDecision,
+        widget: Widget::Slider,
+        get: |p| Value::Whole(p.controller.n_params as u64),
+    },
+    Setting {
+        key: "controller.p_bound",
+        label: "p_bound",
+        unit: Unit::Actuated,
+        domain: open(0.0, 1e4),
+        rule: "",
+        default: "0.3",
+        help: "Half-width of the parameter box: |p_i| <= p_bound.",
+        uses: Uses::Nmpc,
+        acts: Acts::NextDecision,
+        widget: Widget::Text,
+        get: |p| num(p.controller.p_bound),
+    },
+    Setting {
+        key: "controller.q",
+        label: "Q",
+        unit: Unit::None,
+        domain: Domain::Numbers {
+            lo: 1e-9,
+            lo_open: false,
+            hi: 1e9,
+        },
+        rule: "two weights (angles, rates: applied to every unactuated coordinate) or one per entry of eta in CSV order; Q = diag(q) is positive definite",
+        default: "[1.0, 0.1]",
+        help: "Diagonal of Q in ||eta - eta_f||_Q: the NMPC's cost and the section's measure.",
+        uses: Uses::Controlled,
+        acts: Acts::NextDecision,
+        widget: Widget::LogSlider,
+        get: |p| Value::Numbers(p.controller.q.clone()),
+    },
+    Setting {
+        key: "controller.kp",
+        label: "kp",
+        unit: Unit::Of("1/s^2"),
+        domain: closed(0.0, 1e6),
+        rule: "",
+        default: "400",
+        help: "Tracking stiffness of v = q_a_ref'' + kd (q_a_ref' - q_a') + kp (q_a_ref - q_a).",
+        uses: Uses::Nmpc,
+        acts: Acts::NextDecision,
+        widget: Widget::Text,
+        get: |p| num(p.controller.kp),
+    },
+    Setting {
+        key: "controller.kd",
+        label: "kd",
+        unit: Unit::Of("1/s"),
+        domain: closed(0.0, 1e6),
+        rule: "",
+        default: "40",
+        help: "Tracking damping.",
+        uses: Uses::Nmpc,
+        acts: Acts::NextDecision,
+        widget: Widget::Text,
+        get: |p| num(p.controller.kd),
+    },
+    Setting {
+        key: "controller.prediction_steps",
+        label: "prediction steps",
+        unit: Unit::None,
+        domain: Domain::Whole { lo: 1, hi: 100_000 },
+        rule: "",
+        default: "40",
+        help: "RK4 steps of each prediction over tau_c.",
+        uses: Uses::Nmpc,
+        acts: Acts::NextDecision,
+        widget: Widget::Drag,
+        get: |p| Value::Whole(p.controller.prediction_steps as u64),
+    },
+    Setting {
+        key: "controller.max_iterations",
+        label: "max iterations",
+        unit: Unit::None,
+        domain: Domain::Whole { lo: 1, hi: 1000 },
+        rule: "",
+        default: "30",
+        help: "Most optimiser iterations per penalty stage of a decision.",
+        uses: Uses::Nmpc,
+        acts: Acts::NextDecision,
+        widget: Widget::None,
+        get: |p| Value::Whole(p.controller.max_iterations as u64),
+    },
+    Setting {
+        key: "controller.stroke_margin",
+        label: "stroke margin",
+        unit: Unit::Actuated,
+        domain: closed(0.0, 1e3),
+        rule: "smaller than the actuated limit",
+        default: "0.005",
+        help: "Room kept between the predicted reference and the actuated limit.",
+        uses: Uses::Nmpc,
+        acts: Acts::NextDecision,
+        widget: Widget::None,
+        get: |p| num(p.controller.stroke_margin),
+    },
+    Setting {
+        key: "controller.zoh_compensation",
+        label: "ZOH compensation",
+        unit: Unit::None,
+        domain: Domain::Flag,
+        rule: "",
+        default: "false",
+        help: "Compute v and Psi at the state the model predicts half a plant step ahead (the input is still held over the step).",
+        uses: Uses::Nmpc,
+        acts: Acts::NextDecision,
+        widget: Widget::Check,
+        get: |p| Value::Flag(p.controller.zoh_compensation),
+    },
+    Setting {
+        key: "controller.targets",
+        label: "targets",
+        unit: Unit::None,
+        domain: Domain::Targets,
+        rule: "one to 64; eta_f has one entry per entry of eta; inside the travel, speed and fall limits",
+        default: "the upright at rest",
+        help: "The target sequence (xi_f, eta_f), one per interval, cycled (the LQR holds the first).",
+        uses: Uses::Controlled,
+        acts: Acts::NextDecision,
+        widget: Widget::Own,
+        get: |_| Value::Targets,
+    },
+    Setting {
+        key: "simulation.dt",
+        label: "dt",
+        unit: Unit::Of("s"),
+        domain: open(0.0, 0.05),
+        rule: "at least 1e-6 s",
+        default: "0.001",
+        help: "The plant step: RK4 at dt, the input held over each step.",
+        uses: Uses::All,
+        acts: Acts::Reset,
+        widget: Widget::None,
+        get: |p| num(p.simulation.dt),
+    },
+    Setting {
+        key: "simulation.duration",
+        label: "duration",
+        unit: Unit::Of("s"),
+        domain: open(0.0, 5e7),
+        rule: "at most 1e9 plant steps (duration / dt)",
+        default: "10",
+        help: "Run length (the app runs until stopped).",
+        uses: Uses::All,
+        acts: Acts::Reset,
+        widget: Widget::None,
+        get: |p| num(p.simulation.duration),
+    },
+    Setting {
+        key: "simulation.seed",
+        label: "seed",
+        unit: Unit::None,
+        domain: Domain::Whole {
+            lo: 0,
+            hi: u64::MAX,
+        },
+        rule: "",
+        default: "1",
+        help: "Seed of all noise.",
+        uses: Uses::All,
+        acts: Acts::Reset,
+        widget: Widget::None,
+        get: |p| Value::Whole(p.simulation.seed),
+    },
+    Setting {
+        key: "simulation.tolerance",
+        label: "tolerance",
+        unit: Unit::None,
+        domain: open(0.0, 1e3),
+        rule: "",
+        default: "1e-3",
+        help: "`converged` means each of the last section errors ||eta - eta_f||_Q is below this.",
+        uses: Uses::All,
+        acts: Acts::Reset,
+        widget: Widget::None,
+        get: |p| num(p.simulation.tolerance),
+    },
+];
+
+/// The setting of this key.
+pub fn setting(key: &str) -> Option<&'static Setting> {
+    SETTINGS.iter().find(|s| s.key == key)
+}
+
+/// The setting of this key (a key this module describes: a typo is a bug).
+pub fn described(key: &str) -> &'static Setting {
+    setting(key).unwrap_or_else(|| panic!("{key} is not described in preset::settings"))
+}
+
+/// The first sentence of a help text (the `--set` help shows that much).
+fn first_sentence(text: &str) -> &str {
+    match text.find(". ") {
+        Some(i) => &text[..=i],
+        None => text,
+    }
+}
+
+/// The `--set` help's list of the settings: key, range with unit, and what it is.
+pub fn help() -> String {
+    let mut out = String::new();
+    for s in SETTINGS {
+        let mut range = s.range_words();
+        if !s.rule.is_empty() {
+            range = format!("{range}; {}", s.rule);
+        }
+        out.push_str(&format!(
+            "  {} = {}\n      {} (default {})\n",
+            s.key,
+            range,
+            first_sentence(s.help),
+            s.default
+        ));
+    }
+    out
+}
+
+/// The README's rows of the settings (`| key | default | meaning and rule |`), in the
+/// order of [`SETTINGS`]: a test checks the README holds exactly these.
+pub fn markdown_rows() -> Vec<String> {
+    SETTINGS
+        .iter()
+        .map(|s| {
+            let mut rule = s.range_words();
+            if !s.rule.is_empty() {
+                rule = format!("{rule}; {}", s.rule);
+            }
+            let uses = match s.uses {
+                Uses::All => String::new(),
+                u => format!(" Read by {}.", u.words()),
+            };
+            format!(
+                "| `{}` | {} | {} Values: {}.{} |",
+                s.key,
+                s.default,
+                s.help.replace('|', "\\|"),
+                rule.replace('|', "\\|"),
+                uses
+            )
+        })
+        .collect()
+}
+
+/// The keys of every setting in table `table` (`controller`, `simulation`).
+pub fn keys_of(table: &str) -> Vec<&'static str> {
+    SETTINGS
+        .iter()
+        .filter(|s| s.key.split('.').next() == Some(table))
+        .map(|s| s.key)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::CatchKind;
+    use super::*;
+
+    #[test]
+    fn the_words_are_the_kinds_names() {
+        let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+        assert_eq!(names, KINDS);
+        assert_eq!(
+            [CatchKind::Nmpc.name(), CatchKind::Lqr.name()].as_slice(),
+            CATCHES
+        );
+    }
+
+    #[test]
+    fn every_field_of_the_two_tables_is_described_once() {
+        let c = toml::Value::try_from(super::super::ControllerConfig {
+            lqr_q: Some(vec![1.0]),
+            lqr_r: Some(1.0),
+            catch_region: Some(1.0),
+            swing_gain: Some(1.0),
+            swing_accel: Some(1.0),
+            swing_kp: Some(1.0),
+            swing_kd: Some(1.0),
+            ..Default::default()
+        })
+        .unwrap();
+        let s = toml::Value::try_from(super::super::SimulationConfig::default()).unwrap();
+        for (table, value) in [("controller", c), ("simulation", s)] {
+            let mut fields: Vec<String> = value
+                .as_table()
+                .unwrap()
+                .keys()
+                .map(|k| format!("{table}.{k}"))
+                .collect();
+            fields.sort();
+            let mut described: Vec<String> = keys_of(table).iter().map(|k| k.to_string()).collect();
+            described.sort();
+            assert_eq!(fields, described, "{table}");
+        }
+        let mut keys: Vec<&str> = SETTINGS.iter().map(|s| s.key).collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), SETTINGS.len(), "a key described twice");
+    }
+}

@@ -451,7 +451,7 @@ fn validation_refuses_just_outside_every_described_range_and_names_the_key() {
                 };
                 let set = format!("{}={value}", s.key);
                 let p = base.to_toml();
-                match Preset::from_toml(&p, "range test", &[set.clone()]) {
+                match Preset::from_toml(&p, "range test", std::slice::from_ref(&set)) {
                     Err(PresetError::Invalid { field, rule, .. }) => {
                         let want = if list {
                             format!("{}[0]", s.key)

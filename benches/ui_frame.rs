@@ -11,7 +11,7 @@ fn frame(c: &mut Criterion) {
     let preset = Preset::load("ecp505-disturbance", &[]).unwrap();
     let mut app = PendulabApp::headless(preset, "ecp505-disturbance");
     app.advance(600.0);
-    assert!(app.history.len() >= 500_000, "{}", app.history.len());
+    assert!(app.history().len() >= 500_000, "{}", app.history().len());
     for window in ["10 s", "all"] {
         let mut harness = egui_kittest::Harness::builder()
             .with_size(egui::vec2(1400.0, 900.0))
@@ -29,9 +29,9 @@ fn frame(c: &mut Criterion) {
 }
 
 fn clone_app(app: &PendulabApp) -> PendulabApp {
-    let mut a = PendulabApp::headless(app.preset.clone(), "bench");
-    a.history = app.history.clone();
-    a.time = app.time;
+    let mut a = PendulabApp::headless(app.preset().clone(), "bench");
+    a.run.main.history = app.history().clone();
+    a.run.time = app.time();
     a
 }
 

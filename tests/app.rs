@@ -42,7 +42,7 @@ fn step_advances_exactly_one_tau_c_and_play_pause_reset_behave() {
     h.get_by_label("Step").click();
     h.run();
     assert!((sim_time(&h) - 0.5).abs() < 1e-9, "t = {}", sim_time(&h));
-    assert_eq!(h.state().history.section.len(), 1);
+    assert_eq!(h.state().history().section.len(), 1);
     h.get_by_label("Step").click();
     h.run();
     assert!((sim_time(&h) - 1.0).abs() < 1e-9);
@@ -62,7 +62,7 @@ fn step_advances_exactly_one_tau_c_and_play_pause_reset_behave() {
     h.get_by_label("Reset").click();
     h.run();
     assert_eq!(sim_time(&h), 0.0);
-    assert!(h.state().history.is_empty());
+    assert!(h.state().history().is_empty());
     assert_eq!(
         h.state().inline_worker().unwrap().simulation().state()[2],
         0.3
@@ -101,7 +101,7 @@ fn tau_c_edits_reach_the_controller_at_the_next_decision() {
     h.get_by_label("Step").click();
     h.run();
     set_field(&mut h, "tau_c", "0.3");
-    assert_eq!(h.state().preset.controller.tau_c, 0.3);
+    assert_eq!(h.state().preset().controller.tau_c, 0.3);
     let sim = h.state().inline_worker().unwrap().simulation();
     assert!(sim.has_pending_controller());
     assert_eq!(sim.controller.tau_c(), 0.5, "not before the next t_k");
@@ -111,7 +111,7 @@ fn tau_c_edits_reach_the_controller_at_the_next_decision() {
     h.run();
     let times: Vec<f64> = h
         .state()
-        .history
+        .history()
         .section
         .iter()
         .map(|p| (p.t * 1e6).round() / 1e6)
@@ -127,13 +127,13 @@ fn tau_c_edits_reach_the_controller_at_the_next_decision() {
 fn invalid_values_are_refused_with_the_reason_and_never_reach_the_simulation() {
     let mut h = harness(app("ecp505-stabilize"));
     set_field(&mut h, "m1", "-1");
-    assert_eq!(h.state().preset.plant_value("m1").unwrap(), 0.2);
+    assert_eq!(h.state().preset().plant_value("m1").unwrap(), 0.2);
     let worker = h.state().inline_worker().unwrap();
     assert_eq!(worker.preset().plant_value("m1"), Some(0.2));
     h.get_by_label_contains("plant.m1 = -1 refused: a mass must be in [0.000001, 10000] kg");
 
     set_field(&mut h, "tau_c", "0.001");
-    assert_eq!(h.state().preset.controller.tau_c, 0.5);
+    assert_eq!(h.state().preset().controller.tau_c, 0.5);
     h.get_by_label_contains("tau_c must be more than two plant steps");
     assert!(!h
         .state()
@@ -143,7 +143,7 @@ fn invalid_values_are_refused_with_the_reason_and_never_reach_the_simulation() {
         .has_pending_controller());
 
     set_field(&mut h, "m2", "heavy");
-    assert_eq!(h.state().preset.plant_value("m2").unwrap(), 1.8);
+    assert_eq!(h.state().preset().plant_value("m2").unwrap(), 1.8);
     h.get_by_label_contains("is not a number");
 
     // A valid value is taken at once by the plant.
@@ -167,7 +167,7 @@ fn a_bad_preset_shows_what_is_wrong_and_changes_nothing() {
     let mut h = harness(app("ecp505-stabilize"));
     h.get_by_label("Step").click();
     h.run();
-    let before = h.state().preset.clone();
+    let before = h.state().preset().clone();
     let err = h
         .state_mut()
         .load_preset_text("name = \"x\"\n[plant]\nm1 = 0.2\nmass = 3\n", "bad.toml")
@@ -178,7 +178,7 @@ fn a_bad_preset_shows_what_is_wrong_and_changes_nothing() {
     );
     h.run();
     h.get_by_label_contains("bad.toml:4: field `plant.mass`");
-    assert_eq!(h.state().preset, before);
+    assert_eq!(h.state().preset(), &before);
     assert!(
         (sim_time(&h) - 0.5).abs() < 1e-9,
         "the run goes on untouched"
@@ -194,7 +194,7 @@ fn a_panic_in_the_simulation_is_shown_and_reset_recovers() {
     h.get_by_label_contains("the simulation stopped");
     h.get_by_label("Reset").click();
     h.run();
-    assert!(h.state().sim_error.is_none());
+    assert!(h.state().run.sim_error.is_none());
     h.get_by_label("Step").click();
     h.run();
     assert!((sim_time(&h) - 0.5).abs() < 1e-9);
@@ -213,7 +213,7 @@ fn a_fall_stops_cleanly_with_its_status() {
     );
     assert!(h
         .state()
-        .history
+        .history()
         .samples()
         .all(|s| s.1.iter().all(|v| v.is_finite())));
 }
@@ -238,15 +238,26 @@ fn snapshot_main_window_after_3s_of_stabilise() {
 fn snapshot_poincare_section_of_the_limit_cycle() {
     let mut a = app("ecp505-limit-cycle");
     a.advance(10.0);
-    let preset = a.preset.clone();
-    let history = a.history.clone();
+    let preset = a.preset().clone();
+    let history = a.history().clone();
     pendulab::render::ensure_adapter().expect("snapshot tests need a wgpu adapter");
     let mut h = Harness::builder()
         .with_size(egui::vec2(480.0, 420.0))
         .with_pixels_per_point(1.0)
         .wgpu()
         .build_ui(move |ui| {
-            pendulab::app::plots::section_plot(ui, &history, &preset, 400.0, 0, None, None, None);
+            pendulab::app::plots::section_plot(
+                ui,
+                &pendulab::app::plots::SectionPlot {
+                    history: &history,
+                    preset: &preset,
+                    height: 400.0,
+                    pair: 0,
+                    cursor: None,
+                    other: None,
+                    overlay: None,
+                },
+            );
         });
     h.run();
     h.snapshot("poincare_limit_cycle");
@@ -257,9 +268,9 @@ fn analysis_tab_runs_a_study_in_the_background_and_loads_a_cell() {
     let mut h = harness(app("ecp505-stabilize"));
     h.get_by_label("Analysis").click();
     h.run();
-    assert!(h.state().analysis_shown);
+    assert!(h.state().tools.analysis_shown);
     {
-        let tab = &mut h.state_mut().analysis;
+        let tab = &mut h.state_mut().tools.analysis;
         tab.kind = pendulab::app::analysis_tab::Kind::Basin;
         tab.basin.n_theta = 5;
         tab.basin.n_theta_dot = 5;
@@ -269,17 +280,17 @@ fn analysis_tab_runs_a_study_in_the_background_and_loads_a_cell() {
     h.get_by_label("Run").click();
     h.step();
     h.step();
-    assert!(h.state().analysis.running() || h.state().analysis.result.is_some());
-    h.state_mut().analysis.wait();
+    assert!(h.state().tools.analysis.running() || h.state().tools.analysis.result.is_some());
+    h.state_mut().tools.analysis.wait();
     h.run();
-    let tab = &h.state().analysis;
+    let tab = &h.state().tools.analysis;
     let Some((pendulab_lab::study::AnalysisResult::Basin(g), _)) = &tab.result else {
         panic!("a basin result: {:?}", tab.message)
     };
     assert_eq!(g.cells.len(), 25);
     h.get_by_label_contains("click to load it into the live simulation");
     // A cell becomes a live run from that initial state.
-    let case = h.state().analysis.case(4, 0).unwrap();
+    let case = h.state().tools.analysis.case(4, 0).unwrap();
     assert_eq!((case.initial[2], case.initial[3]), (0.6, -2.0));
 }
 
@@ -288,20 +299,21 @@ fn analysis_cancel_keeps_the_previous_result() {
     let mut h = harness(app("ecp505-stabilize"));
     h.get_by_label("Analysis").click();
     h.run();
-    h.state_mut().analysis.kind = pendulab::app::analysis_tab::Kind::Basin;
-    h.state_mut().analysis.basin.n_theta = 200;
-    h.state_mut().analysis.basin.n_theta_dot = 200;
+    h.state_mut().tools.analysis.kind = pendulab::app::analysis_tab::Kind::Basin;
+    h.state_mut().tools.analysis.basin.n_theta = 200;
+    h.state_mut().tools.analysis.basin.n_theta_dot = 200;
     h.run();
     h.get_by_label("Run").click();
     h.step();
     h.step();
     h.get_by_label("Cancel").click();
     h.step();
-    h.state_mut().analysis.wait();
+    h.state_mut().tools.analysis.wait();
     h.run();
-    assert!(h.state().analysis.result.is_none());
+    assert!(h.state().tools.analysis.result.is_none());
     assert!(h
         .state()
+        .tools
         .analysis
         .message
         .as_deref()
@@ -312,14 +324,14 @@ fn analysis_cancel_keeps_the_previous_result() {
 #[test]
 fn snapshot_analysis_tab_with_a_basin() {
     let mut a = app("ecp505-stabilize");
-    a.analysis_shown = true;
-    a.analysis.kind = pendulab::app::analysis_tab::Kind::Basin;
-    a.analysis.basin.n_theta = 15;
-    a.analysis.basin.n_theta_dot = 15;
-    a.analysis.basin.decisions = 10;
-    let preset = a.preset.clone();
-    a.analysis.start(&preset, &egui::Context::default());
-    a.analysis.wait();
+    a.tools.analysis_shown = true;
+    a.tools.analysis.kind = pendulab::app::analysis_tab::Kind::Basin;
+    a.tools.analysis.basin.n_theta = 15;
+    a.tools.analysis.basin.n_theta_dot = 15;
+    a.tools.analysis.basin.decisions = 10;
+    let preset = a.preset().clone();
+    a.tools.analysis.start(&preset, &egui::Context::default());
+    a.tools.analysis.wait();
     let mut h = wgpu_harness(a);
     h.run();
     h.snapshot("analysis_basin");
@@ -340,14 +352,14 @@ fn pause_acts_at_once_at_max_speed() {
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
     assert!(
-        h.state().time > 1.0,
+        h.state().time() > 1.0,
         "max speed runs: t = {}",
-        h.state().time
+        h.state().time()
     );
     h.get_by_label("Pause").click();
     h.step();
     // The next frame already shows the click.
-    assert!(!h.state().playing);
+    assert!(!h.state().run.playing);
     assert_ne!(h.state().status_text(), "running");
     // The frame after shows Play, whatever batches made before the click bring.
     h.step();
@@ -357,13 +369,13 @@ fn pause_acts_at_once_at_max_speed() {
         h.step();
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
-    let held = h.state().time;
+    let held = h.state().time();
     for _ in 0..20 {
         h.step();
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
-    assert_eq!(h.state().time, held, "paused means paused");
-    assert!(h.state().history.len() <= pendulab::app::history::CAPACITY);
+    assert_eq!(h.state().time(), held, "paused means paused");
+    assert!(h.state().history().len() <= pendulab::app::history::CAPACITY);
 }
 
 #[test]
@@ -429,8 +441,8 @@ fn file_actions_have_a_path_field_and_show_failures_in_the_window() {
     // Enter in the field (or the Save button) saves.
     set_field(&mut h, "file", target.to_str().unwrap());
     let saved = Preset::load(target.to_str().unwrap(), &[]).unwrap();
-    assert_eq!(saved, h.state().preset, "the preset round-trips");
-    assert!(h.state().prompt.is_none(), "the window closed");
+    assert_eq!(&saved, h.state().preset(), "the preset round-trips");
+    assert!(h.state().host.prompt.is_none(), "the window closed");
     h.get_by_label_contains("saved");
     // A path that cannot be written: the window stays with the reason.
     h.get_by_label("Export CSV...").click();
@@ -438,7 +450,11 @@ fn file_actions_have_a_path_field_and_show_failures_in_the_window() {
     let blocked = dir.path().join("saved.toml").join("sub");
     set_field(&mut h, "folder", blocked.to_str().unwrap());
     assert!(
-        h.state().prompt.as_ref().is_some_and(|p| p.error.is_some()),
+        h.state()
+            .host
+            .prompt
+            .as_ref()
+            .is_some_and(|p| p.error.is_some()),
         "still open with the error"
     );
     assert!(!h
@@ -447,7 +463,7 @@ fn file_actions_have_a_path_field_and_show_failures_in_the_window() {
         .is_empty());
     h.get_by_label("Cancel").click();
     h.run();
-    assert!(h.state().prompt.is_none());
+    assert!(h.state().host.prompt.is_none());
     // Export into a new folder writes both files with the machine's columns.
     h.get_by_label("Export CSV...").click();
     h.run();
@@ -476,30 +492,30 @@ fn path_windows_take_their_prefilled_path_with_enter_close_with_esc_and_ask_befo
     // Esc closes a window and does nothing.
     h.key_press(egui::Key::W);
     h.run();
-    assert!(h.state().prompt.is_some(), "W opens Save");
+    assert!(h.state().host.prompt.is_some(), "W opens Save");
     h.key_press(egui::Key::Escape);
     h.run();
-    assert!(h.state().prompt.is_none(), "Esc closes it");
+    assert!(h.state().host.prompt.is_none(), "Esc closes it");
     // Enter takes the prefilled path as it stands (the field has focus from the start).
     h.key_press(egui::Key::W);
     h.run();
-    let prefilled = h.state().prompt.as_ref().unwrap().path.clone();
+    let prefilled = h.state().host.prompt.as_ref().unwrap().path.clone();
     assert_eq!(
         std::path::PathBuf::from(&prefilled),
         here.join("preset.toml")
     );
     let target = dir.path().join("prefilled.toml");
-    h.state_mut().prompt.as_mut().unwrap().path = target.display().to_string();
+    h.state_mut().host.prompt.as_mut().unwrap().path = target.display().to_string();
     h.run();
     h.key_press(egui::Key::Enter);
     h.run();
     assert!(target.is_file(), "Enter saved to the path in the field");
-    assert!(h.state().prompt.is_none());
+    assert!(h.state().host.prompt.is_none());
     // A path in a folder that does not exist: asked first, nothing made until then.
     let deep = dir.path().join("new").join("deeper").join("p.toml");
     h.key_press(egui::Key::W);
     h.run();
-    h.state_mut().prompt.as_mut().unwrap().path = deep.display().to_string();
+    h.state_mut().host.prompt.as_mut().unwrap().path = deep.display().to_string();
     h.run();
     h.key_press(egui::Key::Enter);
     h.run();
@@ -511,7 +527,7 @@ fn path_windows_take_their_prefilled_path_with_enter_close_with_esc_and_ask_befo
     h.get_by_label("Create the folder and save").click();
     h.run();
     assert!(deep.is_file(), "made and saved once asked");
-    assert!(h.state().prompt.is_none());
+    assert!(h.state().host.prompt.is_none());
 }
 
 #[test]
@@ -521,9 +537,9 @@ fn the_machine_menu_loads_a_machines_default_preset_and_presets_explain_themselv
     h.run();
     h.get_by_label("double cart-pole").click();
     h.run();
-    assert_eq!(h.state().preset.machine.id, "double-cart-pole");
-    assert_eq!(h.state().preset_label, "double-cart-pole-stabilize");
-    assert_eq!(h.state().history.n_state(), 6);
+    assert_eq!(h.state().preset().machine.id, "double-cart-pole");
+    assert_eq!(h.state().run.label, "double-cart-pole-stabilize");
+    assert_eq!(h.state().history().n_state(), 6);
     // The panels follow the machine: its parameters and its state.
     h.get_by_label("m0");
     h.get_by_label("theta2_dot_f");
@@ -551,10 +567,10 @@ fn at_start_the_app_says_how_to_play() {
 fn scene_harness(name: &str, t: f64) -> Harness<'static> {
     let mut a = app(name);
     a.advance(t);
-    let preset = a.preset.clone();
+    let preset = a.preset().clone();
     let state = a.inline_worker().unwrap().simulation().state();
     let input = a
-        .history
+        .history()
         .last(pendulab::app::history::Channel::Input)
         .unwrap_or(0.0);
     let reference = a
@@ -562,7 +578,7 @@ fn scene_harness(name: &str, t: f64) -> Harness<'static> {
         .unwrap()
         .simulation()
         .controller
-        .reference(a.time)
+        .reference(a.time())
         .map(|r| r.pos);
     pendulab::render::ensure_adapter().expect("snapshot tests need a wgpu adapter");
     Harness::builder()
@@ -606,15 +622,15 @@ fn dragging_the_scrubber_pauses_and_shows_that_moment_and_arrows_step_one_interv
     let mut h = harness(a);
     h.get_by_label("Play").click();
     h.run_steps(3);
-    assert!(h.state().playing);
+    assert!(h.state().run.playing);
     h.state_mut().scrub_to(1.25);
     h.run();
-    assert!(!h.state().playing, "scrubbing pauses");
+    assert!(!h.state().run.playing, "scrubbing pauses");
     let m = h.state().moment();
     assert!(m.scrubbed && (m.t - 1.25).abs() < 1e-9, "{m:?}");
     // The moment's state is the history's, exactly.
-    let i = h.state().history.index_at(1.25).unwrap();
-    assert_eq!(m.state, h.state().history.state_at(i));
+    let i = h.state().history().index_at(1.25).unwrap();
+    assert_eq!(m.state, h.state().history().state_at(i));
     h.get_by_label("Continue from here");
     h.key_press(egui::Key::ArrowLeft);
     h.run();
@@ -630,7 +646,7 @@ fn dragging_the_scrubber_pauses_and_shows_that_moment_and_arrows_step_one_interv
     // Play goes on from the end of the run.
     h.get_by_label("Play").click();
     h.run_steps(2);
-    assert!(h.state().scrub.is_none() && h.state().playing);
+    assert!(h.state().views.scrub.is_none() && h.state().run.playing);
 }
 
 #[test]
@@ -643,10 +659,10 @@ fn continuing_from_a_moment_is_exactly_a_fresh_run_from_that_state_and_time() {
     h.run();
     h.get_by_label("Continue from here").click();
     h.run();
-    let t0 = h.state().preset.start_time;
+    let t0 = h.state().preset().start_time;
     assert!((t0 - 2.3).abs() < 1e-9, "{t0}");
     assert!(
-        h.state().history.time_span().unwrap().1 < t0,
+        h.state().history().time_span().unwrap().1 < t0,
         "the history after it is dropped"
     );
     // Another tau_c from the same moment.
@@ -654,10 +670,13 @@ fn continuing_from_a_moment_is_exactly_a_fresh_run_from_that_state_and_time() {
     h.state_mut().advance(3.0);
     h.run();
     let app_dir = dir.path().join("app");
-    h.state().export_csv(&app_dir).unwrap();
+    let (trajectory, section) = h.state().run.csv_files();
+    std::fs::create_dir_all(&app_dir).unwrap();
+    std::fs::write(app_dir.join("trajectory.csv"), trajectory).unwrap();
+    std::fs::write(app_dir.join("section.csv"), section).unwrap();
     // The preset of that moment, written by Save..., run from the command line.
     let preset = dir.path().join("moment.toml");
-    std::fs::write(&preset, h.state().preset.to_toml()).unwrap();
+    std::fs::write(&preset, h.state().preset().to_toml()).unwrap();
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_pendulab"))
         .args([
             "run",
@@ -713,11 +732,15 @@ fn copy_then_paste_round_trips_the_state_and_a_bad_paste_is_refused() {
     let moment = h.state().moment();
     h.event(egui::Event::Paste(copied.clone()));
     h.run();
-    assert_eq!(h.state().preset.initial, moment.state, "exactly the state");
-    assert_eq!(h.state().preset.start_time, moment.t);
+    assert_eq!(
+        h.state().preset().initial,
+        moment.state,
+        "exactly the state"
+    );
+    assert_eq!(h.state().preset().start_time, moment.t);
     h.get_by_label_contains("pasted the state at t = 0.777 s");
     // A state of another machine, and text that is not a state, are refused.
-    let before = h.state().preset.clone();
+    let before = h.state().preset().clone();
     for bad in [
         "[initial]\ns = 0.01\ntheta = 0.2\n",
         "not toml at all [",
@@ -725,8 +748,8 @@ fn copy_then_paste_round_trips_the_state_and_a_bad_paste_is_refused() {
     ] {
         h.event(egui::Event::Paste(bad.into()));
         h.run();
-        assert_eq!(h.state().preset, before, "{bad}");
-        let (msg, is_err) = h.state().message.clone().unwrap();
+        assert_eq!(h.state().preset(), &before, "{bad}");
+        let (msg, is_err) = h.state().shell.message.clone().unwrap();
         assert!(is_err && msg.starts_with("paste refused"), "{msg}");
     }
 }
@@ -771,24 +794,30 @@ fn record_while_playing(
     h.run_steps(2);
     h.key_press(egui::Key::F9);
     h.step();
-    assert!(h.state().recording.as_ref().is_some_and(|r| r.is_running()));
-    let t_start = h.state().time;
+    assert!(h
+        .state()
+        .host
+        .recording
+        .as_ref()
+        .is_some_and(|r| r.is_running()));
+    let t_start = h.state().time();
     h.run_steps(frames);
     h.get_by_label_contains("REC");
     let stop = std::time::Instant::now();
     h.key_press(egui::Key::F9);
     h.step();
-    let t_stop = h.state().time;
+    let t_stop = h.state().time();
     assert!(
         stop.elapsed() < std::time::Duration::from_secs(1),
         "stopping took {:?}",
         stop.elapsed()
     );
-    assert!(h.state().playing, "stopped while the run still plays");
+    assert!(h.state().run.playing, "stopped while the run still plays");
     // The run goes on while the last screenshots arrive and the path window opens.
     h.run_steps(4);
     assert!(h
         .state()
+        .host
         .prompt
         .as_ref()
         .is_some_and(|p| p.action == pendulab::app::files::FileAction::SaveRecording));
@@ -801,9 +830,11 @@ fn record_while_playing(
     h.step();
     h.key_press(egui::Key::Enter);
     h.run_steps(2);
-    h.state_mut().wait_for_saves();
-    assert!(h.state().recording.is_none(), "saved and cleared");
-    let (msg, is_err) = h.state().message.clone().unwrap();
+    for (m, e) in h.state_mut().host.wait_for_saves() {
+        h.state_mut().shell.say(m, e);
+    }
+    assert!(h.state().host.recording.is_none(), "saved and cleared");
+    let (msg, is_err) = h.state().shell.message.clone().unwrap();
     assert!(!is_err && msg.starts_with("saved"), "{msg}");
     t_stop - t_start
 }
@@ -865,10 +896,10 @@ fn a_comparison_runs_the_variant_beside_from_the_same_state_and_both_restart_tog
     h.run();
     h.get_by_label("Compare").click();
     h.run();
-    let c = h.state().compare.as_ref().expect("comparing");
+    let c = h.state().run.compare.as_ref().expect("comparing");
     assert_eq!(c.label, "lqr");
     assert_eq!(
-        c.preset.controller.kind,
+        c.view.preset().controller.kind,
         pendulab_core::preset::ControllerKind::Lqr
     );
     h.state_mut().advance(2.0);
@@ -876,28 +907,31 @@ fn a_comparison_runs_the_variant_beside_from_the_same_state_and_both_restart_tog
     let base = Preset::load("cart-pole-stabilize", &[]).unwrap();
     let lqr = Preset::load("cart-pole-stabilize", &["controller.kind=lqr".into()]).unwrap();
     let app = h.state();
-    let c = app.compare.as_ref().unwrap();
+    let c = app.run.compare.as_ref().unwrap();
     // Each run is exactly what it is alone: the same plant, state and disturbances.
     assert_eq!(
         app.inline_worker().unwrap().simulation().state(),
         state_at(&base, 2.0)
     );
-    assert_eq!(c.state, state_at(&lqr, 2.0));
-    assert_ne!(c.state, app.inline_worker().unwrap().simulation().state());
-    assert_eq!(c.history.len(), app.history.len());
-    assert_eq!(c.history.time_span(), app.history.time_span());
+    assert_eq!(c.view.state, state_at(&lqr, 2.0));
+    assert_ne!(
+        c.view.state,
+        app.inline_worker().unwrap().simulation().state()
+    );
+    assert_eq!(c.view.history.len(), app.history().len());
+    assert_eq!(c.view.history.time_span(), app.history().time_span());
     // Reset restarts both.
     h.get_by_label("Reset").click();
     h.run();
     let app = h.state();
-    let c = app.compare.as_ref().unwrap();
-    assert!(c.history.len() <= 1 && app.history.len() <= 1);
-    assert_eq!(c.state, base.initial);
+    let c = app.run.compare.as_ref().unwrap();
+    assert!(c.view.history.len() <= 1 && app.history().len() <= 1);
+    assert_eq!(c.view.state, base.initial);
     // Stopping leaves the first run going alone.
     h.state_mut().stop_comparing();
     h.state_mut().advance(0.5);
     h.run();
-    assert!(h.state().compare.is_none());
+    assert!(h.state().run.compare.is_none());
     assert!(h.state().inline_worker().unwrap().comparison().is_none());
 }
 
@@ -906,7 +940,7 @@ fn a_comparison_that_cannot_be_is_refused_with_the_reason() {
     let mut h = harness(app("cart-pole-stabilize"));
     h.state_mut().advance(1.0);
     h.run();
-    let before = h.state().history.len();
+    let before = h.state().history().len();
     for (with, field) in [
         (vec!["plant.mc=2".to_string()], "plant.mc"),
         (vec!["controller.tau_c=-1".to_string()], "controller.tau_c"),
@@ -914,16 +948,16 @@ fn a_comparison_that_cannot_be_is_refused_with_the_reason() {
     ] {
         let err = h.state_mut().compare_with(&with).unwrap_err();
         assert!(err.contains(field), "{with:?}: {err}");
-        assert!(h.state().compare.is_none());
-        assert_eq!(h.state().history.len(), before, "nothing restarted");
+        assert!(h.state().run.compare.is_none());
+        assert_eq!(h.state().history().len(), before, "nothing restarted");
     }
     // In the window, the refusal shows there and the window stays open.
     h.get_by_label("Compare with...").click();
     h.run();
-    h.state_mut().compare_prompt.as_mut().unwrap().text = "plant.mc=2".into();
+    h.state_mut().tools.compare_prompt.as_mut().unwrap().text = "plant.mc=2".into();
     h.get_by_label("Compare").click();
     h.run();
-    let prompt = h.state().compare_prompt.as_ref().expect("still open");
+    let prompt = h.state().tools.compare_prompt.as_ref().expect("still open");
     assert!(prompt.error.as_deref().unwrap().contains("plant.mc"));
 }
 
@@ -938,22 +972,22 @@ fn a_branch_restarts_the_comparison_from_the_first_runs_moment() {
     let moment = h.state().moment().state;
     h.get_by_label("Continue from here").click();
     h.run();
-    let c = h.state().compare.as_ref().unwrap();
+    let c = h.state().run.compare.as_ref().unwrap();
     assert!(
-        c.history.time_span().unwrap().1 < 1.0,
+        c.view.history.time_span().unwrap().1 < 1.0,
         "its history after the moment is dropped"
     );
     assert_eq!(
-        c.state, moment,
+        c.view.state, moment,
         "the comparison starts from the first run's moment"
     );
     h.state_mut().advance(0.5);
     h.run();
-    let c = h.state().compare.as_ref().unwrap();
+    let c = h.state().run.compare.as_ref().unwrap();
     let mut branch = Preset::load("cart-pole-stabilize", &["controller.kind=lqr".into()]).unwrap();
     branch.initial = moment;
     branch.start_time = 1.0;
-    assert_eq!(c.state, state_at(&branch, 1.5));
+    assert_eq!(c.view.state, state_at(&branch, 1.5));
 }
 
 #[test]
@@ -966,7 +1000,7 @@ fn a_swing_up_switch_reaches_the_plots_at_the_time_the_summary_gives() {
     let mut a = app("cart-pole-swing-up");
     a.advance(catch + 1.0);
     let h = harness(a);
-    let switches = &h.state().history.switches;
+    let switches = &h.state().history().switches;
     assert_eq!(switches.len(), 1);
     assert_eq!(switches[0].t, catch);
     assert_eq!(switches[0].to, pendulab_core::control::Mode::Catch);
@@ -1171,7 +1205,7 @@ fn the_scene_zooms_about_the_pointer_pans_with_shift_drag_and_a_double_click_fit
         source: egui::MouseWheelSource::Wheel,
     });
     h.run();
-    let z = h.state().camera.zoom;
+    let z = h.state().views.camera.zoom;
     assert!(z > 1.2, "scrolling up zooms in: {z}");
     // A drag with the right button pans (as Shift+drag does), and pushes nothing.
     let right = egui::PointerButton::Secondary;
@@ -1196,9 +1230,9 @@ fn the_scene_zooms_about_the_pointer_pans_with_shift_drag_and_a_double_click_fit
     });
     h.run();
     assert!(
-        h.state().camera.pan[0] < 0.0,
+        h.state().views.camera.pan[0] < 0.0,
         "dragging right moves the view left: {:?}",
-        h.state().camera.pan
+        h.state().views.camera.pan
     );
     assert_eq!(
         h.state().inline_worker().unwrap().simulation().user_torque,
@@ -1208,7 +1242,7 @@ fn the_scene_zooms_about_the_pointer_pans_with_shift_drag_and_a_double_click_fit
     // F fits again (as does a double click).
     h.key_press(egui::Key::F);
     h.run();
-    assert!(h.state().camera.is_fitted());
+    assert!(h.state().views.camera.is_fitted());
 }
 
 #[test]
@@ -1223,7 +1257,7 @@ fn presentation_mode_shows_the_scene_two_plots_and_the_description_large_and_esc
     assert!(h.state().presenting());
     assert_eq!(
         h.ctx.zoom_factor(),
-        zoom * pendulab::app::PRESENT_ZOOM,
+        zoom * pendulab::app::shell::PRESENT_ZOOM,
         "large type"
     );
     let d = h.state().drawn().clone();
@@ -1259,13 +1293,13 @@ fn every_key_is_in_the_overlay_and_the_tooltips_name_them() {
     h.run();
     h.key_press(egui::Key::Questionmark);
     h.run();
-    assert!(h.state().keys_shown);
+    assert!(h.state().tools.keys_shown);
     for b in pendulab::app::keys::BINDINGS {
         h.get_by_label(b.what);
     }
     h.key_press(egui::Key::Escape);
     h.run();
-    assert!(!h.state().keys_shown, "Esc closes the overlay");
+    assert!(!h.state().tools.keys_shown, "Esc closes the overlay");
     for (button, key) in [
         ("Step", "(S)"),
         ("Reset", "(R)"),
@@ -1289,7 +1323,7 @@ fn every_key_is_in_the_overlay_and_the_tooltips_name_them() {
     h.key_press(egui::Key::PageDown);
     h.run();
     assert_eq!(
-        h.state().preset_label,
+        h.state().run.label,
         "ecp505-deadbeat",
         "PageDown loads the next preset"
     );
@@ -1350,7 +1384,7 @@ fn hovering_a_time_plot_reads_out_every_trace_at_that_time_and_a_section_point_i
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("no time in {legend:?}"));
     // The values are the history's at that time (as the read-out rounds them).
-    let hist = &h.state().history;
+    let hist = &h.state().history();
     let i = hist.index_at(t).unwrap();
     let theta = hist.value(pendulab::app::history::Channel::State(2), i);
     let want = format!("theta {} rad", pendulab::app::plots::readout(theta));
@@ -1359,7 +1393,7 @@ fn hovering_a_time_plot_reads_out_every_trace_at_that_time_and_a_section_point_i
     let f = hist.value(pendulab::app::history::Channel::Input, i);
     h.get_by_label_contains(&format!("F {} N", pendulab::app::plots::readout(f)));
     // A section point under the pointer: its k, t and eta.
-    let p = h.state().history.section[2];
+    let p = h.state().history().section[2];
     let transform = h
         .state()
         .drawn()
@@ -1394,7 +1428,7 @@ fn a_cost_of_zero_or_rounding_noise_sits_on_the_floor_and_every_axis_has_labels(
     );
     a.advance(2.0);
     assert!(a
-        .history
+        .history()
         .section
         .iter()
         .any(|s| s.decision.is_some_and(|d| d.cost == 0.0)));
@@ -1423,14 +1457,14 @@ fn copy_link_of_a_branch_opens_the_same_run_bit_for_bit() {
     // Opened in another window: the branch's settings, initial state and start time.
     let mut b = app("cart-pole-stabilize");
     b.open_link(fragment).unwrap();
-    assert_eq!(b.preset, h.state().preset);
-    assert!((b.preset.start_time - 2.3).abs() < 1e-9);
-    assert_eq!(b.time, h.state().time);
+    assert_eq!(b.preset(), h.state().preset());
+    assert!((b.preset().start_time - 2.3).abs() < 1e-9);
+    assert_eq!(b.time(), h.state().time());
     // And played on, the same bits as the branch itself.
     h.state_mut().advance(1.5);
     b.advance(1.5);
-    assert!(b.time > 3.7, "played on: {}", b.time);
-    assert_eq!(b.time, h.state().time);
+    assert!(b.time() > 3.7, "played on: {}", b.time());
+    assert_eq!(b.time(), h.state().time());
     assert_eq!(
         b.page_state()["x"],
         h.state().page_state()["x"],
@@ -1453,29 +1487,30 @@ fn run_until(h: &mut Harness<'_, PendulabApp>, done: impl Fn(&PendulabApp) -> bo
 #[test]
 fn a_lesson_step_starts_checks_the_live_settings_and_its_solution_completes_it() {
     use pendulab::app::lessons::Check;
-    let checked = |a: &PendulabApp| matches!(a.lessons.check, Check::Done { .. });
+    let checked = |a: &PendulabApp| matches!(a.tools.lessons.check, Check::Done { .. });
     let mut h = wgpu_harness(app("ecp505-stabilize"));
     h.key_press(egui::Key::G);
     h.run();
-    assert!(h.state().lessons.open);
+    assert!(h.state().tools.lessons.open);
     let i = h
         .state()
+        .tools
         .lessons
         .lessons
         .iter()
         .position(|l| l.source == "lessons/03-tau-c-and-the-input.md")
         .unwrap();
-    h.state_mut().lessons.current = i;
+    h.state_mut().tools.lessons.current = i;
     h.run();
     h.get_by_label("Start this step").click();
     run_until(&mut h, checked);
     assert_eq!(
-        h.state().preset.controller.tau_c,
+        h.state().preset().controller.tau_c,
         0.5,
         "the step's settings"
     );
-    assert_eq!(h.state().preset.simulation.duration, 6.0);
-    assert!(!h.state().lessons.is_done(i, 0));
+    assert_eq!(h.state().preset().simulation.duration, 6.0);
+    assert!(!h.state().tools.lessons.is_done(i, 0));
     h.get_by_label_contains("not yet: status = \"fell\"");
     // A change the student makes is checked again: still too short.
     let changed = Preset::load(
@@ -1490,17 +1525,17 @@ fn a_lesson_step_starts_checks_the_live_settings_and_its_solution_completes_it()
         .load_preset_text(&changed.to_toml(), "student")
         .unwrap();
     run_until(&mut h, |a| {
-        checked(a) && a.preset.controller.tau_c == 0.6 && {
-            let Check::Done { preset, .. } = &a.lessons.check else {
+        checked(a) && a.preset().controller.tau_c == 0.6 && {
+            let Check::Done { preset, .. } = &a.tools.lessons.check else {
                 return false;
             };
             preset.controller.tau_c == 0.6
         }
     });
-    assert!(!h.state().lessons.is_done(i, 0));
+    assert!(!h.state().tools.lessons.is_done(i, 0));
     h.get_by_label("Show solution").click();
-    run_until(&mut h, |a| a.lessons.is_done(i, 0));
-    assert_eq!(h.state().preset.controller.tau_c, 1.3);
+    run_until(&mut h, |a| a.tools.lessons.is_done(i, 0));
+    assert_eq!(h.state().preset().controller.tau_c, 1.3);
     h.get_by_label_contains("done: status = \"completed\"");
     h.run();
     h.snapshot("lesson_step_done");
@@ -1515,14 +1550,20 @@ fn the_inspector_shows_the_latest_decision_as_taken_and_a_click_shows_a_members_
     let mut h = wgpu_harness(app("ecp505-stabilize"));
     h.key_press(egui::Key::D);
     h.run();
-    assert!(h.state().inspector.open);
+    assert!(h.state().tools.inspector.open);
     h.state_mut().advance(1.2);
     h.run();
-    let result = h.state().inspector.result.as_ref().expect("an inspection");
+    let result = h
+        .state()
+        .tools
+        .inspector
+        .result
+        .as_ref()
+        .expect("an inspection");
     let ins = result.inspection.as_ref().unwrap();
     assert!(result.exact, "captured as the run took it");
     // The latest decision (t_k = 1.0 s), the run's own.
-    let last = *h.state().history.section.last().unwrap();
+    let last = *h.state().history().section.last().unwrap();
     assert_eq!(ins.decision.k, last.k);
     assert_eq!(ins.decision.report.p, last.decision.unwrap().p);
     assert_eq!(
@@ -1542,7 +1583,7 @@ fn the_inspector_shows_the_latest_decision_as_taken_and_a_click_shows_a_members_
     h.run();
     h.get_by_label_contains("decision k = 2 at t_k = 1.000 s");
     h.get_by_label_contains("prediction error at t_k+1: ||F(eta_k, p_k) - eta(t_k+1)||_Q =");
-    assert!(!h.state().inspector.result.as_ref().unwrap().exact);
+    assert!(!h.state().tools.inspector.result.as_ref().unwrap().exact);
     h.snapshot("inspector_np1");
     // A member asked for: its prediction comes back from the worker.
     let p = [0.1, 0.0, 0.0, 0.0];
@@ -1550,6 +1591,7 @@ fn the_inspector_shows_the_latest_decision_as_taken_and_a_click_shows_a_members_
     h.run();
     let m = h
         .state()
+        .tools
         .inspector
         .member
         .as_ref()
@@ -1559,8 +1601,8 @@ fn the_inspector_shows_the_latest_decision_as_taken_and_a_click_shows_a_members_
     // Closing it stops the capture.
     h.key_press(egui::Key::D);
     h.run();
-    assert!(!h.state().inspector.open);
-    assert!(h.state().inspector.result.is_none());
+    assert!(!h.state().tools.inspector.open);
+    assert!(h.state().tools.inspector.result.is_none());
 }
 
 #[test]
@@ -1570,7 +1612,13 @@ fn the_inspector_maps_two_parameters_and_a_scrubbed_decision_is_solved_again() {
     h.key_press(egui::Key::D);
     h.run();
     h.run();
-    let result = h.state().inspector.result.as_ref().expect("an inspection");
+    let result = h
+        .state()
+        .tools
+        .inspector
+        .result
+        .as_ref()
+        .expect("an inspection");
     assert!(
         !result.exact,
         "decided before the inspector opened: solved again"
@@ -1578,7 +1626,7 @@ fn the_inspector_maps_two_parameters_and_a_scrubbed_decision_is_solved_again() {
     let ins = result.inspection.as_ref().unwrap();
     assert_eq!(ins.landscape.axes, vec![0, 1]);
     assert_eq!(ins.landscape.cost.len(), 41 * 41);
-    let last = *h.state().history.section.last().unwrap();
+    let last = *h.state().history().section.last().unwrap();
     let taken = last.decision.unwrap();
     for i in 0..2 {
         assert!(
@@ -1595,6 +1643,7 @@ fn the_inspector_maps_two_parameters_and_a_scrubbed_decision_is_solved_again() {
     h.run();
     let ins = h
         .state()
+        .tools
         .inspector
         .result
         .as_ref()

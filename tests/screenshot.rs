@@ -148,9 +148,9 @@ fn a_late_screenshot_holds_the_run_in_the_bounded_history() {
     let worker = app.inline_worker().unwrap();
     assert_eq!(worker.pending(), 0);
     assert!((worker.simulation().time() - 1200.0).abs() < 1e-6);
-    assert!(app.history.len() <= pendulab::app::history::CAPACITY);
+    assert!(app.history().len() <= pendulab::app::history::CAPACITY);
     assert!(
-        app.history.thinned >= 1,
+        app.history().thinned >= 1,
         "1.2 million samples were thinned to fit"
     );
 }

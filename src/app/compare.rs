@@ -2,88 +2,14 @@
 //! plant, from the same initial state, with the same disturbances and pushes.
 //!
 //! The comparison is the first run's preset with overrides of `controller.*` or
-//! `model.*` (the syntax of `pendulab compare --with`), rebuilt on every Reset, so both
-//! runs restart together. A branch (*Continue from here*) restarts it from the first
-//! run's moment too. Its history, ghost, traces, section points and solver figures are
-//! drawn in the second run colour.
+//! `model.*` (the syntax of `pendulab compare --with`), rebuilt by the worker on every
+//! Reset, so both runs restart together. A branch (*Continue from here*) restarts it
+//! from the first run's moment too. Its history, ghost, traces, section points and
+//! solver figures are drawn in the second run colour. This module is its window; the
+//! run itself is the run part's ([`super::run::Comparison`]).
 
-use super::history::History;
-use super::worker::RunBatch;
 use egui::{Color32, RichText};
-use pendulab_core::model::State;
-use pendulab_core::preset::{split_list, variant_label, Preset};
-use pendulab_core::simulation::RunStatus;
-
-/// The second run as the views show it.
-pub struct Comparison {
-    /// The overrides that make it.
-    pub with: Vec<String>,
-    /// Its short name (`lqr`, `tau_c=0.8`).
-    pub label: String,
-    /// Its settings.
-    pub preset: Preset,
-    /// Its bounded history.
-    pub history: History,
-    /// Its current state.
-    pub state: State,
-    /// Its status.
-    pub status: RunStatus,
-    /// Its tracked reference, if any.
-    pub reference: Option<f64>,
-}
-
-impl Comparison {
-    /// The comparison of `base` with `with`; `Err` says which override cannot be.
-    pub fn new(base: &Preset, with: Vec<String>) -> Result<Self, String> {
-        if with.is_empty() {
-            return Err("give at least one KEY=VALUE, e.g. controller.kind=lqr".into());
-        }
-        let preset = base.variant(&with).map_err(|e| e.to_string())?;
-        Ok(Self {
-            label: variant_label(&with),
-            with,
-            history: History::new(preset.machine.dof()),
-            state: preset.initial,
-            status: RunStatus::Running,
-            reference: None,
-            preset,
-        })
-    }
-
-    /// The same overrides on a new first run (after Reset or a new preset).
-    pub fn rebase(&self, base: &Preset) -> Result<Self, String> {
-        Self::new(base, self.with.clone())
-    }
-
-    /// Take in the comparison's part of a batch.
-    pub fn take(&mut self, b: RunBatch) {
-        if b.reset {
-            self.history.clear();
-        }
-        self.history.extend(&b.samples);
-        self.history.extend_section(&b.section);
-        self.history.extend_switches(&b.switches);
-        if let Some(s) = b.status {
-            self.status = s;
-        }
-        if b.state.iter().all(|v| v.is_finite()) {
-            self.state = b.state;
-        }
-        self.reference = b.reference.filter(|v| v.is_finite());
-    }
-
-    /// Its status for the comparison strip (`playing`: are the runs going on?).
-    pub fn status_text(&self, playing: bool) -> String {
-        match self.status {
-            RunStatus::Fell { t } => format!("fell at t = {t:.3} s"),
-            RunStatus::Limit { t, name } => format!("{} at t = {t:.3} s", name.replace('_', " ")),
-            RunStatus::Diverged { t, reason } => format!("diverged at t = {t:.3} s ({reason})"),
-            _ if super::converged(&self.preset, &self.history, &self.state) => "converged".into(),
-            _ if playing => "running".into(),
-            _ => "paused".into(),
-        }
-    }
-}
+use pendulab_core::preset::{split_list, Preset};
 
 /// What the *Compare with...* window asks for.
 pub enum CompareOutcome {

@@ -6,8 +6,10 @@
 //! history), and asks for a member's prediction when the landscape is clicked. The same
 //! drawing makes `pendulab inspect`'s `inspect.png`.
 
+use super::request::Request;
+use super::run::Run;
+use super::views::Marks;
 use super::worker::{Command, InspectRequest, InspectorResult, MemberResult};
-use super::PendulabApp;
 use egui::{Color32, RichText, Ui};
 use egui_plot::{
     Arrows, HLine, Heatmap, Line, LineStyle, MarkerShape, Plot, PlotPoint, PlotPoints, Points,
@@ -704,13 +706,27 @@ fn numbers(ui: &mut Ui, view: &InspectorView<'_>) {
         });
 }
 
-impl PendulabApp {
-    /// The inspected decision's marks on the live views, while the inspector is open.
-    pub(super) fn inspector_overlay(&self) -> Option<super::plots::Overlay> {
-        if !self.inspector.open {
+impl Inspector {
+    /// The inspected decision's marks on the live views at the moment shown (time
+    /// `t`), while the window is open.
+    pub fn marks(&self, t: f64) -> Marks {
+        Marks {
+            overlay: self.overlay(),
+            family: self.family_ghosts(t),
+        }
+    }
+
+    /// The inspection shown, while the window is open.
+    fn shown(&self) -> Option<&Inspection> {
+        if !self.open {
             return None;
         }
-        let ins = self.inspector.result.as_ref()?.inspection.as_ref().ok()?;
+        self.result.as_ref()?.inspection.as_ref().ok()
+    }
+
+    /// The inspected decision's marks on the plots and the section.
+    fn overlay(&self) -> Option<super::plots::Overlay> {
+        let ins = self.shown()?;
         let t0 = ins.decision.t;
         let mut o = super::plots::Overlay::default();
         for i in 0..ins.n_eta {
@@ -736,16 +752,10 @@ impl PendulabApp {
         Some(o)
     }
 
-    /// The family's actuated positions at time `t` (the scene's ghosts), when the
-    /// inspector is open and `t` is inside the inspected interval.
-    pub(super) fn family_ghosts(&self, t: f64) -> Vec<f64> {
-        let Some(ins) = self
-            .inspector
-            .result
-            .as_ref()
-            .filter(|_| self.inspector.open)
-            .and_then(|r| r.inspection.as_ref().ok())
-        else {
+    /// The family's actuated positions at time `t` (the scene's ghosts), when `t` is
+    /// inside the inspected interval.
+    fn family_ghosts(&self, t: f64) -> Vec<f64> {
+        let Some(ins) = self.shown() else {
             return Vec::new();
         };
         let tau = t - ins.decision.t;
@@ -765,29 +775,37 @@ impl PendulabApp {
 
     /// The decision the inspector should show: the recorded one at the scrubbed moment,
     /// or `None` for the latest.
-    fn inspected_point(&self) -> Option<SectionPoint> {
-        let t = self.scrub?;
-        let sec = &self.history.section;
+    fn inspected_point(run: &Run, scrub: Option<f64>) -> Option<SectionPoint> {
+        let t = scrub?;
+        let sec = &run.main.history.section;
         let i = sec.partition_point(|p| p.t <= t + 1e-9);
         sec.get(i.checked_sub(1)?).copied()
     }
 
-    /// The inspector's window, and its requests to the worker.
-    pub(super) fn inspector_window(&mut self, ctx: &egui::Context) {
-        let want = self.inspector.open.then(|| InspectRequest {
-            options: self.inspector.options,
-            at: self.inspected_point(),
+    /// The window, when open, and its requests to the worker (`scrub`: the scrubbed
+    /// time; `timing`: show wall times).
+    pub fn window(
+        &mut self,
+        ctx: &egui::Context,
+        run: &Run,
+        scrub: Option<f64>,
+        timing: bool,
+    ) -> Vec<Request> {
+        let mut out = Vec::new();
+        let want = self.open.then(|| InspectRequest {
+            options: self.options,
+            at: Self::inspected_point(run, scrub),
         });
-        if want != self.inspector.sent {
-            self.inspector.sent = want.clone();
-            self.inspector.member = None;
+        if want != self.sent {
+            self.sent = want.clone();
+            self.member = None;
             if want.is_none() {
-                self.inspector.result = None;
+                self.result = None;
             }
-            self.command(Command::Inspect(want.map(Box::new)));
+            out.push(Request::Run(Command::Inspect(want.map(Box::new))));
         }
-        if !self.inspector.open {
-            return;
+        if !self.open {
+            return out;
         }
         let mut open = true;
         let mut ask = None;
@@ -796,17 +814,25 @@ impl PendulabApp {
             .open(&mut open)
             .default_size([size.x * 0.8, size.y * 0.75])
             .anchor(egui::Align2::CENTER_CENTER, [0.0, 20.0])
-            .show(ctx, |ui| ask = self.inspector_ui(ui));
-        self.inspector.open = open;
+            .show(ctx, |ui| ask = self.ui(ui, run, scrub.is_some(), timing));
+        self.open = open;
         if let Some(p) = ask {
-            self.command(Command::InspectMember(p));
+            out.push(Request::Run(Command::InspectMember(p)));
         }
+        out
     }
 
-    fn inspector_ui(&mut self, ui: &mut Ui) -> Option<[f64; MAX_PARAMS]> {
-        let np = self.preset.controller.n_params;
+    fn ui(
+        &mut self,
+        ui: &mut Ui,
+        run: &Run,
+        scrubbed: bool,
+        timing: bool,
+    ) -> Option<[f64; MAX_PARAMS]> {
+        let preset = run.preset();
+        let np = preset.controller.n_params;
         ui.horizontal(|ui| {
-            let o = &mut self.inspector.options;
+            let o = &mut self.options;
             let mut grid = o.grid.unwrap_or(if np >= 2 { 41 } else { 101 });
             let most = if np >= 2 {
                 pendulab_core::analysis::MAX_GRID_2D
@@ -837,7 +863,7 @@ impl PendulabApp {
                 }
             }
             ui.label(
-                RichText::new(if self.scrub.is_some() {
+                RichText::new(if scrubbed {
                     "the decision at the scrubbed moment"
                 } else {
                     "the latest decision"
@@ -846,7 +872,7 @@ impl PendulabApp {
             );
         });
         ui.separator();
-        let Some(result) = self.inspector.result.as_ref() else {
+        let Some(result) = self.result.as_ref() else {
             ui.label("waiting for a decision (play the run)");
             return None;
         };
@@ -859,14 +885,15 @@ impl PendulabApp {
         };
         let t0 = ins.decision.t;
         let t1 = t0 + ins.tau_c;
-        let measured = self.history_between(t0, t1);
-        let sec = &self.history.section;
-        let at_end = (self.time - t1).abs() < 0.5 * self.preset.simulation.dt;
+        let history = &run.main.history;
+        let measured = history_between(history, t0, t1);
+        let sec = &history.section;
+        let at_end = (run.time - t1).abs() < 0.5 * preset.simulation.dt;
         let end = sec
             .iter()
             .find(|p| p.k == ins.decision.k + 1 && (p.t - t1).abs() < 1e-6)
             .map(|p| p.state)
-            .or(at_end.then_some(self.state));
+            .or(at_end.then_some(run.main.state));
         // The decision before: its predicted end against the state the run reached.
         let previous_error = ins.decision.k.checked_sub(1).and_then(|j| {
             let i = sec.iter().position(|p| p.k == j)?;
@@ -885,32 +912,31 @@ impl PendulabApp {
             exact: result.exact,
             measured: &measured,
             end,
-            member: self.inspector.member.as_ref(),
+            member: self.member.as_ref(),
             previous_error,
-            machine: self.preset.machine,
-            timing: self.show_timing,
+            machine: preset.machine,
+            timing,
         };
         draw(ui, &view)
     }
+}
 
-    /// The history's samples in `[t0, t1]` (at most a few thousand: thinned beyond).
-    fn history_between(&self, t0: f64, t1: f64) -> Vec<TrajectorySample> {
-        use super::history::Channel;
-        let h = &self.history;
-        let (Some(a), Some(b)) = (h.index_at(t0), h.index_at(t1)) else {
-            return Vec::new();
-        };
-        let step = ((b.saturating_sub(a)) / 2000).max(1);
-        (a..=b)
-            .step_by(step)
-            .filter(|&i| h.time(i) >= t0 - 1e-9 && h.time(i) <= t1 + 1e-9)
-            .map(|i| TrajectorySample {
-                t: h.time(i),
-                state: h.state_at(i),
-                input: h.value(Channel::Input, i),
-                reference: h.value(Channel::Reference, i),
-                push: h.value(Channel::Push, i),
-            })
-            .collect()
-    }
+/// The history's samples in `[t0, t1]` (at most a few thousand: thinned beyond).
+fn history_between(h: &super::history::History, t0: f64, t1: f64) -> Vec<TrajectorySample> {
+    use super::history::Channel;
+    let (Some(a), Some(b)) = (h.index_at(t0), h.index_at(t1)) else {
+        return Vec::new();
+    };
+    let step = ((b.saturating_sub(a)) / 2000).max(1);
+    (a..=b)
+        .step_by(step)
+        .filter(|&i| h.time(i) >= t0 - 1e-9 && h.time(i) <= t1 + 1e-9)
+        .map(|i| TrajectorySample {
+            t: h.time(i),
+            state: h.state_at(i),
+            input: h.value(Channel::Input, i),
+            reference: h.value(Channel::Reference, i),
+            push: h.value(Channel::Push, i),
+        })
+        .collect()
 }

@@ -271,6 +271,49 @@ pub fn pressed(ctx: &egui::Context) -> Vec<Action> {
     })
 }
 
+/// The keys overlay (`?`), while `shown`; closing it clears `shown`.
+pub fn overlay(ctx: &egui::Context, shown: &mut bool) {
+    if !*shown {
+        return;
+    }
+    let mut open = true;
+    egui::Window::new("Keys")
+            .collapsible(false)
+            .resizable(false)
+            .open(&mut open)
+            .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
+            .show(ctx, |ui| {
+                egui::Grid::new("keys grid")
+                    .num_columns(4)
+                    .spacing([16.0, 4.0])
+                    .show(ui, |ui| {
+                        for (i, b) in BINDINGS.iter().enumerate() {
+                            ui.monospace(egui::RichText::new(b.label).strong());
+                            ui.label(b.what);
+                            if i % 2 == 1 {
+                                ui.end_row();
+                            }
+                        }
+                        ui.end_row();
+                        ui.monospace(egui::RichText::new("Ctrl+C / Ctrl+V").strong());
+                        ui.label("copy / paste the state (system clipboard)");
+                        ui.monospace(egui::RichText::new("Esc").strong());
+                        ui.label("close this, leave presentation mode");
+                        ui.end_row();
+                    });
+                ui.label(
+                    egui::RichText::new(
+                        "In the scene: drag pushes the machine, Shift+drag pans, scroll zooms, double-click fits.",
+                    )
+                    .small()
+                    .weak(),
+                );
+            });
+    if !open {
+        *shown = false;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -7,7 +7,8 @@
 //! as `pendulab run` would (off the UI thread on the desktop); what the student
 //! changes in the app (parameters, the preset, a solution) is what is checked.
 
-use super::PendulabApp;
+use super::files::FileAction;
+use super::request::Request;
 use egui::{Color32, RichText, Ui};
 use pendulab_core::preset::Preset;
 use pendulab_lab::lesson::{summary_of, verdict, Lesson, Step, Verdict};
@@ -191,24 +192,18 @@ impl Lessons {
     }
 }
 
-/// What the window asks the app to do.
-enum Ask {
-    Load(Box<Preset>, String),
-    Error(String),
-    OpenFile,
-}
-
-impl PendulabApp {
-    /// The Lessons window, when open.
-    pub(super) fn lessons_window(&mut self, ctx: &egui::Context) {
-        self.lessons.poll(&self.preset);
-        if matches!(self.lessons.check, Check::Running { .. }) {
+impl Lessons {
+    /// The Lessons window, when open, checking the active step on `preset` (the
+    /// settings in force); what the student asks for comes back as requests.
+    pub fn window(&mut self, ctx: &egui::Context, preset: &Preset) -> Option<Request> {
+        self.poll(preset);
+        if matches!(self.check, Check::Running { .. }) {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }
-        if !self.lessons.open {
-            return;
+        if !self.open {
+            return None;
         }
-        self.lessons.load_shipped();
+        self.load_shipped();
         let mut open = true;
         let mut ask = None;
         let width = (ctx.content_rect().width() * 0.32).clamp(300.0, 460.0);
@@ -217,23 +212,14 @@ impl PendulabApp {
             .default_width(width)
             .default_height(ctx.content_rect().height() * 0.7)
             .anchor(egui::Align2::RIGHT_TOP, [-12.0, 60.0])
-            .show(ctx, |ui| ask = self.lessons_ui(ui));
-        self.lessons.open = open;
-        match ask {
-            Some(Ask::Load(p, label)) => {
-                self.scrub = None;
-                self.preset_label = label;
-                self.reset_to(*p);
-            }
-            Some(Ask::Error(e)) => self.message = Some((e, true)),
-            Some(Ask::OpenFile) => self.ask(super::files::FileAction::OpenLesson),
-            None => {}
-        }
+            .show(ctx, |ui| ask = self.ui(ui));
+        self.open = open;
+        ask
     }
 
-    fn lessons_ui(&mut self, ui: &mut Ui) -> Option<Ask> {
+    fn ui(&mut self, ui: &mut Ui) -> Option<Request> {
         let mut ask = None;
-        let l = &mut self.lessons;
+        let l = self;
         if l.lessons.is_empty() {
             ui.label("no lessons");
             return None;
@@ -262,7 +248,7 @@ impl PendulabApp {
                 .on_hover_text("Open a lesson file (Markdown)")
                 .clicked()
             {
-                ask = Some(Ask::OpenFile);
+                ask = Some(Request::File(FileAction::OpenLesson));
             }
         });
         let lesson = l.lessons[l.current].clone();
@@ -319,9 +305,12 @@ impl PendulabApp {
                     Ok(p) => {
                         l.active = Some(here);
                         l.check = Check::Idle;
-                        ask = Some(Ask::Load(Box::new(p), format!("lesson: {}", step.title)));
+                        ask = Some(Request::Load(
+                            Box::new(p),
+                            format!("lesson: {}", step.title),
+                        ));
                     }
-                    Err(e) => ask = Some(Ask::Error(e.to_string())),
+                    Err(e) => ask = Some(Request::Message(e.to_string(), true)),
                 }
             }
             if let Some(sol) = step.solution_overrides().filter(|_| active) {
@@ -332,12 +321,12 @@ impl PendulabApp {
                 {
                     match Preset::load(&step.preset, &sol) {
                         Ok(p) => {
-                            ask = Some(Ask::Load(
+                            ask = Some(Request::Load(
                                 Box::new(p),
                                 format!("lesson: {} (solution)", step.title),
                             ))
                         }
-                        Err(e) => ask = Some(Ask::Error(e.to_string())),
+                        Err(e) => ask = Some(Request::Message(e.to_string(), true)),
                     }
                 }
             }

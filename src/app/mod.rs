@@ -1,239 +1,98 @@
-//! The desktop app: a thin egui front end over the simulation worker.
+//! The desktop app: a few parts over the simulation worker, each owning its state and
+//! drawing itself, composed here.
 //!
-//! Data flows one way: the [`Preset`] in force goes to the worker as commands, the
-//! worker's [`worker::Batch`]es fill the bounded [`history::History`], and the views
-//! (scene, plots, section, solver panel) only read it. Every view is labelled from the
-//! machine's description, so the app shows any machine of the catalogue.
+//! - [`run::Run`]: the link to the worker (which owns the settings in force) and both
+//!   runs as the views see them ([`run::RunView`]);
+//! - [`views::Views`]: the scene, the plots, the section and the timeline;
+//! - [`panels::Panels`]: the Parameters panel and the section and solver panel;
+//! - [`tools::Tools`]: the inspector, the lessons, the Analysis tab, the prompts;
+//! - [`host::Host`]: what differs between the desktop and the browser;
+//! - [`shell::Shell`]: the message line, presentation mode, the frame statistics.
+//!
+//! Data flows one way: the worker's batches fill the runs' bounded histories, and the
+//! parts only read them; what a part asks for comes back as a [`request::Request`],
+//! carried out here after the frame is drawn. Every view is labelled from the machine's
+//! description, so the app shows any machine of the catalogue.
 
-#[cfg(not(target_arch = "wasm32"))]
-mod actions;
 pub mod analysis_tab;
 pub mod compare;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod desktop;
 pub mod files;
 pub mod frame_stats;
 pub mod history;
+pub mod host;
 pub mod inspector;
 pub mod keys;
 pub mod layout;
 pub mod lessons;
 pub mod markdown;
 pub mod page;
+pub mod panels;
 pub mod params;
 pub mod persistence;
 pub mod plots;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod recording;
+pub mod request;
+pub mod run;
 pub mod scene;
-pub mod timeline;
+pub mod shell;
+pub mod solver;
+pub mod tools;
 mod top_bar;
+pub mod views;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
-mod window;
 pub mod worker;
 
-pub use window::Drawn;
-
-pub use page::launch_from_link;
+pub use page::{default_preset, launch_from_link, Launch};
+pub use views::{Drawn, Moment};
 pub use worker::Speed;
 
-use files::{FileAction, PathPrompt};
-use history::History;
-use params::{Change, ParamsPanel};
-use pendulab_core::machine::MachineSpec;
-use pendulab_core::model::State;
-use pendulab_core::preset::{ControllerKind, Preset, SHIPPED};
-use pendulab_core::simulation::RunStatus;
-use pendulab_core::stats;
+use egui::RichText;
+use files::FileAction;
+use host::{Host, Offer, PlatformHost};
+use keys::Action;
+use panels::Panels;
+use params::ParamsPanel;
+use pendulab_core::preset::{Preset, SHIPPED};
+use pendulab_lab::link::Link;
 use persistence::{restore, Persisted, STORAGE_KEY};
-use plots::{TimeAxis, Window};
-use std::collections::VecDeque;
-use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
+use plots::{PlotKind, TimeAxis};
+use request::Request;
+use run::{Run, Taken};
+use shell::Shell;
+use tools::Tools;
+use views::Views;
 use worker::{Command, SimLink};
 
-/// How the window opens (`pendulab app`): a preset, playing or not, at a speed.
-#[derive(Default)]
-pub struct Launch {
-    /// The preset and its label (none: the last session, or the default).
-    pub preset: Option<(Preset, String)>,
-    /// Start playing at once.
-    pub play: bool,
-    /// Speed to start at.
-    pub speed: Option<Speed>,
-    /// Start in presentation mode.
-    pub present: bool,
-    /// Play to this simulated time at once and pause there (a link's `until`).
-    pub until: Option<f64>,
-    /// A message for the message line (why a link could not be opened).
-    pub message: Option<String>,
-}
-
-/// How much larger type is in presentation mode.
-pub const PRESENT_ZOOM: f32 = 1.5;
-
-/// Messages that arrive from callbacks (screenshots) for the message bar.
-type Inbox = Arc<Mutex<Vec<(String, bool)>>>;
-
-/// The app's state.
+/// The app: its parts.
 pub struct PendulabApp {
-    /// The settings in force.
-    pub preset: Preset,
-    /// Where the settings came from (preset name or file).
-    pub preset_label: String,
-    link: SimLink,
-    /// The run as recorded for the views.
-    pub history: History,
-    params: ParamsPanel,
-    /// Simulated time (s).
-    pub time: f64,
-    /// Run status.
-    pub status: RunStatus,
-    /// Running or held.
-    pub playing: bool,
-    pending_controller: bool,
-    state: State,
-    reference: Option<f64>,
-    /// The simulation thread's error, if it panicked.
-    pub sim_error: Option<String>,
-    speed: Speed,
-    window: Window,
-    axis: TimeAxis,
-    trail: VecDeque<[f64; 2]>,
-    /// The last message to the user (text, is it an error).
-    pub message: Option<(String, bool)>,
-    /// Frames drawn since the window opened (the page API reports it: frame rate).
-    pub frames_drawn: u64,
-    /// The lessons, the step shown and the steps done.
-    pub lessons: lessons::Lessons,
-    /// Inside a decision.
-    pub inspector: inspector::Inspector,
-    /// Seconds the last frame took on this thread before painting (eframe's measure).
-    pub frame_cpu: Option<f32>,
-    inbox: Inbox,
-    recent: Vec<PathBuf>,
-    /// Show wall-clock solve times (off in headless renders, which must be reproducible).
-    show_timing: bool,
-    /// The Analysis tab.
-    pub analysis: analysis_tab::AnalysisTab,
-    /// Is the Analysis tab shown (instead of the live scene and plots)?
-    pub analysis_shown: bool,
-    /// The open path window, if any.
-    pub prompt: Option<PathPrompt>,
-    /// Which unactuated coordinate the section shows.
-    section_pair: usize,
-    /// Commands sent to the simulation.
-    sent: u64,
-    /// `sent` at the last Play or Pause: until the worker has handled that many, the
-    /// UI's own play state stands (a batch made before the click must not undo it).
-    toggled_at: u64,
-    /// Batches the worker made before this many commands belong to a run the user has
-    /// branched away from: they are dropped.
-    discard_before: u64,
-    /// The scrubbed time, when the views show a moment of the history.
-    pub scrub: Option<f64>,
-    /// The live recording, if one is running or waits to be saved.
-    #[cfg(not(target_arch = "wasm32"))]
-    pub recording: Option<recording::Recording>,
-    /// The live recording (in memory, downloaded as a GIF when it stops).
-    #[cfg(target_arch = "wasm32")]
-    pub recording: Option<web::WebRecording>,
-    /// What the page sends in (a picked preset file).
-    #[cfg(target_arch = "wasm32")]
-    web_inbox: web::WebInbox,
-    /// Record the scene only (not the whole window).
-    pub record_scene_only: bool,
-    /// Recordings being encoded on their own threads.
-    #[cfg(not(target_arch = "wasm32"))]
-    saving: Vec<recording::SaveJob>,
-    /// Where the scene was drawn last (pixels), to crop scene-only recordings.
-    scene_rect: Option<egui::Rect>,
-    /// The second controller beside the first, while one runs.
-    pub compare: Option<compare::Comparison>,
-    /// The open *Compare with...* window, if any.
-    pub compare_prompt: Option<compare::ComparePrompt>,
-    lqr_cache: LqrCache,
-    lqr_cache_compare: LqrCache,
-    /// The user's zoom and pan of the scene.
-    pub camera: scene::Camera,
-    /// Presentation mode.
-    present: bool,
-    zoom_before_present: Option<f32>,
-    /// The keys overlay is open.
-    pub keys_shown: bool,
-    /// The user's choice of showing the side panels (`None`: by the window's width).
-    show_params: Option<bool>,
-    show_section: Option<bool>,
-    last_wide: Option<bool>,
-    drawn: Drawn,
-    frame_stats: Option<frame_stats::FrameStats>,
-    governor: Option<frame_stats::Governor>,
-    /// Drawn in a window (whose clear colour is the panels' fill, so they need none).
-    native: bool,
-    /// Samples a history holds before it thins.
-    history_capacity: usize,
+    /// The run part: the worker's link and both runs.
+    pub run: Run,
+    /// The views: the scene, the plots, the section, the timeline.
+    pub views: Views,
+    /// The side panels.
+    pub panels: Panels,
+    /// The tools: inspector, lessons, analysis, prompts.
+    pub tools: Tools,
+    /// What differs between the desktop and the browser.
+    pub host: PlatformHost,
+    /// The window around them: messages, presentation mode, frame statistics.
+    pub shell: Shell,
 }
 
 impl PendulabApp {
-    fn with_link(preset: Preset, label: String, link: SimLink) -> Self {
-        let state = preset.initial;
-        let dof = preset.machine.dof();
+    fn with_link(preset: Preset, label: String, link: SimLink, capacity: usize) -> Self {
         let kick = preset.machine.push_scale;
         Self {
-            preset,
-            preset_label: label,
-            link,
-            history: History::new(dof),
-            params: ParamsPanel::new(kick),
-            time: 0.0,
-            status: RunStatus::Running,
-            playing: false,
-            pending_controller: false,
-            state,
-            reference: None,
-            sim_error: None,
-            speed: Speed::Times(1.0),
-            window: Window::Last(10),
-            axis: TimeAxis::default(),
-            trail: VecDeque::new(),
-            message: None,
-            frames_drawn: 0,
-            lessons: Default::default(),
-            inspector: Default::default(),
-            frame_cpu: None,
-            inbox: Inbox::default(),
-            recent: Vec::new(),
-            show_timing: true,
-            analysis: Default::default(),
-            analysis_shown: false,
-            prompt: None,
-            section_pair: 0,
-            sent: 0,
-            toggled_at: 0,
-            discard_before: 0,
-            scrub: None,
-            recording: None,
-            #[cfg(target_arch = "wasm32")]
-            web_inbox: web::WebInbox::default(),
-            record_scene_only: false,
-            #[cfg(not(target_arch = "wasm32"))]
-            saving: Vec::new(),
-            scene_rect: None,
-            compare: None,
-            compare_prompt: None,
-            lqr_cache: LqrCache::default(),
-            lqr_cache_compare: LqrCache::default(),
-            camera: scene::Camera::default(),
-            present: false,
-            zoom_before_present: None,
-            keys_shown: false,
-            show_params: None,
-            show_section: None,
-            last_wide: None,
-            drawn: Drawn::default(),
-            frame_stats: None,
-            governor: None,
-            native: false,
-            history_capacity: history::CAPACITY,
+            run: Run::new(link, preset, label, capacity),
+            views: Views::default(),
+            panels: Panels::new(kick),
+            tools: Tools::default(),
+            host: PlatformHost::new(),
+            shell: Shell::default(),
         }
     }
 
@@ -250,41 +109,37 @@ impl PendulabApp {
             (None, None) => (default_preset(), SHIPPED[0].name.to_string()),
         };
         let (link, governor) = Self::live_link(cc, preset.clone());
-        let mut app = Self::with_link(preset, label, link);
+        let mut app = Self::with_link(preset, label, link, history::CAPACITY);
         #[cfg(not(target_arch = "wasm32"))]
         {
-            // Frames folders of recordings that a killed app left behind.
-            recording::Recording::clean_stale();
-            app.frame_stats = frame_stats::FrameStats::from_env();
+            app.shell.frame_stats = frame_stats::FrameStats::from_env();
         }
-        app.governor = governor;
-        app.native = true;
+        app.shell.governor = governor;
+        app.shell.native = true;
+        app.shell.ctx = Some(cc.egui_ctx.clone());
         if let Some((_, p)) = restored {
-            app.speed = p.start_speed();
-            app.window = p.window;
-            app.recent = p.recent;
-            app.lessons.done = p.lessons_done;
+            app.shell.chosen_speed = p.start_speed();
+            app.run.speed = p.start_speed();
+            app.views.window = p.window;
+            app.host.set_recent(p.recent);
+            app.tools.lessons.done = p.lessons_done;
             if launch.preset.is_none() {
-                app.params.kick = p.kick;
+                app.panels.params.kick = p.kick;
             }
         }
-        if let Some(s) = launch.speed {
-            app.speed = s;
-        }
-        app.link.send(Command::Speed(app.speed));
+        let speed = launch.speed.unwrap_or(app.run.speed);
+        app.run.set_speed(speed);
         if launch.play {
-            app.link.send(Command::Play);
-            app.playing = true;
+            app.run.play(None);
         }
         if launch.present {
-            app.set_presenting(&cc.egui_ctx, true);
+            app.shell.set_presenting(&cc.egui_ctx, true);
         }
         if let Some(t) = launch.until {
-            app.send(Command::RunUntil(t));
-            app.playing = true;
+            app.run.play(Some(t));
         }
         if let Some(m) = launch.message {
-            app.message = Some((m, true));
+            app.shell.say(m, true);
         }
         app
     }
@@ -319,17 +174,7 @@ impl PendulabApp {
     #[cfg(not(target_arch = "wasm32"))]
     pub fn threaded(preset: Preset, label: &str, ctx: egui::Context) -> Self {
         let link = SimLink::spawn(preset.clone(), move || ctx.request_repaint());
-        Self::with_link(preset, label.to_string(), link)
-    }
-
-    /// An empty history of this app's capacity.
-    fn fresh_history(&self, dof: usize) -> History {
-        History::with_capacity(dof, self.history_capacity, history::SECTION_CAPACITY)
-    }
-
-    /// The time range the plots show when the user chose one (`None`: following the run).
-    pub fn chosen_time_range(&self) -> Option<(f64, f64)> {
-        self.axis.manual
+        Self::with_link(preset, label.to_string(), link, history::CAPACITY)
     }
 
     /// The app with an inline simulation and a deterministic clock (tests, screenshots).
@@ -338,10 +183,8 @@ impl PendulabApp {
     /// few tens of megabytes.
     pub fn headless(preset: Preset, label: &str) -> Self {
         let link = SimLink::inline(preset.clone());
-        let mut app = Self::with_link(preset, label.to_string(), link);
-        app.history_capacity = history::HEADLESS_CAPACITY;
-        app.history = app.fresh_history(app.preset.machine.dof());
-        app.show_timing = false;
+        let mut app = Self::with_link(preset, label.to_string(), link, history::HEADLESS_CAPACITY);
+        app.shell.show_timing = false;
         app.absorb();
         app
     }
@@ -351,384 +194,386 @@ impl PendulabApp {
     pub fn advance(&mut self, seconds: f64) {
         let mut batches = Vec::new();
         // Absorb chunk by chunk: the link hands each one over as it is made.
-        let mut link = std::mem::replace(&mut self.link, SimLink::inline(self.preset.clone()));
+        let stand_in = SimLink::inline(self.run.preset().clone());
+        let mut link = std::mem::replace(self.run.link_mut(), stand_in);
         link.advance_inline(seconds, |b| {
             batches.push(b);
             if batches.len() >= 4 {
                 for b in batches.drain(..) {
-                    self.take(b);
+                    let taken = self.run.take(b);
+                    self.route(taken);
                 }
             }
         });
-        self.link = link;
+        *self.run.link_mut() = link;
         for b in batches {
-            self.take(b);
+            let taken = self.run.take(b);
+            self.route(taken);
         }
+    }
+
+    /// The settings in force.
+    pub fn preset(&self) -> &Preset {
+        self.run.preset()
+    }
+
+    /// The main run's bounded history.
+    pub fn history(&self) -> &history::History {
+        &self.run.main.history
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.run.time
     }
 
     /// The inline worker (headless app only), to inspect the simulation in tests.
     pub fn inline_worker(&self) -> Option<&worker::Worker> {
-        self.link.local_worker()
+        self.run.link().local_worker()
+    }
+
+    /// The time range the plots show when the user chose one (`None`: following the run).
+    pub fn chosen_time_range(&self) -> Option<(f64, f64)> {
+        self.views.axis.manual
     }
 
     /// Show the whole run in the plots.
     pub fn set_window_all(&mut self) {
-        self.window = Window::All;
+        self.views.window = plots::Window::All;
     }
 
     /// The speed setting.
     pub fn speed(&self) -> Speed {
-        self.speed
+        self.run.speed
     }
 
-    /// Send a command to the simulation.
+    /// The status badge's text.
+    pub fn status_text(&self) -> String {
+        self.run.status_text()
+    }
+
+    /// The moment the views show: the scrubbed one, or the latest.
+    pub fn moment(&self) -> Moment {
+        self.views.moment(&self.run)
+    }
+
+    /// Where the last frame put the scene, the plots and the panels (tests measure it).
+    pub fn drawn(&self) -> &Drawn {
+        &self.views.drawn
+    }
+
+    /// Is presentation mode on?
+    pub fn presenting(&self) -> bool {
+        self.shell.present
+    }
+
+    /// Is the Parameters panel open?
+    pub fn params_open(&self, ctx: &egui::Context) -> bool {
+        !self.shell.present && self.panels.params_open(ctx)
+    }
+
+    /// Is the section and solver panel open?
+    pub fn section_open(&self, ctx: &egui::Context) -> bool {
+        !self.shell.present && self.panels.section_open(ctx)
+    }
+
+    /// Send a command to the simulation as it is (tests).
     pub fn command(&mut self, cmd: Command) {
-        if let Command::Reset(p) = &cmd {
-            self.preset = (**p).clone();
+        if matches!(cmd, Command::Reset(_)) {
+            self.views.restart();
         }
-        self.send(cmd);
+        self.run.send(cmd);
+        self.absorb_now();
     }
 
-    /// Send a command, counting it.
-    fn send(&mut self, cmd: Command) {
-        if matches!(
-            cmd,
-            Command::Play | Command::Pause | Command::Step | Command::Reset(_)
-        ) {
-            self.toggled_at = self.sent + 1;
+    /// Take in what the simulation produced.
+    fn absorb(&mut self) {
+        if let Some(t) = self.run.poll() {
+            self.route(t);
         }
-        self.sent += 1;
-        self.link.send(cmd);
+    }
+
+    /// Take in what an inline or sliced worker made at once.
+    fn absorb_now(&mut self) {
+        if let Some(t) = self.run.absorb_now() {
+            self.route(t);
+        }
+    }
+
+    /// What a batch brought for the parts besides the runs.
+    fn route(&mut self, t: Taken) {
+        if let Some(i) = t.inspection {
+            self.tools.inspector.result = Some(i);
+        }
+        if t.member.is_some() {
+            self.tools.inspector.member = t.member;
+        }
+        if let Some(why) = t.compare_ended {
+            self.shell.say(why, true);
+        }
+    }
+
+    /// A fresh run of `preset` (labelled `label`) as the settings in force.
+    fn load(&mut self, preset: Preset, label: String) {
+        if preset.machine.id != self.preset().machine.id {
+            self.panels.params = ParamsPanel::new(preset.machine.push_scale);
+            self.views.new_machine();
+        } else {
+            self.panels.params.forget();
+        }
+        self.views.restart();
+        if let Some(t) = self.run.reset(Some((preset, label))) {
+            self.route(t);
+        }
     }
 
     /// Apply a preset's text (Open... or a shipped preset); on error show it and change nothing.
     pub fn load_preset_text(&mut self, text: &str, source: &str) -> Result<(), String> {
         match Preset::from_toml(text, source, &[]) {
             Ok(p) => {
-                self.preset_label = source.to_string();
-                self.reset_to(p);
-                self.message = Some((format!("loaded {source}"), false));
+                self.load(p, source.to_string());
+                self.shell.say(format!("loaded {source}"), false);
                 Ok(())
             }
             Err(e) => {
                 let msg = e.to_string();
-                self.message = Some((msg.clone(), true));
+                self.shell.say(msg.clone(), true);
                 Err(msg)
             }
         }
     }
 
-    /// Load a machine's default preset.
-    pub fn load_machine(&mut self, m: &MachineSpec) {
-        if let Some(p) = pendulab_core::preset::shipped(m.default_preset) {
-            let _ = self.load_preset_text(p.text, p.name);
-        }
-    }
-
-    /// Run a second controller beside the first: the preset in force with `with`
+    /// Run a second controller beside the first: the settings in force with `with`
     /// (overrides of `controller.*` or `model.*`). Both runs restart; a variant that
     /// cannot be is refused with the reason and nothing changes.
     pub fn compare_with(&mut self, with: &[String]) -> Result<(), String> {
-        let c = compare::Comparison::new(&self.preset, with.to_vec())?;
-        let p = c.preset.clone();
-        self.scrub = None;
-        self.history.clear();
-        self.trail.clear();
-        self.axis = TimeAxis::default();
-        self.time = self.preset.start_time;
-        self.state = self.preset.initial;
-        self.message = Some((
-            format!("comparing with {}: both runs restart together", c.label),
+        self.views.scrub = None;
+        self.views.axis = TimeAxis::default();
+        let label = self.run.compare_with(with)?;
+        self.shell.say(
+            format!("comparing with {label}: both runs restart together"),
             false,
-        ));
-        self.compare = Some(c);
-        self.send(Command::Compare(Some(Box::new(p))));
-        self.absorb_batches_now();
+        );
+        self.absorb_now();
         Ok(())
     }
 
     /// Stop the comparison (the first run goes on).
     pub fn stop_comparing(&mut self) {
-        if self.compare.take().is_some() {
-            self.send(Command::Compare(None));
-            self.absorb_batches_now();
+        self.run.stop_comparing();
+    }
+
+    /// Show the run at time `t` (within the history held), pausing it.
+    pub fn scrub_to(&mut self, t: f64) {
+        if let Some(t) = self.views.scrub_time(&self.run, t) {
+            self.run.pause();
+            self.views.scrub = Some(t);
         }
     }
 
-    fn compare_prompt_ui(&mut self, ctx: &egui::Context) {
-        let Some(mut prompt) = self.compare_prompt.take() else {
+    /// Step the scrubbed moment by `decisions` decision intervals (negative: back).
+    fn scrub_by(&mut self, decisions: f64) {
+        let from = self.views.scrub.unwrap_or(self.run.time);
+        self.scrub_to(from + decisions * self.preset().controller.tau_c);
+    }
+
+    /// *Continue from here*: a fresh run from the scrubbed moment; the history after it
+    /// is dropped.
+    pub fn continue_here(&mut self) {
+        if self.views.scrub.is_none() {
             return;
+        }
+        let p = self.views.moment_preset(&self.run);
+        if let Err(e) = p.validate() {
+            self.shell.say(
+                format!("cannot continue from t = {:.3} s: {e}", p.start_time),
+                true,
+            );
+            return;
+        }
+        let t = p.start_time;
+        self.views.scrub = None;
+        self.panels.params.forget();
+        self.run.continue_from(p.initial, t);
+        self.shell.say(
+            format!("continuing from t = {t:.3} s: change any setting, then Play"),
+            false,
+        );
+    }
+
+    /// The moment as a TOML `[initial]` table, with the machine and the preset in a comment.
+    pub fn moment_text(&self) -> String {
+        self.views.moment_text(&self.run)
+    }
+
+    /// Paste a state (an `[initial]` table, or its bare keys) into the initial state,
+    /// validated like a preset; a bad paste is refused with the reason.
+    pub fn paste(&mut self, text: &str) -> Result<(), String> {
+        let refuse = |why: String| format!("paste refused: {why}");
+        let mut pasted: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| refuse(format!("not TOML: {}", e.message())))?;
+        let initial = match pasted.remove("initial") {
+            Some(toml::Value::Table(t)) => t,
+            Some(_) => return Err(refuse("`initial` is not a table".into())),
+            None => pasted,
         };
-        match prompt.ui(ctx, &self.preset, self.compare.is_some()) {
-            compare::CompareOutcome::Open => self.compare_prompt = Some(prompt),
-            compare::CompareOutcome::Cancelled => {}
-            compare::CompareOutcome::Remove => self.stop_comparing(),
-            compare::CompareOutcome::Apply(with) => {
-                if let Err(e) = self.compare_with(&with) {
-                    prompt.error = Some(e);
-                    self.compare_prompt = Some(prompt);
-                }
-            }
+        if initial.is_empty() {
+            return Err(refuse("no [initial] state in the clipboard".into()));
         }
-    }
-
-    fn reset_to(&mut self, preset: Preset) {
-        if preset.machine.id != self.preset.machine.id {
-            self.params = ParamsPanel::new(preset.machine.push_scale);
-            self.section_pair = 0;
-        } else {
-            self.params.forget();
-        }
-        self.history = self.fresh_history(preset.machine.dof());
-        self.preset = preset.clone();
-        self.trail.clear();
-        self.axis = TimeAxis::default();
-        // The comparison follows the new settings with its own overrides, or ends.
-        let rebased = self.compare.as_ref().map(|c| c.rebase(&preset));
-        if let Some(Err(e)) = &rebased {
-            self.message = Some((format!("the comparison ends: {e}"), true));
-            self.compare = None;
-            self.send(Command::Compare(None));
-        }
-        self.send(Command::Reset(Box::new(preset)));
-        if let Some(Ok(c)) = rebased {
-            let p = c.preset.clone();
-            self.compare = Some(c);
-            self.send(Command::Compare(Some(Box::new(p))));
-        }
-        self.absorb_batches_now();
-    }
-
-    fn absorb_batches_now(&mut self) {
-        if matches!(self.link, SimLink::Inline { .. } | SimLink::Sliced { .. }) {
-            self.absorb();
-        }
-    }
-
-    /// Take in what the simulation produced.
-    fn absorb(&mut self) {
-        if let Some(b) = self.link.poll() {
-            self.take(b);
-        }
-    }
-
-    fn take(&mut self, mut b: worker::Batch) {
-        if b.handled < self.discard_before {
-            self.link.recycle(std::mem::take(&mut b.samples));
-            return;
-        }
-        if b.reset {
-            self.history.clear();
-            self.trail.clear();
-        }
-        self.history.extend(&b.samples);
-        self.history.extend_section(&b.section);
-        self.history.extend_switches(&b.switches);
-        if let Some(i) = b.inspection {
-            self.inspector.result = Some(i);
-        }
-        if b.member.is_some() {
-            self.inspector.member = b.member;
-        }
-        if let (Some(c), Some(rb)) = (self.compare.as_mut(), b.compare) {
-            c.take(rb);
-        }
-        // The trail follows the machine's tip (a few hundred points of the latest).
-        let n = b.samples.len();
-        for s in b.samples.iter().skip(n.saturating_sub(4000)).step_by(10) {
-            if s.state.iter().all(|v| v.is_finite()) {
-                self.trail.push_back(scene::tip(&self.preset, &s.state));
-            }
-        }
-        while self.trail.len() > 200 {
-            self.trail.pop_front();
-        }
-        self.time = b.time;
-        if let Some(st) = b.status {
-            self.status = st;
-        }
-        if b.handled >= self.toggled_at {
-            self.playing = b.playing;
-        }
-        self.pending_controller = b.pending_controller;
-        if b.state.iter().all(|v| v.is_finite()) {
-            self.state = b.state;
-        }
-        self.reference = b.reference.filter(|v| v.is_finite());
-        self.sim_error = b.error;
-        self.link.recycle(b.samples);
-    }
-
-    fn converged(&self) -> bool {
-        converged(&self.preset, &self.history, &self.state)
-    }
-
-    /// The status badge's text.
-    pub fn status_text(&self) -> String {
-        if self.sim_error.is_some() {
-            return "error".into();
-        }
-        match self.status {
-            RunStatus::Fell { t } => format!("fell at t = {t:.3} s"),
-            RunStatus::Limit { t, name } => format!("{} at t = {t:.3} s", name.replace('_', " ")),
-            RunStatus::Diverged { t, .. } => format!("diverged at t = {t:.3} s"),
-            _ if self.converged() => "converged".into(),
-            _ if self.playing => "running".into(),
-            _ => "paused".into(),
-        }
-    }
-
-    fn toggle_play(&mut self) {
-        // Playing goes on from the end of the run, not from a scrubbed moment.
-        self.scrub = None;
-        self.command(if self.playing {
-            Command::Pause
-        } else {
-            Command::Play
+        let mut root: toml::Table = self
+            .preset()
+            .to_toml()
+            .parse()
+            .map_err(|e: toml::de::Error| refuse(e.to_string()))?;
+        root.insert("initial".into(), toml::Value::Table(initial));
+        let text = toml::to_string(&root).map_err(|e| refuse(e.to_string()))?;
+        let p =
+            Preset::from_toml(&text, "the clipboard", &[]).map_err(|e| refuse(e.to_string()))?;
+        self.run.send(Command::Initial {
+            state: p.initial,
+            t: p.start_time,
         });
-        self.playing = !self.playing;
+        self.absorb_now();
+        self.panels.params.forget();
+        self.shell.say(
+            format!(
+                "pasted the state at t = {} s into the initial state: Reset starts from it",
+                p.start_time
+            ),
+            false,
+        );
+        Ok(())
     }
 
-    fn step(&mut self) {
-        self.command(Command::Step);
-        self.absorb_batches_now();
+    /// A name for files of the preset in force (the browser's downloads).
+    fn stem(&self) -> String {
+        let s: String = self
+            .run
+            .label
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' {
+                    c
+                } else {
+                    '-'
+                }
+            })
+            .collect();
+        if s.trim_matches('-').is_empty() {
+            "pendulab".into()
+        } else {
+            s
+        }
     }
 
-    fn reset(&mut self) {
-        self.scrub = None;
-        let p = self.preset.clone();
-        self.reset_to(p);
-    }
-
-    fn apply(&mut self, changes: Vec<Change>) {
-        for c in changes {
-            match c {
-                Change::Plant(values) => {
-                    self.preset.plant = values.clone();
-                    self.send(Command::Plant(values));
+    /// Ask the host for a file action on what it concerns.
+    fn file(&mut self, ctx: &egui::Context, action: FileAction) {
+        let stem = self.stem();
+        let said = match action {
+            FileAction::Open | FileAction::OpenLesson => self.host.pick(action),
+            FileAction::Save => self.host.offer(
+                action,
+                Offer::Preset {
+                    name: format!("{stem}.toml"),
+                    text: self.preset().to_toml(),
+                    what: None,
+                },
+            ),
+            FileAction::SaveState => {
+                let p = self.views.moment_preset(&self.run);
+                match p.validate() {
+                    Err(e) => Some((format!("this moment cannot be a preset: {e}"), true)),
+                    Ok(()) => self.host.offer(
+                        action,
+                        Offer::Preset {
+                            name: format!("{stem}-t{:.3}.toml", p.start_time),
+                            text: p.to_toml(),
+                            what: Some(format!(
+                                "the settings and the state at t = {} s",
+                                p.start_time
+                            )),
+                        },
+                    ),
                 }
-                Change::Controller(p) => {
-                    self.preset.controller = p.controller.clone();
-                    self.preset.model = p.model.clone();
-                    self.send(Command::Controller(p));
-                }
-                Change::Disturbances(list) => {
-                    self.preset.disturbances = list.clone();
-                    self.send(Command::Disturbances(list));
-                }
-                Change::Initial(p) => self.preset.initial = p.initial,
             }
-        }
-    }
-
-    /// The history as the text of `trajectory.csv` and `section.csv`.
-    pub fn csv_files(&self) -> (Vec<u8>, Vec<u8>) {
-        use pendulab_lab::records::{section_header, section_row, trajectory_header, Row};
-        let m = self.preset.machine;
-        let mut traj = Row::default();
-        let mut text = trajectory_header(m).into_bytes();
-        text.push(b'\n');
-        for (t, values) in self.history.samples() {
-            traj.clear();
-            traj.float(t);
-            for v in values {
-                traj.sep();
-                traj.float(v);
+            FileAction::ExportCsv => {
+                let (trajectory, section) = self.run.csv_files();
+                self.host.offer(
+                    action,
+                    Offer::Csv {
+                        trajectory,
+                        section,
+                    },
+                )
             }
-            traj.end();
-            text.extend_from_slice(traj.bytes());
-        }
-        let np = self.preset.output_params();
-        let mut section = section_header(m, np).into_bytes();
-        section.push(b'\n');
-        let mut row = Row::default();
-        for p in &self.history.section {
-            row.clear();
-            section_row(&mut row, p, 2 * m.dof(), np, false);
-            section.extend_from_slice(row.bytes());
-        }
-        (text, section)
-    }
-
-    /// Copy and paste (the system's clipboard), and every key of [`keys::BINDINGS`].
-    fn keyboard(&mut self, ctx: &egui::Context) {
-        let escape = ctx.input(|i| i.key_pressed(egui::Key::Escape));
-        if self.keys_shown && (escape || keys::pressed(ctx).contains(&keys::Action::Keys)) {
-            self.keys_shown = false;
-            return;
-        }
-        // A window that asks for something takes the keys (Enter, Esc) itself.
-        if self.prompt.is_some() || self.compare_prompt.is_some() {
-            return;
-        }
-        if escape && self.present {
-            self.set_presenting(ctx, false);
-            return;
-        }
-        if ctx.egui_wants_keyboard_input() {
-            return;
-        }
-        let (copy, paste) = ctx.input(|i| {
-            let copy = i.events.iter().any(|e| matches!(e, egui::Event::Copy));
-            let paste = i.events.iter().find_map(|e| match e {
-                egui::Event::Paste(t) => Some(t.clone()),
-                _ => None,
-            });
-            (copy, paste)
-        });
-        if copy {
-            ctx.copy_text(self.moment_text());
-            self.message = Some((
-                format!(
-                    "copied the state at t = {} s as an [initial] table",
-                    self.moment().t
+            FileAction::ExportStudy => match &self.tools.analysis.result {
+                None => Some(("no result to export".into(), true)),
+                Some((r, base)) => self.host.offer(
+                    action,
+                    Offer::Study {
+                        result: Box::new(r.clone()),
+                        machine: base.machine,
+                    },
                 ),
-                false,
-            ));
-        }
-        if let Some(text) = paste {
-            if let Err(e) = self.paste(&text) {
-                self.message = Some((e, true));
+            },
+            FileAction::Screenshot => self.host.screenshot(ctx, &stem),
+            FileAction::SaveRecording => {
+                self.host
+                    .toggle_recording(self.run.time, self.tools.record_scene_only, &stem)
             }
-        }
-        for action in keys::pressed(ctx) {
-            self.act(ctx, action);
+        };
+        if let Some((m, e)) = said {
+            self.shell.say(m, e);
         }
     }
 
-    /// Carry out a key's action (the top bar's buttons call the same).
-    pub fn act(&mut self, ctx: &egui::Context, action: keys::Action) {
-        use keys::Action as A;
+    /// Carry out a key's action (the top bar's buttons ask for the same).
+    pub fn act(&mut self, ctx: &egui::Context, action: Action) {
+        use Action as A;
         match action {
-            A::PlayPause => self.toggle_play(),
-            A::Step => self.step(),
-            A::Reset => self.reset(),
+            A::PlayPause => {
+                // Playing goes on from the end of the run, not from a scrubbed moment.
+                self.views.scrub = None;
+                self.run.toggle_play();
+            }
+            A::Step => {
+                self.run.send(Command::Step);
+                self.absorb_now();
+            }
+            A::Reset => {
+                self.views.restart();
+                self.panels.params.forget();
+                if let Some(t) = self.run.reset(None) {
+                    self.route(t);
+                }
+            }
             A::Back => self.scrub_by(-1.0),
             A::Forward => self.scrub_by(1.0),
-            A::BackToEnd => self.unscrub(),
+            A::BackToEnd => self.views.scrub = None,
             A::ContinueHere => self.continue_here(),
-            A::Open => self.ask(FileAction::Open),
-            A::Save => self.ask(FileAction::Save),
-            A::SaveMoment => self.ask(FileAction::SaveState),
-            A::ExportCsv => self.ask(FileAction::ExportCsv),
-            A::Screenshot => self.ask(FileAction::Screenshot),
-            A::Record => self.toggle_recording(),
+            A::Open => self.file(ctx, FileAction::Open),
+            A::Save => self.file(ctx, FileAction::Save),
+            A::SaveMoment => self.file(ctx, FileAction::SaveState),
+            A::ExportCsv => self.file(ctx, FileAction::ExportCsv),
+            A::Screenshot => self.file(ctx, FileAction::Screenshot),
+            A::Record => self.file(ctx, FileAction::SaveRecording),
             A::Present => {
-                let on = !self.present;
-                self.set_presenting(ctx, on);
+                let on = !self.shell.present;
+                self.shell.set_presenting(ctx, on);
             }
-            A::Keys => self.keys_shown = !self.keys_shown,
+            A::Keys => self.tools.keys_shown = !self.tools.keys_shown,
             A::ToggleParameters => {
-                self.show_params = Some(!self.params_open(ctx));
+                self.panels.show_params = Some(!self.params_open(ctx));
             }
             A::ToggleSection => {
-                self.show_section = Some(!self.section_open(ctx));
+                self.panels.show_section = Some(!self.section_open(ctx));
             }
-            A::Analysis => self.analysis_shown = !self.analysis_shown,
+            A::Analysis => self.tools.analysis_shown = !self.tools.analysis_shown,
             A::PreviousPreset | A::NextPreset => {
                 let i = SHIPPED
                     .iter()
-                    .position(|p| p.name == self.preset_label)
+                    .position(|p| p.name == self.run.label)
                     .unwrap_or(0);
                 let n = SHIPPED.len();
                 let j = if action == A::NextPreset {
@@ -740,41 +585,45 @@ impl PendulabApp {
             }
             A::Faster | A::Slower => {
                 let choices = Speed::CHOICES;
-                let i = choices.iter().position(|s| *s == self.speed).unwrap_or(3);
+                let i = choices
+                    .iter()
+                    .position(|s| *s == self.run.speed)
+                    .unwrap_or(3);
                 let j = if action == A::Faster {
                     (i + 1).min(choices.len() - 1)
                 } else {
                     i.saturating_sub(1)
                 };
-                self.speed = choices[j];
-                self.send(Command::Speed(self.speed));
-                self.message = Some((format!("speed {}", self.speed.label()), false));
+                self.set_speed(choices[j]);
+                self.shell
+                    .say(format!("speed {}", self.run.speed.label()), false);
             }
             A::PlotWindow => {
-                self.window = self.window.next();
-                self.axis.manual = None;
+                self.views.window = self.views.window.next();
+                self.views.axis.manual = None;
             }
             A::Follow => {
-                self.axis.manual = None;
-                self.camera.fit();
+                self.views.axis.manual = None;
+                self.views.camera.fit();
             }
             A::KickLeft | A::KickRight => {
                 let sign = if action == A::KickLeft { -1.0 } else { 1.0 };
-                self.send(Command::Kick {
-                    magnitude: sign * self.params.kick,
+                self.run.send(Command::Kick {
+                    magnitude: sign * self.panels.params.kick,
                     length: 0.05,
                 });
             }
             A::Compare => {
                 let text = self
+                    .run
                     .compare
                     .as_ref()
                     .map_or("controller.kind=lqr".to_string(), |c| c.with.join(", "));
-                self.compare_prompt = Some(compare::ComparePrompt::new(&text));
+                self.tools.compare_prompt = Some(compare::ComparePrompt::new(&text));
             }
             A::CopyLink => self.copy_link(ctx),
-            A::Lessons => self.lessons.open = !self.lessons.open,
-            A::Inspector => self.inspector.open = !self.inspector.open,
+            A::Lessons => self.tools.lessons.open = !self.tools.lessons.open,
+            A::Inspector => self.tools.inspector.open = !self.tools.inspector.open,
             A::Theme => {
                 let dark = ctx.theme() == egui::Theme::Dark;
                 ctx.set_theme(if dark {
@@ -786,405 +635,450 @@ impl PendulabApp {
         }
     }
 
-    /// Presentation mode on or off: full screen, the scene and two plots, large type.
-    pub fn set_presenting(&mut self, ctx: &egui::Context, on: bool) {
-        if on == self.present {
-            return;
-        }
-        self.present = on;
-        if on {
-            self.zoom_before_present = Some(ctx.zoom_factor());
-            ctx.set_zoom_factor(ctx.zoom_factor() * PRESENT_ZOOM);
-            ctx.send_viewport_cmd(egui::ViewportCommand::Fullscreen(true));
-        } else {
-            ctx.set_zoom_factor(self.zoom_before_present.take().unwrap_or(1.0));
-            ctx.send_viewport_cmd(egui::ViewportCommand::Fullscreen(false));
-        }
+    /// The speed the user chose (stored with the session).
+    fn set_speed(&mut self, s: Speed) {
+        self.shell.chosen_speed = s;
+        self.run.set_speed(s);
     }
 
-    /// Is the window wide enough for the side panels beside the centre?
-    fn wide(ctx: &egui::Context) -> bool {
-        ctx.content_rect().width() >= layout::WIDE
-    }
-
-    /// Is the parameters panel open (the user's choice, else by the window's width)?
-    pub fn params_open(&self, ctx: &egui::Context) -> bool {
-        !self.present && self.show_params.unwrap_or_else(|| Self::wide(ctx))
-    }
-
-    /// Is the section and solver panel open?
-    pub fn section_open(&self, ctx: &egui::Context) -> bool {
-        !self.present && self.show_section.unwrap_or_else(|| Self::wide(ctx))
-    }
-
-    /// Is presentation mode on?
-    pub fn presenting(&self) -> bool {
-        self.present
-    }
-
-    /// Where the last frame put the scene, the plots and the panels (tests measure it).
-    pub fn drawn(&self) -> &Drawn {
-        &self.drawn
-    }
-
-    /// The keys overlay.
-    fn keys_overlay(&mut self, ctx: &egui::Context) {
-        if !self.keys_shown {
-            return;
-        }
-        let mut open = true;
-        egui::Window::new("Keys")
-            .collapsible(false)
-            .resizable(false)
-            .open(&mut open)
-            .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
-            .show(ctx, |ui| {
-                egui::Grid::new("keys grid")
-                    .num_columns(4)
-                    .spacing([16.0, 4.0])
-                    .show(ui, |ui| {
-                        for (i, b) in keys::BINDINGS.iter().enumerate() {
-                            ui.monospace(egui::RichText::new(b.label).strong());
-                            ui.label(b.what);
-                            if i % 2 == 1 {
-                                ui.end_row();
-                            }
+    /// Carry out what the parts asked for.
+    fn handle(&mut self, ctx: &egui::Context, requests: Vec<Request>) {
+        for r in requests {
+            match r {
+                Request::Act(a) => self.act(ctx, a),
+                Request::Load(p, label) => self.load(*p, label),
+                Request::LoadText { text, label } => {
+                    let _ = self.load_preset_text(&text, &label);
+                }
+                Request::OpenRecent(path) => {
+                    let more = self.host.open_recent(&path);
+                    self.handle(ctx, more);
+                }
+                Request::Edit(changes) => self.run.apply(changes),
+                Request::Run(cmd) => {
+                    self.run.send(cmd);
+                    self.absorb_now();
+                }
+                Request::Speed(s) => self.set_speed(s),
+                Request::File(action) => self.file(ctx, action),
+                Request::ScrubTo(t) => self.scrub_to(t),
+                Request::ContinueHere => self.continue_here(),
+                Request::CompareWith(with) => match self.compare_with(&with) {
+                    Ok(()) => self.tools.compare_prompt = None,
+                    Err(e) => {
+                        if let Some(p) = self.tools.compare_prompt.as_mut() {
+                            p.error = Some(e);
                         }
-                        ui.end_row();
-                        ui.monospace(egui::RichText::new("Ctrl+C / Ctrl+V").strong());
-                        ui.label("copy / paste the state (system clipboard)");
-                        ui.monospace(egui::RichText::new("Esc").strong());
-                        ui.label("close this, leave presentation mode");
-                        ui.end_row();
-                    });
-                ui.label(
-                    egui::RichText::new(
-                        "In the scene: drag pushes the machine, Shift+drag pans, scroll zooms, double-click fits.",
-                    )
-                    .small()
-                    .weak(),
-                );
-            });
-        if !open {
-            self.keys_shown = false;
-        }
-    }
-
-    fn solver_panel(&mut self, ui: &mut egui::Ui) {
-        ui.heading("Solver");
-        let show_timing = self.show_timing;
-        let lqr = self.lqr_cache.get(&self.preset);
-        match &self.compare {
-            None => run_figures(ui, &self.preset, &self.history, lqr, show_timing, None),
-            Some(c) => {
-                // Stacked, in a scroll area: the panel keeps its width.
-                let other = self.lqr_cache_compare.get(&c.preset);
-                egui::ScrollArea::vertical()
-                    .id_salt("solver figures")
-                    .show(ui, |ui| {
-                        run_figures(
-                            ui,
-                            &self.preset,
-                            &self.history,
-                            lqr,
-                            show_timing,
-                            Some(("this run", plots::RUN_COLOURS[0])),
-                        );
-                        ui.separator();
-                        run_figures(
-                            ui,
-                            &c.preset,
-                            &c.history,
-                            other,
-                            show_timing,
-                            Some((&c.label, plots::RUN_COLOURS[1])),
-                        );
-                    });
+                    }
+                },
+                Request::StopComparing => self.stop_comparing(),
+                Request::AddLesson(l) => self.tools.lessons.add(*l),
+                Request::OpenLink(fragment) => {
+                    let _ = self.open_link(&fragment);
+                }
+                Request::Message(m, e) => self.shell.say(m, e),
             }
         }
-        if self.pending_controller {
-            ui.label(egui::RichText::new("controller change waiting for the next t_k").italics());
+    }
+
+    /// Copy and paste (the system's clipboard), and every key of [`keys::BINDINGS`].
+    fn keyboard(&mut self, ctx: &egui::Context) -> Vec<Request> {
+        let escape = ctx.input(|i| i.key_pressed(egui::Key::Escape));
+        if self.tools.keys_shown && (escape || keys::pressed(ctx).contains(&Action::Keys)) {
+            self.tools.keys_shown = false;
+            return Vec::new();
+        }
+        // A window that asks for something takes the keys (Enter, Esc) itself.
+        if self.host.asking() || self.tools.asking() {
+            return Vec::new();
+        }
+        if escape && self.shell.present {
+            self.shell.set_presenting(ctx, false);
+            return Vec::new();
+        }
+        if ctx.egui_wants_keyboard_input() {
+            return Vec::new();
+        }
+        let (copy, paste) = ctx.input(|i| {
+            let copy = i.events.iter().any(|e| matches!(e, egui::Event::Copy));
+            let paste = i.events.iter().find_map(|e| match e {
+                egui::Event::Paste(t) => Some(t.clone()),
+                _ => None,
+            });
+            (copy, paste)
+        });
+        if copy {
+            let text = self.moment_text();
+            match self.host.copy(ctx, text) {
+                Ok(()) => self.shell.say(
+                    format!(
+                        "copied the state at t = {} s as an [initial] table",
+                        self.moment().t
+                    ),
+                    false,
+                ),
+                Err(e) => self.shell.say(e, true),
+            }
+        }
+        if let Some(text) = paste {
+            if let Err(e) = self.paste(&text) {
+                self.shell.say(e, true);
+            }
+        }
+        keys::pressed(ctx).into_iter().map(Request::Act).collect()
+    }
+
+    /// Open a link's fragment in this window, as a fresh run; one that cannot be opened
+    /// opens the default preset, and the reason goes to the message line.
+    pub fn open_link(&mut self, fragment: &str) -> Result<(), String> {
+        match page::opened(fragment) {
+            Ok((launch, _)) => {
+                let (preset, label) = launch.preset.expect("a link names a preset");
+                self.load(preset, label);
+                if let Some(s) = launch.speed {
+                    self.run.set_speed(s);
+                }
+                if let Some(t) = launch.until {
+                    self.run.play(Some(t));
+                } else if launch.play {
+                    self.run.play(None);
+                }
+                self.shell
+                    .say(format!("opened the link ({})", self.run.label), false);
+                Ok(())
+            }
+            Err(why) => {
+                self.load(default_preset(), SHIPPED[0].name.to_string());
+                let msg =
+                    format!("the link could not be opened ({why}): showing the default preset");
+                self.shell.say(msg.clone(), true);
+                Err(msg)
+            }
         }
     }
 
-    /// The session as eframe stores it (JSON of [`Persisted`]).
+    /// The link of the settings in force (a branch's initial state and start time
+    /// included), after `base` (the page's address).
+    pub fn link(&self, base: &str) -> String {
+        format!(
+            "{base}{}",
+            Link::of(self.preset(), &self.run.label).fragment()
+        )
+    }
+
+    /// Put the link of the settings in force on the clipboard, or say why there is none.
+    fn copy_link(&mut self, ctx: &egui::Context) {
+        let Some(base) = self.host.link_base() else {
+            self.shell.say(
+                "Copy link needs the web app's address: set PENDULAB_WEB_URL to it",
+                true,
+            );
+            return;
+        };
+        let link = self.link(&base);
+        let n = link.len();
+        match self.host.copy(ctx, link) {
+            Ok(()) => self
+                .shell
+                .say(format!("copied the link ({n} characters)"), false),
+            Err(e) => self.shell.say(e, true),
+        }
+    }
+
+    /// What `window.pendulab.state()` returns: the preset's label, the machine, the
+    /// simulated time, the state in the CSV's column order (full precision), the status,
+    /// whether it plays, the speed and the settings in force as preset TOML; with the
+    /// message line's text and the frames drawn (for course pages and tests).
+    pub fn page_state(&self) -> serde_json::Value {
+        let p = self.preset();
+        let n = 2 * p.machine.dof();
+        serde_json::json!({
+            "preset": self.run.label,
+            "machine": p.machine.id,
+            "t": self.run.time,
+            "x": self.run.main.state.as_slice()[..n].to_vec(),
+            "status": self.status_text(),
+            "playing": self.run.playing,
+            "speed": self.run.speed.label(),
+            "settings": p.to_toml(),
+            "message": self.shell.message.as_ref().map(|m| m.0.clone()),
+            "frames": self.shell.frames_drawn,
+            "frame_cpu_ms": self.shell.frame_cpu.map(|c| f64::from(c) * 1e3),
+        })
+    }
+
+    /// The session as eframe stores it (JSON of [`Persisted`]): the user's settings and
+    /// preferences, never a mode.
     pub fn save_state(&self) -> String {
         serde_json::to_string(&Persisted {
-            preset_toml: self.preset.to_toml(),
-            preset_label: self.preset_label.clone(),
-            speed: self.speed,
-            window: self.window,
-            recent: self.recent.clone(),
-            kick: self.params.kick,
-            lessons_done: self.lessons.done.clone(),
+            preset_toml: self.preset().to_toml(),
+            preset_label: self.run.label.clone(),
+            speed: self.shell.chosen_speed,
+            window: self.views.window,
+            recent: self.host.recent().to_vec(),
+            kick: self.panels.params.kick,
+            lessons_done: self.tools.lessons.done.clone(),
         })
         .unwrap_or_default()
     }
 
-    /// The scene of the moment shown (the latest, or the scrubbed one).
-    fn scene_view(&mut self, ui: &mut egui::Ui) -> scene::SceneOutput {
-        let m = self.moment();
-        let trail: Vec<[f64; 2]> = if m.scrubbed {
-            Vec::new()
-        } else {
-            self.trail.iter().copied().collect()
-        };
-        let hint = if m.scrubbed {
-            Some("looking back: Continue from here branches, Play goes on from the end")
-        } else {
-            (!self.playing && self.time == self.preset.start_time && self.history.len() <= 1)
-                .then_some("press Space (or Play) to start; drag the machine to push it")
-        };
-        let mut camera = self.camera;
-        let out = scene::show(
-            ui,
-            &scene::SceneInput {
-                preset: &self.preset,
-                state: m.state,
-                input: m.input,
-                reference: m.reference,
-                trail: &trail,
-                push: m.push,
-                hint,
-                ghost: self.ghost(m.scrubbed.then_some(m.t)),
-                family: &self.family_ghosts(m.t),
-            },
-            &mut camera,
-        );
-        self.camera = camera;
+    /// Just the machine, filling `ui` (recordings of the scene for slides).
+    pub fn scene_only(&mut self, ui: &mut egui::Ui) {
+        self.views.scene_only(ui, &self.run);
+    }
+
+    /// The whole window (not presenting).
+    fn window_ui(&mut self, ui: &mut egui::Ui, marks: &views::Marks) -> Vec<Request> {
+        let ctx = ui.ctx().clone();
+        let mut out = Vec::new();
+        egui::Panel::top("top bar")
+            .frame(self.shell.panel_frame(ui, false))
+            .show(ui, |ui| {
+                out.extend(top_bar::top_bar(
+                    ui,
+                    &self.run,
+                    &mut self.views,
+                    &self.host,
+                    &mut self.tools.record_scene_only,
+                ))
+            });
+        egui::Panel::top("message")
+            .frame(self.shell.panel_frame(ui, false))
+            .show(ui, |ui| {
+                let error = self.run.sim_error.clone();
+                self.shell.message_line(ui, error.as_deref());
+            });
+        let params_open = self.params_open(&ctx);
+        let section_open = self.section_open(&ctx);
+        let width = ctx.content_rect().width();
+        if params_open {
+            let r = egui::Panel::left("parameters")
+                .frame(self.shell.panel_frame(ui, false))
+                .resizable(true)
+                .default_size(300.0_f32.min(0.34 * width))
+                .show(ui, |ui| out.extend(self.panels.params_ui(ui, &self.run)));
+            self.views.drawn.params = Some(r.response.rect);
+        }
+        if section_open {
+            let timing = self.shell.show_timing;
+            let r = egui::Panel::right("section")
+                .frame(self.shell.panel_frame(ui, false))
+                .resizable(true)
+                .default_size(340.0_f32.min(0.36 * width))
+                .show(ui, |ui| {
+                    self.panels
+                        .section_ui(ui, &self.run, &mut self.views, marks, timing)
+                });
+            self.views.drawn.section = Some(r.response.rect);
+        }
+        egui::CentralPanel::default()
+            .frame(self.shell.panel_frame(ui, true))
+            .show(ui, |ui| {
+                self.views.drawn.centre = Some(ui.max_rect());
+                out.extend(self.centre_ui(ui, params_open, section_open, marks));
+            });
         out
     }
 
-    /// The comparison's settings and state at the moment shown (`t`: a scrubbed time).
-    fn ghost(&self, t: Option<f64>) -> Option<(&Preset, State)> {
-        let c = self.compare.as_ref()?;
-        let x = match t {
-            Some(t) => c.history.index_at(t).map(|i| c.history.state_at(i))?,
-            None => c.state,
-        };
-        Some((&c.preset, x))
-    }
-
-    /// Just the machine, filling `ui` (recordings of the scene for slides).
-    pub fn scene_only(&mut self, ui: &mut egui::Ui) {
-        let m = self.moment();
-        let mut camera = self.camera;
-        scene::show(
-            ui,
-            &scene::SceneInput {
-                preset: &self.preset,
-                state: m.state,
-                input: m.input,
-                reference: m.reference,
-                trail: &[],
-                push: m.push,
-                hint: None,
-                ghost: self.ghost(m.scrubbed.then_some(m.t)),
-                family: &[],
-            },
-            &mut camera,
-        );
-        self.camera = camera;
-    }
-
-    /// The preset's description above the scene, in a fixed height so the layout does
-    /// not move when another preset loads.
-    fn description(&self, ui: &mut egui::Ui) {
-        let text = if self.preset.description.is_empty() {
-            self.preset.machine.about
-        } else {
-            &self.preset.description
-        };
-        let h = 2.0 * ui.text_style_height(&egui::TextStyle::Small) + 4.0;
-        let (rect, resp) =
-            ui.allocate_exact_size(egui::vec2(ui.available_width(), h), egui::Sense::hover());
-        let mut child = ui.new_child(egui::UiBuilder::new().max_rect(rect));
-        child.add(egui::Label::new(egui::RichText::new(text).small()).truncate());
-        child.add(
-            egui::Label::new(
-                egui::RichText::new(format!(
-                    "{}: {}",
-                    self.preset.machine.name, self.preset.machine.about
+    /// The centre: tabs and actions, the comparison's line, the description, then the
+    /// scene, scrubber and plots where [`layout::body`] puts them.
+    fn centre_ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        params_open: bool,
+        section_open: bool,
+        marks: &views::Marks,
+    ) -> Vec<Request> {
+        use keys::tip;
+        let mut out = Vec::new();
+        ui.horizontal_wrapped(|ui| {
+            let shown = &mut self.tools.analysis_shown;
+            ui.selectable_value(shown, false, "Live")
+                .on_hover_text(tip(Action::Analysis, "The live run"));
+            ui.selectable_value(shown, true, "Analysis")
+                .on_hover_text(tip(Action::Analysis, "Stability and robustness studies"));
+            ui.separator();
+            // The side panels' tab strip.
+            if ui
+                .selectable_label(params_open, "Parameters")
+                .on_hover_text(tip(Action::ToggleParameters, "Show or hide the parameters"))
+                .clicked()
+            {
+                self.panels.show_params = Some(!params_open);
+            }
+            if ui
+                .selectable_label(self.tools.lessons.open, "Lessons")
+                .on_hover_text(tip(Action::Lessons, "Guided steps through the method"))
+                .clicked()
+            {
+                out.push(Request::Act(Action::Lessons));
+            }
+            if ui
+                .selectable_label(self.tools.inspector.open, "Decision")
+                .on_hover_text(tip(
+                    Action::Inspector,
+                    "Inside a decision: the cost over the box, the family, the prediction",
                 ))
-                .small()
-                .weak(),
-            )
-            .truncate(),
-        );
-        resp.on_hover_text(format!("{text}\n\n{}", self.preset.machine.source));
-    }
-}
-
-/// Has a run converged: its section settled on the targets, and (for one target) the
-/// machine is near it now too?
-pub fn converged(preset: &Preset, history: &History, state: &State) -> bool {
-    let m = preset.targets().len().max(1);
-    let sec = &history.section;
-    let Some(t) = preset.targets().get((sec.len() + m - 1) % m) else {
-        return false;
-    };
-    let n = preset.machine.n_eta();
-    let mut e = pendulab_core::model::eta(state) - t.eta();
-    if !preset.limits().angles_bounded {
-        for i in (0..n).step_by(2) {
-            e[i] = pendulab_core::control::wrap_angle(e[i]);
-        }
-    }
-    let now = pendulab_core::control::q_norm(&preset.eta_q(), &e, n);
-    let tol = preset.simulation.tolerance;
-    let near = m > 1 || now < 10.0 * tol;
-    let errors: Vec<f64> = sec
-        .iter()
-        .rev()
-        .take(m + 1)
-        .rev()
-        .map(|p| p.eta_error_q)
-        .collect();
-    preset.controller.kind != ControllerKind::None && near && stats::settled(&errors, m, tol)
-}
-
-/// The LQR of a preset, kept until its controller or model changes (solving its Riccati
-/// equation every frame would be wasteful).
-#[derive(Default)]
-pub struct LqrCache {
-    key: String,
-    value: Option<Result<pendulab_core::control::Lqr, String>>,
-}
-
-impl LqrCache {
-    /// The preset's LQR, if it runs one (an error says why there is none).
-    pub fn get(&mut self, preset: &Preset) -> Option<&Result<pendulab_core::control::Lqr, String>> {
-        if !preset.uses_lqr() {
-            return None;
-        }
-        let key = format!(
-            "{:?}{:?}{:?}",
-            preset.controller, preset.model, preset.plant
-        );
-        if self.value.is_none() || key != self.key {
-            self.key = key;
-            self.value = Some(preset.build_lqr().map_err(|(_, e)| e));
-        }
-        self.value.as_ref()
-    }
-}
-
-/// One run's controller figures: the last decision of an NMPC, the gain and closed-loop
-/// eigenvalues of an LQR, a swing-up's mode.
-fn run_figures(
-    ui: &mut egui::Ui,
-    preset: &Preset,
-    history: &History,
-    lqr: Option<&Result<pendulab_core::control::Lqr, String>>,
-    show_timing: bool,
-    title: Option<(&str, egui::Color32)>,
-) {
-    if let Some((t, c)) = title {
-        ui.label(egui::RichText::new(t).color(c).strong());
-    }
-    let kind = preset.controller.kind;
-    ui.label(format!("controller: {}", kind.name()));
-    if kind == ControllerKind::SwingUp {
-        let state = match history.switches.last() {
-            Some(s) if s.to == pendulab_core::control::Mode::Catch => {
-                format!(
-                    "caught at t = {:.3} s ({})",
-                    s.t,
-                    preset.controller.catch.name()
-                )
+                .clicked()
+            {
+                out.push(Request::Act(Action::Inspector));
             }
-            Some(s) => format!("swinging again since t = {:.3} s", s.t),
-            None => "swinging (energy shaping)".to_string(),
-        };
-        ui.monospace(state);
-        if history.switches.len() > 1 {
-            ui.label(format!("{} switches", history.switches.len()));
-        }
-    }
-    if let Some(l) = lqr {
-        match l {
-            Ok(l) => {
-                let names = preset.machine.state_names();
-                let k: Vec<String> = names
-                    .iter()
-                    .enumerate()
-                    .map(|(i, name)| format!("{name} {:+.3e}", l.k[i]))
-                    .collect();
-                ui.label("gain K (u = u_f - K (x - x_f))");
-                ui.add(egui::Label::new(egui::RichText::new(k.join("  ")).monospace()).wrap());
-                let eig: Vec<String> = l
-                    .eigenvalues
-                    .iter()
-                    .map(|(re, im)| {
-                        if im.abs() < 1e-9 {
-                            format!("{re:.3}")
-                        } else {
-                            format!("{re:.3}{im:+.3}i")
-                        }
-                    })
-                    .collect();
-                ui.label("closed-loop eigenvalues");
-                ui.add(egui::Label::new(egui::RichText::new(eig.join("  ")).monospace()).wrap());
+            if ui
+                .selectable_label(section_open, "Section")
+                .on_hover_text(tip(
+                    Action::ToggleSection,
+                    "Show or hide the Poincare section and the solver",
+                ))
+                .clicked()
+            {
+                self.panels.show_section = Some(!section_open);
             }
-            Err(e) => {
-                ui.colored_label(egui::Color32::from_rgb(230, 70, 70), format!("no LQR: {e}"));
-            }
-        }
-    }
-    let decisions: Vec<_> = history.section.iter().filter_map(|s| s.decision).collect();
-    let Some(last) = decisions.last() else {
-        if preset.uses_nmpc() {
-            ui.label("no NMPC decision yet");
-        }
-        return;
-    };
-    let unit = preset.machine.actuated().unit();
-    let p: Vec<String> = (0..last.n_params)
-        .map(|i| format!("{:+.5}", last.p[i]))
-        .collect();
-    let mut times: Vec<f64> = decisions.iter().map(|d| d.solve_us).collect();
-    let max = times.iter().copied().fold(0.0, f64::max);
-    let median = stats::median(&mut times);
-    egui::Grid::new(ui.next_auto_id())
-        .num_columns(2)
-        .show(ui, |ui| {
-            ui.label(format!("p ({unit})"));
-            ui.monospace(p.join(" "));
-            ui.end_row();
-            ui.label("cost");
-            ui.monospace(format!("{:.3e}", last.cost));
-            ui.end_row();
-            ui.label("iterations");
-            ui.monospace(format!(
-                "{} ({} predictions)",
-                last.iterations, last.evaluations
-            ));
-            ui.end_row();
-            ui.label("solve time");
-            if show_timing {
-                ui.monospace(format!(
-                    "{:.1} us (median {:.1}, max {:.1})",
-                    last.solve_us, median, max
-                ));
+            ui.separator();
+            let preset = self.run.preset();
+            let about = if preset.description.is_empty() {
+                preset.machine.about.to_string()
             } else {
-                ui.monospace("not shown in headless renders");
+                preset.description.clone()
+            };
+            ui.add(egui::Label::new(RichText::new(&preset.name).strong()).truncate())
+                .on_hover_text(about);
+            ui.separator();
+            let kick = self.panels.params.kick;
+            let what = format!("{kick} N m on the first unactuated joint for 50 ms");
+            if ui
+                .button("kick <")
+                .on_hover_text(tip(Action::KickLeft, &what))
+                .clicked()
+            {
+                out.push(Request::Act(Action::KickLeft));
             }
-            ui.end_row();
-            ui.label("decisions");
-            ui.monospace(format!("{}", decisions.len()));
-            ui.end_row();
+            if ui
+                .button("kick >")
+                .on_hover_text(tip(Action::KickRight, &what))
+                .clicked()
+            {
+                out.push(Request::Act(Action::KickRight));
+            }
+            if ui
+                .button("Compare with...")
+                .on_hover_text(tip(
+                    Action::Compare,
+                    "Run a second controller beside this one, from the same state",
+                ))
+                .clicked()
+            {
+                out.push(Request::Act(Action::Compare));
+            }
         });
-}
+        if let Some(c) = &self.run.compare {
+            let colour = crate::palette::RUN_COLOURS[1];
+            ui.horizontal_wrapped(|ui| {
+                ui.label(
+                    RichText::new("this run")
+                        .color(crate::palette::RUN_COLOURS[0])
+                        .strong(),
+                );
+                ui.label(RichText::new(self.run.status_text()).small());
+                ui.label("vs");
+                ui.label(RichText::new(&c.label).color(colour).strong())
+                    .on_hover_text(c.with.join(", "));
+                ui.label(
+                    RichText::new(c.view.status_text(self.run.playing))
+                        .small()
+                        .color(colour),
+                );
+                if ui.small_button("stop comparing").clicked() {
+                    out.push(Request::StopComparing);
+                }
+            });
+        }
+        if self.tools.analysis_shown {
+            let (case, export) = self.tools.analysis.ui(ui, self.run.preset());
+            if export {
+                out.push(Request::File(FileAction::ExportStudy));
+            }
+            if let Some(case) = case {
+                // A clicked cell becomes the live run.
+                out.push(Request::Load(Box::new(case), "analysis case".into()));
+                self.tools.analysis_shown = false;
+            }
+            return out;
+        }
+        let window = ui.ctx().content_rect().size();
+        // A short window keeps its height for the scene (the name's tooltip has it).
+        if window.y >= 560.0 {
+            views::description(ui, self.run.preset());
+        }
+        let area = ui.available_rect_before_wrap();
+        let body = layout::body(area, window, 4);
+        out.extend(self.views.body_ui(
+            ui,
+            &self.run,
+            &body,
+            PlotKind::fitting(body.n_plots),
+            true,
+            marks,
+        ));
+        out
+    }
 
-/// The default preset (the first shipped one).
-pub fn default_preset() -> Preset {
-    Preset::from_toml(SHIPPED[0].text, SHIPPED[0].name, &[]).expect("shipped presets are valid")
+    /// Presentation mode: the preset's name and description as a caption, the scene
+    /// and two plots, the time and status; Esc leaves.
+    fn presentation_ui(&mut self, ui: &mut egui::Ui, marks: &views::Marks) -> Vec<Request> {
+        let mut out = Vec::new();
+        egui::CentralPanel::default()
+            .frame(self.shell.panel_frame(ui, true))
+            .show(ui, |ui| {
+                self.views.drawn.centre = Some(ui.max_rect());
+                let preset = self.run.preset();
+                let text = if preset.description.is_empty() {
+                    preset.machine.about.to_string()
+                } else {
+                    preset.description.clone()
+                };
+                ui.horizontal(|ui| {
+                    ui.label(RichText::new(&preset.name).heading().strong());
+                    ui.label(
+                        RichText::new(format!(
+                            "t = {:.2} s   {}",
+                            self.run.time,
+                            self.run.status_text()
+                        ))
+                        .heading()
+                        .monospace(),
+                    );
+                });
+                ui.add(egui::Label::new(RichText::new(text).size(15.0)).wrap());
+                ui.add_space(4.0);
+                let mut area = ui.available_rect_before_wrap();
+                area.max.y -= 18.0;
+                let window = ui.ctx().content_rect().size();
+                let body = layout::body(area, window, 2);
+                let kinds = if body.n_plots >= 2 {
+                    vec![PlotKind::Unactuated, PlotKind::Input]
+                } else {
+                    vec![PlotKind::Unactuated]
+                };
+                out.extend(
+                    self.views
+                        .body_ui(ui, &self.run, &body, kinds, false, marks),
+                );
+                ui.painter().text(
+                    egui::pos2(area.left(), area.bottom() + 2.0),
+                    egui::Align2::LEFT_TOP,
+                    "Esc leaves presentation   Space play/pause   R reset   ? keys",
+                    egui::FontId::proportional(11.0),
+                    ui.visuals().weak_text_color(),
+                );
+            });
+        out
+    }
 }
 
 impl eframe::App for PendulabApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
-        self.frame_cpu = frame.info().cpu_usage;
+        self.shell.frame_cpu = frame.info().cpu_usage;
         #[cfg(target_arch = "wasm32")]
         web::PAGE_CTX.with(|c| {
             if c.borrow().is_none() {
@@ -1192,67 +1086,61 @@ impl eframe::App for PendulabApp {
             }
         });
         self.absorb();
-        self.poll_saves();
-        for msg in self
-            .inbox
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .drain(..)
-        {
-            self.message = Some(msg);
-        }
-        // Crossing the width at which the side panels fit resets the user's choice.
-        let wide = Self::wide(&ctx);
-        if self.last_wide != Some(wide) {
-            self.last_wide = Some(wide);
-            self.show_params = None;
-            self.show_section = None;
-        }
-        self.keyboard(&ctx);
-        self.prompt_ui(&ctx);
-        self.compare_prompt_ui(&ctx);
-        self.keys_overlay(&ctx);
-        self.drawn = Drawn {
+        let arrived = self.host.ui(&ctx);
+        self.handle(&ctx, arrived);
+        self.panels.follow_width(&ctx);
+        let keyed = self.keyboard(&ctx);
+        self.handle(&ctx, keyed);
+        let prompted = self.tools.prompts(&ctx, &self.run);
+        self.handle(&ctx, prompted);
+        self.views.drawn = Drawn {
             window: ctx.content_rect(),
             ..Drawn::default()
         };
-
-        if self.present {
-            self.presentation_ui(ui);
+        let marks = self.tools.inspector.marks(self.moment().t);
+        let asked = if self.shell.present {
+            self.presentation_ui(ui, &marks)
         } else {
-            self.window_ui(ui);
-            self.lessons_window(&ctx);
-            self.inspector_window(&ctx);
+            let mut out = self.window_ui(ui, &marks);
+            out.extend(self.tools.windows(
+                &ctx,
+                &self.run,
+                self.views.scrub,
+                self.shell.show_timing,
+            ));
+            out
+        };
+        if !asked.is_empty() {
+            ctx.request_repaint();
         }
+        self.handle(&ctx, asked);
 
-        if let Some(r) = self.recording.as_mut().filter(|r| r.is_running()) {
-            let ppp = ctx.pixels_per_point();
-            let crop = self.scene_rect.map(|r| {
-                egui::Rect::from_min_max(
-                    (r.min.to_vec2() * ppp).to_pos2(),
-                    (r.max.to_vec2() * ppp).to_pos2(),
-                )
-            });
-            r.tick(&ctx, self.time, crop);
+        let ppp = ctx.pixels_per_point();
+        let crop = self.views.drawn.scene.map(|r| {
+            egui::Rect::from_min_max(
+                (r.min.to_vec2() * ppp).to_pos2(),
+                (r.max.to_vec2() * ppp).to_pos2(),
+            )
+        });
+        self.host.tick_recording(&ctx, self.run.time, crop);
+        if self.run.playing
+            && matches!(
+                self.run.link(),
+                SimLink::Inline { .. } | SimLink::Sliced { .. }
+            )
+        {
             ctx.request_repaint();
         }
-        #[cfg(not(target_arch = "wasm32"))]
-        if !self.saving.is_empty() {
-            ctx.request_repaint_after(std::time::Duration::from_millis(100));
+        if let Some(s) = self.shell.frame_stats.as_mut() {
+            s.frame(self.run.time, self.run.playing);
         }
-        if self.playing && matches!(self.link, SimLink::Inline { .. } | SimLink::Sliced { .. }) {
-            ctx.request_repaint();
-        }
-        if let Some(s) = self.frame_stats.as_mut() {
-            s.frame(self.time, self.playing);
-        }
-        let governed = self.playing && self.speed != Speed::Max;
-        if let Some(g) = self.governor.as_mut() {
+        let governed = self.run.playing && self.run.speed != Speed::Max;
+        if let Some(g) = self.shell.governor.as_mut() {
             g.frame(governed);
         }
-        self.frames_drawn += 1;
-        #[cfg(target_arch = "wasm32")]
-        self.publish_page_state();
+        self.shell.frames_drawn += 1;
+        let state = self.page_state();
+        self.host.publish(&state);
     }
 
     fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
@@ -1264,6 +1152,13 @@ impl eframe::App for PendulabApp {
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         storage.set_string(STORAGE_KEY, self.save_state());
+        #[cfg(not(target_arch = "wasm32"))]
+        self.shell.unstore_presentation(storage);
+    }
+
+    fn persist_egui_memory(&self) -> bool {
+        // Presentation's zoom is not the user's: `save` stores the zoom before it.
+        !self.shell.present
     }
 }
 
@@ -1335,13 +1230,13 @@ mod tests {
     fn the_session_round_trips_garbage_is_ignored_and_max_speed_is_not_restored() {
         let mut app =
             PendulabApp::headless(Preset::load("ecp505-robust", &[]).unwrap(), "ecp505-robust");
-        app.speed = Speed::Times(2.0);
-        app.window = Window::Last(30);
+        app.set_speed(Speed::Times(2.0));
+        app.views.window = plots::Window::Last(30);
         let text = app.save_state();
         let (preset, stored) = restore(&text).expect("a saved session restores");
-        assert_eq!(preset, app.preset);
+        assert_eq!(&preset, app.preset());
         assert_eq!(stored.start_speed(), Speed::Times(2.0));
-        assert_eq!(stored.window, Window::Last(30));
+        assert_eq!(stored.window, plots::Window::Last(30));
         assert!(restore("not json").is_none());
         let broken = text.replace("m1 = 0.18", "m1 = -1.0");
         assert_ne!(broken, text);
@@ -1349,7 +1244,7 @@ mod tests {
             restore(&broken).is_none(),
             "an invalid stored preset is refused"
         );
-        app.speed = Speed::Max;
+        app.set_speed(Speed::Max);
         let (_, stored) = restore(&app.save_state()).unwrap();
         assert_eq!(stored.speed, Speed::Max);
         assert_eq!(
@@ -1357,5 +1252,29 @@ mod tests {
             Speed::Times(1.0),
             "a session never restarts at max speed"
         );
+    }
+
+    #[test]
+    fn a_link_played_until_a_time_holds_the_state_run_gives_there() {
+        let mut app = PendulabApp::headless(default_preset(), "x");
+        app.open_link("#preset=ecp505-disturbance&until=2.5")
+            .unwrap();
+        for _ in 0..1000 {
+            app.absorb_now();
+            if !app.inline_worker().unwrap().running_until() {
+                break;
+            }
+        }
+        app.absorb_now();
+        let p = pendulab_core::preset::Preset::load("ecp505-disturbance", &[]).unwrap();
+        let mut sim = p.build();
+        let mut rec = pendulab_core::Records::default();
+        sim.run_until(2.5, &mut rec);
+        assert_eq!(app.time(), sim.time());
+        let s = app.page_state();
+        let x: Vec<f64> = serde_json::from_value(s["x"].clone()).unwrap();
+        assert_eq!(x, sim.state().as_slice()[..4].to_vec(), "bit for bit");
+        assert_eq!(s["playing"], false);
+        assert_eq!(s["preset"], "ecp505-disturbance");
     }
 }

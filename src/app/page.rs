@@ -3,8 +3,7 @@
 //! link of the settings in force (*Copy link*). Plain code, the same on every target, so
 //! the desktop tests it too.
 
-use super::worker::Command;
-use super::{Launch, PendulabApp, Speed};
+use super::worker::Speed;
 use pendulab_lab::link::Link;
 
 /// How a window opens from a link's fragment: its preset, play, speed and `until`; a
@@ -20,7 +19,7 @@ pub fn launch_from_link(fragment: &str) -> Launch {
         // experiment, and the page says which one it shows instead.
         Err(why) => Launch {
             preset: Some((
-                super::default_preset(),
+                default_preset(),
                 pendulab_core::preset::SHIPPED[0].name.to_string(),
             )),
             message: Some(format!(
@@ -31,8 +30,35 @@ pub fn launch_from_link(fragment: &str) -> Launch {
     }
 }
 
+/// The default preset (the first shipped one).
+pub fn default_preset() -> pendulab_core::preset::Preset {
+    pendulab_core::preset::Preset::from_toml(
+        pendulab_core::preset::SHIPPED[0].text,
+        pendulab_core::preset::SHIPPED[0].name,
+        &[],
+    )
+    .expect("shipped presets are valid")
+}
+
+/// How a window opens (`pendulab app`, a link): a preset, playing or not, at a speed.
+#[derive(Default)]
+pub struct Launch {
+    /// The preset and its label (none: the last session, or the default).
+    pub preset: Option<(pendulab_core::preset::Preset, String)>,
+    /// Start playing at once.
+    pub play: bool,
+    /// Speed to start at.
+    pub speed: Option<Speed>,
+    /// Start in presentation mode.
+    pub present: bool,
+    /// Play to this simulated time at once and pause there (a link's `until`).
+    pub until: Option<f64>,
+    /// A message for the message line (why a link could not be opened).
+    pub message: Option<String>,
+}
+
 /// The launch a fragment asks for, or why it cannot be.
-fn opened(fragment: &str) -> Result<(Launch, Link), String> {
+pub fn opened(fragment: &str) -> Result<(Launch, Link), String> {
     let link = Link::parse(fragment)?;
     let (preset, label) = link.preset().map_err(|e| e.to_string())?;
     let speed = link.speed.as_deref().map(parse_speed).transpose()?;
@@ -62,108 +88,6 @@ pub fn parse_speed(text: &str) -> Result<Speed, String> {
     }
 }
 
-/// The address links start with: the page's own (without its fragment) on the web, the
-/// site's address the user gave (`PENDULAB_WEB_URL`) on the desktop.
-pub fn link_base() -> Option<String> {
-    #[cfg(target_arch = "wasm32")]
-    {
-        let l = web_sys::window()?.location();
-        let href = l.href().ok()?;
-        Some(href.split('#').next().unwrap_or(&href).to_string())
-    }
-    #[cfg(not(target_arch = "wasm32"))]
-    {
-        pendulab_lab::link::web_base()
-    }
-}
-
-impl PendulabApp {
-    /// Open a link's fragment in this window, as a fresh run; one that cannot be opened
-    /// opens the default preset, and the reason goes to the message line.
-    pub fn open_link(&mut self, fragment: &str) -> Result<(), String> {
-        match opened(fragment) {
-            Ok((launch, _)) => {
-                let (preset, label) = launch.preset.expect("a link names a preset");
-                self.scrub = None;
-                self.preset_label = label;
-                self.reset_to(preset);
-                if let Some(s) = launch.speed {
-                    self.speed = s;
-                    self.send(Command::Speed(s));
-                }
-                if let Some(t) = launch.until {
-                    self.send(Command::RunUntil(t));
-                    self.playing = true;
-                } else if launch.play {
-                    self.send(Command::Play);
-                    self.playing = true;
-                }
-                self.message = Some((format!("opened the link ({})", self.preset_label), false));
-                Ok(())
-            }
-            Err(why) => {
-                let d = super::default_preset();
-                self.preset_label = pendulab_core::preset::SHIPPED[0].name.to_string();
-                self.reset_to(d);
-                let msg =
-                    format!("the link could not be opened ({why}): showing the default preset");
-                self.message = Some((msg.clone(), true));
-                Err(msg)
-            }
-        }
-    }
-
-    /// The link of the settings in force (a branch's initial state and start time
-    /// included), after `base` (the page's address).
-    pub fn link(&self, base: &str) -> String {
-        format!(
-            "{base}{}",
-            Link::of(&self.preset, &self.preset_label).fragment()
-        )
-    }
-
-    /// Put the link of the settings in force on the clipboard, or say why there is none.
-    pub fn copy_link(&mut self, ctx: &egui::Context) {
-        match link_base() {
-            Some(base) => {
-                let link = self.link(&base);
-                ctx.copy_text(link.clone());
-                self.message = Some((
-                    format!("copied the link ({} characters)", link.len()),
-                    false,
-                ));
-            }
-            None => {
-                self.message = Some((
-                    "Copy link needs the web app's address: set PENDULAB_WEB_URL to it".into(),
-                    true,
-                ))
-            }
-        }
-    }
-
-    /// What `window.pendulab.state()` returns: the preset's label, the machine, the
-    /// simulated time, the state in the CSV's column order (full precision), the status,
-    /// whether it plays, the speed and the settings in force as preset TOML; with the
-    /// message line's text and the frames drawn (for course pages and tests).
-    pub fn page_state(&self) -> serde_json::Value {
-        let n = 2 * self.preset.machine.dof();
-        serde_json::json!({
-            "preset": self.preset_label,
-            "machine": self.preset.machine.id,
-            "t": self.time,
-            "x": self.state.as_slice()[..n].to_vec(),
-            "status": self.status_text(),
-            "playing": self.playing,
-            "speed": self.speed.label(),
-            "settings": self.preset.to_toml(),
-            "message": self.message.as_ref().map(|m| m.0.clone()),
-            "frames": self.frames_drawn,
-            "frame_cpu_ms": self.frame_cpu.map(|c| f64::from(c) * 1e3),
-        })
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -174,7 +98,7 @@ mod tests {
         let (p, label) = l.preset.unwrap();
         assert_eq!(
             (label.as_str(), &p),
-            ("ecp505-stabilize", &super::super::default_preset())
+            ("ecp505-stabilize", &default_preset())
         );
         assert!(!l.play);
         let m = l.message.unwrap();
@@ -197,29 +121,5 @@ mod tests {
             .message
             .unwrap()
             .contains("speed=100"));
-    }
-
-    #[test]
-    fn a_link_played_until_a_time_holds_the_state_run_gives_there() {
-        let mut app = PendulabApp::headless(super::super::default_preset(), "x");
-        app.open_link("#preset=ecp505-disturbance&until=2.5")
-            .unwrap();
-        for _ in 0..1000 {
-            app.absorb_batches_now();
-            if !app.inline_worker().unwrap().running_until() {
-                break;
-            }
-        }
-        app.absorb_batches_now();
-        let p = pendulab_core::preset::Preset::load("ecp505-disturbance", &[]).unwrap();
-        let mut sim = p.build();
-        let mut rec = pendulab_core::Records::default();
-        sim.run_until(2.5, &mut rec);
-        assert_eq!(app.time, sim.time());
-        let s = app.page_state();
-        let x: Vec<f64> = serde_json::from_value(s["x"].clone()).unwrap();
-        assert_eq!(x, sim.state().as_slice()[..4].to_vec(), "bit for bit");
-        assert_eq!(s["playing"], false);
-        assert_eq!(s["preset"], "ecp505-disturbance");
     }
 }

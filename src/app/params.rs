@@ -3,8 +3,10 @@
 
 use egui::{Color32, RichText, Ui};
 use pendulab_core::disturbance::{Disturbance, DisturbanceKind};
-use pendulab_core::family::MAX_PARAMS;
-use pendulab_core::preset::{CatchKind, ControllerKind, Preset, PresetError};
+use pendulab_core::preset::settings::{
+    described, Domain, Per, Setting, Uses, Value, Widget, SETTINGS,
+};
+use pendulab_core::preset::{ControllerKind, Preset, PresetError};
 use pendulab_core::Target;
 use std::collections::HashMap;
 
@@ -20,16 +22,6 @@ pub enum Change {
     /// Initial state (acts on Reset).
     Initial(Box<Preset>),
 }
-
-/// One swing-up field: key, label, unit, help, value, and how to set it.
-type SwingField = (
-    &'static str,
-    &'static str,
-    &'static str,
-    &'static str,
-    f64,
-    fn(&mut Preset, f64),
-);
 
 /// Edit buffers and errors of the panel's text fields.
 #[derive(Default)]
@@ -196,281 +188,267 @@ impl ParamsPanel {
         }
     }
 
-    /// A numeric controller field: edit, validate, queue.
-    #[allow(clippy::too_many_arguments)]
-    fn controller_num(
+    /// The controller's fields, drawn from their description
+    /// ([`pendulab_core::preset::settings`]) in its order: those the controller in force
+    /// reads, each with its widget; the targets last.
+    fn controller_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
+        let mut seen: Vec<Uses> = Vec::new();
+        for s in SETTINGS
+            .iter()
+            .filter(|s| s.key.starts_with("controller.") && s.uses.applies(applied))
+        {
+            if s.widget == Widget::None {
+                continue;
+            }
+            if !seen.contains(&s.uses) {
+                seen.push(s.uses);
+                self.group_header(ui, s.uses, applied, changes);
+            }
+            match s.widget {
+                Widget::Own if s.key == "controller.targets" => {
+                    self.targets_ui(ui, applied, changes)
+                }
+                Widget::Own | Widget::Text => self.setting_text(ui, s, applied, changes),
+                Widget::Radio => self.setting_radio(ui, s, applied, changes),
+                Widget::Slider | Widget::Drag => self.setting_whole(ui, s, applied, changes),
+                Widget::Check => self.setting_check(ui, s, applied, changes),
+                Widget::LogSlider => self.setting_log(ui, s, applied, changes),
+                Widget::None => {}
+            }
+        }
+    }
+
+    /// What starts a group of the controller's fields: the swing-up's law, the LQR's
+    /// (with its defaults), the NMPC that catches a swing-up.
+    fn group_header(
         &mut self,
         ui: &mut Ui,
+        uses: Uses,
         applied: &Preset,
         changes: &mut Vec<Change>,
-        (key, label, unit, tip): (&str, &str, &str, &str),
-        value: f64,
-        set: impl FnOnce(&mut Preset, f64),
     ) {
-        if let Some(v) = self.num(ui, key, label, unit, tip, value) {
-            let mut p = applied.clone();
-            set(&mut p, v);
-            self.push(key, p, changes);
+        let swinging = applied.controller.kind == ControllerKind::SwingUp;
+        match uses {
+            Uses::SwingUp => {
+                ui.separator();
+                ui.label(
+                    "Swing-up: v = a sat(k (E_p - E_up) / dE sign(w)) - kp_s (q_a - q_a_f) - kd_s q_a'",
+                );
+            }
+            Uses::Lqr => {
+                ui.separator();
+                let set = applied.controller.lqr_q.is_some() || applied.controller.lqr_r.is_some();
+                ui.horizontal(|ui| {
+                    ui.label(if swinging {
+                        "The LQR that catches: u = u_f - K (x - x_f)"
+                    } else {
+                        "LQR: u = u_f - K (x - x_f)"
+                    });
+                    if set
+                        && ui
+                            .small_button("defaults")
+                            .on_hover_text(described("controller.lqr_q").default)
+                            .clicked()
+                    {
+                        let mut p = applied.clone();
+                        (described("controller.lqr_q").set)(&mut p, Value::Unset);
+                        (described("controller.lqr_r").set)(&mut p, Value::Unset);
+                        self.push("controller.lqr_q", p, changes);
+                    }
+                });
+            }
+            Uses::Nmpc if swinging => {
+                ui.label(RichText::new("The NMPC that catches:").small());
+            }
+            _ => {}
         }
     }
 
-    fn controller_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
-        let c = &applied.controller;
+    /// The tooltip of a setting: what it is, its range and rule.
+    fn tip(s: &Setting, m: &pendulab_core::MachineSpec) -> String {
+        let rule = if s.rule.is_empty() {
+            String::new()
+        } else {
+            format!("; {}", s.rule)
+        };
+        format!("{} Range {}{rule}.", s.help, s.range_on(m))
+    }
+
+    /// A setting's value with one entry changed (`entry`) or whole.
+    fn edited(s: &Setting, applied: &Preset, entry: Option<usize>, v: Value) -> Preset {
+        let mut p = applied.clone();
+        let value = match (entry, (s.get)(applied), v) {
+            (Some(i), Value::Numbers(mut list), Value::Number(x)) => {
+                if let Some(e) = list.get_mut(i) {
+                    *e = x;
+                }
+                Value::Numbers(list)
+            }
+            (_, _, v) => v,
+        };
+        (s.set)(&mut p, value);
+        p
+    }
+
+    /// A number (or each entry of a list) in a text field.
+    fn setting_text(
+        &mut self,
+        ui: &mut Ui,
+        s: &Setting,
+        applied: &Preset,
+        changes: &mut Vec<Change>,
+    ) {
         let m = applied.machine;
+        let unit = s.unit.on(m);
+        let tip = Self::tip(s, m);
+        match (s.get)(applied) {
+            Value::Numbers(list) => {
+                let n = list.len();
+                let per = match s.domain {
+                    Domain::Numbers { per, .. } => per,
+                    _ => Per::State,
+                };
+                for (i, v) in list.iter().enumerate() {
+                    let key = format!("{}[{i}]", s.key);
+                    let label = per.label(s.label, i, n, m);
+                    if let Some(x) = self.num(ui, &key, &label, &unit, &tip, *v) {
+                        let p = Self::edited(s, applied, Some(i), Value::Number(x));
+                        self.push(&key, p, changes);
+                    }
+                }
+            }
+            v => {
+                if let Some(x) = v
+                    .number()
+                    .and_then(|v| self.num(ui, s.key, s.label, &unit, &tip, v))
+                {
+                    let p = Self::edited(s, applied, None, Value::Number(x));
+                    self.push(s.key, p, changes);
+                }
+            }
+        }
+    }
+
+    /// One radio button per word (a controller kind only where the machine has it).
+    fn setting_radio(
+        &mut self,
+        ui: &mut Ui,
+        s: &Setting,
+        applied: &Preset,
+        changes: &mut Vec<Change>,
+    ) {
+        let Domain::Word(words) = s.domain else {
+            return;
+        };
+        let Value::Word(now) = (s.get)(applied) else {
+            return;
+        };
+        let tip = Self::tip(s, applied.machine);
+        let mut chosen = now;
         ui.horizontal_wrapped(|ui| {
-            ui.label("kind").on_hover_text(
-                "nmpc: the paper's controller; lqr: u = u_f - K (x - x_f) on the linearisation at the first target; swing-up: energy shaping from hanging, then a catch controller; none: u = 0. A new kind takes effect on Reset.",
-            );
-            let mut kind = c.kind;
-            for k in ControllerKind::ALL {
-                if k == ControllerKind::SwingUp && !m.can_swing_up() {
+            ui.label(s.label).on_hover_text(&tip);
+            for w in words {
+                if s.key == "controller.kind"
+                    && *w == ControllerKind::SwingUp.name()
+                    && !applied.machine.can_swing_up()
+                {
                     continue;
                 }
-                ui.radio_value(&mut kind, k, k.name());
-            }
-            if kind != c.kind {
-                let mut p = applied.clone();
-                p.controller.kind = kind;
-                self.push("controller.kind", p, changes);
+                ui.radio_value(&mut chosen, *w, *w);
             }
         });
-        let tau_tip = if applied.uses_nmpc() {
-            "Decision period: time between decision instants t_k (a whole number of plant steps, more than two)."
-        } else {
-            "Period of the Poincare section: the state is marked every tau_c (a whole number of plant steps, more than two)."
-        };
-        self.controller_num(
-            ui,
-            applied,
-            changes,
-            ("controller.tau_c", "tau_c", "s", tau_tip),
-            c.tau_c,
-            |p, v| p.controller.tau_c = v,
-        );
-        if c.kind == ControllerKind::None {
-            return;
+        if chosen != now {
+            let p = Self::edited(s, applied, None, Value::Word(chosen));
+            self.push(s.key, p, changes);
         }
-        if c.kind == ControllerKind::SwingUp {
-            self.swing_ui(ui, applied, changes);
-        }
-        if applied.uses_lqr() {
-            self.lqr_ui(ui, applied, changes);
-        }
-        if applied.uses_nmpc() {
-            self.nmpc_ui(ui, applied, changes);
-        } else {
-            self.q_ui(ui, applied, changes);
-        }
-        self.targets_ui(ui, applied, changes);
     }
 
-    /// The NMPC's own fields.
-    fn nmpc_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
-        let c = &applied.controller;
-        let m = applied.machine;
-        let qa = m.actuated();
-        if c.kind == ControllerKind::SwingUp {
-            ui.label(RichText::new("The NMPC that catches:").small());
-        }
+    /// A whole number: a slider over a short range, else a drag value. Neither clamps
+    /// a value the user did not edit (a preset's 2000 prediction steps stay 2000).
+    fn setting_whole(
+        &mut self,
+        ui: &mut Ui,
+        s: &Setting,
+        applied: &Preset,
+        changes: &mut Vec<Change>,
+    ) {
+        let (Domain::Whole { lo, hi }, Some(now)) = (s.domain, (s.get)(applied).whole()) else {
+            return;
+        };
+        let tip = Self::tip(s, applied.machine);
+        let mut v = now;
         ui.horizontal(|ui| {
-            let l = ui.label("np").on_hover_text(format!(
-                "Number of free trajectory parameters p (fewer than {}: contraction; {}: dead-beat on the section).",
-                m.n_eta(),
-                m.n_eta()
-            ));
-            let mut np = c.n_params;
-            ui.add(egui::Slider::new(&mut np, 1..=MAX_PARAMS)).labelled_by(l.id);
-            if np != c.n_params {
-                let mut p = applied.clone();
-                p.controller.n_params = np;
-                self.push("controller.n_params", p, changes);
+            let l = ui.label(s.label).on_hover_text(&tip);
+            let edited = if s.widget == Widget::Slider {
+                ui.add(egui::Slider::new(&mut v, lo..=hi).clamping(egui::SliderClamping::Edits))
+            } else {
+                ui.add(
+                    egui::DragValue::new(&mut v)
+                        .range(lo..=hi)
+                        .clamp_existing_to_range(false),
+                )
+            }
+            .labelled_by(l.id)
+            .changed();
+            if edited && v != now {
+                let p = Self::edited(s, applied, None, Value::Whole(v));
+                self.push(s.key, p, changes);
             }
         });
-        self.controller_num(
-            ui,
-            applied,
-            changes,
-            (
-                "controller.p_bound",
-                "p_bound",
-                qa.unit(),
-                "Half-width of the parameter box: |p_i| <= p_bound.",
-            ),
-            c.p_bound,
-            |p, v| p.controller.p_bound = v,
-        );
-        self.q_ui(ui, applied, changes);
-        self.controller_num(
-            ui,
-            applied,
-            changes,
-            (
-                "controller.kp",
-                "kp",
-                "1/s^2",
-                "Tracking stiffness of v = q_a_ref'' + kd (q_a_ref' - q_a') + kp (q_a_ref - q_a).",
-            ),
-            c.kp,
-            |p, v| p.controller.kp = v,
-        );
-        self.controller_num(
-            ui,
-            applied,
-            changes,
-            ("controller.kd", "kd", "1/s", "Tracking damping."),
-            c.kd,
-            |p, v| p.controller.kd = v,
-        );
-        ui.horizontal(|ui| {
-            let l = ui
-                .label("prediction steps")
-                .on_hover_text("RK4 steps of each prediction over tau_c.");
-            let mut n = c.prediction_steps;
-            ui.add(egui::DragValue::new(&mut n).range(1..=1000))
-                .labelled_by(l.id);
-            if n != c.prediction_steps {
-                let mut p = applied.clone();
-                p.controller.prediction_steps = n;
-                self.push("controller.prediction_steps", p, changes);
-            }
-        });
-        let mut zoh = c.zoh_compensation;
+    }
+
+    /// A flag: a checkbox.
+    fn setting_check(
+        &mut self,
+        ui: &mut Ui,
+        s: &Setting,
+        applied: &Preset,
+        changes: &mut Vec<Change>,
+    ) {
+        let Value::Flag(now) = (s.get)(applied) else {
+            return;
+        };
+        let mut on = now;
         if ui
-            .checkbox(&mut zoh, "ZOH compensation")
-            .on_hover_text("Compute v and Psi at the state the model predicts half a plant step ahead (the input is still held over the step).")
+            .checkbox(&mut on, s.label)
+            .on_hover_text(Self::tip(s, applied.machine))
             .changed()
         {
-            let mut p = applied.clone();
-            p.controller.zoh_compensation = zoh;
-            self.push("controller.zoh_compensation", p, changes);
+            let p = Self::edited(s, applied, None, Value::Flag(on));
+            self.push(s.key, p, changes);
         }
     }
 
-    /// The LQR's weights (their defaults shown until set).
-    fn lqr_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
-        ui.separator();
-        let (q, r) = applied.lqr_weights();
-        let set = applied.controller.lqr_q.is_some() || applied.controller.lqr_r.is_some();
-        ui.horizontal(|ui| {
-            ui.label(if applied.controller.kind == ControllerKind::SwingUp {
-                "The LQR that catches: u = u_f - K (x - x_f)"
-            } else {
-                "LQR: u = u_f - K (x - x_f)"
-            });
-            if set
-                && ui
-                    .small_button("defaults")
-                    .on_hover_text("Bryson's rule on the machine's scales")
-                    .clicked()
-            {
-                let mut p = applied.clone();
-                p.controller.lqr_q = None;
-                p.controller.lqr_r = None;
-                self.push("controller.lqr_q", p, changes);
-            }
-        });
-        let names = applied.machine.state_names();
-        for (i, name) in names.iter().enumerate() {
-            let key = format!("controller.lqr_q[{i}]");
-            let q0 = q.clone();
-            self.controller_num(
-                ui,
-                applied,
-                changes,
-                (
-                    &key,
-                    &format!("Q_lqr {name}"),
-                    "",
-                    "Diagonal weight of the LQR's cost on this state entry (CSV order).",
-                ),
-                q[i],
-                move |p, v| {
-                    let mut w = q0;
-                    w[i] = v;
-                    p.controller.lqr_q = Some(w);
-                },
-            );
-        }
-        self.controller_num(
-            ui,
-            applied,
-            changes,
-            (
-                "controller.lqr_r",
-                "R_lqr",
-                "",
-                "Weight of the LQR's cost on the input (default 1 / input_limit^2).",
-            ),
-            r,
-            |p, v| p.controller.lqr_r = Some(v),
-        );
-    }
-
-    /// The swing-up's fields (their machine defaults shown until set).
-    fn swing_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
-        ui.separator();
-        ui.label(
-            "Swing-up: v = a sat(k (E_p - E_up) / dE sign(w)) - kp_s (q_a - q_a_f) - kd_s q_a'",
-        );
-        let c = &applied.controller;
-        let sw = applied.swing_config();
-        let qa = applied.machine.actuated();
-        ui.horizontal(|ui| {
-            ui.label("catch with")
-                .on_hover_text("The controller that takes over near the upright.");
-            let mut catch = c.catch;
-            for k in [CatchKind::Nmpc, CatchKind::Lqr] {
-                ui.radio_value(&mut catch, k, k.name());
-            }
-            if catch != c.catch {
-                let mut p = applied.clone();
-                p.controller.catch = catch;
-                self.push("controller.catch", p, changes);
-            }
-        });
-        let accel_unit = format!("{}/s^2", qa.unit());
-        let fields: [SwingField; 5] = [
-            ("controller.catch_region", "catch_region", "", "Catch when ||wrap(eta) - eta_f||_Q (plus the actuated rate, and on two-link machines its angle) falls below this; swing again past angle_limit.", sw.catch_region, |p, v| p.controller.catch_region = Some(v)),
-            ("controller.swing_gain", "swing_gain", "", "Energy gain k: per unit of the relative energy error.", sw.gain, |p, v| p.controller.swing_gain = Some(v)),
-            ("controller.swing_accel", "swing_accel", "", "Largest commanded actuated acceleration a.", sw.accel, |p, v| p.controller.swing_accel = Some(v)),
-            ("controller.swing_kp", "swing_kp", "1/s^2", "Pull of the actuated coordinate back to its target while swinging.", sw.kp, |p, v| p.controller.swing_kp = Some(v)),
-            ("controller.swing_kd", "swing_kd", "1/s", "Damping of the actuated coordinate while swinging.", sw.kd, |p, v| p.controller.swing_kd = Some(v)),
-        ];
-        for (key, label, unit, tip, value, set) in fields {
-            let unit = if key == "controller.swing_accel" {
-                accel_unit.as_str()
-            } else {
-                unit
-            };
-            self.controller_num(ui, applied, changes, (key, label, unit, tip), value, set);
-        }
-    }
-
-    /// `Q`: the section's weight (and the NMPC's cost, and a swing-up's catch region).
-    fn q_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
-        let c = &applied.controller;
-        let names = applied.machine.eta_names();
+    /// Each entry of a list on a slider of readable values (1, 2, 5 per decade), its
+    /// value beside it as it is (a value off the steps is shown, and kept until moved).
+    fn setting_log(
+        &mut self,
+        ui: &mut Ui,
+        s: &Setting,
+        applied: &Preset,
+        changes: &mut Vec<Change>,
+    ) {
+        let (Value::Numbers(list), Domain::Numbers { per, .. }) = ((s.get)(applied), s.domain)
+        else {
+            return;
+        };
         let steps = log_steps();
-        for i in 0..c.q.len() {
-            let label = if c.q.len() == 2 {
-                ["Q angles", "Q rates"][i].to_string()
-            } else {
-                format!("Q {}", names[i])
-            };
+        let n = list.len();
+        for (i, v) in list.iter().enumerate() {
+            let label = per.label(s.label, i, n, applied.machine);
             ui.horizontal(|ui| {
-                let l = ui.label(&label).on_hover_text("Diagonal of Q in ||eta - eta_f||_Q: the NMPC's cost and the section's measure (steps of 1, 2, 5 per decade).");
-                let mut k = nearest_step(&steps, c.q[i]);
+                let l = ui.label(&label).on_hover_text(format!(
+                    "{} (steps of 1, 2, 5 per decade)",
+                    Self::tip(s, applied.machine)
+                ));
+                let mut k = nearest_step(&steps, *v);
                 let resp = ui
-                    .add(
-                        egui::Slider::new(&mut k, 0..=steps.len() - 1)
-                            .show_value(false),
-                    )
+                    .add(egui::Slider::new(&mut k, 0..=steps.len() - 1).show_value(false))
                     .labelled_by(l.id);
-                ui.monospace(fmt(c.q[i]));
-                if resp.changed() && steps[k] != c.q[i] {
-                    let mut p = applied.clone();
-                    p.controller.q[i] = steps[k];
-                    self.push(&format!("controller.q[{i}]"), p, changes);
+                ui.monospace(fmt(*v));
+                if resp.changed() && steps[k] != *v {
+                    let p = Self::edited(s, applied, Some(i), Value::Number(steps[k]));
+                    self.push(&format!("{}[{i}]", s.key), p, changes);
                 }
             });
         }

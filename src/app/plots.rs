@@ -424,21 +424,39 @@ fn predicted(name: String, points: Vec<[f64; 2]>, unit: &str) -> Trace {
     }
 }
 
+/// What the time plots draw.
+pub struct TimePlots<'a> {
+    /// The run's history.
+    pub history: &'a History,
+    /// Its settings (labels, limits, targets).
+    pub preset: &'a Preset,
+    /// Simulated time now (s).
+    pub now: f64,
+    /// The time the plots show.
+    pub window: Window,
+    /// The scrubbed moment's time, marked on every plot.
+    pub cursor: Option<f64>,
+    /// A comparison's run.
+    pub other: Option<Other<'a>>,
+    /// The plots, top to bottom.
+    pub kinds: &'a [PlotKind],
+    /// The inspected decision's marks.
+    pub overlay: Option<&'a Overlay>,
+}
+
 /// The time plots `kinds`, stacked in the space left (with a comparison's traces
 /// dashed in the second run's colour); the last carries the time axis' label.
-#[allow(clippy::too_many_arguments)]
-pub fn time_plots(
-    ui: &mut Ui,
-    history: &History,
-    preset: &Preset,
-    now: f64,
-    window: Window,
-    axis: &mut TimeAxis,
-    cursor: Option<f64>,
-    other: Option<Other<'_>>,
-    kinds: &[PlotKind],
-    overlay: Option<&Overlay>,
-) {
+pub fn time_plots(ui: &mut Ui, view: &TimePlots<'_>, axis: &mut TimeAxis) {
+    let TimePlots {
+        history,
+        preset,
+        now,
+        window,
+        cursor,
+        other,
+        kinds,
+        overlay,
+    } = *view;
     let m = preset.machine;
     let limits = preset.limits();
     let range = axis.manual.unwrap_or_else(|| {
@@ -816,20 +834,37 @@ fn decision_plots(
     });
 }
 
+/// What the Poincare section draws.
+pub struct SectionPlot<'a> {
+    /// The run's history.
+    pub history: &'a History,
+    /// Its settings (names, targets, `Q`).
+    pub preset: &'a Preset,
+    /// The plot's height (points).
+    pub height: f32,
+    /// The unactuated coordinate whose plane is shown.
+    pub pair: usize,
+    /// The scrubbed moment's time, marked.
+    pub cursor: Option<f64>,
+    /// A comparison's run.
+    pub other: Option<Other<'a>>,
+    /// The inspected decision's marks.
+    pub overlay: Option<&'a Overlay>,
+}
+
 /// The Poincare section: `eta(t_k)` in the plane of unactuated coordinate `pair`
 /// (its angle and rate), with the level sets of `||eta - eta_f||_Q` around every target.
 /// Hovering near a point shows its `k`, `t` and `eta`.
-#[allow(clippy::too_many_arguments)]
-pub fn section_plot(
-    ui: &mut Ui,
-    history: &History,
-    preset: &Preset,
-    height: f32,
-    pair: usize,
-    cursor: Option<f64>,
-    other: Option<Other<'_>>,
-    overlay: Option<&Overlay>,
-) -> Option<egui_plot::PlotTransform> {
+pub fn section_plot(ui: &mut Ui, view: &SectionPlot<'_>) -> Option<egui_plot::PlotTransform> {
+    let SectionPlot {
+        history,
+        preset,
+        height,
+        pair,
+        cursor,
+        other,
+        overlay,
+    } = *view;
     let arrow = overlay.and_then(|o| o.arrows.get(pair).copied());
     let m = preset.machine;
     let (a, b) = (2 + 2 * pair, 3 + 2 * pair);

@@ -2,12 +2,13 @@
 //! window, time and status. It wraps onto a second line on a narrow window rather than
 //! cutting anything off; every control's tooltip names its key.
 
-#[cfg(not(target_arch = "wasm32"))]
-use super::files::FileAction;
+use super::host::Host;
 use super::keys::{tip, Action};
 use super::plots::Window;
-use super::worker::{Command, Speed};
-use super::PendulabApp;
+use super::request::Request;
+use super::run::Run;
+use super::views::Views;
+use super::worker::Speed;
 use pendulab_core::machine::MACHINES;
 use pendulab_core::preset::{Preset, SHIPPED};
 
@@ -21,18 +22,32 @@ const RECORD_TIP: &str = "Record the window (or the scene), each frame shown for
 /// Narrowest window (points) whose top bar shows the file and view buttons themselves.
 pub const COMPACT: f32 = 1360.0;
 
-impl PendulabApp {
-    pub(super) fn top_bar(&mut self, ui: &mut egui::Ui) {
-        ui.horizontal_wrapped(|ui| {
+/// The top bar, from the runs and the views it shows; what the user clicks comes back
+/// as requests (the plot window is the views' own, changed here).
+pub fn top_bar(
+    ui: &mut egui::Ui,
+    run: &Run,
+    views: &mut Views,
+    host: &dyn Host,
+    scene_only: &mut bool,
+) -> Vec<Request> {
+    let mut out = Vec::new();
+    let preset = run.preset();
+    ui.horizontal_wrapped(|ui| {
             ui.menu_button("Machine", |ui| {
                 for m in MACHINES {
-                    let current = m.id == self.preset.machine.id;
+                    let current = m.id == preset.machine.id;
                     if ui
                         .selectable_label(current, m.name)
                         .on_hover_text(m.about)
                         .clicked()
                     {
-                        self.load_machine(m);
+                        if let Some(p) = pendulab_core::preset::shipped(m.default_preset) {
+                            out.push(Request::LoadText {
+                                text: p.text.to_string(),
+                                label: p.name.to_string(),
+                            });
+                        }
                         ui.close();
                     }
                 }
@@ -41,29 +56,31 @@ impl PendulabApp {
                 for m in MACHINES {
                     ui.label(egui::RichText::new(m.name).strong());
                     for p in SHIPPED {
-                        let Ok(preset) = Preset::from_toml(p.text, p.name, &[]) else {
+                        let Ok(shipped) = Preset::from_toml(p.text, p.name, &[]) else {
                             continue;
                         };
-                        if preset.machine.id != m.id {
+                        if shipped.machine.id != m.id {
                             continue;
                         }
                         if ui
                             .button(p.name)
-                            .on_hover_text(format!("{}\n\n{}", preset.name, preset.description))
+                            .on_hover_text(format!("{}\n\n{}", shipped.name, shipped.description))
                             .clicked()
                         {
-                            let _ = self.load_preset_text(p.text, p.name);
+                            out.push(Request::LoadText {
+                                text: p.text.to_string(),
+                                label: p.name.to_string(),
+                            });
                             ui.close();
                         }
                     }
                 }
-                #[cfg(not(target_arch = "wasm32"))]
-                if !self.recent.is_empty() {
+                if !host.recent().is_empty() {
                     ui.separator();
                     ui.label("Recent files");
-                    for path in self.recent.clone() {
+                    for path in host.recent() {
                         if ui.button(path.display().to_string()).clicked() {
-                            let _ = self.perform(FileAction::Open, &path, None);
+                            out.push(Request::OpenRecent(path.clone()));
                             ui.close();
                         }
                     }
@@ -86,7 +103,7 @@ impl PendulabApp {
                 ui.menu_button("File", |ui| {
                     for (label, action, what) in files {
                         if ui.button(label).on_hover_text(tip(action, what)).clicked() {
-                            self.act(&ctx, action);
+                            out.push(Request::Act(action));
                             ui.close();
                         }
                     }
@@ -94,41 +111,40 @@ impl PendulabApp {
             } else {
                 for (label, action, what) in files {
                     if ui.button(label).on_hover_text(tip(action, what)).clicked() {
-                        self.act(&ctx, action);
+                        out.push(Request::Act(action));
                     }
                 }
             }
             ui.separator();
             if ui
-                .button(if self.playing { "Pause" } else { "Play" })
+                .button(if run.playing { "Pause" } else { "Play" })
                 .on_hover_text(tip(Action::PlayPause, "Play or pause"))
                 .clicked()
             {
-                self.toggle_play();
+                out.push(Request::Act(Action::PlayPause));
             }
             if ui
                 .button("Step")
                 .on_hover_text(tip(Action::Step, "Advance exactly one tau_c"))
                 .clicked()
             {
-                self.step();
+                out.push(Request::Act(Action::Step));
             }
             if ui
                 .button("Reset")
                 .on_hover_text(tip(Action::Reset, "Back to the initial state"))
                 .clicked()
             {
-                self.reset();
+                out.push(Request::Act(Action::Reset));
             }
             let speed_label = ui.label("speed");
             egui::ComboBox::from_id_salt("speed")
                 .width(56.0)
-                .selected_text(self.speed.label())
+                .selected_text(run.speed.label())
                 .show_ui(ui, |ui| {
                     for s in Speed::CHOICES {
-                        if ui.selectable_label(self.speed == s, s.label()).clicked() {
-                            self.speed = s;
-                            self.send(Command::Speed(s));
+                        if ui.selectable_label(run.speed == s, s.label()).clicked() {
+                            out.push(Request::Speed(s));
                         }
                     }
                 })
@@ -142,37 +158,36 @@ impl PendulabApp {
             let window_label = ui.label("window");
             egui::ComboBox::from_id_salt("window")
                 .width(56.0)
-                .selected_text(self.window.label())
+                .selected_text(views.window.label())
                 .show_ui(ui, |ui| {
                     for w in Window::CHOICES {
-                        if ui.selectable_label(self.window == w, w.label()).clicked() {
-                            self.window = w;
-                            self.axis.manual = None;
+                        if ui.selectable_label(views.window == w, w.label()).clicked() {
+                            views.window = w;
+                            views.axis.manual = None;
                         }
                     }
                 })
                 .response
                 .labelled_by(window_label.id)
                 .on_hover_text(tip(Action::PlotWindow, "The time the plots show"));
-            if self.axis.manual.is_some()
+            if views.axis.manual.is_some()
                 && ui
                     .button("follow")
                     .on_hover_text(tip(Action::Follow, "The time axes show a range you chose; follow the run again (or double-click a plot)"))
                     .clicked()
             {
-                self.axis.manual = None;
+                views.axis.manual = None;
             }
             ui.separator();
-            let recording = self.recording.as_ref().is_some_and(|r| r.is_running());
+            let frames = host.recording_frames();
             if ui
-                .selectable_label(recording, "Record")
+                .selectable_label(frames.is_some(), "Record")
                 .on_hover_text(tip(Action::Record, RECORD_TIP))
                 .clicked()
             {
-                self.toggle_recording();
+                out.push(Request::Act(Action::Record));
             }
-            if recording {
-                let n = self.recording.as_ref().map_or(0, |r| r.frames());
+            if let Some(n) = frames {
                 ui.label(
                     egui::RichText::new(format!(" REC {n} "))
                         .color(egui::Color32::WHITE)
@@ -180,10 +195,10 @@ impl PendulabApp {
                         .strong(),
                 );
             } else {
-                ui.checkbox(&mut self.record_scene_only, "scene only")
+                ui.checkbox(scene_only, "scene only")
                     .on_hover_text("Record just the machine (for slides)");
             }
-            if super::page::link_base().is_some()
+            if host.link_base().is_some()
                 && ui
                     .button("Copy link")
                     .on_hover_text(tip(
@@ -192,11 +207,11 @@ impl PendulabApp {
                     ))
                     .clicked()
             {
-                self.act(&ctx, Action::CopyLink);
+                out.push(Request::Act(Action::CopyLink));
             }
             ui.separator();
-            ui.monospace(format!("t = {:.3} s", self.time));
-            let text = self.status_text();
+            ui.monospace(format!("t = {:.3} s", run.time));
+            let text = run.status_text();
             let color = match text.as_str() {
                 "running" => egui::Color32::from_rgb(70, 140, 230),
                 "converged" => egui::Color32::from_rgb(60, 170, 90),
@@ -225,7 +240,7 @@ impl PendulabApp {
                     for (label, action, what) in view {
                         let label = if label == "?" { "Keys..." } else { label };
                         if ui.button(label).on_hover_text(tip(action, what)).clicked() {
-                            self.act(&ctx, action);
+                            out.push(Request::Act(action));
                             ui.close();
                         }
                     }
@@ -233,10 +248,10 @@ impl PendulabApp {
             } else {
                 for (label, action, what) in view {
                     if ui.button(label).on_hover_text(tip(action, what)).clicked() {
-                        self.act(&ctx, action);
+                        out.push(Request::Act(action));
                     }
                 }
             }
         });
-    }
+    out
 }

@@ -1,9 +1,11 @@
-//! The browser's side of the app: downloads instead of files, the page's file picker for
-//! presets, GIF recordings encoded in memory and downloaded when they stop, screenshots as
-//! PNG downloads, and the state the page API reads (`window.pendulab`).
+//! The browser's host: downloads instead of files, the page's file picker for presets
+//! and lessons, GIF recordings encoded in memory and downloaded when they stop,
+//! screenshots as PNG downloads, the page's clipboard, and the state the page API reads
+//! (`window.pendulab`).
 
 use super::files::FileAction;
-use super::PendulabApp;
+use super::host::{Host, Message, Offer};
+use super::request::Request;
 use crate::video::{Frame, GifFrames};
 use std::cell::RefCell;
 use std::sync::{Arc, Mutex};
@@ -71,26 +73,6 @@ pub fn page_base() -> String {
             Some(format!("{}{}", l.origin().ok()?, l.pathname().ok()?))
         })
         .unwrap_or_default()
-}
-
-/// A name for files of the preset in force.
-fn stem(app: &PendulabApp) -> String {
-    let s: String = app
-        .preset_label
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' {
-                c
-            } else {
-                '-'
-            }
-        })
-        .collect();
-    if s.trim_matches('-').is_empty() {
-        "pendulab".into()
-    } else {
-        s
-    }
 }
 
 /// A recording in memory: frames stamped with the simulated time they show, each encoded
@@ -203,97 +185,19 @@ impl WebRecording {
     }
 }
 
-impl PendulabApp {
-    /// Carry out a file action: in the browser, a download (or the page's file picker
-    /// for *Open*); the outcome goes to the message line.
-    pub fn ask(&mut self, action: FileAction) {
-        let stem = stem(self);
-        let done: Result<String, String> = match action {
-            FileAction::Open => {
-                self.pick_preset();
-                Ok("choose a preset file".into())
-            }
-            FileAction::Save => {
-                let name = format!("{stem}.toml");
-                download(&name, "application/toml", self.preset.to_toml().as_bytes())
-                    .map(|_| format!("downloaded {name}"))
-            }
-            FileAction::SaveState => {
-                let p = self.moment_preset();
-                p.validate()
-                    .map_err(|e| format!("this moment cannot be a preset: {e}"))
-                    .and_then(|_| {
-                        let name = format!("{stem}-t{:.3}.toml", p.start_time);
-                        download(&name, "application/toml", p.to_toml().as_bytes())
-                            .map(|_| format!("downloaded {name}"))
-                    })
-            }
-            FileAction::ExportCsv => {
-                let (trajectory, section) = self.csv_files();
-                download("trajectory.csv", "text/csv", &trajectory)
-                    .and_then(|_| download("section.csv", "text/csv", &section))
-                    .map(|_| "downloaded trajectory.csv and section.csv".to_string())
-            }
-            FileAction::ExportStudy => match &self.analysis.result {
-                None => Err("no result to export".into()),
-                Some((r, base)) => {
-                    let m = base.machine;
-                    let mut summary = serde_json::to_vec_pretty(&r.summary(m)).unwrap_or_default();
-                    summary.push(b'\n');
-                    let mut out = download("results.csv", "text/csv", &r.csv(m))
-                        .and_then(|_| download("summary.json", "application/json", &summary));
-                    if let pendulab_lab::study::AnalysisResult::Contraction(c) = r {
-                        out = out.and_then(|_| {
-                            download(
-                                "directions.csv",
-                                "text/csv",
-                                &pendulab_lab::study::directions_csv(c, m),
-                            )
-                        });
-                    }
-                    out.map(|_| "downloaded results.csv and summary.json".to_string())
-                }
-            },
-            FileAction::Screenshot => {
-                let inbox = self.web_inbox.clone();
-                let name = format!("{stem}.png");
-                super::web::with_ctx(|ctx| {
-                    ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
-                        egui::ScreenshotCallback::new(move |image| {
-                            let msg = crate::video::from_color_image(&image)
-                                .and_then(|img| crate::video::png(&img))
-                                .map_err(|e| e.to_string())
-                                .and_then(|png| download(&name, "image/png", &png))
-                                .map(|_| (format!("downloaded {name}"), false))
-                                .unwrap_or_else(|e| (format!("screenshot: {e}"), true));
-                            if let Ok(mut i) = inbox.lock() {
-                                i.push(WebEvent::Message(msg.0, msg.1));
-                            }
-                        }),
-                    ))
-                });
-                Ok("taking a screenshot".into())
-            }
-            FileAction::SaveRecording => {
-                self.toggle_recording();
-                return;
-            }
-            FileAction::OpenLesson => {
-                self.pick_text("lesson (Markdown)", &["md"], |name, text| {
-                    WebEvent::OpenedLesson(name, text)
-                });
-                Ok("choose a lesson file".into())
-            }
-        };
-        self.message = Some(match done {
-            Ok(m) => (m, false),
-            Err(e) => (e, true),
-        });
-    }
+/// The browser's host.
+#[derive(Default)]
+pub struct WebHost {
+    /// What the page sends in (a picked file, a screenshot's outcome).
+    inbox: WebInbox,
+    /// The live recording (in memory, downloaded as a GIF when it stops).
+    recording: Option<WebRecording>,
+}
 
-    /// The page's file picker; the preset arrives with a later frame.
-    fn pick_preset(&mut self) {
-        self.pick_text("pendulab preset", &["toml"], WebEvent::Opened);
+impl WebHost {
+    /// A host with nothing picked or recorded yet.
+    pub fn new() -> Self {
+        Self::default()
     }
 
     /// The page's file picker for a text file; `event` carries it to a later frame.
@@ -303,7 +207,7 @@ impl PendulabApp {
         extensions: &'static [&'static str],
         event: impl FnOnce(String, Result<String, String>) -> WebEvent + 'static,
     ) {
-        let inbox = self.web_inbox.clone();
+        let inbox = self.inbox.clone();
         wasm_bindgen_futures::spawn_local(async move {
             let picked = rfd::AsyncFileDialog::new()
                 .add_filter(what, extensions)
@@ -325,77 +229,184 @@ impl PendulabApp {
             with_ctx(|ctx| ctx.request_repaint());
         });
     }
+}
 
-    /// Start the recording, or stop it and download its GIF.
-    pub fn toggle_recording(&mut self) {
-        let t = self.time;
-        match self.recording.take() {
-            Some(r) if r.is_running() => {
-                self.message = Some(match r.finish(t) {
-                    Ok((bytes, frames, seconds)) => {
-                        let name = format!("{}.gif", stem(self));
-                        match download(&name, "image/gif", &bytes) {
-                            Ok(()) => (
-                                format!("downloaded {name}: {frames} frames, {seconds:.2} s"),
-                                false,
-                            ),
-                            Err(e) => (format!("the recording was not saved: {e}"), true),
-                        }
-                    }
-                    Err(e) => (format!("the recording was not saved: {e}"), true),
-                });
+/// A message for the outcome of downloads.
+fn downloaded(r: Result<String, String>) -> Option<Message> {
+    Some(match r {
+        Ok(m) => (m, false),
+        Err(e) => (e, true),
+    })
+}
+
+impl Host for WebHost {
+    fn offer(&mut self, _action: FileAction, offer: Offer) -> Option<Message> {
+        downloaded(match offer {
+            Offer::Preset { name, text, .. } => {
+                download(&name, "application/toml", text.as_bytes())
+                    .map(|_| format!("downloaded {name}"))
             }
-            _ => {
-                self.recording = Some(WebRecording::start(t, self.record_scene_only));
-                self.message = Some((
-                    "recording (F9 stops and downloads a GIF): each frame shown for as long as it lasted"
-                        .into(),
-                    false,
-                ));
+            Offer::Csv {
+                trajectory,
+                section,
+            } => download("trajectory.csv", "text/csv", &trajectory)
+                .and_then(|_| download("section.csv", "text/csv", &section))
+                .map(|_| "downloaded trajectory.csv and section.csv".to_string()),
+            Offer::Study { result, machine } => {
+                let m = machine;
+                let mut summary = serde_json::to_vec_pretty(&result.summary(m)).unwrap_or_default();
+                summary.push(b'\n');
+                let mut out = download("results.csv", "text/csv", &result.csv(m))
+                    .and_then(|_| download("summary.json", "application/json", &summary));
+                if let pendulab_lab::study::AnalysisResult::Contraction(c) = &*result {
+                    out = out.and_then(|_| {
+                        download(
+                            "directions.csv",
+                            "text/csv",
+                            &pendulab_lab::study::directions_csv(c, m),
+                        )
+                    });
+                }
+                out.map(|_| "downloaded results.csv and summary.json".to_string())
             }
+        })
+    }
+
+    fn pick(&mut self, action: FileAction) -> Option<Message> {
+        if action == FileAction::OpenLesson {
+            self.pick_text("lesson (Markdown)", &["md"], WebEvent::OpenedLesson);
+            Some(("choose a lesson file".into(), false))
+        } else {
+            self.pick_text("pendulab preset", &["toml"], WebEvent::Opened);
+            Some(("choose a preset file".into(), false))
         }
     }
 
-    /// Nothing to ask for in a window: the browser's actions are immediate.
-    pub(super) fn prompt_ui(&mut self, _: &egui::Context) {}
+    fn screenshot(&mut self, ctx: &egui::Context, stem: &str) -> Option<Message> {
+        let inbox = self.inbox.clone();
+        let name = format!("{stem}.png");
+        ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
+            egui::ScreenshotCallback::new(move |image| {
+                let msg = crate::video::from_color_image(&image)
+                    .and_then(|img| crate::video::png(&img))
+                    .map_err(|e| e.to_string())
+                    .and_then(|png| download(&name, "image/png", &png))
+                    .map(|_| (format!("downloaded {name}"), false))
+                    .unwrap_or_else(|e| (format!("screenshot: {e}"), true));
+                if let Ok(mut i) = inbox.lock() {
+                    i.push(WebEvent::Message(msg.0, msg.1));
+                }
+            }),
+        ));
+        Some(("taking a screenshot".into(), false))
+    }
 
-    /// Take in what the page sent (a picked preset, a message) and the page API's loads;
-    /// publish the state it reads.
-    pub(super) fn poll_saves(&mut self) {
+    fn toggle_recording(&mut self, t: f64, scene_only: bool, stem: &str) -> Option<Message> {
+        Some(match self.recording.take() {
+            Some(r) if r.is_running() => match r.finish(t) {
+                Ok((bytes, frames, seconds)) => {
+                    let name = format!("{stem}.gif");
+                    match download(&name, "image/gif", &bytes) {
+                        Ok(()) => (
+                            format!("downloaded {name}: {frames} frames, {seconds:.2} s"),
+                            false,
+                        ),
+                        Err(e) => (format!("the recording was not saved: {e}"), true),
+                    }
+                }
+                Err(e) => (format!("the recording was not saved: {e}"), true),
+            },
+            _ => {
+                self.recording = Some(WebRecording::start(t, scene_only));
+                (
+                    "recording (F9 stops and downloads a GIF): each frame shown for as long as it lasted"
+                        .into(),
+                    false,
+                )
+            }
+        })
+    }
+
+    fn recording_frames(&self) -> Option<usize> {
+        self.recording
+            .as_ref()
+            .filter(|r| r.is_running())
+            .map(|r| r.frames())
+    }
+
+    fn tick_recording(&mut self, ctx: &egui::Context, t: f64, crop: Option<egui::Rect>) {
+        if let Some(r) = self.recording.as_mut().filter(|r| r.is_running()) {
+            r.tick(ctx, t, crop);
+            ctx.request_repaint();
+        }
+    }
+
+    fn copy(&mut self, ctx: &egui::Context, text: String) -> Result<(), String> {
+        ctx.copy_text(text);
+        Ok(())
+    }
+
+    fn link_base(&self) -> Option<String> {
+        let l = web_sys::window()?.location();
+        let href = l.href().ok()?;
+        Some(href.split('#').next().unwrap_or(&href).to_string())
+    }
+
+    fn recent(&self) -> &[std::path::PathBuf] {
+        &[]
+    }
+
+    fn open_recent(&mut self, _path: &std::path::Path) -> Vec<Request> {
+        Vec::new()
+    }
+
+    fn set_recent(&mut self, _recent: Vec<std::path::PathBuf>) {}
+
+    fn asking(&self) -> bool {
+        false
+    }
+
+    fn ui(&mut self, _ctx: &egui::Context) -> Vec<Request> {
         let events: Vec<WebEvent> = self
-            .web_inbox
+            .inbox
             .lock()
             .map(|mut i| std::mem::take(&mut *i))
             .unwrap_or_default();
+        let mut out = Vec::new();
         for e in events {
             match e {
                 WebEvent::Opened(name, Ok(text)) => {
-                    let _ = self.load_preset_text(&text, &name);
+                    out.push(Request::LoadText { text, label: name })
                 }
                 WebEvent::Opened(_, Err(e)) | WebEvent::OpenedLesson(_, Err(e)) => {
-                    self.message = Some((e, true))
+                    out.push(Request::Message(e, true))
                 }
                 WebEvent::OpenedLesson(name, Ok(text)) => {
                     match pendulab_lab::lesson::Lesson::parse(&text, &name, None) {
                         Ok(l) => {
-                            self.message = Some((format!("opened the lesson {}", l.title), false));
-                            self.lessons.add(l);
+                            out.push(Request::Message(
+                                format!("opened the lesson {}", l.title),
+                                false,
+                            ));
+                            out.push(Request::AddLesson(Box::new(l)));
                         }
-                        Err(e) => self.message = Some((e.to_string(), true)),
+                        Err(e) => out.push(Request::Message(e.to_string(), true)),
                     }
                 }
-                WebEvent::Message(m, is_err) => self.message = Some((m, is_err)),
+                WebEvent::Message(m, is_err) => out.push(Request::Message(m, is_err)),
             }
         }
         let loads = PAGE_LOADS.with(|l| std::mem::take(&mut *l.borrow_mut()));
-        for f in loads {
-            let _ = self.open_link(&f);
-        }
+        out.extend(loads.into_iter().map(Request::OpenLink));
+        out
     }
 
-    /// Refresh what `window.pendulab.state()` returns.
-    pub(super) fn publish_page_state(&self) {
-        let s = self.page_state().to_string();
+    fn busy(&self) -> bool {
+        false
+    }
+
+    fn publish(&mut self, state: &serde_json::Value) {
+        let s = state.to_string();
         PAGE_STATE.with(|p| *p.borrow_mut() = s);
     }
 }

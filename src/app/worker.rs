@@ -1,4 +1,7 @@
-//! The simulation worker: owns the [`Simulation`] and turns commands into steps.
+//! The simulation worker: owns the settings in force and the [`Simulation`], and turns
+//! commands into steps. The UI never keeps a copy of the settings of its own: the
+//! worker publishes them ([`RunBatch::settings`]) whenever they change, and the app's
+//! run part reads them from there.
 //!
 //! The same worker runs on a background thread in the app ([`SimLink::spawn`]) or
 //! inline with a deterministic clock in tests and headless screenshots
@@ -18,7 +21,7 @@ use pendulab_core::control::PathNode;
 use pendulab_core::disturbance::Disturbance;
 use pendulab_core::family::MAX_PARAMS;
 use pendulab_core::model::State;
-use pendulab_core::preset::{ControllerKind, Preset};
+use pendulab_core::preset::{variant_label, ControllerKind, Preset};
 use pendulab_core::simulation::{Capture, CapturedDecision, Records, RunStatus, Switch};
 use pendulab_core::Simulation;
 use pendulab_core::{Controller, SectionPoint};
@@ -95,12 +98,25 @@ pub enum Command {
     Pause,
     /// Advance exactly one `tau_c` of simulated time, then hold.
     Step,
-    /// Start again from this preset's initial state (its settings in full).
-    Reset(Box<Preset>),
-    /// Continue from a moment of the run: a fresh run of this preset, whose initial state
-    /// and start time are that moment's (held). Unlike Reset, the UI keeps the history
-    /// before the moment.
-    Continue(Box<Preset>),
+    /// Start again from the initial state, with the settings in force (`None`) or with
+    /// new ones (a preset loaded): a comparison follows with its own overrides.
+    Reset(Option<Box<Preset>>),
+    /// Continue from a moment of the run: a fresh run with the settings in force from
+    /// this state and time (held). Unlike Reset, the UI keeps the history before it.
+    Continue {
+        /// The state then.
+        state: State,
+        /// The time then (s).
+        t: f64,
+    },
+    /// A new initial state and start time for the next Reset (a pasted state, the
+    /// Parameters panel's initial state).
+    Initial {
+        /// The state.
+        state: State,
+        /// The start time (s).
+        t: f64,
+    },
     /// Change the speed.
     Speed(Speed),
     /// New plant values (`[plant]`, description order): they act at once.
@@ -109,10 +125,10 @@ pub enum Command {
     Controller(Box<Preset>),
     /// New disturbance list (noise levels): acts at once.
     Disturbances(Vec<Disturbance>),
-    /// Run a second controller beside the first (this preset: the first's plant, state,
-    /// time and disturbances with other controller settings; both runs restart from the
-    /// first's initial state), or stop doing so (the first run goes on).
-    Compare(Option<Box<Preset>>),
+    /// Run a second controller beside the first (the settings in force with these
+    /// overrides of `controller.*` or `model.*`; both runs restart from the first's
+    /// initial state), or stop doing so (the first run goes on).
+    Compare(Option<Vec<String>>),
     /// A torque impulse on the first unactuated joint, now.
     Kick {
         /// N m.
@@ -166,11 +182,24 @@ pub struct MemberResult {
 /// Least wall time between two inspections of the latest decision while playing.
 const INSPECT_EVERY: Duration = Duration::from_millis(200);
 
-/// What one run has done since the last batch (the comparison's part of a batch).
+/// A comparison's settings as the UI shows them.
+#[derive(Clone, Debug)]
+pub struct Variant {
+    /// The overrides that make it.
+    pub with: Vec<String>,
+    /// Its short name (`lqr`, `tau_c=0.8`).
+    pub label: String,
+    /// Its settings.
+    pub preset: Arc<Preset>,
+}
+
+/// What one run has done since the last batch (the main run's and the comparison's).
 #[derive(Clone, Debug, Default)]
 pub struct RunBatch {
     /// The run restarted before these samples: drop its history first.
     pub reset: bool,
+    /// Its settings, when they changed since the last batch.
+    pub settings: Option<Arc<Preset>>,
     /// New trajectory samples.
     pub samples: Vec<pendulab_core::TrajectorySample>,
     /// New section points.
@@ -187,65 +216,12 @@ pub struct RunBatch {
 
 impl RunBatch {
     #[cfg(not(target_arch = "wasm32"))]
-    fn merge(&mut self, newer: RunBatch) {
-        if newer.reset {
-            *self = newer;
-            return;
-        }
-        self.samples.extend(newer.samples);
-        self.section.extend(newer.section);
-        self.switches.extend(newer.switches);
-        self.status = newer.status;
-        self.state = newer.state;
-        self.reference = newer.reference;
-    }
-}
-
-/// What the simulation has done since the last batch.
-#[derive(Clone, Debug, Default)]
-pub struct Batch {
-    /// The run restarted before these samples: drop the history first.
-    pub reset: bool,
-    /// New trajectory samples.
-    pub samples: Vec<pendulab_core::TrajectorySample>,
-    /// New section points.
-    pub section: Vec<pendulab_core::SectionPoint>,
-    /// Simulated time now.
-    pub time: f64,
-    /// Run status now.
-    pub status: Option<RunStatus>,
-    /// Running or held.
-    pub playing: bool,
-    /// A controller change is waiting for the next `t_k`.
-    pub pending_controller: bool,
-    /// Current state.
-    pub state: State,
-    /// Current reference for `q_a`, if a reference is tracked.
-    pub reference: Option<f64>,
-    /// New swing-up switches.
-    pub switches: Vec<Switch>,
-    /// The worker panicked: this is its message (Reset recovers).
-    pub error: Option<String>,
-    /// Commands handled so far (the UI trusts `playing` once its own are in).
-    pub handled: u64,
-    /// The comparison run's part, while one runs.
-    pub compare: Option<RunBatch>,
-    /// The comparison was removed.
-    pub compare_removed: bool,
-    /// A new inspection of a decision.
-    pub inspection: Option<Box<InspectorResult>>,
-    /// A member's prediction asked for.
-    pub member: Option<MemberResult>,
-}
-
-impl Batch {
-    /// Fold a newer batch into this one (the mailbox holds one merged batch); emptied
-    /// buffers go back to `pool`.
-    #[cfg(not(target_arch = "wasm32"))]
-    fn merge(&mut self, mut newer: Batch, pool: &Pool) {
+    fn merge(&mut self, mut newer: RunBatch, pool: &Pool) {
         if newer.reset {
             recycle(pool, std::mem::take(&mut self.samples));
+            let settings = newer.settings.take().or(self.settings.take());
             *self = newer;
+            self.settings = settings;
             return;
         }
         if self.samples.is_empty() {
@@ -256,11 +232,58 @@ impl Batch {
         recycle(pool, std::mem::take(&mut newer.samples));
         self.section.extend(newer.section);
         self.switches.extend(newer.switches);
+        if newer.settings.is_some() {
+            self.settings = newer.settings;
+        }
+        self.status = newer.status;
+        self.state = newer.state;
+        self.reference = newer.reference;
+    }
+}
+
+/// What the simulation has done since the last batch.
+#[derive(Clone, Debug, Default)]
+pub struct Batch {
+    /// The main run's part.
+    pub run: RunBatch,
+    /// Simulated time now.
+    pub time: f64,
+    /// Running or held.
+    pub playing: bool,
+    /// A controller change is waiting for the next `t_k`.
+    pub pending_controller: bool,
+    /// The worker panicked: this is its message (Reset recovers).
+    pub error: Option<String>,
+    /// Commands handled so far (the UI trusts `playing` once its own are in).
+    pub handled: u64,
+    /// The comparison run's part, while one runs.
+    pub compare: Option<RunBatch>,
+    /// The comparison's settings, when it started or they changed.
+    pub variant: Option<Variant>,
+    /// The comparison was removed, and why when the worker ended it.
+    pub compare_removed: Option<Option<String>>,
+    /// A new inspection of a decision.
+    pub inspection: Option<Box<InspectorResult>>,
+    /// A member's prediction asked for.
+    pub member: Option<MemberResult>,
+}
+
+impl Batch {
+    /// Fold a newer batch into this one (the mailbox holds one merged batch); emptied
+    /// buffers go back to `pool`.
+    #[cfg(not(target_arch = "wasm32"))]
+    fn merge(&mut self, newer: Batch, pool: &Pool) {
+        self.run.merge(newer.run, pool);
         match (&mut self.compare, newer.compare) {
-            (Some(a), Some(b)) => a.merge(b),
+            (Some(a), Some(b)) => a.merge(b, pool),
             (slot, b) => *slot = b,
         }
-        self.compare_removed |= newer.compare_removed;
+        if newer.variant.is_some() {
+            self.variant = newer.variant;
+        }
+        if newer.compare_removed.is_some() {
+            self.compare_removed = newer.compare_removed;
+        }
         if newer.inspection.is_some() {
             self.inspection = newer.inspection;
         }
@@ -268,49 +291,61 @@ impl Batch {
             self.member = newer.member;
         }
         self.time = newer.time;
-        self.status = newer.status;
         self.playing = newer.playing;
         self.pending_controller = newer.pending_controller;
-        self.state = newer.state;
-        self.reference = newer.reference;
         self.error = newer.error;
         self.handled = newer.handled;
     }
 }
 
-/// A second run beside the first.
-struct Comparison {
-    preset: Preset,
+/// One run: its settings, its simulation and what it has recorded since the last batch.
+struct Run {
+    preset: Arc<Preset>,
     sim: Simulation,
     out: Records,
+    /// The run restarted: the next batch says so.
     reset: bool,
+    /// Its settings changed: the next batch carries them.
+    changed: bool,
     switches_sent: usize,
 }
 
-impl Comparison {
-    fn new(preset: Preset) -> Self {
+impl Run {
+    fn new(preset: Arc<Preset>) -> Self {
         let sim = build(&preset);
         Self {
             preset,
             sim,
             out: Records::default(),
             reset: true,
+            changed: true,
             switches_sent: 0,
         }
     }
 
-    /// Catch up with the first run's time.
-    fn follow(&mut self, t: f64) {
-        self.sim.run_until(t, &mut self.out);
+    /// Start again from the settings' initial state (`reset`: the UI drops its history).
+    fn restart(&mut self, reset: bool) {
+        self.sim = build(&self.preset);
+        self.out.clear();
+        self.reset |= reset;
+        self.switches_sent = 0;
     }
 
-    fn take(&mut self) -> RunBatch {
+    /// The settings, to change (the next batch carries them).
+    fn settings(&mut self) -> &mut Preset {
+        self.changed = true;
+        Arc::make_mut(&mut self.preset)
+    }
+
+    fn take(&mut self, samples: Vec<pendulab_core::TrajectorySample>) -> RunBatch {
         let t = self.sim.time();
-        let switches = self.sim.switches()[self.switches_sent..].to_vec();
-        self.switches_sent = self.sim.switches().len();
+        let all = self.sim.switches();
+        let switches = all[self.switches_sent.min(all.len())..].to_vec();
+        self.switches_sent = all.len();
         RunBatch {
             reset: std::mem::take(&mut self.reset),
-            samples: std::mem::take(&mut self.out.trajectory),
+            settings: std::mem::take(&mut self.changed).then(|| self.preset.clone()),
+            samples: std::mem::replace(&mut self.out.trajectory, samples),
             section: std::mem::take(&mut self.out.section),
             switches,
             status: Some(self.sim.status()),
@@ -320,26 +355,31 @@ impl Comparison {
     }
 }
 
+/// A second run beside the first, and the overrides that make it.
+struct Comparison {
+    with: Vec<String>,
+    run: Run,
+}
+
 /// The simulation and its play state.
 pub struct Worker {
-    preset: Preset,
-    sim: Simulation,
+    main: Run,
     playing: bool,
     speed: Speed,
-    out: Records,
-    reset: bool,
     error: Option<String>,
     handled: u64,
-    switches_sent: usize,
     compare: Option<Comparison>,
-    compare_removed: bool,
+    /// The comparison's settings changed (the next batch carries them).
+    variant_changed: bool,
+    /// The comparison ended (and why, when the worker ended it).
+    compare_removed: Option<Option<String>>,
     pool: Pool,
     /// Play to this time as fast as possible, then hold (`RunUntil`).
     until: Option<f64>,
     /// The inspector's request, while it is open.
     inspect: Option<InspectRequest>,
-    /// The decision inspected last (`k`, `t_k`), and when.
-    inspected: Option<(u64, f64, Instant)>,
+    /// The decision inspected last, and when.
+    inspected: Option<(Inspected, Instant)>,
     /// The decision shown and the controller that took it (a recorded one's: built from
     /// the settings in force).
     inspected_decision: Option<(CapturedDecision, Option<Controller>)>,
@@ -351,6 +391,15 @@ pub struct Worker {
     last_point: Option<SectionPoint>,
 }
 
+/// Which decision the inspector was last given.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Inspected {
+    /// Decision `k` at `t_k`, captured as the run took it.
+    Captured(u64, f64),
+    /// A recorded decision, solved again (or none could be: the reason was sent).
+    Recorded,
+}
+
 fn build(preset: &Preset) -> Simulation {
     let mut sim = preset.build();
     // The app runs until the user stops it.
@@ -358,22 +407,23 @@ fn build(preset: &Preset) -> Simulation {
     sim
 }
 
+/// The reason a decision cannot be looked inside, for a controller that takes none.
+fn not_nmpc(kind: &str) -> String {
+    format!("controller.kind = {kind}: only the NMPC takes decisions to look inside")
+}
+
 impl Worker {
     /// A worker on `preset`, held at `t = 0`.
     pub fn new(preset: Preset) -> Self {
-        let sim = build(&preset);
         Self {
-            preset,
-            sim,
+            main: Run::new(Arc::new(preset)),
             playing: false,
             speed: Speed::Times(1.0),
-            out: Records::default(),
-            reset: true,
             error: None,
             handled: 0,
-            switches_sent: 0,
             compare: None,
-            compare_removed: false,
+            variant_changed: false,
+            compare_removed: None,
             pool: Pool::default(),
             until: None,
             inspect: None,
@@ -392,29 +442,48 @@ impl Worker {
 
     /// The comparison run's simulation, if one runs (read only).
     pub fn comparison(&self) -> Option<&Simulation> {
-        self.compare.as_ref().map(|c| &c.sim)
+        self.compare.as_ref().map(|c| &c.run.sim)
     }
 
-    /// Restart the comparison from the first run's settings of plant, state and time.
-    fn restart_comparison(&mut self) {
-        if let Some(c) = self.compare.take() {
-            let mut p = c.preset;
-            p.plant = self.preset.plant.clone();
-            p.initial = self.preset.initial;
-            p.start_time = self.preset.start_time;
-            p.disturbances = self.preset.disturbances.clone();
-            p.simulation = self.preset.simulation;
-            self.compare = Some(Comparison::new(p));
+    /// The comparison of the settings in force with its overrides, restarted with the
+    /// main run; one that can no longer be made ends, with the reason.
+    fn rebase_comparison(&mut self, reset: bool) {
+        let Some(c) = self.compare.as_mut() else {
+            return;
+        };
+        match self.main.preset.variant(&c.with) {
+            Ok(p) => {
+                c.run.preset = Arc::new(p);
+                c.run.changed = true;
+                c.run.restart(reset);
+                self.variant_changed = true;
+            }
+            Err(e) => {
+                self.compare = None;
+                self.compare_removed = Some(Some(format!("the comparison ends: {e}")));
+            }
         }
+    }
+
+    /// The main run starts again (and a comparison with it): `reset` drops the UI's
+    /// history, a branch (`Continue`) keeps what came before.
+    fn restart(&mut self, reset: bool) {
+        self.main.restart(reset);
+        self.inspected = None;
+        self.last_point = None;
+        self.error = None;
+        // A restarted run waits for Play.
+        self.playing = false;
+        self.rebase_comparison(reset);
     }
 
     /// Is either run still going (whether playing or held)?
     fn running(&self) -> bool {
-        !self.sim.status().is_finished()
+        !self.main.sim.status().is_finished()
             || self
                 .compare
                 .as_ref()
-                .is_some_and(|c| !c.sim.status().is_finished())
+                .is_some_and(|c| !c.run.sim.status().is_finished())
     }
 
     /// Is the simulation running (either run, while a comparison goes on)?
@@ -429,24 +498,28 @@ impl Worker {
 
     /// The settings the simulation runs with.
     pub fn preset(&self) -> &Preset {
-        &self.preset
+        &self.main.preset
     }
 
     /// The simulation (read only).
     pub fn simulation(&self) -> &Simulation {
-        &self.sim
+        &self.main.sim
     }
 
     /// Samples produced and not yet taken.
     pub fn pending(&self) -> usize {
-        self.out.trajectory.len() + self.compare.as_ref().map_or(0, |c| c.out.trajectory.len())
+        self.main.out.trajectory.len()
+            + self
+                .compare
+                .as_ref()
+                .map_or(0, |c| c.run.out.trajectory.len())
     }
 
     /// Step both runs to `t`.
     fn run_until(&mut self, t: f64) {
-        self.sim.run_until(t, &mut self.out);
+        self.main.sim.run_until(t, &mut self.main.out);
         if let Some(c) = self.compare.as_mut() {
-            c.follow(t);
+            c.run.sim.run_until(t, &mut c.run.out);
         }
     }
 
@@ -456,41 +529,39 @@ impl Worker {
         let Some(req) = self.inspect.as_ref().filter(|r| r.at.is_none()) else {
             return;
         };
-        self.sim.set_capture(Capture::Every);
-        let Some(c) = self.sim.captured() else {
+        let options = req.options;
+        self.main.sim.set_capture(Capture::Every);
+        let Some(c) = self.main.sim.captured().cloned() else {
+            if self.inspected.is_some() {
+                return;
+            }
             // Decisions taken before the inspector opened were not captured: the latest
             // is solved again from its recorded state until the run takes another.
             let recorded = self.last_point.filter(|p| p.decision.is_some());
-            if let (None, Some(point)) = (self.inspected, recorded) {
-                let options = req.options;
-                self.inspected = Some((u64::MAX, point.t, Instant::now()));
+            if let Some(point) = recorded {
+                self.inspected = Some((Inspected::Recorded, Instant::now()));
                 self.inspect_recorded(&options, &point);
-                return;
-            }
-            if self.inspected.is_none() && self.sim.controller.nmpc().is_none() {
-                self.inspected = Some((u64::MAX, f64::NAN, Instant::now()));
+            } else if self.main.sim.controller.nmpc().is_none() {
+                self.inspected = Some((Inspected::Recorded, Instant::now()));
                 self.inspection = Some(Box::new(InspectorResult {
-                    inspection: Err(format!(
-                        "controller.kind = {}: only the NMPC takes decisions to look inside",
-                        self.sim.controller.kind_name()
-                    )),
+                    inspection: Err(not_nmpc(self.main.sim.controller.kind_name())),
                     exact: true,
                 }));
             }
             return;
         };
-        if let Some((k, t, at)) = self.inspected {
-            let same = k == c.k && t == c.t;
+        if let Some((seen, at)) = self.inspected {
+            let same = seen == Inspected::Captured(c.k, c.t);
             if same || (self.playing() && at.elapsed() < INSPECT_EVERY) {
                 return;
             }
         }
-        let Some(nmpc) = self.sim.controller.nmpc() else {
+        let Some(nmpc) = self.main.sim.controller.nmpc() else {
             return;
         };
-        let decision = c.clone();
-        self.inspected = Some((c.k, c.t, Instant::now()));
-        let inspection = inspect(nmpc, decision.clone(), &req.options).map_err(|e| e.to_string());
+        self.inspected = Some((Inspected::Captured(c.k, c.t), Instant::now()));
+        let inspection = inspect(nmpc, c.clone(), &options).map_err(|e| e.to_string());
+        let decision = c;
         self.inspected_decision = Some((decision, None));
         self.inspection = Some(Box::new(InspectorResult {
             inspection,
@@ -500,12 +571,9 @@ impl Worker {
 
     /// Inspect a recorded decision: solved again from its state with the settings in force.
     fn inspect_recorded(&mut self, options: &InspectOptions, point: &SectionPoint) {
-        let controller = self.preset.build_controller();
+        let controller = self.main.preset.build_controller();
         let result = match controller.nmpc() {
-            None => Err(format!(
-                "controller.kind = {}: only the NMPC takes decisions to look inside",
-                controller.kind_name()
-            )),
+            None => Err(not_nmpc(controller.kind_name())),
             Some(nmpc) => {
                 let seen = controller.nmpc_view(&point.state);
                 let m = nmpc.config().targets.len();
@@ -543,16 +611,16 @@ impl Worker {
                 self.inspect = None;
                 self.inspected = None;
                 self.inspected_decision = None;
-                self.sim.set_capture(Capture::Off);
+                self.main.sim.set_capture(Capture::Off);
             }
             Command::Inspect(Some(req)) => {
                 self.inspected = None;
                 match &req.at {
                     Some(point) => {
-                        self.sim.set_capture(Capture::Off);
+                        self.main.sim.set_capture(Capture::Off);
                         self.inspect_recorded(&req.options, point);
                     }
-                    None => self.sim.set_capture(Capture::Every),
+                    None => self.main.sim.set_capture(Capture::Every),
                 }
                 self.inspect = Some(*req);
             }
@@ -560,7 +628,7 @@ impl Worker {
                 if let Some((decision, own)) = &self.inspected_decision {
                     let nmpc = match own {
                         Some(c) => c.nmpc(),
-                        None => self.sim.controller.nmpc(),
+                        None => self.main.sim.controller.nmpc(),
                     };
                     if let Some(n) = nmpc {
                         self.member = Some(MemberResult {
@@ -574,91 +642,82 @@ impl Worker {
             Command::Pause => self.playing = false,
             Command::Step => {
                 self.playing = false;
-                let t = self.sim.time() + self.sim.controller.tau_c();
+                let t = self.main.sim.time() + self.main.sim.controller.tau_c();
                 self.run_until(t);
             }
             Command::Reset(preset) => {
-                self.preset = *preset;
-                self.sim = build(&self.preset);
-                self.inspected = None;
-                self.last_point = None;
-                self.out.clear();
-                self.reset = true;
-                self.switches_sent = 0;
-                self.error = None;
-                // A reset run waits at t = 0 for Play.
-                self.playing = false;
-                self.restart_comparison();
-            }
-            Command::Continue(preset) => {
-                self.preset = *preset;
-                self.sim = build(&self.preset);
-                self.inspected = None;
-                self.last_point = None;
-                self.out.clear();
-                self.switches_sent = 0;
-                self.error = None;
-                self.playing = false;
-                self.restart_comparison();
-                if let Some(c) = self.compare.as_mut() {
-                    // The UI keeps the comparison's history before the moment too.
-                    c.reset = false;
+                if let Some(p) = preset {
+                    self.main.preset = Arc::new(*p);
+                    self.main.changed = true;
                 }
+                self.restart(true);
+            }
+            Command::Continue { state, t } => {
+                let p = self.main.settings();
+                p.initial = state;
+                p.start_time = t;
+                // The UI keeps both runs' history before the moment.
+                self.restart(false);
+            }
+            Command::Initial { state, t } => {
+                let p = self.main.settings();
+                p.initial = state;
+                p.start_time = t;
             }
             Command::Compare(None) => {
-                self.compare = None;
-                self.compare_removed = true;
+                if self.compare.take().is_some() {
+                    self.compare_removed = Some(None);
+                }
             }
-            Command::Compare(Some(p)) => {
-                self.compare = Some(Comparison::new(*p));
+            Command::Compare(Some(with)) => {
+                self.compare = Some(Comparison {
+                    with,
+                    run: Run::new(self.main.preset.clone()),
+                });
                 // Both start again together from the first run's initial state.
-                self.sim = build(&self.preset);
-                self.inspected = None;
-                self.last_point = None;
-                self.out.clear();
-                self.reset = true;
-                self.switches_sent = 0;
-                self.playing = false;
-                self.restart_comparison();
+                self.restart(true);
             }
             Command::Speed(s) => self.speed = s,
             Command::Plant(values) => {
-                self.preset.plant = values;
-                self.sim.plant = self.preset.plant_model();
-                self.sim.limits = self.preset.limits();
-                if let Some(c) = self.compare.as_mut() {
-                    // The same plant: both runs have their own copy of it.
-                    c.preset.plant = self.preset.plant.clone();
-                    c.sim.plant = c.preset.plant_model();
-                    c.sim.limits = c.preset.limits();
+                // The same plant for both runs, each with its own copy of it.
+                let runs = std::iter::once(&mut self.main)
+                    .chain(self.compare.as_mut().map(|c| &mut c.run));
+                for run in runs {
+                    let p = run.settings();
+                    p.plant = values.clone();
+                    let (plant, limits) = (p.plant_model(), p.limits());
+                    run.sim.plant = plant;
+                    run.sim.limits = limits;
                 }
+                self.variant_changed |= self.compare.is_some();
             }
             Command::Controller(preset) => {
-                let preset = *preset;
-                let kind_changed = preset.controller.kind != self.preset.controller.kind;
-                self.preset.controller = preset.controller.clone();
-                self.preset.model = preset.model.clone();
+                let kind_changed = preset.controller.kind != self.main.preset.controller.kind;
+                let p = self.main.settings();
+                p.controller = preset.controller.clone();
+                p.model = preset.model.clone();
                 if kind_changed {
                     // Another kind of controller is a new run: it takes effect on Reset.
                     return;
                 }
+                let sim = &mut self.main.sim;
                 match preset.controller.kind {
-                    ControllerKind::Nmpc => self.sim.set_pending_controller(
+                    ControllerKind::Nmpc => sim.set_pending_controller(
                         Some(preset.model_params()),
                         preset.nmpc_config(),
                         preset.family(),
                     ),
-                    ControllerKind::Lqr | ControllerKind::SwingUp => self
-                        .sim
+                    ControllerKind::Lqr | ControllerKind::SwingUp => sim
                         .set_pending_replacement(preset.build_controller(), preset.section_rule()),
                     ControllerKind::None => {}
                 }
             }
             Command::Disturbances(list) => {
-                let scheduled = self.preset.disturbances.len();
-                let now = self.sim.time();
+                let scheduled = self.main.preset.disturbances.len();
+                let now = self.main.sim.time();
                 // Keep the kicks given since (appended after the scheduled ones).
                 let kicks: Vec<Disturbance> = self
+                    .main
                     .sim
                     .disturbances
                     .list
@@ -667,25 +726,25 @@ impl Worker {
                     .filter(|d| d.at + d.length >= now)
                     .cloned()
                     .collect();
-                self.preset.disturbances = list.clone();
-                if let Some(c) = self.compare.as_mut() {
-                    c.preset.disturbances = list.clone();
-                    c.sim.disturbances.list = list.clone();
-                    c.sim.disturbances.list.extend(kicks.iter().cloned());
+                let runs = std::iter::once(&mut self.main)
+                    .chain(self.compare.as_mut().map(|c| &mut c.run));
+                for run in runs {
+                    run.settings().disturbances = list.clone();
+                    run.sim.disturbances.list = list.clone();
+                    run.sim.disturbances.list.extend(kicks.iter().cloned());
                 }
-                self.sim.disturbances.list = list;
-                self.sim.disturbances.list.extend(kicks);
+                self.variant_changed |= self.compare.is_some();
             }
             Command::Kick { magnitude, length } => {
-                self.sim.kick(magnitude, length);
+                self.main.sim.kick(magnitude, length);
                 if let Some(c) = self.compare.as_mut() {
-                    c.sim.kick(magnitude, length);
+                    c.run.sim.kick(magnitude, length);
                 }
             }
             Command::UserTorque(t) => {
-                self.sim.user_torque = t;
+                self.main.sim.user_torque = t;
                 if let Some(c) = self.compare.as_mut() {
-                    c.sim.user_torque = t;
+                    c.run.sim.user_torque = t;
                 }
             }
             Command::RunUntil(t) => {
@@ -707,7 +766,8 @@ impl Worker {
         }
         let mut now = self.time();
         let end = now + seconds;
-        while self.playing() && now < end - 0.5 * self.sim.dt() && self.pending() < MAX_PENDING {
+        let dt = self.main.sim.dt();
+        while self.playing() && now < end - 0.5 * dt && self.pending() < MAX_PENDING {
             let t = (now + 0.05).min(end);
             self.run_until(t);
             now = t;
@@ -722,7 +782,7 @@ impl Worker {
             let limit = self.until.unwrap_or(f64::INFINITY);
             let t = (self.time() + 0.05).min(limit);
             self.run_until(t);
-            if self.time() >= limit - 0.5 * self.sim.dt() {
+            if self.time() >= limit - 0.5 * self.main.sim.dt() {
                 self.until = None;
                 self.playing = false;
             }
@@ -737,41 +797,38 @@ impl Worker {
     /// The time both runs have reached (the later of the two: a run that ended early
     /// stays where it ended).
     fn time(&self) -> f64 {
-        let t = self.sim.time();
+        let t = self.main.sim.time();
         match &self.compare {
-            Some(c) if self.sim.status().is_finished() => t.max(c.sim.time()),
+            Some(c) if self.main.sim.status().is_finished() => t.max(c.run.sim.time()),
             _ => t,
         }
     }
 
     /// Everything new since the last batch.
     pub fn take_batch(&mut self) -> Batch {
-        if let Some(p) = self.out.section.last() {
+        if let Some(p) = self.main.out.section.last() {
             self.last_point = Some(*p);
         }
         self.refresh_inspection();
-        let state = self.sim.state();
-        let t = self.sim.time();
+        let variant = std::mem::take(&mut self.variant_changed)
+            .then(|| {
+                self.compare.as_ref().map(|c| Variant {
+                    label: variant_label(&c.with),
+                    with: c.with.clone(),
+                    preset: c.run.preset.clone(),
+                })
+            })
+            .flatten();
         Batch {
-            reset: std::mem::take(&mut self.reset),
-            samples: std::mem::replace(&mut self.out.trajectory, fresh(&self.pool)),
-            section: std::mem::take(&mut self.out.section),
+            run: self.main.take(fresh(&self.pool)),
             time: self.time(),
-            status: Some(self.sim.status()),
             playing: self.playing(),
-            pending_controller: self.sim.has_pending_controller(),
-            state,
-            reference: self.sim.controller.reference(t).map(|r| r.pos),
-            switches: {
-                let new = self.sim.switches()[self.switches_sent.min(self.sim.switches().len())..]
-                    .to_vec();
-                self.switches_sent = self.sim.switches().len();
-                new
-            },
+            pending_controller: self.main.sim.has_pending_controller(),
             error: self.error.clone(),
             handled: self.handled,
-            compare: self.compare.as_mut().map(Comparison::take),
-            compare_removed: std::mem::take(&mut self.compare_removed),
+            compare: self.compare.as_mut().map(|c| c.run.take(Vec::new())),
+            variant,
+            compare_removed: self.compare_removed.take(),
             inspection: self.inspection.take(),
             member: self.member.take(),
         }
@@ -999,10 +1056,10 @@ fn thread_main(mut worker: Worker, rx: Receiver<Command>, mailbox: Mailbox, wake
         dirty |= changed;
         if dirty {
             let mut slot = mailbox.lock().unwrap_or_else(|e| e.into_inner());
-            let held = slot.as_ref().map_or(0, |b| b.samples.len());
+            let held = slot.as_ref().map_or(0, |b| b.run.samples.len());
             // Publish only while the UI keeps up; otherwise the samples wait here (and the
             // simulation waits once MAX_PENDING of them do).
-            if held + worker.pending() <= MAX_PENDING || slot.is_none() || worker.reset {
+            if held + worker.pending() <= MAX_PENDING || slot.is_none() || worker.main.reset {
                 let batch = worker.take_batch();
                 match slot.as_mut() {
                     Some(b) => b.merge(batch, &worker.pool),
@@ -1038,7 +1095,7 @@ mod tests {
             .lock()
             .unwrap()
             .as_ref()
-            .map_or(0, |b| b.samples.len());
+            .map_or(0, |b| b.run.samples.len());
         assert!(held > 0, "the simulation ran");
         assert!(
             held <= MAX_PENDING + 5_000,
@@ -1049,7 +1106,7 @@ mod tests {
             .lock()
             .unwrap()
             .as_ref()
-            .map_or(0, |b| b.samples.len());
+            .map_or(0, |b| b.run.samples.len());
         assert_eq!(
             later, held,
             "no more is produced while the UI does not keep up"
@@ -1058,7 +1115,7 @@ mod tests {
         tx.send(Command::Pause).unwrap();
         std::thread::sleep(Duration::from_millis(50));
         let drained = mailbox.lock().unwrap().take().unwrap();
-        assert_eq!(drained.samples.len(), held);
+        assert_eq!(drained.run.samples.len(), held);
         std::thread::sleep(Duration::from_millis(300));
         let after = mailbox
             .lock()

@@ -414,7 +414,9 @@ fn validation_refuses_just_outside_every_described_range_and_names_the_key() {
     for s in SETTINGS {
         let (lo, lo_open, hi, whole) = match s.domain {
             Domain::Number { lo, lo_open, hi } => (lo, lo_open, hi, false),
-            Domain::Numbers { lo, lo_open, hi } => (lo, lo_open, hi, false),
+            Domain::Numbers {
+                lo, lo_open, hi, ..
+            } => (lo, lo_open, hi, false),
             Domain::Whole { lo, hi } => (lo as f64, false, hi as f64, true),
             _ => continue,
         };

@@ -310,6 +310,38 @@ impl Preset {
         out
     }
 
+    /// Has a run of these settings converged by now, given its section points so far
+    /// and its state now: the summary's rule ([`crate::stats::settled`] on the last
+    /// section errors), and, with one target, the machine near it now too (a live view
+    /// must not call a run converged the instant a push throws it off). Without a
+    /// controller nothing converges.
+    pub fn converged_now(&self, section: &[crate::SectionPoint], state: &State) -> bool {
+        let m = self.targets().len().max(1);
+        let Some(t) = self.targets().get((section.len() + m - 1) % m) else {
+            return false;
+        };
+        let n = self.machine.n_eta();
+        let mut e = crate::model::eta(state) - t.eta();
+        if !self.limits().angles_bounded {
+            for i in (0..n).step_by(2) {
+                e[i] = crate::control::wrap_angle(e[i]);
+            }
+        }
+        let now = crate::control::q_norm(&self.eta_q(), &e, n);
+        let tol = self.simulation.tolerance;
+        let near = m > 1 || now < 10.0 * tol;
+        let errors: Vec<f64> = section
+            .iter()
+            .rev()
+            .take(m + 1)
+            .rev()
+            .map(|p| p.eta_error_q)
+            .collect();
+        self.controller.kind != ControllerKind::None
+            && near
+            && crate::stats::settled(&errors, m, tol)
+    }
+
     /// Does the NMPC run (alone, or as the swing-up's catch)?
     pub fn uses_nmpc(&self) -> bool {
         match self.controller.kind {

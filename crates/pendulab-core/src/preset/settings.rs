@@ -5,7 +5,7 @@
 //! the app's Parameters panel draws its fields from here, and `--set`'s help, the
 //! README's table and the Python docstrings are written from here.
 
-use super::{ControllerKind, Preset};
+use super::{CatchKind, ControllerKind, Preset};
 use crate::fmt::short;
 use crate::machine::MachineSpec;
 
@@ -106,9 +106,11 @@ pub enum Domain {
         /// Largest value.
         hi: f64,
     },
-    /// A list of numbers, each in `[lo, hi]` (`(lo, hi]` when `lo_open`); how many the
-    /// rule says.
+    /// A list of numbers, each in `[lo, hi]` (`(lo, hi]` when `lo_open`), one per
+    /// entry of `per`; how many the rule says.
     Numbers {
+        /// What the entries are.
+        per: Per,
         /// Smallest entry.
         lo: f64,
         /// Is `lo` itself refused?
@@ -135,9 +137,10 @@ impl Domain {
     /// Is `v` inside the range (number domains)?
     pub fn accepts(&self, v: f64) -> bool {
         match *self {
-            Self::Number { lo, lo_open, hi } | Self::Numbers { lo, lo_open, hi } => {
-                v.is_finite() && v <= hi && (v > lo || (!lo_open && v == lo))
-            }
+            Self::Number { lo, lo_open, hi }
+            | Self::Numbers {
+                lo, lo_open, hi, ..
+            } => v.is_finite() && v <= hi && (v > lo || (!lo_open && v == lo)),
             Self::Whole { lo, hi } => v.is_finite() && v >= lo as f64 && v <= hi as f64,
             _ => true,
         }
@@ -146,7 +149,10 @@ impl Domain {
     /// The range as people read it: `(0, 100]`, `[1, 100000]`, `true or false`.
     pub fn text(&self) -> String {
         match *self {
-            Self::Number { lo, lo_open, hi } | Self::Numbers { lo, lo_open, hi } => format!(
+            Self::Number { lo, lo_open, hi }
+            | Self::Numbers {
+                lo, lo_open, hi, ..
+            } => format!(
                 "{}{}, {}]",
                 if lo_open { "(" } else { "[" },
                 short(lo),
@@ -160,6 +166,26 @@ impl Domain {
                 .collect::<Vec<_>>()
                 .join(", "),
             Self::Targets => "tables { xi_f = [q_a, q_a'], eta_f = [...] }".into(),
+        }
+    }
+}
+
+/// What the entries of a list setting are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Per {
+    /// Entries of `eta` (or two: angles and rates).
+    Eta,
+    /// Entries of the state.
+    State,
+}
+
+impl Per {
+    /// The label of entry `i` of `n`, after the setting's own (`Q angles`, `Q_lqr x`).
+    pub fn label(self, label: &str, i: usize, n: usize, m: &MachineSpec) -> String {
+        match self {
+            Self::Eta if n == 2 => format!("{label} {}", ["angles", "rates"][i.min(1)]),
+            Self::Eta => format!("{label} {}", m.eta_names().get(i).map_or("", |s| s)),
+            Self::State => format!("{label} {}", m.state_names().get(i).map_or("", |s| s)),
         }
     }
 }
@@ -226,8 +252,12 @@ pub struct Setting {
     pub acts: Acts,
     /// How the panel edits it.
     pub widget: Widget,
-    /// Its value in a preset.
+    /// Its value in force in a preset (a default the preset leaves unset resolved: the
+    /// machine's, Bryson's rule).
     pub get: fn(&Preset) -> Value,
+    /// Give it a value (`Value::Unset`: back to its default) in a preset; a value of
+    /// the wrong kind is ignored (the panel edits each setting with its own kind).
+    pub set: fn(&mut Preset, Value),
 }
 
 impl std::fmt::Debug for Setting {
@@ -280,8 +310,55 @@ fn num(v: f64) -> Value {
     Value::Number(v)
 }
 
-fn opt(v: Option<f64>) -> Value {
-    v.map_or(Value::Unset, Value::Number)
+impl Value {
+    /// The number it holds (a whole number as a number), if it holds one.
+    pub fn number(&self) -> Option<f64> {
+        match self {
+            Self::Number(v) => Some(*v),
+            Self::Whole(v) => Some(*v as f64),
+            _ => None,
+        }
+    }
+
+    /// The whole number it holds, if it holds one (a number with no fraction counts).
+    pub fn whole(&self) -> Option<u64> {
+        match self {
+            Self::Whole(v) => Some(*v),
+            Self::Number(v) if v.fract() == 0.0 && *v >= 0.0 && *v <= u64::MAX as f64 => {
+                Some(*v as u64)
+            }
+            _ => None,
+        }
+    }
+
+    /// An optional number: `Some` for a number, `None` for `Unset`.
+    fn optional(&self) -> Option<Option<f64>> {
+        match self {
+            Self::Unset => Some(None),
+            v => v.number().map(Some),
+        }
+    }
+}
+
+/// Set an optional number field from `v`.
+fn set_opt(field: &mut Option<f64>, v: Value) {
+    if let Some(x) = v.optional() {
+        *field = x;
+    }
+}
+
+/// Set a number field from `v`.
+fn set_num(field: &mut f64, v: Value) {
+    if let Some(x) = v.number() {
+        *field = x;
+    }
+}
+
+/// Set a whole number field from `v`.
+fn set_whole(field: &mut usize, v: Value) {
+    if let Some(x) = v.whole() {
+        *field = x as usize;
+    }
 }
 
 /// The words of [`ControllerKind::ALL`].
@@ -304,6 +381,13 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::Reset,
         widget: Widget::Radio,
         get: |p| Value::Word(p.controller.kind.name()),
+        set: |p, v| {
+            if let Value::Word(w) = v {
+                if let Some(k) = ControllerKind::ALL.into_iter().find(|k| k.name() == w) {
+                    p.controller.kind = k;
+                }
+            }
+        },
     },
     Setting {
         key: "controller.tau_c",
@@ -317,6 +401,7 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::Text,
         get: |p| num(p.controller.tau_c),
+        set: |p, v| set_num(&mut p.controller.tau_c, v),
     },
     Setting {
         key: "controller.catch",
@@ -330,6 +415,13 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::Radio,
         get: |p| Value::Word(p.controller.catch.name()),
+        set: |p, v| {
+            if let Value::Word(w) = v {
+                if let Some(k) = [CatchKind::Nmpc, CatchKind::Lqr].into_iter().find(|k| k.name() == w) {
+                    p.controller.catch = k;
+                }
+            }
+        },
     },
     Setting {
         key: "controller.catch_region",
@@ -342,7 +434,8 @@ pub static SETTINGS: &[Setting] = &[
         uses: Uses::SwingUp,
         acts: Acts::NextDecision,
         widget: Widget::Text,
-        get: |p| opt(p.controller.catch_region),
+        get: |p| num(p.swing_config().catch_region),
+        set: |p, v| set_opt(&mut p.controller.catch_region, v),
     },
     Setting {
         key: "controller.swing_gain",
@@ -355,7 +448,8 @@ pub static SETTINGS: &[Setting] = &[
         uses: Uses::SwingUp,
         acts: Acts::NextDecision,
         widget: Widget::Text,
-        get: |p| opt(p.controller.swing_gain),
+        get: |p| num(p.swing_config().gain),
+        set: |p, v| set_opt(&mut p.controller.swing_gain, v),
     },
     Setting {
         key: "controller.swing_accel",
@@ -368,7 +462,8 @@ pub static SETTINGS: &[Setting] = &[
         uses: Uses::SwingUp,
         acts: Acts::NextDecision,
         widget: Widget::Text,
-        get: |p| opt(p.controller.swing_accel),
+        get: |p| num(p.swing_config().accel),
+        set: |p, v| set_opt(&mut p.controller.swing_accel, v),
     },
     Setting {
         key: "controller.swing_kp",
@@ -381,7 +476,8 @@ pub static SETTINGS: &[Setting] = &[
         uses: Uses::SwingUp,
         acts: Acts::NextDecision,
         widget: Widget::Text,
-        get: |p| opt(p.controller.swing_kp),
+        get: |p| num(p.swing_config().kp),
+        set: |p, v| set_opt(&mut p.controller.swing_kp, v),
     },
     Setting {
         key: "controller.swing_kd",
@@ -394,13 +490,15 @@ pub static SETTINGS: &[Setting] = &[
         uses: Uses::SwingUp,
         acts: Acts::NextDecision,
         widget: Widget::Text,
-        get: |p| opt(p.controller.swing_kd),
+        get: |p| num(p.swing_config().kd),
+        set: |p, v| set_opt(&mut p.controller.swing_kd, v),
     },
     Setting {
         key: "controller.lqr_q",
         label: "Q_lqr",
         unit: Unit::None,
         domain: Domain::Numbers {
+            per: Per::State,
             lo: 0.0,
             lo_open: false,
             hi: 1e9,
@@ -411,7 +509,12 @@ pub static SETTINGS: &[Setting] = &[
         uses: Uses::Lqr,
         acts: Acts::NextDecision,
         widget: Widget::Own,
-        get: |p| p.controller.lqr_q.clone().map_or(Value::Unset, Value::Numbers),
+        get: |p| Value::Numbers(p.lqr_weights().0),
+        set: |p, v| match v {
+            Value::Numbers(q) => p.controller.lqr_q = Some(q),
+            Value::Unset => p.controller.lqr_q = None,
+            _ => {}
+        },
     },
     Setting {
         key: "controller.lqr_r",
@@ -424,7 +527,8 @@ pub static SETTINGS: &[Setting] = &[
         uses: Uses::Lqr,
         acts: Acts::NextDecision,
         widget: Widget::Own,
-        get: |p| opt(p.controller.lqr_r),
+        get: |p| num(p.lqr_weights().1),
+        set: |p, v| set_opt(&mut p.controller.lqr_r, v),
     },
     Setting {
         key: "controller.family",
@@ -446,6 +550,11 @@ pub static SETTINGS: &[Setting] = &[
                     .unwrap_or("?"),
             )
         },
+        set: |p, v| {
+            if let Value::Word(w) = v {
+                p.controller.family = w.to_string();
+            }
+        },
     },
     Setting {
         key: "controller.n_params",
@@ -462,6 +571,7 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::Slider,
         get: |p| Value::Whole(p.controller.n_params as u64),
+        set: |p, v| set_whole(&mut p.controller.n_params, v),
     },
     Setting {
         key: "controller.p_bound",
@@ -475,12 +585,14 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::Text,
         get: |p| num(p.controller.p_bound),
+        set: |p, v| set_num(&mut p.controller.p_bound, v),
     },
     Setting {
         key: "controller.q",
         label: "Q",
         unit: Unit::None,
         domain: Domain::Numbers {
+            per: Per::Eta,
             lo: 1e-9,
             lo_open: false,
             hi: 1e9,
@@ -492,6 +604,11 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::LogSlider,
         get: |p| Value::Numbers(p.controller.q.clone()),
+        set: |p, v| {
+            if let Value::Numbers(q) = v {
+                p.controller.q = q;
+            }
+        },
     },
     Setting {
         key: "controller.kp",
@@ -505,6 +622,7 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::Text,
         get: |p| num(p.controller.kp),
+        set: |p, v| set_num(&mut p.controller.kp, v),
     },
     Setting {
         key: "controller.kd",
@@ -518,6 +636,7 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::Text,
         get: |p| num(p.controller.kd),
+        set: |p, v| set_num(&mut p.controller.kd, v),
     },
     Setting {
         key: "controller.prediction_steps",
@@ -531,6 +650,7 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::Drag,
         get: |p| Value::Whole(p.controller.prediction_steps as u64),
+        set: |p, v| set_whole(&mut p.controller.prediction_steps, v),
     },
     Setting {
         key: "controller.max_iterations",
@@ -544,6 +664,7 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::None,
         get: |p| Value::Whole(p.controller.max_iterations as u64),
+        set: |p, v| set_whole(&mut p.controller.max_iterations, v),
     },
     Setting {
         key: "controller.stroke_margin",
@@ -557,6 +678,7 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::None,
         get: |p| num(p.controller.stroke_margin),
+        set: |p, v| set_num(&mut p.controller.stroke_margin, v),
     },
     Setting {
         key: "controller.zoh_compensation",
@@ -570,6 +692,11 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::Check,
         get: |p| Value::Flag(p.controller.zoh_compensation),
+        set: |p, v| {
+            if let Value::Flag(b) = v {
+                p.controller.zoh_compensation = b;
+            }
+        },
     },
     Setting {
         key: "controller.targets",
@@ -583,6 +710,7 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::NextDecision,
         widget: Widget::Own,
         get: |_| Value::Targets,
+        set: |_, _| {},
     },
     Setting {
         key: "simulation.dt",
@@ -596,6 +724,7 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::Reset,
         widget: Widget::None,
         get: |p| num(p.simulation.dt),
+        set: |p, v| set_num(&mut p.simulation.dt, v),
     },
     Setting {
         key: "simulation.duration",
@@ -609,6 +738,7 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::Reset,
         widget: Widget::None,
         get: |p| num(p.simulation.duration),
+        set: |p, v| set_num(&mut p.simulation.duration, v),
     },
     Setting {
         key: "simulation.seed",
@@ -625,6 +755,11 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::Reset,
         widget: Widget::None,
         get: |p| Value::Whole(p.simulation.seed),
+        set: |p, v| {
+            if let Some(x) = v.whole() {
+                p.simulation.seed = x;
+            }
+        },
     },
     Setting {
         key: "simulation.tolerance",
@@ -638,6 +773,7 @@ pub static SETTINGS: &[Setting] = &[
         acts: Acts::Reset,
         widget: Widget::None,
         get: |p| num(p.simulation.tolerance),
+        set: |p, v| set_num(&mut p.simulation.tolerance, v),
     },
 ];
 
@@ -715,7 +851,6 @@ pub fn keys_of(table: &str) -> Vec<&'static str> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::CatchKind;
     use super::*;
 
     #[test]
@@ -758,5 +893,28 @@ mod tests {
         keys.sort();
         keys.dedup();
         assert_eq!(keys.len(), SETTINGS.len(), "a key described twice");
+    }
+
+    #[test]
+    fn every_setting_reads_back_what_it_was_given_on_every_shipped_preset() {
+        for shipped in super::super::SHIPPED {
+            let p = Preset::load(shipped.name, &[]).unwrap();
+            for s in SETTINGS {
+                let v = (s.get)(&p);
+                let mut q = p.clone();
+                (s.set)(&mut q, v.clone());
+                assert_eq!((s.get)(&q), v, "{} on {}", s.key, shipped.name);
+                // A value the preset already had changes nothing else.
+                let mut a = q.clone();
+                (s.set)(&mut a, v.clone());
+                assert_eq!(a, q, "{} on {}", s.key, shipped.name);
+            }
+            // An edited value is what is read back.
+            let mut q = p.clone();
+            (described("controller.tau_c").set)(&mut q, Value::Number(0.7));
+            assert_eq!(q.controller.tau_c, 0.7);
+            (described("controller.prediction_steps").set)(&mut q, Value::Whole(2000));
+            assert_eq!(q.controller.prediction_steps, 2000);
+        }
     }
 }

@@ -88,7 +88,10 @@ fn range(m: &crate::machine::MachineSpec, key: &str, v: f64) -> Result<(), Prese
     let s = described(key);
     let unit = s.unit.on(m);
     match s.domain {
-        Domain::Number { lo, lo_open, hi } | Domain::Numbers { lo, lo_open, hi } => {
+        Domain::Number { lo, lo_open, hi }
+        | Domain::Numbers {
+            lo, lo_open, hi, ..
+        } => {
             if lo_open {
                 above(key, v, lo, hi, &unit)
             } else {
@@ -105,7 +108,9 @@ fn entry(m: &crate::machine::MachineSpec, key: &str, i: usize, v: f64) -> Result
     let s = described(key);
     let field = format!("{key}[{i}]");
     match s.domain {
-        Domain::Numbers { lo, lo_open, hi } if lo_open => above(&field, v, lo, hi, &s.unit.on(m)),
+        Domain::Numbers {
+            lo, lo_open, hi, ..
+        } if lo_open => above(&field, v, lo, hi, &s.unit.on(m)),
         Domain::Numbers { lo, hi, .. } => within(&field, v, lo, hi, &s.unit.on(m)),
         _ => Ok(()),
     }

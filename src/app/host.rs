@@ -93,10 +93,3 @@ pub trait Host {
     /// Publish the app's state where the page reads it (the browser).
     fn publish(&mut self, _state: &serde_json::Value) {}
 }
-
-/// This build's host.
-#[cfg(not(target_arch = "wasm32"))]
-pub type PlatformHost = super::desktop::DesktopHost;
-/// This build's host.
-#[cfg(target_arch = "wasm32")]
-pub type PlatformHost = super::web::WebHost;

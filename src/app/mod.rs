@@ -52,7 +52,7 @@ pub use worker::Speed;
 
 use egui::RichText;
 use files::FileAction;
-use host::{Host, Offer, PlatformHost};
+use host::{Host, Offer};
 use keys::Action;
 use panels::Panels;
 use params::ParamsPanel;
@@ -66,6 +66,13 @@ use shell::Shell;
 use tools::Tools;
 use views::Views;
 use worker::{Command, SimLink};
+
+/// This build's host.
+#[cfg(not(target_arch = "wasm32"))]
+pub type PlatformHost = desktop::DesktopHost;
+/// This build's host.
+#[cfg(target_arch = "wasm32")]
+pub type PlatformHost = web::WebHost;
 
 /// The app: its parts.
 pub struct PendulabApp {

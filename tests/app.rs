@@ -1654,3 +1654,36 @@ fn the_inspector_maps_two_parameters_and_a_scrubbed_decision_is_solved_again() {
     assert_eq!(ins.decision.k, 0);
     assert_eq!(ins.decision.t, 0.0);
 }
+
+#[test]
+fn the_panel_keeps_values_no_widget_spans_until_they_are_edited() {
+    let sets: Vec<String> = [
+        "controller.prediction_steps=2000",
+        "controller.q=[2e6, 3e-6]",
+        "controller.kp=2500",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let p = Preset::load("ecp505-stabilize", &sets).unwrap();
+    let mut h = harness(PendulabApp::headless(p.clone(), "wide values"));
+    h.run_steps(4);
+    assert_eq!(h.state().preset(), &p, "drawing the panel changes nothing");
+    let sim = h.state().inline_worker().unwrap().simulation();
+    assert!(!sim.has_pending_controller(), "nothing was pushed");
+    // An edit of another field changes that field alone.
+    set_field(&mut h, "tau_c", "0.6");
+    let c = &h.state().preset().controller;
+    assert_eq!(c.tau_c, 0.6);
+    assert_eq!(c.prediction_steps, 2000);
+    assert_eq!(c.q, vec![2e6, 3e-6]);
+    assert_eq!(c.kp, 2500.0);
+    let worker = h
+        .state()
+        .inline_worker()
+        .unwrap()
+        .preset()
+        .controller
+        .clone();
+    assert_eq!(&worker, c, "the worker runs what the panel shows");
+}

@@ -161,3 +161,94 @@ fn copy_reaches_and_paste_comes_from_the_system_clipboard() {
         "the paste came from the system clipboard: {again:?}"
     );
 }
+
+impl Screen {
+    /// A PNG of the whole screen, through ffmpeg's X11 grabber (decoded).
+    fn grab(&self) -> image::RgbaImage {
+        let file = tempfile::Builder::new().suffix(".png").tempfile().unwrap();
+        let o = Command::new("ffmpeg")
+            .args([
+                "-loglevel",
+                "error",
+                "-y",
+                "-f",
+                "x11grab",
+                "-video_size",
+                "1600x1000",
+                "-i",
+                &self.display,
+                "-frames:v",
+                "1",
+            ])
+            .arg(file.path())
+            .output()
+            .expect("ffmpeg runs");
+        assert!(
+            o.status.success(),
+            "ffmpeg: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        image::open(file.path()).unwrap().into_rgba8()
+    }
+
+    /// Stop the apps started so far (the server stays).
+    fn close_apps(&mut self) {
+        let server = self.children.remove(0);
+        for mut c in self.children.drain(..) {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+        self.children.push(server);
+    }
+}
+
+/// What eframe stored for the app in `home` (its RON file), if anything.
+fn stored(home: &Path) -> String {
+    std::fs::read_to_string(home.join(".local/share/pendulab/app.ron")).unwrap_or_default()
+}
+
+#[test]
+fn a_presentation_session_leaves_the_next_session_as_a_fresh_one() {
+    assert!(
+        have("ffmpeg"),
+        "this test needs ffmpeg (Debian: apt-get install ffmpeg)"
+    );
+    let mut screen = Screen::new();
+    // A fresh start, as the reference.
+    let fresh = tempfile::tempdir().unwrap();
+    screen.app(&[], fresh.path());
+    std::thread::sleep(Duration::from_millis(1500));
+    let want = screen.grab();
+    screen.close_apps();
+    // Presenting and playing past eframe's periodic save (every 30 s).
+    let home = tempfile::tempdir().unwrap();
+    screen.app(&["--present", "--play"], home.path());
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !stored(home.path()).contains("zoom_factor") {
+        assert!(Instant::now() < deadline, "the session was never stored");
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let text = stored(home.path());
+    screen.close_apps();
+    assert!(
+        !text.contains("zoom_factor:1.5") && !text.contains("fullscreen:true"),
+        "presentation stored: {text}"
+    );
+    // The next plain start: the same window as a fresh one, pixel for pixel but for
+    // the few that blink.
+    screen.app(&[], home.path());
+    std::thread::sleep(Duration::from_millis(1500));
+    let got = screen.grab();
+    assert_eq!(got.dimensions(), want.dimensions());
+    let differ = got
+        .pixels()
+        .zip(want.pixels())
+        .filter(|(a, b)| a.0.iter().zip(b.0.iter()).any(|(x, y)| x.abs_diff(*y) > 40))
+        .count();
+    let share = differ as f64 / (got.width() * got.height()) as f64;
+    assert!(
+        share < 0.002,
+        "{:.2} % of the pixels differ from a fresh start",
+        100.0 * share
+    );
+}

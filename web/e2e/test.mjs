@@ -264,6 +264,24 @@ test("Copy link (L) puts a link on the clipboard that opens the same settings", 
   await page.close();
 });
 
+test("the Parameters panel keeps values its widgets cannot span until they are edited", async () => {
+  const sets = ["controller.prediction_steps=2000", "controller.q=[2e6, 3e-6]", "controller.kp=2500"];
+  const page = await open("#preset=ecp505-stabilize&" + sets.map((s) => "set=" + encodeURIComponent(s)).join("&"));
+  const before = await state(page);
+  await page.focus("#pendulab");
+  // The window is narrow for both side panels: [ shows the Parameters panel.
+  await page.keyboard.press("BracketLeft");
+  await until(page, "frames with the panel", (s) => s.frames > before.frames + 3);
+  await page.waitForTimeout(500);
+  const s = await state(page);
+  check(s.settings === before.settings, `showing the panel changed the settings:\n${s.settings}`);
+  check(/^prediction_steps = 2000$/m.test(s.settings), `prediction_steps:\n${s.settings}`);
+  check(/^kp = 2500\.0$/m.test(s.settings), `kp:\n${s.settings}`);
+  check(/^q = \[2000000\.0, 0\.000003\]$/m.test(s.settings), `q:\n${s.settings}`);
+  await page.screenshot({ path: path.join(shots, "wide-values.png") });
+  await page.close();
+});
+
 test("recording (F9) downloads a GIF when it stops", async () => {
   const page = await open("#preset=ecp505-stabilize&play");
   await page.focus("#pendulab");

@@ -1,14 +1,9 @@
 //! `pendulab analyze`: files and key figures, and bad options (exit status 2).
 
-use std::process::Command;
+mod common;
 
-fn pendulab(args: &[&str], cwd: &std::path::Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_pendulab"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
-}
+use common::*;
+use std::process::Command;
 
 fn summary(dir: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
@@ -17,7 +12,7 @@ fn summary(dir: &std::path::Path) -> serde_json::Value {
 #[test]
 fn contraction_and_basin_write_csv_png_and_summary() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "analyze",
             "contraction",
@@ -46,7 +41,7 @@ fn contraction_and_basin_write_csv_png_and_summary() {
     assert_eq!((png.width(), png.height()), (900, 640));
 
     // A failing setup: no rho, written as null.
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "analyze",
             "contraction",
@@ -67,7 +62,7 @@ fn contraction_and_basin_write_csv_png_and_summary() {
     assert!(o.status.success());
     assert!(summary(&dir.path().join("f"))["rho"].is_null());
 
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "analyze",
             "basin",
@@ -119,7 +114,7 @@ fn bad_analysis_options_exit_2_and_write_nothing() {
     ] {
         let mut args = args.clone();
         args.extend_from_slice(&["--out", "never"]);
-        let o = pendulab(&args, dir.path());
+        let o = pendulab_in(&args, dir.path());
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
@@ -168,7 +163,7 @@ fn the_contraction_test_fills_every_cell_on_every_machine_and_says_why_a_directi
     for m in pendulab_core::machine::MACHINES {
         let preset = m.default_preset;
         let out = format!("c-{}", m.id);
-        let o = pendulab(
+        let o = pendulab_in(
             &[
                 "analyze",
                 "contraction",

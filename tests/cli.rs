@@ -1,24 +1,15 @@
 //! `pendulab run` end to end: files, reproducibility, and bad input (exit status 2).
 
+mod common;
+
+use common::*;
 use std::path::Path;
 use std::process::{Command, Output};
-
-fn pendulab(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pendulab"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 #[test]
 fn run_writes_trajectory_section_and_summary() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(&["run", "ecp505-stabilize", "--out", "res"], dir.path());
+    let o = pendulab_in(&["run", "ecp505-stabilize", "--out", "res"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.path().join("res");
     let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
@@ -81,7 +72,7 @@ fn run_writes_trajectory_section_and_summary() {
 #[test]
 fn np2_section_has_two_parameter_columns_and_open_loop_none() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &["run", "ecp505-deadbeat", "--duration", "2", "--out", "a"],
         dir.path(),
     );
@@ -92,7 +83,7 @@ fn np2_section_has_two_parameter_columns_and_open_loop_none() {
         "{s}"
     );
     assert_eq!(s.lines().count(), 1 + 4);
-    let o = pendulab(&["run", "ecp505-open-loop", "--out", "b"], dir.path());
+    let o = pendulab_in(&["run", "ecp505-open-loop", "--out", "b"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let summary = std::fs::read_to_string(dir.path().join("b/summary.json")).unwrap();
     assert!(summary.contains("\"status\": \"slide_limit\""), "{summary}");
@@ -112,7 +103,7 @@ fn same_preset_and_seed_give_byte_identical_files() {
     for out in ["one", "two"] {
         let mut args = vec!["run", "ecp505-stabilize", "--no-timing", "--out", out];
         args.extend_from_slice(&noisy);
-        let o = pendulab(&args, dir.path());
+        let o = pendulab_in(&args, dir.path());
         assert!(o.status.success(), "{}", stderr(&o));
     }
     for file in ["trajectory.csv", "section.csv", "summary.json"] {
@@ -130,7 +121,7 @@ fn same_preset_and_seed_give_byte_identical_files() {
         "simulation.seed=9",
     ];
     args.extend_from_slice(&noisy);
-    assert!(pendulab(&args, dir.path()).status.success());
+    assert!(pendulab_in(&args, dir.path()).status.success());
     let a = std::fs::read(dir.path().join("one/trajectory.csv")).unwrap();
     let c = std::fs::read(dir.path().join("three/trajectory.csv")).unwrap();
     assert_ne!(a, c, "another seed, other noise");
@@ -218,7 +209,7 @@ fn bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
     for (args, needles) in cases {
         let mut args = args.to_vec();
         args.extend_from_slice(&["--out", "never"]);
-        let o = pendulab(&args, dir.path());
+        let o = pendulab_in(&args, dir.path());
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         for n in *needles {
@@ -231,7 +222,7 @@ fn bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
         );
     }
     // An output folder that cannot be made.
-    let o = pendulab(
+    let o = pendulab_in(
         &["run", "ecp505-stabilize", "--out", "a-file/sub"],
         dir.path(),
     );
@@ -245,7 +236,7 @@ fn a_failed_run_leaves_earlier_results_untouched() {
     let out = dir.path().join("res");
     std::fs::create_dir(&out).unwrap();
     std::fs::write(out.join("summary.json"), b"earlier").unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "run",
             "ecp505-stabilize",
@@ -264,7 +255,7 @@ fn a_failed_run_leaves_earlier_results_untouched() {
 #[test]
 fn presets_command_lists_the_shipped_presets() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(&["presets"], dir.path());
+    let o = pendulab_in(&["presets"], dir.path());
     assert!(o.status.success());
     let text = String::from_utf8_lossy(&o.stdout);
     for name in [
@@ -365,7 +356,7 @@ fn every_refusal_is_one_short_line_naming_the_option_signed_numbers_included() {
         ),
     ];
     for (args, needle) in cases {
-        let o = pendulab(args, dir.path());
+        let o = pendulab_in(args, dir.path());
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
@@ -382,7 +373,7 @@ fn every_refusal_is_one_short_line_naming_the_option_signed_numbers_included() {
 #[test]
 fn a_target_that_is_no_equilibrium_is_warned_about_on_the_terminal_and_in_the_summary() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "run",
             "ecp505-stabilize",
@@ -410,7 +401,7 @@ fn a_target_that_is_no_equilibrium_is_warned_about_on_the_terminal_and_in_the_su
         "{w:?}"
     );
     // A target that can be held gives none.
-    let o = pendulab(
+    let o = pendulab_in(
         &["run", "ecp505-stabilize", "--duration", "1", "--out", "p"],
         dir.path(),
     );

@@ -1,25 +1,11 @@
 //! Controllers side by side from the command line: `pendulab compare`, the summaries of
 //! the classic controllers, and the analyses' `--with`.
 
+mod common;
+
+use common::*;
 use std::collections::HashMap;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn pendulab(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pendulab"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
 
 /// The rows of a CSV file as maps from column name to field (no quoted commas here
 /// except in `with`, which these tests do not parse).
@@ -67,7 +53,7 @@ fn compare_writes_a_whole_set_whose_rows_agree_with_separate_runs() {
         "controller.kind=lqr",
         "controller.tau_c=1.0,controller.n_params=1",
     ];
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "compare",
             "cart-pole-stabilize",
@@ -133,7 +119,7 @@ fn compare_writes_a_whole_set_whose_rows_agree_with_separate_runs() {
             &name,
         ];
         args.extend_from_slice(set);
-        let o = pendulab(&args, dir.path());
+        let o = pendulab_in(&args, dir.path());
         assert!(o.status.success(), "{}", stderr(&o));
         let alone = json(&dir.path().join(&name).join("summary.json"));
         let inset = json(&out.join(&row["controller"]).join("summary.json"));
@@ -180,7 +166,7 @@ fn bad_with_values_are_refused_naming_the_field_and_nothing_is_written() {
         ("nonsense", "KEY=VALUE"),
         (" , ", "KEY=VALUE"),
     ] {
-        let o = pendulab(
+        let o = pendulab_in(
             &[
                 "compare",
                 "cart-pole-stabilize",
@@ -200,7 +186,7 @@ fn bad_with_values_are_refused_naming_the_field_and_nothing_is_written() {
         );
     }
     // A comparison needs a variant.
-    let o = pendulab(
+    let o = pendulab_in(
         &["compare", "cart-pole-stabilize", "--out", "never"],
         dir.path(),
     );
@@ -213,7 +199,7 @@ fn a_set_that_cannot_be_committed_leaves_the_folder_as_it_was() {
     let out = dir.path().join("cmp");
     std::fs::create_dir_all(out.join("comparison.csv")).unwrap();
     std::fs::write(out.join("keep.txt"), b"mine").unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "compare",
             "ecp505-stabilize",
@@ -237,7 +223,7 @@ fn a_set_that_cannot_be_committed_leaves_the_folder_as_it_was() {
 #[test]
 fn the_summaries_report_the_lqr_gain_and_the_swing_up_catch() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "run",
             "furuta-stabilize",
@@ -257,7 +243,7 @@ fn the_summaries_report_the_lqr_gain_and_the_swing_up_catch() {
     assert!(eig.iter().all(|e| e[0].as_f64().unwrap() < 0.0), "{eig:?}");
     assert!(s["lqr"]["riccati_residual"].as_f64().unwrap() < 1e-9);
 
-    let o = pendulab(&["run", "cart-pole-swing-up", "--out", "swing"], dir.path());
+    let o = pendulab_in(&["run", "cart-pole-swing-up", "--out", "swing"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let s = json(&dir.path().join("swing/summary.json"));
     assert_eq!(s["controller"], "swing-up");
@@ -299,7 +285,7 @@ fn the_difference_map_is_the_difference_of_the_two_separate_grids() {
         args.extend_from_slice(&common);
         args.extend_from_slice(extra);
         args.extend_from_slice(&["--out", out]);
-        let o = pendulab(&args, dir.path());
+        let o = pendulab_in(&args, dir.path());
         assert!(o.status.success(), "{}", stderr(&o));
     };
     run(&[], "nmpc");
@@ -337,7 +323,7 @@ fn the_difference_map_is_the_difference_of_the_two_separate_grids() {
     assert_eq!(total, 81);
 
     // A robustness grid compares the same way; Monte-Carlo mode has no grid to compare.
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "analyze",
             "robustness",
@@ -353,7 +339,7 @@ fn the_difference_map_is_the_difference_of_the_two_separate_grids() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(json(&dir.path().join("rob/summary.json"))["second"], "lqr");
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "analyze",
             "robustness",
@@ -376,7 +362,7 @@ fn a_comparison_that_cannot_be_written_leaves_no_folder_behind() {
     let dir = tempfile::tempdir().unwrap();
     // A name the file system takes, whose set's own folder beside it it cannot.
     let name = "c".repeat(250);
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "compare",
             "ecp505-stabilize",

@@ -1,28 +1,13 @@
 //! `pendulab inspect`: one decision as files, agreeing with `pendulab run`'s section and
 //! with itself, refusals named, and nothing written when it refuses.
 
+mod common;
+
+use common::*;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn pendulab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pendulab"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(o: &[u8]) -> String {
-    String::from_utf8_lossy(o).into_owned()
-}
 
 fn read(dir: &Path, name: &str) -> String {
     std::fs::read_to_string(dir.join(name)).unwrap()
-}
-
-fn rows(csv: &str) -> Vec<Vec<String>> {
-    csv.lines()
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect()
 }
 
 fn json(dir: &Path) -> serde_json::Value {

@@ -1,8 +1,10 @@
 //! Lessons: every shipped lesson passes its own check, the folder and the shipped list
 //! agree, and `pendulab lesson check` fails a broken copy naming the step and values.
 
+mod common;
+
+use common::*;
 use pendulab_lab::lesson::{check, Lesson, SHIPPED};
-use std::process::Command;
 
 #[test]
 fn every_shipped_lesson_passes_its_check() {
@@ -40,13 +42,6 @@ fn the_lessons_folder_holds_exactly_the_shipped_lessons() {
         files, shipped,
         "lessons/ and lesson::SHIPPED list the same files, in order"
     );
-}
-
-fn pendulab(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_pendulab"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 #[test]

@@ -1,17 +1,12 @@
 //! Every machine of the catalogue end to end through the command line: `run` with its
 //! own columns, `screenshot`, and all five studies of `analyze`.
 
-use pendulab_core::machine::MACHINES;
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn pendulab(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pendulab"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the binary runs")
-}
+use common::*;
+use pendulab_core::machine::MACHINES;
+
+use std::process::Output;
 
 fn ok(o: &Output, what: &str) {
     assert!(
@@ -27,7 +22,7 @@ fn run_writes_each_machines_own_columns_and_summary() {
     for m in MACHINES {
         let out = format!("run-{}", m.id);
         ok(
-            &pendulab(
+            &pendulab_in(
                 &["run", m.default_preset, "--duration", "2", "--out", &out],
                 dir.path(),
             ),
@@ -87,7 +82,7 @@ fn screenshot_renders_each_machine() {
     for m in MACHINES {
         let png = format!("{}.png", m.id);
         ok(
-            &pendulab(
+            &pendulab_in(
                 &[
                     "screenshot",
                     m.default_preset,
@@ -161,7 +156,7 @@ fn the_five_studies_run_on_each_machine() {
             ];
             args.extend_from_slice(&study[1..]);
             ok(
-                &pendulab(&args, dir.path()),
+                &pendulab_in(&args, dir.path()),
                 &format!("{} {}", m.id, study[0]),
             );
             let d = dir.path().join(&out);

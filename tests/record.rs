@@ -1,20 +1,11 @@
 //! `pendulab record`: GIF and MP4 recordings made from the headless renderer, bad input,
 //! and memory that does not grow with the recording.
 
+mod common;
+
+use common::*;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn pendulab(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pendulab"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use std::process::Command;
 
 /// The frames of a GIF, as RGBA images.
 fn gif_frames(path: &Path) -> Vec<image::RgbaImage> {
@@ -45,7 +36,7 @@ fn mean_diff(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
 #[test]
 fn a_two_second_gif_at_ten_fps_has_twenty_frames_starting_at_the_screenshot() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "record",
             "cart-pole-stabilize",
@@ -66,7 +57,7 @@ fn a_two_second_gif_at_ten_fps_has_twenty_frames_starting_at_the_screenshot() {
     let frames = gif_frames(&dir.path().join("run.gif"));
     assert_eq!(frames.len(), 20);
     assert!(frames.iter().all(|f| f.dimensions() == (480, 320)));
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "screenshot",
             "cart-pole-stabilize",
@@ -102,7 +93,7 @@ fn a_two_second_gif_at_ten_fps_has_twenty_frames_starting_at_the_screenshot() {
 #[test]
 fn the_scene_view_records_just_the_machine() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "record",
             "pendubot-stabilize",
@@ -141,7 +132,7 @@ fn bad_recordings_are_refused_and_write_nothing() {
             full.extend(["--out", "run.gif"]);
         }
         full.extend(args.iter().copied());
-        let o = pendulab(&full, dir.path());
+        let o = pendulab_in(&full, dir.path());
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{full:?}: {err}");
         assert!(err.contains(needle), "{full:?}: {err}");
@@ -203,7 +194,7 @@ fn gif_delays(path: &Path) -> Vec<u16> {
 fn an_odd_sized_mp4_is_padded_to_even_and_ffprobe_reads_its_frames() {
     need_ffmpeg();
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "record",
             "ecp505-stabilize",
@@ -225,7 +216,7 @@ fn an_odd_sized_mp4_is_padded_to_even_and_ffprobe_reads_its_frames() {
 #[test]
 fn a_gif_at_thirty_frames_a_second_lasts_what_it_shows() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "record",
             "ecp505-stabilize",
@@ -303,7 +294,7 @@ fn ffmpegs_own_error_reaches_the_user_once_and_nothing_is_written() {
 fn an_mp4_through_ffmpeg_has_its_frames() {
     need_ffmpeg();
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "record",
             "furuta-stabilize",

@@ -2,20 +2,11 @@
 //! killed runs, and inputs that used to get through. Every refusal is status 2, one line,
 //! and writes nothing.
 
+mod common;
+
+use common::*;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn pendulab(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pendulab"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use std::process::Command;
 
 fn names(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
@@ -31,7 +22,7 @@ fn names(dir: &Path) -> Vec<String> {
 /// A refused command: status 2, one line naming what, and nothing written.
 fn refused(args: &[&str], needles: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(args, dir.path());
+    let o = pendulab_in(args, dir.path());
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
     assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
@@ -48,7 +39,7 @@ fn refused(args: &[&str], needles: &[&str]) {
 #[test]
 fn every_writes_every_nth_step_and_keeps_the_whole_section() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "run",
             "ecp505-stabilize",
@@ -61,7 +52,7 @@ fn every_writes_every_nth_step_and_keeps_the_whole_section() {
         dir.path(),
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = pendulab(
+    let o = pendulab_in(
         &["run", "ecp505-stabilize", "--no-timing", "--out", "b"],
         dir.path(),
     );
@@ -96,7 +87,7 @@ fn a_run_too_large_for_the_disk_is_refused_before_it_starts() {
         std::env::temp_dir()
     };
     let dir = tempfile::tempdir_in(&base).unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "run",
             "double-cart-pole-stabilize",
@@ -119,7 +110,7 @@ fn a_run_too_large_for_the_disk_is_refused_before_it_starts() {
 #[test]
 fn a_blocked_name_leaves_the_old_set_whole_and_no_temporary_file() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &["run", "ecp505-stabilize", "--no-timing", "--out", "res"],
         dir.path(),
     );
@@ -132,7 +123,7 @@ fn a_blocked_name_leaves_the_old_set_whole_and_no_temporary_file() {
     // summary.json becomes a folder: the new set cannot be whole.
     std::fs::remove_file(out.join("summary.json")).unwrap();
     std::fs::create_dir(out.join("summary.json")).unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "run",
             "ecp505-stabilize",
@@ -170,7 +161,7 @@ fn stale_temporary_files_of_killed_runs_are_cleaned() {
         std::fs::write(out.join(stale), b"half").unwrap();
     }
     std::fs::write(out.join("notes.txt"), b"mine").unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &["run", "ecp505-stabilize", "--duration", "1", "--out", "res"],
         dir.path(),
     );
@@ -345,7 +336,7 @@ fn a_preset_name_cannot_drive_the_terminal_and_syntax_errors_are_one_line() {
         "name = \"x\\u001b[31mred\\u0007\"\n[simulation]\nduration = 0.5\n",
     )
     .unwrap();
-    let o = pendulab(&["run", "evil.toml", "--out", "r"], dir.path());
+    let o = pendulab_in(&["run", "evil.toml", "--out", "r"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
     assert!(!err.contains('\u{1b}') && !err.contains('\u{7}'), "{err:?}");
@@ -355,7 +346,7 @@ fn a_preset_name_cannot_drive_the_terminal_and_syntax_errors_are_one_line() {
         "name = \"x\"\n[plant\nm1 = 1\n",
     )
     .unwrap();
-    let o = pendulab(&["run", "broken.toml", "--out", "s"], dir.path());
+    let o = pendulab_in(&["run", "broken.toml", "--out", "s"], dir.path());
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(err.trim().lines().count(), 1, "{err}");
@@ -367,7 +358,7 @@ fn a_preset_name_cannot_drive_the_terminal_and_syntax_errors_are_one_line() {
 fn an_unwritable_output_is_status_2_naming_the_path() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("a-file"), b"x").unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "analyze",
             "return-map",
@@ -379,7 +370,7 @@ fn an_unwritable_output_is_status_2_naming_the_path() {
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("a-file"));
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "screenshot",
             "ecp505-stabilize",

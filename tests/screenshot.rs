@@ -1,19 +1,13 @@
 //! `pendulab screenshot`: a PNG of the right size that is not blank, and bad arguments.
 
-use std::process::Command;
+mod common;
 
-fn pendulab(args: &[&str], cwd: &std::path::Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_pendulab"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
-}
+use common::*;
 
 #[test]
 fn screenshot_writes_a_png_of_the_requested_size_with_content() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "screenshot",
             "ecp505-stabilize",
@@ -109,7 +103,7 @@ fn screenshot_bad_arguments_exit_2() {
             "--time",
         ),
     ] {
-        let o = pendulab(&args, dir.path());
+        let o = pendulab_in(&args, dir.path());
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
@@ -120,7 +114,7 @@ fn screenshot_bad_arguments_exit_2() {
 #[test]
 fn the_largest_documented_size_renders() {
     let dir = tempfile::tempdir().unwrap();
-    let o = pendulab(
+    let o = pendulab_in(
         &[
             "screenshot",
             "pendubot-stabilize",

@@ -2,19 +2,10 @@
 //! unsharded study's files byte for byte, for every study, and what does not fit
 //! together is refused by name.
 
+mod common;
+
+use common::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn pendulab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pendulab"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(o: &[u8]) -> String {
-    String::from_utf8_lossy(o).into_owned()
-}
 
 fn ok(args: &[&str]) {
     let o = pendulab(args);
@@ -26,22 +17,6 @@ fn refused(args: &[&str], want: &str) {
     assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));
     let err = text(&o.stderr);
     assert!(err.contains(want), "{args:?}:\n{err}\nwanted: {want}");
-}
-
-fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap())
-        .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
-        .map(|e| {
-            (
-                e.file_name().to_string_lossy().into_owned(),
-                std::fs::read(e.path()).unwrap(),
-            )
-        })
-        .collect();
-    v.sort();
-    v
 }
 
 /// The study `args` unsharded and in 1, 2, 3 and 7 parts merged: the same files.

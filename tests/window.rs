@@ -29,8 +29,10 @@ impl Screen {
                 "the window tests need {tool} (Debian: apt-get install xvfb xdotool xclip; .ci/run installs them)"
             );
         }
-        // A display number no other test or session uses.
-        let n = 120 + std::process::id() % 500;
+        // A display number no other test (of this run, or another) or session uses.
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let n = 120 + (std::process::id() % 250) * 2 + k;
         let display = format!(":{n}");
         let server = Command::new("Xvfb")
             .args([

@@ -222,7 +222,9 @@ def test_the_nmpc_decision_is_the_runs_first():
 
 def test_the_catalogue_names_every_machine_and_preset():
     ms = pendulab.machines()
-    assert len(ms) == 7
+    # The command line's catalogue, machine by machine (an added machine is in both).
+    listed = [l.split()[0] for l in cli("presets").stdout.splitlines() if l and not l.startswith(" ")]
+    assert [m["id"] for m in ms] == listed and len(ms) >= 7
     e = pendulab.machine("ecp505")
     assert e["state"] == ["s", "s_dot", "theta", "theta_dot"]
     assert e["input"]["name"] == "force"

@@ -1,12 +1,11 @@
 //! The analyses: contraction test, basin, robustness, disturbance margins, threads, cancel.
 
+mod common;
+
+use common::Quiet;
 use pendulab_core::analysis::*;
 use pendulab_core::preset::Preset;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
-fn quiet() -> (AtomicBool, impl Fn(usize, usize) + Sync) {
-    (AtomicBool::new(false), |_, _| {})
-}
 
 fn preset(sets: &[&str]) -> Preset {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
@@ -22,13 +21,8 @@ const SMALL: ContractionOptions = ContractionOptions {
 
 #[test]
 fn stabilise_preset_contracts_on_a_small_radius() {
-    let (cancel, report) = quiet();
-    let progress = Progress {
-        cancel: &cancel,
-        report: &report,
-        slices: None,
-        shard: None,
-    };
+    let quiet = Quiet::new();
+    let progress = quiet.progress();
     let r = contraction(&preset(&[]), SMALL, &progress).unwrap();
     let mu = r.mu.unwrap();
     assert!(mu < 1.0, "mu = {mu}");
@@ -52,13 +46,8 @@ fn stabilise_preset_contracts_on_a_small_radius() {
 
 #[test]
 fn a_failing_setup_reports_no_contraction() {
-    let (cancel, report) = quiet();
-    let progress = Progress {
-        cancel: &cancel,
-        report: &report,
-        slices: None,
-        shard: None,
-    };
+    let quiet = Quiet::new();
+    let progress = quiet.progress();
     // The controller believes the pendulum is a third heavier than it is.
     let r = contraction(&preset(&["model.m2=2.4"]), SMALL, &progress).unwrap();
     assert!(r.rho.is_none(), "rho = {:?}", r.rho);
@@ -67,13 +56,8 @@ fn a_failing_setup_reports_no_contraction() {
 
 #[test]
 fn basin_holds_a_neighbourhood_of_the_origin_and_is_symmetric() {
-    let (cancel, report) = quiet();
-    let progress = Progress {
-        cancel: &cancel,
-        report: &report,
-        slices: None,
-        shard: None,
-    };
+    let quiet = Quiet::new();
+    let progress = quiet.progress();
     let opts = BasinOptions {
         n_theta: 9,
         n_theta_dot: 7,
@@ -112,13 +96,8 @@ fn results_do_not_depend_on_the_number_of_threads() {
             .build()
             .unwrap();
         pool.install(|| {
-            let (cancel, report) = quiet();
-            let progress = Progress {
-                cancel: &cancel,
-                report: &report,
-                slices: None,
-                shard: None,
-            };
+            let quiet = Quiet::new();
+            let progress = quiet.progress();
             let opts = BasinOptions {
                 n_theta: 5,
                 n_theta_dot: 5,
@@ -173,13 +152,8 @@ fn cancel_stops_promptly() {
 
 #[test]
 fn zero_error_cell_reproduces_the_nominal_run_exactly() {
-    let (cancel, report) = quiet();
-    let progress = Progress {
-        cancel: &cancel,
-        report: &report,
-        slices: None,
-        shard: None,
-    };
+    let quiet = Quiet::new();
+    let progress = quiet.progress();
     let p = preset(&["simulation.duration=5"]);
     let opts = RobustnessGridOptions {
         x: "m2".into(),
@@ -201,13 +175,8 @@ fn zero_error_cell_reproduces_the_nominal_run_exactly() {
 
 #[test]
 fn disturbance_margins_grow_to_a_limit() {
-    let (cancel, report) = quiet();
-    let progress = Progress {
-        cancel: &cancel,
-        report: &report,
-        slices: None,
-        shard: None,
-    };
+    let quiet = Quiet::new();
+    let progress = quiet.progress();
     let opts = DisturbanceOptions {
         max_magnitude: 2.0,
         magnitudes: 8,
@@ -227,13 +196,8 @@ fn disturbance_margins_grow_to_a_limit() {
 
 #[test]
 fn bad_options_are_refused() {
-    let (cancel, report) = quiet();
-    let progress = Progress {
-        cancel: &cancel,
-        report: &report,
-        slices: None,
-        shard: None,
-    };
+    let quiet = Quiet::new();
+    let progress = quiet.progress();
     let bad = ContractionOptions { k0: 0, ..SMALL };
     assert!(matches!(
         contraction(&preset(&[]), bad, &progress),
@@ -263,13 +227,8 @@ fn rule_of(e: AnalysisError) -> (String, String) {
 
 #[test]
 fn options_that_make_no_study_are_refused_with_the_reason() {
-    let (cancel, report) = quiet();
-    let progress = Progress {
-        cancel: &cancel,
-        report: &report,
-        slices: None,
-        shard: None,
-    };
+    let quiet = Quiet::new();
+    let progress = quiet.progress();
     let p = preset(&[]);
     let same = RobustnessGridOptions {
         x: "m2".into(),
@@ -314,13 +273,8 @@ fn options_that_make_no_study_are_refused_with_the_reason() {
 
 #[test]
 fn the_studies_run_on_every_machine_over_its_own_parameters() {
-    let (cancel, report) = quiet();
-    let progress = Progress {
-        cancel: &cancel,
-        report: &report,
-        slices: None,
-        shard: None,
-    };
+    let quiet = Quiet::new();
+    let progress = quiet.progress();
     for m in pendulab_core::machine::MACHINES {
         let p = Preset::load(m.default_preset, &["simulation.duration=4".into()]).unwrap();
         let names = parameters(&p);

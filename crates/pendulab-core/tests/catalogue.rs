@@ -2,19 +2,11 @@
 //! behave (`shared/machines.md`): every `-stabilize` preset balances within its input
 //! limit, and the presets that teach a failure fail the way they say.
 
-use pendulab_core::machine::MACHINES;
-use pendulab_core::preset::Preset;
-use pendulab_core::simulation::{Records, RunStatus};
-use pendulab_core::Simulation;
+mod common;
 
-fn run(name: &str, sets: &[&str]) -> (Preset, Simulation, Records) {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let preset = Preset::load(name, &sets).unwrap();
-    let mut sim = preset.build();
-    let mut rec = Records::default();
-    sim.run_to_end(&mut rec, |_| true);
-    (preset, sim, rec)
-}
+use common::run;
+use pendulab_core::machine::MACHINES;
+use pendulab_core::simulation::{Records, RunStatus};
 
 /// `|eta(t_k)|` (Euclidean) at each decision instant.
 fn eta_norms(rec: &Records, n_eta: usize) -> Vec<f64> {

@@ -1,17 +1,15 @@
 //! The classic controllers beside the NMPC: the LQR (checked against an independent
 //! solution of its Riccati equation) and the energy swing-up with its catch.
 
+mod common;
+
+use common::try_load;
 use nalgebra::DMatrix;
 use pendulab_core::control::{solve_care, wrap_angle};
 use pendulab_core::machine::MACHINES;
 use pendulab_core::model::{linearisation_at, CartPole, Model};
-use pendulab_core::preset::{ControllerKind, Preset, PresetError};
+use pendulab_core::preset::{ControllerKind, Preset};
 use pendulab_core::simulation::{Records, Summary};
-
-fn load(name: &str, sets: &[&str]) -> Result<Preset, PresetError> {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    Preset::load(name, &sets)
-}
 
 /// `X` with `F X + X F^T = -C` (dense Kronecker solve written here, not the library's).
 fn lyap(f: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
@@ -93,7 +91,7 @@ fn reduced(preset: &Preset) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, f64, V
 #[test]
 fn the_lqr_gain_of_every_machine_solves_its_riccati_equation() {
     for machine in MACHINES {
-        let preset = load(machine.default_preset, &["controller.kind=lqr"]).unwrap();
+        let preset = try_load(machine.default_preset, &["controller.kind=lqr"]).unwrap();
         let lqr = preset.build_lqr().unwrap();
         let (a, b, q, r, keep) = reduced(&preset);
         let p = riccati_independent(&a, &b, &q, r);
@@ -166,7 +164,7 @@ fn the_cart_pole_lqr_matches_the_linearisation_by_hand() {
     // The notes' open-loop eigenvalues: +-3.97 and a double zero.
     let open: Vec<f64> = a.complex_eigenvalues().iter().map(|z| z.re).collect();
     assert!(open.iter().any(|e| (e - 3.97).abs() < 0.01), "{open:?}");
-    let preset = load("cart-pole-stabilize", &["controller.kind=lqr"]).unwrap();
+    let preset = try_load("cart-pole-stabilize", &["controller.kind=lqr"]).unwrap();
     let (q, r) = preset.lqr_weights();
     let qm = DMatrix::from_fn(4, 4, |i, j| if i == j { q[i] } else { 0.0 });
     let p = riccati_independent(&a, &b, &qm, r);
@@ -188,7 +186,7 @@ fn the_cart_pole_lqr_matches_the_linearisation_by_hand() {
 #[test]
 fn the_lqr_balances_every_machine_from_its_stabilise_offset_within_the_input_limit() {
     for machine in MACHINES {
-        let preset = load(machine.default_preset, &["controller.kind=lqr"]).unwrap();
+        let preset = try_load(machine.default_preset, &["controller.kind=lqr"]).unwrap();
         let mut sim = preset.build();
         let mut rec = Records::default();
         sim.run_to_end(&mut rec, |_| true);
@@ -223,7 +221,7 @@ fn the_lqr_balances_every_machine_from_its_stabilise_offset_within_the_input_lim
 #[test]
 fn the_lqr_input_is_saturated_at_the_limit_and_held_over_each_step() {
     // From 0.1 rad the cart-pole's LQR asks for more than 10 N at first.
-    let preset = load("cart-pole-stabilize", &["controller.kind=lqr"]).unwrap();
+    let preset = try_load("cart-pole-stabilize", &["controller.kind=lqr"]).unwrap();
     let lqr = preset.build_lqr().unwrap();
     assert!(
         lqr.input(&preset.initial).abs() > 10.0,
@@ -246,7 +244,7 @@ fn the_lqr_input_is_saturated_at_the_limit_and_held_over_each_step() {
 #[test]
 fn lqr_presets_that_cannot_be_are_refused_with_the_reason() {
     // A tilted target is no equilibrium.
-    let err = load(
+    let err = try_load(
         "cart-pole-stabilize",
         &[
             "controller.kind=lqr",
@@ -260,7 +258,7 @@ fn lqr_presets_that_cannot_be_are_refused_with_the_reason() {
         "{text}"
     );
     // A moving target is none either (a cart cannot hold a speed at rest).
-    let err = load(
+    let err = try_load(
         "cart-pole-stabilize",
         &[
             "controller.kind=lqr",
@@ -270,7 +268,7 @@ fn lqr_presets_that_cannot_be_are_refused_with_the_reason() {
     .unwrap_err();
     assert!(err.to_string().contains("x_dot = 0.5"), "{err}");
     // But a spinning wheel is an equilibrium of the reaction wheel.
-    load(
+    try_load(
         "reaction-wheel-stabilize",
         &[
             "controller.kind=lqr",
@@ -287,12 +285,12 @@ fn lqr_presets_that_cannot_be_are_refused_with_the_reason() {
         ("controller.lqr_r=0.0", "controller.lqr_r"),
         ("controller.lqr_r=nan", "controller.lqr_r"),
     ] {
-        let err = load("cart-pole-stabilize", &["controller.kind=lqr", set]).unwrap_err();
+        let err = try_load("cart-pole-stabilize", &["controller.kind=lqr", set]).unwrap_err();
         assert!(err.to_string().contains(field), "{set}: {err}");
     }
     // No weight on the cart leaves its double integrator on the imaginary axis: there
     // is no stabilising solution, and the refusal says so.
-    let err = load(
+    let err = try_load(
         "cart-pole-stabilize",
         &[
             "controller.kind=lqr",
@@ -308,7 +306,7 @@ fn lqr_presets_that_cannot_be_are_refused_with_the_reason() {
 
 /// Run a swing-up preset and check its last `tail` seconds are upright and balanced.
 fn swings_up_and_stays(name: &str, tail: f64) -> Summary {
-    let preset = load(name, &[]).unwrap();
+    let preset = try_load(name, &[]).unwrap();
     assert_eq!(preset.controller.kind, ControllerKind::SwingUp);
     let mut sim = preset.build();
     let mut rec = Records::default();
@@ -370,7 +368,7 @@ fn every_swing_up_preset_reaches_the_upright_and_stays_balanced() {
 #[test]
 fn the_swing_up_pumps_energy_towards_the_upright() {
     // Before the catch, the energy error shrinks swing after swing.
-    let preset = load("cart-pole-swing-up", &["controller.catch_region=1e-9"]).unwrap();
+    let preset = try_load("cart-pole-swing-up", &["controller.catch_region=1e-9"]).unwrap();
     let Some(sw) = preset
         .build_controller()
         .swing_up()
@@ -389,9 +387,9 @@ fn the_swing_up_pumps_energy_towards_the_upright() {
 
 #[test]
 fn swing_up_angles_are_unbounded_and_machines_that_cannot_swing_up_are_refused() {
-    let preset = load("cart-pole-swing-up", &[]).unwrap();
+    let preset = try_load("cart-pole-swing-up", &[]).unwrap();
     assert!(!preset.limits().angles_bounded);
-    let err = load("ecp505-stabilize", &["controller.kind=\"swing-up\""]).unwrap_err();
+    let err = try_load("ecp505-stabilize", &["controller.kind=\"swing-up\""]).unwrap_err();
     let text = err.to_string();
     assert!(
         text.contains("controller.kind") && text.contains("cart-pole"),
@@ -404,7 +402,7 @@ fn swing_up_angles_are_unbounded_and_machines_that_cannot_swing_up_are_refused()
         ("controller.catch_region=0.0", "controller.catch_region"),
         ("controller.catch=\"pid\"", "controller.catch"),
     ] {
-        let err = load("cart-pole-swing-up", &[set]).unwrap_err();
+        let err = try_load("cart-pole-swing-up", &[set]).unwrap_err();
         assert!(err.to_string().contains(field), "{set}: {err}");
     }
 }
@@ -414,7 +412,7 @@ fn the_swing_up_stays_on_a_short_track() {
     // Without the brake the cart-pole's swing runs 1.42 m out: on shorter tracks the law
     // brakes in time and the NMPC catches within the stroke.
     for track in ["1.0", "0.6"] {
-        let preset = load(
+        let preset = try_load(
             "cart-pole-swing-up",
             &[
                 &format!("plant.track_limit={track}"),

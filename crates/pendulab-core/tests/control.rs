@@ -2,13 +2,14 @@
 
 mod common;
 
+use common::run;
+
 use pendulab_core::control::{Controller, Nmpc, NmpcConfig, Target};
 use pendulab_core::family::HermiteBump;
 use pendulab_core::integrate::rk4_step;
 use pendulab_core::model::{state, Ecp505, Model, State, Vec2, Vec3};
 use pendulab_core::preset::Preset;
 use pendulab_core::simulation::{Records, RunStatus};
-use pendulab_core::Simulation;
 
 fn nmpc(np: usize, prediction_steps: usize) -> Nmpc<Ecp505> {
     common::ecp505_nmpc(NmpcConfig {
@@ -16,15 +17,6 @@ fn nmpc(np: usize, prediction_steps: usize) -> Nmpc<Ecp505> {
         prediction_steps,
         ..NmpcConfig::default()
     })
-}
-
-fn run(name: &str, sets: &[&str]) -> (Preset, Simulation, Records) {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let preset = Preset::load(name, &sets).unwrap();
-    let mut sim = preset.build();
-    let mut rec = Records::default();
-    sim.run_to_end(&mut rec, |_| true);
-    (preset, sim, rec)
 }
 
 /// Integrate the real closed loop of plant + PFL with the force re-evaluated at every

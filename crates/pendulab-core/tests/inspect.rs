@@ -1,24 +1,12 @@
 //! The inspector: a decision seen from inside is the decision the run took, its
 //! landscape is the optimiser's own cost, and its prediction is the controller's.
 
+mod common;
+
+use common::{load, stabilize_presets};
 use pendulab_core::analysis::{inspect_run, InspectOptions, Inspection, WhatHappened};
 use pendulab_core::preset::Preset;
 use pendulab_core::simulation::Records;
-
-const STABILIZE: [&str; 7] = [
-    "ecp505-stabilize",
-    "cart-pole-stabilize",
-    "double-cart-pole-stabilize",
-    "reaction-wheel-stabilize",
-    "furuta-stabilize",
-    "acrobot-stabilize",
-    "pendubot-stabilize",
-];
-
-fn load(name: &str, sets: &[&str]) -> Preset {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    Preset::load(name, &sets).unwrap()
-}
 
 fn look(preset: &Preset, k: u64, grid: Option<usize>) -> (Inspection, WhatHappened) {
     let options = InspectOptions {
@@ -34,7 +22,7 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
 
 #[test]
 fn every_stabilize_preset_is_inspected_as_its_run_decided() {
-    for name in STABILIZE {
+    for name in stabilize_presets() {
         let preset = load(name, &[]);
         let mut records = Records::default();
         preset
@@ -90,9 +78,9 @@ fn every_stabilize_preset_is_inspected_as_its_run_decided() {
 fn every_iterate_lies_on_the_landscape_and_the_path_ends_on_a_fresh_prediction() {
     let limited = ["plant.force_limit=0.6", "controller.n_params=2"];
     let mut penalised = 0;
-    let cases = STABILIZE
-        .iter()
-        .map(|n| (*n, &[][..]))
+    let cases = stabilize_presets()
+        .into_iter()
+        .map(|n| (n, &[][..]))
         .chain([("ecp505-stabilize", &limited[..])]);
     for (name, sets) in cases {
         let preset = load(name, sets);

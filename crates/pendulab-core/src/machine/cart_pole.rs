@@ -16,6 +16,7 @@ impl FromParams for CartPole {
 /// The cart-pole.
 pub const SPEC: MachineSpec = MachineSpec {
     id: "cart-pole",
+    order: 1,
     name: "cart-pole",
     about: "A cart on a track (x, pushed by F) carrying a uniform pole (theta, unactuated) hinged on it.",
     source: "OpenAI gym CartPole-v1 after Barto, Sutton & Anderson (1983): mc = 1 kg, mp = 0.1 kg, l = 0.5 m (half the pole), 10 N, track +-2.4 m.",

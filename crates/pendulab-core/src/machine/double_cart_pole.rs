@@ -16,6 +16,7 @@ impl FromParams for DoubleCartPole {
 /// The double cart-pole.
 pub const SPEC: MachineSpec = MachineSpec {
     id: "double-cart-pole",
+    order: 2,
     name: "double cart-pole",
     about: "A cart (x, pushed by F) carrying two uniform links in a chain; both angles theta1, theta2 are absolute. Two degrees of under-actuation.",
     source: "A. Bogdanov, Optimal control of a double inverted pendulum on a cart, OGI report CSE-04-006 (2004); the limits (100 N, 1 m) are pendulab's.",

@@ -15,6 +15,7 @@ impl FromParams for Ecp505 {
 /// The ECP 505.
 pub const SPEC: MachineSpec = MachineSpec {
     id: "ecp505",
+    order: 0,
     name: "ECP 505",
     about: "A vertical pendulum (theta, unactuated) with a rod sliding on its top (s), pushed by the force F: the paper's example.",
     source: "Equations from the maker's fact sheet checked by a Lagrangian derivation (shared/ecp505-model.md); the numbers are pendulab's nominal plant, not maker figures.",

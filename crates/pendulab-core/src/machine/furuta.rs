@@ -16,6 +16,7 @@ impl FromParams for Furuta {
 /// The Furuta pendulum.
 pub const SPEC: MachineSpec = MachineSpec {
     id: "furuta",
+    order: 4,
     name: "Furuta pendulum",
     about: "A horizontal arm driven by a motor (theta, torque tau) with a pendulum (alpha, unactuated) hinged at its tip, swinging in the plane perpendicular to the arm.",
     source: "Quanser QUBE-Servo 2 (arm 95 g, 85 mm; pendulum 24 g, 129 mm); torque limit 0.05 N m is the stall torque at 10 V, back-EMF ignored; the Ja sin^2 term Quanser's workbook drops is kept.",

@@ -3,17 +3,12 @@
 //! "fallen" means and how to draw it. Validation, `--set`, the app's panels, CSV headers,
 //! plot labels and the analyses all read it; nothing else lists a machine's fields.
 //!
-//! Adding a machine is one model file in `model/` (its equations) and one description
-//! file here (its [`MachineSpec`] and drawing), plus its line in [`MACHINES`].
+//! Adding a machine is one model file in `model/` (its equations), one description file
+//! here (its [`MachineSpec`], with its place in the catalogue, and drawing) and its
+//! presets in `presets/`: the build script makes each file a module, each description a
+//! line of [`MACHINES`] and each preset a shipped one.
 
 pub mod draw;
-
-mod cart_pole;
-mod double_cart_pole;
-mod ecp505;
-mod furuta;
-mod reaction_wheel;
-mod two_link;
 
 use crate::control::{NmpcConfig, NmpcControl};
 use crate::family::TrajectoryFamily;
@@ -22,16 +17,8 @@ use crate::simulation::{ActuatedBound, BoundKind, Limits};
 
 pub use draw::{DrawInput, Role, Scene, Shape, View};
 
-/// Every machine pendulab knows, the default first.
-pub static MACHINES: &[&MachineSpec] = &[
-    &ecp505::SPEC,
-    &cart_pole::SPEC,
-    &double_cart_pole::SPEC,
-    &reaction_wheel::SPEC,
-    &furuta::SPEC,
-    &two_link::ACROBOT,
-    &two_link::PENDUBOT,
-];
+// The description files as modules, and `MACHINES` (written by the build script).
+include!(concat!(env!("OUT_DIR"), "/machines.rs"));
 
 /// The machine of this id.
 pub fn by_id(id: &str) -> Option<&'static MachineSpec> {
@@ -277,6 +264,9 @@ impl Builders {
 pub struct MachineSpec {
     /// Id in presets: `plant.machine = "..."`.
     pub id: &'static str,
+    /// Its place in the catalogue (menus, `pendulab presets`): ascending, the default
+    /// machine 0.
+    pub order: u32,
     /// Display name.
     pub name: &'static str,
     /// What the machine is, in a sentence or two.

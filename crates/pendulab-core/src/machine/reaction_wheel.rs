@@ -16,6 +16,7 @@ impl FromParams for ReactionWheel {
 /// The reaction-wheel pendulum.
 pub const SPEC: MachineSpec = MachineSpec {
     id: "reaction-wheel",
+    order: 3,
     name: "reaction-wheel pendulum",
     about: "A pendulum body on a pivot (phi, unactuated) carrying a wheel spun by a motor on the body; psi is the wheel's angle relative to the body (actuated, cyclic: only its speed matters).",
     source: "pendulab's nominal values in the range of the one-dimensional Cubli prototype (Gajamohan et al., IROS 2012); not maker figures.",

@@ -86,6 +86,7 @@ const TORQUE: Input = Input {
 /// The acrobot (actuated at the elbow).
 pub const ACROBOT: MachineSpec = MachineSpec {
     id: "acrobot",
+    order: 5,
     name: "acrobot",
     about: "Two links in a vertical plane, actuated at the elbow (q2); the shoulder (q1) is a free pivot. The elbow's leverage on the shoulder is weak.",
     source: "Spong's acrobot with Drake's parameters: m1 = m2 = 1 kg, l1 = 1 m, l2 = 2 m, lc1 = 0.5 m, lc2 = 1 m, centre inertias 0.083 and 0.33 kg m^2; torque limit 10 N m.",
@@ -114,6 +115,7 @@ pub const ACROBOT: MachineSpec = MachineSpec {
 /// The pendubot (actuated at the shoulder).
 pub const PENDUBOT: MachineSpec = MachineSpec {
     id: "pendubot",
+    order: 6,
     name: "pendubot",
     about: "Two links in a vertical plane, actuated at the shoulder (q1); the elbow (q2) is a free joint.",
     source: "DFKI RealAIGym double pendulum, design C.1, model 1.0; torque limit 6 N m.",

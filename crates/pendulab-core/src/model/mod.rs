@@ -15,19 +15,9 @@
 //! with closed forms (tests check they agree). Front ends use the object-safe
 //! [`Model`], implemented for every system.
 
-mod cart_pole;
-mod double_cart_pole;
-mod ecp505;
-mod furuta;
-mod reaction_wheel;
-mod two_link;
-
-pub use cart_pole::CartPole;
-pub use double_cart_pole::DoubleCartPole;
-pub use ecp505::{Ecp505, Ecp505Params};
-pub use furuta::Furuta;
-pub use reaction_wheel::ReactionWheel;
-pub use two_link::{Acrobot, Pendubot, TwoLinkParams};
+// The model files as modules, each re-exported (written by the build script: a machine's
+// model is its file, listed nowhere else).
+include!(concat!(env!("OUT_DIR"), "/models.rs"));
 
 use crate::real::{Dual, Real};
 use nalgebra::{SMatrix, SVector};

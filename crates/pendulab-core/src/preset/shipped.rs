@@ -15,37 +15,10 @@ pub struct ShippedPreset {
     pub text: &'static str,
 }
 
-macro_rules! shipped {
-    ($($name:literal),* $(,)?) => {
-        &[$(ShippedPreset { name: $name, text: include_str!(concat!("../../../../presets/", $name, ".toml")) }),*]
-    };
-}
-
-/// Every shipped preset, grouped by machine; the first is the app's default.
-pub const SHIPPED: &[ShippedPreset] = shipped!(
-    "ecp505-stabilize",
-    "ecp505-deadbeat",
-    "ecp505-robust",
-    "ecp505-disturbance",
-    "ecp505-limit-cycle",
-    "ecp505-open-loop",
-    "cart-pole-stabilize",
-    "cart-pole-short-tau-c",
-    "cart-pole-swing-up",
-    "double-cart-pole-stabilize",
-    "double-cart-pole-np2",
-    "reaction-wheel-stabilize",
-    "reaction-wheel-speed",
-    "reaction-wheel-swing-up",
-    "furuta-stabilize",
-    "furuta-no-zoh",
-    "furuta-swing-up",
-    "acrobot-stabilize",
-    "acrobot-too-far",
-    "pendubot-stabilize",
-    "pendubot-np1",
-    "pendubot-swing-up",
-);
+/// Every shipped preset (`presets/*.toml`, embedded), by machine in catalogue order, the
+/// machine's default preset first, then by name; the first is the app's default. The
+/// build script lists the folder: a preset added there is shipped.
+pub const SHIPPED: &[ShippedPreset] = include!(concat!(env!("OUT_DIR"), "/presets.rs"));
 
 /// The shipped preset of this name.
 pub fn shipped(name: &str) -> Option<&'static ShippedPreset> {

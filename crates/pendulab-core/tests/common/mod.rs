@@ -23,3 +23,75 @@ pub fn box_grid_min_np2(ctl: &Nmpc<Ecp505>, x: &State, n: usize) -> f64 {
     }
     grid_min
 }
+
+/// A shipped preset (or file) with `--set` overrides, as a test names it.
+pub fn try_load(
+    name: &str,
+    sets: &[&str],
+) -> Result<pendulab_core::Preset, pendulab_core::PresetError> {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    pendulab_core::Preset::load(name, &sets)
+}
+
+/// [`try_load`] of a preset the test knows is valid.
+pub fn load(name: &str, sets: &[&str]) -> pendulab_core::Preset {
+    try_load(name, sets).unwrap_or_else(|e| panic!("{name} {sets:?}: {e}"))
+}
+
+/// The preset run to its end: its simulation and every record.
+pub fn run(
+    name: &str,
+    sets: &[&str],
+) -> (
+    pendulab_core::Preset,
+    pendulab_core::Simulation,
+    pendulab_core::Records,
+) {
+    let preset = load(name, sets);
+    let mut sim = preset.build();
+    let mut rec = pendulab_core::Records::default();
+    sim.run_to_end(&mut rec, |_| true);
+    (preset, sim, rec)
+}
+
+/// A study's progress that nobody watches and nothing cancels.
+pub struct Quiet {
+    /// Never set.
+    pub cancel: std::sync::atomic::AtomicBool,
+}
+
+impl Quiet {
+    /// Not cancelled.
+    pub fn new() -> Self {
+        Self {
+            cancel: std::sync::atomic::AtomicBool::new(false),
+        }
+    }
+
+    /// The progress a study is given.
+    pub fn progress(&self) -> pendulab_core::analysis::Progress<'_> {
+        pendulab_core::analysis::Progress {
+            cancel: &self.cancel,
+            report: &|_, _| {},
+            slices: None,
+            shard: None,
+        }
+    }
+}
+
+/// Every machine's stabilising preset (`<id>-stabilize`), one per machine of the
+/// catalogue: a machine without one fails here, by name.
+pub fn stabilize_presets() -> Vec<&'static str> {
+    use pendulab_core::preset::SHIPPED;
+    pendulab_core::machine::MACHINES
+        .iter()
+        .map(|m| {
+            let name = format!("{}-stabilize", m.id);
+            SHIPPED
+                .iter()
+                .find(|p| p.name == name)
+                .unwrap_or_else(|| panic!("the {} has no shipped preset {name}", m.name))
+                .name
+        })
+        .collect()
+}

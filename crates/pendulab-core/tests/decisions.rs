@@ -12,15 +12,8 @@ use pendulab_core::simulation::Records;
 
 /// Predictions paid by each decision of a preset's whole run.
 fn predictions_per_decision(name: &str) -> Vec<usize> {
-    let preset = Preset::load(name, &[]).unwrap();
-    let mut sim = preset.build();
-    let mut rec = Records::default();
-    sim.run_to_end(&mut rec, |_| true);
-    let counts: Vec<usize> = rec
-        .section
-        .iter()
-        .filter_map(|s| s.decision.map(|d| d.evaluations))
-        .collect();
+    let (_, counts) =
+        pendulab_core::analysis::prediction_counts(&Preset::load(name, &[]).unwrap());
     assert!(counts.len() >= 5, "{name}: only {} decisions", counts.len());
     counts
 }

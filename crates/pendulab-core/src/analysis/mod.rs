@@ -473,6 +473,28 @@ pub struct CaseResult {
 
 /// Run one closed loop of `preset` (not re-validated: analyses place states anywhere)
 /// for `duration` and classify it.
+/// What a preset's decisions cost, counted in predictions (not timed): the first
+/// decision's from its initial state (a cold start), and each decision's along its run.
+/// No NMPC: `(0, [])`.
+pub fn prediction_counts(preset: &Preset) -> (usize, Vec<usize>) {
+    let Some(first) = preset
+        .build_controller()
+        .nmpc()
+        .map(|n| n.decision(&preset.initial, 0).evaluations)
+    else {
+        return (0, Vec::new());
+    };
+    let mut sim = preset.build();
+    let mut rec = Records::default();
+    sim.run_to_end(&mut rec, |_| true);
+    let along = rec
+        .section
+        .iter()
+        .filter_map(|s| s.decision.map(|d| d.evaluations))
+        .collect();
+    (first, along)
+}
+
 pub fn run_case(preset: &Preset, duration: f64) -> CaseResult {
     let (sim, rec) = simulate(preset, duration);
     classify(preset, &sim, &rec)

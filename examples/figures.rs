@@ -44,7 +44,9 @@ fn main() {
         let (first, along) = pendulab_core::analysis::prediction_counts(&preset);
         let n = along.len();
         let run = median_us(&root, &format!("{name}: the run's {n} decisions"))
-            .map_or("(not measured)".to_string(), |v| format!("{:.1} us", v / n as f64));
+            .map_or("(not measured)".to_string(), |v| {
+                format!("{:.1} us", v / n as f64)
+            });
         let head: Vec<String> = along.iter().take(6).map(|c| c.to_string()).collect();
         let mean = along.iter().sum::<usize>() as f64 / n.max(1) as f64;
         println!(

@@ -68,8 +68,16 @@ fn the_decisions_by_machine_table_says_what_the_code_counts_on_every_machine() {
         let cells = row(&format!("| `{}` | `{}` (", m.id, m.default_preset))
             .unwrap_or_else(|| panic!("no row for the {} (run the figures example)", m.id));
         assert_eq!(cells.len(), 7, "{cells:?}");
-        assert!(time(&cells[2]) && time(&cells[4]) && time(&cells[6]), "{cells:?}");
-        assert_eq!(cells[3], first.to_string(), "{}: the first decision's predictions", m.id);
+        assert!(
+            time(&cells[2]) && time(&cells[4]) && time(&cells[6]),
+            "{cells:?}"
+        );
+        assert_eq!(
+            cells[3],
+            first.to_string(),
+            "{}: the first decision's predictions",
+            m.id
+        );
         let head: Vec<String> = along.iter().take(6).map(|c| c.to_string()).collect();
         let mean = along.iter().sum::<usize>() as f64 / along.len() as f64;
         let want = format!(

@@ -9,8 +9,9 @@ use pendulab_core::analysis::{
     self, AnalysisError, BasinOptions, ContractionOptions, DisturbanceOptions, Progress,
     RobustnessGridOptions,
 };
-use pendulab_core::preset::{split_list, variant_label, Preset};
-use pendulab_lab::study::{AnalysisResult, ComparedGrids};
+use pendulab_core::preset::{split_list, Preset};
+use pendulab_lab::studies::{Sampling, Study, StudyError};
+use pendulab_lab::study::AnalysisResult;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 
@@ -52,47 +53,24 @@ impl Kind {
     }
 }
 
-/// What a study is asked: its kind, preset, options and variant.
+/// What a study is asked: the study with its options and variant, and its preset.
 #[derive(Clone)]
 pub struct Request {
-    kind: Kind,
+    study: Study,
     preset: Preset,
-    variant: Option<(Vec<String>, Preset)>,
-    contraction: ContractionOptions,
-    basin: BasinOptions,
-    robustness: RobustnessGridOptions,
-    disturbance: DisturbanceOptions,
 }
 
-/// Compute the study `r` asks for, reporting to `progress`.
+/// Compute the study `r` asks for, reporting to `progress` (the command line's and
+/// Python's studies, through the same code).
 pub fn compute(r: &Request, progress: &Progress<'_>) -> Result<AnalysisResult, AnalysisError> {
-    let (kind, p) = (r.kind, &r.preset);
-    let grid = |q: &Preset| match kind {
-        Kind::Basin => analysis::basin(q, r.basin, progress),
-        _ => analysis::robustness_grid(q, &r.robustness, progress),
-    };
-    match (kind, &r.variant) {
-        (Kind::Basin | Kind::Robustness, Some((with, q))) => grid(p).and_then(|first| {
-            let second = grid(q)?;
-            let name = if kind == Kind::Basin {
-                "basin"
-            } else {
-                "robustness"
-            };
-            let labels = [p.controller.kind.name().to_string(), variant_label(with)];
-            ComparedGrids::new(name, labels, with.clone(), first, second)
-                .map(|c| AnalysisResult::Compared(Box::new(c)))
-        }),
-        (Kind::Contraction, _) => {
-            analysis::contraction(p, r.contraction, progress).map(AnalysisResult::Contraction)
-        }
-        (Kind::ReturnMap, _) => analysis::return_map(p).map(AnalysisResult::ReturnMap),
-        (Kind::Basin, None) => grid(p).map(AnalysisResult::Basin),
-        (Kind::Robustness, None) => grid(p).map(AnalysisResult::Robustness),
-        (Kind::Disturbance, _) => {
-            analysis::disturbance(p, r.disturbance, progress).map(AnalysisResult::Disturbance)
-        }
-    }
+    pendulab_lab::studies::study_of(&r.study, &r.preset, progress).map_err(|e| match e {
+        StudyError::Analysis(e) => e,
+        StudyError::Input(e) => AnalysisError::Invalid {
+            option: "with".into(),
+            value: String::new(),
+            rule: e.to_string(),
+        },
+    })
 }
 
 /// How a study runs: on its own thread (the desktop), or in slices on this one.
@@ -238,29 +216,39 @@ impl AnalysisTab {
     /// one is typed and the study is a grid); a variant that cannot be is refused.
     pub fn start(&mut self, preset: &Preset, ctx: &egui::Context) {
         let overrides = split_list(&self.with);
-        let variant =
-            if matches!(self.kind, Kind::Basin | Kind::Robustness) && !overrides.is_empty() {
-                match preset.variant(&overrides) {
-                    Ok(v) => Some((overrides, v)),
-                    Err(e) => {
-                        self.message = Some(format!("cannot compare: {e}"));
-                        return;
-                    }
-                }
-            } else {
-                None
-            };
+        let with = if matches!(self.kind, Kind::Basin | Kind::Robustness) && !overrides.is_empty() {
+            if let Err(e) = preset.variant(&overrides) {
+                self.message = Some(format!("cannot compare: {e}"));
+                return;
+            }
+            Some(self.with.clone())
+        } else {
+            None
+        };
         let cancel = Arc::new(AtomicBool::new(false));
         let done = Arc::new(AtomicUsize::new(0));
         let total = Arc::new(AtomicUsize::new(0));
+        let study = match self.kind {
+            Kind::Contraction => Study::Contraction(self.contraction),
+            Kind::ReturnMap => Study::ReturnMap,
+            Kind::Basin => Study::Basin {
+                options: self.basin,
+                with,
+            },
+            Kind::Robustness => Study::Robustness {
+                span: self.robustness.span_percent,
+                sampling: Sampling::Grid {
+                    x: Some(self.robustness.x.clone()),
+                    y: Some(self.robustness.y.clone()),
+                    n: self.robustness.n,
+                    with,
+                },
+            },
+            Kind::Disturbance => Study::Disturbance(self.disturbance),
+        };
         let request = Request {
-            kind: self.kind,
+            study,
             preset: preset.clone(),
-            variant,
-            contraction: self.contraction,
-            basin: self.basin,
-            robustness: self.robustness.clone(),
-            disturbance: self.disturbance,
         };
         let driver = if self.sliced {
             Driver::Sliced {

@@ -12,8 +12,7 @@ use pendulab_core::simulation::Records;
 
 /// Predictions paid by each decision of a preset's whole run.
 fn predictions_per_decision(name: &str) -> Vec<usize> {
-    let (_, counts) =
-        pendulab_core::analysis::prediction_counts(&Preset::load(name, &[]).unwrap());
+    let (_, counts) = pendulab_core::analysis::prediction_counts(&Preset::load(name, &[]).unwrap());
     assert!(counts.len() >= 5, "{name}: only {} decisions", counts.len());
     counts
 }

@@ -123,22 +123,48 @@ impl Study {
     }
 }
 
+/// Why a study gives no result.
+#[derive(Debug)]
+pub enum StudyError {
+    /// The study's own refusal, a cancel, or (sliced) not done yet.
+    Analysis(AnalysisError),
+    /// A variant (`with`) that cannot be.
+    Input(BadInput),
+}
+
+impl From<AnalysisError> for StudyError {
+    fn from(e: AnalysisError) -> Self {
+        Self::Analysis(e)
+    }
+}
+
+impl From<StudyError> for anyhow::Error {
+    fn from(e: StudyError) -> Self {
+        match e {
+            StudyError::Analysis(e) => refusal(e),
+            StudyError::Input(e) => e.into(),
+        }
+    }
+}
+
 /// The variant `with` names of `base`, if one was asked for.
-fn variant(with: &With, base: &Preset) -> Result<Option<(Vec<String>, Preset)>> {
+fn variant(
+    with: &With,
+    base: &Preset,
+) -> std::result::Result<Option<(Vec<String>, Preset)>, StudyError> {
     let Some(spec) = with else {
         return Ok(None);
     };
     let overrides = split_list(spec);
     if overrides.is_empty() {
-        return Err(BadInput(format!(
+        return Err(StudyError::Input(BadInput(format!(
             "--with {}: give KEY=VALUE overrides, e.g. --with controller.kind=lqr",
             escape(spec)
-        ))
-        .into());
+        ))));
     }
     let p = base
         .variant(&overrides)
-        .map_err(|e| BadInput(format!("--with {}: {e}", escape(spec))))?;
+        .map_err(|e| StudyError::Input(BadInput(format!("--with {}: {e}", escape(spec)))))?;
     Ok(Some((overrides, p)))
 }
 
@@ -156,26 +182,37 @@ fn grid_pair(
     kind: &'static str,
     p: &Preset,
     variant: Option<(Vec<String>, Preset)>,
-    study: impl Fn(&Preset) -> Result<analysis::GridResult, AnalysisError>,
+    study: impl Fn(&Preset) -> std::result::Result<analysis::GridResult, AnalysisError>,
     single: fn(analysis::GridResult) -> AnalysisResult,
-) -> Result<AnalysisResult> {
-    let first = study(p).map_err(refusal)?;
+) -> std::result::Result<AnalysisResult, StudyError> {
+    let first = study(p)?;
     let Some((with, q)) = variant else {
         return Ok(single(first));
     };
-    let second = study(&q).map_err(refusal)?;
+    let second = study(&q)?;
     let labels = [p.controller.kind.name().to_string(), variant_label(&with)];
-    let c = ComparedGrids::new(kind, labels, with, first, second).map_err(refusal)?;
+    let c = ComparedGrids::new(kind, labels, with, first, second)?;
     Ok(AnalysisResult::Compared(Box::new(c)))
 }
 
-/// Compute `study` on `p` (its part, or its replay, as `progress` says).
+/// Compute `study` on `p` (its part, or its replay, as `progress` says), with the
+/// command line's and Python's errors.
 pub fn compute(study: &Study, p: &Preset, progress: &Progress<'_>) -> Result<AnalysisResult> {
+    Ok(study_of(study, p, progress)?)
+}
+
+/// Compute `study` on `p`; a sliced study that is not done yet says
+/// `AnalysisError::Pending` (the app's driver goes on in the next slice).
+pub fn study_of(
+    study: &Study,
+    p: &Preset,
+    progress: &Progress<'_>,
+) -> std::result::Result<AnalysisResult, StudyError> {
     Ok(match study {
         Study::Contraction(opts) => {
-            AnalysisResult::Contraction(analysis::contraction(p, *opts, progress).map_err(refusal)?)
+            AnalysisResult::Contraction(analysis::contraction(p, *opts, progress)?)
         }
-        Study::ReturnMap => AnalysisResult::ReturnMap(analysis::return_map(p).map_err(refusal)?),
+        Study::ReturnMap => AnalysisResult::ReturnMap(analysis::return_map(p)?),
         Study::Basin { options, with } => {
             let v = variant(with, p)?;
             grid_pair(
@@ -203,8 +240,7 @@ pub fn compute(study: &Study, p: &Preset, progress: &Progress<'_>) -> Result<Ana
                         }
                         v
                     });
-                    let r = analysis::monte_carlo(p, &params, *span, *samples, *seed, progress)
-                        .map_err(refusal)?;
+                    let r = analysis::monte_carlo(p, &params, *span, *samples, *seed, progress)?;
                     AnalysisResult::MonteCarlo(params, r)
                 }
                 Sampling::Grid { x, y, n, with } => {
@@ -226,7 +262,7 @@ pub fn compute(study: &Study, p: &Preset, progress: &Progress<'_>) -> Result<Ana
             }
         }
         Study::Disturbance(opts) => {
-            AnalysisResult::Disturbance(analysis::disturbance(p, *opts, progress).map_err(refusal)?)
+            AnalysisResult::Disturbance(analysis::disturbance(p, *opts, progress)?)
         }
     })
 }

@@ -322,17 +322,11 @@ impl Host for DesktopHost {
     }
 
     fn recording_frames(&self) -> Option<usize> {
-        self.recording
-            .as_ref()
-            .filter(|r| r.is_running())
-            .map(|r| r.frames())
+        super::host::running_frames(&self.recording)
     }
 
     fn tick_recording(&mut self, ctx: &egui::Context, t: f64, crop: Option<egui::Rect>) {
-        if let Some(r) = self.recording.as_mut().filter(|r| r.is_running()) {
-            r.tick(ctx, t, crop);
-            ctx.request_repaint();
-        }
+        super::host::tick_running(&mut self.recording, ctx, t, crop);
     }
 
     fn copy(&mut self, ctx: &egui::Context, text: String) -> Result<(), String> {

@@ -93,3 +93,36 @@ pub trait Host {
     /// Publish the app's state where the page reads it (the browser).
     fn publish(&mut self, _state: &serde_json::Value) {}
 }
+
+/// A live recording as the hosts keep one: running or stopped, its frames so far, and
+/// its frame for a moment of the run.
+pub trait LiveRecording {
+    /// Is it still taking frames?
+    fn is_running(&self) -> bool;
+    /// Frames taken so far.
+    fn frames(&self) -> usize;
+    /// Ask for a frame if simulated time `t` has reached the next one (`crop`: the
+    /// scene, in pixels, when only the scene is recorded).
+    fn tick(&mut self, ctx: &egui::Context, t: f64, crop: Option<egui::Rect>);
+}
+
+/// [`Host::recording_frames`] of a host that keeps `recording`.
+pub fn running_frames<R: LiveRecording>(recording: &Option<R>) -> Option<usize> {
+    recording
+        .as_ref()
+        .filter(|r| r.is_running())
+        .map(|r| r.frames())
+}
+
+/// [`Host::tick_recording`] of a host that keeps `recording`.
+pub fn tick_running<R: LiveRecording>(
+    recording: &mut Option<R>,
+    ctx: &egui::Context,
+    t: f64,
+    crop: Option<egui::Rect>,
+) {
+    if let Some(r) = recording.as_mut().filter(|r| r.is_running()) {
+        r.tick(ctx, t, crop);
+        ctx.request_repaint();
+    }
+}

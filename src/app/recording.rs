@@ -327,6 +327,20 @@ impl Recording {
     }
 }
 
+impl super::host::LiveRecording for Recording {
+    fn is_running(&self) -> bool {
+        Recording::is_running(self)
+    }
+
+    fn frames(&self) -> usize {
+        Recording::frames(self)
+    }
+
+    fn tick(&mut self, ctx: &egui::Context, t: f64, crop: Option<egui::Rect>) {
+        Recording::tick(self, ctx, t, crop)
+    }
+}
+
 impl Drop for Recording {
     fn drop(&mut self) {
         self.settle();

@@ -185,6 +185,20 @@ impl WebRecording {
     }
 }
 
+impl super::host::LiveRecording for WebRecording {
+    fn is_running(&self) -> bool {
+        WebRecording::is_running(self)
+    }
+
+    fn frames(&self) -> usize {
+        WebRecording::frames(self)
+    }
+
+    fn tick(&mut self, ctx: &egui::Context, t: f64, crop: Option<egui::Rect>) {
+        WebRecording::tick(self, ctx, t, crop)
+    }
+}
+
 /// The browser's host.
 #[derive(Default)]
 pub struct WebHost {
@@ -328,17 +342,11 @@ impl Host for WebHost {
     }
 
     fn recording_frames(&self) -> Option<usize> {
-        self.recording
-            .as_ref()
-            .filter(|r| r.is_running())
-            .map(|r| r.frames())
+        super::host::running_frames(&self.recording)
     }
 
     fn tick_recording(&mut self, ctx: &egui::Context, t: f64, crop: Option<egui::Rect>) {
-        if let Some(r) = self.recording.as_mut().filter(|r| r.is_running()) {
-            r.tick(ctx, t, crop);
-            ctx.request_repaint();
-        }
+        super::host::tick_running(&mut self.recording, ctx, t, crop);
     }
 
     fn copy(&mut self, ctx: &egui::Context, text: String) -> Result<(), String> {

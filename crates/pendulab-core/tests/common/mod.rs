@@ -79,19 +79,11 @@ impl Quiet {
     }
 }
 
-/// Every machine's stabilising preset (`<id>-stabilize`), one per machine of the
-/// catalogue: a machine without one fails here, by name.
+/// Every machine's default preset (its `-stabilize` one), one per machine of the
+/// catalogue.
 pub fn stabilize_presets() -> Vec<&'static str> {
-    use pendulab_core::preset::SHIPPED;
     pendulab_core::machine::MACHINES
         .iter()
-        .map(|m| {
-            let name = format!("{}-stabilize", m.id);
-            SHIPPED
-                .iter()
-                .find(|p| p.name == name)
-                .unwrap_or_else(|| panic!("the {} has no shipped preset {name}", m.name))
-                .name
-        })
+        .map(|m| m.default_preset)
         .collect()
 }

@@ -3,7 +3,7 @@
 //! a test).
 #![allow(dead_code)]
 
-use pendulab_core::machine::{MachineSpec, MACHINES};
+use pendulab_core::machine::MachineSpec;
 use pendulab_core::preset::{Preset, SHIPPED};
 use std::path::Path;
 use std::process::{Command, Output};

@@ -9,13 +9,13 @@ use numpy::{PyArray1, PyArray2};
 use pendulab_core::control::ExternalControl;
 use pendulab_core::machine::{MachineSpec, MACHINES};
 use pendulab_core::preset::{Preset, SHIPPED};
-use pendulab_core::simulation::{Records, TrajectorySample};
+use pendulab_core::simulation::{RecordSink, TrajectorySample};
 use pendulab_core::{Controller, State};
 use pendulab_lab::output::{OutputOptions, ResultSet};
-use pendulab_lab::run::simulate_files_with;
+use pendulab_lab::run::{simulate_files_with, Columns};
 use pendulab_lab::studies::Study;
 use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::{Path, PathBuf};
@@ -159,6 +159,16 @@ fn preset_toml(preset: &str, set: Vec<String>) -> PyResult<String> {
     Ok(load(preset, &set)?.to_toml())
 }
 
+/// What stopped a Python controller's run.
+enum Failure {
+    /// It raised an exception, returned something that is no input: `ControllerError`
+    /// with the step and the cause.
+    Controller(String, Option<PyErr>),
+    /// It raised what is not an `Exception` (`KeyboardInterrupt`, `SystemExit`): raised
+    /// again as it is.
+    Raise(PyErr),
+}
+
 /// A Python callable as pendulab's controller: `u = f(t, x)` once per plant step.
 struct PyControl {
     f: Py<PyAny>,
@@ -166,8 +176,8 @@ struct PyControl {
     t0: f64,
     dt: f64,
     input: &'static str,
-    /// The first failure: the message and the exception, if it raised.
-    failure: Mutex<Option<(String, Option<PyErr>)>>,
+    /// The first failure.
+    failure: Mutex<Option<Failure>>,
     calls: AtomicU64,
 }
 
@@ -184,12 +194,20 @@ impl PyControl {
         }
     }
 
-    fn fail(&self, why: String, err: Option<PyErr>) -> f64 {
+    fn fail(&self, failure: Failure) -> f64 {
         let mut slot = self.failure.lock().unwrap_or_else(|e| e.into_inner());
         if slot.is_none() {
-            *slot = Some((why, err));
+            *slot = Some(failure);
         }
         f64::NAN
+    }
+
+    /// Has it failed?
+    fn failed(&self) -> bool {
+        self.failure
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .is_some()
     }
 
     /// Raise the failure, if there was one.
@@ -201,7 +219,8 @@ impl PyControl {
             .take();
         match taken {
             None => Ok(()),
-            Some((why, cause)) => {
+            Some(Failure::Raise(e)) => Err(e),
+            Some(Failure::Controller(why, cause)) => {
                 let e = ControllerError::new_err(why);
                 if let Some(c) = cause {
                     e.set_cause(py, Some(c));
@@ -221,14 +240,22 @@ impl PyControl {
     }
 }
 
+/// `v` in short words for a message: its type, and its shape for an array.
+fn described(v: &Bound<'_, PyAny>) -> String {
+    let kind = v
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into());
+    match v.getattr("shape") {
+        Ok(shape) => format!("a {kind} of shape {shape}"),
+        Err(_) => format!("a {kind}"),
+    }
+}
+
 impl ExternalControl for PyControl {
     fn input(&self, x: &State, t: f64) -> f64 {
-        if self
-            .failure
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .is_some()
-        {
+        if self.failed() {
             return f64::NAN;
         }
         self.calls.fetch_add(1, Ordering::Relaxed);
@@ -238,51 +265,71 @@ impl ExternalControl for PyControl {
             let state = PyArray1::from_slice(py, &x.as_slice()[..self.n]);
             let out = match self.f.bind(py).call1((t, state)) {
                 Ok(v) => v,
+                // Ctrl+C and sys.exit() are not the controller's failures: raised as they are.
+                Err(e) if !e.is_instance_of::<PyException>(py) => {
+                    return self.fail(Failure::Raise(e));
+                }
                 Err(e) => {
                     let what = e.to_string();
-                    return self.fail(format!("the controller raised {at}: {what}"), Some(e));
+                    return self.fail(Failure::Controller(
+                        format!("the controller raised {at}: {}", shorten(&what)),
+                        Some(e),
+                    ));
                 }
+            };
+            let not_one = |out: &Bound<'_, PyAny>| {
+                Failure::Controller(
+                    format!(
+                        "the controller returned {} {at}: the input ({}) is one number",
+                        described(out),
+                        self.input
+                    ),
+                    None,
+                )
             };
             let value = match out.extract::<f64>() {
                 Ok(v) => v,
                 Err(_) => {
                     // One number, or an array holding exactly one.
                     let size = out.getattr("size").and_then(|s| s.extract::<usize>()).ok();
-                    let shape = out
-                        .getattr("shape")
-                        .map(|s| s.to_string())
-                        .unwrap_or_else(|_| out.get_type().to_string());
-                    match size {
-                        Some(1) => match out
-                            .call_method1("reshape", (1,))
-                            .and_then(|a| a.get_item(0))
-                            .and_then(|v| v.extract::<f64>())
-                        {
-                            Ok(v) => v,
-                            Err(_) => {
-                                return self.fail(
-                                    format!("the controller returned {shape} {at}: the input ({}) is one number", self.input),
-                                    None,
-                                )
-                            }
-                        },
-                        _ => {
-                            return self.fail(
-                                format!("the controller returned {} of shape {shape} {at}: the input ({}) is one number", out.get_type(), self.input),
-                                None,
-                            )
-                        }
+                    let one = (size == Some(1))
+                        .then(|| {
+                            out.call_method1("reshape", (1,))
+                                .and_then(|a| a.get_item(0))
+                                .and_then(|v| v.extract::<f64>())
+                                .ok()
+                        })
+                        .flatten();
+                    match one {
+                        Some(v) => v,
+                        None => return self.fail(not_one(&out)),
                     }
                 }
             };
             if !value.is_finite() {
-                return self.fail(
-                    format!("the controller returned {value} {at}: the input ({}) must be a finite number", self.input),
+                return self.fail(Failure::Controller(
+                    format!(
+                        "the controller returned {value} {at}: the input ({}) must be a finite number",
+                        self.input
+                    ),
                     None,
-                );
+                ));
             }
             value
         })
+    }
+}
+
+/// A message's value shortened to fit a line.
+fn shorten(text: &str) -> String {
+    let one: String = text
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
+    if one.chars().count() > 120 {
+        format!("{}...", one.chars().take(117).collect::<String>())
+    } else {
+        one
     }
 }
 
@@ -321,19 +368,64 @@ impl ExternalControl for Shared {
     }
 }
 
-/// A folder of its own for a run's files when the caller gives none.
-fn scratch() -> PathBuf {
-    static N: AtomicU64 = AtomicU64::new(0);
-    std::env::temp_dir().join(format!(
-        "pendulab-py-{}-{}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::Relaxed)
-    ))
+/// Least wall time between two looks for Ctrl+C during a long call (well under the
+/// 0.2 s a `KeyboardInterrupt` may take to be raised).
+const SIGNAL_EVERY: std::time::Duration = std::time::Duration::from_millis(40);
+
+/// Ctrl+C while a long call runs: every [`SIGNAL_EVERY`] at most, it asks Python
+/// whether a signal came (`PyErr_CheckSignals`), and keeps the exception to raise.
+struct Signals {
+    last: Mutex<std::time::Instant>,
+    raised: Mutex<Option<PyErr>>,
+}
+
+impl Signals {
+    fn new() -> Self {
+        Self {
+            last: Mutex::new(std::time::Instant::now()),
+            raised: Mutex::new(None),
+        }
+    }
+
+    /// Has a signal's exception been raised (asking Python when it is time)?
+    fn interrupted(&self) -> bool {
+        {
+            let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+            if last.elapsed() < SIGNAL_EVERY {
+                return self.raised().is_some();
+            }
+            *last = std::time::Instant::now();
+        }
+        if let Err(e) = Python::attach(|py| py.check_signals()) {
+            let mut r = self.raised.lock().unwrap_or_else(|e| e.into_inner());
+            if r.is_none() {
+                *r = Some(e);
+            }
+        }
+        self.raised().is_some()
+    }
+
+    fn raised(&self) -> std::sync::MutexGuard<'_, Option<PyErr>> {
+        self.raised.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The exception to raise, if a signal came.
+    fn take(&self) -> Option<PyErr> {
+        self.raised().take()
+    }
+}
+
+/// The default budget of a run's trajectory columns (bytes).
+const MAX_BYTES: u64 = 2 << 30;
+
+/// `n` bytes as people read them.
+fn human(n: u64) -> String {
+    pendulab_lab::output::run_files::human(n)
 }
 
 /// Columns of a CSV text as numpy arrays under its header's names: whole numbers as
 /// int64, numbers as float64 (an empty cell is NaN), parsed exactly; words as strings.
-fn columns(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
+fn pycolumns(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let mut cols: Vec<Vec<&str>> = vec![Vec::new(); header.len()];
@@ -366,42 +458,38 @@ fn columns(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
     Ok(d.into_any().unbind())
 }
 
-/// A trajectory's columns under `trajectory.csv`'s names.
-fn trajectory_columns(
-    py: Python<'_>,
-    m: &MachineSpec,
-    tr: &[TrajectorySample],
-) -> PyResult<Py<PyAny>> {
+/// A trajectory's columns as numpy arrays under `trajectory.csv`'s names, moved into
+/// numpy without a copy.
+fn trajectory_columns(py: Python<'_>, m: &MachineSpec, c: Columns) -> PyResult<Py<PyAny>> {
     let d = PyDict::new(py);
-    d.set_item(
-        "t",
-        PyArray1::from_vec(py, tr.iter().map(|s| s.t).collect()),
-    )?;
-    for (i, name) in m.state_names().iter().enumerate() {
-        d.set_item(
-            name,
-            PyArray1::from_vec(py, tr.iter().map(|s| s.state[i]).collect()),
-        )?;
+    let Columns {
+        t,
+        state,
+        input,
+        reference,
+        push,
+        ..
+    } = c;
+    d.set_item("t", PyArray1::from_vec(py, t))?;
+    for (name, col) in m.state_names().iter().zip(state) {
+        d.set_item(name, PyArray1::from_vec(py, col))?;
     }
-    d.set_item(
-        m.input.name,
-        PyArray1::from_vec(py, tr.iter().map(|s| s.input).collect()),
-    )?;
+    d.set_item(m.input.name, PyArray1::from_vec(py, input))?;
     d.set_item(
         format!("{}_ref", m.actuated().name),
-        PyArray1::from_vec(py, tr.iter().map(|s| s.reference).collect()),
+        PyArray1::from_vec(py, reference),
     )?;
-    d.set_item(
-        m.push_column,
-        PyArray1::from_vec(py, tr.iter().map(|s| s.push).collect()),
-    )?;
+    d.set_item(m.push_column, PyArray1::from_vec(py, push))?;
     Ok(d.into_any().unbind())
 }
 
 /// `pendulab run` from Python: the three files' bytes (and their columns), written to
-/// `out` too when given.
+/// `out` too when given. The trajectory is kept every `record_every`-th plant step, in
+/// numpy columns filled in place; a run whose columns would pass `max_bytes` is refused
+/// before it starts.
 #[pyfunction]
-#[pyo3(signature = (preset, set = Vec::new(), duration = None, controller = None, out = None, no_timing = false))]
+#[pyo3(signature = (preset, set = Vec::new(), duration = None, controller = None, out = None, no_timing = false, record_every = 1, max_bytes = MAX_BYTES))]
+#[allow(clippy::too_many_arguments)]
 fn run_files(
     py: Python<'_>,
     preset: &str,
@@ -410,135 +498,218 @@ fn run_files(
     controller: Option<Py<PyAny>>,
     out: Option<PathBuf>,
     no_timing: bool,
+    record_every: u64,
+    max_bytes: u64,
 ) -> PyResult<Py<PyAny>> {
     if let Some(d) = duration {
         if !(d.is_finite() && d > 0.0) {
             return Err(PyValueError::new_err(format!(
-                "duration {d}: a positive number of seconds"
+                "duration {}: a positive number of seconds",
+                pendulab_core::fmt::number(d)
             )));
         }
         set.push(format!("simulation.duration={d:?}"));
     }
+    if !(1..=1_000_000_000).contains(&record_every) {
+        return Err(PyValueError::new_err(format!(
+            "record_every {record_every}: a whole number of plant steps, 1 to 1000000000"
+        )));
+    }
     let preset = load(preset, &set)?;
+    let (rows, bytes) = pendulab_lab::run::trajectory_size(&preset, record_every);
+    if bytes > max_bytes {
+        let every = bytes
+            .div_ceil(max_bytes.max(1))
+            .saturating_mul(record_every);
+        return Err(PyValueError::new_err(format!(
+            "the run keeps {rows} trajectory rows, {} of numpy columns: more than max_bytes = {}; keep fewer with record_every={every}, or raise max_bytes",
+            human(bytes),
+            human(max_bytes)
+        )));
+    }
     let ctl = controller_for(py, &preset, controller)?;
-    let dir = out.clone().unwrap_or_else(scratch);
-    if out.is_some() {
-        pendulab_lab::output::atomic::check_result_dir(&dir).map_err(value_error)?;
+    if let Some(dir) = &out {
+        pendulab_lab::output::atomic::check_result_dir(dir).map_err(value_error)?;
     }
     let opts = OutputOptions {
         no_timing,
-        every: 1,
+        every: record_every,
     };
-    // The run's records beside its files: the trajectory's columns come from them, the
-    // same numbers the file holds (it writes each in its shortest exact form).
-    let mut records = Records::default();
-    let result = match ctl {
+    let mut columns = Columns::with_capacity(
+        2 * preset.machine.dof(),
+        usize::try_from(rows).unwrap_or(usize::MAX),
+        record_every,
+    );
+    let signals = Signals::new();
+    let (controller, handle) = match ctl {
+        Some((c, h)) => (Some(c), Some(h)),
+        None => (None, None),
+    };
+    let failed = || handle.as_ref().is_some_and(|h| h.failed());
+    // Stop at a failure of the Python controller, or at Ctrl+C.
+    let go_on = |_: f64| !failed() && !signals.interrupted();
+    let written = {
+        let run = || match &out {
+            Some(dir) => write_run(dir, &preset, controller, opts, &mut columns, &go_on),
+            None => Ok(pendulab_lab::run::run_to_memory(
+                &preset,
+                controller,
+                opts,
+                &mut columns,
+                go_on,
+            )
+            .map(|(_, section, summary)| (section, summary))),
+        };
         // A Python controller needs the interpreter on this thread at every step.
-        Some((c, handle)) => {
-            let failed = || {
-                handle
-                    .failure
-                    .lock()
-                    .unwrap_or_else(|e| e.into_inner())
-                    .is_some()
-            };
-            let r = write_run(&dir, &preset, Some(c), opts, &mut records, &failed);
-            handle.check(py)?;
-            r
+        if handle.is_some() {
+            run()
+        } else {
+            py.detach(run)
         }
-        None => py.detach(|| write_run(&dir, &preset, None, opts, &mut records, &|| false)),
     };
-    result.map_err(|e| PyRuntimeError::new_err(pendulab_lab::input::message(&e)))?;
-    let read = |name: &str| -> PyResult<String> {
-        std::fs::read_to_string(dir.join(name))
-            .map_err(|e| PyRuntimeError::new_err(format!("{name}: {e}")))
-    };
-    let (sec, summary) = (read("section.csv")?, read("summary.json")?);
-    if out.is_none() {
-        let _ = std::fs::remove_dir_all(&dir);
+    if let Some(h) = &handle {
+        h.check(py)?;
     }
-    let d = PyDict::new(py);
-    d.set_item(
-        "trajectory",
-        trajectory_columns(py, preset.machine, &records.trajectory)?,
-    )?;
-    d.set_item("section", columns(py, &sec)?)?;
-    d.set_item("summary", json_to_py(py, &summary)?)?;
-    let files = PyDict::new(py);
-    // trajectory.csv is written again from the records when asked for (`Run.files`):
-    // the same rows by the same code as the file's.
-    let text = TrajectoryText {
-        machine: preset.machine,
-        samples: records.trajectory,
+    if let Some(e) = signals.take() {
+        return Err(e);
+    }
+    let Some((section, summary)) =
+        written.map_err(|e| PyRuntimeError::new_err(pendulab_lab::input::message(&e)))?
+    else {
+        // Stopped, and neither a failure nor a signal says why: a signal Python has
+        // not raised yet.
+        py.check_signals()?;
+        return Err(PyRuntimeError::new_err("the run was stopped"));
     };
+    let d = PyDict::new(py);
+    let sec = String::from_utf8_lossy(&section).into_owned();
+    let m = preset.machine;
+    let text = TrajectoryText {
+        machine: m,
+        every: record_every,
+    };
+    // trajectory.csv is written from the columns when asked for (`Run.files`): the same
+    // rows by the same code as the file's; the columns are numpy's, read back from it.
+    d.set_item("trajectory", trajectory_columns(py, m, columns)?)?;
+    d.set_item("section", pycolumns(py, &sec)?)?;
+    let summary_text = String::from_utf8_lossy(&summary).into_owned();
+    d.set_item("summary", json_to_py(py, &summary_text)?)?;
     d.set_item("trajectory_text", Py::new(py, text)?)?;
-    files.set_item("section.csv", pyo3::types::PyBytes::new(py, sec.as_bytes()))?;
-    files.set_item(
-        "summary.json",
-        pyo3::types::PyBytes::new(py, summary.as_bytes()),
-    )?;
+    let files = PyDict::new(py);
+    files.set_item("section.csv", pyo3::types::PyBytes::new(py, &section))?;
+    files.set_item("summary.json", pyo3::types::PyBytes::new(py, &summary))?;
     d.set_item("files", files)?;
     d.set_item("preset", preset.to_toml())?;
     Ok(d.into_any().unbind())
 }
 
-/// A run's trajectory, to write as `trajectory.csv` on demand.
+/// A run's trajectory, to write as `trajectory.csv` on demand from its numpy columns.
 #[pyclass(frozen)]
 struct TrajectoryText {
     machine: &'static MachineSpec,
-    samples: Vec<TrajectorySample>,
+    every: u64,
 }
 
 #[pymethods]
 impl TrajectoryText {
-    /// `trajectory.csv`'s bytes, as `pendulab run` writes them.
-    fn csv<'py>(&self, py: Python<'py>) -> Bound<'py, pyo3::types::PyBytes> {
-        let n = 2 * self.machine.dof();
-        let mut row = pendulab_lab::records::Row::default();
-        let mut out = pendulab_lab::records::trajectory_header(self.machine).into_bytes();
-        out.push(b'\n');
-        out.reserve(self.samples.len() * 16 * (n + 4));
-        for s in &self.samples {
-            row.clear();
-            pendulab_lab::records::trajectory_row(&mut row, s, n);
-            out.extend_from_slice(row.bytes());
+    /// `trajectory.csv`'s bytes, as `pendulab run` writes them, from the columns
+    /// (a dict of numpy arrays under the file's names).
+    fn csv<'py>(
+        &self,
+        py: Python<'py>,
+        trajectory: Bound<'py, PyDict>,
+    ) -> PyResult<Bound<'py, pyo3::types::PyBytes>> {
+        let m = self.machine;
+        let mut names = vec!["t".to_string()];
+        names.extend(m.state_names());
+        names.push(m.input.name.to_string());
+        names.push(format!("{}_ref", m.actuated().name));
+        names.push(m.push_column.to_string());
+        let mut cols: Vec<Vec<f64>> = Vec::with_capacity(names.len());
+        for n in &names {
+            let a = trajectory
+                .get_item(n)?
+                .ok_or_else(|| PyValueError::new_err(format!("trajectory: no column {n}")))?;
+            cols.push(a.extract::<Vec<f64>>()?);
         }
-        pyo3::types::PyBytes::new(py, &out)
+        let n_state = 2 * m.dof();
+        let mut c = Columns::with_capacity(n_state, 0, self.every);
+        let mut it = cols.into_iter();
+        c.t = it.next().unwrap_or_default();
+        c.state = (0..n_state)
+            .map(|_| it.next().unwrap_or_default())
+            .collect();
+        c.input = it.next().unwrap_or_default();
+        c.reference = it.next().unwrap_or_default();
+        c.push = it.next().unwrap_or_default();
+        Ok(pyo3::types::PyBytes::new(py, &c.csv(m)))
     }
 }
 
-/// The run's files into `dir`, committed together; nothing (not even the folder, if it
-/// was not there) when `failed` says the controller failed.
+/// The run's files into `dir`, committed together (the trajectory into `columns` too);
+/// nothing (not even the folder, if it was not there) when `go_on` stopped it. `None`:
+/// stopped.
 fn write_run(
     dir: &Path,
     preset: &Preset,
     controller: Option<Controller>,
     opts: OutputOptions,
-    also: &mut Records,
-    failed: &dyn Fn() -> bool,
-) -> anyhow::Result<()> {
+    columns: &mut Columns,
+    go_on: &dyn Fn(f64) -> bool,
+) -> anyhow::Result<Option<(Vec<u8>, Vec<u8>)>> {
     let existed = dir.exists();
     let mut set = ResultSet::new(dir)?;
-    let r = simulate_files_with(&mut set, "", preset, controller, opts, also, |_| true);
-    if r.is_err() || failed() {
+    let mut stopped = false;
+    let r = simulate_files_with(&mut set, "", preset, controller, opts, columns, |f| {
+        stopped = !go_on(f);
+        !stopped
+    });
+    if r.is_err() || stopped {
         drop(set);
         if !existed {
             let _ = std::fs::remove_dir(dir);
         }
         r?;
-        anyhow::bail!("the controller failed");
+        return Ok(None);
     }
-    set.commit()
+    let read = |name: &str| set.read(name);
+    let (section, summary) = (read("section.csv")?, read("summary.json")?);
+    set.commit()?;
+    Ok(Some((section, summary)))
 }
+
+/// Rows a `Simulation` keeps by default (the latest; older ones go).
+const HISTORY: usize = 100_000;
 
 /// A closed loop stepped from Python.
 #[pyclass(unsendable)]
 struct Simulation {
     preset: Preset,
     sim: pendulab_core::Simulation,
-    records: Records,
+    history: History,
     control: Option<Arc<PyControl>>,
     f: Option<Py<PyAny>>,
+}
+
+/// The latest rows of a stepped run: at most `keep` (0: none).
+struct History {
+    keep: usize,
+    rows: std::collections::VecDeque<TrajectorySample>,
+}
+
+impl RecordSink for History {
+    fn wants_trajectory(&self) -> bool {
+        self.keep > 0
+    }
+
+    fn sample(&mut self, s: &TrajectorySample) {
+        if self.rows.len() == self.keep {
+            self.rows.pop_front();
+        }
+        self.rows.push_back(*s);
+    }
+
+    fn section(&mut self, _: &pendulab_core::SectionPoint) {}
 }
 
 impl Simulation {
@@ -562,16 +733,25 @@ impl Simulation {
     }
 }
 
+/// Most plant steps one call may ask for (as `simulation.duration / dt` is bounded).
+const MAX_STEPS: u64 = 1_000_000_000;
+
 #[pymethods]
 impl Simulation {
     #[new]
-    #[pyo3(signature = (preset, set = Vec::new(), controller = None))]
+    #[pyo3(signature = (preset, set = Vec::new(), controller = None, history = HISTORY))]
     fn new(
         py: Python<'_>,
         preset: &str,
         set: Vec<String>,
         controller: Option<Py<PyAny>>,
+        history: usize,
     ) -> PyResult<Self> {
+        if history > 100_000_000 {
+            return Err(PyValueError::new_err(format!(
+                "history {history}: the rows kept, 0 (none) to 100000000"
+            )));
+        }
         let preset = load(preset, &set)?;
         let (sim, control) = Self::build(
             py,
@@ -581,22 +761,36 @@ impl Simulation {
         Ok(Self {
             preset,
             sim,
-            records: Records::default(),
+            history: History {
+                keep: history,
+                rows: std::collections::VecDeque::new(),
+            },
             control,
             f: controller,
         })
     }
 
-    /// Advance `n` plant steps; returns the state.
+    /// Advance `n` plant steps; returns the state. Ctrl+C raises `KeyboardInterrupt`
+    /// within a few hundredths of a second, the steps taken so far kept.
     #[pyo3(signature = (n = 1))]
     fn step<'py>(&mut self, py: Python<'py>, n: u64) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        for _ in 0..n {
+        if n > MAX_STEPS {
+            return Err(PyValueError::new_err(format!(
+                "step({n}): at most {MAX_STEPS} plant steps a call"
+            )));
+        }
+        let mut last = std::time::Instant::now();
+        for i in 0..n {
             if self.sim.status().is_finished() {
                 break;
             }
-            self.sim.step(&mut self.records);
+            self.sim.step(&mut self.history);
             if let Some(c) = &self.control {
                 c.check(py)?;
+            }
+            if i % 1024 == 1023 && last.elapsed() >= SIGNAL_EVERY {
+                last = std::time::Instant::now();
+                py.check_signals()?;
             }
         }
         Ok(self.state_array(py, &self.sim.state()))
@@ -604,12 +798,15 @@ impl Simulation {
 
     /// Advance `seconds` of simulated time; returns the state.
     fn run<'py>(&mut self, py: Python<'py>, seconds: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        if !(seconds.is_finite() && seconds >= 0.0) {
+        let dt = self.sim.dt();
+        if !(seconds.is_finite() && seconds >= 0.0 && seconds / dt <= MAX_STEPS as f64) {
             return Err(PyValueError::new_err(format!(
-                "seconds {seconds}: a number of seconds, 0 or more"
+                "run({}): a number of seconds, 0 to {} (1e9 plant steps of dt = {dt} s)",
+                pendulab_core::fmt::number(seconds),
+                pendulab_core::fmt::number(MAX_STEPS as f64 * dt)
             )));
         }
-        let steps = (seconds / self.sim.dt()).round() as u64;
+        let steps = (seconds / dt).round() as u64;
         self.step(py, steps)
     }
 
@@ -644,34 +841,45 @@ impl Simulation {
     }
 
     /// Start again from the preset's initial state, or from `state` at time 0, with the
-    /// same settings (the controller starts fresh; its `reset` is called).
+    /// same settings (the controller starts fresh; its `reset` is called). A state is
+    /// checked as a preset's `[initial]` is.
     #[pyo3(signature = (state = None))]
     fn reset(&mut self, py: Python<'_>, state: Option<Vec<f64>>) -> PyResult<()> {
         let mut preset = self.preset.clone();
         if let Some(x) = state {
             preset.initial = state_of(preset.machine, "state", &x)?;
+            preset.start_time = 0.0;
+            valid_start(&preset, "state")?;
         }
         let f = self.f.as_ref().map(|f| f.clone_ref(py));
         let (sim, control) = Self::build(py, preset, f)?;
         self.sim = sim;
         self.control = control;
-        self.records = Records::default();
+        self.history.rows.clear();
         Ok(())
     }
 
-    /// A torque impulse on the first unactuated joint, now (N m for `length` s).
+    /// A torque impulse on the first unactuated joint, now (N m for `length` s), in the
+    /// ranges a preset's impulse takes.
     #[pyo3(signature = (magnitude, length = 0.05))]
     fn kick(&mut self, magnitude: f64, length: f64) -> PyResult<()> {
-        if !(magnitude.is_finite() && length.is_finite() && length > 0.0) {
+        if !(magnitude.is_finite() && magnitude.abs() <= MAX_TORQUE) {
             return Err(PyValueError::new_err(format!(
-                "kick({magnitude}, {length}): a finite torque and a positive length"
+                "kick({}): a torque in [-1e4, 1e4] N m",
+                pendulab_core::fmt::number(magnitude)
+            )));
+        }
+        if !(length.is_finite() && length > 0.0 && length <= 1e9) {
+            return Err(PyValueError::new_err(format!(
+                "kick(length = {}): a length in (0, 1e9] s",
+                pendulab_core::fmt::number(length)
             )));
         }
         self.sim.kick(magnitude, length);
         Ok(())
     }
 
-    /// A torque held on the first unactuated joint until changed (N m).
+    /// A torque held on the first unactuated joint until changed (N m, in [-1e4, 1e4]).
     #[getter]
     fn get_torque(&self) -> f64 {
         self.sim.user_torque
@@ -679,19 +887,36 @@ impl Simulation {
 
     #[setter]
     fn set_torque(&mut self, v: f64) -> PyResult<()> {
-        if !v.is_finite() {
+        if !(v.is_finite() && v.abs() <= MAX_TORQUE) {
             return Err(PyValueError::new_err(format!(
-                "torque {v}: a finite number"
+                "torque {}: a torque in [-1e4, 1e4] N m",
+                pendulab_core::fmt::number(v)
             )));
         }
         self.sim.user_torque = v;
         Ok(())
     }
 
-    /// The steps taken so far: `t`, the state columns, the input, the reference, the push.
+    /// The rows kept (the latest `history` plant steps): `t`, the state columns, the
+    /// input, the reference, the push.
     fn trajectory(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        trajectory_columns(py, self.preset.machine, &self.records.trajectory)
+        let n = 2 * self.preset.machine.dof();
+        let mut c = Columns::with_capacity(n, self.history.rows.len(), 1);
+        for s in &self.history.rows {
+            RecordSink::sample(&mut c, s);
+        }
+        trajectory_columns(py, self.preset.machine, c)
     }
+}
+
+/// Largest torque of a kick or a held torque (N m), as a preset's impulse or step.
+const MAX_TORQUE: f64 = 1e4;
+
+/// A preset whose initial state `what` gave is one a preset could start from.
+fn valid_start(preset: &Preset, what: &str) -> PyResult<()> {
+    preset
+        .validate()
+        .map_err(|e| PyValueError::new_err(format!("{what}: {e}")))
 }
 
 /// `(A, B)` as numpy arrays.
@@ -848,9 +1073,13 @@ fn decision(
     set: Vec<String>,
     target: usize,
 ) -> PyResult<Py<PyAny>> {
-    let p = load(preset, &set)?;
+    let mut p = load(preset, &set)?;
     let n = 2 * p.machine.dof();
     let s = state_of(p.machine, "x", &x)?;
+    // A state a run could start from: as a preset's `[initial]` is checked.
+    p.initial = s;
+    p.start_time = 0.0;
+    valid_start(&p, "x")?;
     let c = p.build_controller();
     let Some(nmpc) = c.nmpc() else {
         return Err(PyValueError::new_err(format!(
@@ -1079,6 +1308,8 @@ fn study(
     let study = study_of(kind, options)?;
     let p = load(preset, &set)?;
     let cancel = AtomicBool::new(false);
+    // A callback's own failure (a Ctrl+C raised in it too), raised as it is.
+    let raised: Mutex<Option<PyErr>> = Mutex::new(None);
     let last = Mutex::new(std::time::Instant::now());
     let report = |done: usize, total: usize| {
         let Some(cb) = &progress else { return };
@@ -1090,35 +1321,58 @@ fn study(
             *l = std::time::Instant::now();
         }
         Python::attach(|py| {
-            let stop = cb.call1(py, (done, total)).is_err() || py.check_signals().is_err();
-            if stop {
+            if let Err(e) = cb.call1(py, (done, total)) {
+                let mut r = raised.lock().unwrap_or_else(|e| e.into_inner());
+                if r.is_none() {
+                    *r = Some(e);
+                }
                 cancel.store(true, Ordering::Relaxed);
             }
         });
     };
-    let computed = py.detach(|| {
-        let progress = pendulab_core::analysis::Progress {
-            cancel: &cancel,
-            report: &report,
-            slices: None,
-            shard: None,
-        };
-        pendulab_lab::studies::compute(&study, &p, &progress)
-    });
+    // The study on a thread of its own (and rayon's); this, the main thread, where
+    // Python handles signals, looks for Ctrl+C meanwhile and cancels the study at one.
+    let computed = std::thread::scope(|scope| {
+        let job = scope.spawn(|| {
+            let progress = pendulab_core::analysis::Progress {
+                cancel: &cancel,
+                report: &report,
+                slices: None,
+                shard: None,
+            };
+            pendulab_lab::studies::compute(&study, &p, &progress)
+        });
+        loop {
+            if job.is_finished() {
+                break job.join();
+            }
+            if let Err(e) = py.check_signals() {
+                let mut r = raised.lock().unwrap_or_else(|e| e.into_inner());
+                if r.is_none() {
+                    *r = Some(e);
+                }
+                cancel.store(true, Ordering::Relaxed);
+            }
+            py.detach(|| std::thread::sleep(std::time::Duration::from_millis(20)));
+        }
+    })
+    .map_err(|_| PyRuntimeError::new_err("the study panicked"))?;
+    if let Some(e) = raised.lock().unwrap_or_else(|e| e.into_inner()).take() {
+        return Err(e);
+    }
     if cancel.load(Ordering::Relaxed) {
-        py.check_signals()?;
         return Err(PyRuntimeError::new_err("the study was stopped"));
     }
     let result = computed.map_err(value_error)?;
     let m = p.machine;
     let d = PyDict::new(py);
     let csv = String::from_utf8_lossy(&result.csv(m)).into_owned();
-    d.set_item("results", columns(py, &csv)?)?;
+    d.set_item("results", pycolumns(py, &csv)?)?;
     let summary = serde_json::to_string(&result.summary(m)).unwrap_or_default();
     d.set_item("summary", json_to_py(py, &summary)?)?;
     if let pendulab_lab::study::AnalysisResult::Contraction(c) = &result {
         let dirs = String::from_utf8_lossy(&pendulab_lab::study::directions_csv(c, m)).into_owned();
-        d.set_item("directions", columns(py, &dirs)?)?;
+        d.set_item("directions", pycolumns(py, &dirs)?)?;
     }
     d.set_item("kind", result.kind())?;
     Ok(d.into_any().unbind())
@@ -1127,6 +1381,9 @@ fn study(
 /// The extension module.
 #[pymodule]
 fn _pendulab(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // numpy's C API once, now: taken later, its import would run Python code, where a
+    // pending Ctrl+C would be raised inside the import.
+    let _ = PyArray1::<f64>::zeros(m.py(), 0, false);
     m.add_function(wrap_pyfunction!(machines, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add_function(wrap_pyfunction!(settings, m)?)?;

@@ -319,3 +319,112 @@ def test_settings_describe_every_field_a_preset_writes_and_the_docstring_lists_t
     for s in pendulab.settings():
         assert s["key"] in pendulab.run.__doc__
         assert s["help"] and s["range"] and s["default"]
+
+
+def _interrupt_after(call, wait=1.5, set_up=""):
+    """Run `call` in a fresh interpreter, send it SIGINT after `wait` s from outside (as
+    Ctrl+C does), and return what it printed and how long the interrupt took."""
+    import signal
+    import sys
+    import time
+
+    code = f"""
+import sys, time, pendulab
+{set_up}
+print("ready", flush=True)
+try:
+    {call}
+    print("done", flush=True)
+except KeyboardInterrupt:
+    print("KeyboardInterrupt", flush=True)
+print("alive", flush=True)
+"""
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "ready"
+    time.sleep(wait)
+    t0 = time.time()
+    p.send_signal(signal.SIGINT)
+    line = p.stdout.readline().strip()
+    took = time.time() - t0
+    rest = p.stdout.read()
+    p.wait(timeout=60)
+    return line, took, rest, p.returncode
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        'pendulab.basin("ecp505-stabilize", n=60, decisions=20, progress=False)',
+        'pendulab.Simulation("ecp505-stabilize").step(10**8)',
+        'pendulab.run("ecp505-stabilize", duration=5000)',
+        'pendulab.run("ecp505-stabilize", set=["initial.theta=0"], duration=5000, controller=lambda t, x: 0.0)',
+        'pendulab.run("ecp505-stabilize", duration=1); time.sleep(30)',
+    ],
+)
+def test_ctrl_c_during_a_long_call_is_keyboard_interrupt_within_two_tenths_and_python_goes_on(call):
+    line, took, rest, code = _interrupt_after(call)
+    assert line == "KeyboardInterrupt", (call, line, rest)
+    assert took < 0.2, (call, took)
+    assert "alive" in rest and code == 0, (call, rest, code)
+
+
+def test_a_controllers_keyboard_interrupt_and_system_exit_are_raised_as_they_are(tmp_path):
+    for exc in (KeyboardInterrupt, SystemExit):
+        calls = [0]
+
+        def f(t, x):
+            calls[0] += 1
+            if calls[0] == 100:
+                raise exc
+            return 0.0
+
+        with pytest.raises(exc):
+            pendulab.run("ecp505-stabilize", set=["initial.theta=0"], duration=2, controller=f, out=tmp_path / "o")
+        assert not (tmp_path / "o").exists(), "nothing is written"
+    # An ordinary exception is still the controller's failure.
+    with pytest.raises(pendulab.ControllerError):
+        pendulab.run("ecp505-stabilize", duration=1, controller=lambda t, x: 1 / 0)
+
+
+def test_a_runs_columns_take_their_own_size_and_a_run_past_the_budget_is_refused():
+    import resource
+
+    pendulab.run("ecp505-stabilize", duration=1)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    r = pendulab.run("ecp505-stabilize", duration=400)
+    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    cols = sum(v.nbytes for v in r.trajectory.values())
+    assert cols == len(r.trajectory["t"]) * 8 * 8 and len(r.trajectory["t"]) == 400000
+    assert after - before <= 1.5 * cols + 8e6, (after - before, cols)
+    # Refused before it starts, naming the budget and how to keep fewer rows.
+    with pytest.raises(ValueError, match=r"more than max_bytes = .*record_every=\d+"):
+        pendulab.run("ecp505-stabilize", duration=1e5)
+    with pytest.raises(ValueError, match="record_every"):
+        pendulab.run("ecp505-stabilize", duration=1, record_every=0)
+    thin = pendulab.run("ecp505-stabilize", duration=2, record_every=10, no_timing=True)
+    assert len(thin.trajectory["t"]) == 200
+    done = cli("run", "ecp505-stabilize", "--duration", "2", "--every", "10", "--no-timing", "--out", "/tmp/pendulab-every-test")
+    assert done.returncode == 0, done.stderr
+    assert thin.files["trajectory.csv"] == pathlib.Path("/tmp/pendulab-every-test/trajectory.csv").read_bytes()
+
+
+def test_a_simulation_keeps_a_bounded_history_and_checks_what_it_is_given():
+    s = pendulab.Simulation("ecp505-stabilize", history=1000)
+    s.step(5000)
+    tr = s.trajectory()
+    assert len(tr["t"]) == 1000 and tr["t"][-1] == pytest.approx(s.t - s.dt)
+    assert len(pendulab.Simulation("ecp505-stabilize", history=0).trajectory()["t"]) == 0
+    with pytest.raises(ValueError, match="run"):
+        s.run(1e300)
+    with pytest.raises(ValueError, match="step"):
+        s.step(10**10)
+    with pytest.raises(ValueError, match="state: .*initial"):
+        s.reset([10, 0, 3.0, 0])
+    with pytest.raises(ValueError, match="kick"):
+        s.kick(1e300)
+    with pytest.raises(ValueError, match="torque"):
+        s.torque = 1e300
+    with pytest.raises(ValueError, match="x: .*initial"):
+        pendulab.decision("ecp505-stabilize", [0, 0, 1e300, 0])
+    with pytest.raises(ValueError, match="progress=5"):
+        pendulab.basin("ecp505-stabilize", n=3, decisions=2, progress=5)

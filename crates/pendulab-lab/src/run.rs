@@ -84,3 +84,166 @@ pub fn simulate_files_with(
     )?;
     Ok(summary)
 }
+
+/// A run's trajectory as columns under `trajectory.csv`'s names, every `every`-th plant
+/// step as the file keeps them, filled in place: nothing else holds the samples (Python
+/// hands each column to numpy as it is).
+#[derive(Clone, Debug, Default)]
+pub struct Columns {
+    /// Keep every `every`-th plant step (the first included).
+    pub every: u64,
+    seen: u64,
+    n_state: usize,
+    /// Time (s).
+    pub t: Vec<f64>,
+    /// The state's entries, CSV order.
+    pub state: Vec<Vec<f64>>,
+    /// The input.
+    pub input: Vec<f64>,
+    /// The tracked reference for `q_a`.
+    pub reference: Vec<f64>,
+    /// The external torque on the first unactuated joint.
+    pub push: Vec<f64>,
+}
+
+impl Columns {
+    /// Columns for `n_state` state entries with room for `rows` rows (reserved exactly:
+    /// a run's columns take their own size and no more).
+    pub fn with_capacity(n_state: usize, rows: usize, every: u64) -> Self {
+        let col = || Vec::with_capacity(rows);
+        Self {
+            every: every.max(1),
+            seen: 0,
+            n_state,
+            t: col(),
+            state: (0..n_state).map(|_| col()).collect(),
+            input: col(),
+            reference: col(),
+            push: col(),
+        }
+    }
+
+    /// Rows kept.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// No row kept?
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// Row `i` as the sample it was.
+    pub fn row(&self, i: usize) -> TrajectorySample {
+        let mut state = pendulab_core::State::zeros();
+        for (j, c) in self.state.iter().enumerate() {
+            state[j] = c[i];
+        }
+        TrajectorySample {
+            t: self.t[i],
+            state,
+            input: self.input[i],
+            reference: self.reference[i],
+            push: self.push[i],
+        }
+    }
+
+    /// `trajectory.csv` of these rows, byte for byte the file `pendulab run` writes.
+    pub fn csv(&self, m: &pendulab_core::machine::MachineSpec) -> Vec<u8> {
+        let mut row = crate::records::Row::default();
+        let mut out = crate::records::trajectory_header(m).into_bytes();
+        out.push(b'\n');
+        out.reserve(self.len() * 16 * (self.n_state + 4));
+        for i in 0..self.len() {
+            row.clear();
+            crate::records::trajectory_row(&mut row, &self.row(i), self.n_state);
+            out.extend_from_slice(row.bytes());
+        }
+        out
+    }
+}
+
+impl RecordSink for Columns {
+    fn wants_trajectory(&self) -> bool {
+        true
+    }
+
+    fn sample(&mut self, s: &TrajectorySample) {
+        let keep = self.seen % self.every == 0;
+        self.seen += 1;
+        if keep {
+            self.t.push(s.t);
+            for (j, c) in self.state.iter_mut().enumerate() {
+                c.push(s.state[j]);
+            }
+            self.input.push(s.input);
+            self.reference.push(s.reference);
+            self.push.push(s.push);
+        }
+    }
+
+    fn section(&mut self, _: &SectionPoint) {}
+}
+
+/// The rows a run of `preset` keeps at every `every`-th plant step, and the bytes of
+/// their numpy columns (`t`, the state, input, reference, push: 8 bytes each).
+pub fn trajectory_size(preset: &Preset, every: u64) -> (u64, u64) {
+    let steps = (preset.simulation.duration / preset.simulation.dt)
+        .round()
+        .max(0.0) as u64;
+    let rows = steps / every.max(1) + 1;
+    let columns = 2 * preset.machine.dof() as u64 + 4;
+    (rows, rows.saturating_mul(columns).saturating_mul(8))
+}
+
+/// A run of `preset` (with `controller` in place of its own) into memory: the
+/// trajectory into `columns`, and `section.csv` and `summary.json` as bytes; `progress`
+/// as [`Simulation::run_to_end`] calls it (false stops the run: `None`).
+pub fn run_to_memory(
+    preset: &Preset,
+    controller: Option<pendulab_core::Controller>,
+    opts: OutputOptions,
+    columns: &mut Columns,
+    mut progress: impl FnMut(f64) -> bool,
+) -> Option<(Summary, Vec<u8>, Vec<u8>)> {
+    use crate::records::{section_header, section_row, Row};
+    let m = preset.machine;
+    let mut sim = preset.build();
+    if let Some(c) = controller {
+        sim.controller = c;
+    }
+    let mut points = pendulab_core::Records::default();
+    let mut stopped = false;
+    sim.run_to_end(&mut Tee(columns, &mut SectionOnly(&mut points)), |f| {
+        stopped = !progress(f);
+        !stopped
+    });
+    if stopped {
+        return None;
+    }
+    let np = preset.output_params();
+    let mut section = section_header(m, np).into_bytes();
+    section.push(b'\n');
+    let mut row = Row::default();
+    for p in &points.section {
+        row.clear();
+        section_row(&mut row, p, 2 * m.dof(), np, opts.no_timing);
+        section.extend_from_slice(row.bytes());
+    }
+    let summary = Summary::new(&sim, preset.simulation.tolerance);
+    let json = summary_json(&summary, m, &preset.name, &preset.target_warnings(), opts);
+    Some((summary, section, json))
+}
+
+/// The section points of a run, and no trajectory.
+struct SectionOnly<'a>(&'a mut pendulab_core::Records);
+
+impl RecordSink for SectionOnly<'_> {
+    fn wants_trajectory(&self) -> bool {
+        false
+    }
+    fn sample(&mut self, _: &TrajectorySample) {}
+    fn section(&mut self, p: &SectionPoint) {
+        self.0.section.push(*p);
+    }
+}

@@ -115,7 +115,8 @@ class Run:
         """The files `pendulab run` writes, name to exact bytes (trajectory.csv is
         formatted from the run's records when first asked for)."""
         if "trajectory.csv" not in self._files:
-            self._files = {"trajectory.csv": self._trajectory_text.csv(), **self._files}
+            text = self._trajectory_text.csv(self.trajectory)
+            self._files = {"trajectory.csv": text, **self._files}
         return self._files
 
     def save(self, out: Union[str, os.PathLike]) -> None:
@@ -137,18 +138,51 @@ def run(
     controller: Optional[Controller] = None,
     out: Union[str, os.PathLike, None] = None,
     no_timing: bool = False,
+    record_every: int = 1,
+    max_bytes: int = 2 << 30,
 ) -> Run:
     """Simulate `preset` as `pendulab run` does.
 
-    `set`: `--set` overrides (`["controller.tau_c=0.5", "plant.m2=1.7"]`); `duration`
-    overrides `simulation.duration`; `controller`: your own controller, a callable
-    `u = f(t, x)` (`x` in the CSV's state order, a fresh numpy array each call) or an
-    object with `__call__` and optional `reset()`, asked once per plant step and held
-    over it, saturated at the machine's input limit like the built-in controllers; it
-    replaces the preset's controller (the section is still marked every `tau_c`). If it
-    raises, or returns NaN or more than one number, `ControllerError` names the step and
-    nothing is written. `out` also writes the files there; `no_timing` writes decision
-    times as 0 (byte-identical repeats)."""
+    Parameters
+    ----------
+    preset : str
+        A shipped preset's name (`pendulab.presets()`) or a TOML file.
+    set : list of str, optional
+        `--set` overrides, `["controller.tau_c=0.5", "plant.m2=1.7"]` (see below).
+    duration : float, optional
+        Overrides `simulation.duration` (s).
+    controller : callable, optional
+        Your own controller: `u = f(t, x)` (`x` in the CSV's state order, a fresh numpy
+        array each call) or an object with `__call__` and optional `reset()`, asked once
+        per plant step and held over it, saturated at the machine's input limit like the
+        built-in controllers; it replaces the preset's controller (the section is still
+        marked every `tau_c`). If it raises an `Exception`, or returns NaN or more than
+        one number, `ControllerError` names the step and nothing is written; a
+        `KeyboardInterrupt` or `SystemExit` it raises is raised as it is.
+    out : path, optional
+        Also write the files there, whole (as `pendulab run --out`).
+    no_timing : bool
+        Write decision times as 0 (byte-identical repeats).
+    record_every : int
+        Keep every `record_every`-th plant step of the trajectory (`--every`).
+    max_bytes : int
+        The most the trajectory's numpy columns may take (default 2 GiB): a run that
+        would keep more is refused before it starts, saying how to keep fewer rows.
+
+    Returns
+    -------
+    Run
+        `trajectory` and `section` (numpy columns under the CSV's names), `summary`,
+        `files` (the exact bytes `pendulab run` writes).
+
+    Raises
+    ------
+    ValueError
+        A bad preset, override or option, with the command line's message.
+    ControllerError
+        Your controller failed.
+    KeyboardInterrupt
+        Ctrl+C during the run (within a few hundredths of a second; nothing written)."""
     d = _pendulab.run_files(
         preset,
         _set_list(set),
@@ -156,6 +190,8 @@ def run(
         controller,
         None if out is None else os.fspath(out),
         no_timing,
+        record_every,
+        max_bytes,
     )
     return Run(d)
 
@@ -179,11 +215,15 @@ def lqr(preset: str, set: Union[Sequence[str], str, None] = None) -> dict:
 
 def _progress(progress):
     """A callback `(done, total)`: the caller's, a tqdm bar when tqdm is installed
-    (`progress=None`), or none (`progress=False`)."""
+    (`progress=None` or `True`), or none (`progress=False`)."""
     if progress is False:
         return None, None
     if callable(progress):
         return progress, None
+    if progress is not None and progress is not True:
+        raise ValueError(
+            f"progress={progress!r}: a callable (done, total), True or None for a tqdm bar, or False for none"
+        )
     try:
         from tqdm.auto import tqdm
     except ImportError:

@@ -375,6 +375,17 @@ impl ResultSet {
             .then(|| self.stage.join(name))
     }
 
+    /// The bytes written so far as `name` (before the commit).
+    pub fn read(&self, name: &str) -> Result<Vec<u8>> {
+        let path = self.temp_path(name).ok_or_else(|| {
+            BadInput(format!(
+                "{}: not a file of this set",
+                self.path(name).display()
+            ))
+        })?;
+        Ok(std::fs::read(&path).map_err(|e| IoFailure::new(&self.path(name), "cannot read", e))?)
+    }
+
     /// Write `name` whole.
     pub fn write(&mut self, name: &str, bytes: &[u8]) -> Result<()> {
         let target = self.path(name);

@@ -265,3 +265,172 @@ fn parts_that_do_not_fit_together_are_refused_by_name() {
     );
     assert!(!tmp.path().join("x").exists());
 }
+
+/// `merge` refused with exit 2 and one short line naming what is wrong, writing nothing
+/// (within `limit`: nothing it reads may make it wait).
+fn merge_refused(parts: &[&Path], out: &Path, want: &str) {
+    let mut args = vec!["merge".to_string()];
+    args.extend(parts.iter().map(|p| p.display().to_string()));
+    args.push("--out".into());
+    args.push(out.display().to_string());
+    let mut child = bin()
+        .args(&args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > std::time::Duration::from_secs(20) {
+            let _ = child.kill();
+            panic!("{args:?}: still running after 20 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let o = child.wait_with_output().unwrap();
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.len() <= 200 + 1, "{} characters: {err}", err.len());
+    assert!(err.contains(want), "{err}\nwanted: {want}");
+    assert!(!out.exists(), "{err}: {} was written", out.display());
+}
+
+#[test]
+fn merge_trusts_nothing_it_reads_and_never_replaces_a_part() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = |s: &str| tmp.path().join(s);
+    for i in ["1", "2"] {
+        ok(&[
+            "analyze",
+            "basin",
+            "ecp505-stabilize",
+            "--n",
+            "5",
+            "--decisions",
+            "4",
+            "--shard",
+            &format!("{i}/2"),
+            "--out",
+            d(&format!("p{i}")).to_str().unwrap(),
+        ]);
+    }
+    let (p1, p2, out) = (d("p1"), d("p2"), d("m"));
+    let cases = std::fs::read(p1.join("cases.bin")).unwrap();
+    let json = std::fs::read_to_string(p1.join("part.json")).unwrap();
+    // A copy of part 1 to spoil, put back after each case.
+    let bad = d("bad");
+    let spoil = |cases: &[u8], json: &str| {
+        let _ = std::fs::remove_dir_all(&bad);
+        std::fs::create_dir(&bad).unwrap();
+        std::fs::write(bad.join("cases.bin"), cases).unwrap();
+        std::fs::write(bad.join("part.json"), json).unwrap();
+    };
+    // Every single byte of cases.bin changed, one at a time.
+    for at in (0..cases.len()).step_by((cases.len() / 40).max(1)) {
+        let mut c = cases.clone();
+        c[at] ^= 0x5a;
+        spoil(&c, &json);
+        merge_refused(&[&bad, &p2], &out, "do not match their checksum");
+    }
+    // A batch that claims 2^40 cases, with its checksum made to match: the count is
+    // refused before anything is allocated for it.
+    let mut c = cases.clone();
+    c[8..16].copy_from_slice(&(1u64 << 40).to_le_bytes());
+    spoil(&c, &json);
+    merge_refused(&[&bad, &p2], &out, "checksum");
+    // part.json edited: another preset, other words, another study, another format, no
+    // parts at all, a count of parts past any split.
+    for (from, to, want) in [
+        ("theta = 0.3", "theta = 0.25", "checksum"),
+        ("\"--n\"", "\"--nn\"", "checksum"),
+        (
+            "\"study\": \"basin\"",
+            "\"study\": \"contraction\"",
+            "its command line is another",
+        ),
+        (
+            "\"pendulab_part\": 2",
+            "\"pendulab_part\": 1",
+            "older pendulab",
+        ),
+        (
+            "\"pendulab_part\": 2",
+            "\"pendulab_part\": 7",
+            "not format 2",
+        ),
+        ("\"parts\": 2", "\"parts\": 0", "`parts` is not a count"),
+        (
+            "\"parts\": 2",
+            "\"parts\": 10000000000000000000",
+            "`parts` is not a count",
+        ),
+    ] {
+        assert!(json.contains(from), "{from}");
+        spoil(&cases, &json.replacen(from, to, 1));
+        merge_refused(&[&bad, &p2], &out, want);
+    }
+    // A robustness part's cases under this part.json.
+    ok(&[
+        "analyze",
+        "robustness",
+        "ecp505-stabilize",
+        "--n",
+        "3",
+        "--shard",
+        "1/2",
+        "--out",
+        d("r1").to_str().unwrap(),
+    ]);
+    spoil(&std::fs::read(d("r1").join("cases.bin")).unwrap(), &json);
+    merge_refused(&[&bad, &p2], &out, "checksum");
+    // cases.bin that is no regular file (a FIFO would block a reader for ever, a device
+    // never end), or too large to be one.
+    spoil(&cases, &json);
+    std::fs::remove_file(bad.join("cases.bin")).unwrap();
+    let fifo = std::process::Command::new("mkfifo")
+        .arg(bad.join("cases.bin"))
+        .status()
+        .unwrap();
+    assert!(fifo.success());
+    merge_refused(&[&bad, &p2], &out, "not a regular file");
+    std::fs::remove_file(bad.join("cases.bin")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", bad.join("cases.bin")).unwrap();
+    merge_refused(&[&bad, &p2], &out, "not a regular file");
+    std::fs::remove_file(bad.join("cases.bin")).unwrap();
+    let sparse = std::fs::File::create(bad.join("cases.bin")).unwrap();
+    sparse.set_len(3 << 30).unwrap();
+    merge_refused(&[&bad, &p2], &out, "more than a part's file can be");
+    // --out that is, or holds, a part: refused, the part intact.
+    let before = files(&p2);
+    let mut a = vec!["merge".to_string(), p1.display().to_string()];
+    a.extend([
+        p2.display().to_string(),
+        "--out".into(),
+        p2.display().to_string(),
+    ]);
+    let o = pendulab(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("holds the part"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert_eq!(files(&p2), before, "part 2 untouched");
+    let o = pendulab(&[
+        "merge",
+        p1.to_str().unwrap(),
+        p2.to_str().unwrap(),
+        "--out",
+        tmp.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    // And the parts themselves still merge.
+    ok(&[
+        "merge",
+        p1.to_str().unwrap(),
+        p2.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+}

@@ -300,23 +300,16 @@ fn run_part(
     };
     let (_, _, out) = compute(kind, &progress, bar, Some(&preset))?;
     bar.finish_and_clear();
-    let batches = sharding.recorded();
-    let cases: usize = batches.iter().map(|b| b.cases.len()).sum();
-    let part = serde_json::json!({
-        "pendulab_part": 1,
-        "study": study,
-        "part": i + 1,
-        "parts": n,
-        "words": study_words(),
-        "preset": preset.to_toml(),
-        "cases": cases,
-    });
-    let mut json = serde_json::to_vec_pretty(&part)?;
-    json.push(b'\n');
-    let mut set = pendulab_lab::output::ResultSet::new(&out)?;
-    set.write("part.json", &json)?;
-    set.write("cases.bin", &analysis::Sharding::encode(&batches))?;
-    set.commit()?;
+    let part = pendulab_lab::shards::Part {
+        study: study.to_string(),
+        part: i + 1,
+        parts: n,
+        words: study_words(),
+        preset: preset.to_toml(),
+        batches: sharding.recorded(),
+    };
+    let cases = part.cases();
+    part.write(&out)?;
     eprintln!(
         "{study}: part {}/{n} ({cases} cases) written to {}; pendulab merge combines the {n} parts",
         i + 1,

@@ -7,8 +7,9 @@ use crate::study_plot::write_result;
 use anyhow::Result;
 use clap::{Args, Parser};
 use pendulab_core::analysis::{self, Progress, Sharding};
-use pendulab_lab::input::{escape, BadInput};
-use std::path::{Path, PathBuf};
+use pendulab_lab::input::{shown, shown_path, BadInput};
+use pendulab_lab::shards::Part;
+use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 /// Arguments of `pendulab merge`.
@@ -22,140 +23,99 @@ pub struct MergeArgs {
     pub out: PathBuf,
 }
 
-/// One part as read from its folder.
-struct Part {
-    dir: PathBuf,
-    study: String,
-    index: usize,
-    count: usize,
-    words: Vec<String>,
-    preset: String,
-    batches: Vec<analysis::ShardBatch>,
-}
-
-fn read_part(dir: &Path) -> Result<Part> {
-    let not = |why: String| {
-        BadInput(format!(
-            "{}: not a part of pendulab analyze --shard ({why})",
-            dir.display()
-        ))
-    };
-    let text = std::fs::read_to_string(dir.join("part.json"))
-        .map_err(|e| not(format!("part.json: {e}")))?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| not(format!("part.json: {e}")))?;
-    let field = |k: &str| {
-        v.get(k)
-            .ok_or_else(|| not(format!("part.json has no `{k}`")))
-    };
-    let count = |k: &str| -> Result<usize> {
-        Ok(field(k)?
-            .as_u64()
-            .ok_or_else(|| not(format!("`{k}` is not a count")))? as usize)
-    };
-    let text_of = |k: &str| -> Result<String> {
-        Ok(field(k)?
-            .as_str()
-            .ok_or_else(|| not(format!("`{k}` is not text")))?
-            .to_string())
-    };
-    let words = field("words")?
-        .as_array()
-        .ok_or_else(|| not("`words` is not a list".into()))?
-        .iter()
-        .map(|w| w.as_str().map(String::from))
-        .collect::<Option<Vec<_>>>()
-        .ok_or_else(|| not("`words` is not a list of words".into()))?;
-    let bytes = std::fs::read(dir.join("cases.bin")).map_err(|e| not(format!("cases.bin: {e}")))?;
-    let batches = Sharding::decode(&bytes).map_err(|e| not(format!("cases.bin: {e}")))?;
-    Ok(Part {
-        dir: dir.to_path_buf(),
-        study: text_of("study")?,
-        index: count("part")?,
-        count: count("parts")?,
-        words,
-        preset: text_of("preset")?,
-        batches,
-    })
-}
-
 /// `pendulab merge`.
 pub fn run(args: MergeArgs) -> Result<()> {
     pendulab_lab::output::atomic::check_result_dir(&args.out)?;
+    if let Some(p) = pendulab_lab::shards::out_holds_a_part(&args.out, &args.parts) {
+        return Err(BadInput(format!(
+            "--out {}: holds the part {}; merging there would replace it (give another folder)",
+            shown_path(&args.out),
+            shown_path(&p)
+        ))
+        .into());
+    }
     let mut parts = args
         .parts
         .iter()
-        .map(|d| read_part(d))
+        .map(|d| Part::read(d).map(|p| (d.clone(), p)))
         .collect::<Result<Vec<_>>>()?;
-    let first = &parts[0];
-    for p in &parts[1..] {
+    let (first_dir, first) = &parts[0];
+    for (dir, p) in &parts[1..] {
         let what = if p.study != first.study {
             Some(format!("a {} study, not {}", p.study, first.study))
         } else if p.words != first.words {
             Some(format!(
                 "other settings: `{}` against `{}`",
-                p.words.join(" "),
-                first.words.join(" ")
+                shown(&p.words.join(" ")),
+                shown(&first.words.join(" "))
             ))
         } else if p.preset != first.preset {
             Some("another preset (its settings differ)".into())
-        } else if p.count != first.count {
-            Some(format!("one of {} parts, not of {}", p.count, first.count))
+        } else if p.parts != first.parts {
+            Some(format!("one of {} parts, not of {}", p.parts, first.parts))
         } else {
             None
         };
         if let Some(what) = what {
             return Err(BadInput(format!(
                 "{} is not a part of the same study as {}: {what}",
-                p.dir.display(),
-                first.dir.display()
+                shown_path(dir),
+                shown_path(first_dir)
             ))
             .into());
         }
     }
-    let n = first.count;
-    parts.sort_by_key(|p| p.index);
+    let n = first.parts;
+    parts.sort_by_key(|(_, p)| p.part);
     for w in parts.windows(2) {
-        if w[0].index == w[1].index {
+        if w[0].1.part == w[1].1.part {
             return Err(BadInput(format!(
                 "part {}/{n} is given twice: {} and {}",
-                w[0].index,
-                w[0].dir.display(),
-                w[1].dir.display()
+                w[0].1.part,
+                shown_path(&w[0].0),
+                shown_path(&w[1].0)
             ))
             .into());
         }
     }
-    let missing: Vec<String> = (1..=n)
-        .filter(|i| !parts.iter().any(|p| p.index == *i))
-        .map(|i| format!("{i}/{n}"))
-        .collect();
-    if !missing.is_empty() {
+    if parts.len() != n {
+        // The parts are distinct and each within 1..=n: some are missing.
+        let missing: Vec<String> = (1..=n)
+            .filter(|i| !parts.iter().any(|(_, p)| p.part == *i))
+            .take(4)
+            .map(|i| format!("{i}/{n}"))
+            .collect();
         return Err(BadInput(format!(
-            "missing part{} {} of the {} study ({} of {n} given)",
-            if missing.len() > 1 { "s" } else { "" },
+            "missing part{} {}{} of the {} study ({} of {n} given)",
+            if n - parts.len() > 1 { "s" } else { "" },
             missing.join(", "),
-            parts[0].study,
+            if n - parts.len() > missing.len() {
+                ", ..."
+            } else {
+                ""
+            },
+            parts[0].1.study,
             parts.len()
         ))
         .into());
     }
-    let lists: Vec<Vec<analysis::ShardBatch>> = parts.iter().map(|p| p.batches.clone()).collect();
+    let lists: Vec<Vec<analysis::ShardBatch>> =
+        parts.iter().map(|(_, p)| p.batches.clone()).collect();
     let merged = Sharding::merge(&lists)
         .map_err(|e| BadInput(format!("the parts do not fit together: {e}")))?;
 
     // The study again, on the parts' preset exactly as they read it.
     let preset =
-        pendulab_core::preset::Preset::from_toml(&parts[0].preset, "the parts' preset", &[])
+        pendulab_core::preset::Preset::from_toml(&parts[0].1.preset, "the parts' preset", &[])
             .map_err(|e| BadInput(format!("the parts' preset no longer reads: {e}")))?;
     let mut words = vec!["pendulab".to_string(), "analyze".into()];
-    words.extend(parts[0].words.iter().cloned());
+    words.extend(parts[0].1.words.iter().cloned());
     words.push("--out".into());
     words.push(args.out.display().to_string());
     let cli = super::Cli::try_parse_from(&words).map_err(|e| {
         BadInput(format!(
             "the parts' command line `{}` no longer reads: {}",
-            escape(&parts[0].words.join(" ")),
+            shown(&parts[0].1.words.join(" ")),
             super::args::clap_line(&e, Some("analyze"))
         ))
     })?;

@@ -318,3 +318,69 @@ fn the_studies_run_on_every_machine_over_its_own_parameters() {
         assert_eq!(b.cell(1, 0).result.outcome, Outcome::Converged, "{}", m.id);
     }
 }
+
+#[test]
+fn a_shards_bytes_are_checked_before_anything_is_taken_from_them() {
+    let batches = vec![ShardBatch {
+        n: 4,
+        whole: false,
+        cases: vec![(1, vec![7, 8, 9]), (3, vec![1])],
+    }];
+    let bytes = Sharding::encode(&batches);
+    assert_eq!(Sharding::decode(&bytes).unwrap(), batches);
+    // A length that claims more than the bytes hold: refused, nothing allocated for it.
+    for claim in [1u64 << 32, 1 << 40, u64::MAX] {
+        let mut b = bytes.clone();
+        b[..8].copy_from_slice(&claim.to_le_bytes());
+        assert!(Sharding::decode(&b).is_err(), "{claim}");
+        // The inner lists' lengths too: the cases, and a case's bytes.
+        let mut b = bytes.clone();
+        b[17..25].copy_from_slice(&claim.to_le_bytes());
+        assert!(Sharding::decode(&b).is_err(), "cases {claim}");
+    }
+    // Every truncation and a trailing byte are refused.
+    for n in 0..bytes.len() {
+        assert!(Sharding::decode(&bytes[..n]).is_err(), "truncated to {n}");
+    }
+    let mut longer = bytes.clone();
+    longer.push(0);
+    assert!(Sharding::decode(&longer).is_err());
+    // A batch too large for any study, a case outside its batch or out of order.
+    let huge = vec![ShardBatch {
+        n: MAX_BATCH_CASES + 1,
+        whole: false,
+        cases: vec![],
+    }];
+    assert!(Sharding::decode(&Sharding::encode(&huge)).is_err());
+    for cases in [
+        vec![(4, vec![])],
+        vec![(2, vec![]), (1, vec![])],
+        vec![(1, vec![]), (1, vec![])],
+    ] {
+        let b = Sharding::encode(&[ShardBatch {
+            n: 4,
+            whole: false,
+            cases,
+        }]);
+        assert!(Sharding::decode(&b).is_err());
+    }
+    // Merged: a case given twice, or missing, is named; a batch's claimed size does not
+    // size an allocation.
+    let other = vec![ShardBatch {
+        n: 4,
+        whole: false,
+        cases: vec![(0, vec![]), (2, vec![])],
+    }];
+    assert_eq!(
+        Sharding::merge(&[batches.clone(), other.clone()]).unwrap()[0]
+            .cases
+            .len(),
+        4
+    );
+    assert!(Sharding::merge(&[batches.clone(), batches.clone()])
+        .unwrap_err()
+        .contains("in two parts"));
+    assert!(Sharding::merge(&[batches])
+        .unwrap_err()
+        .contains("in no part"));
+}

@@ -143,6 +143,28 @@ pub fn escape(s: &str) -> String {
         .collect()
 }
 
+/// Most characters of a value a message echoes (a path, a number, a list).
+pub const SHOWN: usize = 72;
+
+/// Text from a user as a message shows it: control characters escaped, and when long,
+/// its start and its end with how long it was (`a/very/lo... (300 characters) ...name`),
+/// so a message stays one short line.
+pub fn shown(s: &str) -> String {
+    let e = escape(s);
+    let n = e.chars().count();
+    if n <= SHOWN {
+        return e;
+    }
+    let head: String = e.chars().take(SHOWN / 2).collect();
+    let tail: String = e.chars().skip(n - SHOWN / 4).collect();
+    format!("{head}...{tail} ({} characters)", s.chars().count())
+}
+
+/// A path as a message shows it ([`shown`]).
+pub fn shown_path(p: &Path) -> String {
+    shown(&p.display().to_string())
+}
+
 /// The file's extension in lower case, if it has one.
 pub fn extension(path: &Path) -> Option<String> {
     path.extension()

@@ -6,7 +6,8 @@
 //! Layers, each using only those below it: [`input`] (the user's input and errors),
 //! [`records`] (the rows of the CSV files), [`output`] (result sets written whole, run
 //! files), [`run`] (a run into its files), [`study`] (studies' results as files),
-//! [`studies`] (a study from typed options), [`inspect`] (a decision's files),
+//! [`studies`] (a study from typed options), [`shards`] (a study's parts on disk),
+//! [`inspect`] (a decision's files),
 //! [`lesson`] (lesson files and their checks), [`link`] (the web app's links).
 //!
 //! The same library builds for the browser (`wasm32`) without the files: the app there
@@ -22,5 +23,7 @@ pub mod output;
 pub mod records;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod run;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod shards;
 pub mod studies;
 pub mod study;

@@ -156,6 +156,10 @@ impl Split {
     }
 }
 
+/// Most cases of one batch of a study (a 2048 x 2048 grid).
+#[cfg(not(target_arch = "wasm32"))]
+pub const MAX_BATCH_CASES: usize = 1 << 22;
+
 /// The cases of one batch a shard computed: `(case index, its result's exact bytes)`.
 #[cfg(not(target_arch = "wasm32"))]
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -219,9 +223,43 @@ impl Sharding {
         bincode::serialize(batches).expect("batches encode")
     }
 
-    /// Batches from [`Self::encode`]'s bytes.
+    /// Batches from [`Self::encode`]'s bytes, checked before anything is taken from
+    /// them: no length may claim more than the bytes hold (nothing is allocated for a
+    /// corrupt count), every bit must be used, and every batch must be well formed (at
+    /// most [`MAX_BATCH_CASES`] cases, each case once, in order, inside its batch).
     pub fn decode(bytes: &[u8]) -> Result<Vec<ShardBatch>, String> {
-        bincode::deserialize(bytes).map_err(|e| e.to_string())
+        use bincode::Options;
+        let batches: Vec<ShardBatch> = bincode::DefaultOptions::new()
+            .with_fixint_encoding()
+            .with_limit(bytes.len() as u64)
+            .deserialize(bytes)
+            .map_err(|e| e.to_string())?;
+        for (k, b) in batches.iter().enumerate() {
+            if b.n > MAX_BATCH_CASES {
+                return Err(format!(
+                    "batch {k} claims {} cases (at most {MAX_BATCH_CASES})",
+                    b.n
+                ));
+            }
+            let mut last: Option<usize> = None;
+            for (c, _) in &b.cases {
+                if *c >= b.n || last.is_some_and(|l| *c <= l) {
+                    return Err(format!(
+                        "batch {k} of {} cases holds case {c} out of order or out of it",
+                        b.n
+                    ));
+                }
+                last = Some(*c);
+            }
+            if b.whole && b.cases.len() != b.n {
+                return Err(format!(
+                    "batch {k} is whole but holds {} of its {} cases",
+                    b.cases.len(),
+                    b.n
+                ));
+            }
+        }
+        Ok(batches)
     }
 
     /// Merge the parts' batches (each part's list, in part order) into whole batches:
@@ -239,29 +277,32 @@ impl Sharding {
                 out.push(b.clone());
                 continue;
             }
-            let mut slots: Vec<Option<Vec<u8>>> = vec![None; b.n];
+            // The parts' cases of this batch, by index: as many as they hold, whatever
+            // the batch claims.
+            let mut held: std::collections::BTreeMap<usize, &Vec<u8>> = Default::default();
             for (i, part) in parts.iter().enumerate() {
                 let pb = &part[k];
                 if pb.n != b.n || pb.whole {
                     return Err(format!("part {} has another batch {k}", i + 1));
                 }
                 for (c, bytes) in &pb.cases {
-                    let slot = slots
-                        .get_mut(*c)
-                        .ok_or_else(|| format!("part {} holds case {c} of {}", i + 1, b.n))?;
-                    if slot.is_some() {
+                    if *c >= b.n {
+                        return Err(format!("part {} holds case {c} of {}", i + 1, b.n));
+                    }
+                    if held.insert(*c, bytes).is_some() {
                         return Err(format!("case {c} of batch {k} is in two parts"));
                     }
-                    *slot = Some(bytes.clone());
                 }
             }
-            let mut cases = Vec::with_capacity(b.n);
-            for (c, v) in slots.into_iter().enumerate() {
-                cases.push((
-                    c,
-                    v.ok_or_else(|| format!("case {c} of batch {k} is in no part"))?,
+            if held.len() != b.n {
+                let missing = (0..b.n).find(|c| !held.contains_key(c)).unwrap_or(0);
+                return Err(format!(
+                    "case {missing} of batch {k} is in no part ({} of its {} cases given)",
+                    held.len(),
+                    b.n
                 ));
             }
+            let cases = held.into_iter().map(|(c, v)| (c, v.clone())).collect();
             out.push(ShardBatch {
                 n: b.n,
                 whole: false,

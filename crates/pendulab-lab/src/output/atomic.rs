@@ -274,6 +274,57 @@ fn link_tree(from: &Path, to: &Path) -> std::io::Result<()> {
     }
 }
 
+/// Carry what folder `from` holds (below `rel`, a path relative to the set) into `to`
+/// by hard links, but the files `skip` says are a set's own, the manifest and temporary
+/// files; folders are walked, so a user's file inside a run's folder is kept.
+fn carry(
+    from: &Path,
+    to: &Path,
+    rel: &str,
+    skip: &dyn Fn(&str) -> bool,
+    sets_folder: &dyn Fn(&str) -> bool,
+) -> Result<()> {
+    let entries =
+        std::fs::read_dir(from).map_err(|e| IoFailure::new(from, "cannot read the folder", e))?;
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        if name == MANIFEST || temp_owner(&name).is_some() {
+            continue;
+        }
+        let path = if rel.is_empty() {
+            name.clone()
+        } else {
+            format!("{rel}/{name}")
+        };
+        if skip(&path) {
+            continue;
+        }
+        let (src, dst) = (e.path(), to.join(&name));
+        let kept = |err: std::io::Error| {
+            IoFailure::new(
+                &src,
+                "cannot be kept beside the new results (the folder is replaced as a whole)",
+                err,
+            )
+        };
+        let dir = std::fs::symlink_metadata(&src).is_ok_and(|m| m.is_dir());
+        if dir && dst.is_dir() {
+            // A folder of the new set (a run's): what the user put in it is carried in.
+            carry(&src, &dst, &path, skip, sets_folder)?;
+        } else if dir {
+            std::fs::create_dir(&dst).map_err(kept)?;
+            carry(&src, &dst, &path, skip, sets_folder)?;
+            let empty = std::fs::read_dir(&dst).map_or(false, |mut d| d.next().is_none());
+            if empty && sets_folder(&path) {
+                let _ = std::fs::remove_dir(&dst);
+            }
+        } else if !dst.exists() {
+            link_tree(&src, &dst).map_err(kept)?;
+        }
+    }
+    Ok(())
+}
+
 /// Swap folders `a` and `b` in one step; `Ok(false)` when this file system cannot.
 fn exchange(a: &Path, b: &Path) -> std::io::Result<bool> {
     #[cfg(target_os = "linux")]
@@ -410,8 +461,12 @@ impl ResultSet {
     /// Replace the destination with the set, in one step.
     pub fn commit(mut self) -> Result<()> {
         let fail = |what: &str, e: std::io::Error| IoFailure::new(&self.dir, what, e);
-        let own = self.own();
-        std::fs::write(self.stage.join(MANIFEST), format!("{}\n", own.join("\n")))
+        // The manifest lists the set's files, so that a later set carries over what the
+        // user put beside them, in its subfolders too.
+        let mut files = self.files.clone();
+        files.sort();
+        files.dedup();
+        std::fs::write(self.stage.join(MANIFEST), format!("{}\n", files.join("\n")))
             .map_err(|e| fail("cannot write the results", e))?;
         sync_tree(&self.stage).map_err(|e| fail("cannot write the results", e))?;
         hook("staged");
@@ -434,31 +489,25 @@ impl ResultSet {
                 }
             }
         }
-        // What else the destination holds goes with it into the new folder: all but the
-        // earlier set's own entries (its manifest lists them).
+        // What else the destination holds goes with it into the new folder, in its
+        // subfolders too: all but the files the new set writes and the earlier set's own
+        // (its manifest lists them: files, or folders in a manifest of an older release).
         if self.dir.is_dir() {
             let earlier: Vec<String> = std::fs::read_to_string(self.dir.join(MANIFEST))
                 .map(|t| t.lines().map(str::to_string).collect())
                 .unwrap_or_default();
-            let entries =
-                std::fs::read_dir(&self.dir).map_err(|e| fail("cannot read the folder", e))?;
-            for e in entries.flatten() {
-                let name = e.file_name().to_string_lossy().to_string();
-                if own.contains(&name)
-                    || earlier.contains(&name)
-                    || name == MANIFEST
-                    || temp_owner(&name).is_some()
-                {
-                    continue;
-                }
-                link_tree(&e.path(), &self.stage.join(&name)).map_err(|err| {
-                    IoFailure::new(
-                        &e.path(),
-                        "cannot be kept beside the new results (the folder is replaced as a whole)",
-                        err,
-                    )
-                })?;
-            }
+            let theirs = |rel: &str| {
+                files.iter().any(|f| f == rel)
+                    || earlier
+                        .iter()
+                        .any(|e| e == rel || rel.starts_with(&format!("{e}/")))
+            };
+            // A folder only an earlier set had is not made again empty.
+            let was_a_sets = |rel: &str| {
+                let inside = format!("{rel}/");
+                earlier.iter().any(|e| e.starts_with(&inside))
+            };
+            carry(&self.dir, &self.stage, "", &theirs, &was_a_sets)?;
         }
         hook("carried");
         File::open(&self.stage)

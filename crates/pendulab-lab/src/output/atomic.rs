@@ -314,7 +314,7 @@ fn carry(
         } else if dir {
             std::fs::create_dir(&dst).map_err(kept)?;
             carry(&src, &dst, &path, skip, sets_folder)?;
-            let empty = std::fs::read_dir(&dst).map_or(false, |mut d| d.next().is_none());
+            let empty = std::fs::read_dir(&dst).is_ok_and(|mut d| d.next().is_none());
             if empty && sets_folder(&path) {
                 let _ = std::fs::remove_dir(&dst);
             }

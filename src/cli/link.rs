@@ -3,8 +3,8 @@
 
 use super::PresetArgs;
 use clap::Args;
-use pendulab_lab::input::{escape, BadInput};
-use pendulab_lab::link::Link;
+use pendulab_lab::input::{shown, BadInput};
+use pendulab_lab::link::{Link, MAX_FRAGMENT};
 
 /// `pendulab link PRESET [--set ...] [--base URL]`.
 #[derive(Args, Debug)]
@@ -37,13 +37,20 @@ fn base(args: &LinkArgs) -> anyhow::Result<String> {
             .into())
         }
     };
+    // A scheme is case-insensitive (`HTTPS://`); an address needs more than one.
+    let lower = b.to_ascii_lowercase();
     let scheme = ["http://", "https://", "file://"]
         .iter()
-        .any(|s| b.starts_with(s));
-    if !scheme || b.contains('#') || b.chars().any(char::is_whitespace) {
+        .find(|s| lower.starts_with(**s));
+    let rest = scheme.map_or("", |s| &b[s.len()..]);
+    let bad = scheme.is_none()
+        || rest.is_empty()
+        || b.contains('#')
+        || b.chars().any(|c| c.is_whitespace() || c.is_control());
+    if bad {
         return Err(BadInput(format!(
-            "{from} {}: an address starting with http://, https:// or file://, without `#` or spaces",
-            escape(&b)
+            "{from} {}: an address starting with http://, https:// or file:// and a host or path, without `#`, spaces or control characters",
+            shown(&b)
         ))
         .into());
     }
@@ -75,6 +82,32 @@ pub fn run(args: LinkArgs) -> anyhow::Result<()> {
             .map_err(|e| BadInput(format!("--{e}")))?;
         link.until = parsed.until;
     }
-    println!("{base}{}", link.fragment());
+    let mut fragment = link.fragment();
+    if fragment.len() > MAX_FRAGMENT && link.preset.is_none() {
+        // A preset carried whole whose description makes it too long for the page: the
+        // description goes (it changes no number of the run), and the user is told.
+        let mut short = preset.clone();
+        short.description.clear();
+        let mut shorter = Link::of(&short, "");
+        shorter.play = link.play;
+        shorter.speed = link.speed.clone();
+        shorter.until = link.until;
+        let f = shorter.fragment();
+        if f.len() <= MAX_FRAGMENT {
+            eprintln!(
+                "warning: the preset's description is left out of the link ({} bytes with it, more than the page reads: {MAX_FRAGMENT})",
+                fragment.len()
+            );
+            fragment = f;
+        }
+    }
+    if fragment.len() > MAX_FRAGMENT {
+        return Err(BadInput(format!(
+            "the link would be {} bytes, more than the web app reads ({MAX_FRAGMENT}): a preset this large (its disturbances, its targets) cannot travel in a link; share the file instead",
+            fragment.len()
+        ))
+        .into());
+    }
+    println!("{base}{fragment}");
     Ok(())
 }

@@ -88,3 +88,75 @@ fn lesson_check_fails_a_broken_copy_naming_the_step_and_its_values() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("pendulab lesson list"));
 }
+
+/// `pendulab lesson check` on a lesson of one step whose settings block is `block`.
+fn check_step(dir: &std::path::Path, title: &str, block: &str) -> std::process::Output {
+    let file = dir.join("step.md");
+    std::fs::write(
+        &file,
+        format!("# A lesson\n\n## {title}\n\n```toml\n{block}\n```\n\nThe text.\n"),
+    )
+    .unwrap();
+    pendulab(&["lesson", "check", file.to_str().unwrap()])
+}
+
+#[test]
+fn a_steps_work_is_capped_its_kinds_checked_when_read_and_its_text_kept_in_its_block() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let refused = |o: &std::process::Output, want: &str| {
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(e.contains(want), "{e}\nwanted: {want}");
+    };
+    // Work in plant steps, whatever the seconds: a tiny dt, a long duration through set.
+    let start = std::time::Instant::now();
+    refused(
+        &check_step(
+            d,
+            "Slow",
+            "preset = \"ecp505-stabilize\"\nset = [\"simulation.dt=0.000001\"]\nduration = 600.0\nexpect = \"status == \\\"completed\\\"\"",
+        ),
+        "plant steps",
+    );
+    refused(
+        &check_step(
+            d,
+            "Long",
+            "preset = \"ecp505-stabilize\"\nset = [\"simulation.duration=1000000\"]\nexpect = \"status == \\\"completed\\\"\"",
+        ),
+        "step.md:7:",
+    );
+    assert!(start.elapsed().as_secs() < 20, "refused before running");
+    // Kinds that cannot be compared, found when the file is read, with the column.
+    refused(
+        &check_step(
+            d,
+            "Kinds",
+            "preset = \"ecp505-stabilize\"\nexpect = \"converged == true and status > 3\"",
+        ),
+        "at column 23: `status` (a word) > 3 (a number) cannot be compared",
+    );
+    // A title's control characters are shown escaped.
+    let o = check_step(
+        d,
+        "Bell\u{7} and \u{1b}[2J",
+        "preset = \"ecp505-stabilize\"\nduration = 1.0\nexpect = \"status == \\\"completed\\\"\"",
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{out}");
+    assert!(!out.contains('\u{1b}') && out.contains("\\u{7}"), "{out:?}");
+    // A fence line of another kind inside the toml block (in a multi-line string) is
+    // part of the block, not its end.
+    let o = check_step(
+        d,
+        "Fence",
+        "preset = \"ecp505-stabilize\"\nduration = 1.0\nnote = \"\"\"\n```python\n\"\"\"\nexpect = \"status == \\\"completed\\\"\"",
+    );
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("unknown field `note`") && e.contains("step.md:"),
+        "the block reaches its real end: {e}"
+    );
+}

@@ -150,11 +150,22 @@ fn a_link_the_page_cannot_read_is_shortened_or_refused_and_the_address_is_checke
         ),
     )
     .unwrap();
-    let o = pendulab(&["link", long.to_str().unwrap(), "--base", "http://x/"], None);
+    let o = pendulab(
+        &["link", long.to_str().unwrap(), "--base", "http://x/"],
+        None,
+    );
     assert!(o.status.success(), "{}", text(&o.stderr));
     let link = text(&o.stdout);
-    assert!(link.len() < pendulab_lab::link::MAX_FRAGMENT, "{}", link.len());
-    assert!(text(&o.stderr).contains("description is left out"), "{}", text(&o.stderr));
+    assert!(
+        link.len() < pendulab_lab::link::MAX_FRAGMENT,
+        "{}",
+        link.len()
+    );
+    assert!(
+        text(&o.stderr).contains("description is left out"),
+        "{}",
+        text(&o.stderr)
+    );
     let l = Link::parse(link.trim().trim_start_matches("http://x/")).unwrap();
     let (p, _) = l.preset().unwrap();
     assert_eq!(p.initial[2], 0.2, "the run's numbers travel");
@@ -168,13 +179,27 @@ fn a_link_the_page_cannot_read_is_shortened_or_refused_and_the_address_is_checke
     }
     let file = dir.path().join("many.toml");
     std::fs::write(&file, many).unwrap();
-    let o = pendulab(&["link", file.to_str().unwrap(), "--base", "http://x/"], None);
+    let o = pendulab(
+        &["link", file.to_str().unwrap(), "--base", "http://x/"],
+        None,
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stdout).is_empty());
     let e = text(&o.stderr);
-    assert!(e.contains("more than the web app reads") && e.lines().count() == 1, "{e}");
+    assert!(
+        e.contains("more than the web app reads") && e.lines().count() == 1,
+        "{e}"
+    );
     // The address: any case of the scheme, a host, no control characters.
-    let ok = pendulab(&["link", "ecp505-stabilize", "--base", "HTTPS://Example.org/p/"], None);
+    let ok = pendulab(
+        &[
+            "link",
+            "ecp505-stabilize",
+            "--base",
+            "HTTPS://Example.org/p/",
+        ],
+        None,
+    );
     assert!(ok.status.success(), "{}", text(&ok.stderr));
     for bad in ["https://", "https://x/\u{1b}[2J\u{7}", "ftp://x/", "x/"] {
         let o = pendulab(&["link", "ecp505-stabilize", "--base", bad], None);

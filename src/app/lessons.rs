@@ -166,7 +166,11 @@ impl Lessons {
         };
         let checked = Box::new(preset.clone());
         let preset = preset.clone();
-        let run = move || verdict(&step, &summary_of(&preset, None));
+        // The student's settings may ask for any run: its work is bounded first.
+        let run = move || {
+            pendulab_lab::lesson::work(&preset, None)?;
+            verdict(&step, &summary_of(&preset, None))
+        };
         #[cfg(not(target_arch = "wasm32"))]
         {
             let (tx, rx) = std::sync::mpsc::channel();

@@ -2,8 +2,9 @@
 //! the behaviour they describe cannot drift apart.
 
 use clap::{Args, Subcommand};
+use pendulab_lab::input::shown;
 use pendulab_lab::input::BadInput;
-use pendulab_lab::lesson::{check, Lesson};
+use pendulab_lab::lesson::{check_with, Lesson};
 
 /// `pendulab lesson ...`.
 #[derive(Args, Debug)]
@@ -53,7 +54,7 @@ pub fn run(args: LessonArgs) -> anyhow::Result<()> {
         LessonCommand::List => {
             for l in pendulab_lab::lesson::SHIPPED {
                 let title = Lesson::shipped(l).map(|l| l.title).unwrap_or_default();
-                println!("{:<32} {title}", l.name);
+                println!("{:<32} {}", l.name, shown(&title));
             }
             Ok(())
         }
@@ -64,11 +65,29 @@ pub fn run(args: LessonArgs) -> anyhow::Result<()> {
                 .collect::<anyhow::Result<Vec<_>>>()?;
             let mut failed = 0;
             let mut steps = 0;
+            // A bar on a terminal while a step's runs go (hidden elsewhere).
+            let bar = super::run::progress_bar();
+            let shown_at = std::time::Instant::now();
             for l in &lessons {
                 for (i, s) in l.steps.iter().enumerate() {
                     steps += 1;
-                    let at = format!("{}:{}: step {} `{}`", l.source, s.line, i + 1, s.title);
-                    match check(s) {
+                    let at = format!(
+                        "{}:{}: step {} `{}`",
+                        shown(&l.source),
+                        s.line,
+                        i + 1,
+                        shown(&s.title)
+                    );
+                    let result = check_with(s, &mut |f| {
+                        if shown_at.elapsed() > std::time::Duration::from_millis(300)
+                            && bar.is_hidden()
+                        {
+                            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                        }
+                        bar.set_position((f * 1000.0) as u64);
+                    });
+                    bar.set_position(0);
+                    match result {
                         Ok(c) => match c.failure {
                             None => {
                                 let what = match &c.solution {
@@ -91,6 +110,7 @@ pub fn run(args: LessonArgs) -> anyhow::Result<()> {
                     }
                 }
             }
+            bar.finish_and_clear();
             println!(
                 "{} lesson(s), {steps} step(s): {} passed, {failed} failed",
                 lessons.len(),

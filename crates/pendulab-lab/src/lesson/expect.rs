@@ -309,6 +309,56 @@ impl Expect {
         Ok(())
     }
 
+    /// Every comparison compares values of one kind in `summary` (numbers with numbers,
+    /// words with words, flags by `==` and `!=`; a field that is null there may be any):
+    /// else an error with the column of `text` where the comparison's field stands.
+    pub fn check_kinds(&self, summary: &Value, text: &str) -> Result<(), String> {
+        match self {
+            Expect::And(a, b) | Expect::Or(a, b) => {
+                a.check_kinds(summary, text)?;
+                b.check_kinds(summary, text)
+            }
+            Expect::Compare(l, op, r) => {
+                let (a, b) = (value(summary, l)?, value(summary, r)?);
+                let kind = |v: &Value| match v {
+                    Value::Number(_) => Some("a number"),
+                    Value::String(_) => Some("a word"),
+                    Value::Bool(_) => Some("true or false"),
+                    Value::Null => None,
+                    _ => Some("a list or a table"),
+                };
+                let (ka, kb) = (kind(a), kind(b));
+                let fits = match (ka, kb) {
+                    (None, _) | (_, None) => true,
+                    (Some(x), Some(y)) if x != y => false,
+                    (Some("true or false"), _) => matches!(op, Op::Eq | Op::Ne),
+                    (Some("a list or a table"), _) => false,
+                    _ => true,
+                };
+                if fits {
+                    return Ok(());
+                }
+                let name = |o: &Operand| match o {
+                    Operand::Field(f) => format!("`{f}`"),
+                    Operand::Literal(v) => short(v),
+                };
+                let at = match (l, r) {
+                    (Operand::Field(f), _) | (_, Operand::Field(f)) => text
+                        .find(f.as_str())
+                        .map_or(1, |i| text[..i].chars().count() + 1),
+                    _ => 1,
+                };
+                Err(format!(
+                    "at column {at}: {} ({}) {op} {} ({}) cannot be compared",
+                    name(l),
+                    ka.unwrap_or("null"),
+                    name(r),
+                    kb.unwrap_or("null")
+                ))
+            }
+        }
+    }
+
     /// Does it hold for `summary`? An error names a missing field or a comparison of
     /// values of different kinds.
     pub fn holds(&self, summary: &Value) -> Result<bool, String> {

@@ -157,6 +157,37 @@ fn heading(line: &str, level: usize) -> Option<&str> {
     Some(t.trim_end_matches('#').trim())
 }
 
+/// Most plant steps a step's run may take (its duration over its `dt`): the work a
+/// check asks, whatever the seconds say.
+pub const MAX_STEP_WORK: f64 = 1e7;
+
+/// Does `line` close a fenced block opened with `marker` (the same fence character, at
+/// least as many, and nothing after but spaces)? A line such as ```` ```python ```` in a
+/// `toml` block is text of the block, not its end.
+fn closes(line: &str, marker: &str) -> bool {
+    let t = line.trim();
+    let Some(c) = marker.chars().next() else {
+        return false;
+    };
+    !t.is_empty() && t.chars().all(|x| x == c) && t.chars().count() >= marker.chars().count()
+}
+
+/// A step's run within [`MAX_STEP_WORK`] plant steps, or why not.
+pub fn work(preset: &Preset, duration: Option<f64>) -> Result<(), String> {
+    let d = duration.unwrap_or(preset.simulation.duration);
+    let steps = d / preset.simulation.dt;
+    if steps > MAX_STEP_WORK {
+        return Err(format!(
+            "{} plant steps (duration {} s at dt = {} s): more than a step may take ({}); shorten it or take a longer dt",
+            pendulab_core::fmt::short(steps.round()),
+            pendulab_core::fmt::short(d),
+            pendulab_core::fmt::short(preset.simulation.dt),
+            pendulab_core::fmt::short(MAX_STEP_WORK)
+        ));
+    }
+    Ok(())
+}
+
 impl Lesson {
     /// Read a lesson from its text; `source` names it in messages, `dir` is where files
     /// its steps name are looked for. Every step's preset and overrides are validated as
@@ -185,9 +216,7 @@ impl Lesson {
             let n = i + 1;
             let trimmed = line.trim_start();
             if let Some(f) = &fence {
-                if trimmed.starts_with(f.as_str())
-                    && trimmed.trim_start_matches(f.as_str()).trim().is_empty()
-                {
+                if closes(line, f) {
                     fence = None;
                 }
             } else if trimmed.starts_with("```") || trimmed.starts_with("~~~") {
@@ -197,10 +226,12 @@ impl Lesson {
                     .collect();
                 fence = Some(marker);
             } else if let Some(t) = heading(line, 2) {
-                raw.push((n, t.to_string(), Vec::new()));
+                // A title is printed on terminals and drawn: its control characters are
+                // shown escaped.
+                raw.push((n, crate::input::escape(t), Vec::new()));
                 continue;
             } else if let (Some(t), None, true) = (heading(line, 1), &title, raw.is_empty()) {
-                title = Some(t.to_string());
+                title = Some(crate::input::escape(t));
                 continue;
             }
             match raw.last_mut() {
@@ -302,7 +333,7 @@ fn step(
     }
     let close = lines[first + 1..]
         .iter()
-        .position(|(_, l)| l.trim().starts_with(marker.as_str()))
+        .position(|(_, l)| closes(l, &marker))
         .map(|k| first + 1 + k)
         .expect("fences were matched");
     let toml_line = lines[first].0 + 1;
@@ -370,13 +401,22 @@ fn step(
     Preset::load(&s.preset, &[]).map_err(|e| err(at("preset"), format!("step `{title}`: {e}")))?;
     let start = Preset::load(&s.preset, &s.start_overrides())
         .map_err(|e| err(at("set"), format!("step `{title}`: {e}")))?;
+    let work_line = if parsed.duration.is_some() {
+        at("duration")
+    } else {
+        at("set")
+    };
+    work(&start, None).map_err(|e| err(work_line, format!("step `{title}`: {e}")))?;
     if let Some(sol) = s.solution_overrides() {
-        Preset::load(&s.preset, &sol)
+        let p = Preset::load(&s.preset, &sol)
+            .map_err(|e| err(at("solution"), format!("step `{title}`: solution: {e}")))?;
+        work(&p, None)
             .map_err(|e| err(at("solution"), format!("step `{title}`: solution: {e}")))?;
     }
     let summary = summary_of(&start, Some(0.0));
     s.expect
         .check_fields(&summary)
+        .and_then(|_| s.expect.check_kinds(&summary, &s.expect_text))
         .map_err(|e| err(at("expect"), format!("step `{title}`: expect: {e}")))?;
     Ok(s)
 }
@@ -384,12 +424,24 @@ fn step(
 /// The `summary.json` of `preset` run for `duration` (its own when `None`), as `pendulab
 /// run --no-timing` writes it.
 pub fn summary_of(preset: &Preset, duration: Option<f64>) -> Value {
+    summary_with(preset, duration, &mut |_| {})
+}
+
+/// [`summary_of`], telling `progress` the fraction of the run done as it goes.
+pub fn summary_with(
+    preset: &Preset,
+    duration: Option<f64>,
+    progress: &mut dyn FnMut(f64),
+) -> Value {
     let mut p = preset.clone();
     if let Some(d) = duration {
         p.simulation.duration = d;
     }
     let mut sim = p.build();
-    sim.run_to_end(&mut pendulab_core::simulation::Discard, |_| true);
+    sim.run_to_end(&mut pendulab_core::simulation::Discard, |f| {
+        progress(f);
+        true
+    });
     let summary = pendulab_core::simulation::Summary::new(&sim, p.simulation.tolerance);
     let text = crate::records::summary_json(
         &summary,
@@ -455,10 +507,30 @@ pub struct StepCheck {
 /// Run a step as `pendulab lesson check` does: with a solution, the start must not satisfy
 /// `expect` and the solution must; without, the start must.
 pub fn check(step: &Step) -> Result<StepCheck, String> {
-    let load = |o: &[String]| Preset::load(&step.preset, o).map_err(|e| e.to_string());
-    let start = verdict(step, &summary_of(&load(&step.start_overrides())?, None))?;
-    let solution = match step.solution_overrides() {
-        Some(o) => Some(verdict(step, &summary_of(&load(&o)?, None))?),
+    check_with(step, &mut |_| {})
+}
+
+/// [`check`], telling `progress` how far its runs are (0 to 1 over both).
+pub fn check_with(step: &Step, progress: &mut dyn FnMut(f64)) -> Result<StepCheck, String> {
+    let load = |o: &[String]| {
+        let p = Preset::load(&step.preset, o).map_err(|e| e.to_string())?;
+        work(&p, None)?;
+        Ok::<_, String>(p)
+    };
+    let solved = step.solution_overrides();
+    let share = if solved.is_some() { 0.5 } else { 1.0 };
+    let start = {
+        let p = load(&step.start_overrides())?;
+        verdict(step, &summary_with(&p, None, &mut |f| progress(f * share)))?
+    };
+    let solution = match solved {
+        Some(o) => {
+            let p = load(&o)?;
+            Some(verdict(
+                step,
+                &summary_with(&p, None, &mut |f| progress(0.5 + f * 0.5)),
+            )?)
+        }
         None => None,
     };
     let failure = match &solution {

@@ -289,3 +289,42 @@ fn inspect_runs_on_every_machines_stabilize_preset() {
         );
     }
 }
+
+#[test]
+fn an_inspection_too_large_to_hold_is_refused_before_it_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let start = std::time::Instant::now();
+    for (args, want) in [
+        (
+            vec![
+                "--set",
+                "controller.prediction_steps=100000",
+                "--grid",
+                "64",
+            ],
+            "--grid 64:",
+        ),
+        (
+            vec![
+                "--set",
+                "controller.prediction_steps=100000",
+                "--grid",
+                "3",
+                "--members",
+                "16",
+            ],
+            "--members 16:",
+        ),
+    ] {
+        let mut a = vec!["inspect", "cart-pole-stabilize", "--decision", "0"];
+        a.extend(args);
+        a.extend(["--out", out.to_str().unwrap()]);
+        let o = pendulab(&a);
+        let e = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{a:?}: {e}");
+        assert!(e.contains(want) && e.lines().count() == 1, "{e}");
+        assert!(!out.exists());
+    }
+    assert!(start.elapsed().as_secs() < 10, "refused at once");
+}

@@ -8,7 +8,7 @@ use crate::app::inspector::{draw, InspectorView};
 use anyhow::Result;
 use clap::Args;
 use pendulab_core::analysis::{
-    inspect_run, AnalysisError, InspectOptions, Inspection, WhatHappened,
+    inspect_run_with, AnalysisError, InspectOptions, Inspection, WhatHappened,
 };
 use pendulab_core::machine::MachineSpec;
 use pendulab_lab::input::{escape, parse_size, BadInput};
@@ -90,7 +90,18 @@ pub fn run(args: InspectArgs) -> Result<()> {
         members: args.members,
     };
     let preset = args.preset.load(&[])?;
-    let (ins, happened) = inspect_run(&preset, args.decision as u64, &options).map_err(refusal)?;
+    // A bar on a terminal while it runs to the decision (hidden elsewhere, and for a
+    // moment's run).
+    let bar = super::run::progress_bar();
+    let start = std::time::Instant::now();
+    let (ins, happened) = inspect_run_with(&preset, args.decision as u64, &options, &mut |f| {
+        if bar.is_hidden() && start.elapsed() > std::time::Duration::from_millis(300) {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        }
+        bar.set_position((f * 1000.0) as u64);
+    })
+    .map_err(refusal)?;
+    bar.finish_and_clear();
     let m = preset.machine;
     let mut set = ResultSet::new(&args.out)?;
     for (name, bytes) in pendulab_lab::inspect::files(&ins, &happened, &preset, args.no_timing) {

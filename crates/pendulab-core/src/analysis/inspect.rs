@@ -23,6 +23,11 @@ pub const MAX_GRID_2D: usize = 64;
 pub const MIN_GRID: usize = 3;
 /// Most members of the family's fan per parameter.
 pub const MAX_MEMBERS: usize = 16;
+/// Most points of the family's fan (members times the prediction's nodes): what its
+/// file and picture hold.
+pub const MAX_FAMILY_POINTS: usize = 200_000;
+/// Most RK4 steps the landscape may take (its points times the prediction's steps).
+pub const MAX_LANDSCAPE_STEPS: usize = 50_000_000;
 
 /// What to compute of a decision.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,9 +68,11 @@ impl InspectOptions {
         Ok(n)
     }
 
-    /// Check the options for a controller of `n_params` parameters.
-    fn check(&self, n_params: usize) -> Result<(), AnalysisError> {
-        self.grid_for(n_params)?;
+    /// Check the options for a controller of `n_params` parameters whose predictions
+    /// take `steps` RK4 steps: the grid, the slice, the fan, and the work and size they
+    /// make together.
+    fn check(&self, n_params: usize, steps: usize) -> Result<(), AnalysisError> {
+        let grid = self.grid_for(n_params)?;
         if n_params >= 3 {
             let [a, b] = self.slice;
             if a == b || a >= n_params || b >= n_params {
@@ -81,6 +88,27 @@ impl InspectOptions {
                 "members",
                 self.members,
                 &format!("1 to {MAX_MEMBERS} members per parameter"),
+            ));
+        }
+        let points = if n_params >= 2 { grid * grid } else { grid };
+        if points.saturating_mul(steps.max(1)) > MAX_LANDSCAPE_STEPS {
+            return Err(invalid(
+                "grid",
+                grid,
+                &format!(
+                    "{points} predictions of {steps} RK4 steps is more than an inspection takes ({MAX_LANDSCAPE_STEPS} steps): a smaller --grid, or fewer controller.prediction_steps"
+                ),
+            ));
+        }
+        let members = 1 + n_params * self.members;
+        if members.saturating_mul(steps.max(1) + 1) > MAX_FAMILY_POINTS {
+            return Err(invalid(
+                "members",
+                self.members,
+                &format!(
+                    "{members} members of {} nodes is more than the family holds ({MAX_FAMILY_POINTS} points): fewer --members, or fewer controller.prediction_steps",
+                    steps.max(1) + 1
+                ),
             ));
         }
         Ok(())
@@ -226,7 +254,7 @@ pub fn inspect(
 ) -> Result<Inspection, AnalysisError> {
     let cfg = nmpc.config();
     let np = cfg.n_params;
-    options.check(np)?;
+    options.check(np, cfg.prediction_steps)?;
     let n = options.grid_for(np)?;
     let target = cfg.targets[decision.report.target % cfg.targets.len()];
     let x = decision.measured;
@@ -322,6 +350,16 @@ pub fn inspect_run(
     k: u64,
     options: &InspectOptions,
 ) -> Result<(Inspection, WhatHappened), AnalysisError> {
+    inspect_run_with(preset, k, options, &mut |_| {})
+}
+
+/// [`inspect_run`], telling `progress` how far the run to decision `k` has come (0 to 1).
+pub fn inspect_run_with(
+    preset: &Preset,
+    k: u64,
+    options: &InspectOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(Inspection, WhatHappened), AnalysisError> {
     let mut sim = preset.build();
     if sim.controller.nmpc().is_none() {
         return Err(invalid(
@@ -330,13 +368,21 @@ pub fn inspect_run(
             "only the NMPC (or a swing-up that catches with it) takes decisions to inspect",
         ));
     }
-    options.check(sim.controller.nmpc().map_or(1, |n| n.config().n_params))?;
+    let (np, steps) = sim.controller.nmpc().map_or((1, 1), |n| {
+        (n.config().n_params, n.config().prediction_steps)
+    });
+    options.check(np, steps)?;
     sim.set_capture(Capture::Decision(k));
     let mut records = Records::default();
+    let mut n = 0u64;
     while !sim.status().is_finished() && sim.decisions() <= k {
         // Only the last step's sample is kept: the one at t_k.
         records.trajectory.clear();
         sim.step(&mut records);
+        n += 1;
+        if n % 4096 == 0 {
+            progress((sim.decisions() as f64 / (k + 1) as f64).min(1.0));
+        }
     }
     let Some(decision) = sim.take_captured() else {
         let count = sim.decisions();

@@ -21,8 +21,8 @@ pub use contraction::{
 };
 pub use disturbance::{disturbance, DisturbanceMargin, DisturbanceOptions, MAX_IMPULSE};
 pub use inspect::{
-    inspect, inspect_run, member_path, InspectOptions, Inspection, Landscape, Member, WhatHappened,
-    MAX_GRID, MAX_GRID_2D, MAX_MEMBERS, MIN_GRID,
+    inspect, inspect_run, inspect_run_with, member_path, InspectOptions, Inspection, Landscape,
+    Member, WhatHappened, MAX_GRID, MAX_GRID_2D, MAX_MEMBERS, MIN_GRID,
 };
 pub use return_map::{return_map, ReturnPoint};
 pub use robustness::{

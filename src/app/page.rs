@@ -83,7 +83,7 @@ pub fn parse_speed(text: &str) -> Result<Speed, String> {
         Ok(v) if v.is_finite() && (0.1..=10.0).contains(&v) => Ok(Speed::Times(v)),
         _ => Err(format!(
             "speed={}: a multiple of real time in [0.1, 10], or max",
-            pendulab_lab::input::escape(text)
+            pendulab_lab::input::shown(text)
         )),
     }
 }

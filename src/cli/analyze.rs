@@ -32,7 +32,7 @@ pub struct OutArgs {
     pub out: PathBuf,
     /// Compute only part I of N of the study's cases (round-robin in the study's case
     /// order) into a partial result set; `pendulab merge` combines the N parts.
-    #[arg(long, value_name = "I/N")]
+    #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
     pub shard: Option<String>,
 }
 

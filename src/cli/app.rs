@@ -35,7 +35,7 @@ pub fn parse_speed(text: &str) -> Result<Speed> {
     let v = pendulab_lab::input::parse_number("--speed", text, 0.1, 10.0).map_err(|_| {
         BadInput(format!(
             "--speed {}: a multiple of real time in [0.1, 10], or max",
-            pendulab_lab::input::escape(text)
+            pendulab_lab::input::shown(text)
         ))
     })?;
     Ok(Speed::Times(v))

@@ -11,7 +11,7 @@ use pendulab_core::control::wrap_angle;
 use pendulab_core::machine::MachineSpec;
 use pendulab_core::preset::{split_list, variant_label, Preset};
 use pendulab_core::simulation::{RecordSink, SectionPoint, Summary, TrajectorySample};
-use pendulab_lab::input::{escape, parse_positive, BadInput};
+use pendulab_lab::input::{escape, parse_positive, shown, BadInput};
 use pendulab_lab::output::run_files::Row;
 use pendulab_lab::output::{OutputOptions, ResultSet};
 use pendulab_lab::run::simulate_files;
@@ -76,6 +76,10 @@ pub struct Entry {
     pub preset: Preset,
 }
 
+/// Most characters of a variant's folder name (file systems allow 255 bytes; a
+/// `-2` suffix and the files' names must still fit).
+const MAX_FOLDER_NAME: usize = 120;
+
 /// A file-name-safe label.
 fn folder_name(label: &str) -> String {
     let s: String = label
@@ -109,15 +113,24 @@ pub fn entries(base: &Preset, with: &[String]) -> Result<Vec<Entry>> {
         if overrides.is_empty() {
             return Err(BadInput(format!(
                 "--with {}: give KEY=VALUE overrides, e.g. --with controller.kind=lqr",
-                escape(spec)
+                shown(spec)
             ))
             .into());
         }
         let preset = base
             .variant(&overrides)
-            .map_err(|e| BadInput(format!("--with {}: {e}", escape(spec))))?;
+            .map_err(|e| BadInput(format!("--with {}: {e}", shown(spec))))?;
+        let label = variant_label(&overrides);
+        let n = folder_name(&label).len();
+        if n > MAX_FOLDER_NAME {
+            return Err(BadInput(format!(
+                "--with {}: its folder name would be {n} characters, at most {MAX_FOLDER_NAME}; write the values shorter",
+                shown(spec)
+            ))
+            .into());
+        }
         out.push(Entry {
-            label: variant_label(&overrides),
+            label,
             with: overrides,
             preset,
         });

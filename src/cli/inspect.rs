@@ -28,7 +28,12 @@ pub struct InspectArgs {
     #[arg(long, value_name = "N", value_parser = count, allow_hyphen_values = true)]
     pub grid: Option<usize>,
     /// With np = 3 or 4, the two parameters the map is a slice over (through the answer).
-    #[arg(long, value_name = "I,J", default_value = "1,2")]
+    #[arg(
+        long,
+        value_name = "I,J",
+        default_value = "1,2",
+        allow_hyphen_values = true
+    )]
     pub slice: String,
     /// Members of the family's fan per parameter, 1 to 16.
     #[arg(long, value_name = "M", default_value = "5", value_parser = count, allow_hyphen_values = true)]

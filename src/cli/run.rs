@@ -88,7 +88,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             let suggest = (need / (free / 2).max(1)).max(2) * every;
             return Err(BadInput(format!(
                 "--out {}: the run would write about {} but the folder has {} free; write fewer trajectory rows with --every N (e.g. --every {suggest})",
-                args.out.display(),
+                pendulab_lab::input::shown_path(&args.out),
                 human(need),
                 human(free)
             ))

@@ -43,7 +43,7 @@ pub fn run(args: ScreenshotArgs) -> Result<()> {
     if extension(&args.out).as_deref() != Some("png") {
         return Err(BadInput(format!(
             "--out {}: the file must end in .png",
-            args.out.display()
+            pendulab_lab::input::shown_path(&args.out)
         ))
         .into());
     }

@@ -29,6 +29,35 @@ pub fn short(v: f64) -> String {
     }
 }
 
+/// A list for a message: whole when short, else its first items, its last and how many
+/// (`kind, tau_c, family, n_params, ..., swing_kd (21)`), so a message stays one line.
+pub fn list<S: AsRef<str>>(items: &[S]) -> String {
+    let all: Vec<&str> = items.iter().map(|s| s.as_ref()).collect();
+    let whole = all.join(", ");
+    if all.len() <= 6 || whole.chars().count() <= 80 {
+        return whole;
+    }
+    format!(
+        "{}, ..., {} ({})",
+        all[..4].join(", "),
+        all[all.len() - 1],
+        all.len()
+    )
+}
+
+/// A message with serde's lists of what a field could be (`expected one of `a`, `b`,
+/// ...`) shortened by [`list`], and its long numbers by [`compact`].
+pub fn message(text: &str) -> String {
+    let text = compact(text);
+    let key = "expected one of ";
+    let Some(at) = text.find(key) else {
+        return text;
+    };
+    let (head, rest) = text.split_at(at + key.len());
+    let items: Vec<&str> = rest.split(", ").collect();
+    format!("{head}{}", list(&items))
+}
+
 /// `text` with every number of more than 16 characters (a limit printed from `5e-324`,
 /// `1e300`) rewritten by [`number`]; all else as it was.
 pub fn compact(text: &str) -> String {

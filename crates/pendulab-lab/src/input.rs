@@ -16,7 +16,7 @@ pub struct BadInput(pub String);
 /// The system's reason is part of the message and not a separate cause, so that a
 /// chain of causes never prints it twice.
 #[derive(Debug, thiserror::Error)]
-#[error("{path}: {what}: {}", io_reason(.reason))]
+#[error("{}: {what}: {}", shown_path(.path), io_reason(.reason))]
 pub struct IoFailure {
     /// The path.
     pub path: PathBuf,
@@ -184,16 +184,28 @@ pub fn check_output_file(flag: &str, path: &Path) -> Result<()> {
     let parent = parent_dir(path);
     if !parent.is_dir() {
         return Err(BadInput(format!(
-            "{flag} {}: the folder {} does not exist",
-            path.display(),
-            parent.display()
+            "{flag} {}: {}",
+            shown_path(path),
+            missing_folder(parent)
         ))
         .into());
     }
     if path.is_dir() {
-        return Err(BadInput(format!("{flag} {}: is a folder", path.display())).into());
+        return Err(BadInput(format!("{flag} {}: is a folder", shown_path(path))).into());
     }
     Ok(())
+}
+
+/// Why `folder` (which is not a folder) cannot hold what is written: the first of it and
+/// the folders above it that exists is a file, or it does not exist.
+pub fn missing_folder(folder: &Path) -> String {
+    let file = folder
+        .ancestors()
+        .find(|a| !a.as_os_str().is_empty() && a.exists());
+    match file {
+        Some(f) if !f.is_dir() => format!("{} is not a folder", shown_path(f)),
+        _ => format!("the folder {} does not exist", shown_path(folder)),
+    }
 }
 
 #[cfg(test)]

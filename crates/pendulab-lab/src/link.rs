@@ -112,9 +112,12 @@ impl Link {
                     let t: f64 = v
                         .trim()
                         .parse()
-                        .map_err(|_| format!("until={v}: not a number"))?;
+                        .map_err(|_| format!("until={}: not a number", crate::input::shown(&v)))?;
                     if !(t.is_finite() && (0.0..=1e5).contains(&t)) {
-                        return Err(format!("until={v}: must be a time in [0, 1e5] s"));
+                        return Err(format!(
+                            "until={}: must be a time in [0, 1e5] s",
+                            crate::input::shown(&v)
+                        ));
                     }
                     link.until = Some(t);
                 }

@@ -11,7 +11,7 @@ use super::{invalid, AnalysisError};
 use crate::control::{q_norm, NmpcControl, PathNode, Target};
 use crate::family::MAX_PARAMS;
 use crate::model::{Eta, State, MAX_ETA};
-use crate::preset::Preset;
+use crate::preset::{ControllerKind, Preset};
 use crate::simulation::{Capture, CapturedDecision, Records, Simulation, TrajectorySample};
 use web_time::Instant;
 
@@ -362,11 +362,20 @@ pub fn inspect_run_with(
 ) -> Result<(Inspection, WhatHappened), AnalysisError> {
     let mut sim = preset.build();
     if sim.controller.nmpc().is_none() {
-        return Err(invalid(
-            "controller.kind",
-            sim.controller.kind_name(),
-            "only the NMPC (or a swing-up that catches with it) takes decisions to inspect",
-        ));
+        let c = &preset.controller;
+        return Err(if c.kind == ControllerKind::SwingUp {
+            invalid(
+                "controller.catch",
+                c.catch.name(),
+                "a swing-up takes NMPC decisions only when it catches with the NMPC (catch = \"nmpc\")",
+            )
+        } else {
+            invalid(
+                "controller.kind",
+                c.kind.name(),
+                "only the NMPC (or a swing-up that catches with it) takes decisions to inspect",
+            )
+        });
     }
     let (np, steps) = sim.controller.nmpc().map_or((1, 1), |n| {
         (n.config().n_params, n.config().prediction_steps)
@@ -389,8 +398,11 @@ pub fn inspect_run_with(
         let rule = if k < count {
             format!("decision {k} was not the NMPC's (a swing-up was swinging then)")
         } else {
-            let last = count.saturating_sub(1);
-            format!("the run has {count} decisions (0 to {last})")
+            match count {
+                0 => "the run takes no decision".to_string(),
+                1 => "the run has 1 decision (0)".to_string(),
+                _ => format!("the run has {count} decisions (0 to {})", count - 1),
+            }
         };
         return Err(invalid("decision", k, &rule));
     };

@@ -65,7 +65,7 @@ pub enum AnalysisError {
 pub(crate) fn invalid(option: &str, value: impl ToString, rule: &str) -> AnalysisError {
     AnalysisError::Invalid {
         option: option.into(),
-        value: value.to_string(),
+        value: crate::fmt::compact(&value.to_string()),
         rule: rule.into(),
     }
 }

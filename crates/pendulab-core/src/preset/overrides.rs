@@ -124,9 +124,20 @@ pub fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), PresetE
     }
     // A TOML literal if it parses as one (numbers, booleans, arrays, inline tables),
     // otherwise a bare string (so `controller.kind=none` works).
+    // A whole number too big for TOML's integers (`1000...0`) is the number it reads as.
     let value = match format!("v = {raw}").parse::<toml::Table>() {
         Ok(mut t) => t.remove("v").expect("just parsed"),
-        Err(_) => toml::Value::String(raw.to_string()),
+        Err(_) => match raw.trim().parse::<f64>() {
+            Ok(v)
+                if raw
+                    .trim()
+                    .bytes()
+                    .all(|b| b.is_ascii_digit() || b == b'-' || b == b'+') =>
+            {
+                toml::Value::Float(v)
+            }
+            _ => toml::Value::String(raw.to_string()),
+        },
     };
     let segments: Vec<&str> = key.split('.').collect();
     let mut node = table;

@@ -296,7 +296,7 @@ impl Ctx<'_> {
             let message = e.into_inner().to_string();
             let first = message.lines().next().unwrap_or_default().trim_end();
             let last = key.rsplit('.').next().unwrap_or_default().to_string();
-            let mut err = self.field(table, &key, first.to_string());
+            let mut err = self.field(table, &key, crate::fmt::message(first));
             if let PresetError::Field { line, field, .. } = &mut err {
                 let overridden = self
                     .overridden
@@ -398,8 +398,9 @@ pub fn parse(text: &str, source: &str, overrides: &[String]) -> Result<Preset, P
     preset.description = description;
 
     let fields = machine.plant_fields();
-    let names =
-        |f: &[crate::machine::Param]| f.iter().map(|p| p.name).collect::<Vec<_>>().join(", ");
+    let names = |f: &[crate::machine::Param]| {
+        crate::fmt::list(&f.iter().map(|p| p.name).collect::<Vec<_>>())
+    };
     for (k, v) in &plant {
         let i = machine.plant_index(k).ok_or_else(|| {
             ctx.field(
@@ -445,7 +446,7 @@ pub fn parse(text: &str, source: &str, overrides: &[String]) -> Result<Preset, P
                 format!(
                     "unknown field of machine `{}`; its state is {} (and t, the start time)",
                     machine.id,
-                    state_names.join(", ")
+                    crate::fmt::list(&state_names)
                 ),
             )
         })?;

@@ -399,7 +399,7 @@ pub fn lookup<'a>(summary: &'a Value, path: &str) -> Result<&'a Value, String> {
                     } else {
                         &here
                     },
-                    m.keys().cloned().collect::<Vec<_>>().join(", ")
+                    pendulab_core::fmt::list(&m.keys().collect::<Vec<_>>())
                 ),
                 Value::Array(a) => format!("; `{here}` has {} elements, from 0", a.len()),
                 _ => String::new(),

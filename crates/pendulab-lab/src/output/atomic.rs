@@ -177,10 +177,15 @@ pub fn recover(dir: &Path) -> usize {
 pub fn refuse_missing_parent(path: &Path) -> Result<()> {
     let parent = crate::input::parent_dir(path);
     if !parent.is_dir() {
+        let shown = crate::input::shown_path(path);
+        // A long path is shown once: its folder is then said, not shown again.
+        let why = if parent.exists() || shown == crate::input::escape(&path.display().to_string()) {
+            crate::input::missing_folder(parent)
+        } else {
+            "its folder does not exist".to_string()
+        };
         return Err(BadInput(format!(
-            "{}: the folder {} does not exist (pendulab makes no folders above what it writes)",
-            path.display(),
-            parent.display()
+            "{shown}: {why} (pendulab makes no folders above what it writes)"
         ))
         .into());
     }
@@ -192,14 +197,18 @@ pub fn refuse_missing_parent(path: &Path) -> Result<()> {
 /// cannot be swapped for another.
 pub fn check_result_dir(dir: &Path) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
-        return Err(BadInput(format!("{}: exists and is not a folder", dir.display())).into());
+        return Err(BadInput(format!(
+            "{}: exists and is not a folder",
+            crate::input::shown_path(dir)
+        ))
+        .into());
     }
     refuse_missing_parent(dir)?;
     if dir.file_name().is_none() {
         return Err(BadInput(format!(
             "{}: a result folder needs a name (it is replaced as a whole); give a folder inside it, e.g. {}",
-            dir.display(),
-            dir.join("out").display()
+            crate::input::shown_path(dir),
+            crate::input::shown_path(&dir.join("out"))
         ))
         .into());
     }
@@ -207,8 +216,8 @@ pub fn check_result_dir(dir: &Path) -> Result<()> {
         if here.starts_with(&d) {
             return Err(BadInput(format!(
                 "{}: the folder the command runs in cannot be replaced as a whole; give a folder inside it, e.g. {}",
-                dir.display(),
-                dir.join("out").display()
+                crate::input::shown_path(dir),
+                crate::input::shown_path(&dir.join("out"))
             ))
             .into());
         }

@@ -428,3 +428,37 @@ def test_a_simulation_keeps_a_bounded_history_and_checks_what_it_is_given():
         pendulab.decision("ecp505-stabilize", [0, 0, 1e300, 0])
     with pytest.raises(ValueError, match="progress=5"):
         pendulab.basin("ecp505-stabilize", n=3, decisions=2, progress=5)
+
+
+def test_the_stub_and_py_typed_are_installed_and_name_what_the_extension_has():
+    import ast
+    import inspect
+    import pathlib
+
+    from pendulab import _pendulab
+
+    here = pathlib.Path(pendulab.__file__).parent
+    assert (here / "py.typed").is_file(), "py.typed is not installed"
+    stub = ast.parse((here / "_pendulab.pyi").read_text())
+    declared = {}
+    for node in stub.body:
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            declared[node.name] = node
+        elif isinstance(node, ast.AnnAssign):
+            declared[node.target.id] = node
+    public = {n for n in dir(_pendulab) if not n.startswith("_")} | {"__version__"}
+    assert public == set(declared), f"only in the extension: {public - set(declared)}; only in the stub: {set(declared) - public}"
+    for name in ("Simulation", "Model"):
+        real = {n for n in dir(getattr(_pendulab, name)) if not n.startswith("_")}
+        stubbed = set()
+        for item in declared[name].body:
+            if isinstance(item, ast.FunctionDef) and not item.name.startswith("_"):
+                stubbed.add(item.name)
+            elif isinstance(item, ast.AnnAssign):
+                stubbed.add(item.target.id)
+        assert real == stubbed, f"{name}: only in the extension {real - stubbed}, only in the stub {stubbed - real}"
+    # The functions' parameters in the stub are the extension's, in order.
+    for name, node in declared.items():
+        if isinstance(node, ast.FunctionDef):
+            sig = inspect.signature(getattr(_pendulab, name))
+            assert [a.arg for a in node.args.args] == list(sig.parameters), name

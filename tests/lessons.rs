@@ -160,3 +160,53 @@ fn a_steps_work_is_capped_its_kinds_checked_when_read_and_its_text_kept_in_its_b
         "the block reaches its real end: {e}"
     );
 }
+
+#[test]
+fn every_run_figure_of_a_lesson_is_checked_and_one_changed_by_half_fails_naming_itself() {
+    let dir = tempfile::tempdir().unwrap();
+    let l01 = SHIPPED
+        .iter()
+        .find(|l| l.name == "01-feedback-linearisation")
+        .unwrap();
+    // The text states the run's figures as written; the student sees their values.
+    let lesson = pendulab_lab::lesson::Lesson::shipped(l01).unwrap();
+    assert!(lesson.steps[0].text.contains("after 0.88 s."));
+    assert!(lesson.steps.iter().all(|s| !s.text.contains("{{")));
+    assert!(lesson.steps.iter().map(|s| s.figures.len()).sum::<usize>() >= 4);
+    // 0.88 s changed by 50 %: the step fails naming the figure, its line and the run's value.
+    let broken = l01
+        .text
+        .replace("{{ended_at ~ 0.88 s}}", "{{ended_at ~ 1.32 s}}");
+    assert_ne!(broken, l01.text);
+    let file = dir.path().join("figure.md");
+    std::fs::write(&file, &broken).unwrap();
+    let o = pendulab(&["lesson", "check", file.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    let line = broken
+        .lines()
+        .position(|l| l.contains("1.32 s"))
+        .unwrap()
+        + 1;
+    assert!(
+        out.contains("FAIL")
+            && out.contains("step 1")
+            && out.contains("{{ended_at ~ 1.32 s}}")
+            && out.contains(&format!("(line {line})"))
+            && out.contains("the run gives 0.88"),
+        "{out}"
+    );
+    assert!(out.contains("3 step(s): 2 passed, 1 failed"), "{out}");
+    // A figure of a run with more overrides is checked on that run.
+    let with = l01.text.replace(
+        "{{ended_at ~ 0.88 s}}",
+        "{{with plant.m2=3.6: ended_at ~ 0.88 s}}",
+    );
+    std::fs::write(&file, &with).unwrap();
+    let o = pendulab(&["lesson", "check", file.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("FAIL") && out.contains("the run with plant.m2=3.6 gives"),
+        "{out}"
+    );
+}

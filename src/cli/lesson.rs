@@ -96,7 +96,12 @@ pub fn run(args: LessonArgs) -> anyhow::Result<()> {
                                     }
                                     None => format!("holds ({})", c.start),
                                 };
-                                println!("ok   {at}: {what}");
+                                let figures = match c.figures {
+                                    0 => String::new(),
+                                    1 => "; its figure agrees".into(),
+                                    n => format!("; its {n} figures agree"),
+                                };
+                                println!("ok   {at}: {what}{figures}");
                             }
                             Some(f) => {
                                 failed += 1;

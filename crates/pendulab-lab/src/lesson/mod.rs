@@ -24,8 +24,10 @@
 //! overrides that satisfy it. [`check`] runs a step as `pendulab lesson check` does.
 
 pub mod expect;
+pub mod figure;
 
 use expect::Expect;
+use figure::{Figure, Of};
 use pendulab_core::preset::Preset;
 use serde::Deserialize;
 use serde_json::Value;
@@ -119,8 +121,10 @@ pub struct Step {
     pub expect: Expect,
     /// Overrides that satisfy `expect`, for steps that ask for a change.
     pub solution: Option<Vec<String>>,
-    /// Markdown of the step (after the settings block).
+    /// Markdown of the step (after the settings block), each figure shown as its value.
     pub text: String,
+    /// The figures its text states about its runs (`{{ended_at ~ 0.88 s}}`).
+    pub figures: Vec<Figure>,
     /// Line of the settings block's first line (for messages).
     toml_line: usize,
 }
@@ -341,10 +345,8 @@ fn step(
         .iter()
         .map(|(_, l)| format!("{l}\n"))
         .collect();
-    let text: String = lines[close + 1..]
-        .iter()
-        .map(|(_, l)| format!("{l}\n"))
-        .collect();
+    let (figures, text) = figure::parse(&lines[close + 1..])
+        .map_err(|(n, e)| err(n, format!("step `{title}`: {e}")))?;
     // The line of `key = ...` in the block, for messages about that key.
     let key_line = |key: &str| {
         lines[first + 1..close]
@@ -393,6 +395,7 @@ fn step(
         expect,
         solution: parsed.solution,
         text: text.trim().to_string(),
+        figures,
         toml_line,
     };
     // The starting point and the solution load as `--set` would; the condition names
@@ -418,6 +421,29 @@ fn step(
         .check_fields(&summary)
         .and_then(|_| s.expect.check_kinds(&summary, &s.expect_text))
         .map_err(|e| err(at("expect"), format!("step `{title}`: expect: {e}")))?;
+    for f in &s.figures {
+        expect::lookup(&summary, &f.field)
+            .map_err(|e| err(f.line, format!("step `{title}`: figure: {e}")))?;
+        match &f.of {
+            Of::Solution if s.solution.is_none() => {
+                return Err(err(
+                    f.line,
+                    format!(
+                        "step `{title}`: figure {{{{{}}}}} reads the solution's run, and the step has no solution",
+                        f.written()
+                    ),
+                ));
+            }
+            Of::With(o) => {
+                let mut all = s.start_overrides();
+                all.extend(o.iter().cloned());
+                let p = Preset::load(&s.preset, &all)
+                    .map_err(|e| err(f.line, format!("step `{title}`: figure: {e}")))?;
+                work(&p, None).map_err(|e| err(f.line, format!("step `{title}`: figure: {e}")))?;
+            }
+            _ => {}
+        }
+    }
     Ok(s)
 }
 
@@ -502,6 +528,8 @@ pub struct StepCheck {
     pub solution: Option<Verdict>,
     /// Why the step fails `lesson check`, if it does.
     pub failure: Option<String>,
+    /// The figures of its text checked.
+    pub figures: usize,
 }
 
 /// Run a step as `pendulab lesson check` does: with a solution, the start must not satisfy
@@ -519,20 +547,48 @@ pub fn check_with(step: &Step, progress: &mut dyn FnMut(f64)) -> Result<StepChec
     };
     let solved = step.solution_overrides();
     let share = if solved.is_some() { 0.5 } else { 1.0 };
-    let start = {
+    let start_summary = {
         let p = load(&step.start_overrides())?;
-        verdict(step, &summary_with(&p, None, &mut |f| progress(f * share)))?
+        summary_with(&p, None, &mut |f| progress(f * share))
     };
-    let solution = match solved {
+    let start = verdict(step, &start_summary)?;
+    let solution_summary = match solved {
         Some(o) => {
             let p = load(&o)?;
-            Some(verdict(
-                step,
-                &summary_with(&p, None, &mut |f| progress(0.5 + f * 0.5)),
-            )?)
+            Some(summary_with(&p, None, &mut |f| progress(0.5 + f * 0.5)))
         }
         None => None,
     };
+    let solution = match &solution_summary {
+        Some(s) => Some(verdict(step, s)?),
+        None => None,
+    };
+    // The figures the text states, each against the run it reads (the runs `with`
+    // figures name, each once).
+    let mut variants: Vec<(Vec<String>, Value)> = Vec::new();
+    let mut figures: Vec<String> = Vec::new();
+    for f in &step.figures {
+        let summary = match (&f.of, &solution_summary) {
+            (Of::Solution, Some(s)) => s,
+            (Of::With(o), _) => {
+                let i = match variants.iter().position(|(w, _)| w == o) {
+                    Some(i) => i,
+                    None => {
+                        let mut all = step.start_overrides();
+                        all.extend(o.iter().cloned());
+                        let p = load(&all)?;
+                        variants.push((o.clone(), summary_of(&p, None)));
+                        variants.len() - 1
+                    }
+                };
+                &variants[i].1
+            }
+            _ => &start_summary,
+        };
+        if let Err(e) = f.check(summary) {
+            figures.push(e);
+        }
+    }
     let failure = match &solution {
         Some(_) if start.holds => Some(format!(
             "the starting point already satisfies `{}` ({start}): the step asks for nothing",
@@ -548,10 +604,16 @@ pub fn check_with(step: &Step, progress: &mut dyn FnMut(f64)) -> Result<StepChec
         )),
         _ => None,
     };
+    let failure = failure.or_else(|| match figures.len() {
+        0 => None,
+        1 => Some(figures[0].clone()),
+        n => Some(format!("{} (and {} more figures off)", figures[0], n - 1)),
+    });
     Ok(StepCheck {
         start,
         solution,
         failure,
+        figures: step.figures.len(),
     })
 }
 

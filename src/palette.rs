@@ -12,3 +12,7 @@ pub const RUN_COLOURS: [Color32; 5] = [
     Color32::from_rgb(230, 159, 0),
     Color32::from_rgb(213, 94, 0),
 ];
+
+/// Text that asks for attention without being an error: settings that are not the
+/// preset their title names, a step not done yet.
+pub const WARNING: Color32 = Color32::from_rgb(230, 160, 60);

@@ -1449,11 +1449,16 @@ fn copy_link_of_a_branch_opens_the_same_run_bit_for_bit() {
     h.run();
     set_field(&mut h, "tau_c", "0.4");
     let base = "https://example.org/course/pendulab/";
-    let link = h.state().link(base);
+    let link = h.state().link(base, false);
     let fragment = link
         .strip_prefix(base)
         .expect("the link starts with the base");
-    assert!(fragment.starts_with("#toml="), "{fragment}");
+    // The preset it came from and what the branch changes, as overrides.
+    assert!(
+        fragment.starts_with("#preset=ecp505-disturbance&set=")
+            && fragment.contains("initial.t%3D2.3"),
+        "{fragment}"
+    );
     // Opened in another window: the branch's settings, initial state and start time.
     let mut b = app("cart-pole-stabilize");
     b.open_link(fragment).unwrap();
@@ -1534,8 +1539,34 @@ fn a_lesson_step_starts_checks_the_live_settings_and_its_solution_completes_it()
     });
     assert!(!h.state().tools.lessons.is_done(i, 0));
     h.get_by_label("Show solution").click();
+    run_until(&mut h, |a| {
+        checked(a) && a.preset().controller.tau_c == 1.3 && {
+            let Check::Done { preset, .. } = &a.tools.lessons.check else {
+                return false;
+            };
+            preset.controller.tau_c == 1.3
+        }
+    });
+    // Settings that pass are not the step done: the student plays the run to its end.
+    h.run();
+    assert!(!h.state().tools.lessons.is_done(i, 0), "done before Play");
+    h.get_by_label_contains("play the run to t = 6 s to see it");
+    // A change while it runs: the run shown is not a run of these settings.
+    h.state_mut().advance(0.5);
+    set_field(&mut h, "tau_c", "1.25");
+    run_until(
+        &mut h,
+        |a| matches!(&a.tools.lessons.check, Check::Done { preset, .. } if preset.controller.tau_c == 1.25),
+    );
+    h.run();
+    h.get_by_label_contains("press R (Reset) to see it");
+    assert!(!h.state().tools.lessons.is_done(i, 0));
+    h.key_press(egui::Key::R);
+    h.run();
+    h.get_by_label_contains("play the run to t = 6 s");
+    h.state_mut().advance(6.0);
     run_until(&mut h, |a| a.tools.lessons.is_done(i, 0));
-    assert_eq!(h.state().preset().controller.tau_c, 1.3);
+    assert_eq!(h.state().preset().controller.tau_c, 1.25);
     h.get_by_label_contains("done: status = \"completed\"");
     h.run();
     h.snapshot("lesson_step_done");

@@ -183,11 +183,7 @@ fn every_run_figure_of_a_lesson_is_checked_and_one_changed_by_half_fails_naming_
     let o = pendulab(&["lesson", "check", file.to_str().unwrap()]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(1), "{out}");
-    let line = broken
-        .lines()
-        .position(|l| l.contains("1.32 s"))
-        .unwrap()
-        + 1;
+    let line = broken.lines().position(|l| l.contains("1.32 s")).unwrap() + 1;
     assert!(
         out.contains("FAIL")
             && out.contains("step 1")

@@ -92,6 +92,14 @@ pub trait Host {
 
     /// Publish the app's state where the page reads it (the browser).
     fn publish(&mut self, _state: &serde_json::Value) {}
+
+    /// Does the host keep an address bar in step with the experiment (the browser)?
+    fn follows_address(&self) -> bool {
+        false
+    }
+
+    /// Show this link's fragment as the address (without a new history entry).
+    fn follow_address(&mut self, _fragment: &str) {}
 }
 
 /// A live recording as the hosts keep one: running or stopped, its frames so far, and

@@ -68,6 +68,8 @@ pub enum Action {
     Theme,
     /// The link of this experiment to the clipboard.
     CopyLink,
+    /// The link of this experiment at this moment (`until=t`) to the clipboard.
+    CopyLinkHere,
     /// The Lessons window.
     Lessons,
     /// The inspector (inside a decision).
@@ -96,6 +98,13 @@ const fn bind(action: Action, key: Key, label: &'static str, what: &'static str)
         modifiers: Modifiers::NONE,
         label,
         what,
+    }
+}
+
+const fn bind_shift(action: Action, key: Key, label: &'static str, what: &'static str) -> Binding {
+    Binding {
+        modifiers: Modifiers::SHIFT,
+        ..bind(action, key, label, what)
     }
 }
 
@@ -216,6 +225,12 @@ pub const BINDINGS: &[Binding] = &[
         "L",
         "copy the link of this experiment",
     ),
+    bind_shift(
+        Action::CopyLinkHere,
+        Key::L,
+        "Shift+L",
+        "copy the link at this moment (until=t)",
+    ),
     bind(
         Action::Keys,
         Key::Questionmark,
@@ -266,6 +281,10 @@ pub fn pressed(ctx: &egui::Context) -> Vec<Action> {
         if i.modifiers.shift && i.key_pressed(Key::Slash) {
             out.push(Action::Keys);
         }
+        // Shift+L is its own key, not L as well.
+        if out.contains(&Action::CopyLinkHere) {
+            out.retain(|a| *a != Action::CopyLink);
+        }
         out.dedup();
         out
     })
@@ -298,7 +317,7 @@ pub fn overlay(ctx: &egui::Context, shown: &mut bool) {
                         ui.monospace(egui::RichText::new("Ctrl+C / Ctrl+V").strong());
                         ui.label("copy / paste the state (system clipboard)");
                         ui.monospace(egui::RichText::new("Esc").strong());
-                        ui.label("close this, leave presentation mode");
+                        ui.label("close this, the inspector or the Lessons window; leave presentation mode");
                         ui.end_row();
                     });
                 ui.label(

@@ -9,8 +9,10 @@
 
 use super::files::FileAction;
 use super::request::Request;
+use super::run::RunView;
 use egui::{Color32, RichText, Ui};
 use pendulab_core::preset::Preset;
+use pendulab_core::simulation::RunStatus;
 use pendulab_lab::lesson::{summary_of, verdict, Lesson, Step, Verdict};
 use std::collections::BTreeMap;
 
@@ -133,6 +135,82 @@ impl Lessons {
         self.lessons.get(l)?.steps.get(s)
     }
 
+    /// Where the active step stands with the run in force at time `t`.
+    pub fn standing(&self, run: &RunView, t: f64) -> Standing {
+        let Check::Done {
+            preset,
+            result: Ok(v),
+        } = &self.check
+        else {
+            return Standing::Checking;
+        };
+        if **preset != *run.preset() {
+            return Standing::Checking;
+        }
+        if !v.holds {
+            return Standing::NotYet;
+        }
+        if !run.fresh {
+            return Standing::Reset;
+        }
+        let duration = run.preset().simulation.duration;
+        let ended = !matches!(run.status, RunStatus::Running);
+        if ended || t >= duration - 1e-9 {
+            Standing::Done
+        } else {
+            Standing::Play(duration)
+        }
+    }
+
+    /// The lesson `name` (a shipped lesson's name, or a file's) at step `step` (from 1),
+    /// shown and started: the request loads its settings.
+    pub fn open_at(&mut self, name: &str, step: usize) -> Result<Request, String> {
+        self.load_shipped();
+        let i = self
+            .lessons
+            .iter()
+            .position(|l| lesson_name(&l.source) == name || l.source == name)
+            .ok_or_else(|| {
+                format!(
+                    "lesson={}: no such lesson (pendulab lesson list names them)",
+                    pendulab_lab::input::shown(name)
+                )
+            })?;
+        let n = self.lessons[i].steps.len();
+        if !(1..=n).contains(&step) {
+            return Err(format!("step={step}: the lesson {name} has steps 1 to {n}"));
+        }
+        self.current = i;
+        self.step = step - 1;
+        self.open = true;
+        self.start(i, step - 1)
+    }
+
+    /// Start step `s` of lesson `l`: the request loads its settings.
+    fn start(&mut self, l: usize, s: usize) -> Result<Request, String> {
+        let step = self.lessons[l].steps[s].clone();
+        let p = Preset::load(&step.preset, &step.start_overrides()).map_err(|e| e.to_string())?;
+        self.active = Some((l, s));
+        self.check = Check::Idle;
+        Ok(Request::Load(
+            Box::new(p),
+            format!("lesson: {}", step.title),
+        ))
+    }
+
+    /// What `window.pendulab.state().lesson` says: the lesson shown, its step (from 1)
+    /// and whether it is done; null when the window is closed.
+    pub fn page_state(&self) -> serde_json::Value {
+        match self.lessons.get(self.current).filter(|_| self.open) {
+            Some(l) => serde_json::json!({
+                "name": lesson_name(&l.source),
+                "step": self.step + 1,
+                "done": self.is_done(self.current, self.step),
+            }),
+            None => serde_json::Value::Null,
+        }
+    }
+
     /// Run the active step's check on `preset` if it has not been checked on it yet;
     /// take a finished check's result.
     pub fn poll(&mut self, preset: &Preset) {
@@ -147,11 +225,6 @@ impl Lessons {
                 {
                     self.check = Check::Done { preset, result };
                 }
-            }
-        }
-        if let Check::Done { result: Ok(v), .. } = &self.check {
-            if v.holds {
-                self.mark_done(active.0, active.1);
             }
         }
         let current = match &self.check {
@@ -196,11 +269,38 @@ impl Lessons {
     }
 }
 
+/// A lesson's name as links and `pendulab lesson` write it: its file name without `.md`.
+pub fn lesson_name(source: &str) -> &str {
+    let file = source.rsplit(['/', '\\']).next().unwrap_or(source);
+    file.strip_suffix(".md").unwrap_or(file)
+}
+
+/// Where the active step stands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Standing {
+    /// Its check runs (or has not run on the settings in force yet).
+    Checking,
+    /// The settings in force do not pass its check.
+    NotYet,
+    /// They pass, but the run shown was changed while it ran: Reset to see it.
+    Reset,
+    /// They pass: play the run to this time (its duration) to see it.
+    Play(f64),
+    /// They pass and the run has been played to its end: the step is done.
+    Done,
+}
+
 impl Lessons {
-    /// The Lessons window, when open, checking the active step on `preset` (the
-    /// settings in force); what the student asks for comes back as requests.
-    pub fn window(&mut self, ctx: &egui::Context, preset: &Preset) -> Option<Request> {
+    /// The Lessons window, when open, checking the active step on the settings in force
+    /// (`run`, at time `t`): a step is done once the student has played a run of settings
+    /// that pass its check to its end. What the student asks for comes back as requests.
+    pub fn window(&mut self, ctx: &egui::Context, run: &RunView, t: f64) -> Option<Request> {
+        let preset = run.preset();
         self.poll(preset);
+        let standing = self.standing(run, t);
+        if let (Standing::Done, Some(a)) = (standing, self.active) {
+            self.mark_done(a.0, a.1);
+        }
         if matches!(self.check, Check::Running { .. }) {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }
@@ -216,12 +316,12 @@ impl Lessons {
             .default_width(width)
             .default_height(ctx.content_rect().height() * 0.7)
             .anchor(egui::Align2::RIGHT_TOP, [-12.0, 60.0])
-            .show(ctx, |ui| ask = self.ui(ui));
+            .show(ctx, |ui| ask = self.ui(ui, standing));
         self.open = open;
         ask
     }
 
-    fn ui(&mut self, ui: &mut Ui) -> Option<Request> {
+    fn ui(&mut self, ui: &mut Ui, standing: Standing) -> Option<Request> {
         let mut ask = None;
         let l = self;
         if l.lessons.is_empty() {
@@ -305,17 +405,10 @@ impl Lessons {
                 ))
                 .clicked()
             {
-                match Preset::load(&step.preset, &step.start_overrides()) {
-                    Ok(p) => {
-                        l.active = Some(here);
-                        l.check = Check::Idle;
-                        ask = Some(Request::Load(
-                            Box::new(p),
-                            format!("lesson: {}", step.title),
-                        ));
-                    }
-                    Err(e) => ask = Some(Request::Message(e.to_string(), true)),
-                }
+                ask = Some(
+                    l.start(here.0, here.1)
+                        .unwrap_or_else(|e| Request::Message(e, true)),
+                );
             }
             if let Some(sol) = step.solution_overrides().filter(|_| active) {
                 if ui
@@ -336,17 +429,29 @@ impl Lessons {
             }
         });
         if active {
-            let (text, colour) = match &l.check {
-                Check::Idle | Check::Running { .. } => ("checking...".to_string(), Color32::GRAY),
-                Check::Done { result: Ok(v), .. } if v.holds => {
-                    (format!("done: {v}"), Color32::from_rgb(60, 170, 90))
-                }
-                Check::Done { result: Ok(v), .. } => {
-                    (format!("not yet: {v}"), Color32::from_rgb(220, 140, 40))
-                }
-                Check::Done { result: Err(e), .. } => {
+            let green = Color32::from_rgb(60, 170, 90);
+            let (text, colour) = match (&l.check, standing) {
+                (Check::Done { result: Err(e), .. }, _) => {
                     (format!("cannot check: {e}"), Color32::from_rgb(220, 70, 60))
                 }
+                (Check::Done { result: Ok(v), .. }, Standing::Done) => {
+                    (format!("done: {v}"), green)
+                }
+                (Check::Done { result: Ok(v), .. }, Standing::NotYet) => {
+                    (format!("not yet: {v}"), crate::palette::WARNING)
+                }
+                (Check::Done { result: Ok(v), .. }, Standing::Reset) => (
+                    format!("these settings pass ({v}): press R (Reset) to see it"),
+                    green,
+                ),
+                (Check::Done { result: Ok(v), .. }, Standing::Play(d)) => (
+                    format!(
+                        "these settings pass ({v}): play the run to t = {} s to see it",
+                        pendulab_core::fmt::number(d)
+                    ),
+                    green,
+                ),
+                _ => ("checking...".to_string(), Color32::GRAY),
             };
             ui.label(RichText::new(text).color(colour))
                 .on_hover_text(format!("expect: {}", step.expect_text));

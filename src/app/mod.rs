@@ -124,17 +124,33 @@ impl PendulabApp {
         app.shell.governor = governor;
         app.shell.native = true;
         app.shell.ctx = Some(cc.egui_ctx.clone());
-        if let Some((_, p)) = restored {
+        // A link's (or a named preset's) experiment takes nothing of the stored session
+        // but the user's own things (recent files, lessons done, the speed they chose for
+        // next time): it plays at its own speed, 1x when it names none.
+        let from_link = launch.preset.is_some();
+        if let Some((_, p)) = &restored {
             app.shell.chosen_speed = p.start_speed();
-            app.run.speed = p.start_speed();
-            app.views.window = p.window;
-            app.host.set_recent(p.recent);
-            app.tools.lessons.done = p.lessons_done;
-            if launch.preset.is_none() {
+            app.host.set_recent(p.recent.clone());
+            app.tools.lessons.done = p.lessons_done.clone();
+            if !from_link {
+                app.run.speed = p.start_speed();
+                app.views.window = p.window;
                 app.panels.params.kick = p.kick;
             }
         }
-        let speed = launch.speed.unwrap_or(app.run.speed);
+        let mut lesson_error = None;
+        if let Some((name, step)) = &launch.lesson {
+            match app.tools.lessons.open_at(name, *step) {
+                Ok(Request::Load(p, label)) => app.load(*p, label),
+                Ok(_) => {}
+                Err(e) => lesson_error = Some(e),
+            }
+        }
+        let speed = launch.speed.unwrap_or(if from_link {
+            Speed::Times(1.0)
+        } else {
+            app.run.speed
+        });
         app.run.set_speed(speed);
         if launch.play {
             app.run.play(None);
@@ -145,8 +161,19 @@ impl PendulabApp {
         if let Some(t) = launch.until {
             app.run.play(Some(t));
         }
-        if let Some(m) = launch.message {
-            app.shell.say(m, true);
+        match (launch.message.or(lesson_error), &restored) {
+            (Some(m), _) => app.shell.say(m, true),
+            (None, Some((p, stored)))
+                if !from_link
+                    && (stored.preset_label != SHIPPED[0].name || *p != default_preset()) =>
+            {
+                app.shell.offer(
+                    format!("restored your last session ({})", stored.preset_label),
+                    "open the default",
+                    Request::Load(Box::new(default_preset()), SHIPPED[0].name.to_string()),
+                );
+            }
+            _ => {}
         }
         app
     }
@@ -628,7 +655,8 @@ impl PendulabApp {
                     .map_or("controller.kind=lqr".to_string(), |c| c.with.join(", "));
                 self.tools.compare_prompt = Some(compare::ComparePrompt::new(&text));
             }
-            A::CopyLink => self.copy_link(ctx),
+            A::CopyLink => self.copy_link(ctx, false),
+            A::CopyLinkHere => self.copy_link(ctx, true),
             A::Lessons => self.tools.lessons.open = !self.tools.lessons.open,
             A::Inspector => self.tools.inspector.open = !self.tools.inspector.open,
             A::Theme => {
@@ -703,6 +731,17 @@ impl PendulabApp {
             self.shell.set_presenting(ctx, false);
             return Vec::new();
         }
+        // Esc closes the inspector, then the Lessons window (unless a field has the keys).
+        if escape && !ctx.egui_wants_keyboard_input() {
+            if self.tools.inspector.open {
+                self.tools.inspector.open = false;
+                return Vec::new();
+            }
+            if self.tools.lessons.open {
+                self.tools.lessons.open = false;
+                return Vec::new();
+            }
+        }
         if ctx.egui_wants_keyboard_input() {
             return Vec::new();
         }
@@ -742,16 +781,30 @@ impl PendulabApp {
             Ok((launch, _)) => {
                 let (preset, label) = launch.preset.expect("a link names a preset");
                 self.load(preset, label);
-                if let Some(s) = launch.speed {
-                    self.run.set_speed(s);
+                let mut problem = launch.message;
+                if let Some((name, step)) = &launch.lesson {
+                    match self.tools.lessons.open_at(name, *step) {
+                        Ok(Request::Load(p, label)) => self.load(*p, label),
+                        Ok(_) => {}
+                        Err(e) => problem = problem.or(Some(e)),
+                    }
                 }
+                // The link's experiment plays at its own speed: 1x when it names none.
+                self.run
+                    .set_speed(launch.speed.unwrap_or(Speed::Times(1.0)));
                 if let Some(t) = launch.until {
                     self.run.play(Some(t));
                 } else if launch.play {
                     self.run.play(None);
+                } else {
+                    self.run.pause();
                 }
-                self.shell
-                    .say(format!("opened the link ({})", self.run.label), false);
+                match problem {
+                    Some(m) => self.shell.say(m, true),
+                    None => self
+                        .shell
+                        .say(format!("opened the link ({})", self.run.label), false),
+                }
                 Ok(())
             }
             Err(why) => {
@@ -765,16 +818,32 @@ impl PendulabApp {
     }
 
     /// The link of the settings in force (a branch's initial state and start time
-    /// included), after `base` (the page's address).
-    pub fn link(&self, base: &str) -> String {
-        format!(
-            "{base}{}",
-            Link::of(self.preset(), &self.run.label).fragment()
-        )
+    /// included), after `base` (the page's address): playing when the run plays, at its
+    /// speed when that is not 1x; `at_moment`: one that plays to this moment and holds.
+    pub fn link(&self, base: &str, at_moment: bool) -> String {
+        format!("{base}{}", self.link_of(at_moment).fragment())
     }
 
-    /// Put the link of the settings in force on the clipboard, or say why there is none.
-    fn copy_link(&mut self, ctx: &egui::Context) {
+    /// The [`Link`] of [`PendulabApp::link`].
+    pub fn link_of(&self, at_moment: bool) -> Link {
+        let mut l = Link::of(self.preset(), &self.run.label);
+        if at_moment {
+            l.until = Some(self.run.time);
+        } else {
+            l.play = self.run.playing;
+        }
+        if self.run.speed != Speed::Times(1.0) {
+            l.speed = Some(match self.run.speed {
+                Speed::Max => "max".to_string(),
+                Speed::Times(v) => pendulab_core::fmt::number(v),
+            });
+        }
+        l
+    }
+
+    /// Put the link of the settings in force on the clipboard (`at_moment`: playing to
+    /// this moment), or say why there is none.
+    fn copy_link(&mut self, ctx: &egui::Context, at_moment: bool) {
         let Some(base) = self.host.link_base() else {
             self.shell.say(
                 "Copy link needs the web app's address: set PENDULAB_WEB_URL to it",
@@ -782,12 +851,20 @@ impl PendulabApp {
             );
             return;
         };
-        let link = self.link(&base);
+        let link = self.link(&base, at_moment);
         let n = link.len();
+        let what = if at_moment {
+            format!(
+                "the link at t = {} s",
+                pendulab_core::fmt::number(self.run.time)
+            )
+        } else {
+            "the link".to_string()
+        };
         match self.host.copy(ctx, link) {
             Ok(()) => self
                 .shell
-                .say(format!("copied the link ({n} characters)"), false),
+                .say(format!("copied {what} ({n} characters)"), false),
             Err(e) => self.shell.say(e, true),
         }
     }
@@ -808,6 +885,8 @@ impl PendulabApp {
             "playing": self.run.playing,
             "speed": self.run.speed.label(),
             "settings": p.to_toml(),
+            "modified": self.run.modified(),
+            "lesson": self.tools.lessons.page_state(),
             "message": self.shell.message.as_ref().map(|m| m.0.clone()),
             "frames": self.shell.frames_drawn,
             "frame_cpu_ms": self.shell.frame_cpu.map(|c| f64::from(c) * 1e3),
@@ -853,7 +932,7 @@ impl PendulabApp {
             .frame(self.shell.panel_frame(ui, false))
             .show(ui, |ui| {
                 let error = self.run.sim_error.clone();
-                self.shell.message_line(ui, error.as_deref());
+                out.extend(self.shell.message_line(ui, error.as_deref()));
             });
         let params_open = self.params_open(&ctx);
         let section_open = self.section_open(&ctx);
@@ -1014,7 +1093,7 @@ impl PendulabApp {
         let window = ui.ctx().content_rect().size();
         // A short window keeps its height for the scene (the name's tooltip has it).
         if window.y >= 560.0 {
-            views::description(ui, self.run.preset());
+            views::description(ui, self.run.preset(), self.run.modified());
         }
         let area = ui.available_rect_before_wrap();
         let body = layout::body(area, window, 4);
@@ -1056,6 +1135,16 @@ impl PendulabApp {
                     );
                 });
                 ui.add(egui::Label::new(RichText::new(text).size(15.0)).wrap());
+                if !self.run.modified().is_empty() {
+                    ui.add(
+                        egui::Label::new(
+                            RichText::new(views::changed_line(self.run.modified()))
+                                .size(15.0)
+                                .color(crate::palette::WARNING),
+                        )
+                        .wrap(),
+                    );
+                }
                 ui.add_space(4.0);
                 let mut area = ui.available_rect_before_wrap();
                 area.max.y -= 18.0;
@@ -1148,6 +1237,24 @@ impl eframe::App for PendulabApp {
         self.shell.frames_drawn += 1;
         let state = self.page_state();
         self.host.publish(&state);
+        if self.host.follows_address() {
+            // The address follows the experiment: a student who copies it shares what
+            // they see. Worked out again only when what it is made of changes.
+            let of = (
+                self.run.main.preset_shared().clone(),
+                self.run.label.clone(),
+                self.run.playing,
+                self.run.speed,
+            );
+            let same = self.shell.address.as_ref().is_some_and(|(o, _)| {
+                std::sync::Arc::ptr_eq(&o.0, &of.0) && o.1 == of.1 && o.2 == of.2 && o.3 == of.3
+            });
+            if !same {
+                let fragment = self.link_of(false).fragment();
+                self.host.follow_address(&fragment);
+                self.shell.address = Some((of, fragment));
+            }
+        }
     }
 
     fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
@@ -1166,6 +1273,16 @@ impl eframe::App for PendulabApp {
     fn persist_egui_memory(&self) -> bool {
         // Presentation's zoom is not the user's: `save` stores the zoom before it.
         !self.shell.present
+    }
+
+    fn auto_save_interval(&self) -> std::time::Duration {
+        // eframe's web runner does not save when the tab closes (it listens for an
+        // event named "onbeforeunload", which never fires): the page saves often.
+        if cfg!(target_arch = "wasm32") {
+            std::time::Duration::from_secs(5)
+        } else {
+            std::time::Duration::from_secs(30)
+        }
     }
 }
 

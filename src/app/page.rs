@@ -53,21 +53,62 @@ pub struct Launch {
     pub present: bool,
     /// Play to this simulated time at once and pause there (a link's `until`).
     pub until: Option<f64>,
-    /// A message for the message line (why a link could not be opened).
+    /// A message for the message line (why a link could not be opened, or what of it
+    /// was left out).
     pub message: Option<String>,
+    /// Open this lesson (its name) at this step (from 1), and start it.
+    pub lesson: Option<(String, usize)>,
 }
 
-/// The launch a fragment asks for, or why it cannot be.
+/// The launch a fragment asks for, or why it cannot be. A `set=` that cannot be applied
+/// is left out, the named preset kept, and the message says which and why.
 pub fn opened(fragment: &str) -> Result<(Launch, Link), String> {
     let link = Link::parse(fragment)?;
-    let (preset, label) = link.preset().map_err(|e| e.to_string())?;
     let speed = link.speed.as_deref().map(parse_speed).transpose()?;
+    let (preset, label, message) = match link.preset() {
+        Ok((p, l)) => (p, l, None),
+        Err(whole) => {
+            // Keep the overrides that apply, in order; the preset itself must open.
+            let bare = Link {
+                sets: Vec::new(),
+                ..link.clone()
+            };
+            let Ok(_) = bare.preset() else {
+                return Err(whole.to_string());
+            };
+            let mut kept = bare.clone();
+            let mut left_out: Vec<(String, String)> = Vec::new();
+            for s in &link.sets {
+                let mut more = kept.clone();
+                more.sets.push(s.clone());
+                match more.preset() {
+                    Ok(_) => kept = more,
+                    Err(e) => left_out.push((s.clone(), e.to_string())),
+                }
+            }
+            let (p, l) = kept.preset().map_err(|e| e.to_string())?;
+            let (first, why) = &left_out[0];
+            let more = match left_out.len() {
+                1 => String::new(),
+                n => format!(" (and {} more)", n - 1),
+            };
+            // The reason names the field; the preset's name before it is the link's own.
+            let why = why.find("field `").map_or(why.as_str(), |i| &why[i..]);
+            let msg = format!(
+                "left out the link's set={}{more}: {why}",
+                pendulab_lab::input::shown(first)
+            );
+            (p, l, Some(msg))
+        }
+    };
     Ok((
         Launch {
             preset: Some((preset, label)),
             play: link.play,
             speed,
             until: link.until,
+            message,
+            lesson: link.lesson.clone().map(|n| (n, link.step.unwrap_or(1))),
             ..Default::default()
         },
         link,
@@ -121,5 +162,25 @@ mod tests {
             .message
             .unwrap()
             .contains("speed=100"));
+    }
+
+    #[test]
+    fn a_bad_override_is_left_out_and_the_named_preset_kept_with_the_reason() {
+        let l = launch_from_link(
+            "#preset=cart-pole-stabilize&set=plant.m2%3D1.0&set=controller.tau_c%3D0.9&play",
+        );
+        let (p, label) = l.preset.unwrap();
+        assert_eq!(label, "cart-pole-stabilize");
+        assert_eq!(p.machine.id, "cart-pole");
+        assert_eq!(p.controller.tau_c, 0.9, "the good override is kept");
+        assert!(l.play);
+        let m = l.message.unwrap();
+        assert!(
+            m.contains("set=plant.m2=1.0") && m.contains("left out") && m.contains("plant.m2"),
+            "{m}"
+        );
+        assert!(m.chars().count() <= 200, "{m}");
+        let l = launch_from_link("#lesson=02-one-decision&step=2");
+        assert_eq!(l.lesson, Some(("02-one-decision".to_string(), 2)));
     }
 }

@@ -26,6 +26,8 @@ pub struct RunView {
     pub reference: Option<f64>,
     /// The machine's tip lately (a few hundred points), oldest first.
     pub trail: VecDeque<[f64; 2]>,
+    /// Has it run on its settings from its start (no change since its last reset)?
+    pub fresh: bool,
 }
 
 impl RunView {
@@ -41,12 +43,18 @@ impl RunView {
             status: RunStatus::Running,
             reference: None,
             trail: VecDeque::new(),
+            fresh: true,
             preset,
         }
     }
 
     /// Its settings, as the worker runs them.
     pub fn preset(&self) -> &Preset {
+        &self.preset
+    }
+
+    /// Its settings, shared.
+    pub fn preset_shared(&self) -> &Arc<Preset> {
         &self.preset
     }
 
@@ -61,6 +69,10 @@ impl RunView {
         if b.reset {
             self.history.clear();
             self.trail.clear();
+            self.fresh = true;
+        } else if b.settings.is_some() {
+            // Changed while it ran: what it shows is not a run of the settings in force.
+            self.fresh = false;
         }
         self.history.extend(&b.samples);
         self.history.extend_section(&b.section);
@@ -145,6 +157,9 @@ pub struct Run {
     pub pending_controller: bool,
     /// The simulation thread's error, if it panicked.
     pub sim_error: Option<String>,
+    /// What the settings in force change from the shipped preset they came from
+    /// (`key = value`), and the settings and label it was worked out for.
+    modified: (Vec<String>, Option<(Arc<Preset>, String)>),
     /// Samples a history holds before it thins.
     capacity: usize,
     /// Commands sent to the simulation.
@@ -171,6 +186,7 @@ impl Run {
             speed: Speed::Times(1.0),
             pending_controller: false,
             sim_error: None,
+            modified: (Vec::new(), None),
             capacity,
             sent: 0,
             toggled_at: 0,
@@ -181,6 +197,28 @@ impl Run {
     /// The settings in force.
     pub fn preset(&self) -> &Preset {
         self.main.preset()
+    }
+
+    /// What the settings in force change from the shipped preset they came from, as
+    /// `key = value` lines (empty: none, or they came from no shipped preset).
+    pub fn modified(&self) -> &[String] {
+        &self.modified.0
+    }
+
+    /// Work out [`Run::modified`] again if the settings or the label changed.
+    fn refresh_modified(&mut self) {
+        let now = &self.main.preset;
+        let same = self
+            .modified
+            .1
+            .as_ref()
+            .is_some_and(|(p, l)| Arc::ptr_eq(p, now) && *l == self.label);
+        if !same {
+            self.modified = (
+                now.modified(&self.label),
+                Some((now.clone(), self.label.clone())),
+            );
+        }
     }
 
     /// The link (to run the inline worker in tests and headless renders).
@@ -246,6 +284,7 @@ impl Run {
         self.pending_controller = b.pending_controller;
         self.sim_error = b.error.take();
         self.link.recycle(std::mem::take(&mut b.run.samples));
+        self.refresh_modified();
         taken
     }
 

@@ -16,6 +16,11 @@ pub const ERROR: Color32 = Color32::from_rgb(230, 70, 70);
 pub struct Shell {
     /// The last message to the user (text, is it an error).
     pub message: Option<(String, bool)>,
+    /// A button beside the message and what it asks for (a way back).
+    pub offer: Option<(String, super::request::Request)>,
+    /// The address shown (the browser's): its fragment and what it was made from
+    /// (settings, label, playing, speed).
+    pub address: Option<(AddressOf, String)>,
     /// Presentation mode.
     pub present: bool,
     /// The zoom before presentation mode (restored when it ends, and what is stored).
@@ -42,6 +47,8 @@ impl Default for Shell {
     fn default() -> Self {
         Self {
             message: None,
+            offer: None,
+            address: None,
             present: false,
             zoom_before_present: None,
             frames_drawn: 0,
@@ -56,10 +63,25 @@ impl Default for Shell {
     }
 }
 
+/// What the address is made from: the settings in force, their label, playing, speed.
+pub type AddressOf = (
+    std::sync::Arc<pendulab_core::preset::Preset>,
+    String,
+    bool,
+    super::worker::Speed,
+);
+
 impl Shell {
     /// Say something on the message line.
     pub fn say(&mut self, text: impl Into<String>, error: bool) {
         self.message = Some((text.into(), error));
+        self.offer = None;
+    }
+
+    /// Say something with a button beside it (`label`) that asks for `then`.
+    pub fn offer(&mut self, text: impl Into<String>, label: &str, then: super::request::Request) {
+        self.say(text, false);
+        self.offer = Some((label.to_string(), then));
     }
 
     /// Presentation mode on or off: full screen, large.
@@ -112,8 +134,14 @@ impl Shell {
         }
     }
 
-    /// The message line: the simulation's error, the last message, or the key hint.
-    pub fn message_line(&mut self, ui: &mut Ui, sim_error: Option<&str>) {
+    /// The message line: the simulation's error, the last message (whole: it wraps), or
+    /// the key hint; the offer's button, when clicked, gives its request.
+    pub fn message_line(
+        &mut self,
+        ui: &mut Ui,
+        sim_error: Option<&str>,
+    ) -> Option<super::request::Request> {
+        let mut asked = None;
         ui.horizontal(|ui| {
             if let Some(err) = sim_error {
                 ui.add(egui::Label::new(RichText::new(err).color(ERROR)).truncate());
@@ -125,8 +153,15 @@ impl Shell {
                 };
                 if ui.small_button("dismiss").clicked() {
                     self.message = None;
+                    self.offer = None;
                 }
-                ui.add(egui::Label::new(RichText::new(msg).color(colour)).truncate());
+                if let Some((label, _)) = &self.offer {
+                    if ui.small_button(label.as_str()).clicked() {
+                        asked = self.offer.take().map(|(_, r)| r);
+                        self.message = None;
+                    }
+                }
+                ui.add(egui::Label::new(RichText::new(msg).color(colour)).wrap());
             } else {
                 ui.add(
                     egui::Label::new(
@@ -140,6 +175,7 @@ impl Shell {
                 );
             }
         });
+        asked
     }
 }
 

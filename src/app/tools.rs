@@ -59,7 +59,7 @@ impl Tools {
         timing: bool,
     ) -> Vec<Request> {
         let mut out = Vec::new();
-        out.extend(self.lessons.window(ctx, run.preset()));
+        out.extend(self.lessons.window(ctx, &run.main, run.time));
         out.extend(self.inspector.window(ctx, run, scrub, timing));
         out
     }

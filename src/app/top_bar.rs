@@ -203,11 +203,16 @@ pub fn top_bar(
                     .button("Copy link")
                     .on_hover_text(tip(
                         Action::CopyLink,
-                        "Copy a link that opens this experiment (its settings, a branch's initial state included) in the web app",
+                        "Copy a link that opens this experiment (its settings, a branch's initial state included, playing and its speed as now) in the web app; Shift+click or Shift+L: at this moment (until=t)",
                     ))
                     .clicked()
             {
-                out.push(Request::Act(Action::CopyLink));
+                let here = ui.input(|i| i.modifiers.shift);
+                out.push(Request::Act(if here {
+                    Action::CopyLinkHere
+                } else {
+                    Action::CopyLink
+                }));
             }
             ui.separator();
             ui.monospace(format!("t = {:.3} s", run.time));

@@ -406,8 +406,9 @@ fn other(run: &Run) -> Option<plots::Other<'_>> {
 }
 
 /// The preset's description above the scene, in a fixed height so the layout does not
-/// move when another preset loads.
-pub fn description(ui: &mut Ui, preset: &Preset) {
+/// move when another preset loads; under it what the settings change from the preset
+/// they came from (`modified`), else the machine.
+pub fn description(ui: &mut Ui, preset: &Preset, modified: &[String]) {
     let text = if preset.description.is_empty() {
         preset.machine.about
     } else {
@@ -418,13 +419,40 @@ pub fn description(ui: &mut Ui, preset: &Preset) {
         ui.allocate_exact_size(egui::vec2(ui.available_width(), h), egui::Sense::hover());
     let mut child = ui.new_child(egui::UiBuilder::new().max_rect(rect));
     child.add(egui::Label::new(RichText::new(text).small()).truncate());
-    child.add(
-        egui::Label::new(
-            RichText::new(format!("{}: {}", preset.machine.name, preset.machine.about))
-                .small()
-                .weak(),
-        )
-        .truncate(),
+    let machine = format!("{}: {}", preset.machine.name, preset.machine.about);
+    if modified.is_empty() {
+        child.add(egui::Label::new(RichText::new(&machine).small().weak()).truncate());
+        resp.on_hover_text(format!("{text}\n\n{}", preset.machine.source));
+    } else {
+        child.add(
+            egui::Label::new(
+                RichText::new(changed_line(modified))
+                    .small()
+                    .color(crate::palette::WARNING),
+            )
+            .truncate(),
+        );
+        resp.on_hover_text(format!(
+            "{text}\n\nchanged from the preset:\n{}\n\n{machine}",
+            modified.join("\n")
+        ));
+    }
+}
+
+/// "changed: controller.tau_c = 0.9, plant.mp = 0.15" (the first few, then a count).
+pub fn changed_line(modified: &[String]) -> String {
+    const SHOWN: usize = 4;
+    let mut line = format!(
+        "changed: {}",
+        modified
+            .iter()
+            .take(SHOWN)
+            .map(String::as_str)
+            .collect::<Vec<_>>()
+            .join(", ")
     );
-    resp.on_hover_text(format!("{text}\n\n{}", preset.machine.source));
+    if modified.len() > SHOWN {
+        line.push_str(&format!(" and {} more", modified.len() - SHOWN));
+    }
+    line
 }

@@ -206,6 +206,50 @@ pub struct WebHost {
     inbox: WebInbox,
     /// The live recording (in memory, downloaded as a GIF when it stops).
     recording: Option<WebRecording>,
+    /// Text the page could not put on the clipboard, shown to be copied by hand.
+    to_copy: Option<String>,
+}
+
+/// Put `text` on the clipboard where the page has no `navigator.clipboard` (a plain
+/// http:// address on a LAN, the classroom's case): a hidden text area and the
+/// browser's `copy` command. `false`: the browser refused.
+fn copy_by_command(text: &str) -> bool {
+    use wasm_bindgen::JsCast;
+    let Some(doc) = web_sys::window().and_then(|w| w.document()) else {
+        return false;
+    };
+    let Some(body) = doc.body() else {
+        return false;
+    };
+    let Ok(area) = doc
+        .create_element("textarea")
+        .map(|e| e.unchecked_into::<web_sys::HtmlTextAreaElement>())
+    else {
+        return false;
+    };
+    area.set_value(text);
+    let _ = area.set_attribute("readonly", "");
+    let _ = area.set_attribute("style", "position:fixed;top:0;left:0;opacity:0");
+    if body.append_child(&area).is_err() {
+        return false;
+    }
+    area.select();
+    let copied = doc
+        .dyn_ref::<web_sys::HtmlDocument>()
+        .and_then(|d| d.exec_command("copy").ok())
+        .unwrap_or(false);
+    area.remove();
+    copied
+}
+
+/// Has the page the asynchronous clipboard (a secure origin: https, localhost)?
+fn has_clipboard() -> bool {
+    let Some(w) = web_sys::window() else {
+        return false;
+    };
+    let nav = w.navigator();
+    w.is_secure_context()
+        && js_sys::Reflect::get(&nav, &"clipboard".into()).is_ok_and(|c| !c.is_undefined())
 }
 
 impl WebHost {
@@ -350,8 +394,16 @@ impl Host for WebHost {
     }
 
     fn copy(&mut self, ctx: &egui::Context, text: String) -> Result<(), String> {
-        ctx.copy_text(text);
-        Ok(())
+        if has_clipboard() {
+            ctx.copy_text(text);
+            return Ok(());
+        }
+        if copy_by_command(&text) {
+            return Ok(());
+        }
+        // Never say "copied" for a copy that did not happen: show it to copy by hand.
+        self.to_copy = Some(text);
+        Err("this page cannot use the clipboard (a plain http:// address): select the text in the window and copy it".into())
     }
 
     fn link_base(&self) -> Option<String> {
@@ -374,7 +426,26 @@ impl Host for WebHost {
         false
     }
 
-    fn ui(&mut self, _ctx: &egui::Context) -> Vec<Request> {
+    fn ui(&mut self, ctx: &egui::Context) -> Vec<Request> {
+        if let Some(mut text) = self.to_copy.take() {
+            let mut open = true;
+            egui::Window::new("Copy this")
+                .collapsible(false)
+                .open(&mut open)
+                .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
+                .show(ctx, |ui| {
+                    ui.label("Select it (Ctrl+A) and copy it (Ctrl+C):");
+                    let r = ui.add(
+                        egui::TextEdit::multiline(&mut text)
+                            .desired_width(ui.available_width().min(520.0))
+                            .desired_rows(4),
+                    );
+                    r.request_focus();
+                });
+            if open {
+                self.to_copy = Some(text);
+            }
+        }
         let events: Vec<WebEvent> = self
             .inbox
             .lock()
@@ -416,6 +487,24 @@ impl Host for WebHost {
     fn publish(&mut self, state: &serde_json::Value) {
         let s = state.to_string();
         PAGE_STATE.with(|p| *p.borrow_mut() = s);
+    }
+
+    fn follows_address(&self) -> bool {
+        true
+    }
+
+    fn follow_address(&mut self, fragment: &str) {
+        let Some(w) = web_sys::window() else {
+            return;
+        };
+        if w.location().hash().ok().as_deref() == Some(fragment) {
+            return;
+        }
+        // replaceState: no history entry per change, and no hashchange (which would
+        // open the link again).
+        if let Ok(h) = w.history() {
+            let _ = h.replace_state_with_url(&wasm_bindgen::JsValue::NULL, "", Some(fragment));
+        }
     }
 }
 

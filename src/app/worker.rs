@@ -891,6 +891,10 @@ pub const SLICE: Duration = Duration::from_millis(8);
 /// Wall time the browser's worker takes of a frame at most.
 pub const MAX_SLICE: Duration = Duration::from_millis(50);
 
+/// The most wall time one frame of the page advances a run playing at a multiple of real
+/// time: a page hidden for minutes comes back a second later, not minutes.
+pub const CATCH_UP: Duration = Duration::from_secs(1);
+
 impl SimLink {
     /// The worker on the UI thread against the wall clock, in slices (the browser).
     pub fn sliced(preset: Preset) -> Self {
@@ -965,7 +969,10 @@ impl SimLink {
             }
             Self::Sliced { worker, last } => {
                 let now = Instant::now();
-                let wall = now.duration_since(*last).min(Duration::from_millis(100));
+                // Real time at any frame rate: a slow frame (a software renderer at 5
+                // frames a second) advances by its whole wall time; only a page that
+                // was hidden (no frames for seconds) is held to CATCH_UP.
+                let wall = now.duration_since(*last).min(CATCH_UP);
                 *last = now;
                 // At speed max (or playing to a time) the simulation takes 60 % of the
                 // page's time, between SLICE and MAX_SLICE a frame: where drawing is

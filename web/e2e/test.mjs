@@ -35,7 +35,9 @@ const server = http.createServer((req, res) => {
   res.writeHead(200, { "content-type": types[path.extname(file)] ?? "application/octet-stream" });
   fs.createReadStream(file).pipe(res);
 });
-await new Promise((ok) => server.listen(0, "127.0.0.1", ok));
+// On every address (a LAN address is the classroom's insecure origin); the tests use
+// 127.0.0.1, a secure origin, but the one that checks the clipboard's fallback.
+await new Promise((ok) => server.listen(0, "0.0.0.0", ok));
 const base = `http://127.0.0.1:${server.address().port}/`;
 
 const context = await chromium.launchPersistentContext(path.join(work, "profile"), {
@@ -231,7 +233,6 @@ test("a #toml=...&until=T link holds bitwise the state `pendulab run` gives at T
 test("a bad fragment shows its reason and the default preset", async () => {
   const bad = [
     ["#preset=nope&play", "unknown preset `nope`"],
-    ["#preset=ecp505-stabilize&set=controller.tau_c%3D-1", "controller.tau_c"],
     ["#toml=%%%", "broken %-escape"],
     ["#toml=" + Buffer.from("name = [not toml").toString("base64url"), "the link's preset"],
     ["#preset=ecp505-stabilize&speed=100", "speed=100"],
@@ -245,23 +246,192 @@ test("a bad fragment shows its reason and the default preset", async () => {
       (s.message ?? "").includes(reason) && s.message.includes("default preset"),
       `${fragment}: message ${JSON.stringify(s.message)} does not give ${JSON.stringify(reason)}`,
     );
-    if (fragment === bad[1][0]) await page.screenshot({ path: path.join(shots, "bad-link.png") });
     await page.close();
   }
 });
 
-test("Copy link (L) puts a link on the clipboard that opens the same settings", async () => {
-  const page = await open("#preset=cart-pole-swing-up&set=controller.tau_c%3D0.8");
+test("a bad set= is left out: the named preset opens without it, the reason shown whole", async () => {
+  const page = await open("#preset=cart-pole-stabilize&set=plant.m2%3D1.0&set=controller.tau_c%3D0.9&play");
+  const s = await state(page);
+  check(s.preset === "cart-pole-stabilize" && s.machine === "cart-pole", `opened ${s.preset} ${s.machine}`);
+  check(/^tau_c = 0\.9$/m.test(s.settings), "the good override is kept");
+  check(s.playing, "play is kept");
+  check((s.message ?? "").includes("set=plant.m2=1.0") && s.message.includes("left out"), `message ${s.message}`);
+  check(JSON.stringify(s.modified) === JSON.stringify(["controller.tau_c = 0.9"]), `modified ${JSON.stringify(s.modified)}`);
+  await page.screenshot({ path: path.join(shots, "bad-link.png") });
+  await page.close();
+});
+
+test("Copy link (L) keeps the preset, its overrides, play and speed; Shift+L the moment", async () => {
+  const page = await open("#preset=cart-pole-stabilize&set=controller.tau_c%3D0.9&play&speed=0.5");
   await page.focus("#pendulab");
   await page.keyboard.press("l");
   const s = await until(page, "the copy", (s) => (s.message ?? "").startsWith("copied the link"));
   const text = await page.evaluate(() => navigator.clipboard.readText());
-  check(text.startsWith(base + "#toml="), `clipboard: ${text.slice(0, 80)}`);
+  check(
+    text === base + "#preset=cart-pole-stabilize&set=controller.tau_c%3D0.9&play&speed=0.5",
+    `clipboard: ${text.slice(0, 120)}`,
+  );
   const again = await open(text.slice(base.length));
   const t = await state(again);
-  check(t.settings === s.settings, "the copied link opens other settings");
+  check(t.settings === s.settings && t.playing && t.speed === "0.5x", "the copied link opens other settings");
   await again.close();
+  await page.keyboard.press("Shift+L");
+  const h = await until(page, "the copy at this moment", (s) => (s.message ?? "").startsWith("copied the link at t ="));
+  const here = await page.evaluate(() => navigator.clipboard.readText());
+  const m = /&until=([0-9.e-]+)/.exec(here);
+  check(m && Math.abs(Number(m[1]) - h.t) < 0.5 && !/&play/.test(here), `at this moment: ${here.slice(0, 160)}`);
   await page.close();
+});
+
+test("state().modified names what differs from the preset, and the scene says so under the title", async () => {
+  const page = await open("#preset=cart-pole-stabilize&set=controller.tau_c%3D0.9&set=plant.mp%3D0.15");
+  const s = await state(page);
+  check(
+    JSON.stringify([...s.modified].sort()) === JSON.stringify(["controller.tau_c = 0.9", "plant.mp = 0.15"]),
+    `modified ${JSON.stringify(s.modified)}`,
+  );
+  await page.waitForTimeout(300);
+  await page.screenshot({ path: path.join(shots, "modified.png") });
+  await page.evaluate(() => window.pendulab.load("#preset=cart-pole-stabilize"));
+  const f = await until(page, "the bare preset", (s) => s.modified.length === 0);
+  check(f.preset === "cart-pole-stabilize", `preset ${f.preset}`);
+  await page.close();
+});
+
+test("the address follows the experiment (speed, play, another preset) without a history entry", async () => {
+  const page = await open("#preset=cart-pole-stabilize");
+  const hash = () => page.evaluate(() => location.hash);
+  const entries = await page.evaluate(() => history.length);
+  await page.focus("#pendulab");
+  await page.keyboard.press("Equal");
+  await until(page, "2x", (s) => s.speed === "2x");
+  await page.waitForFunction(() => location.hash.includes("speed=2"), null, { timeout: 5000 });
+  await page.keyboard.press("Space");
+  await page.waitForFunction(() => /&play/.test(location.hash), null, { timeout: 5000 });
+  await page.evaluate(() => window.pendulab.load("#preset=furuta-stabilize&set=plant.mp%3D0.07"));
+  await page.waitForFunction(() => location.hash.startsWith("#preset=furuta-stabilize&set=plant.mp%3D0.07"), null, { timeout: 5000 });
+  check((await page.evaluate(() => history.length)) === entries, "a history entry per change");
+  // The address, opened elsewhere, is the same experiment.
+  const other = await open(await hash());
+  const [a, b] = [await state(page), await state(other)];
+  check(a.settings === b.settings && a.preset === b.preset, "the address opens another experiment");
+  // The same course link clicked again opens it again.
+  await page.evaluate(() => (location.hash = "#preset=cart-pole-stabilize"));
+  await until(page, "the course link again", (s) => s.preset === "cart-pole-stabilize");
+  await other.close();
+  await page.close();
+});
+
+test("a stored 10x session does not leak into a link (1x), and the bare page says it restored one", async () => {
+  const page = await open("");
+  await page.focus("#pendulab");
+  await page.keyboard.press("Equal");
+  await page.keyboard.press("Equal");
+  await until(page, "10x", (s) => s.speed === "10x");
+  await page.waitForTimeout(6500); // the page saves every 5 s
+  await page.close();
+  const bare = await open("");
+  const r = await state(bare);
+  check(r.speed === "10x", `the bare page restores the session: ${r.speed}`);
+  check((r.message ?? "").startsWith("restored your last session"), `message ${r.message}`);
+  await bare.close();
+  const link = await open("#preset=cart-pole-stabilize&play");
+  const a = await until(link, "playing", (s) => s.playing && s.t > 0);
+  const w0 = Date.now();
+  await link.waitForTimeout(3000);
+  const b = await state(link);
+  const ratio = (b.t - a.t) / ((Date.now() - w0) / 1000);
+  check(b.speed === "1x" && ratio < 1.5, `the link plays at ${b.speed}, ${ratio.toFixed(2)}x real time`);
+  // Back to 1x for what follows.
+  await link.focus("#pendulab");
+  await link.keyboard.press("Minus");
+  await link.keyboard.press("Minus");
+  await link.waitForTimeout(6500);
+  await link.close();
+});
+
+test("a lesson link opens the step; done only once it is played with passing settings", async () => {
+  const page = await open("#lesson=01-feedback-linearisation&step=1");
+  const s = await until(page, "the lesson", (s) => s.lesson !== null);
+  check(s.lesson.name === "01-feedback-linearisation" && s.lesson.step === 1, `lesson ${JSON.stringify(s.lesson)}`);
+  check(!s.lesson.done, "done at Start, before Play");
+  check(/^kind = "none"$/m.test(s.settings), "the step's settings are loaded");
+  await page.waitForTimeout(1000);
+  check(!(await state(page)).lesson.done, "done without playing");
+  await page.focus("#pendulab");
+  await page.keyboard.press("Space");
+  const d = await until(page, "done after playing", (s) => s.lesson.done, 20_000);
+  check(d.t >= 0.88, `done at t = ${d.t}`);
+  await page.keyboard.press("Escape");
+  await until(page, "Esc closes the window", (s) => s.lesson === null);
+  await page.close();
+});
+
+test("F1, F5 and F9 are the app's keys, not the browser's (F5 does not reload the page)", async () => {
+  const page = await open("#preset=ecp505-stabilize");
+  await page.evaluate(() => (window.__still_here = true));
+  await page.focus("#pendulab");
+  await page.keyboard.press("F5");
+  await page.waitForTimeout(1500);
+  check(await page.evaluate(() => window.__still_here === true), "F5 reloaded the page");
+  await page.keyboard.press("F5");
+  await page.keyboard.press("F1");
+  await page.waitForTimeout(500);
+  check(await page.evaluate(() => window.__still_here === true), "F1 left the page");
+  await page.close();
+});
+
+test("an insecure origin's copy falls back and never reports a copy that did not happen", async () => {
+  // The classroom's case: a plain http:// LAN address (no navigator.clipboard there).
+  const lan = Object.values(os.networkInterfaces())
+    .flat()
+    .find((i) => i && i.family === "IPv4" && !i.internal);
+  const insecure = lan ? `http://${lan.address}:${server.address().port}/` : null;
+  const page = await context.newPage();
+  page.on("pageerror", (e) => pageErrors.push(String(e)));
+  if (!insecure) {
+    // No LAN address on this machine: the same page without the clipboard API.
+    await page.addInitScript(() => {
+      Object.defineProperty(window, "isSecureContext", { get: () => false });
+      Object.defineProperty(navigator, "clipboard", { get: () => undefined });
+    });
+  }
+  await page.goto((insecure ?? base) + "#preset=cart-pole-stabilize");
+  await page.waitForFunction(() => window.pendulab?.state()?.frames >= 1, null, { timeout: 30_000 });
+  check(!(await page.evaluate(() => window.isSecureContext && !!navigator.clipboard)), "the origin has the clipboard");
+  // Something else on the clipboard first: a copy that did not happen leaves it there.
+  const secure = await open("#preset=ecp505-stabilize");
+  await secure.evaluate(() => navigator.clipboard.writeText("before"));
+  await page.focus("#pendulab");
+  await page.keyboard.press("l");
+  const s = await until(page, "the copy's outcome", (s) => (s.message ?? "").length > 0 && s.message !== "opened the link");
+  const clip = await secure.evaluate(() => navigator.clipboard.readText());
+  if (s.message.startsWith("copied the link")) {
+    check(clip.endsWith("#preset=cart-pole-stabilize"), `said copied, the clipboard holds ${clip.slice(0, 80)}`);
+  } else {
+    check(clip === "before", "the clipboard changed, yet the page says it did not copy");
+    check(s.message.includes("cannot use the clipboard"), `message ${s.message}`);
+  }
+  figures.insecure_copy = `${insecure ? "LAN" : "simulated"}: ${s.message.slice(0, 40)}`;
+  await secure.close();
+  await page.close();
+});
+
+test("1x keeps real time at 1280x800 on three machines", async () => {
+  figures.real_time_1x = {};
+  for (const preset of ["ecp505-stabilize", "cart-pole-stabilize", "double-cart-pole-stabilize"]) {
+    const page = await open(`#preset=${preset}&set=simulation.duration%3D1000&play`);
+    const a = await until(page, "playing", (s) => s.playing && s.t > 0);
+    const w0 = Date.now();
+    await page.waitForTimeout(5000);
+    const b = await state(page);
+    const ratio = (b.t - a.t) / ((Date.now() - w0) / 1000);
+    const fps = (b.frames - a.frames) / 5;
+    figures.real_time_1x[preset] = `${ratio.toFixed(3)} at ${fps.toFixed(1)} fps`;
+    check(ratio >= 0.9, `${preset}: ${ratio.toFixed(3)} of real time at ${fps.toFixed(1)} frames a second`);
+    await page.close();
+  }
 });
 
 test("the Parameters panel keeps values its widgets cannot span until they are edited", async () => {

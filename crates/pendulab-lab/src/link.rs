@@ -25,6 +25,10 @@ pub struct Link {
     pub speed: Option<String>,
     /// `until=T`: play to this simulated time at once and pause there.
     pub until: Option<f64>,
+    /// `lesson=NAME`: open this lesson (a shipped lesson's name) ...
+    pub lesson: Option<String>,
+    /// ... at this step (`step=N`, from 1; the first when not given).
+    pub step: Option<usize>,
 }
 
 /// Longest fragment read (a preset's TOML is a few kilobytes).
@@ -121,9 +125,25 @@ impl Link {
                     }
                     link.until = Some(t);
                 }
+                "lesson" => link.lesson = Some(need(value)?),
+                "step" => {
+                    let v = need(value)?;
+                    let n = v
+                        .trim()
+                        .parse::<usize>()
+                        .ok()
+                        .filter(|n| (1..=1000).contains(n))
+                        .ok_or_else(|| {
+                            format!(
+                                "step={}: a step's number, from 1",
+                                crate::input::shown(&v)
+                            )
+                        })?;
+                    link.step = Some(n);
+                }
                 other => {
                     return Err(format!(
-                    "`{}` is not part of a pendulab link (preset, toml, set, play, speed, until)",
+                    "`{}` is not part of a pendulab link (preset, toml, set, play, speed, until, lesson, step)",
                     crate::input::escape(other)
                 ))
                 }
@@ -131,6 +151,9 @@ impl Link {
         }
         if link.preset.is_some() && link.toml.is_some() {
             return Err("a link gives `preset` or `toml`, not both".into());
+        }
+        if link.step.is_some() && link.lesson.is_none() {
+            return Err("`step` needs the `lesson` it is a step of (`lesson=NAME&step=N`)".into());
         }
         Ok(link)
     }
@@ -159,6 +182,12 @@ impl Link {
         if let Some(t) = self.until {
             parts.push(format!("until={}", pendulab_core::fmt::number(t)));
         }
+        if let Some(l) = &self.lesson {
+            parts.push(format!("lesson={}", encode(l)));
+        }
+        if let Some(n) = self.step {
+            parts.push(format!("step={n}"));
+        }
         format!("#{}", parts.join("&"))
     }
 
@@ -186,22 +215,22 @@ impl Link {
         }
     }
 
-    /// The link of the settings in force: the shipped preset by name when they are that
-    /// preset unchanged, else the whole preset (its initial state and start time too).
+    /// The link of the settings in force: the shipped preset they came from by name, with
+    /// the `--set` overrides that make them from it (checked to make them bit for bit),
+    /// else the whole preset (its initial state and start time too).
     pub fn of(preset: &Preset, label: &str) -> Self {
-        let shipped = pendulab_core::preset::shipped(label)
-            .and_then(|s| Preset::from_toml(s.text, s.name, &[]).ok())
-            .is_some_and(|p| &p == preset);
-        if shipped {
-            Link {
-                preset: Some(label.to_string()),
-                ..Default::default()
+        if let Some(base) = preset.base(label) {
+            if let Some(sets) = preset.overrides_from(base) {
+                return Link {
+                    preset: Some(base.name.to_string()),
+                    sets,
+                    ..Default::default()
+                };
             }
-        } else {
-            Link {
-                toml: Some(preset.to_toml()),
-                ..Default::default()
-            }
+        }
+        Link {
+            toml: Some(preset.to_toml()),
+            ..Default::default()
         }
     }
 }
@@ -230,6 +259,12 @@ mod tests {
         assert_eq!(l.speed.as_deref(), Some("0.5"));
         assert_eq!(l.until, Some(2.5));
         assert_eq!(Link::parse(&l.fragment()).unwrap(), l);
+        let lesson = Link::parse("#lesson=01-feedback-linearisation&step=2").unwrap();
+        assert_eq!(
+            (lesson.lesson.as_deref(), lesson.step),
+            (Some("01-feedback-linearisation"), Some(2))
+        );
+        assert_eq!(Link::parse(&lesson.fragment()).unwrap(), lesson);
         let (p, label) = l.preset().unwrap();
         assert_eq!(
             (p.controller.tau_c, label.as_str()),
@@ -242,8 +277,12 @@ mod tests {
         let mut p = Preset::load("ecp505-disturbance", &[]).unwrap();
         p.initial[2] = 0.123456789012345;
         p.start_time = 2.3;
+        p.disturbances.clear();
         let l = Link::of(&p, "ecp505-disturbance");
-        assert!(l.toml.is_some(), "changed: carried whole");
+        assert!(
+            l.toml.is_some(),
+            "a change no override can write (disturbances removed): carried whole"
+        );
         let back = Link::parse(&l.fragment()).unwrap().preset().unwrap().0;
         assert_eq!(back, p, "bit for bit");
         let pristine = Preset::load("ecp505-stabilize", &[]).unwrap();
@@ -251,6 +290,19 @@ mod tests {
             Link::of(&pristine, "ecp505-stabilize").fragment(),
             "#preset=ecp505-stabilize"
         );
+    }
+
+    #[test]
+    fn a_changed_shipped_preset_travels_as_its_name_and_overrides() {
+        let f = "#preset=cart-pole-stabilize&set=controller.tau_c%3D0.9";
+        let (p, label) = Link::parse(f).unwrap().preset().unwrap();
+        assert_eq!(Link::of(&p, &label).fragment(), f);
+        let mut q = p.clone();
+        q.initial[2] = 0.123456789012345;
+        q.start_time = 2.3;
+        let l = Link::of(&q, "lesson: a step");
+        assert_eq!(l.preset.as_deref(), Some("cart-pole-stabilize"));
+        assert_eq!(Link::parse(&l.fragment()).unwrap().preset().unwrap().0, q);
     }
 
     #[test]
@@ -263,6 +315,8 @@ mod tests {
             ("#wat=1", "not part of a pendulab link"),
             ("#until=-1", "until=-1"),
             ("#preset=a&toml=YQ", "not both"),
+            ("#lesson=x&step=0", "step=0"),
+            ("#step=2", "needs the `lesson`"),
         ] {
             let e = Link::parse(f).and_then(|l| l.preset().map(|_| ()).map_err(|e| e.to_string()));
             let e = e.unwrap_err();

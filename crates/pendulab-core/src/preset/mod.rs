@@ -13,6 +13,7 @@
 //! Every field has a default (the machine's nominal plant under the default NMPC), so
 //! a preset only states what differs.
 
+pub mod diff;
 pub mod overrides;
 pub mod schema;
 pub mod settings;

@@ -93,10 +93,9 @@ impl Figure {
             return Ok(());
         }
         let off = match self.tolerance {
-            Tolerance::Share(s) => format!(
-                "more than {} % off",
-                pendulab_core::fmt::number(s * 100.0)
-            ),
+            Tolerance::Share(s) => {
+                format!("more than {} % off", pendulab_core::fmt::number(s * 100.0))
+            }
             Tolerance::Absolute(a) => format!("more than {} off", pendulab_core::fmt::number(a)),
         };
         Err(format!(
@@ -288,9 +287,7 @@ mod tests {
         // Written rounded: within half its last digit always holds (0 ± 0.0005).
         assert!(one("{{ended_at ~ 0.000}}").check(&s(0.0004)).is_ok());
         assert!(one("{{ended_at ~ 0.000}}").check(&s(0.0006)).is_err());
-        let e = one("{{settling_time ~ 3 s}}")
-            .check(&s(1.0))
-            .unwrap_err();
+        let e = one("{{settling_time ~ 3 s}}").check(&s(1.0)).unwrap_err();
         assert!(e.contains("null, not a number"), "{e}");
         let e = one("{{nope ~ 3 s}}").check(&s(1.0)).unwrap_err();
         assert!(e.contains("`nope` is not a field"), "{e}");

@@ -78,6 +78,19 @@ async function until(page, what, pred, timeout = 30_000) {
     await new Promise((r) => setTimeout(r, 50));
   }
 }
+/** Press + or - until the page plays at `want` (the speeds of the top bar, in order). */
+async function setSpeed(page, want) {
+  const order = ["0.1x", "0.25x", "0.5x", "1x", "2x", "10x", "max"];
+  await page.bringToFront();
+  await page.focus("#pendulab");
+  for (let i = 0; i < 10; i++) {
+    const now = (await state(page)).speed;
+    if (now === want) return;
+    await page.keyboard.press(order.indexOf(now) < order.indexOf(want) ? "Equal" : "Minus");
+    await until(page, "the speed to change", (s) => s.speed !== now, 5000);
+  }
+  throw new Error(`could not set the speed to ${want}`);
+}
 function check(cond, msg) {
   if (!cond) throw new Error(msg);
 }
@@ -276,6 +289,8 @@ test("Copy link (L) keeps the preset, its overrides, play and speed; Shift+L the
   const t = await state(again);
   check(t.settings === s.settings && t.playing && t.speed === "0.5x", "the copied link opens other settings");
   await again.close();
+  await page.bringToFront();
+  await page.focus("#pendulab");
   await page.keyboard.press("Shift+L");
   const h = await until(page, "the copy at this moment", (s) => (s.message ?? "").startsWith("copied the link at t ="));
   const here = await page.evaluate(() => navigator.clipboard.readText());
@@ -325,10 +340,7 @@ test("the address follows the experiment (speed, play, another preset) without a
 
 test("a stored 10x session does not leak into a link (1x), and the bare page says it restored one", async () => {
   const page = await open("");
-  await page.focus("#pendulab");
-  await page.keyboard.press("Equal");
-  await page.keyboard.press("Equal");
-  await until(page, "10x", (s) => s.speed === "10x");
+  await setSpeed(page, "10x");
   await page.waitForTimeout(6500); // the page saves every 5 s
   await page.close();
   const bare = await open("");
@@ -344,9 +356,7 @@ test("a stored 10x session does not leak into a link (1x), and the bare page say
   const ratio = (b.t - a.t) / ((Date.now() - w0) / 1000);
   check(b.speed === "1x" && ratio < 1.5, `the link plays at ${b.speed}, ${ratio.toFixed(2)}x real time`);
   // Back to 1x for what follows.
-  await link.focus("#pendulab");
-  await link.keyboard.press("Minus");
-  await link.keyboard.press("Minus");
+  await setSpeed(link, "1x");
   await link.waitForTimeout(6500);
   await link.close();
 });

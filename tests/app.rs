@@ -1718,3 +1718,62 @@ fn the_panel_keeps_values_no_widget_spans_until_they_are_edited() {
         .clone();
     assert_eq!(&worker, c, "the worker runs what the panel shows");
 }
+
+#[test]
+fn what_differs_from_the_named_preset_is_said_under_its_title_and_esc_closes_the_windows() {
+    let p = Preset::load(
+        "cart-pole-stabilize",
+        &["controller.tau_c=0.9".into(), "plant.mp=0.15".into()],
+    )
+    .unwrap();
+    let mut h = harness(PendulabApp::headless(p, "cart-pole-stabilize"));
+    h.run();
+    h.get_by_label_contains("changed: ");
+    let modified = h.state().page_state()["modified"].clone();
+    let mut m: Vec<String> = serde_json::from_value(modified).unwrap();
+    m.sort();
+    assert_eq!(m, ["controller.tau_c = 0.9", "plant.mp = 0.15"]);
+    // A link of it names the preset and the two overrides, and opens the same settings.
+    let f = h.state().link_of(false).fragment();
+    assert!(f.starts_with("#preset=cart-pole-stabilize&set="), "{f}");
+    let mut b = app("ecp505-stabilize");
+    b.open_link(&f).unwrap();
+    assert_eq!(b.preset(), h.state().preset());
+    // The bare preset: nothing said.
+    let mut h = harness(app("cart-pole-stabilize"));
+    h.run();
+    assert!(h.query_by_label_contains("changed: ").is_none());
+    assert!(h.state().run.modified().is_empty());
+    // Esc closes the inspector, then the Lessons window.
+    h.key_press(egui::Key::G);
+    h.key_press(egui::Key::D);
+    h.run();
+    assert!(h.state().tools.lessons.open && h.state().tools.inspector.open);
+    h.key_press(egui::Key::Escape);
+    h.run();
+    assert!(!h.state().tools.inspector.open && h.state().tools.lessons.open);
+    h.key_press(egui::Key::Escape);
+    h.run();
+    assert!(!h.state().tools.lessons.open);
+}
+
+#[test]
+fn a_lesson_opened_by_name_and_step_loads_that_step_and_bad_ones_are_refused() {
+    let mut a = app("ecp505-stabilize");
+    a.open_link("#lesson=02-one-decision&step=2").unwrap();
+    assert!(a.tools.lessons.open);
+    assert_eq!(a.preset().controller.p_bound, 0.02, "the step's settings");
+    assert_eq!(
+        a.page_state()["lesson"],
+        serde_json::json!({"name": "02-one-decision", "step": 2, "done": false})
+    );
+    for (f, says) in [
+        ("#lesson=nope", "lesson=nope: no such lesson"),
+        ("#lesson=02-one-decision&step=9", "step=9: the lesson 02-one-decision has steps 1 to 2"),
+    ] {
+        let mut a = app("ecp505-stabilize");
+        a.open_link(f).unwrap();
+        let m = a.page_state()["message"].as_str().unwrap_or_default().to_string();
+        assert!(m.contains(says), "{f}: {m}");
+    }
+}

@@ -83,6 +83,12 @@ fn every_refusal_is_one_line_of_at_most_200_characters_naming_what_is_wrong() {
             vec!["app", "ecp505-stabilize", "--speed", &digits],
             "--speed",
         ),
+        // A lesson that is not, a step it does not have.
+        (vec!["app", "--lesson", "nope"], "--lesson nope"),
+        (
+            vec!["app", "--lesson", "02-one-decision", "--step", "9"],
+            "--step 9: the lesson 02-one-decision has steps 1 to 2",
+        ),
         (
             vec![
                 "link",

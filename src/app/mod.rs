@@ -139,6 +139,9 @@ impl PendulabApp {
             }
         }
         let mut lesson_error = None;
+        if let Some(l) = launch.lesson_file {
+            app.tools.lessons.add(*l);
+        }
         if let Some((name, step)) = &launch.lesson {
             match app.tools.lessons.open_at(name, *step) {
                 Ok(Request::Load(p, label)) => app.load(*p, label),

@@ -58,6 +58,8 @@ pub struct Launch {
     pub message: Option<String>,
     /// Open this lesson (its name) at this step (from 1), and start it.
     pub lesson: Option<(String, usize)>,
+    /// A lesson file to offer first (`pendulab app --lesson FILE`).
+    pub lesson_file: Option<Box<pendulab_lab::lesson::Lesson>>,
 }
 
 /// The launch a fragment asks for, or why it cannot be. A `set=` that cannot be applied

@@ -25,6 +25,13 @@ pub struct AppArgs {
     /// (F5 or Esc leaves it).
     #[arg(long)]
     pub present: bool,
+    /// Open this lesson (a shipped lesson's name, `pendulab lesson list`, or a lesson
+    /// file) at `--step`, its settings loaded: the preset's place in a lecture.
+    #[arg(long, value_name = "NAME")]
+    pub lesson: Option<String>,
+    /// The lesson's step to open, from 1 (default 1).
+    #[arg(long, value_name = "N", requires = "lesson")]
+    pub step: Option<usize>,
 }
 
 /// Parse `--speed`.
@@ -66,11 +73,51 @@ pub fn run(args: AppArgs) -> Result<()> {
         }
         None => None,
     };
+    let (lesson, lesson_file) = match &args.lesson {
+        Some(name) => {
+            let (l, file) = lesson_of(name)?;
+            let step = args.step.unwrap_or(1);
+            if !(1..=l.steps.len()).contains(&step) {
+                return Err(BadInput(format!(
+                    "--step {step}: the lesson {} has steps 1 to {}",
+                    pendulab_lab::input::shown(name),
+                    l.steps.len()
+                ))
+                .into());
+            }
+            let key = if file {
+                l.source.clone()
+            } else {
+                name.clone()
+            };
+            (Some((key, step)), file.then_some(l))
+        }
+        None => (None, None),
+    };
     crate::app::run_native(Launch {
         preset,
         play: args.play,
         speed,
         present: args.present,
+        lesson,
+        lesson_file: lesson_file.map(Box::new),
         ..Default::default()
     })
+}
+
+/// A lesson by shipped name or file, and whether it is a file.
+fn lesson_of(name: &str) -> Result<(pendulab_lab::lesson::Lesson, bool)> {
+    use pendulab_lab::lesson::{Lesson, SHIPPED};
+    if let Some(l) = SHIPPED.iter().find(|l| l.name == name) {
+        return Ok((Lesson::shipped(l).map_err(|e| BadInput(e.to_string()))?, false));
+    }
+    let path = std::path::Path::new(name);
+    if path.is_file() {
+        return Ok((Lesson::load(path).map_err(|e| BadInput(e.to_string()))?, true));
+    }
+    Err(BadInput(format!(
+        "--lesson {}: no shipped lesson or lesson file of that name (pendulab lesson list names them)",
+        pendulab_lab::input::shown(name)
+    ))
+    .into())
 }

@@ -739,6 +739,11 @@ fn copy_then_paste_round_trips_the_state_and_a_bad_paste_is_refused() {
     );
     assert_eq!(h.state().preset().start_time, moment.t);
     h.get_by_label_contains("pasted the state at t = 0.777 s");
+    // Tiny and long numbers in their shortest exact form, and the same bits when pasted.
+    let p = Preset::load("ecp505-stabilize", &["initial.s=4.0787e-33".into()]).unwrap();
+    let text = PendulabApp::headless(p, "x").moment_text();
+    assert!(text.contains("\ns = 4.0787e-33\n"), "{text}");
+    assert!(text.lines().all(|l| l.len() < 120), "{text}");
     // A state of another machine, and text that is not a state, are refused.
     let before = h.state().preset().clone();
     for bad in [
@@ -1769,11 +1774,17 @@ fn a_lesson_opened_by_name_and_step_loads_that_step_and_bad_ones_are_refused() {
     );
     for (f, says) in [
         ("#lesson=nope", "lesson=nope: no such lesson"),
-        ("#lesson=02-one-decision&step=9", "step=9: the lesson 02-one-decision has steps 1 to 2"),
+        (
+            "#lesson=02-one-decision&step=9",
+            "step=9: the lesson 02-one-decision has steps 1 to 2",
+        ),
     ] {
         let mut a = app("ecp505-stabilize");
         a.open_link(f).unwrap();
-        let m = a.page_state()["message"].as_str().unwrap_or_default().to_string();
+        let m = a.page_state()["message"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string();
         assert!(m.contains(says), "{f}: {m}");
     }
 }

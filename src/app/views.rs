@@ -176,17 +176,31 @@ impl Views {
         let m = self.moment(run);
         let preset = run.preset();
         let machine = preset.machine;
-        let table = pendulab_core::preset::schema::initial_table(machine, &m.state, m.t);
-        let mut root = toml::Table::new();
-        root.insert("initial".into(), toml::Value::Table(table));
-        format!(
-            "# pendulab: the {} (plant.machine = \"{}\") at t = {} s, preset \"{}\"\n{}",
+        // Each number in its shortest exact form, plain or scientific (`4.0787e-33`, not
+        // 32 zeros), so that a paste gives the same bits back.
+        let float = |v: f64| {
+            let t = pendulab_core::fmt::short(v);
+            if t.contains(['.', 'e', 'i', 'n']) {
+                t
+            } else {
+                format!("{t}.0")
+            }
+        };
+        let mut text = format!(
+            "# pendulab: the {} (plant.machine = \"{}\") at t = {} s, preset \"{}\"\n[initial]\n",
             machine.name,
             machine.id,
-            m.t,
+            // The moment as people read it: a run's time is a sum of plant steps.
+            pendulab_core::fmt::short((m.t * 1e9).round() / 1e9),
             preset.name.replace('\n', " "),
-            toml::to_string(&root).unwrap_or_default()
-        )
+        );
+        if m.t != 0.0 {
+            text.push_str(&format!("t = {}\n", float(m.t)));
+        }
+        for (name, v) in machine.state_names().iter().zip(m.state.iter()) {
+            text.push_str(&format!("{name} = {}\n", float(*v)));
+        }
+        text
     }
 
     /// The comparison's settings and state at the moment shown (`t`: a scrubbed time).

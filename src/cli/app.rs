@@ -85,11 +85,7 @@ pub fn run(args: AppArgs) -> Result<()> {
                 ))
                 .into());
             }
-            let key = if file {
-                l.source.clone()
-            } else {
-                name.clone()
-            };
+            let key = if file { l.source.clone() } else { name.clone() };
             (Some((key, step)), file.then_some(l))
         }
         None => (None, None),
@@ -109,11 +105,17 @@ pub fn run(args: AppArgs) -> Result<()> {
 fn lesson_of(name: &str) -> Result<(pendulab_lab::lesson::Lesson, bool)> {
     use pendulab_lab::lesson::{Lesson, SHIPPED};
     if let Some(l) = SHIPPED.iter().find(|l| l.name == name) {
-        return Ok((Lesson::shipped(l).map_err(|e| BadInput(e.to_string()))?, false));
+        return Ok((
+            Lesson::shipped(l).map_err(|e| BadInput(e.to_string()))?,
+            false,
+        ));
     }
     let path = std::path::Path::new(name);
     if path.is_file() {
-        return Ok((Lesson::load(path).map_err(|e| BadInput(e.to_string()))?, true));
+        return Ok((
+            Lesson::load(path).map_err(|e| BadInput(e.to_string()))?,
+            true,
+        ));
     }
     Err(BadInput(format!(
         "--lesson {}: no shipped lesson or lesson file of that name (pendulab lesson list names them)",

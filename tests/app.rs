@@ -598,6 +598,7 @@ fn scene_harness(name: &str, t: f64) -> Harness<'static> {
                     hint: None,
                     ghost: None,
                     family: &[],
+                    large: false,
                 },
                 &mut pendulab::app::scene::Camera::default(),
             );
@@ -1251,7 +1252,7 @@ fn the_scene_zooms_about_the_pointer_pans_with_shift_drag_and_a_double_click_fit
 }
 
 #[test]
-fn presentation_mode_shows_the_scene_two_plots_and_the_description_large_and_esc_leaves() {
+fn presentation_mode_shows_the_scene_its_key_plots_and_the_description_large_and_esc_leaves() {
     let mut a = app("ecp505-disturbance");
     a.advance(3.0);
     let mut h = sized(a, 1280.0, 720.0);
@@ -1266,13 +1267,19 @@ fn presentation_mode_shows_the_scene_two_plots_and_the_description_large_and_esc
         "large type"
     );
     let d = h.state().drawn().clone();
+    // The unactuated, the actuated (the wheel speed of `reaction-wheel-speed`) and the
+    // input: every preset's key plot is among them.
     assert_eq!(
         d.plot_kinds,
         vec![
             pendulab::app::plots::PlotKind::Unactuated,
+            pendulab::app::plots::PlotKind::Actuated,
             pendulab::app::plots::PlotKind::Input
         ]
     );
+    // The machine takes the whole height, the caption and plots the column beside it.
+    let (scene, plots) = (d.scene.unwrap(), d.plots.unwrap());
+    assert!(plots.left() > scene.right() && scene.height() > 0.95 * d.centre.unwrap().height());
     assert!(d.params.is_none() && d.section.is_none() && d.scrubber.is_none());
     // The caption wraps: its node holds the text as its value.
     assert!(
@@ -1787,4 +1794,63 @@ fn a_lesson_opened_by_name_and_step_loads_that_step_and_bad_ones_are_refused() {
             .to_string();
         assert!(m.contains(says), "{f}: {m}");
     }
+}
+
+/// Pixels per metre the scene draws the machine at, in the normal window and in
+/// presentation mode, for `preset` in a window of `w` x `h` pixels.
+fn machine_scales(preset: &str, w: f32, h: f32) -> (f32, f32) {
+    let mut h_ = harness_sized(app(preset), w, h);
+    h_.run();
+    let normal = h_.state().drawn().scene_scale.unwrap() * h_.ctx.zoom_factor();
+    h_.key_press(egui::Key::F5);
+    h_.run();
+    h_.run();
+    assert!(h_.state().presenting());
+    let present = h_.state().drawn().scene_scale.unwrap() * h_.ctx.zoom_factor();
+    (normal, present)
+}
+
+fn harness_sized(a: PendulabApp, w: f32, h: f32) -> Harness<'static, PendulabApp> {
+    Harness::builder()
+        .with_size(egui::vec2(w, h))
+        .with_pixels_per_point(1.0)
+        .build_eframe(|_| a)
+}
+
+#[test]
+fn presentation_at_1024x768_and_800x600_keeps_the_key_plots_and_the_whole_machine() {
+    let mut results = egui_kittest::SnapshotResults::new();
+    for (w, hh) in [(1024.0, 768.0), (800.0, 600.0)] {
+        let mut a = app("reaction-wheel-speed");
+        a.advance(4.0);
+        let mut small = sized(a, w, hh);
+        small.run();
+        small.key_press(egui::Key::F5);
+        small.run();
+        small.run();
+        let d = small.state().drawn().clone();
+        assert_eq!(d.plot_kinds.len(), 3, "{w}x{hh}: {:?}", d.plot_kinds);
+        small.snapshot(&format!("presentation_{w}x{hh}"));
+        results.extend_harness(&mut small);
+    }
+}
+
+#[test]
+fn presentation_draws_every_machine_at_least_1_3_times_as_large_as_the_window_does() {
+    let mut worst = f32::INFINITY;
+    let mut seen = Vec::new();
+    for preset in pendulab_core::machine::MACHINES
+        .iter()
+        .map(|m| m.default_preset)
+        .chain(["reaction-wheel-speed", "cart-pole-swing-up"])
+    {
+        for (w, h) in [(1024.0, 768.0), (1280.0, 720.0)] {
+            let (n, p) = machine_scales(preset, w, h);
+            let ratio = p / n;
+            seen.push(format!("{preset} {w}x{h}: {ratio:.2}"));
+            worst = worst.min(ratio);
+        }
+    }
+    eprintln!("{}", seen.join("\n"));
+    assert!(worst >= 1.3, "presentation / normal:\n{}", seen.join("\n"));
 }

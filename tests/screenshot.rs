@@ -148,3 +148,37 @@ fn a_late_screenshot_holds_the_run_in_the_bounded_history() {
         "1.2 million samples were thinned to fit"
     );
 }
+
+#[test]
+fn screenshot_present_renders_presentation_mode() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = |name: &str, present: bool| {
+        let mut args = vec![
+            "screenshot",
+            "ecp505-stabilize",
+            "--time",
+            "2",
+            "--size",
+            "1024x768",
+            "--out",
+            name,
+        ];
+        if present {
+            args.push("--present");
+        }
+        let o = pendulab_in(&args, dir.path());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        image::open(dir.path().join(name)).unwrap().to_rgba8()
+    };
+    let (normal, present) = (shot("normal.png", false), shot("present.png", true));
+    assert_eq!(present.dimensions(), (1024, 768));
+    let differ = normal
+        .pixels()
+        .zip(present.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        differ as f64 > 0.1 * (1024.0 * 768.0),
+        "--present drew the normal window ({differ} pixels differ)"
+    );
+}

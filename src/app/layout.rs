@@ -36,6 +36,8 @@ pub struct Body {
     pub plots: Rect,
     /// How many time plots fit.
     pub n_plots: usize,
+    /// Drawn for a projector (presentation mode): large labels, no state line.
+    pub large: bool,
 }
 
 /// Lines the scrubber needs at `width`.
@@ -67,6 +69,7 @@ pub fn body(area: Rect, window: Vec2, max_plots: usize) -> Body {
             scrubber,
             plots,
             n_plots: fit(plots.height()),
+            large: false,
         }
     } else {
         let scrub_h = SCRUB_LINE * scrub_lines(w) as f32;
@@ -82,7 +85,47 @@ pub fn body(area: Rect, window: Vec2, max_plots: usize) -> Body {
             scrubber,
             plots,
             n_plots: fit(plots.height()),
+            large: false,
         }
+    }
+}
+
+/// Presentation's share of the width for the scene, where the window is wide.
+pub const PRESENT_SCENE_SHARE: f32 = 0.74;
+/// Narrowest column of plots in presentation (points).
+pub const PRESENT_PLOTS_MIN: f32 = 200.0;
+
+/// How many time plots (at most `max`) fit in `height` points.
+pub fn plots_fitting(height: f32, max: usize) -> usize {
+    ((height / super::plots::MIN_PLOT_HEIGHT).floor() as usize).clamp(1, max.max(1))
+}
+
+/// Presentation mode's parts in `area`: the scene as large as the room allows beside a
+/// column of up to three plots (the unactuated, the actuated and the input: every
+/// preset's key plot among them), or above them on a window taller than wide.
+pub fn presentation(area: Rect, max_plots: usize) -> Body {
+    let (w, h) = (area.width().max(1.0), area.height().max(1.0));
+    let fit = |height: f32| plots_fitting(height, max_plots);
+    let side_by_side = w >= 1.1 * h;
+    let (scene, plots) = if side_by_side {
+        let plots_w = (w * (1.0 - PRESENT_SCENE_SHARE))
+            .max(PRESENT_PLOTS_MIN)
+            .min(0.45 * w);
+        let scene = Rect::from_min_size(area.min, Vec2::new(w - plots_w - GAP, h));
+        let plots = Rect::from_min_max(egui::pos2(scene.right() + GAP, area.top()), area.max);
+        (scene, plots)
+    } else {
+        let scene = Rect::from_min_size(area.min, Vec2::new(w, 0.6 * h));
+        let plots = Rect::from_min_max(egui::pos2(area.left(), scene.bottom() + GAP), area.max);
+        (scene, plots)
+    };
+    Body {
+        side_by_side,
+        scene,
+        scrubber: Rect::from_min_size(scene.left_bottom(), Vec2::ZERO),
+        plots,
+        n_plots: fit(plots.height()),
+        large: true,
     }
 }
 

@@ -304,6 +304,11 @@ impl PendulabApp {
         self.shell.present
     }
 
+    /// Enter presentation mode at the next frame (for headless renders of it).
+    pub fn present_at_next_frame(&mut self) {
+        self.shell.present_next = true;
+    }
+
     /// Is the Parameters panel open?
     pub fn params_open(&self, ctx: &egui::Context) -> bool {
         !self.shell.present && self.panels.params_open(ctx)
@@ -1125,50 +1130,79 @@ impl PendulabApp {
                 } else {
                     preset.description.clone()
                 };
-                ui.horizontal(|ui| {
-                    ui.label(RichText::new(&preset.name).heading().strong());
-                    ui.label(
-                        RichText::new(format!(
-                            "t = {:.2} s   {}",
-                            self.run.time,
-                            self.run.status_text()
-                        ))
-                        .heading()
-                        .monospace(),
-                    );
-                });
-                ui.add(egui::Label::new(RichText::new(text).size(15.0)).wrap());
+                // The machine takes the whole height on the left; the caption (name,
+                // time and status, what is changed) heads the column on the right, the
+                // plots under it, the description in what is left.
+                let area = ui.available_rect_before_wrap();
+                let column = layout::presentation(area, 3).plots;
+                let mut caption = ui.new_child(
+                    egui::UiBuilder::new()
+                        .max_rect(column)
+                        .layout(egui::Layout::top_down(egui::Align::Min)),
+                );
+                caption
+                    .add(egui::Label::new(RichText::new(&preset.name).heading().strong()).wrap());
+                caption.label(
+                    RichText::new(format!(
+                        "t = {:.2} s   {}",
+                        self.run.time,
+                        self.run.status_text()
+                    ))
+                    .heading()
+                    .monospace(),
+                );
                 if !self.run.modified().is_empty() {
-                    ui.add(
+                    caption.add(
                         egui::Label::new(
                             RichText::new(views::changed_line(self.run.modified()))
-                                .size(15.0)
+                                .size(13.0)
                                 .color(crate::palette::WARNING),
                         )
                         .wrap(),
                     );
                 }
-                ui.add_space(4.0);
-                let mut area = ui.available_rect_before_wrap();
-                area.max.y -= 18.0;
-                let window = ui.ctx().content_rect().size();
-                let body = layout::body(area, window, 2);
-                let kinds = if body.n_plots >= 2 {
-                    vec![PlotKind::Unactuated, PlotKind::Input]
+                let used = caption.min_rect().bottom() + 6.0;
+                // The keys' line at the column's foot, wrapped to its width.
+                let keys = ui.painter().layout(
+                    "Esc leaves   Space play/pause   R reset   ? keys".to_string(),
+                    egui::FontId::proportional(11.0),
+                    ui.visuals().weak_text_color(),
+                    column.width(),
+                );
+                let foot = column.bottom() - keys.size().y;
+                ui.painter().galley(
+                    egui::pos2(column.left(), foot),
+                    keys,
+                    ui.visuals().weak_text_color(),
+                );
+                // Then the plots (the three of every preset where they fit at their
+                // least height), then the description in what is left.
+                let mut body = layout::presentation(area, 3);
+                let room = (foot - 4.0 - used).max(1.0);
+                body.n_plots = layout::plots_fitting(room, 3);
+                let plots_h = if body.n_plots == 3 {
+                    (room - 120.0).clamp(3.0 * plots::MIN_PLOT_HEIGHT, room)
                 } else {
-                    vec![PlotKind::Unactuated]
+                    room
                 };
+                body.plots = egui::Rect::from_min_max(
+                    egui::pos2(column.left(), used),
+                    egui::pos2(column.right(), used + plots_h),
+                );
+                let kinds = PlotKind::fitting(body.n_plots);
                 out.extend(
                     self.views
                         .body_ui(ui, &self.run, &body, kinds, false, marks),
                 );
-                ui.painter().text(
-                    egui::pos2(area.left(), area.bottom() + 2.0),
-                    egui::Align2::LEFT_TOP,
-                    "Esc leaves presentation   Space play/pause   R reset   ? keys",
-                    egui::FontId::proportional(11.0),
-                    ui.visuals().weak_text_color(),
+                let rest = egui::Rect::from_min_max(
+                    egui::pos2(column.left(), body.plots.bottom() + 6.0),
+                    egui::pos2(column.right(), foot - 4.0),
                 );
+                if rest.height() > 30.0 {
+                    let mut d = ui.new_child(egui::UiBuilder::new().max_rect(rest));
+                    d.set_clip_rect(rest.intersect(ui.clip_rect()));
+                    d.add(egui::Label::new(RichText::new(text).size(12.0)).wrap());
+                }
             });
         out
     }
@@ -1184,6 +1218,9 @@ impl eframe::App for PendulabApp {
                 *c.borrow_mut() = Some(ctx.clone());
             }
         });
+        if std::mem::take(&mut self.shell.present_next) {
+            self.shell.set_presenting(&ctx, true);
+        }
         self.absorb();
         let arrived = self.host.ui(&ctx);
         self.handle(&ctx, arrived);

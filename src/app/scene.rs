@@ -29,6 +29,8 @@ pub struct SceneInput<'a> {
     /// The inspected decision's family: the actuated coordinate of each member now,
     /// drawn as faint ghosts of the actuated part.
     pub family: &'a [f64],
+    /// For a projector (presentation): no state line above the machine, larger labels.
+    pub large: bool,
 }
 
 /// What the user did in the scene.
@@ -36,6 +38,8 @@ pub struct SceneInput<'a> {
 pub struct SceneOutput {
     /// Torque the drag asks for (N m), `Some(0.0)` on release.
     pub drag_torque: Option<f64>,
+    /// Pixels per metre the machine was drawn at.
+    pub scale: f32,
 }
 
 /// The core's picture of `preset`'s machine at state `x`.
@@ -324,13 +328,16 @@ fn paint(
                 }
             }
             Shape::Text { at, text, role } => {
-                painter.text(
-                    fit.at(*at),
-                    Align2::LEFT_CENTER,
-                    text,
-                    FontId::proportional(font),
-                    c(*role),
-                );
+                // Kept whole inside the scene: a label that would run past its right
+                // edge (large type on a projector) moves left.
+                let galley =
+                    painter.layout_no_wrap(text.to_string(), FontId::proportional(font), c(*role));
+                let p = fit.at(*at);
+                let right = painter.clip_rect().right() - 4.0;
+                let x =
+                    p.x.min(right - galley.size().x)
+                        .max(painter.clip_rect().left());
+                painter.galley(egui::pos2(x, p.y - galley.size().y / 2.0), galley, c(*role));
             }
         }
     }
@@ -391,10 +398,17 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
         input.reference,
         input.push,
     );
-    let top = 36.0_f32.min(0.25 * rect.height());
+    let top = if input.large {
+        4.0
+    } else {
+        36.0_f32.min(0.25 * rect.height())
+    };
+    // Labels a room can read from its back row (presentation), else the window's size.
+    let font = if input.large { 13.0 } else { 11.0 };
+    let margin = if input.large { 4.0 } else { 10.0 };
     let area = Rect::from_min_max(
-        rect.min + Vec2::new(10.0, top),
-        rect.max - Vec2::new(10.0, 10.0),
+        rect.min + Vec2::new(margin, top),
+        rect.max - Vec2::new(margin, margin),
     );
     let main = &scene.views[0];
     if response.double_clicked() {
@@ -516,7 +530,7 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
             );
         }
     }
-    paint(&painter, main, &fit, &pal, None, 11.0);
+    paint(&painter, main, &fit, &pal, None, font);
 
     // Insets (views from another angle, gauges) in the top-right corner.
     let mut y = rect.top() + top;
@@ -547,7 +561,8 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
         y += h + 28.0;
     }
 
-    // The state and limits, for readers new to the machine.
+    // The state and limits, for readers new to the machine (not on a projector: the
+    // caption above has the time and status).
     let coords: Vec<String> = m
         .coordinates
         .iter()
@@ -558,19 +573,21 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
     let limit = limits
         .actuated
         .map_or(String::new(), |b| format!("{} +-{}   ", b.name, b.value));
-    painter.text(
-        rect.left_top() + Vec2::new(8.0, 6.0),
-        Align2::LEFT_TOP,
-        format!(
-            "{}   {} = {:+.3} {}\n{limit}drag: push   Shift+drag: pan   scroll: zoom",
-            coords.join("   "),
-            m.input.symbol,
-            input.input,
-            m.input.unit
-        ),
-        FontId::proportional(12.0),
-        pal.label,
-    );
+    if !input.large {
+        painter.text(
+            rect.left_top() + Vec2::new(8.0, 6.0),
+            Align2::LEFT_TOP,
+            format!(
+                "{}   {} = {:+.3} {}\n{limit}drag: push   Shift+drag: pan   scroll: zoom",
+                coords.join("   "),
+                m.input.symbol,
+                input.input,
+                m.input.unit
+            ),
+            FontId::proportional(12.0),
+            pal.label,
+        );
+    }
     if input.push.abs() > 1e-9 {
         painter.text(
             fit.at(scene.grab) + Vec2::new(0.0, -18.0),
@@ -605,7 +622,10 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
             pal.label,
         );
     }
-    let mut out = SceneOutput::default();
+    let mut out = SceneOutput {
+        scale: fit.scale,
+        ..Default::default()
+    };
     if response.dragged() && !panning {
         if let Some(pos) = response.interact_pointer_pos() {
             let grab = fit.at(scene.grab);

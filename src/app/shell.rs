@@ -18,6 +18,8 @@ pub struct Shell {
     pub message: Option<(String, bool)>,
     /// A button beside the message and what it asks for (a way back).
     pub offer: Option<(String, super::request::Request)>,
+    /// Enter presentation mode at the next frame (a headless render's `--present`).
+    pub present_next: bool,
     /// The address shown (the browser's): its fragment and what it was made from
     /// (settings, label, playing, speed).
     pub address: Option<(AddressOf, String)>,
@@ -49,6 +51,7 @@ impl Default for Shell {
             message: None,
             offer: None,
             address: None,
+            present_next: false,
             present: false,
             zoom_before_present: None,
             frames_drawn: 0,

@@ -62,6 +62,8 @@ pub struct Drawn {
     pub centre: Option<Rect>,
     /// Where the section's plot put its points (screen from plot coordinates).
     pub section_transform: Option<egui_plot::PlotTransform>,
+    /// Pixels per metre the scene drew the machine at.
+    pub scene_scale: Option<f32>,
 }
 
 impl Default for Drawn {
@@ -76,6 +78,7 @@ impl Default for Drawn {
             section: None,
             centre: None,
             section_transform: None,
+            scene_scale: None,
         }
     }
 }
@@ -218,7 +221,14 @@ impl Views {
     }
 
     /// The scene of the moment shown, with the trail, the hint and the marks.
-    fn scene_ui(&mut self, ui: &mut Ui, run: &Run, family: &[f64], out: &mut Vec<Request>) {
+    fn scene_ui(
+        &mut self,
+        ui: &mut Ui,
+        run: &Run,
+        family: &[f64],
+        large: bool,
+        out: &mut Vec<Request>,
+    ) {
         let m = self.moment(run);
         let trail: Vec<[f64; 2]> = if m.scrubbed {
             Vec::new()
@@ -243,9 +253,11 @@ impl Views {
                 hint,
                 ghost: Self::ghost(run, m.scrubbed.then_some(m.t)),
                 family,
+                large,
             },
             &mut self.camera,
         );
+        self.drawn.scene_scale = Some(shown.scale);
         if let Some(t) = shown.drag_torque {
             out.push(Request::Run(Command::UserTorque(t)));
         }
@@ -266,6 +278,7 @@ impl Views {
                 hint: None,
                 ghost: Self::ghost(run, m.scrubbed.then_some(m.t)),
                 family: &[],
+                large: false,
             },
             &mut self.camera,
         );
@@ -284,7 +297,7 @@ impl Views {
         let mut out = Vec::new();
         self.drawn.scene = Some(body.scene);
         let mut scene_ui = ui.new_child(egui::UiBuilder::new().max_rect(body.scene));
-        self.scene_ui(&mut scene_ui, run, &marks.family, &mut out);
+        self.scene_ui(&mut scene_ui, run, &marks.family, body.large, &mut out);
         if scrubber {
             self.drawn.scrubber = Some(body.scrubber);
             let mut s = ui.new_child(egui::UiBuilder::new().max_rect(body.scrubber));

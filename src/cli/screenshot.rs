@@ -34,6 +34,10 @@ pub struct ScreenshotArgs {
         allow_hyphen_values = true
     )]
     pub size: String,
+    /// Render presentation mode (the projector's view: the machine large, its key plots
+    /// and the caption beside it), for slides.
+    #[arg(long)]
+    pub present: bool,
 }
 
 /// `pendulab screenshot`.
@@ -53,6 +57,9 @@ pub fn run(args: ScreenshotArgs) -> Result<()> {
     let mut app = PendulabApp::headless(preset, &args.preset.preset);
     args.with.apply(&mut app)?;
     app.advance(time);
+    if args.present {
+        app.present_at_next_frame();
+    }
     let image = crate::render::render_app(app, size)?;
     pendulab_lab::output::write_atomic(&args.out, &crate::render::png(&image)?)?;
     eprintln!(

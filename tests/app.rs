@@ -1830,7 +1830,7 @@ fn presentation_at_1024x768_and_800x600_keeps_the_key_plots_and_the_whole_machin
         small.run();
         let d = small.state().drawn().clone();
         assert_eq!(d.plot_kinds.len(), 3, "{w}x{hh}: {:?}", d.plot_kinds);
-        small.snapshot(&format!("presentation_{w}x{hh}"));
+        small.snapshot(format!("presentation_{w}x{hh}"));
         results.extend_harness(&mut small);
     }
 }

@@ -1309,6 +1309,7 @@ fn every_key_is_in_the_overlay_and_the_tooltips_name_them() {
     for b in pendulab::app::keys::BINDINGS {
         h.get_by_label(b.what);
     }
+    h.get_by_label_contains("zoom the whole window");
     h.key_press(egui::Key::Escape);
     h.run();
     assert!(!h.state().tools.keys_shown, "Esc closes the overlay");

@@ -319,6 +319,9 @@ pub fn overlay(ctx: &egui::Context, shown: &mut bool) {
                         ui.monospace(egui::RichText::new("Esc").strong());
                         ui.label("close this, the inspector or the Lessons window; leave presentation mode");
                         ui.end_row();
+                        ui.monospace(egui::RichText::new("Ctrl + / Ctrl -").strong());
+                        ui.label("zoom the whole window in / out (Ctrl 0: back)");
+                        ui.end_row();
                     });
                 ui.label(
                     egui::RichText::new(

@@ -133,7 +133,8 @@ const ACTUATED: Color32 = Color32::from_rgb(0, 158, 115);
 const INPUT: Color32 = Color32::from_rgb(230, 159, 0);
 const REFERENCE: Color32 = Color32::from_rgb(160, 160, 160);
 const P_COLOURS: [Color32; 4] = [
-    Color32::from_rgb(204, 121, 167),
+    // Orange, not the comparison's reddish purple (`RUN_COLOURS[1]`).
+    Color32::from_rgb(230, 159, 0),
     Color32::from_rgb(86, 180, 233),
     Color32::from_rgb(240, 228, 66),
     Color32::from_rgb(0, 158, 115),
@@ -1075,6 +1076,8 @@ mod tests {
     #[test]
     fn fewer_plots_keep_the_most_telling_in_their_order() {
         assert_eq!(PlotKind::fitting(4), PlotKind::ALL.to_vec());
+        // A comparison's traces are never mistaken for the first run's parameters.
+        assert!(P_COLOURS.iter().all(|c| *c != RUN_COLOURS[1]));
         assert_eq!(
             PlotKind::fitting(2),
             vec![PlotKind::Unactuated, PlotKind::Input]

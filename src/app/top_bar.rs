@@ -223,11 +223,21 @@ pub fn top_bar(
                 "paused" => egui::Color32::from_gray(140),
                 _ => egui::Color32::from_rgb(220, 70, 60),
             };
-            ui.label(
-                egui::RichText::new(format!(" {text} "))
-                    .color(egui::Color32::WHITE)
-                    .background_color(color)
-                    .strong(),
+            // A badge as wide as "fell at t = 12.345 s" whatever it says, so that the bar
+            // neither wraps nor moves when the run falls.
+            let badge = egui::RichText::new(format!(" {text} "))
+                .color(egui::Color32::WHITE)
+                .background_color(color)
+                .strong();
+            let wide = egui::WidgetText::from(
+                egui::RichText::new(" fell at t = 12.345 s ").strong(),
+            )
+            .into_galley(ui, Some(egui::TextWrapMode::Extend), f32::INFINITY, egui::TextStyle::Body)
+            .size();
+            ui.allocate_ui_with_layout(
+                wide,
+                egui::Layout::left_to_right(egui::Align::Center),
+                |ui| ui.label(badge),
             );
             ui.separator();
             let dark = ui.visuals().dark_mode;

@@ -22,10 +22,21 @@ pub fn tick_label(value: f64, step: f64) -> String {
     format!("{text:>8}")
 }
 
+/// A time axis's label at `value` for grid spacing `step`: plain seconds with the
+/// step's decimals however long the run (`160012`, not `1.6e5` on every tick).
+pub fn time_label(value: f64, step: f64) -> String {
+    if value.abs() < 1e-6 * step.abs() {
+        return "0".to_string();
+    }
+    if value.abs() >= 1e9 || step.abs() < 1e-4 {
+        return format!("{value:.3e}");
+    }
+    let decimals = (-step.abs().log10().floor()).clamp(0.0, 4.0) as usize;
+    format!("{value:.decimals$}")
+}
+
 fn fmt(mark: GridMark, _range: &RangeInclusive<f64>) -> String {
-    tick_label(mark.value, mark.step_size)
-        .trim_start()
-        .to_string()
+    time_label(mark.value, mark.step_size)
 }
 
 fn fmt_y(mark: GridMark, _range: &RangeInclusive<f64>) -> String {
@@ -115,6 +126,17 @@ pub fn span(min: f64, max: f64, min_half: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_long_runs_time_ticks_read_as_distinct_seconds() {
+        let ticks: Vec<String> = [160000.0, 160002.0, 160004.0]
+            .iter()
+            .map(|t| time_label(*t, 2.0))
+            .collect();
+        assert_eq!(ticks, ["160000", "160002", "160004"]);
+        assert_eq!(time_label(12.5, 0.5), "12.5");
+        assert_eq!(time_label(0.0, 2.0), "0");
+    }
 
     #[test]
     fn labels_follow_the_step_and_have_a_fixed_width() {

@@ -311,10 +311,15 @@ fn an_inspection_too_large_to_hold_is_refused_before_it_runs() {
                 "controller.prediction_steps=100000",
                 "--grid",
                 "3",
+                "--whole-box",
                 "--members",
                 "16",
             ],
             "--members 16:",
+        ),
+        (
+            vec!["--set", "controller.prediction_steps=100000", "--grid", "3"],
+            "(search included)",
         ),
     ] {
         let mut a = vec!["inspect", "cart-pole-stabilize", "--decision", "0"];
@@ -327,4 +332,45 @@ fn an_inspection_too_large_to_hold_is_refused_before_it_runs() {
         assert!(!out.exists());
     }
     assert!(start.elapsed().as_secs() < 10, "refused at once");
+}
+
+#[test]
+fn the_map_spans_where_the_cost_varies_at_least_30_percent_free_of_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    for preset in [
+        "cart-pole-stabilize",
+        "double-cart-pole-stabilize",
+        "furuta-stabilize",
+        "ecp505-deadbeat",
+    ] {
+        let share = |whole: bool| {
+            let out = dir.path().join(format!("{preset}-{whole}"));
+            let mut a = vec!["inspect", preset, "--decision", "0", "--no-timing"];
+            if whole {
+                a.push("--whole-box");
+            }
+            a.extend(["--out", out.to_str().unwrap()]);
+            let o = pendulab(&a);
+            assert!(o.status.success(), "{preset}: {}", text(&o.stderr));
+            let d = json(&out);
+            let l = &d["landscape"];
+            // The share written is the share of the landscape's rows without a penalty.
+            let land = rows(&read(&out, "landscape.csv"));
+            let free = land[1..]
+                .iter()
+                .filter(|r| r[3].parse::<f64>().unwrap() == 0.0)
+                .count() as f64
+                / (land.len() - 1) as f64;
+            assert!((l["free_share"].as_f64().unwrap() - free).abs() < 1e-12);
+            if whole {
+                assert!(l["whole_box"].as_bool().unwrap());
+            }
+            free
+        };
+        let (region, whole) = (share(false), share(true));
+        assert!(
+            region >= 0.3 && region > whole,
+            "{preset}: {region:.3} of the region's cells free, {whole:.3} of the box's"
+        );
+    }
 }

@@ -31,6 +31,8 @@ const MEASURED: Color32 = Color32::from_rgb(150, 150, 150);
 const MEMBER: Color32 = Color32::from_rgb(204, 121, 167);
 /// Where a limit binds.
 const BINDING: Color32 = Color32::from_rgba_premultiplied(90, 40, 0, 70);
+/// Where a limit binds on the map (vermillion, translucent).
+const SHADE: Color32 = Color32::from_rgba_premultiplied(94, 41, 0, 110);
 
 /// The inspector's window state.
 #[derive(Default)]
@@ -143,7 +145,7 @@ pub fn draw(ui: &mut Ui, view: &InspectorView<'_>) -> Option<[f64; MAX_PARAMS]> 
     ui.horizontal(|ui| {
         ui.vertical(|ui| {
             ui.label(RichText::new(landscape_title(ins)).small());
-            clicked = landscape(ui, ins, view.member, w, h);
+            clicked = landscape(ui, ins, view.member, view.machine.actuated().unit(), w, h);
         });
         ui.vertical(|ui| {
             ui.label(RichText::new("the family: q_a_ref over the interval").small());
@@ -178,11 +180,16 @@ fn landscape_title(ins: &Inspection) -> String {
         .iter()
         .map(|a| format!("p{}", a + 1))
         .collect();
+    let over = if ins.landscape.whole_box {
+        "the box"
+    } else {
+        "where it varies"
+    };
     match ins.landscape.axes.len() {
         1 => "log10 J(p) over the box (click: that member's prediction)".into(),
-        _ if ins.n_params == 2 => "log10 J over the box (click: that member's prediction)".into(),
+        _ if ins.n_params == 2 => format!("log10 J over {over} (click: that member's prediction)"),
         _ => format!(
-            "log10 J over ({}) through the answer (click: that member)",
+            "log10 J over ({}) through the answer, {over} (click: that member)",
             names.join(", ")
         ),
     }
@@ -193,6 +200,7 @@ fn landscape(
     ui: &mut Ui,
     ins: &Inspection,
     member: Option<&MemberResult>,
+    unit: &str,
     w: f32,
     h: f32,
 ) -> Option<[f64; MAX_PARAMS]> {
@@ -223,13 +231,13 @@ fn landscape(
         }
     };
     if l.axes.len() == 1 {
-        let response = Plot::new("inspector landscape")
+        let response = crate::plot_axes::with_ticks(Plot::new("inspector landscape"))
             .width(w)
             .height(h)
             .allow_drag(false)
             .allow_zoom(false)
             .allow_scroll(false)
-            .x_axis_label("p1")
+            .x_axis_label(format!("p1 ({unit})"))
             .y_axis_label("log10 J")
             .show(ui, |plot| {
                 let logs: Vec<f64> = l.cost.iter().map(|c| log(*c)).collect();
@@ -240,10 +248,10 @@ fn landscape(
                         (a.min(*v), z.max(*v))
                     });
                 // Where a limit binds: shaded columns.
-                let dx = l.values[1] - l.values[0];
+                let dx = l.values[0][1] - l.values[0][0];
                 for (i, &pen) in l.penalty.iter().enumerate() {
                     if pen > 0.0 && lo.is_finite() {
-                        let x = l.values[i];
+                        let x = l.values[0][i];
                         plot.polygon(
                             Polygon::new(
                                 "a limit binds",
@@ -259,8 +267,7 @@ fn landscape(
                         );
                     }
                 }
-                let pts: Vec<[f64; 2]> = l
-                    .values
+                let pts: Vec<[f64; 2]> = l.values[0]
                     .iter()
                     .zip(&logs)
                     .filter(|(_, c)| c.is_finite())
@@ -315,83 +322,172 @@ fn landscape(
     } else {
         (lo - 1.0, lo + 1.0)
     };
-    let step = 2.0 * b / (n - 1) as f64;
-    let side = (2.0 * b + step) as f32;
-    let corner = PlotPoint::new(-b - step / 2.0, -b - step / 2.0);
-    let response = Plot::new("inspector landscape")
-        .width(w)
-        .height(h)
-        .data_aspect(1.0)
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .x_axis_label(format!("p{}", a0 + 1))
-        .y_axis_label(format!("p{}", a1 + 1))
-        .show(ui, |plot| {
-            let map = Heatmap::new(logs.clone(), n)
-                .custom_mapping(Box::new(move |v: f64| {
-                    if !v.is_finite() {
-                        return Color32::BLACK;
+    let (xs, ys) = (&l.values[0], &l.values[1]);
+    let (dx, dy) = (xs[1] - xs[0], ys[1] - ys[0]);
+    let (x0, x1, y0, y1) = (xs[0], xs[n - 1], ys[0], ys[n - 1]);
+    let corner = PlotPoint::new(x0 - dx / 2.0, y0 - dy / 2.0);
+    let (sx, sy) = ((x1 - x0 + dx) as f32, (y1 - y0 + dy) as f32);
+    let bar = 46.0;
+    let mut hovered = None;
+    let response = ui
+        .horizontal(|ui| {
+            let r = crate::plot_axes::with_ticks(Plot::new("inspector landscape"))
+                .width((w - bar).max(80.0))
+                .height(h - 18.0)
+                .data_aspect(1.0)
+                .allow_drag(false)
+                .allow_zoom(false)
+                .allow_scroll(false)
+                .x_axis_label(format!("p{} ({unit})", a0 + 1))
+                .y_axis_label(format!("p{} ({unit})", a1 + 1))
+                .show(ui, |plot| {
+                    let map = Heatmap::new(logs.clone(), n)
+                        .custom_mapping(Box::new(move |v: f64| {
+                            if !v.is_finite() {
+                                return Color32::BLACK;
+                            }
+                            viridis(((v - lo) / (hi - lo)).clamp(0.0, 1.0))
+                        }))
+                        .show_labels(false)
+                        .at(corner)
+                        .size(sx, sy)
+                        .name("log10 J");
+                    plot.heatmap(map);
+                    let binding: Vec<f64> = l.penalty.iter().map(|p| f64::from(*p > 0.0)).collect();
+                    if binding.iter().any(|v| *v > 0.0) {
+                        let shade = Heatmap::new(binding, n)
+                            .custom_mapping(Box::new(|v: f64| {
+                                if v > 0.0 {
+                                    SHADE
+                                } else {
+                                    Color32::TRANSPARENT
+                                }
+                            }))
+                            .show_labels(false)
+                            .at(corner)
+                            .size(sx, sy)
+                            .name("a limit binds");
+                        plot.heatmap(shade);
                     }
-                    viridis(((v - lo) / (hi - lo)).clamp(0.0, 1.0))
-                }))
-                .show_labels(false)
-                .at(corner)
-                .size(side, side)
-                .name("log10 J");
-            plot.heatmap(map);
-            let binding: Vec<f64> = l.penalty.iter().map(|p| f64::from(*p > 0.0)).collect();
-            if binding.iter().any(|v| *v > 0.0) {
-                let shade = Heatmap::new(binding, n)
-                    .custom_mapping(Box::new(|v: f64| {
-                        if v > 0.0 {
-                            Color32::from_rgba_unmultiplied(213, 94, 0, 110)
+                    // The box's edges where they fall inside the region shown, labelled.
+                    let (ex0, ex1) = (x0 - dx / 2.0, x1 + dx / 2.0);
+                    let (ey0, ey1) = (y0 - dy / 2.0, y1 + dy / 2.0);
+                    for (vertical, at) in [(true, -b), (true, b), (false, -b), (false, b)] {
+                        let (inside, seg) = if vertical {
+                            ((ex0..=ex1).contains(&at), vec![[at, ey0], [at, ey1]])
                         } else {
-                            Color32::TRANSPARENT
+                            ((ey0..=ey1).contains(&at), vec![[ex0, at], [ex1, at]])
+                        };
+                        if inside {
+                            plot.line(
+                                Line::new("box", PlotPoints::from(seg.clone()))
+                                    .color(Color32::WHITE)
+                                    .width(1.5),
+                            );
+                            let axis = if vertical { a0 } else { a1 };
+                            plot.text(
+                                Text::new(
+                                    "box",
+                                    PlotPoint::new(seg[1][0], seg[1][1]),
+                                    format!("p{} = {at:+}", axis + 1),
+                                )
+                                .color(Color32::WHITE)
+                                .anchor(if vertical {
+                                    egui::Align2::LEFT_TOP
+                                } else {
+                                    egui::Align2::RIGHT_BOTTOM
+                                }),
+                            );
                         }
-                    }))
-                    .show_labels(false)
-                    .at(corner)
-                    .size(side, side)
-                    .name("a limit binds");
-                plot.heatmap(shade);
-            }
-            let edge = vec![[-b, -b], [b, -b], [b, b], [-b, b], [-b, -b]];
-            plot.line(Line::new("box", PlotPoints::from(edge)).color(Color32::WHITE));
-            let path: Vec<[f64; 2]> = it.iter().map(|i| [i.p[a0], i.p[a1]]).collect();
-            plot.line(Line::new("iterates", PlotPoints::from(path.clone())).color(ITERATE));
-            plot.points(
-                Points::new("iterates", path.clone())
-                    .radius(3.0)
-                    .color(ITERATE)
-                    .filled(true),
+                    }
+                    let path: Vec<[f64; 2]> = it
+                        .iter()
+                        .map(|i| [i.p[a0], i.p[a1]])
+                        .filter(|p| (ex0..=ex1).contains(&p[0]) && (ey0..=ey1).contains(&p[1]))
+                        .collect();
+                    plot.line(Line::new("iterates", PlotPoints::from(path.clone())).color(ITERATE));
+                    plot.points(
+                        Points::new("iterates", path.clone())
+                            .radius(3.0)
+                            .color(ITERATE)
+                            .filled(true),
+                    );
+                    for (j, p) in path.iter().enumerate() {
+                        plot.text(
+                            Text::new(
+                                "iterates",
+                                PlotPoint::new(p[0], p[1]),
+                                format!(" {}", j + 1),
+                            )
+                            .color(Color32::WHITE)
+                            .anchor(egui::Align2::LEFT_BOTTOM),
+                        );
+                    }
+                    plot.points(
+                        Points::new("answer", vec![[answer[a0], answer[a1]]])
+                            .shape(MarkerShape::Diamond)
+                            .radius(7.0)
+                            .color(Color32::WHITE),
+                    );
+                    if let Some(m) = member {
+                        plot.points(
+                            Points::new("member", vec![[m.p[a0], m.p[a1]]])
+                                .shape(MarkerShape::Cross)
+                                .radius(7.0)
+                                .color(MEMBER),
+                        );
+                    }
+                });
+            colour_bar(ui, lo, hi, bar, h - 18.0);
+            r
+        })
+        .inner;
+    // The cell under the pointer: its p, J and penalty.
+    if let Some(pos) = response.response.hover_pos() {
+        let v = response.transform.value_from_position(pos);
+        let i = ((v.x - x0) / dx).round();
+        let j = ((v.y - y0) / dy).round();
+        if (0.0..n as f64).contains(&i) && (0.0..n as f64).contains(&j) {
+            hovered = Some(i as usize + n * j as usize);
+        }
+    }
+    let swatch = |ui: &mut Ui, colour: Color32, text: &str| {
+        let (r, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
+        ui.painter().rect_filled(r, 1.0, colour);
+        ui.label(RichText::new(text).small());
+    };
+    ui.horizontal(|ui| match hovered {
+        Some(k) => {
+            let p = l.point(k);
+            ui.label(
+                RichText::new(format!(
+                    "p{} = {:+.4}, p{} = {:+.4} {unit}: J = {:.3e}, penalty = {:.3e}",
+                    a0 + 1,
+                    p[a0],
+                    a1 + 1,
+                    p[a1],
+                    l.cost[k],
+                    l.penalty[k]
+                ))
+                .small()
+                .monospace(),
             );
-            for (j, p) in path.iter().enumerate() {
-                plot.text(
-                    Text::new(
-                        "iterates",
-                        PlotPoint::new(p[0], p[1]),
-                        format!(" {}", j + 1),
-                    )
-                    .color(Color32::WHITE)
-                    .anchor(egui::Align2::LEFT_BOTTOM),
-                );
-            }
-            plot.points(
-                Points::new("answer", vec![[answer[a0], answer[a1]]])
-                    .shape(MarkerShape::Diamond)
-                    .radius(7.0)
-                    .color(Color32::WHITE),
-            );
-            if let Some(m) = member {
-                plot.points(
-                    Points::new("member", vec![[m.p[a0], m.p[a1]]])
-                        .shape(MarkerShape::Cross)
-                        .radius(7.0)
-                        .color(MEMBER),
-                );
-            }
-        });
+        }
+        None => {
+            swatch(ui, SHADE, "a limit binds");
+            swatch(ui, ITERATE, "iterates");
+            swatch(ui, Color32::WHITE, "answer, box edges");
+            let region = if l.whole_box {
+                "the whole box".to_string()
+            } else {
+                format!(
+                    "where the cost varies ({:.0} % free of limits)",
+                    100.0 * l.free_share()
+                )
+            };
+            ui.label(RichText::new(region).small().weak());
+        }
+    });
     if response.response.clicked() {
         if let Some(pos) = response.response.interact_pointer_pos() {
             let v = response.transform.value_from_position(pos);
@@ -402,6 +498,44 @@ fn landscape(
         }
     }
     clicked
+}
+
+/// The map's colours against their values of log10 J, `lo` (bottom) to `hi` (top).
+fn colour_bar(ui: &mut Ui, lo: f64, hi: f64, width: f32, height: f32) {
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(width, height), egui::Sense::hover());
+    let p = ui.painter_at(rect);
+    let bar = egui::Rect::from_min_max(
+        rect.left_top() + egui::vec2(2.0, 16.0),
+        egui::pos2(rect.left() + 12.0, rect.bottom() - 24.0),
+    );
+    const STEPS: usize = 32;
+    for k in 0..STEPS {
+        let f0 = k as f32 / STEPS as f32;
+        let f1 = (k + 1) as f32 / STEPS as f32;
+        let r = egui::Rect::from_min_max(
+            egui::pos2(bar.left(), bar.bottom() - f1 * bar.height()),
+            egui::pos2(bar.right(), bar.bottom() - f0 * bar.height()),
+        );
+        p.rect_filled(r, 0.0, viridis((f0 + f1) as f64 / 2.0));
+    }
+    let text = ui.visuals().text_color();
+    let font = egui::FontId::proportional(10.0);
+    p.text(
+        rect.left_top(),
+        egui::Align2::LEFT_TOP,
+        "log10 J",
+        font.clone(),
+        text,
+    );
+    for (f, v) in [(0.0, lo), (0.5, 0.5 * (lo + hi)), (1.0, hi)] {
+        p.text(
+            egui::pos2(bar.right() + 3.0, bar.bottom() - f * bar.height()),
+            egui::Align2::LEFT_CENTER,
+            format!("{v:.1}"),
+            font.clone(),
+            text,
+        );
+    }
 }
 
 /// The iterates of a one-parameter decision, numbered in order.
@@ -861,6 +995,11 @@ impl Inspector {
                         o.slice[i] = v - 1;
                     }
                 }
+            }
+            if np >= 2 {
+                ui.checkbox(&mut o.whole_box, "whole box").on_hover_text(
+                    "The map over the whole box of p; else over the region around the answer where the cost varies (no limit binds)",
+                );
             }
             ui.label(
                 RichText::new(if scrubbed {

@@ -35,6 +35,11 @@ pub struct InspectArgs {
         allow_hyphen_values = true
     )]
     pub slice: String,
+    /// A map over the whole box of p (by default the map spans the region around the
+    /// answer where the cost varies: where no limit binds, the box's edges drawn where
+    /// they fall inside it).
+    #[arg(long)]
+    pub whole_box: bool,
     /// Members of the family's fan per parameter, 1 to 16.
     #[arg(long, value_name = "M", default_value = "5", value_parser = count, allow_hyphen_values = true)]
     pub members: usize,
@@ -93,6 +98,7 @@ pub fn run(args: InspectArgs) -> Result<()> {
         grid: args.grid,
         slice: parse_slice(&args.slice)?,
         members: args.members,
+        whole_box: args.whole_box,
     };
     let preset = args.preset.load(&[])?;
     // A bar on a terminal while it runs to the decision (hidden elsewhere, and for a

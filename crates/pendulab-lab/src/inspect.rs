@@ -189,6 +189,9 @@ pub fn decision_json(
         "landscape": {
             "axes": ins.landscape.axes.iter().map(|a| format!("p{}", a + 1)).collect::<Vec<_>>(),
             "points": ins.landscape.cost.len(),
+            "whole_box": ins.landscape.whole_box,
+            "range": ins.landscape.values.iter().map(|v| [v[0], v[v.len() - 1]]).collect::<Vec<_>>(),
+            "free_share": ins.landscape.free_share(),
             "grid_min_p": min_p[..np].to_vec(),
             "grid_min_cost": finite(min_cost),
             "ms": if no_timing { 0.0 } else { ins.landscape.seconds * 1e3 },

@@ -39,7 +39,17 @@ pub struct InspectOptions {
     /// Members of the fan per parameter, each parameter moved across its box with the
     /// others at the answer.
     pub members: usize,
+    /// A map over the whole box; else (the default) over the region around the answer
+    /// where the cost varies: where no limit binds, the box's walls only at its edges.
+    pub whole_box: bool,
 }
+
+/// Points a side of the scans that find a map's region where no limit binds.
+const SCAN: usize = 25;
+/// Most scans of that search (each a third smaller than the last).
+const SCANS: usize = 12;
+/// Share of a map's cells free of any binding limit the region aims for.
+pub const FREE_SHARE: f64 = 0.4;
 
 impl Default for InspectOptions {
     fn default() -> Self {
@@ -47,6 +57,7 @@ impl Default for InspectOptions {
             grid: None,
             slice: [0, 1],
             members: 5,
+            whole_box: false,
         }
     }
 }
@@ -90,13 +101,20 @@ impl InspectOptions {
                 &format!("1 to {MAX_MEMBERS} members per parameter"),
             ));
         }
-        let points = if n_params >= 2 { grid * grid } else { grid };
+        let mut points = if n_params >= 2 { grid * grid } else { grid };
+        let searched = n_params >= 2 && !self.whole_box;
+        if searched {
+            // The search for the region where the cost varies scans the map too.
+            points += SCANS * SCAN * SCAN;
+        }
         if points.saturating_mul(steps.max(1)) > MAX_LANDSCAPE_STEPS {
             return Err(invalid(
                 "grid",
                 grid,
                 &format!(
-                    "{points} predictions of {steps} RK4 steps is more than an inspection takes ({MAX_LANDSCAPE_STEPS} steps): a smaller --grid, or fewer controller.prediction_steps"
+                    "{points} predictions{} of {steps} RK4 steps is more than an inspection takes ({MAX_LANDSCAPE_STEPS} steps): a smaller --grid{}, or fewer controller.prediction_steps",
+                    if searched { " (search included)" } else { "" },
+                    if searched { ", --whole-box" } else { "" }
                 ),
             ));
         }
@@ -120,8 +138,12 @@ impl InspectOptions {
 pub struct Landscape {
     /// The parameters along the axes (0-based; one or two).
     pub axes: Vec<usize>,
-    /// The grid's values along each axis, `-p_bound` to `p_bound`.
-    pub values: Vec<f64>,
+    /// The grid's values along each axis (one list per axis, the same length): the box
+    /// `-p_bound` to `p_bound`, or for a map the region around the answer where the cost
+    /// varies.
+    pub values: Vec<Vec<f64>>,
+    /// Does the grid span the whole box?
+    pub whole_box: bool,
     /// `J(p)` (tracking plus penalty) at every point: `i + n j` for value `i` of the
     /// first axis and `j` of the second.
     pub cost: Vec<f64>,
@@ -136,18 +158,24 @@ pub struct Landscape {
 impl Landscape {
     /// Points along an axis.
     pub fn n(&self) -> usize {
-        self.values.len()
+        self.values[0].len()
     }
 
     /// The parameters at grid point `index`.
     pub fn point(&self, index: usize) -> [f64; MAX_PARAMS] {
         let n = self.n();
         let mut p = self.through;
-        p[self.axes[0]] = self.values[index % n];
+        p[self.axes[0]] = self.values[0][index % n];
         if let Some(&b) = self.axes.get(1) {
-            p[b] = self.values[index / n];
+            p[b] = self.values[1][index / n];
         }
         p
+    }
+
+    /// The share of grid points where no limit binds.
+    pub fn free_share(&self) -> f64 {
+        let free = self.penalty.iter().filter(|p| **p == 0.0).count();
+        free as f64 / self.penalty.len().max(1) as f64
     }
 
     /// The grid point of least cost (the first of equals), if any cost is finite.
@@ -263,16 +291,39 @@ pub fn inspect(
 
     let start = Instant::now();
     let bound = cfg.p_bound;
-    let values: Vec<f64> = (0..n)
-        .map(|i| -bound + 2.0 * bound * i as f64 / (n - 1) as f64)
-        .collect();
     let axes = match np {
         1 => vec![0],
         2 => vec![0, 1],
         _ => options.slice.to_vec(),
     };
+    let spaced = |(lo, hi): (f64, f64), n: usize| -> Vec<f64> {
+        (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+            .collect()
+    };
+    let whole = [(-bound, bound), (-bound, bound)];
+    let ranges = if axes.len() == 2 && !options.whole_box {
+        let free_at = |r: [(f64, f64); 2]| {
+            let (xs, ys) = (spaced(r[0], SCAN), spaced(r[1], SCAN));
+            let mut free = 0;
+            for py in &ys {
+                for px in &xs {
+                    let mut p = answer;
+                    p[axes[0]] = *px;
+                    p[axes[1]] = *py;
+                    free += usize::from(nmpc.predict(&x, &target, &p[..np]).penalty == 0.0);
+                }
+            }
+            free as f64 / (SCAN * SCAN) as f64
+        };
+        free_region(&answer, &axes, bound, free_at)
+    } else {
+        whole
+    };
+    let values: Vec<Vec<f64>> = axes.iter().zip(ranges).map(|(_, r)| spaced(r, n)).collect();
     let points = n.pow(axes.len() as u32);
     let mut landscape = Landscape {
+        whole_box: ranges == whole,
         axes,
         values,
         cost: Vec::with_capacity(points),
@@ -332,6 +383,42 @@ pub fn inspect(
         family,
         decision,
     })
+}
+
+/// The region of a map around `answer` where the cost varies: the whole box when at
+/// least [`FREE_SHARE`] of it is free of any binding limit (`free_at` measures a
+/// region's share), else a square around the answer, a third smaller at each scan and
+/// kept inside the box, until that share is reached (at most [`SCANS`] scans; the best
+/// one seen otherwise).
+fn free_region(
+    answer: &[f64; MAX_PARAMS],
+    axes: &[usize],
+    bound: f64,
+    mut free_at: impl FnMut([(f64, f64); 2]) -> f64,
+) -> [(f64, f64); 2] {
+    let whole = [(-bound, bound), (-bound, bound)];
+    let mut best = (free_at(whole), whole);
+    if best.0 >= FREE_SHARE || best.0 == 0.0 {
+        // Nothing free anywhere: the walls are all there is to see.
+        return whole;
+    }
+    let mut half = bound;
+    for _ in 1..SCANS {
+        half /= 1.5;
+        let around = |c: f64| {
+            let lo = (c - half).clamp(-bound, bound - 2.0 * half);
+            (lo, lo + 2.0 * half)
+        };
+        let r = [around(answer[axes[0]]), around(answer[axes[1]])];
+        let share = free_at(r);
+        if share > best.0 {
+            best = (share, r);
+        }
+        if share >= FREE_SHARE {
+            return r;
+        }
+    }
+    best.1
 }
 
 /// What the plant did over the inspected interval.

@@ -474,7 +474,8 @@ fn landscape(
             );
         }
         None => {
-            swatch(ui, SHADE, "a limit binds");
+            // The shade as it looks over the walls' colour (the map's top).
+            swatch(ui, Color32::from_rgb(238, 168, 28), "a limit binds");
             swatch(ui, ITERATE, "iterates");
             swatch(ui, Color32::WHITE, "answer, box edges");
             let region = if l.whole_box {

@@ -53,6 +53,20 @@ impl Window {
         }
     }
 
+    /// The range shown at `now`, moved to hold `cursor` (a scrubbed moment) in its
+    /// middle when the window would leave it out.
+    pub fn around(&self, now: f64, cursor: Option<f64>) -> (f64, f64) {
+        let (a, b) = self.range(now);
+        match cursor {
+            Some(c) if c < a || c > b => {
+                let w = b - a;
+                let a = (c - 0.5 * w).max(0.0);
+                (a, a + w)
+            }
+            _ => (a, b),
+        }
+    }
+
     /// The next choice (the key cycles through them).
     pub fn next(&self) -> Window {
         let i = Self::CHOICES.iter().position(|w| w == self).unwrap_or(0);
@@ -462,7 +476,7 @@ pub fn time_plots(ui: &mut Ui, view: &TimePlots<'_>, axis: &mut TimeAxis) {
     let limits = preset.limits();
     let range = axis.manual.unwrap_or_else(|| {
         // A little room either side so markers at the ends are not cut.
-        let (a, b) = window.range(now);
+        let (a, b) = window.around(now, cursor);
         let pad = 0.012 * (b - a);
         (a - pad, b + pad)
     });
@@ -1076,6 +1090,12 @@ mod tests {
     #[test]
     fn fewer_plots_keep_the_most_telling_in_their_order() {
         assert_eq!(PlotKind::fitting(4), PlotKind::ALL.to_vec());
+        // A scrubbed moment outside the window is brought into it, in its middle.
+        let w = Window::Last(10);
+        assert_eq!(w.around(100.0, None), (90.0, 100.0));
+        assert_eq!(w.around(100.0, Some(95.0)), (90.0, 100.0));
+        assert_eq!(w.around(100.0, Some(40.0)), (35.0, 45.0));
+        assert_eq!(w.around(100.0, Some(2.0)), (0.0, 10.0));
         // A comparison's traces are never mistaken for the first run's parameters.
         assert!(P_COLOURS.iter().all(|c| *c != RUN_COLOURS[1]));
         assert_eq!(

@@ -414,7 +414,23 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
     if response.double_clicked() {
         camera.fit();
     }
-    let auto = auto_fit(main.extent, moving_extent(main), area);
+    // What the run will show: the drawing's extent, and the machine as it starts (a
+    // swing-up's pole hanging below the track) and as it is.
+    let start = picture(preset, &preset.initial, 0.0, None, 0.0);
+    let mut extent = main.extent;
+    for b in [moving_extent(&start.views[0]), moving_extent(main)]
+        .into_iter()
+        .flatten()
+    {
+        extent = [
+            extent[0].min(b[0]),
+            extent[1].min(b[1] - 0.02 * (b[3] - b[1])),
+            extent[2].max(b[2]),
+            extent[3].max(b[3]),
+        ];
+    }
+    let auto = auto_fit(extent, moving_extent(main), area);
+    let following = auto.scale > Fit::new(extent, area).scale * 1.001;
     let mut fit = Fit {
         scale: auto.scale * camera.zoom as f32,
         centre: [
@@ -531,6 +547,9 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
         }
     }
     paint(&painter, main, &fit, &pal, None, font);
+    if following {
+        track_ruler(&painter, &fit, area, preset, &pal, font);
+    }
 
     // Insets (views from another angle, gauges) in the top-right corner.
     let mut y = rect.top() + top;
@@ -638,6 +657,66 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
         out.drag_torque = Some(0.0);
     }
     out
+}
+
+/// Where the view follows a cart along a long track: a ruler on the track (ticks and
+/// metres) and, for a stop out of view, its position at the scene's edge.
+fn track_ruler(
+    painter: &egui::Painter,
+    fit: &Fit,
+    area: Rect,
+    preset: &Preset,
+    pal: &Palette,
+    font: f32,
+) {
+    let Some(stop) = preset.limits().actuated else {
+        return;
+    };
+    let (left, right) = (
+        fit.world(area.left_top())[0],
+        fit.world(area.right_top())[0],
+    );
+    let step = crate::plot_axes::nice_step((right - left) / 8.0);
+    let y = fit.at([0.0, 0.0]).y;
+    let mut k = (left / step).ceil() as i64;
+    while (k as f64) * step <= right && k - ((left / step).ceil() as i64) < 64 {
+        let x = k as f64 * step;
+        let px = fit.at([x, 0.0]).x;
+        painter.line_segment(
+            [egui::pos2(px, y + 2.0), egui::pos2(px, y + 9.0)],
+            Stroke::new(1.0, pal.label),
+        );
+        painter.text(
+            egui::pos2(px, y + 10.0),
+            Align2::CENTER_TOP,
+            pendulab_core::fmt::short((x * 1e6).round() / 1e6),
+            FontId::proportional(font - 1.0),
+            pal.label,
+        );
+        k += 1;
+    }
+    for (at, side) in [(-stop.value, -1.0), (stop.value, 1.0)] {
+        let out = if side < 0.0 { at < left } else { at > right };
+        if out {
+            let (x, align, arrow) = if side < 0.0 {
+                (area.left() + 2.0, Align2::LEFT_BOTTOM, "<-")
+            } else {
+                (area.right() - 2.0, Align2::RIGHT_BOTTOM, "->")
+            };
+            let text = if side < 0.0 {
+                format!("{arrow} {} {:+} m", stop.name, at)
+            } else {
+                format!("{} {:+} m {arrow}", stop.name, at)
+            };
+            painter.text(
+                egui::pos2(x, y - 4.0),
+                align,
+                text,
+                FontId::proportional(font),
+                LIMIT,
+            );
+        }
+    }
 }
 
 /// The state of a target (its `xi_f` and `eta_f`).

@@ -78,9 +78,9 @@ impl<W: Write> GifFrames<W> {
         })
     }
 
-    /// Frames written so far.
+    /// Frames the GIF holds when finished: those written and the one held.
     pub fn frames(&self) -> usize {
-        self.frames
+        self.frames + usize::from(self.held.is_some())
     }
 
     /// Seconds the GIF lasts so far.

@@ -853,7 +853,25 @@ fn stopping_a_recording_while_playing_returns_at_once_and_the_gif_lasts_what_it_
     let mut h = wgpu_harness(app("furuta-stabilize"));
     let simulated = record_while_playing(&mut h, pendulab::app::Speed::Times(1.0), 30, &out);
     let (delays, size) = gif_delays(&out);
-    assert_eq!(size, (1400, 900));
+    // The window below the app's own chrome: no top bar, no REC badge in any frame.
+    let d = h.state().drawn().clone();
+    let top = d
+        .centre
+        .unwrap()
+        .top()
+        .min(d.params.map_or(f32::INFINITY, |r| r.top()));
+    assert_eq!(
+        size,
+        (1400, (900.0 - top).round() as u16),
+        "top bar at {top}"
+    );
+    assert!(top > 20.0);
+    // The message counts the file's frames.
+    let (msg, _) = h.state().shell.message.clone().unwrap();
+    assert!(
+        msg.starts_with(&format!("saved {} frames", delays.len())),
+        "{msg}"
+    );
     let seconds = delays.iter().map(|d| *d as f64).sum::<f64>() / 100.0;
     // Within one frame (1/25 s) of the simulated time it covered.
     assert!(

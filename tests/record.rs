@@ -56,6 +56,8 @@ fn a_two_second_gif_at_ten_fps_has_twenty_frames_starting_at_the_screenshot() {
     assert!(o.status.success(), "{}", stderr(&o));
     let frames = gif_frames(&dir.path().join("run.gif"));
     assert_eq!(frames.len(), 20);
+    // The message counts the file's frames.
+    assert!(stderr(&o).contains("(20 frames,"), "{}", stderr(&o));
     assert!(frames.iter().all(|f| f.dimensions() == (480, 320)));
     let o = pendulab_in(
         &[

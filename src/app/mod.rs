@@ -1252,7 +1252,21 @@ impl eframe::App for PendulabApp {
         self.handle(&ctx, asked);
 
         let ppp = ctx.pixels_per_point();
-        let crop = self.views.drawn.scene.map(|r| {
+        // What a recording keeps: the scene alone, or the window below the app's own
+        // chrome (the top bar with its REC badge, the message line).
+        let d = &self.views.drawn;
+        let kept = if self.tools.record_scene_only {
+            d.scene
+        } else {
+            let top = [d.centre, d.params, d.section]
+                .into_iter()
+                .flatten()
+                .map(|r| r.top())
+                .fold(f32::INFINITY, f32::min);
+            top.is_finite()
+                .then(|| egui::Rect::from_min_max(egui::pos2(d.window.left(), top), d.window.max))
+        };
+        let crop = kept.map(|r| {
             egui::Rect::from_min_max(
                 (r.min.to_vec2() * ppp).to_pos2(),
                 (r.max.to_vec2() * ppp).to_pos2(),

@@ -249,7 +249,6 @@ impl Recording {
         let k = self.requested;
         self.requested += 1;
         let (tx, shared) = (tx.clone(), self.shared.clone());
-        let crop = if self.scene_only { crop } else { None };
         ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
             egui::ScreenshotCallback::new(move |image| {
                 if tx.try_send((k, (*image).clone(), crop, t)).is_err() {

@@ -151,7 +151,6 @@ impl WebRecording {
             self.next + step
         };
         let shared = self.shared.clone();
-        let crop = if self.scene_only { crop } else { None };
         ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
             egui::ScreenshotCallback::new(move |image| {
                 let Ok(mut img) = crate::video::from_color_image(&image) else {
@@ -179,7 +178,7 @@ impl WebRecording {
         let mut gif = s.gif.take().ok_or("the recording has no frame")?;
         gif.push_for(frame, (t - t0).max(1.0 / crate::video::RECORDING_FPS))
             .map_err(|e| e.to_string())?;
-        let (frames, seconds) = (gif.frames() + 1, gif.duration());
+        let (frames, seconds) = (gif.frames(), gif.duration());
         let bytes = gif.finish().map_err(|e| e.to_string())?;
         Ok((bytes, frames, seconds))
     }

@@ -463,10 +463,18 @@ test("the Parameters panel keeps values its widgets cannot span until they are e
 });
 
 test("recording (F9) downloads a GIF when it stops", async () => {
-  const page = await open("#preset=ecp505-stabilize&play");
+  const page = await open("#preset=ecp505-stabilize&set=simulation.duration%3D1000&play");
+  await until(page, "playing", (s) => s.playing && s.t > 0);
   await page.focus("#pendulab");
   await page.keyboard.press("F9");
-  await page.waitForTimeout(1500);
+  const a = await state(page);
+  const w0 = Date.now();
+  await page.waitForTimeout(3000);
+  const b = await state(page);
+  // Recording does not slow the run: 1x stays real time while frames are taken.
+  const ratio = (b.t - a.t) / ((Date.now() - w0) / 1000);
+  figures.recording_real_time_1x = +ratio.toFixed(3);
+  check(ratio >= 0.9, `recording at 1x runs at ${ratio.toFixed(3)} of real time`);
   const download = page.waitForEvent("download", { timeout: 60_000 });
   await page.keyboard.press("F9");
   const d = await download;

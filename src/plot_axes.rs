@@ -74,7 +74,25 @@ fn x_steps(input: GridInput) -> [f64; 3] {
 
 fn y_steps(input: GridInput) -> [f64; 3] {
     // Labels 15 to 38 points apart: a plot 60 points high still has two.
-    steps(input, Y_LABELS.1)
+    let (lo, hi) = input.bounds;
+    let s = steps(input, Y_LABELS.1);
+    // A short plot of a large range keeps two labels at least (the wheel speed's
+    // +-400, not `0` alone): the largest step of 1, 2, 2.5, 4 or 5 times a power of ten
+    // that gives two.
+    let count = |st: f64| (hi / st).floor() - (lo / st).ceil() + 1.0;
+    if count(s[0]) >= 2.0 || !(hi > lo) {
+        return s;
+    }
+    let p = 10f64.powf(s[0].log10().floor());
+    for k in [p, p / 10.0, p / 100.0] {
+        for m in [5.0, 4.0, 2.5, 2.0, 1.0] {
+            let st = m * k;
+            if st < s[0] && count(st) >= 2.0 {
+                return [st, st * 10.0, st * 100.0];
+            }
+        }
+    }
+    s
 }
 
 /// The plot with tick labels on both axes (every labelled step drawn in full, never
@@ -126,6 +144,21 @@ pub fn span(min: f64, max: f64, min_half: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_short_plot_of_a_large_range_keeps_two_labels() {
+        // The wheel speed: +-400 rad/s in a plot 50 points high.
+        let labels = y_labels(-430.0, 430.0, 50.0);
+        assert!(labels.len() >= 2, "{labels:?}");
+        assert!(
+            labels.contains(&400.0) && labels.contains(&-400.0),
+            "{labels:?}"
+        );
+        // A plot tall enough keeps its 1-2-5 step (2: labels 20 points apart).
+        let tall = y_labels(-10.0, 10.0, 200.0);
+        assert_eq!(tall.len(), 11);
+        assert!(tall.windows(2).all(|w| (w[1] - w[0] - 2.0).abs() < 1e-12));
+    }
 
     #[test]
     fn a_long_runs_time_ticks_read_as_distinct_seconds() {

@@ -669,7 +669,13 @@ fn track_ruler(
     pal: &Palette,
     font: f32,
 ) {
-    let Some(stop) = preset.limits().actuated else {
+    // A track: the actuated coordinate a position in metres, its limit a stop (not a
+    // speed limit, as a reaction wheel's).
+    let Some(stop) = preset
+        .limits()
+        .actuated
+        .filter(|s| preset.machine.actuated().unit() == "m" && !s.name.contains("speed"))
+    else {
         return;
     };
     let (left, right) = (

@@ -80,7 +80,7 @@ fn y_steps(input: GridInput) -> [f64; 3] {
     // +-400, not `0` alone): the largest step of 1, 2, 2.5, 4 or 5 times a power of ten
     // that gives two.
     let count = |st: f64| (hi / st).floor() - (lo / st).ceil() + 1.0;
-    if count(s[0]) >= 2.0 || !(hi > lo) {
+    if count(s[0]) >= 2.0 || hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return s;
     }
     let p = 10f64.powf(s[0].log10().floor());

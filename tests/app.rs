@@ -1873,3 +1873,34 @@ fn presentation_draws_every_machine_at_least_1_3_times_as_large_as_the_window_do
     eprintln!("{}", seen.join("\n"));
     assert!(worst >= 1.3, "presentation / normal:\n{}", seen.join("\n"));
 }
+
+#[test]
+fn a_phone_held_upright_keeps_the_machine_whole_with_the_parameters_over_it() {
+    let mut a = app("cart-pole-stabilize");
+    a.advance(2.0);
+    let mut h = sized(a, 412.0, 915.0);
+    h.run();
+    let d = h.state().drawn().clone();
+    let centre = d.centre.unwrap();
+    // The top bar folds into one menu: two lines, not four.
+    assert!(
+        centre.top() <= 110.0,
+        "the bars take {} points",
+        centre.top()
+    );
+    h.get_by_label("Menu");
+    let scene = d.scene.unwrap();
+    assert!(
+        scene.width() >= 380.0 && scene.height() >= 200.0,
+        "{scene:?}"
+    );
+    // The Parameters panel opens over the centre: the scene keeps its size.
+    h.key_press(egui::Key::OpenBracket);
+    h.run();
+    h.run();
+    let after = h.state().drawn().clone();
+    assert!(after.params.is_none(), "no side panel at this width");
+    assert_eq!(after.scene.unwrap(), scene, "the scene is not squeezed");
+    h.get_by_label("tau_c");
+    h.snapshot("layout_412x915");
+}

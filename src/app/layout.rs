@@ -14,6 +14,9 @@ use egui::{Rect, Vec2};
 
 /// Narrowest window (points) with both side panels open beside the centre.
 pub const WIDE: f32 = 1360.0;
+/// Below this width (a phone held upright) the side panels open as windows over the
+/// centre, which keeps the whole width, and the top bar folds into one menu.
+pub const NARROW: f32 = 600.0;
 /// Share of the window's area the scene aims for.
 pub const SCENE_SHARE: f32 = 0.46;
 /// Height of one line of the scrubber (points).

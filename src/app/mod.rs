@@ -945,7 +945,43 @@ impl PendulabApp {
         let params_open = self.params_open(&ctx);
         let section_open = self.section_open(&ctx);
         let width = ctx.content_rect().width();
-        if params_open {
+        if width < layout::NARROW {
+            // A phone held upright: the panels are windows over the centre, which keeps
+            // the whole width for the machine and the plots.
+            let size = egui::vec2((width - 16.0).min(360.0), ctx.content_rect().height() * 0.6);
+            if params_open {
+                let mut open = true;
+                egui::Window::new("Parameters")
+                    .open(&mut open)
+                    .anchor(egui::Align2::LEFT_TOP, [8.0, 90.0])
+                    .fixed_size(size)
+                    .collapsible(false)
+                    .show(&ctx, |ui| {
+                        egui::ScrollArea::vertical()
+                            .id_salt("narrow parameters")
+                            .show(ui, |ui| out.extend(self.panels.params_ui(ui, &self.run)));
+                    });
+                if !open {
+                    self.panels.show_params = Some(false);
+                }
+            }
+            if section_open {
+                let timing = self.shell.show_timing;
+                let mut open = true;
+                egui::Window::new("Section")
+                    .open(&mut open)
+                    .anchor(egui::Align2::RIGHT_TOP, [-8.0, 90.0])
+                    .fixed_size(size)
+                    .collapsible(false)
+                    .show(&ctx, |ui| {
+                        self.panels
+                            .section_ui(ui, &self.run, &mut self.views, marks, timing)
+                    });
+                if !open {
+                    self.panels.show_section = Some(false);
+                }
+            }
+        } else if params_open {
             let r = egui::Panel::left("parameters")
                 .frame(self.shell.panel_frame(ui, false))
                 .resizable(true)
@@ -953,7 +989,7 @@ impl PendulabApp {
                 .show(ui, |ui| out.extend(self.panels.params_ui(ui, &self.run)));
             self.views.drawn.params = Some(r.response.rect);
         }
-        if section_open {
+        if section_open && width >= layout::NARROW {
             let timing = self.shell.show_timing;
             let r = egui::Panel::right("section")
                 .frame(self.shell.panel_frame(ui, false))

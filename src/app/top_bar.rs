@@ -34,6 +34,9 @@ pub fn top_bar(
     let mut out = Vec::new();
     let preset = run.preset();
     ui.horizontal_wrapped(|ui| {
+            let narrow = ui.ctx().content_rect().width() < super::layout::NARROW;
+            // A phone's width: the machine, the presets, the files and the view in one menu.
+            let machine_and_presets = |ui: &mut egui::Ui, out: &mut Vec<Request>| {
             ui.menu_button("Machine", |ui| {
                 for m in MACHINES {
                     let current = m.id == preset.machine.id;
@@ -86,9 +89,34 @@ pub fn top_bar(
                     }
                 }
             });
+            };
+            if narrow {
+                ui.menu_button("Menu", |ui| {
+                    machine_and_presets(ui, &mut out);
+                    ui.separator();
+                    let all = [
+                        ("Open...", Action::Open),
+                        ("Save...", Action::Save),
+                        ("Export CSV...", Action::ExportCsv),
+                        ("Screenshot...", Action::Screenshot),
+                        ("Light or dark", Action::Theme),
+                        ("Present", Action::Present),
+                        ("Keys...", Action::Keys),
+                    ];
+                    for (label, action) in all {
+                        if ui.button(label).clicked() {
+                            out.push(Request::Act(action));
+                            ui.close();
+                        }
+                    }
+                });
+            } else {
+                machine_and_presets(ui, &mut out);
+            }
             let ctx = ui.ctx().clone();
             // A narrow window folds the file actions and the view's buttons into menus.
             let compact = ctx.content_rect().width() < COMPACT;
+            let files_shown = !narrow;
             let files = [
                 ("Open...", Action::Open, "Open a preset file"),
                 ("Save...", Action::Save, "Save the settings as a preset"),
@@ -99,7 +127,8 @@ pub fn top_bar(
                 ),
                 ("Screenshot...", Action::Screenshot, "Save the window as a PNG"),
             ];
-            if compact {
+            if !files_shown {
+            } else if compact {
                 ui.menu_button("File", |ui| {
                     for (label, action, what) in files {
                         if ui.button(label).on_hover_text(tip(action, what)).clicked() {
@@ -137,7 +166,11 @@ pub fn top_bar(
             {
                 out.push(Request::Act(Action::Reset));
             }
-            let speed_label = ui.label("speed");
+            let speed_label = if narrow {
+                ui.label("x")
+            } else {
+                ui.label("speed")
+            };
             egui::ComboBox::from_id_salt("speed")
                 .width(56.0)
                 .selected_text(run.speed.label())
@@ -155,6 +188,7 @@ pub fn top_bar(
                     tip(Action::Faster, "Faster"),
                     tip(Action::Slower, "slower")
                 ));
+            if !narrow {
             let window_label = ui.label("window");
             egui::ComboBox::from_id_salt("window")
                 .width(56.0)
@@ -170,6 +204,7 @@ pub fn top_bar(
                 .response
                 .labelled_by(window_label.id)
                 .on_hover_text(tip(Action::PlotWindow, "The time the plots show"));
+            }
             if views.axis.manual.is_some()
                 && ui
                     .button("follow")
@@ -194,7 +229,7 @@ pub fn top_bar(
                         .background_color(egui::Color32::from_rgb(200, 40, 40))
                         .strong(),
                 );
-            } else {
+            } else if !narrow {
                 ui.checkbox(scene_only, "scene only")
                     .on_hover_text("Record just the machine (for slides)");
             }
@@ -250,7 +285,8 @@ pub fn top_bar(
                 ),
                 ("?", Action::Keys, "Every key"),
             ];
-            if compact {
+            if narrow {
+            } else if compact {
                 ui.menu_button("View", |ui| {
                     for (label, action, what) in view {
                         let label = if label == "?" { "Keys..." } else { label };

@@ -1904,3 +1904,13 @@ fn a_phone_held_upright_keeps_the_machine_whole_with_the_parameters_over_it() {
     h.get_by_label("tau_c");
     h.snapshot("layout_412x915");
 }
+
+#[test]
+fn snapshot_plots_with_steep_traces() {
+    // The swing-up's rates and input rise and fall steeply: each slope drawn solid.
+    let mut a = app("cart-pole-swing-up");
+    a.advance(6.0);
+    let mut h = sized(a, 1024.0, 768.0);
+    h.run();
+    h.snapshot("plot_steep_traces");
+}

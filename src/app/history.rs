@@ -342,8 +342,16 @@ impl History {
         for (b, &(lo, hi)) in level.iter().enumerate().take(last + 1).skip(b0) {
             let start = (b << k).max(i0);
             let end = ((b << k) + (1 << k) - 1).min(i1 - 1);
-            out.push([self.t[start], lo as f64]);
-            out.push([self.t[end], hi as f64]);
+            // The envelope in the order the trace goes: a falling stretch from its high
+            // to its low. Always low then high drew a falling trace as a sawtooth, thick
+            // and dashed-looking, beside a thin rising one.
+            if series.values[start] > series.values[end] {
+                out.push([self.t[start], hi as f64]);
+                out.push([self.t[end], lo as f64]);
+            } else {
+                out.push([self.t[start], lo as f64]);
+                out.push([self.t[end], hi as f64]);
+            }
         }
         out
     }
@@ -398,6 +406,32 @@ mod tests {
         // A short window is drawn from the raw samples.
         let raw = h.decimated(Channel::State(2), 10.0, 10.1, 500);
         assert_eq!(raw.len(), 101);
+    }
+
+    #[test]
+    fn a_steep_trace_is_drawn_as_it_goes_on_both_slopes() {
+        // A fast fall then a fast rise: decimated, each stretch stays monotonic (no
+        // sawtooth back and forth inside a column, which drew a falling trace thick).
+        let mut h = History::default();
+        let samples: Vec<_> = (0..100_000)
+            .map(|i| {
+                let t = i as f64 * 1e-3;
+                sample(t, (t - 50.0).abs())
+            })
+            .collect();
+        h.extend(&samples);
+        let pts = h.decimated(Channel::State(2), 0.0, 100.0, 300);
+        assert!(pts.len() < 1000);
+        let fall: Vec<[f64; 2]> = pts.iter().copied().filter(|p| p[0] < 49.5).collect();
+        let rise: Vec<[f64; 2]> = pts.iter().copied().filter(|p| p[0] > 50.5).collect();
+        assert!(
+            fall.windows(2).all(|w| w[1][1] <= w[0][1]),
+            "the fall zig-zags"
+        );
+        assert!(
+            rise.windows(2).all(|w| w[1][1] >= w[0][1]),
+            "the rise zig-zags"
+        );
     }
 
     #[test]

@@ -586,7 +586,8 @@ fn viridis(t: f64) -> Color32 {
 }
 
 fn small_plot(id: &str, w: f32, h: f32) -> Plot<'static> {
-    Plot::new(id.to_string())
+    // Ticks that follow the grid step on both axes (the interval's times, the values).
+    crate::plot_axes::with_ticks(Plot::new(id.to_string()))
         .width(w)
         .height(h)
         .allow_drag(false)
@@ -728,7 +729,7 @@ fn section(ui: &mut Ui, view: &InspectorView<'_>, w: f32, h: f32) {
     let from = [x[2], x[3]];
     let to = [ins.predicted_end()[0], ins.predicted_end()[1]];
     let name = view.machine.unactuated()[0].name;
-    Plot::new("inspector section")
+    crate::plot_axes::with_ticks(Plot::new("inspector section"))
         .width(w)
         .height(h)
         .allow_drag(false)

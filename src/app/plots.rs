@@ -676,6 +676,16 @@ pub fn time_plots(ui: &mut Ui, view: &TimePlots<'_>, axis: &mut TimeAxis) {
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |x, y| {
                         (x.0.min(y.0), x.1.max(y.1))
                     });
+                // The inputs applied are saturated at the limit; a member's predicted
+                // input may be far beyond it: the range stops at three times the limit,
+                // so the limit lines keep their labels (+-10) after a click in the
+                // inspector.
+                let cap = 3.0 * limits.input;
+                let (a, b) = if cap.is_finite() && cap > 0.0 {
+                    (a.max(-cap), b.min(cap))
+                } else {
+                    (a, b)
+                };
                 let y = span(a, b, 0.02 * limits.input);
                 let hlines = [-limits.input, limits.input]
                     .into_iter()

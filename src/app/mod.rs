@@ -1153,7 +1153,7 @@ impl PendulabApp {
     }
 
     /// Presentation mode: the preset's name and description as a caption, the scene
-    /// and two plots, the time and status; Esc leaves.
+    /// beside its key plots, the time and status; Esc leaves.
     fn presentation_ui(&mut self, ui: &mut egui::Ui, marks: &views::Marks) -> Vec<Request> {
         let mut out = Vec::new();
         egui::CentralPanel::default()

@@ -281,7 +281,7 @@ pub fn top_bar(
                 (
                     "Present",
                     Action::Present,
-                    "Full screen: the scene and two plots, large (Esc leaves)",
+                    "Full screen: the machine large beside its key plots (Esc leaves)",
                 ),
                 ("?", Action::Keys, "Every key"),
             ];

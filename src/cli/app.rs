@@ -21,7 +21,7 @@ pub struct AppArgs {
     /// Speed: a multiple of real time in [0.1, 10], or `max`.
     #[arg(long, value_name = "X", allow_hyphen_values = true)]
     pub speed: Option<String>,
-    /// Open in presentation mode: full screen, the scene and two plots, large type
+    /// Open in presentation mode: full screen, the machine large beside its key plots, large type
     /// (F5 or Esc leaves it).
     #[arg(long)]
     pub present: bool,

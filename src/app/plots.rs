@@ -83,6 +83,20 @@ pub struct TimeAxis {
     pub hover: Option<f64>,
 }
 
+/// The input plot's range for traces spanning `[a, b]` under input limit `limit`: the
+/// inputs applied are saturated at the limit, a member's predicted input may be far
+/// beyond it, so the range stops at three times the limit and the limit lines keep their
+/// labels (+-10) after a click in the inspector.
+fn input_range(a: f64, b: f64, limit: f64) -> (f64, f64) {
+    let cap = 3.0 * limit;
+    let (a, b) = if cap.is_finite() && cap > 0.0 && a <= cap && b >= -cap {
+        (a.max(-cap), b.min(cap))
+    } else {
+        (a, b)
+    };
+    span(a, b, 0.02 * limit)
+}
+
 /// The time plots, in the order they are stacked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlotKind {
@@ -676,17 +690,7 @@ pub fn time_plots(ui: &mut Ui, view: &TimePlots<'_>, axis: &mut TimeAxis) {
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |x, y| {
                         (x.0.min(y.0), x.1.max(y.1))
                     });
-                // The inputs applied are saturated at the limit; a member's predicted
-                // input may be far beyond it: the range stops at three times the limit,
-                // so the limit lines keep their labels (+-10) after a click in the
-                // inspector.
-                let cap = 3.0 * limits.input;
-                let (a, b) = if cap.is_finite() && cap > 0.0 {
-                    (a.max(-cap), b.min(cap))
-                } else {
-                    (a, b)
-                };
-                let y = span(a, b, 0.02 * limits.input);
+                let y = input_range(a, b, limits.input);
                 let hlines = [-limits.input, limits.input]
                     .into_iter()
                     .map(|l| (format!("{} limit +-{}", m.input.name, limits.input), l))
@@ -1100,6 +1104,11 @@ mod tests {
     #[test]
     fn fewer_plots_keep_the_most_telling_in_their_order() {
         assert_eq!(PlotKind::fitting(4), PlotKind::ALL.to_vec());
+        // A member's prediction far beyond the limit leaves the input plot its scale.
+        let (lo, hi) = input_range(-10.0, 4000.0, 10.0);
+        assert!(lo >= -33.0 && hi <= 33.0 && hi >= 10.0, "{lo} {hi}");
+        let (lo, hi) = input_range(-2.0, 3.0, 10.0);
+        assert!(lo <= -2.0 && hi >= 3.0 && hi < 10.0, "{lo} {hi}");
         // A scrubbed moment outside the window is brought into it, in its middle.
         let w = Window::Last(10);
         assert_eq!(w.around(100.0, None), (90.0, 100.0));

@@ -1106,7 +1106,7 @@ mod tests {
         assert_eq!(PlotKind::fitting(4), PlotKind::ALL.to_vec());
         // A member's prediction far beyond the limit leaves the input plot its scale.
         let (lo, hi) = input_range(-10.0, 4000.0, 10.0);
-        assert!(lo >= -33.0 && hi <= 33.0 && hi >= 10.0, "{lo} {hi}");
+        assert!(lo >= -33.0 && (10.0..=33.0).contains(&hi), "{lo} {hi}");
         let (lo, hi) = input_range(-2.0, 3.0, 10.0);
         assert!(lo <= -2.0 && hi >= 3.0 && hi < 10.0, "{lo} {hi}");
         // A scrubbed moment outside the window is brought into it, in its middle.

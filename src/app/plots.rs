@@ -1108,7 +1108,7 @@ mod tests {
         let (lo, hi) = input_range(-10.0, 4000.0, 10.0);
         assert!(lo >= -33.0 && (10.0..=33.0).contains(&hi), "{lo} {hi}");
         let (lo, hi) = input_range(-2.0, 3.0, 10.0);
-        assert!(lo <= -2.0 && hi >= 3.0 && hi < 10.0, "{lo} {hi}");
+        assert!(lo <= -2.0 && (3.0..10.0).contains(&hi), "{lo} {hi}");
         // A scrubbed moment outside the window is brought into it, in its middle.
         let w = Window::Last(10);
         assert_eq!(w.around(100.0, None), (90.0, 100.0));

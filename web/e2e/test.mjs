@@ -285,16 +285,17 @@ test("Copy link (L) keeps the preset, its overrides, play and speed; Shift+L the
     text === base + "#preset=cart-pole-stabilize&set=controller.tau_c%3D0.9&play&speed=0.5",
     `clipboard: ${text.slice(0, 120)}`,
   );
+  // At this moment, before another page takes the focus.
+  await page.keyboard.down("Shift");
+  await page.keyboard.press("KeyL");
+  await page.keyboard.up("Shift");
+  const h = await until(page, "the copy at this moment", (s) => (s.message ?? "").startsWith("copied the link at t ="));
+  const here = await page.evaluate(() => navigator.clipboard.readText());
+  const m = /&until=([0-9.e-]+)/.exec(here);
   const again = await open(text.slice(base.length));
   const t = await state(again);
   check(t.settings === s.settings && t.playing && t.speed === "0.5x", "the copied link opens other settings");
   await again.close();
-  await page.bringToFront();
-  await page.focus("#pendulab");
-  await page.keyboard.press("Shift+L");
-  const h = await until(page, "the copy at this moment", (s) => (s.message ?? "").startsWith("copied the link at t ="));
-  const here = await page.evaluate(() => navigator.clipboard.readText());
-  const m = /&until=([0-9.e-]+)/.exec(here);
   check(m && Math.abs(Number(m[1]) - h.t) < 0.5 && !/&play/.test(here), `at this moment: ${here.slice(0, 160)}`);
   await page.close();
 });

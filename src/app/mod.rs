@@ -1170,7 +1170,8 @@ impl PendulabApp {
                 // time and status, what is changed) heads the column on the right, the
                 // plots under it, the description in what is left.
                 let area = ui.available_rect_before_wrap();
-                let column = layout::presentation(area, 3).plots;
+                let mut body = layout::presentation(area, 3);
+                let column = body.plots;
                 let mut caption = ui.new_child(
                     egui::UiBuilder::new()
                         .max_rect(column)
@@ -1213,7 +1214,6 @@ impl PendulabApp {
                 );
                 // Then the plots (the three of every preset where they fit at their
                 // least height), then the description in what is left.
-                let mut body = layout::presentation(area, 3);
                 let room = (foot - 4.0 - used).max(1.0);
                 body.n_plots = layout::plots_fitting(room, 3);
                 let plots_h = if body.n_plots == 3 {

@@ -462,12 +462,14 @@ fn pycolumns(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
 /// numpy without a copy.
 fn trajectory_columns(py: Python<'_>, m: &MachineSpec, c: Columns) -> PyResult<Py<PyAny>> {
     let d = PyDict::new(py);
+    let names: Vec<String> = c.extra_names().to_vec();
     let Columns {
         t,
         state,
         input,
         reference,
         push,
+        extra,
         ..
     } = c;
     d.set_item("t", PyArray1::from_vec(py, t))?;
@@ -480,6 +482,9 @@ fn trajectory_columns(py: Python<'_>, m: &MachineSpec, c: Columns) -> PyResult<P
         PyArray1::from_vec(py, reference),
     )?;
     d.set_item(m.push_column, PyArray1::from_vec(py, push))?;
+    for (name, col) in names.iter().zip(extra) {
+        d.set_item(name, PyArray1::from_vec(py, col))?;
+    }
     Ok(d.into_any().unbind())
 }
 
@@ -535,8 +540,8 @@ fn run_files(
         no_timing,
         every: record_every,
     };
-    let mut columns = Columns::with_capacity(
-        2 * preset.machine.dof(),
+    let mut columns = Columns::for_layout(
+        pendulab_lab::records::TrajectoryLayout::of(&preset),
         usize::try_from(rows).unwrap_or(usize::MAX),
         record_every,
     );
@@ -586,6 +591,7 @@ fn run_files(
     let m = preset.machine;
     let text = TrajectoryText {
         machine: m,
+        layout: pendulab_lab::records::TrajectoryLayout::of(&preset),
         every: record_every,
     };
     // trajectory.csv is written from the columns when asked for (`Run.files`): the same
@@ -607,6 +613,7 @@ fn run_files(
 #[pyclass(frozen)]
 struct TrajectoryText {
     machine: &'static MachineSpec,
+    layout: pendulab_lab::records::TrajectoryLayout,
     every: u64,
 }
 
@@ -620,11 +627,7 @@ impl TrajectoryText {
         trajectory: Bound<'py, PyDict>,
     ) -> PyResult<Bound<'py, pyo3::types::PyBytes>> {
         let m = self.machine;
-        let mut names = vec!["t".to_string()];
-        names.extend(m.state_names());
-        names.push(m.input.name.to_string());
-        names.push(format!("{}_ref", m.actuated().name));
-        names.push(m.push_column.to_string());
+        let names = self.layout.names().to_vec();
         let mut cols: Vec<Vec<f64>> = Vec::with_capacity(names.len());
         for n in &names {
             let a = trajectory
@@ -633,7 +636,7 @@ impl TrajectoryText {
             cols.push(a.extract::<Vec<f64>>()?);
         }
         let n_state = 2 * m.dof();
-        let mut c = Columns::with_capacity(n_state, 0, self.every);
+        let mut c = Columns::for_layout(self.layout.clone(), 0, self.every);
         let mut it = cols.into_iter();
         c.t = it.next().unwrap_or_default();
         c.state = (0..n_state)
@@ -642,6 +645,7 @@ impl TrajectoryText {
         c.input = it.next().unwrap_or_default();
         c.reference = it.next().unwrap_or_default();
         c.push = it.next().unwrap_or_default();
+        c.extra = it.collect();
         Ok(pyo3::types::PyBytes::new(py, &c.csv(m)))
     }
 }

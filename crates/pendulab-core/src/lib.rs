@@ -13,6 +13,7 @@
 //!   the default is [`family::HermiteBump`];
 //! - [`control`]: the low-dimensional NMPC of Chemori & Alamir ([`control::Nmpc`]);
 //! - [`disturbance`]: impulses, steps and seeded noise;
+//! - [`sensing`]: sensors, actuator and the estimators between the plant and the controller;
 //! - [`simulation`]: plant + controller + disturbances, stepped as plain data;
 //! - [`stats`]: the convergence rule and the median every front end shares;
 //! - [`preset`]: the TOML preset schema, its validation and the shipped presets;
@@ -33,6 +34,7 @@ pub mod model;
 pub mod preset;
 pub mod real;
 pub mod rng;
+pub mod sensing;
 pub mod simulation;
 pub mod stats;
 

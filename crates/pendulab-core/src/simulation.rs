@@ -5,7 +5,8 @@
 use crate::control::{q_norm, wrap_angle, Controller, DecisionReport, Mode, NmpcConfig, Target};
 use crate::disturbance::{Disturbance, DisturbanceKind, Disturbances};
 use crate::family::TrajectoryFamily;
-use crate::model::{eta, Model, State, Vec3, MAX_ETA, MAX_UNACTUATED};
+use crate::model::{eta, Model, State, Vec3, MAX_ETA, MAX_UNACTUATED, STATE_LEN};
+use crate::sensing::{Actuator, Estimator, Seen, Sensors};
 use crate::stats;
 use std::collections::VecDeque;
 
@@ -134,6 +135,8 @@ pub struct TrajectorySample {
     pub reference: f64,
     /// External torque on the first unactuated joint (N m).
     pub push: f64,
+    /// What the controller saw (with sensors, an actuator or an estimator set).
+    pub seen: Option<Seen>,
 }
 
 /// One point of the Poincare section: the state at a decision instant `t_k`.
@@ -295,6 +298,51 @@ pub struct Setup {
     pub duration: f64,
     /// How the section is scored.
     pub section: SectionRule,
+    /// Sensors, actuator and estimator between plant and controller (none: the
+    /// controller sees the exact state and its input reaches the plant as it is).
+    pub sensing: Option<SensingLoop>,
+}
+
+/// Sensors, actuator and estimator at run time.
+#[derive(Clone)]
+pub struct SensingLoop {
+    /// The sensors (none: the estimator is handed the true state).
+    pub sensors: Option<Sensors>,
+    /// The actuator (none: the command is the input).
+    pub actuator: Option<Actuator>,
+    /// The estimator.
+    pub estimator: Estimator,
+}
+
+/// The estimate's error over a run, kept as it goes.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EstimationStats {
+    /// Sum of squared errors per state entry.
+    pub sum_sq: [f64; STATE_LEN],
+    /// Largest absolute error per state entry.
+    pub max: [f64; STATE_LEN],
+    /// Plant steps counted.
+    pub count: u64,
+}
+
+impl EstimationStats {
+    fn add(&mut self, estimate: &State, truth: &State) {
+        for i in 0..STATE_LEN {
+            let e = estimate[i] - truth[i];
+            self.sum_sq[i] += e * e;
+            self.max[i] = self.max[i].max(e.abs());
+        }
+        self.count += 1;
+    }
+
+    /// Root mean square error of entry `i`.
+    pub fn rms(&self, i: usize) -> f64 {
+        if self.count == 0 {
+            0.0
+        } else {
+            (self.sum_sq[i] / self.count as f64).sqrt()
+        }
+    }
 }
 
 /// Which NMPC decisions a simulation captures for the inspector (see
@@ -371,6 +419,9 @@ pub struct Simulation {
     switch_count: u64,
     capture: Capture,
     captured: Option<CapturedDecision>,
+    sensing: Option<Box<SensingLoop>>,
+    seen: Option<Seen>,
+    estimation: EstimationStats,
 }
 
 impl Simulation {
@@ -425,7 +476,25 @@ impl Simulation {
             switch_count: 0,
             capture: Capture::Off,
             captured: None,
+            sensing: setup.sensing.map(Box::new),
+            seen: None,
+            estimation: EstimationStats::default(),
         }
+    }
+
+    /// What the controller saw at the last plant step (with sensing set).
+    pub fn seen(&self) -> Option<&Seen> {
+        self.seen.as_ref()
+    }
+
+    /// The sensors, actuator and estimator, if set.
+    pub fn sensing(&self) -> Option<&SensingLoop> {
+        self.sensing.as_deref()
+    }
+
+    /// The estimate's error so far (with sensing set).
+    pub fn estimation(&self) -> Option<&EstimationStats> {
+        self.sensing.as_ref().map(|_| &self.estimation)
     }
 
     /// The swing-up's switches so far (the first [`MAX_SWITCHES`]).
@@ -594,9 +663,21 @@ impl Simulation {
             self.end(RunStatus::Completed);
             return;
         }
+        let step = self.step_index;
+        let believed = match self.sensing.as_deref_mut() {
+            None => self.state,
+            Some(s) => {
+                let arrived = s.sensors.as_mut().is_some_and(|x| x.step(step, &self.state));
+                let est = s
+                    .estimator
+                    .estimate(step, &self.state, s.sensors.as_ref(), arrived);
+                self.estimation.add(&est, &self.state);
+                est
+            }
+        };
         let measured = self
             .disturbances
-            .measure(&self.state, t, 2 * self.plant.dof());
+            .measure(&believed, t, 2 * self.plant.dof());
 
         if let Some(to) = self.controller.update(&measured) {
             self.switch_count += 1;
@@ -702,7 +783,24 @@ impl Simulation {
             return;
         }
         let lim = self.limits.input;
-        let input = (demand + self.disturbances.force_noise(t)).clamp(-lim, lim);
+        let applied = match self.sensing.as_deref_mut() {
+            None => demand,
+            Some(s) => {
+                let mut command = demand.clamp(-lim, lim);
+                if let Some(a) = &s.actuator {
+                    command = a.quantise(command).clamp(-lim, lim);
+                }
+                s.estimator.applied(command);
+                let u = s.actuator.as_mut().map_or(command, |a| a.step(command));
+                self.seen = Some(Seen {
+                    measured: s.sensors.as_ref().map_or(self.state, |x| *x.measurement()),
+                    estimate: believed,
+                    command,
+                });
+                u
+            }
+        };
+        let input = (applied + self.disturbances.force_noise(t)).clamp(-lim, lim);
         let push = self.disturbances.torque(t) + self.user_torque;
         if out.wants_trajectory() {
             let reference = self
@@ -715,6 +813,7 @@ impl Simulation {
                 input,
                 reference,
                 push,
+                seen: self.seen,
             });
         }
         self.peaks.input = self.peaks.input.max(input.abs());
@@ -833,6 +932,19 @@ pub struct Summary {
     pub switch_count: u64,
     /// The LQR in force, if one runs: its gain and closed-loop eigenvalues.
     pub lqr: Option<LqrSummary>,
+    /// The estimate's errors, with sensing set.
+    pub estimation: Option<EstimationSummary>,
+}
+
+/// The estimate's errors over a run (estimate minus truth, every plant step).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EstimationSummary {
+    /// The estimator's kind.
+    pub kind: &'static str,
+    /// Root mean square error per state entry (CSV order, `2 dof` entries).
+    pub rms: Vec<f64>,
+    /// Largest absolute error per state entry.
+    pub max: Vec<f64>,
 }
 
 /// The LQR's figures in a summary.
@@ -899,6 +1011,15 @@ impl Summary {
             switches: sim.switches.clone(),
             switch_count: sim.switch_count,
             lqr: sim.controller.lqr().map(LqrSummary::of),
+            estimation: sim.sensing.as_ref().map(|s| {
+                let n = 2 * sim.plant.dof();
+                let e = &sim.estimation;
+                EstimationSummary {
+                    kind: s.estimator.kind().name(),
+                    rms: (0..n).map(|i| e.rms(i)).collect(),
+                    max: e.max[..n].to_vec(),
+                }
+            }),
         }
     }
 }

@@ -35,6 +35,101 @@ pub fn trajectory_header(m: &MachineSpec) -> String {
     )
 }
 
+/// The columns of a run's `trajectory.csv`: the machine's, and, with sensing set, the
+/// measured quantities (`<quantity>_meas`), the estimate (`<state>_est`) and, with an
+/// actuator, the command (`<input>_cmd`), in that order after the machine's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryLayout {
+    /// State entries (`2 dof`).
+    pub n_state: usize,
+    /// The measured state entries (CSV order).
+    pub measured: Vec<usize>,
+    /// Are the estimate's columns written?
+    pub estimate: bool,
+    /// Is the command's column written?
+    pub command: bool,
+    names: Vec<String>,
+}
+
+impl TrajectoryLayout {
+    /// The columns of a run of `preset`.
+    pub fn of(preset: &pendulab_core::Preset) -> Self {
+        let m = preset.machine;
+        let s = &preset.sensing;
+        let measured: Vec<usize> = s
+            .sensors
+            .as_ref()
+            .map(|c| c.measured().collect())
+            .unwrap_or_default();
+        let estimate = s.is_set();
+        let command = s.actuator.is_some();
+        let states = m.state_names();
+        let mut names = vec!["t".to_string()];
+        names.extend(states.iter().cloned());
+        names.push(m.input.name.to_string());
+        names.push(format!("{}_ref", m.actuated().name));
+        names.push(m.push_column.to_string());
+        names.extend(measured.iter().map(|&i| format!("{}_meas", states[i])));
+        if estimate {
+            names.extend(states.iter().map(|n| format!("{n}_est")));
+        }
+        if command {
+            names.push(format!("{}_cmd", m.input.name));
+        }
+        Self {
+            n_state: 2 * m.dof(),
+            measured,
+            estimate,
+            command,
+            names,
+        }
+    }
+
+    /// The column names, in order.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The header line (no newline).
+    pub fn header(&self) -> String {
+        self.names.join(",")
+    }
+
+    /// Does this layout have columns past the machine's?
+    pub fn has_extra(&self) -> bool {
+        self.estimate || self.command || !self.measured.is_empty()
+    }
+
+    /// The values of the extra columns of sample `s`, in order (none without sensing).
+    pub fn extra_values<'a>(&'a self, s: &'a TrajectorySample) -> impl Iterator<Item = f64> + 'a {
+        let seen = s.seen.unwrap_or_default();
+        let meas = self.measured.iter().map(move |&i| seen.measured[i]);
+        let est = (0..if self.estimate { self.n_state } else { 0 }).map(move |i| seen.estimate[i]);
+        let cmd = self.command.then_some(seen.command).into_iter();
+        meas.chain(est).chain(cmd)
+    }
+
+    /// One `trajectory.csv` row.
+    pub fn row(&self, row: &mut Row, s: &TrajectorySample) {
+        row.float(s.t);
+        for v in &s.state.as_slice()[..self.n_state] {
+            row.sep();
+            row.float(*v);
+        }
+        for v in [s.input, s.reference, s.push] {
+            row.sep();
+            row.float(v);
+        }
+        if self.has_extra() {
+            for v in self.extra_values(s) {
+                row.sep();
+                row.float(v);
+            }
+        }
+        row.end();
+    }
+}
+
 /// Header of `section.csv` with `n_params` parameter columns.
 pub fn section_header(m: &MachineSpec, n_params: usize) -> String {
     let mut cols = vec!["k".to_string(), "t".to_string()];
@@ -107,6 +202,14 @@ impl Row {
         self.buf.push(b'\n');
     }
 
+    /// Take back the line's end (to append more columns to it).
+    #[inline]
+    pub fn unend(&mut self) {
+        if self.buf.last() == Some(&b'\n') {
+            self.buf.pop();
+        }
+    }
+
     /// The text so far.
     pub fn bytes(&self) -> &[u8] {
         &self.buf
@@ -118,7 +221,7 @@ impl Row {
     }
 }
 
-/// One `trajectory.csv` row.
+/// One `trajectory.csv` row of the machine's columns.
 pub fn trajectory_row(row: &mut Row, s: &TrajectorySample, n_state: usize) {
     row.float(s.t);
     for v in &s.state.as_slice()[..n_state] {
@@ -248,6 +351,20 @@ pub fn summary_json(
                 "eigenvalues": l.eigenvalues.iter().map(|e| [e.0, e.1]).collect::<Vec<_>>(),
                 "riccati_residual": l.residual,
             }),
+        );
+    }
+    if let Some(e) = &summary.estimation {
+        let names = m.state_names();
+        let by_name = |v: &[f64]| {
+            let mut map = Map::new();
+            for (n, x) in names.iter().zip(v) {
+                map.insert(n.clone(), finite(*x));
+            }
+            Value::Object(map)
+        };
+        o.insert(
+            "estimation".into(),
+            json!({ "kind": e.kind, "rms": by_name(&e.rms), "max": by_name(&e.max) }),
         );
     }
     o.insert("warnings".into(), json!(warnings));

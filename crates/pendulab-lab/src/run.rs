@@ -70,7 +70,8 @@ pub fn simulate_files_with(
         set.path(&name("trajectory.csv")),
         set.path(&name("section.csv")),
     ];
-    let mut sink = CsvSink::new(m, np, opts, files, paths);
+    let layout = crate::records::TrajectoryLayout::of(preset);
+    let mut sink = CsvSink::new(m, layout, np, opts, files, paths);
     let mut sim = preset.build();
     if let Some(c) = controller {
         sim.controller = c;
@@ -104,6 +105,11 @@ pub struct Columns {
     pub reference: Vec<f64>,
     /// The external torque on the first unactuated joint.
     pub push: Vec<f64>,
+    /// The columns past the machine's (measured, estimate, command), named by
+    /// `layout`.
+    pub extra: Vec<Vec<f64>>,
+    /// The file's columns (`None`: the machine's only).
+    pub layout: Option<crate::records::TrajectoryLayout>,
 }
 
 impl Columns {
@@ -120,7 +126,25 @@ impl Columns {
             input: col(),
             reference: col(),
             push: col(),
+            extra: Vec::new(),
+            layout: None,
         }
+    }
+
+    /// Columns of `layout` with room for `rows` rows.
+    pub fn for_layout(layout: crate::records::TrajectoryLayout, rows: usize, every: u64) -> Self {
+        let mut c = Self::with_capacity(layout.n_state, rows, every);
+        let extra = layout.names().len() - (layout.n_state + 4);
+        c.extra = (0..extra).map(|_| Vec::with_capacity(rows)).collect();
+        c.layout = Some(layout);
+        c
+    }
+
+    /// The names of the columns past the machine's.
+    pub fn extra_names(&self) -> &[String] {
+        self.layout
+            .as_ref()
+            .map_or(&[], |l| &l.names()[l.n_state + 4..])
     }
 
     /// Rows kept.
@@ -145,18 +169,32 @@ impl Columns {
             input: self.input[i],
             reference: self.reference[i],
             push: self.push[i],
+            seen: None,
         }
     }
 
     /// `trajectory.csv` of these rows, byte for byte the file `pendulab run` writes.
     pub fn csv(&self, m: &pendulab_core::machine::MachineSpec) -> Vec<u8> {
         let mut row = crate::records::Row::default();
-        let mut out = crate::records::trajectory_header(m).into_bytes();
+        let header = match &self.layout {
+            Some(l) => l.header(),
+            None => crate::records::trajectory_header(m),
+        };
+        let mut out = header.into_bytes();
         out.push(b'\n');
-        out.reserve(self.len() * 16 * (self.n_state + 4));
+        out.reserve(self.len() * 16 * (self.n_state + 4 + self.extra.len()));
         for i in 0..self.len() {
             row.clear();
             crate::records::trajectory_row(&mut row, &self.row(i), self.n_state);
+            if !self.extra.is_empty() {
+                // The row's newline goes after the extra columns.
+                row.unend();
+                for c in &self.extra {
+                    row.sep();
+                    row.float(c[i]);
+                }
+                row.end();
+            }
             out.extend_from_slice(row.bytes());
         }
         out
@@ -179,6 +217,11 @@ impl RecordSink for Columns {
             self.input.push(s.input);
             self.reference.push(s.reference);
             self.push.push(s.push);
+            if let Some(l) = &self.layout {
+                for (c, v) in self.extra.iter_mut().zip(l.extra_values(s)) {
+                    c.push(v);
+                }
+            }
         }
     }
 
@@ -186,13 +229,14 @@ impl RecordSink for Columns {
 }
 
 /// The rows a run of `preset` keeps at every `every`-th plant step, and the bytes of
-/// their numpy columns (`t`, the state, input, reference, push: 8 bytes each).
+/// their numpy columns (`t`, the state, input, reference, push and any measured,
+/// estimate and command columns: 8 bytes each).
 pub fn trajectory_size(preset: &Preset, every: u64) -> (u64, u64) {
     let steps = (preset.simulation.duration / preset.simulation.dt)
         .round()
         .max(0.0) as u64;
     let rows = steps / every.max(1) + 1;
-    let columns = 2 * preset.machine.dof() as u64 + 4;
+    let columns = crate::records::TrajectoryLayout::of(preset).names().len() as u64;
     (rows, rows.saturating_mul(columns).saturating_mul(8))
 }
 

@@ -29,7 +29,13 @@ use crate::disturbance::Disturbance;
 use crate::family::{self, TrajectoryFamily};
 use crate::machine::{self, CoordKind, MachineSpec, SwingDefaults};
 use crate::model::{Model, State, MAX_DOF, MAX_ETA};
-use crate::simulation::{BoundKind, Limits, SectionRule, Setup, Simulation};
+use crate::sensing::estimator::Prior;
+use crate::sensing::{Actuator, Estimator, EstimatorKind, SensingConfig, Sensors};
+use crate::simulation::{BoundKind, Limits, SectionRule, SensingLoop, Setup, Simulation};
+
+/// A filter's prior variance on every state entry before its first sample: wide
+/// against any sensor's noise, so the first samples decide.
+pub const PRIOR_VARIANCE: f64 = 1.0;
 use thiserror::Error;
 
 /// Everything that can be wrong with a preset.
@@ -124,6 +130,9 @@ pub struct Preset {
     pub simulation: SimulationConfig,
     /// Disturbances.
     pub disturbances: Vec<Disturbance>,
+    /// `[sensors]`, `[actuator]`, `[estimator]` (none set: the controller sees the
+    /// exact state and its input reaches the plant as it is).
+    pub sensing: SensingConfig,
 }
 
 impl Default for Preset {
@@ -150,6 +159,7 @@ impl Preset {
             start_time: 0.0,
             simulation: SimulationConfig::default(),
             disturbances: Vec::new(),
+            sensing: SensingConfig::default(),
         }
     }
 
@@ -597,6 +607,62 @@ impl Preset {
             start: self.start_time,
             duration: self.simulation.duration,
             section: self.section_rule(),
+            sensing: self.sensing_loop(),
+        })
+    }
+
+    /// The sensors, actuator and estimator at run time (the preset must be valid).
+    pub fn sensing_loop(&self) -> Option<SensingLoop> {
+        let s = &self.sensing;
+        if !s.is_set() {
+            return None;
+        }
+        let dt = self.simulation.dt;
+        let n = 2 * self.machine.dof();
+        let sensors = s.sensors.map(|c| Sensors::new(c, dt, &self.initial));
+        let actuator = s.actuator.as_ref().map(|a| Actuator::new(a, dt));
+        let config = s.sensors.unwrap_or_default();
+        let kind = s.estimator_kind();
+        let mut estimator = match kind {
+            EstimatorKind::Exact => Estimator::exact(),
+            EstimatorKind::Difference => Estimator::difference(
+                &config,
+                n,
+                dt,
+                s.estimator.as_ref().map_or(50.0, |e| e.cutoff),
+            ),
+            EstimatorKind::Kalman | EstimatorKind::Ekf => {
+                let x_f = self.lqr_target_state();
+                let model = self.controller_model();
+                let linear = (kind == EstimatorKind::Kalman).then(|| {
+                    let u_f = crate::control::equilibrium_input(model.as_ref(), &x_f)
+                        .expect("validated presets have an equilibrium at a Kalman filter's target");
+                    (x_f, u_f)
+                });
+                let mut variance = [0.0; crate::model::STATE_LEN];
+                for v in variance.iter_mut().take(n) {
+                    *v = PRIOR_VARIANCE;
+                }
+                Estimator::filter(
+                    model,
+                    linear,
+                    &config,
+                    dt,
+                    &s.process_noise(n),
+                    Prior {
+                        mean: x_f,
+                        variance,
+                    },
+                )
+            }
+        };
+        if let Some(a) = &s.actuator {
+            estimator = estimator.with_command_delay(crate::sensing::steps(a.delay, dt));
+        }
+        Some(SensingLoop {
+            sensors,
+            actuator,
+            estimator,
         })
     }
 

@@ -7,6 +7,7 @@ use crate::control::Target;
 use crate::disturbance::Disturbance;
 use crate::machine::{self, MachineSpec};
 use crate::model::State;
+use crate::sensing::{ActuatorConfig, Channel, EstimatorConfig, EstimatorKind, SensorsConfig};
 use serde::{Deserialize, Serialize};
 
 /// Which controller runs.
@@ -181,6 +182,9 @@ const TABLES: &[&str] = &[
     "initial",
     "simulation",
     "disturbance",
+    "sensors",
+    "actuator",
+    "estimator",
 ];
 
 /// Line and column (1-based) of byte offset `at` in `text`.
@@ -464,7 +468,187 @@ pub fn parse(text: &str, source: &str, overrides: &[String]) -> Result<Preset, P
     if let Some(list) = root.remove("disturbance") {
         preset.disturbances = ctx.typed::<Vec<Disturbance>>("disturbance", list)?;
     }
+    if root.contains_key("sensors") {
+        let t = table_of(&ctx, &mut root, "sensors")?;
+        preset.sensing.sensors = Some(parse_sensors(&ctx, machine, &t)?);
+    }
+    if root.contains_key("actuator") {
+        let t = table_of(&ctx, &mut root, "actuator")?;
+        let mut a = ActuatorConfig::default();
+        for (k, v) in &t {
+            let field = match k.as_str() {
+                "lag" => &mut a.lag,
+                "delay" => &mut a.delay,
+                "resolution" => &mut a.resolution,
+                _ => {
+                    return Err(ctx.field(
+                        "actuator",
+                        k,
+                        "unknown field; [actuator] has lag, delay, resolution".into(),
+                    ))
+                }
+            };
+            *field = ctx.number("actuator", k, v)?;
+        }
+        preset.sensing.actuator = Some(a);
+    }
+    if root.contains_key("estimator") {
+        let t = table_of(&ctx, &mut root, "estimator")?;
+        let mut e = EstimatorConfig::default();
+        if preset.sensing.sensors.is_none() {
+            e.kind = EstimatorKind::Exact;
+        }
+        for (k, v) in &t {
+            match k.as_str() {
+                "kind" => {
+                    let words = EstimatorKind::ALL.map(|k| k.name());
+                    e.kind = v
+                        .as_str()
+                        .and_then(EstimatorKind::by_name)
+                        .ok_or_else(|| {
+                            ctx.field(
+                                "estimator",
+                                k,
+                                format!(
+                                    "expected one of {}, found {v}",
+                                    words.map(|w| format!("\"{w}\"")).join(", ")
+                                ),
+                            )
+                        })?;
+                }
+                "cutoff" => e.cutoff = ctx.number("estimator", k, v)?,
+                "process_noise" => {
+                    e.process_noise = match v {
+                        toml::Value::Array(items) => items
+                            .iter()
+                            .map(|x| ctx.number("estimator", k, x))
+                            .collect::<Result<_, _>>()?,
+                        x => vec![ctx.number("estimator", k, x)?],
+                    }
+                }
+                _ => {
+                    return Err(ctx.field(
+                        "estimator",
+                        k,
+                        "unknown field; [estimator] has kind, cutoff, process_noise".into(),
+                    ))
+                }
+            }
+        }
+        preset.sensing.estimator = Some(e);
+    }
     Ok(preset)
+}
+
+/// `[sensors]`: `rate`, `delay`, `seed` and a table per measured quantity (a state
+/// entry's name: `theta`, `theta_dot`) with `resolution` and `noise`.
+fn parse_sensors(
+    ctx: &Ctx<'_>,
+    machine: &MachineSpec,
+    t: &toml::Table,
+) -> Result<SensorsConfig, PresetError> {
+    let names = machine.state_names();
+    let mut c = SensorsConfig::default();
+    for (k, v) in t {
+        match k.as_str() {
+            "rate" => c.rate = Some(ctx.number("sensors", k, v)?),
+            "delay" => c.delay = ctx.number("sensors", k, v)?,
+            "seed" => {
+                c.seed = match v {
+                    toml::Value::Integer(i) if *i >= 0 => *i as u64,
+                    other => {
+                        return Err(ctx.field(
+                            "sensors",
+                            k,
+                            format!("expected a whole number >= 0, found {other}"),
+                        ))
+                    }
+                }
+            }
+            name => {
+                let Some(i) = names.iter().position(|n| n == name) else {
+                    return Err(ctx.field(
+                        "sensors",
+                        k,
+                        format!(
+                            "unknown field; [sensors] has rate, delay, seed and a table per measured quantity of machine `{}`: {}",
+                            machine.id,
+                            crate::fmt::list(&names)
+                        ),
+                    ));
+                };
+                let table = format!("sensors.{name}");
+                let toml::Value::Table(ch) = v else {
+                    return Err(ctx.field(
+                        "sensors",
+                        k,
+                        format!("expected a table {{ resolution, noise }}, found {}", v.type_str()),
+                    ));
+                };
+                let mut channel = Channel {
+                    resolution: 0.0,
+                    noise: 0.0,
+                };
+                for (f, x) in ch {
+                    let slot = match f.as_str() {
+                        "resolution" => &mut channel.resolution,
+                        "noise" => &mut channel.noise,
+                        _ => {
+                            return Err(ctx.field(
+                                &table,
+                                f,
+                                "unknown field; a sensor has resolution, noise".into(),
+                            ))
+                        }
+                    };
+                    *slot = ctx.number(&table, f, x)?;
+                }
+                c.channels[i] = Some(channel);
+            }
+        }
+    }
+    Ok(c)
+}
+
+/// The sensing tables as TOML (those that are set).
+fn sensing_tables(p: &Preset, root: &mut toml::Table) {
+    let s = &p.sensing;
+    if let Some(c) = &s.sensors {
+        let mut t = toml::Table::new();
+        if let Some(r) = c.rate {
+            t.insert("rate".into(), float(r));
+        }
+        t.insert("delay".into(), float(c.delay));
+        t.insert("seed".into(), toml::Value::Integer(c.seed.min(i64::MAX as u64) as i64));
+        for (name, ch) in p.machine.state_names().iter().zip(&c.channels) {
+            if let Some(ch) = ch {
+                let mut x = toml::Table::new();
+                x.insert("resolution".into(), float(ch.resolution));
+                x.insert("noise".into(), float(ch.noise));
+                t.insert(name.clone(), toml::Value::Table(x));
+            }
+        }
+        root.insert("sensors".into(), toml::Value::Table(t));
+    }
+    if let Some(a) = &s.actuator {
+        let mut t = toml::Table::new();
+        t.insert("lag".into(), float(a.lag));
+        t.insert("delay".into(), float(a.delay));
+        t.insert("resolution".into(), float(a.resolution));
+        root.insert("actuator".into(), toml::Value::Table(t));
+    }
+    if let Some(e) = &s.estimator {
+        let mut t = toml::Table::new();
+        t.insert("kind".into(), toml::Value::String(e.kind.name().into()));
+        t.insert("cutoff".into(), float(e.cutoff));
+        if !e.process_noise.is_empty() {
+            t.insert(
+                "process_noise".into(),
+                toml::Value::Array(e.process_noise.iter().map(|v| float(*v)).collect()),
+            );
+        }
+        root.insert("estimator".into(), toml::Value::Table(t));
+    }
 }
 
 /// A number as TOML, keeping integers-valued floats floats.
@@ -514,6 +698,7 @@ pub fn to_toml(p: &Preset) -> String {
             toml::Value::try_from(&p.disturbances).expect("disturbances serialise"),
         );
     }
+    sensing_tables(p, &mut root);
     toml::to_string(&root).expect("a preset always serialises")
 }
 

@@ -1,4 +1,5 @@
-//! Every field of `[controller]` and `[simulation]` described once, as the plant's
+//! Every field of `[controller]`, `[simulation]`, `[sensors]`, `[actuator]` and
+//! `[estimator]` described once (a sensor's own fields in [`CHANNEL_FIELDS`]), as the plant's
 //! parameters are in [`crate::machine::MachineSpec`]: its key, the label the app shows,
 //! its unit, the values it takes, the rule beyond its range, what it is, which
 //! controllers read it and when a change acts. Validation checks the ranges from here,
@@ -22,6 +23,8 @@ pub enum Uses {
     Lqr,
     /// The energy swing-up.
     SwingUp,
+    /// Runs with sensors, an actuator or an estimator set.
+    Sensing,
 }
 
 impl Uses {
@@ -33,6 +36,7 @@ impl Uses {
             Self::Nmpc => preset.uses_nmpc(),
             Self::Lqr => preset.uses_lqr(),
             Self::SwingUp => preset.controller.kind == ControllerKind::SwingUp,
+            Self::Sensing => preset.sensing.is_set(),
         }
     }
 
@@ -44,6 +48,7 @@ impl Uses {
             Self::Nmpc => "nmpc (and a swing-up caught by it)",
             Self::Lqr => "lqr (and a swing-up caught by it)",
             Self::SwingUp => "swing-up",
+            Self::Sensing => "runs with [sensors], [actuator] or [estimator]",
         }
     }
 }
@@ -70,6 +75,8 @@ pub enum Unit {
     Actuated,
     /// The actuated coordinate's per second squared.
     ActuatedPerS2,
+    /// The input's (`N` or `N m`).
+    Input,
 }
 
 impl Unit {
@@ -80,6 +87,7 @@ impl Unit {
             Self::Of(u) => u.to_string(),
             Self::Actuated => m.actuated().unit().to_string(),
             Self::ActuatedPerS2 => format!("{}/s^2", m.actuated().unit()),
+            Self::Input => m.input.unit.to_string(),
         }
     }
 
@@ -90,6 +98,7 @@ impl Unit {
             Self::Of(u) => u,
             Self::Actuated => "the actuated coordinate's unit",
             Self::ActuatedPerS2 => "the actuated unit per s^2",
+            Self::Input => "the input's unit",
         }
     }
 }
@@ -360,6 +369,63 @@ fn set_whole(field: &mut usize, v: Value) {
         *field = x as usize;
     }
 }
+
+/// The words of [`crate::sensing::EstimatorKind::ALL`].
+const ESTIMATORS: &[&str] = &["exact", "difference", "kalman", "ekf"];
+
+/// `[sensors]` of a preset, made if absent.
+fn sensors(p: &mut Preset) -> &mut crate::sensing::SensorsConfig {
+    p.sensing.sensors.get_or_insert_with(Default::default)
+}
+
+/// `[actuator]` of a preset, made if absent.
+fn actuator(p: &mut Preset) -> &mut crate::sensing::ActuatorConfig {
+    p.sensing.actuator.get_or_insert_with(Default::default)
+}
+
+/// `[estimator]` of a preset, made if absent (with the kind in force).
+fn estimator(p: &mut Preset) -> &mut crate::sensing::EstimatorConfig {
+    let kind = p.sensing.estimator_kind();
+    p.sensing
+        .estimator
+        .get_or_insert_with(|| crate::sensing::EstimatorConfig {
+            kind,
+            ..Default::default()
+        })
+}
+
+/// A field of a table that may be absent: its value, or `Unset`.
+fn maybe<T>(table: Option<&T>, f: impl Fn(&T) -> f64) -> Value {
+    table.map_or(Value::Unset, |t| num(f(t)))
+}
+
+/// One field of a sensor (`[sensors.<quantity>]`), described once for every quantity.
+pub struct ChannelField {
+    /// The field's name in the table.
+    pub name: &'static str,
+    /// The label in the app.
+    pub label: &'static str,
+    /// Its range (in the quantity's unit).
+    pub domain: Domain,
+    /// What it is.
+    pub help: &'static str,
+}
+
+/// The fields of a sensor.
+pub static CHANNEL_FIELDS: &[ChannelField] = &[
+    ChannelField {
+        name: "resolution",
+        label: "resolution",
+        domain: closed(0.0, 1e3),
+        help: "Quantisation step in the quantity's unit (an encoder's 2 pi / counts; 0: none): a sample is resolution * round(value / resolution).",
+    },
+    ChannelField {
+        name: "noise",
+        label: "noise",
+        domain: closed(0.0, 1e3),
+        help: "Standard deviation of the Gaussian noise added before quantisation, in the quantity's unit (0: none).",
+    },
+];
 
 /// The words of [`ControllerKind::ALL`].
 const KINDS: &[&str] = &["nmpc", "lqr", "swing-up", "none"];
@@ -774,6 +840,208 @@ pub static SETTINGS: &[Setting] = &[
         widget: Widget::None,
         get: |p| num(p.simulation.tolerance),
         set: |p, v| set_num(&mut p.simulation.tolerance, v),
+    },    Setting {
+        key: "sensors.rate",
+        label: "sample period",
+        unit: Unit::Of("s"),
+        domain: open(0.0, 1.0),
+        rule: "a whole number of plant steps, at most 100000",
+        default: "dt",
+        help: "Sensors sample every this many seconds (a whole number of plant steps). A preset with [sensors] has its state measured by a table [sensors.<quantity>] per measured quantity (theta, theta_dot, ...) with resolution and noise; an unlisted quantity is not measured.",
+        uses: Uses::Sensing,
+        acts: Acts::Now,
+        widget: Widget::Text,
+        get: |p| {
+            let dt = p.simulation.dt;
+            maybe(p.sensing.sensors.as_ref(), |s| s.rate.unwrap_or(dt))
+        },
+        set: |p, v| match v {
+            Value::Unset => {
+                if let Some(s) = &mut p.sensing.sensors {
+                    s.rate = None;
+                }
+            }
+            v => {
+                if let Some(x) = v.number() {
+                    let dt = p.simulation.dt;
+                    let s = sensors(p);
+                    if s.rate.unwrap_or(dt) != x {
+                        s.rate = Some(x);
+                    }
+                }
+            }
+        },
+    },
+    Setting {
+        key: "sensors.delay",
+        label: "sensor delay",
+        unit: Unit::Of("s"),
+        domain: closed(0.0, 1.0),
+        rule: "a whole number of plant steps, at most 100000",
+        default: "0",
+        help: "The controller has at t the sample taken at the latest sample instant at or before t - delay.",
+        uses: Uses::Sensing,
+        acts: Acts::Now,
+        widget: Widget::Text,
+        get: |p| maybe(p.sensing.sensors.as_ref(), |s| s.delay),
+        set: |p, v| {
+            if let Some(x) = v.number() {
+                sensors(p).delay = x;
+            }
+        },
+    },
+    Setting {
+        key: "sensors.seed",
+        label: "sensor seed",
+        unit: Unit::None,
+        domain: Domain::Whole {
+            lo: 0,
+            hi: i64::MAX as u64,
+        },
+        rule: "",
+        default: "1",
+        help: "Seed of the sensors' own noise (the disturbances' draws do not change with it).",
+        uses: Uses::Sensing,
+        acts: Acts::Now,
+        widget: Widget::None,
+        get: |p| {
+            p.sensing
+                .sensors
+                .as_ref()
+                .map_or(Value::Unset, |s| Value::Whole(s.seed))
+        },
+        set: |p, v| {
+            if let Some(x) = v.whole() {
+                sensors(p).seed = x;
+            }
+        },
+    },
+    Setting {
+        key: "actuator.lag",
+        label: "actuator lag",
+        unit: Unit::Of("s"),
+        domain: closed(0.0, 10.0),
+        rule: "",
+        default: "0",
+        help: "First-order lag of the input: lag * u' = u_cmd - u (0: none).",
+        uses: Uses::Sensing,
+        acts: Acts::Now,
+        widget: Widget::Text,
+        get: |p| maybe(p.sensing.actuator.as_ref(), |a| a.lag),
+        set: |p, v| {
+            if let Some(x) = v.number() {
+                actuator(p).lag = x;
+            }
+        },
+    },
+    Setting {
+        key: "actuator.delay",
+        label: "actuator delay",
+        unit: Unit::Of("s"),
+        domain: closed(0.0, 1.0),
+        rule: "a whole number of plant steps, at most 100000",
+        default: "0",
+        help: "The command reaches the plant this late (the drive holds 0 until the first one arrives).",
+        uses: Uses::Sensing,
+        acts: Acts::Now,
+        widget: Widget::Text,
+        get: |p| maybe(p.sensing.actuator.as_ref(), |a| a.delay),
+        set: |p, v| {
+            if let Some(x) = v.number() {
+                actuator(p).delay = x;
+            }
+        },
+    },
+    Setting {
+        key: "actuator.resolution",
+        label: "actuator resolution",
+        unit: Unit::Input,
+        domain: closed(0.0, 1e3),
+        rule: "",
+        default: "0",
+        help: "Quantisation of the command, like a DAC's (0: none).",
+        uses: Uses::Sensing,
+        acts: Acts::Now,
+        widget: Widget::Text,
+        get: |p| maybe(p.sensing.actuator.as_ref(), |a| a.resolution),
+        set: |p, v| {
+            if let Some(x) = v.number() {
+                actuator(p).resolution = x;
+            }
+        },
+    },
+    Setting {
+        key: "estimator.kind",
+        label: "estimator",
+        unit: Unit::None,
+        domain: Domain::Word(ESTIMATORS),
+        rule: "difference needs every position measured; kalman and ekf need [sensors], and kalman a target at rest that the model can hold",
+        default: "\"difference\" with [sensors], \"exact\" without",
+        help: "exact: the true state; difference: measured positions, velocities by backward differences through a low-pass of cutoff Hz; kalman: a linear Kalman filter on the controller's model at the target; ekf: an extended Kalman filter on the controller's nonlinear model. The filters predict across the sensor delay with the inputs they applied.",
+        uses: Uses::Sensing,
+        acts: Acts::Now,
+        widget: Widget::Radio,
+        get: |p| Value::Word(p.sensing.estimator_kind().name()),
+        set: |p, v| {
+            if let Value::Word(w) = v {
+                if let Some(k) = crate::sensing::EstimatorKind::by_name(w) {
+                    if p.sensing.estimator.is_some() || p.sensing.estimator_kind() != k {
+                        estimator(p).kind = k;
+                    }
+                }
+            }
+        },
+    },
+    Setting {
+        key: "estimator.cutoff",
+        label: "cutoff",
+        unit: Unit::Of("Hz"),
+        domain: open(0.0, 1e5),
+        rule: "",
+        default: "50",
+        help: "difference: the cut-off of the first-order low-pass on the differenced velocities.",
+        uses: Uses::Sensing,
+        acts: Acts::Now,
+        widget: Widget::Text,
+        get: |p| maybe(p.sensing.estimator.as_ref(), |e| e.cutoff),
+        set: |p, v| {
+            if let Some(x) = v.number() {
+                estimator(p).cutoff = x;
+            }
+        },
+    },
+    Setting {
+        key: "estimator.process_noise",
+        label: "process noise",
+        unit: Unit::None,
+        domain: Domain::Numbers {
+            per: Per::State,
+            lo: 0.0,
+            lo_open: false,
+            hi: 1e6,
+        },
+        rule: "one number for every state entry, or one per state entry",
+        default: "0.3 on every entry",
+        help: "kalman, ekf: standard deviation of a white noise on each state entry's rate, per sqrt(s) (the model's error the filter allows for).",
+        uses: Uses::Sensing,
+        acts: Acts::Now,
+        widget: Widget::None,
+        get: |p| {
+            p.sensing
+                .estimator
+                .as_ref()
+                .filter(|e| !e.process_noise.is_empty())
+                .map_or(Value::Unset, |e| Value::Numbers(e.process_noise.clone()))
+        },
+        set: |p, v| match v {
+            Value::Numbers(list) => estimator(p).process_noise = list,
+            Value::Unset => {
+                if let Some(e) = &mut p.sensing.estimator {
+                    e.process_noise.clear();
+                }
+            }
+            _ => {}
+        },
     },
 ];
 

@@ -528,11 +528,130 @@ impl Preset {
                 }
             }
         }
-        Ok(())
+        self.validate_sensing()
     }
 }
 
+/// `v` seconds as whole plant steps of `dt`, at most [`crate::sensing::MAX_STEPS`].
+fn whole_steps(field: &str, v: f64, dt: f64) -> Result<(), PresetError> {
+    let n = v / dt;
+    let whole = (n - n.round()).abs() <= 1e-9 * n.abs().max(1.0);
+    rule(
+        field,
+        v,
+        whole && n.round() <= crate::sensing::MAX_STEPS as f64,
+        format!(
+            "must be a whole number of plant steps (simulation.dt = {}), at most {}",
+            short(dt),
+            crate::sensing::MAX_STEPS
+        ),
+    )
+}
+
 impl Preset {
+    /// `[sensors]`, `[actuator]` and `[estimator]`.
+    fn validate_sensing(&self) -> Result<(), PresetError> {
+        use crate::sensing::EstimatorKind;
+        let m = self.machine;
+        let dt = self.simulation.dt;
+        let names = m.state_names();
+        let s = &self.sensing;
+        if let Some(c) = &s.sensors {
+            if let Some(r) = c.rate {
+                range(m, "sensors.rate", r)?;
+                whole_steps("sensors.rate", r, dt)?;
+                above("sensors.rate", r, 0.0, 1.0, "s")?;
+                if r < dt * 0.5 {
+                    return Err(invalid("sensors.rate", number(r), "must be at least one plant step"));
+                }
+            }
+            range(m, "sensors.delay", c.delay)?;
+            whole_steps("sensors.delay", c.delay, dt)?;
+            for (i, ch) in c.channels.iter().enumerate() {
+                let Some(ch) = ch else { continue };
+                let name = &names[i];
+                for (f, v) in [("resolution", ch.resolution), ("noise", ch.noise)] {
+                    within(&format!("sensors.{name}.{f}"), v, 0.0, 1e3, "")?;
+                }
+            }
+            if c.measured().next().is_none() {
+                return Err(invalid(
+                    "sensors",
+                    "{}",
+                    format!(
+                        "measures nothing: add a table per measured quantity, e.g. [sensors.{}] with resolution and noise",
+                        names.get(2).map_or("x", |n| n)
+                    ),
+                ));
+            }
+        }
+        if let Some(a) = &s.actuator {
+            range(m, "actuator.lag", a.lag)?;
+            range(m, "actuator.delay", a.delay)?;
+            whole_steps("actuator.delay", a.delay, dt)?;
+            range(m, "actuator.resolution", a.resolution)?;
+        }
+        let kind = s.estimator_kind();
+        if let Some(e) = &s.estimator {
+            range(m, "estimator.cutoff", e.cutoff)?;
+            let n = names.len();
+            if !(e.process_noise.len() <= 1 || e.process_noise.len() == n) {
+                return Err(invalid(
+                    "estimator.process_noise",
+                    format!("{:?}", e.process_noise),
+                    format!("needs one number, or {n} (one per state entry: {})", names.join(", ")),
+                ));
+            }
+            for (i, v) in e.process_noise.iter().enumerate() {
+                entry(m, "estimator.process_noise", i, *v)?;
+            }
+        }
+        let word = format!("\"{}\"", kind.name());
+        match (kind, &s.sensors) {
+            (EstimatorKind::Exact, _) => {}
+            (_, None) => {
+                return Err(invalid(
+                    "estimator.kind",
+                    word,
+                    "needs [sensors] to estimate from (without them the controller has the exact state)",
+                ))
+            }
+            (EstimatorKind::Difference, Some(c)) => {
+                if let Some(i) = (0..m.dof()).find(|&j| !c.measures(2 * j)) {
+                    return Err(invalid(
+                        "estimator.kind",
+                        word,
+                        format!(
+                            "differences need every position measured; {} has no sensor: add [sensors.{}], or use kalman or ekf",
+                            names[2 * i], names[2 * i]
+                        ),
+                    ));
+                }
+            }
+            (EstimatorKind::Kalman, Some(_)) => {
+                let x_f = self.lqr_target_state();
+                for (j, c) in m.coordinates.iter().enumerate() {
+                    if x_f[2 * j + 1] != 0.0 {
+                        return Err(invalid(
+                            "estimator.kind",
+                            word,
+                            format!(
+                                "the Kalman filter is linearised at the first target, which moves ({}_dot = {}); use ekf",
+                                c.name,
+                                x_f[2 * j + 1]
+                            ),
+                        ));
+                    }
+                }
+                crate::control::equilibrium_input(self.controller_model().as_ref(), &x_f).map_err(
+                    |e| invalid("estimator.kind", &word, format!("the Kalman filter is linearised at the first target: {e}; use ekf")),
+                )?;
+            }
+            (EstimatorKind::Ekf, Some(_)) => {}
+        }
+        Ok(())
+    }
+
     /// The LQR's fields, its equilibrium and its Riccati equation.
     fn validate_lqr(&self) -> Result<(), PresetError> {
         let c = &self.controller;

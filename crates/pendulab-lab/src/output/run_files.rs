@@ -44,6 +44,7 @@ impl CsvSink {
     /// Stream into `trajectory` and `section` (temporary files of a result set).
     pub fn new(
         m: &'static MachineSpec,
+        layout: TrajectoryLayout,
         n_params: usize,
         opts: OutputOptions,
         (trajectory, section): (File, File),
@@ -52,7 +53,7 @@ impl CsvSink {
         let (tx, rx) = mpsc::sync_channel::<Msg>(IN_FLIGHT);
         let (back_tx, back) = mpsc::sync_channel::<Vec<TrajectorySample>>(IN_FLIGHT + 1);
         let n_state = 2 * m.dof();
-        let (th, sh) = (trajectory_header(m), section_header(m, n_params));
+        let (th, sh) = (layout.header(), section_header(m, n_params));
         let in_flight = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
         let written = in_flight.clone();
         let writer = std::thread::Builder::new()
@@ -68,7 +69,7 @@ impl CsvSink {
                     match msg {
                         Msg::Samples(mut chunk) => {
                             for x in &chunk {
-                                trajectory_row(&mut row, x, n_state);
+                                layout.row(&mut row, x);
                                 if row.bytes().len() > 1 << 15 {
                                     t.write_all(row.bytes())?;
                                     row.clear();
@@ -262,7 +263,14 @@ mod tests {
             File::create(dir.path().join("s.csv")).unwrap(),
         );
         let paths = [dir.path().join("t.csv"), dir.path().join("s.csv")];
-        let mut sink = CsvSink::new(preset.machine, 1, OutputOptions::default(), files, paths);
+        let mut sink = CsvSink::new(
+            preset.machine,
+            TrajectoryLayout::of(&preset),
+            1,
+            OutputOptions::default(),
+            files,
+            paths,
+        );
         let mut sim = preset.build();
         sim.run_to_end(&mut sink, |_| true);
         let peak = sink.peak_held();

@@ -667,7 +667,10 @@ impl Simulation {
         let believed = match self.sensing.as_deref_mut() {
             None => self.state,
             Some(s) => {
-                let arrived = s.sensors.as_mut().is_some_and(|x| x.step(step, &self.state));
+                let arrived = s
+                    .sensors
+                    .as_mut()
+                    .is_some_and(|x| x.step(step, &self.state));
                 let est = s
                     .estimator
                     .estimate(step, &self.state, s.sensors.as_ref(), arrived);

@@ -121,5 +121,35 @@ fn hot_paths_do_not_allocate_on_any_machine() {
             let n = allocations_in(|| sim.run_to_end(&mut records, |_| true));
             assert_eq!(n, 0, "{id}: a whole {kind:?} run into preallocated records");
         }
+
+        // Sensors (sampled, late, noisy, quantised), a lagging late actuator, and every
+        // estimator: the run allocates nothing once built.
+        let names = machine.state_names();
+        for kind in ["exact", "difference", "kalman", "ekf"] {
+            let mut set = vec![
+                "sensors.rate=0.002".to_string(),
+                "sensors.delay=0.003".to_string(),
+                "actuator.lag=0.01".to_string(),
+                "actuator.delay=0.002".to_string(),
+                "actuator.resolution=0.001".to_string(),
+                format!("estimator.kind=\"{kind}\""),
+            ];
+            for j in 0..machine.dof() {
+                set.push(format!("sensors.{}.noise=1e-4", names[2 * j]));
+                set.push(format!("sensors.{}.resolution=1e-4", names[2 * j]));
+            }
+            let p = Preset::from_toml(&preset.to_toml(), id, &set).unwrap();
+            let mut sim = p.build();
+            records.clear();
+            let n = allocations_in(|| sim.run_to_end(&mut records, |_| true));
+            assert_eq!(
+                n, 0,
+                "{id}: a whole run with sensors and the {kind} estimator"
+            );
+            assert!(
+                sim.estimation().is_some_and(|e| e.count > 100),
+                "{id} {kind}"
+            );
+        }
     }
 }

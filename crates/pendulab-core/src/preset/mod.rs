@@ -635,8 +635,9 @@ impl Preset {
                 let x_f = self.lqr_target_state();
                 let model = self.controller_model();
                 let linear = (kind == EstimatorKind::Kalman).then(|| {
-                    let u_f = crate::control::equilibrium_input(model.as_ref(), &x_f)
-                        .expect("validated presets have an equilibrium at a Kalman filter's target");
+                    let u_f = crate::control::equilibrium_input(model.as_ref(), &x_f).expect(
+                        "validated presets have an equilibrium at a Kalman filter's target",
+                    );
                     (x_f, u_f)
                 });
                 let mut variance = [0.0; crate::model::STATE_LEN];

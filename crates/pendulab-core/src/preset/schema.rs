@@ -502,19 +502,16 @@ pub fn parse(text: &str, source: &str, overrides: &[String]) -> Result<Preset, P
             match k.as_str() {
                 "kind" => {
                     let words = EstimatorKind::ALL.map(|k| k.name());
-                    e.kind = v
-                        .as_str()
-                        .and_then(EstimatorKind::by_name)
-                        .ok_or_else(|| {
-                            ctx.field(
-                                "estimator",
-                                k,
-                                format!(
-                                    "expected one of {}, found {v}",
-                                    words.map(|w| format!("\"{w}\"")).join(", ")
-                                ),
-                            )
-                        })?;
+                    e.kind = v.as_str().and_then(EstimatorKind::by_name).ok_or_else(|| {
+                        ctx.field(
+                            "estimator",
+                            k,
+                            format!(
+                                "expected one of {}, found {v}",
+                                words.map(|w| format!("\"{w}\"")).join(", ")
+                            ),
+                        )
+                    })?;
                 }
                 "cutoff" => e.cutoff = ctx.number("estimator", k, v)?,
                 "process_noise" => {
@@ -582,7 +579,10 @@ fn parse_sensors(
                     return Err(ctx.field(
                         "sensors",
                         k,
-                        format!("expected a table {{ resolution, noise }}, found {}", v.type_str()),
+                        format!(
+                            "expected a table {{ resolution, noise }}, found {}",
+                            v.type_str()
+                        ),
                     ));
                 };
                 let mut channel = Channel {
@@ -619,7 +619,10 @@ fn sensing_tables(p: &Preset, root: &mut toml::Table) {
             t.insert("rate".into(), float(r));
         }
         t.insert("delay".into(), float(c.delay));
-        t.insert("seed".into(), toml::Value::Integer(c.seed.min(i64::MAX as u64) as i64));
+        t.insert(
+            "seed".into(),
+            toml::Value::Integer(c.seed.min(i64::MAX as u64) as i64),
+        );
         for (name, ch) in p.machine.state_names().iter().zip(&c.channels) {
             if let Some(ch) = ch {
                 let mut x = toml::Table::new();

@@ -562,7 +562,11 @@ impl Preset {
                 whole_steps("sensors.rate", r, dt)?;
                 above("sensors.rate", r, 0.0, 1.0, "s")?;
                 if r < dt * 0.5 {
-                    return Err(invalid("sensors.rate", number(r), "must be at least one plant step"));
+                    return Err(invalid(
+                        "sensors.rate",
+                        number(r),
+                        "must be at least one plant step",
+                    ));
                 }
             }
             range(m, "sensors.delay", c.delay)?;
@@ -599,7 +603,10 @@ impl Preset {
                 return Err(invalid(
                     "estimator.process_noise",
                     format!("{:?}", e.process_noise),
-                    format!("needs one number, or {n} (one per state entry: {})", names.join(", ")),
+                    format!(
+                        "needs one number, or {n} (one per state entry: {})",
+                        names.join(", ")
+                    ),
                 ));
             }
             for (i, v) in e.process_noise.iter().enumerate() {

@@ -142,7 +142,7 @@ fn bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
             &[
                 "unknown preset",
                 "no-such-preset",
-                "`pendulab presets` lists the 22",
+                "`pendulab presets` lists the",
             ],
         ),
         (
@@ -206,6 +206,10 @@ fn bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
             &["broken.toml:4", "plant.mass", "unknown field"],
         ),
     ];
+    let shipped = format!(
+        "`pendulab presets` lists the {}",
+        pendulab_core::preset::SHIPPED.len()
+    );
     for (args, needles) in cases {
         let mut args = args.to_vec();
         args.extend_from_slice(&["--out", "never"]);
@@ -214,6 +218,9 @@ fn bad_input_exits_2_with_a_clear_message_and_writes_nothing() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         for n in *needles {
             assert!(err.contains(n), "{args:?}: {err:?} lacks {n:?}");
+        }
+        if args[1] == "no-such-preset" {
+            assert!(err.contains(&shipped), "{err}");
         }
         assert_eq!(err.trim().lines().count(), 1, "one clear line: {err}");
         assert!(

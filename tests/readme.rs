@@ -8,7 +8,17 @@ fn the_readme_settings_rows_are_the_described_settings_in_order() {
     let rows = pendulab_core::preset::settings::markdown_rows();
     let table: Vec<&str> = README
         .lines()
-        .filter(|l| l.starts_with("| `controller.") || l.starts_with("| `simulation."))
+        .filter(|l| {
+            [
+                "controller.",
+                "simulation.",
+                "sensors.",
+                "actuator.",
+                "estimator.",
+            ]
+            .iter()
+            .any(|t| l.starts_with(&format!("| `{t}")) && !l.starts_with("| `sensors.<"))
+        })
         .collect();
     let missing: Vec<&String> = rows
         .iter()

@@ -380,7 +380,6 @@ mod tests {
             input: 0.0,
             reference: 0.0,
             push: 0.0,
-            seen: None,
         }
     }
 

@@ -1078,7 +1078,6 @@ fn history_between(h: &super::history::History, t0: f64, t1: f64) -> Vec<Traject
             input: h.value(Channel::Input, i),
             reference: h.value(Channel::Reference, i),
             push: h.value(Channel::Push, i),
-            seen: None,
         })
         .collect()
 }

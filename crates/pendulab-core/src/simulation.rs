@@ -135,8 +135,6 @@ pub struct TrajectorySample {
     pub reference: f64,
     /// External torque on the first unactuated joint (N m).
     pub push: f64,
-    /// What the controller saw (with sensors, an actuator or an estimator set).
-    pub seen: Option<Seen>,
 }
 
 /// One point of the Poincare section: the state at a decision instant `t_k`.
@@ -176,6 +174,10 @@ pub trait RecordSink {
     fn sample(&mut self, sample: &TrajectorySample);
     /// One decision instant.
     fn section(&mut self, point: &SectionPoint);
+    /// What the controller saw at the plant step just handed to [`Self::sample`] (only
+    /// with sensors, an actuator or an estimator set; kept apart so that a sample stays
+    /// small for every run without them).
+    fn seen(&mut self, _seen: &Seen) {}
 }
 
 /// What a run has produced, held in memory.
@@ -185,6 +187,8 @@ pub struct Records {
     pub trajectory: Vec<TrajectorySample>,
     /// Every decision instant.
     pub section: Vec<SectionPoint>,
+    /// What the controller saw at each plant step (with sensing set).
+    pub seen: Vec<Seen>,
     /// Record the section only (analyses that run thousands of loops).
     pub skip_trajectory: bool,
 }
@@ -195,6 +199,7 @@ impl Records {
         Self {
             trajectory: Vec::with_capacity(steps),
             section: Vec::with_capacity(decisions),
+            seen: Vec::new(),
             skip_trajectory: false,
         }
     }
@@ -211,6 +216,7 @@ impl Records {
     pub fn clear(&mut self) {
         self.trajectory.clear();
         self.section.clear();
+        self.seen.clear();
     }
 }
 
@@ -223,6 +229,9 @@ impl RecordSink for Records {
     }
     fn section(&mut self, point: &SectionPoint) {
         self.section.push(*point);
+    }
+    fn seen(&mut self, seen: &Seen) {
+        self.seen.push(*seen);
     }
 }
 
@@ -816,8 +825,10 @@ impl Simulation {
                 input,
                 reference,
                 push,
-                seen: self.seen,
             });
+            if let Some(seen) = &self.seen {
+                out.seen(seen);
+            }
         }
         self.peaks.input = self.peaks.input.max(input.abs());
         self.stats.input_energy += input * input * self.dt;

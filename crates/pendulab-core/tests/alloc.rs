@@ -141,11 +141,13 @@ fn hot_paths_do_not_allocate_on_any_machine() {
             let p = Preset::from_toml(&preset.to_toml(), id, &set).unwrap();
             let mut sim = p.build();
             records.clear();
+            records.seen.reserve(20_000);
             let n = allocations_in(|| sim.run_to_end(&mut records, |_| true));
             assert_eq!(
                 n, 0,
                 "{id}: a whole run with sensors and the {kind} estimator"
             );
+            assert_eq!(records.seen.len(), records.trajectory.len());
             assert!(
                 sim.estimation().is_some_and(|e| e.count > 100),
                 "{id} {kind}"

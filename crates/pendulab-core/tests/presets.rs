@@ -399,7 +399,15 @@ fn reading(s: &pendulab_core::preset::settings::Setting) -> Vec<Preset> {
         .iter()
         .filter(|m| s.uses != Uses::SwingUp || m.can_swing_up())
         .map(|m| {
-            let sets: Vec<String> = kind.iter().map(|k| k.to_string()).collect();
+            let mut sets: Vec<String> = kind.iter().map(|k| k.to_string()).collect();
+            if s.uses == Uses::Sensing {
+                // Every table present, every position measured (the default estimator's need).
+                let names = m.state_names();
+                for j in 0..m.dof() {
+                    sets.push(format!("sensors.{}.noise=0", names[2 * j]));
+                }
+                sets.extend(["actuator.lag=0".into(), "estimator.cutoff=50".into()]);
+            }
             let p = Preset::load(m.default_preset, &sets).unwrap();
             assert!(s.uses.applies(&p), "{} on {}", s.key, m.id);
             p

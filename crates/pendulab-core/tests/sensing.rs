@@ -46,7 +46,7 @@ fn with_noise_off_a_measurement_is_the_rounded_truth_of_its_sample_instant() {
             0
         };
         let truth = rec.trajectory[j].state;
-        let seen = row.seen.expect("sensing set: every row has what was seen");
+        let seen = rec.seen[k];
         assert_eq!(seen.measured[0], quantise(truth[0], 1e-4), "s at row {k}");
         assert_eq!(
             seen.measured[2],
@@ -59,7 +59,8 @@ fn with_noise_off_a_measurement_is_the_rounded_truth_of_its_sample_instant() {
     }
     assert!(checked > 1900);
     // Quantisation really happened: a measured theta is a whole number of counts.
-    let theta = rec.trajectory[700].seen.unwrap().measured[2];
+    assert_eq!(rec.seen.len(), rec.trajectory.len());
+    let theta = rec.seen[700].measured[2];
     assert_eq!((theta / encoder).round() * encoder, theta);
     assert_ne!(theta, rec.trajectory[700].state[2]);
 }
@@ -116,8 +117,8 @@ fn sensors_with_the_exact_estimator_leave_the_run_and_the_disturbances_draws_alo
     assert_eq!(plain.trajectory.len(), with.trajectory.len());
     for (a, b) in plain.trajectory.iter().zip(&with.trajectory) {
         assert_eq!((a.state, a.input), (b.state, b.input), "t = {}", a.t);
-        assert!(a.seen.is_none() && b.seen.is_some());
     }
+    assert!(plain.seen.is_empty() && with.seen.len() == with.trajectory.len());
 }
 
 #[test]

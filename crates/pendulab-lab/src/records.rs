@@ -3,6 +3,7 @@
 //! and `summary.json`.
 
 use pendulab_core::machine::MachineSpec;
+use pendulab_core::sensing::Seen;
 use pendulab_core::simulation::{SectionPoint, Summary, TrajectorySample};
 use std::io::Write;
 
@@ -100,17 +101,16 @@ impl TrajectoryLayout {
         self.estimate || self.command || !self.measured.is_empty()
     }
 
-    /// The values of the extra columns of sample `s`, in order (none without sensing).
-    pub fn extra_values<'a>(&'a self, s: &'a TrajectorySample) -> impl Iterator<Item = f64> + 'a {
-        let seen = s.seen.unwrap_or_default();
+    /// The values of the extra columns of what was seen, in order.
+    pub fn extra_values<'a>(&'a self, seen: &'a Seen) -> impl Iterator<Item = f64> + 'a {
         let meas = self.measured.iter().map(move |&i| seen.measured[i]);
         let est = (0..if self.estimate { self.n_state } else { 0 }).map(move |i| seen.estimate[i]);
         let cmd = self.command.then_some(seen.command).into_iter();
         meas.chain(est).chain(cmd)
     }
 
-    /// One `trajectory.csv` row.
-    pub fn row(&self, row: &mut Row, s: &TrajectorySample) {
+    /// One `trajectory.csv` row (`seen`: what the controller saw at it, with sensing).
+    pub fn row(&self, row: &mut Row, s: &TrajectorySample, seen: Option<&Seen>) {
         row.float(s.t);
         for v in &s.state.as_slice()[..self.n_state] {
             row.sep();
@@ -121,7 +121,8 @@ impl TrajectoryLayout {
             row.float(v);
         }
         if self.has_extra() {
-            for v in self.extra_values(s) {
+            let seen = seen.copied().unwrap_or_default();
+            for v in self.extra_values(&seen) {
                 row.sep();
                 row.float(v);
             }

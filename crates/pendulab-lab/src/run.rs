@@ -27,6 +27,14 @@ impl<A: RecordSink + ?Sized, B: RecordSink + ?Sized> RecordSink for Tee<'_, A, B
         self.0.section(p);
         self.1.section(p);
     }
+    fn seen(&mut self, s: &pendulab_core::sensing::Seen) {
+        if self.0.wants_trajectory() {
+            self.0.seen(s);
+        }
+        if self.1.wants_trajectory() {
+            self.1.seen(s);
+        }
+    }
 }
 
 /// Simulate `preset` into `prefix/trajectory.csv`, `prefix/section.csv` (streamed) and
@@ -169,7 +177,6 @@ impl Columns {
             input: self.input[i],
             reference: self.reference[i],
             push: self.push[i],
-            seen: None,
         }
     }
 
@@ -217,8 +224,14 @@ impl RecordSink for Columns {
             self.input.push(s.input);
             self.reference.push(s.reference);
             self.push.push(s.push);
+        }
+    }
+
+    fn seen(&mut self, seen: &pendulab_core::sensing::Seen) {
+        // The sample it belongs to was just counted.
+        if (self.seen - 1) % self.every == 0 {
             if let Some(l) = &self.layout {
-                for (c, v) in self.extra.iter_mut().zip(l.extra_values(s)) {
+                for (c, v) in self.extra.iter_mut().zip(l.extra_values(seen)) {
                     c.push(v);
                 }
             }

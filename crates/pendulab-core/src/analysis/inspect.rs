@@ -536,7 +536,6 @@ pub fn inspect_run_with(
                 input: 0.0,
                 reference: x[0],
                 push: 0.0,
-                seen: None,
             })
         });
         outcome.end = Some(x);

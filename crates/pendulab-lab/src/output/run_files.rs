@@ -7,6 +7,7 @@ use crate::input::IoFailure;
 pub use crate::records::*;
 use anyhow::Result;
 use pendulab_core::machine::MachineSpec;
+use pendulab_core::sensing::Seen;
 use pendulab_core::simulation::{RecordSink, SectionPoint, TrajectorySample};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -20,7 +21,7 @@ const CHUNK: usize = 4096;
 const IN_FLIGHT: usize = 4;
 
 enum Msg {
-    Samples(Vec<TrajectorySample>),
+    Samples(Vec<TrajectorySample>, Vec<Seen>),
     Section(Vec<SectionPoint>),
 }
 
@@ -33,6 +34,8 @@ pub struct CsvSink {
     tx: Option<SyncSender<Msg>>,
     back: Receiver<Vec<TrajectorySample>>,
     samples: Vec<TrajectorySample>,
+    /// What was seen at each buffered sample (with sensing set; else empty).
+    seen_buf: Vec<Seen>,
     section: Vec<SectionPoint>,
     every: u64,
     seen: u64,
@@ -67,9 +70,9 @@ impl CsvSink {
                 for msg in rx {
                     row.clear();
                     match msg {
-                        Msg::Samples(mut chunk) => {
-                            for x in &chunk {
-                                layout.row(&mut row, x);
+                        Msg::Samples(mut chunk, seen) => {
+                            for (i, x) in chunk.iter().enumerate() {
+                                layout.row(&mut row, x, seen.get(i));
                                 if row.bytes().len() > 1 << 15 {
                                     t.write_all(row.bytes())?;
                                     row.clear();
@@ -99,6 +102,7 @@ impl CsvSink {
             tx: Some(tx),
             back,
             samples: Vec::with_capacity(CHUNK),
+            seen_buf: Vec::new(),
             section: Vec::with_capacity(64),
             every: opts.every.max(1),
             seen: 0,
@@ -116,11 +120,12 @@ impl CsvSink {
             .try_recv()
             .unwrap_or_else(|_| Vec::with_capacity(CHUNK));
         let full = std::mem::replace(&mut self.samples, next);
+        let seen = std::mem::take(&mut self.seen_buf);
         self.in_flight
             .fetch_add(full.len(), std::sync::atomic::Ordering::Relaxed);
         if let Some(tx) = &self.tx {
             // A send fails only if the writer stopped on an error; finish() reports it.
-            if tx.send(Msg::Samples(full)).is_err() {
+            if tx.send(Msg::Samples(full, seen)).is_err() {
                 self.tx = None;
             }
         }
@@ -164,13 +169,21 @@ impl RecordSink for CsvSink {
         let keep = self.seen % self.every == 0;
         self.seen += 1;
         if keep {
-            self.samples.push(*s);
+            // A full chunk goes when the next sample comes, so that what was seen at its
+            // last sample (handed over after it) travels with it.
             if self.samples.len() >= CHUNK {
                 let held =
                     self.samples.len() + self.in_flight.load(std::sync::atomic::Ordering::Relaxed);
                 self.peak_held = self.peak_held.max(held);
                 self.flush_samples();
             }
+            self.samples.push(*s);
+        }
+    }
+
+    fn seen(&mut self, seen: &Seen) {
+        if (self.seen - 1) % self.every == 0 {
+            self.seen_buf.push(*seen);
         }
     }
 

@@ -597,6 +597,7 @@ fn scene_harness(name: &str, t: f64) -> Harness<'static> {
                     push: 0.0,
                     hint: None,
                     ghost: None,
+                    estimate: None,
                     family: &[],
                     large: false,
                 },
@@ -1913,4 +1914,45 @@ fn snapshot_plots_with_steep_traces() {
     let mut h = sized(a, 1024.0, 768.0);
     h.run();
     h.snapshot("plot_steep_traces");
+}
+
+#[test]
+fn the_sensors_section_edits_the_sensing_in_force_at_once() {
+    let mut h = harness(app("ecp505-encoders"));
+    h.get_by_label("Step").click();
+    h.run();
+    let at = h.state().inline_worker().unwrap().simulation().steps();
+    set_field(&mut h, "sensor delay", "0.005");
+    let sensors = h.state().preset().sensing.sensors.unwrap();
+    assert_eq!(sensors.delay, 0.005);
+    let sim = h.state().inline_worker().unwrap().simulation();
+    let fitted = sim.sensing().and_then(|s| s.sensors.as_ref()).unwrap();
+    assert_eq!(fitted.delay(), 5, "fitted now, not on Reset");
+    assert_eq!(sim.steps(), at, "the run goes on from where it was");
+    // A value outside the rule is refused with the reason, and nothing changes.
+    set_field(&mut h, "sensor delay", "0.0015");
+    assert_eq!(h.state().preset().sensing.sensors.unwrap().delay, 0.005);
+    h.get_by_label("difference").click();
+    h.run();
+    h.run();
+    assert_eq!(
+        h.state().preset().sensing.estimator_kind(),
+        pendulab_core::sensing::EstimatorKind::Difference
+    );
+    let sim = h.state().inline_worker().unwrap().simulation();
+    assert_eq!(
+        sim.sensing().unwrap().estimator.kind(),
+        pendulab_core::sensing::EstimatorKind::Difference
+    );
+    // The estimate is drawn: the run part holds it.
+    assert!(h.state().run_state_estimate().is_some());
+}
+
+#[test]
+fn snapshot_the_sensors_section_and_the_estimate() {
+    let mut a = app("ecp505-encoders");
+    a.advance(1.0);
+    let mut h = wgpu_harness(a);
+    h.run();
+    h.snapshot("sensors_section");
 }

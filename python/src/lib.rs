@@ -820,6 +820,27 @@ impl Simulation {
         self.state_array(py, &self.sim.state())
     }
 
+    /// The latest measurement the controller had (CSV order; unmeasured entries are
+    /// NaN), or None without ``[sensors]``.
+    #[getter]
+    fn measurement<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        let sensors = self.sim.sensing()?.sensors.as_ref()?;
+        let mut z = *sensors.measurement();
+        for i in 0..z.len() {
+            if !sensors.config().measures(i) {
+                z[i] = f64::NAN;
+            }
+        }
+        Some(self.state_array(py, &z))
+    }
+
+    /// The state the controller used at the latest step (the estimator's), or None
+    /// without sensors, an actuator or an estimator (then it used the true state).
+    #[getter]
+    fn estimate<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.sim.seen().map(|s| self.state_array(py, &s.estimate))
+    }
+
     /// Simulated time (s).
     #[getter]
     fn t(&self) -> f64 {

@@ -462,3 +462,36 @@ def test_the_stub_and_py_typed_are_installed_and_name_what_the_extension_has():
         if isinstance(node, ast.FunctionDef):
             sig = inspect.signature(getattr(_pendulab, name))
             assert [a.arg for a in node.args.args] == list(sig.parameters), name
+
+
+def test_a_run_with_sensors_has_the_measured_and_estimated_columns_of_the_files(tmp_path):
+    sets = ["actuator.lag=0.005", "sensors.seed=3"]
+    args = ["run", "ecp505-encoders", "--duration", "2", "--no-timing", "--out", str(tmp_path / "cli")]
+    for s in sets:
+        args += ["--set", s]
+    done = cli(*args)
+    assert done.returncode == 0, done.stderr
+    r = pendulab.run("ecp505-encoders", set=sets, duration=2, no_timing=True)
+    for name in ["trajectory.csv", "section.csv", "summary.json"]:
+        assert r.files[name] == (tmp_path / "cli" / name).read_bytes(), name
+    for col in ["s_meas", "theta_meas", "theta_dot_est", "force_cmd"]:
+        assert col in r.trajectory, col
+    assert "theta_dot_meas" not in r.trajectory
+    # A measurement is a whole number of encoder counts; the estimate is near the truth.
+    counts = r.trajectory["theta_meas"] / (2 * np.pi / 4096)
+    assert np.all(np.abs(counts - np.round(counts)) < 1e-6)
+    err = r.trajectory["theta_dot_est"] - r.trajectory["theta_dot"]
+    rms = float(np.sqrt(np.mean(err**2)))
+    assert rms == pytest.approx(r.summary["estimation"]["rms"]["theta_dot"], rel=1e-9)
+    assert r.summary["estimation"]["kind"] == "ekf"
+
+
+def test_a_stepped_simulation_shows_its_measurement_and_estimate():
+    sim = pendulab.Simulation("ecp505-encoders")
+    sim.step(50)
+    z, xe, x = sim.measurement, sim.estimate, sim.state
+    assert np.isnan(z[1]) and np.isnan(z[3]) and np.isfinite(z[0]) and np.isfinite(z[2])
+    assert abs(xe[2] - x[2]) < 0.01 and abs(z[2] - x[2]) < 0.02
+    plain = pendulab.Simulation("ecp505-stabilize")
+    plain.step(5)
+    assert plain.measurement is None and plain.estimate is None

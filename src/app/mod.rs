@@ -264,6 +264,12 @@ impl PendulabApp {
         self.run.time
     }
 
+    /// The state the main run's controller used last (with sensing set): what the
+    /// scene's faint ghost shows.
+    pub fn run_state_estimate(&self) -> Option<pendulab_core::State> {
+        self.run.main.estimate
+    }
+
     /// The inline worker (headless app only), to inspect the simulation in tests.
     pub fn inline_worker(&self) -> Option<&worker::Worker> {
         self.run.link().local_worker()

@@ -21,6 +21,8 @@ pub enum Change {
     Disturbances(Vec<Disturbance>),
     /// Initial state (acts on Reset).
     Initial(Box<Preset>),
+    /// Sensors, actuator, estimator (act at once: refitted at the state now).
+    Sensing(Box<Preset>),
 }
 
 /// Edit buffers and errors of the panel's text fields.
@@ -163,6 +165,12 @@ impl ParamsPanel {
                 .small()
                 .weak(),
         );
+        // A preset about what the controller sees shows that first.
+        if applied.sensing.is_set() {
+            egui::CollapsingHeader::new("Sensors & estimator (at once)")
+                .default_open(true)
+                .show(ui, |ui| self.sensing_ui(ui, applied, &mut changes));
+        }
         egui::CollapsingHeader::new("Controller (at next t_k)")
             .default_open(true)
             .show(ui, |ui| self.controller_ui(ui, applied, &mut changes));
@@ -175,16 +183,118 @@ impl ParamsPanel {
         egui::CollapsingHeader::new("Initial state (on Reset)")
             .default_open(false)
             .show(ui, |ui| self.initial_ui(ui, applied, &mut changes));
+        if !applied.sensing.is_set() {
+            egui::CollapsingHeader::new("Sensors & estimator (at once)")
+                .default_open(false)
+                .show(ui, |ui| self.sensing_ui(ui, applied, &mut changes));
+        }
         egui::CollapsingHeader::new("Disturbances (at once)")
             .default_open(false)
             .show(ui, |ui| self.disturbance_ui(ui, applied, &mut changes));
         changes
     }
 
-    /// Validate a controller change and queue it.
+    /// Validate a controller (or sensing) change and queue it.
     fn push(&mut self, key: &str, p: Preset, changes: &mut Vec<Change>) {
+        let sensing = ["sensors", "actuator", "estimator"]
+            .iter()
+            .any(|t| key.split('.').next() == Some(*t));
         if let Some(p) = self.accept(key, p) {
-            changes.push(Change::Controller(Box::new(p)));
+            changes.push(if sensing {
+                Change::Sensing(Box::new(p))
+            } else {
+                Change::Controller(Box::new(p))
+            });
+        }
+    }
+
+    /// `[sensors]`, `[actuator]`, `[estimator]`: a sensor per state entry (measured or
+    /// not, its resolution and noise), then the described settings of the three tables.
+    fn sensing_ui(&mut self, ui: &mut Ui, applied: &Preset, changes: &mut Vec<Change>) {
+        use pendulab_core::preset::settings::CHANNEL_FIELDS;
+        use pendulab_core::sensing::Channel;
+        let m = applied.machine;
+        let names = m.state_names();
+        let sensors = applied.sensing.sensors;
+        ui.label(
+            RichText::new("Unticked, a quantity is not measured; no sensor at all: the controller has the exact state.")
+                .small()
+                .weak(),
+        );
+        for (i, name) in names.iter().enumerate() {
+            let channel = sensors.and_then(|s| s.channels[i]);
+            let mut on = channel.is_some();
+            let unit = if i % 2 == 0 {
+                m.coordinates[i / 2].unit().to_string()
+            } else {
+                format!("{}/s", m.coordinates[i / 2].unit())
+            };
+            ui.horizontal(|ui| {
+                if ui
+                    .checkbox(&mut on, format!("{name} measured"))
+                    .on_hover_text(format!("A sensor on {name} ([sensors.{name}])."))
+                    .changed()
+                {
+                    let mut p = applied.clone();
+                    let s = p.sensing.sensors.get_or_insert_with(Default::default);
+                    s.channels[i] = on.then_some(Channel {
+                        resolution: 0.0,
+                        noise: 0.0,
+                    });
+                    if s.measured().next().is_none() {
+                        p.sensing.sensors = None;
+                    }
+                    self.push(&format!("sensors.{name}"), p, changes);
+                }
+            });
+            let Some(c) = channel else { continue };
+            for f in CHANNEL_FIELDS {
+                let key = format!("sensors.{name}.{}", f.name);
+                let v = if f.name == "noise" {
+                    c.noise
+                } else {
+                    c.resolution
+                };
+                let tip = format!("{} Range {} {unit}.", f.help, f.domain.text());
+                if let Some(x) = self.num(ui, &key, &format!("  {}", f.label), &unit, &tip, v) {
+                    let mut p = applied.clone();
+                    if let Some(ch) = p
+                        .sensing
+                        .sensors
+                        .as_mut()
+                        .and_then(|s| s.channels[i].as_mut())
+                    {
+                        if f.name == "noise" {
+                            ch.noise = x;
+                        } else {
+                            ch.resolution = x;
+                        }
+                    }
+                    self.push(&key, p, changes);
+                }
+            }
+        }
+        let mut lag = applied.sensing.actuator.is_some();
+        if ui
+            .checkbox(&mut lag, "actuator (lag, delay, DAC)")
+            .on_hover_text("[actuator]: what happens to the command on its way to the plant.")
+            .changed()
+        {
+            let mut p = applied.clone();
+            p.sensing.actuator = lag.then(Default::default);
+            self.push("actuator", p, changes);
+        }
+        for s in SETTINGS.iter().filter(|s| {
+            let table = s.key.split('.').next().unwrap_or("");
+            (table == "sensors" && sensors.is_some())
+                || (table == "actuator" && applied.sensing.actuator.is_some())
+                || table == "estimator"
+        }) {
+            match s.widget {
+                Widget::Text => self.setting_text(ui, s, applied, changes),
+                Widget::Radio => self.setting_radio(ui, s, applied, changes),
+                _ => {}
+            }
         }
     }
 

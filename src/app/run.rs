@@ -24,6 +24,8 @@ pub struct RunView {
     pub status: RunStatus,
     /// Its tracked reference, if any.
     pub reference: Option<f64>,
+    /// The state its controller used now (with sensing set).
+    pub estimate: Option<State>,
     /// The machine's tip lately (a few hundred points), oldest first.
     pub trail: VecDeque<[f64; 2]>,
     /// Has it run on its settings from its start (no change since its last reset)?
@@ -42,6 +44,7 @@ impl RunView {
             ),
             status: RunStatus::Running,
             reference: None,
+            estimate: None,
             trail: VecDeque::new(),
             fresh: true,
             preset,
@@ -95,6 +98,7 @@ impl RunView {
             self.state = b.state;
         }
         self.reference = b.reference.filter(|v| v.is_finite());
+        self.estimate = b.estimate.filter(|x| x.iter().all(|v| v.is_finite()));
     }
 
     /// Has it converged (the core's rule on its section and state)?
@@ -403,6 +407,7 @@ impl Run {
                 Change::Plant(values) => Command::Plant(values),
                 Change::Controller(p) => Command::Controller(p),
                 Change::Disturbances(list) => Command::Disturbances(list),
+                Change::Sensing(p) => Command::Sensing(p),
                 Change::Initial(p) => Command::Initial {
                     state: p.initial,
                     t: p.start_time,

@@ -26,6 +26,8 @@ pub struct SceneInput<'a> {
     pub hint: Option<&'a str>,
     /// A second run's machine to draw as a ghost (its settings and state), if any.
     pub ghost: Option<(&'a Preset, State)>,
+    /// The state the controller believes (its estimator's), drawn as a faint ghost.
+    pub estimate: Option<State>,
     /// The inspected decision's family: the actuated coordinate of each member now,
     /// drawn as faint ghosts of the actuated part.
     pub family: &'a [f64],
@@ -545,6 +547,21 @@ pub fn show(ui: &mut Ui, input: &SceneInput<'_>, camera: &mut Camera) -> SceneOu
                 11.0,
             );
         }
+    }
+    // Where the controller thinks the machine is: a faint outline under it.
+    if let Some(xe) = input.estimate.filter(|x| x.iter().all(|v| v.is_finite())) {
+        let g = picture(preset, &xe, 0.0, None, 0.0);
+        let mut v = g.views[0].clone();
+        v.shapes.retain(is_moving_part);
+        let c = pal.label;
+        paint(
+            &painter,
+            &v,
+            &fit,
+            &pal,
+            Some(Color32::from_rgba_unmultiplied(c.r(), c.g(), c.b(), 70)),
+            11.0,
+        );
     }
     paint(&painter, main, &fit, &pal, None, font);
     if following {

@@ -125,6 +125,8 @@ pub enum Command {
     Controller(Box<Preset>),
     /// New disturbance list (noise levels): acts at once.
     Disturbances(Vec<Disturbance>),
+    /// New sensors, actuator and estimator: fitted at once, at the state now.
+    Sensing(Box<Preset>),
     /// Run a second controller beside the first (the settings in force with these
     /// overrides of `controller.*` or `model.*`; both runs restart from the first's
     /// initial state), or stop doing so (the first run goes on).
@@ -212,6 +214,8 @@ pub struct RunBatch {
     pub state: State,
     /// Current reference for `q_a`, if a reference is tracked.
     pub reference: Option<f64>,
+    /// The state the controller used now (with sensing set).
+    pub estimate: Option<State>,
 }
 
 impl RunBatch {
@@ -238,6 +242,7 @@ impl RunBatch {
         self.status = newer.status;
         self.state = newer.state;
         self.reference = newer.reference;
+        self.estimate = newer.estimate;
     }
 }
 
@@ -351,6 +356,7 @@ impl Run {
             status: Some(self.sim.status()),
             state: self.sim.state(),
             reference: self.sim.controller.reference(t).map(|r| r.pos),
+            estimate: self.sim.seen().map(|s| s.estimate),
         }
     }
 }
@@ -732,6 +738,17 @@ impl Worker {
                     run.settings().disturbances = list.clone();
                     run.sim.disturbances.list = list.clone();
                     run.sim.disturbances.list.extend(kicks.iter().cloned());
+                }
+                self.variant_changed |= self.compare.is_some();
+            }
+            Command::Sensing(p) => {
+                let runs = std::iter::once(&mut self.main)
+                    .chain(self.compare.as_mut().map(|c| &mut c.run));
+                for run in runs {
+                    run.settings().sensing = p.sensing.clone();
+                    let (state, step) = (run.sim.state(), run.sim.steps());
+                    let fitted = run.settings().sensing_loop_from(&state, step);
+                    run.sim.set_sensing(fitted);
                 }
                 self.variant_changed |= self.compare.is_some();
             }

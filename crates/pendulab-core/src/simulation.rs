@@ -501,6 +501,15 @@ impl Simulation {
         self.sensing.as_deref()
     }
 
+    /// Fit other sensors, actuator and estimator now (`None`: the exact state again);
+    /// the estimate's error counts on.
+    pub fn set_sensing(&mut self, sensing: Option<SensingLoop>) {
+        self.sensing = sensing.map(Box::new);
+        if self.sensing.is_none() {
+            self.seen = None;
+        }
+    }
+
     /// The estimate's error so far (with sensing set).
     pub fn estimation(&self) -> Option<&EstimationStats> {
         self.sensing.as_ref().map(|_| &self.estimation)

@@ -60,7 +60,8 @@ def machine(id: str) -> dict:
 
 
 def settings() -> List[dict]:
-    """Every field of `[controller]` and `[simulation]` a preset and `set=` take: its
+    """Every field of `[controller]`, `[simulation]`, `[sensors]`, `[actuator]` and
+    `[estimator]` a preset and `set=` take: its
     `key`, `label`, `unit`, `range`, `rule`, `default`, `help`, which runs read it
     (`read_by`) and when a change acts in the app (`acts`). The same description the
     command line validates against and the app's Parameters panel draws."""
@@ -153,7 +154,8 @@ def run(
         Overrides `simulation.duration` (s).
     controller : callable, optional
         Your own controller: `u = f(t, x)` (`x` in the CSV's state order, a fresh numpy
-        array each call) or an object with `__call__` and optional `reset()`, asked once
+        array each call: the true state, or, with `[sensors]`, the estimate the
+        built-in controller would use, from the preset's `[estimator]`) or an object with `__call__` and optional `reset()`, asked once
         per plant step and held over it, saturated at the machine's input limit like the
         built-in controllers; it replaces the preset's controller (the section is still
         marked every `tau_c`). If it raises an `Exception`, or returns NaN or more than

@@ -28,6 +28,14 @@ class Simulation:
     def state(self) -> npt.NDArray[np.float64]:
         """The true state (CSV order)."""
     @property
+    def measurement(self) -> Optional[npt.NDArray[np.float64]]:
+        """The latest measurement the controller had (CSV order, NaN where not
+        measured), or None without `[sensors]`."""
+    @property
+    def estimate(self) -> Optional[npt.NDArray[np.float64]]:
+        """The state the controller used at the latest step (the estimator's), or None
+        without sensors, an actuator or an estimator."""
+    @property
     def t(self) -> float:
         """Simulated time (s)."""
     @property

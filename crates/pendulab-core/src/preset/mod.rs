@@ -613,13 +613,19 @@ impl Preset {
 
     /// The sensors, actuator and estimator at run time (the preset must be valid).
     pub fn sensing_loop(&self) -> Option<SensingLoop> {
+        self.sensing_loop_from(&self.initial, 0)
+    }
+
+    /// The sensors, actuator and estimator fitted at plant step `step` of a run, the
+    /// machine at `state` (a change made while it runs).
+    pub fn sensing_loop_from(&self, state: &State, step: u64) -> Option<SensingLoop> {
         let s = &self.sensing;
         if !s.is_set() {
             return None;
         }
         let dt = self.simulation.dt;
         let n = 2 * self.machine.dof();
-        let sensors = s.sensors.map(|c| Sensors::new(c, dt, &self.initial));
+        let sensors = s.sensors.map(|c| Sensors::from_step(c, dt, state, step));
         let actuator = s.actuator.as_ref().map(|a| Actuator::new(a, dt));
         let config = s.sensors.unwrap_or_default();
         let kind = s.estimator_kind();

@@ -303,7 +303,8 @@ impl Estimator {
         sensors: Option<&Sensors>,
         arrived: bool,
     ) -> State {
-        let fresh = arrived || !self.started;
+        let started = self.started;
+        let fresh = arrived || !started;
         self.started = true;
         let Some(sensors) = sensors else {
             self.now = *truth;
@@ -321,6 +322,10 @@ impl Estimator {
                 d.estimate
             }
             Inner::Filter(f) => {
+                if !started {
+                    // Fitted during a run: the prior is of the first sample's instant.
+                    f.instant = j;
+                }
                 if fresh {
                     if j > f.instant {
                         for i in f.instant..j {

@@ -200,15 +200,22 @@ pub struct Sensors {
     waiting: VecDeque<(u64, State)>,
     current: State,
     instant: u64,
+    start: u64,
 }
 
 impl Sensors {
-    /// Sensors on a run of plant step `dt` from state `initial`.
+    /// Sensors on a run of plant step `dt` from state `initial` at its first step.
     pub fn new(config: SensorsConfig, dt: f64, initial: &State) -> Self {
+        Self::from_step(config, dt, initial, 0)
+    }
+
+    /// Sensors fitted at plant step `start` with the machine at `state` (a change made
+    /// during a run): sample instants count from `start`.
+    pub fn from_step(config: SensorsConfig, dt: f64, state: &State, start: u64) -> Self {
         let every = config.rate.map_or(1, |r| steps(r, dt)).max(1);
         let delay = steps(config.delay, dt);
         let mut rng = Rng::new(config.seed);
-        let current = Self::sample(&config, initial, &mut rng);
+        let current = Self::sample(&config, state, &mut rng);
         Self {
             config,
             every,
@@ -217,7 +224,8 @@ impl Sensors {
             // Every sample in flight fits: no allocation while the run steps.
             waiting: VecDeque::with_capacity((delay / every) as usize + 2),
             current,
-            instant: 0,
+            instant: start,
+            start,
         }
     }
 
@@ -234,7 +242,7 @@ impl Sensors {
     /// At plant step `k` with true state `x`: sample if `k` is a sample instant, and
     /// deliver what the delay lets through; `true` if a sample arrived.
     pub fn step(&mut self, k: u64, x: &State) -> bool {
-        if k % self.every == 0 {
+        if k >= self.start && (k - self.start) % self.every == 0 {
             let z = Self::sample(&self.config, x, &mut self.rng);
             self.waiting.push_back((k, z));
         }

@@ -7,7 +7,17 @@
 //! the history is the exact state a run can continue from; the pyramids that plots read
 //! are single precision.
 
+use pendulab_core::sensing::Seen;
 use pendulab_core::simulation::{SectionPoint, Switch, TrajectorySample, MAX_SWITCHES};
+
+/// Plots never see a non-finite value.
+fn finite_or_zero(v: f64) -> f64 {
+    if v.is_finite() {
+        v
+    } else {
+        0.0
+    }
+}
 
 /// The recorded channels of a trajectory sample.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -20,6 +30,10 @@ pub enum Channel {
     Reference,
     /// The external torque on the first unactuated joint (N m).
     Push,
+    /// What the controller used for a state entry (its estimator's), with sensing set.
+    Estimate(usize),
+    /// The measurement in hand of a state entry, with sensing set.
+    Measured(usize),
 }
 
 /// One channel's samples and its min/max pyramid (level k holds buckets of 2^k samples).
@@ -158,7 +172,9 @@ impl History {
         let n_state = 2 * dof;
         Self {
             t: Vec::new(),
-            series: vec![Series::default(); n_state + 3],
+            // The machine's channels, then the estimate's and the measurement's (empty
+            // until a run with sensing fills them).
+            series: vec![Series::default(); 3 * n_state + 3],
             n_state,
             section: Vec::new(),
             capacity: capacity.max(16),
@@ -185,6 +201,8 @@ impl History {
             Channel::Input => self.n_state,
             Channel::Reference => self.n_state + 1,
             Channel::Push => self.n_state + 2,
+            Channel::Estimate(i) => self.n_state + 3 + i.min(self.n_state - 1),
+            Channel::Measured(i) => 2 * self.n_state + 3 + i.min(self.n_state - 1),
         }
     }
 
@@ -211,8 +229,27 @@ impl History {
     }
 
     /// Append samples.
-    pub fn extend(&mut self, samples: &[TrajectorySample]) {
+    /// Has the run shown what its controller saw (sensing set at some point)?
+    pub fn has_seen(&self) -> bool {
+        !self.series[self.n_state + 3].values.is_empty()
+    }
+
+    pub fn extend(&mut self, samples: &[TrajectorySample], seen: &[Seen]) {
         let n = self.n_state;
+        let seen = if seen.len() == samples.len() {
+            seen
+        } else {
+            &[]
+        };
+        if !seen.is_empty() && !self.has_seen() && !self.t.is_empty() {
+            // Sensing fitted during the run: before it the controller had the truth.
+            for i in 0..n {
+                let past = self.series[i].values.clone();
+                self.series[n + 3 + i].extend(past.iter().copied());
+                self.series[2 * n + 3 + i].extend(past);
+            }
+        }
+        let tracking = self.has_seen() || !seen.is_empty();
         // Plots never see a non-finite value.
         let finite = |s: &&TrajectorySample| {
             s.state.as_slice()[..n].iter().all(|v| v.is_finite())
@@ -226,7 +263,21 @@ impl History {
             let room = (self.capacity + 1).saturating_sub(self.t.len()).max(1);
             let (now, later) = rest.split_at(room.min(rest.len()));
             rest = later;
-            let kept: Vec<&TrajectorySample> = now.iter().filter(finite).collect();
+            let offset = samples.len() - rest.len() - now.len();
+            let kept_at: Vec<usize> = (0..now.len()).filter(|&k| finite(&&now[k])).collect();
+            let kept: Vec<&TrajectorySample> = kept_at.iter().map(|&k| &now[k]).collect();
+            if tracking {
+                for i in 0..n {
+                    // Without sensing now the controller has the truth again.
+                    let at = |k: usize, f: fn(&Seen) -> &pendulab_core::State| {
+                        seen.get(offset + k).map_or(now[k].state[i], |s| f(s)[i])
+                    };
+                    let est: Vec<f64> = kept_at.iter().map(|&k| at(k, |s| &s.estimate)).collect();
+                    let meas: Vec<f64> = kept_at.iter().map(|&k| at(k, |s| &s.measured)).collect();
+                    self.series[n + 3 + i].extend(est.into_iter().map(finite_or_zero));
+                    self.series[2 * n + 3 + i].extend(meas.into_iter().map(finite_or_zero));
+                }
+            }
             self.t.extend(kept.iter().map(|s| s.t));
             for i in 0..n {
                 self.series[i].extend(kept.iter().map(|s| s.state[i]));
@@ -392,7 +443,7 @@ mod tests {
                 sample(t, (t * 3.0).sin() + if i == 54_321 { 5.0 } else { 0.0 })
             })
             .collect();
-        h.extend(&samples);
+        h.extend(&samples, &[]);
         let pts = h.decimated(Channel::State(2), 0.0, 100.0, 500);
         assert!(pts.len() <= 2 * 1100, "{} points", pts.len());
         let max = pts.iter().map(|p| p[1]).fold(f64::MIN, f64::max);
@@ -419,7 +470,7 @@ mod tests {
                 sample(t, (t - 50.0).abs())
             })
             .collect();
-        h.extend(&samples);
+        h.extend(&samples, &[]);
         let pts = h.decimated(Channel::State(2), 0.0, 100.0, 300);
         assert!(pts.len() < 1000);
         let fall: Vec<[f64; 2]> = pts.iter().copied().filter(|p| p[0] < 49.5).collect();
@@ -439,7 +490,7 @@ mod tests {
         let mut h = History::with_capacity(2, 1000, 100);
         let samples: Vec<_> = (0..5000).map(|i| sample(i as f64, i as f64)).collect();
         for chunk in samples.chunks(100) {
-            h.extend(chunk);
+            h.extend(chunk, &[]);
         }
         assert!(h.len() <= 1000);
         assert!(h.thinned >= 2);
@@ -475,7 +526,7 @@ mod tests {
         let samples: Vec<_> = (0..1000)
             .map(|i| sample(i as f64 * 1e-3, 0.1 + i as f64 * 1e-9))
             .collect();
-        h.extend(&samples);
+        h.extend(&samples, &[]);
         let i = h.index_at(0.5).unwrap();
         assert_eq!(h.time(i), 0.5);
         assert_eq!(h.state_at(i), samples[500].state, "full precision");
@@ -532,11 +583,14 @@ mod tests {
     #[test]
     fn non_finite_samples_never_reach_the_plots() {
         let mut h = History::default();
-        h.extend(&[
-            sample(0.0, 0.1),
-            sample(0.001, f64::NAN),
-            sample(0.002, 0.2),
-        ]);
+        h.extend(
+            &[
+                sample(0.0, 0.1),
+                sample(0.001, f64::NAN),
+                sample(0.002, 0.2),
+            ],
+            &[],
+        );
         assert_eq!(h.len(), 2);
         assert!(h.samples().all(|(_, v)| v.iter().all(|x| x.is_finite())));
     }

@@ -357,9 +357,12 @@ fn draw_time_plot(
         }
         for tr in traces {
             if tr.markers {
+                let radius = if tr.name.ends_with(" meas") { 1.2 } else { 3.0 };
                 p.points(
                     Points::new(tr.name, PlotPoints::from(tr.points))
-                        .radius(3.0)
+                        // A measurement every plant step is a cloud of small dots; a
+                        // decision's marker is a point to read.
+                        .radius(radius)
                         .shape(if tr.style == LineStyle::Solid {
                             MarkerShape::Circle
                         } else {
@@ -540,6 +543,31 @@ pub fn time_plots(ui: &mut Ui, view: &TimePlots<'_>, axis: &mut TimeAxis) {
                         unit: m.state_unit(i).to_string(),
                         markers: false,
                     });
+                    if history.has_seen() {
+                        // What the controller used, dashed beside the truth; the
+                        // measurement in hand as dots.
+                        let colour = COLOURS[(i - 2) % 4];
+                        traces.push(Trace {
+                            name: format!("{name} est"),
+                            colour: colour.gamma_multiply(0.75),
+                            style: LineStyle::dashed_loose(),
+                            points: d(Channel::Estimate(i)),
+                            value: at(history, Channel::Estimate(i)),
+                            unit: m.state_unit(i).to_string(),
+                            markers: false,
+                        });
+                        if preset.sensing.sensors.is_some_and(|s| s.measures(i)) {
+                            traces.push(Trace {
+                                name: format!("{name} meas"),
+                                colour: colour.gamma_multiply(0.6),
+                                style: LineStyle::Solid,
+                                points: d(Channel::Measured(i)),
+                                value: at(history, Channel::Measured(i)),
+                                unit: m.state_unit(i).to_string(),
+                                markers: true,
+                            });
+                        }
+                    }
                     if let (Some(pts), Some(o)) = (od(Channel::State(i)), other) {
                         // The comparison's angles dashed, its rates dotted.
                         traces.push(Trace {

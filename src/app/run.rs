@@ -77,7 +77,7 @@ impl RunView {
             // Changed while it ran: what it shows is not a run of the settings in force.
             self.fresh = false;
         }
-        self.history.extend(&b.samples);
+        self.history.extend(&b.samples, &b.seen);
         self.history.extend_section(&b.section);
         self.history.extend_switches(&b.switches);
         // The trail follows the machine's tip (a few hundred points of the latest).

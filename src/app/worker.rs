@@ -204,6 +204,8 @@ pub struct RunBatch {
     pub settings: Option<Arc<Preset>>,
     /// New trajectory samples.
     pub samples: Vec<pendulab_core::TrajectorySample>,
+    /// What the controller saw at each of them (with sensing set; else empty).
+    pub seen: Vec<pendulab_core::sensing::Seen>,
     /// New section points.
     pub section: Vec<pendulab_core::SectionPoint>,
     /// New swing-up switches.
@@ -227,6 +229,12 @@ impl RunBatch {
             *self = newer;
             self.settings = settings;
             return;
+        }
+        if self.seen.len() == self.samples.len() && newer.seen.len() == newer.samples.len() {
+            self.seen.extend(newer.seen);
+        } else {
+            // Sensing fitted or taken off between the two: the rows no longer pair up.
+            self.seen.clear();
         }
         if self.samples.is_empty() {
             std::mem::swap(&mut self.samples, &mut newer.samples);
@@ -351,6 +359,7 @@ impl Run {
             reset: std::mem::take(&mut self.reset),
             settings: std::mem::take(&mut self.changed).then(|| self.preset.clone()),
             samples: std::mem::replace(&mut self.out.trajectory, samples),
+            seen: std::mem::take(&mut self.out.seen),
             section: std::mem::take(&mut self.out.section),
             switches,
             status: Some(self.sim.status()),

@@ -116,5 +116,52 @@ fn closed_loop(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, decision, machines, plant_step, closed_loop);
+/// A 100 s ECP 505 run with encoders, 2 ms delay and each estimator, beside the exact
+/// run (the README's ratios to real time come from these).
+fn sensing(c: &mut Criterion) {
+    let mut g = c.benchmark_group("100 s ECP 505 run");
+    g.sample_size(10);
+    let runs = [
+        (
+            "exact state",
+            "ecp505-stabilize",
+            vec!["initial.theta=0.2".to_string()],
+        ),
+        (
+            "encoders, difference",
+            "ecp505-encoders",
+            vec![
+                "estimator.kind=\"difference\"".to_string(),
+                "controller.kind=\"lqr\"".to_string(),
+            ],
+        ),
+        (
+            "encoders, kalman",
+            "ecp505-encoders",
+            vec!["estimator.kind=\"kalman\"".to_string()],
+        ),
+        ("encoders, ekf", "ecp505-encoders", vec![]),
+    ];
+    for (label, name, mut set) in runs {
+        set.push("simulation.duration=100".into());
+        let preset = Preset::load(name, &set).unwrap();
+        g.bench_function(label, |b| {
+            b.iter(|| {
+                let mut sim = preset.build();
+                sim.run_to_end(&mut pendulab_core::simulation::Discard, |_| true);
+                black_box(sim.state())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    decision,
+    machines,
+    plant_step,
+    closed_loop,
+    sensing
+);
 criterion_main!(benches);

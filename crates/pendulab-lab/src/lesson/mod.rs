@@ -60,6 +60,7 @@ pub const SHIPPED: &[ShippedLesson] = lessons!(
     "08-two-unactuated-links",
     "09-lqr-against-nmpc",
     "10-swing-up-and-catch",
+    "11-the-controller-does-not-know-the-state",
 );
 
 /// Largest lesson file read.

@@ -1956,3 +1956,49 @@ fn snapshot_the_sensors_section_and_the_estimate() {
     h.run();
     h.snapshot("sensors_section");
 }
+
+#[test]
+fn the_exported_trajectory_has_the_measured_and_estimated_columns_of_the_run_file() {
+    let mut a = app("ecp505-encoders");
+    a.advance(0.5);
+    let (trajectory, _) = a.run.csv_files();
+    let text = String::from_utf8(trajectory).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        header,
+        [
+            "t",
+            "s",
+            "s_dot",
+            "theta",
+            "theta_dot",
+            "force",
+            "s_ref",
+            "torque",
+            "s_meas",
+            "theta_meas",
+            "s_est",
+            "s_dot_est",
+            "theta_est",
+            "theta_dot_est"
+        ]
+    );
+    // The rows are the run's: a measurement is a whole number of encoder counts.
+    let count = std::f64::consts::TAU / 4096.0;
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 400);
+    for r in &rows {
+        let c = r[9] / count;
+        assert!((c - c.round()).abs() < 1e-6, "{}", r[9]);
+    }
+    // Without sensing the file is the machine's columns only (as before).
+    let mut plain = app("ecp505-stabilize");
+    plain.advance(0.2);
+    let (t, _) = plain.run.csv_files();
+    assert!(String::from_utf8(t)
+        .unwrap()
+        .starts_with("t,s,s_dot,theta,theta_dot,force,s_ref,torque\n"));
+}

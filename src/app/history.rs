@@ -409,8 +409,8 @@ impl History {
 
     /// The held samples as `(t, values)` with the channels in CSV order.
     pub fn samples(&self) -> impl Iterator<Item = (f64, Vec<f64>)> + '_ {
-        (0..self.t.len())
-            .map(move |i| (self.t[i], self.series.iter().map(|s| s.values[i]).collect()))
+        let machine = &self.series[..self.n_state + 3];
+        (0..self.t.len()).map(move |i| (self.t[i], machine.iter().map(|s| s.values[i]).collect()))
     }
 
     /// The last value of a channel.

@@ -699,6 +699,19 @@ fn eta(ui: &mut Ui, view: &InspectorView<'_>, w: f32, h: f32) {
                     .style(LineStyle::dashed_loose())
                     .width(2.0),
             );
+            if let Some(path) = &ins.true_path {
+                // The same plan from the true state: the gap is the estimate's cost.
+                let pts: Vec<[f64; 2]> = path.iter().map(|n| [t0 + n.tau, n.eta[2 * c]]).collect();
+                plot.line(
+                    Line::new(
+                        format!("{} predicted from the true state", coord.name),
+                        PlotPoints::from(pts),
+                    )
+                    .color(colour.gamma_multiply(0.8))
+                    .style(LineStyle::dotted_loose())
+                    .width(1.5),
+                );
+            }
             let meas: Vec<[f64; 2]> = view
                 .measured
                 .iter()

@@ -4,7 +4,7 @@
 //! and trail). The main run and the comparison are the same type, taken in and
 //! described by the same code.
 
-use super::history::{self, History};
+use super::history::{self, Channel, History};
 use super::params::Change;
 use super::worker::{Batch, Command, InspectorResult, MemberResult, RunBatch, SimLink, Speed};
 use pendulab_core::model::State;
@@ -424,14 +424,36 @@ impl Run {
         let m = p.machine;
         let h = &self.main.history;
         let mut traj = Row::default();
-        let mut text = trajectory_header(m).into_bytes();
+        // With sensing, the measured and estimated columns of `pendulab run`'s file (the
+        // history keeps no command: no `_cmd` column).
+        let layout = pendulab_lab::records::TrajectoryLayout::of(p);
+        let seen = h.has_seen() && layout.estimate;
+        let mut text = if seen {
+            let names: Vec<&str> = layout
+                .names()
+                .iter()
+                .map(String::as_str)
+                .filter(|n| !n.ends_with("_cmd"))
+                .collect();
+            names.join(",").into_bytes()
+        } else {
+            trajectory_header(m).into_bytes()
+        };
         text.push(b'\n');
-        for (t, values) in h.samples() {
+        for (i, (t, values)) in h.samples().enumerate() {
             traj.clear();
             traj.float(t);
             for v in values {
                 traj.sep();
                 traj.float(v);
+            }
+            if seen {
+                let measured = layout.measured.iter().map(|&j| Channel::Measured(j));
+                let estimate = (0..layout.n_state).map(Channel::Estimate);
+                for c in measured.chain(estimate) {
+                    traj.sep();
+                    traj.float(h.value(c, i));
+                }
             }
             traj.end();
             text.extend_from_slice(traj.bytes());

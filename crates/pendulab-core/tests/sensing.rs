@@ -438,3 +438,21 @@ fn a_preset_with_sensing_reads_back_what_it_wrote() {
     }
     let _: &dyn Model = Preset::default().controller_model().as_ref();
 }
+
+#[test]
+fn the_inspector_predicts_the_decisions_plan_from_the_true_state_beside_the_estimate() {
+    use pendulab_core::analysis::{inspect_run, InspectOptions};
+    let p = Preset::load("ecp505-encoders", &sets(&["estimator.kind=\"difference\""])).unwrap();
+    let (ins, _) = inspect_run(&p, 2, &InspectOptions::default()).unwrap();
+    let from_truth = ins.true_path.as_ref().expect("decided from an estimate");
+    assert_eq!(from_truth.len(), ins.path.len());
+    // Both start where their states are, and part by the estimate's error.
+    let (a, b) = (&ins.path[0], &from_truth[0]);
+    assert_eq!(a.eta[0], ins.decision.measured[2]);
+    assert_eq!(b.eta[0], ins.decision.state[2]);
+    let end = |path: &[pendulab_core::control::PathNode]| path.last().unwrap().eta[0];
+    assert!((end(&ins.path) - end(from_truth)).abs() > 1e-4);
+    let exact = Preset::load("ecp505-stabilize", &[]).unwrap();
+    let (ins, _) = inspect_run(&exact, 2, &InspectOptions::default()).unwrap();
+    assert!(ins.true_path.is_none(), "the exact state: one prediction");
+}

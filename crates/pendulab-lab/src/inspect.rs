@@ -197,6 +197,16 @@ pub fn decision_json(
             "ms": if no_timing { 0.0 } else { ins.landscape.seconds * 1e3 },
         },
     });
+    let mut v = v;
+    if let (Some(path), Some(o)) = (&ins.true_path, v.as_object_mut()) {
+        // The decision came from an estimate: the same plan from the true state.
+        if let Some(end) = path.last() {
+            o.insert(
+                "predicted_eta_from_true_state".into(),
+                named(&end.eta[..ins.n_eta], 2),
+            );
+        }
+    }
     let mut bytes = serde_json::to_vec_pretty(&v).unwrap_or_default();
     bytes.push(b'\n');
     bytes

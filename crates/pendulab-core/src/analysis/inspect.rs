@@ -234,6 +234,9 @@ pub struct Inspection {
     pub answer_predicted: bool,
     /// The answer's prediction over the interval.
     pub path: Vec<PathNode>,
+    /// The same plan predicted from the true state, when the controller decided from
+    /// another one (an estimate): what the estimate's error cost this decision.
+    pub true_path: Option<Vec<PathNode>>,
     /// The cost over the box.
     pub landscape: Landscape,
     /// The answer (first) and the fan around it.
@@ -288,6 +291,14 @@ pub fn inspect(
     let x = decision.measured;
     let answer = decision.report.p;
     let (at_answer, path) = nmpc.prediction_path(&x, &target, &answer[..np]);
+    // The true state as the NMPC views it: whole turns a swing-up's view took off stay
+    // off; what remains is the estimate's error.
+    let mut truth = decision.state;
+    for i in (0..truth.len()).step_by(2) {
+        let turn = std::f64::consts::TAU;
+        truth[i] += turn * ((x[i] - truth[i]) / turn).round();
+    }
+    let true_path = (truth != x).then(|| nmpc.prediction_path(&truth, &target, &answer[..np]).1);
 
     let start = Instant::now();
     let bound = cfg.p_bound;
@@ -379,6 +390,7 @@ pub fn inspect(
             // A stage's weight changes nothing where no limit binds.
             .any(|it| it.p == answer && (it.weight == 1.0 || it.penalty == 0.0)),
         path,
+        true_path,
         landscape,
         family,
         decision,

@@ -300,6 +300,28 @@ test("Copy link (L) keeps the preset, its overrides, play and speed; Shift+L the
   await page.close();
 });
 
+test("a link with sensors and an estimator holds bitwise the state `pendulab run` gives", async () => {
+  const T = 1.2;
+  const out = path.join(work, "sensed");
+  pendulab("run", "ecp505-encoders", "--set", "sensors.seed=3", "--duration", "1.3", "--no-timing", "--out", out);
+  const rows = fs.readFileSync(path.join(out, "trajectory.csv"), "utf8").trim().split("\n");
+  check(rows[0].includes("theta_meas") && rows[0].includes("theta_dot_est"), `header ${rows[0]}`);
+  const page = await open(`#preset=ecp505-encoders&set=sensors.seed%3D3&until=${T}`);
+  const s = await until(page, `the run to reach ${T} s`, (s) => !s.playing && s.t >= T, 60_000);
+  const row = rows
+    .slice(1)
+    .map((r) => r.split(",").map(Number))
+    .find((r) => r[0] === s.t);
+  check(row, `no row of trajectory.csv at t = ${s.t}`);
+  const x = row.slice(1, 1 + s.x.length);
+  check(
+    x.every((v, i) => Object.is(v, s.x[i])),
+    `page x = ${JSON.stringify(s.x)}\nrun   x = ${JSON.stringify(x)} at t = ${s.t}`,
+  );
+  check(JSON.stringify(s.modified) === JSON.stringify(["sensors.seed = 3"]), `modified ${JSON.stringify(s.modified)}`);
+  await page.close();
+});
+
 test("state().modified names what differs from the preset, and the scene says so under the title", async () => {
   const page = await open("#preset=cart-pole-stabilize&set=controller.tau_c%3D0.9&set=plant.mp%3D0.15");
   const s = await state(page);

@@ -357,11 +357,11 @@ impl AnalysisTab {
             p.simulation.duration = base.simulation.duration;
             Some(p)
         } else {
-            Some(analysis::perturbed(
-                base,
-                &[&self.robustness.x, &self.robustness.y],
-                &[c.x, c.y],
-            ))
+            let mut p =
+                analysis::perturbed(base, &[&self.robustness.x, &self.robustness.y], &[c.x, c.y]);
+            // The cell's own sensor noise, as the study ran it.
+            analysis::case_seed(&mut p, j * g.nx + i);
+            Some(p)
         }
     }
 

@@ -131,12 +131,17 @@ pub enum AnalyzeKind {
         with: StudyWith,
     },
     /// Plant parameters off the controller's model: a 2-D grid, or Monte-Carlo samples.
+    ///
+    /// A preset with [sensors] or [actuator] may vary those settings the same way, by
+    /// percent of their value (`--x sensors.theta.noise --y sensors.delay`; delays and
+    /// sample periods to whole plant steps), each case with its own sensor seed.
     Robustness {
         #[command(flatten)]
         preset: PresetArgs,
         #[command(flatten)]
         out: OutArgs,
-        /// First parameter of the grid (default: the machine's first robustness axis).
+        /// First parameter of the grid, or a sensing setting such as sensors.theta.noise
+        /// (default: the machine's first robustness axis).
         #[arg(long)]
         x: Option<String>,
         /// Second parameter of the grid (default: its second).

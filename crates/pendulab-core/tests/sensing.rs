@@ -456,3 +456,45 @@ fn the_inspector_predicts_the_decisions_plan_from_the_true_state_beside_the_esti
     let (ins, _) = inspect_run(&exact, 2, &InspectOptions::default()).unwrap();
     assert!(ins.true_path.is_none(), "the exact state: one prediction");
 }
+
+#[test]
+fn a_robustness_map_varies_sensing_settings_by_percent_with_a_seed_per_case() {
+    use pendulab_core::analysis::{robustness_grid, run_case, Progress, RobustnessGridOptions};
+    let base = Preset::load("ecp505-encoders", &sets(&["simulation.duration=2.0"])).unwrap();
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let report = |_: usize, _: usize| {};
+    let opts = RobustnessGridOptions {
+        x: "sensors.theta.noise".into(),
+        y: "sensors.delay".into(),
+        span_percent: 50.0,
+        n: 3,
+    };
+    let grid = robustness_grid(&base, &opts, &Progress::new(&cancel, &report)).unwrap();
+    let noise = base.sensing.sensors.unwrap().channels[2].unwrap().noise;
+    // Cell (i, j) = (2, 0): noise 1.5 times, delay 2 ms halved to 1 ms (whole steps),
+    // its own seed 1 + case index 2; the same run built by --set gives the same figures.
+    let c = grid.cell(2, 0);
+    assert_eq!((c.x, c.y), (50.0, -50.0));
+    let direct = Preset::load(
+        "ecp505-encoders",
+        &[
+            "simulation.duration=2.0".to_string(),
+            format!("sensors.theta.noise={:?}", noise * 1.5),
+            "sensors.delay=0.001".into(),
+            "sensors.seed=3".into(),
+        ],
+    )
+    .unwrap();
+    let mut frozen = direct.clone();
+    frozen.model = direct.model_params().into_iter().map(Some).collect();
+    assert_eq!(c.result, run_case(&frozen, 2.0));
+    // Other cells drew other noise: no two cells of the same delay agree.
+    assert_ne!(grid.cell(0, 1).result, grid.cell(1, 1).result);
+    // A name the preset cannot vary is refused with what it can.
+    let bad = RobustnessGridOptions {
+        x: "sensors.theta_dot.noise".into(),
+        ..opts
+    };
+    let e = robustness_grid(&base, &bad, &Progress::new(&cancel, &report)).unwrap_err();
+    assert!(e.to_string().contains("sensors.theta.noise"), "{e}");
+}

@@ -26,8 +26,8 @@ pub use inspect::{
 };
 pub use return_map::{return_map, ReturnPoint};
 pub use robustness::{
-    monte_carlo, parameters, perturbed, robustness_grid, RobustnessGridOptions, Sample,
-    MONTE_CARLO_SEED,
+    case_seed, monte_carlo, parameters, perturbed, robustness_grid, sensing_parameters,
+    RobustnessGridOptions, Sample, MONTE_CARLO_SEED,
 };
 
 use crate::preset::{ControllerKind, Preset, PresetError};

@@ -13,29 +13,63 @@ pub fn parameters(preset: &Preset) -> Vec<&'static str> {
     preset.machine.params.iter().map(|p| p.name).collect()
 }
 
-fn check_param(preset: &Preset, option: &str, name: &str) -> Result<usize, AnalysisError> {
-    preset.machine.param_index(name).ok_or_else(|| {
-        invalid(
-            option,
-            name,
-            &format!(
-                "not a parameter of machine `{}`; it has {}",
-                preset.machine.id,
-                parameters(preset).join(", ")
-            ),
-        )
-    })
+/// The sensing settings a robustness study of this preset can vary too (by percent of
+/// their value, like the parameters): those of its `[sensors]` and `[actuator]`.
+pub fn sensing_parameters(preset: &Preset) -> Vec<String> {
+    preset.sensing.study_keys(&preset.machine.state_names())
+}
+
+fn check_param(preset: &Preset, option: &str, name: &str) -> Result<(), AnalysisError> {
+    if preset.machine.param_index(name).is_some()
+        || sensing_parameters(preset).iter().any(|k| k == name)
+    {
+        return Ok(());
+    }
+    let sensing = sensing_parameters(preset);
+    let also = if sensing.is_empty() {
+        String::new()
+    } else {
+        format!(", and of its sensing {}", crate::fmt::list(&sensing))
+    };
+    Err(invalid(
+        option,
+        name,
+        &format!(
+            "not a parameter of machine `{}`; it has {}{also}",
+            preset.machine.id,
+            parameters(preset).join(", ")
+        ),
+    ))
+}
+
+/// Each case of a study with sensors its own noise: `sensors.seed` moved on by the case's
+/// index (the same case, the same draws).
+pub fn case_seed(preset: &mut Preset, case: usize) {
+    if let Some(s) = &mut preset.sensing.sensors {
+        s.seed = s.seed.wrapping_add(case as u64);
+    }
 }
 
 /// The preset with the plant's `params` off by `errors_percent`, the controller keeping
 /// its model (the preset's own, with every field frozen at its nominal value). Unknown
 /// names are ignored (the studies check them first).
+///
+/// A sensing setting (`sensors.theta.noise`, `sensors.delay`) is scaled the same way;
+/// delays and sample periods to whole plant steps (a sample period to one at least).
 pub fn perturbed(preset: &Preset, params: &[&str], errors_percent: &[f64]) -> Preset {
     let mut p = preset.clone();
     p.model = preset.model_params().into_iter().map(Some).collect();
+    let names = preset.machine.state_names();
+    let dt = preset.simulation.dt;
     for (name, e) in params.iter().zip(errors_percent) {
         if let Some(i) = preset.machine.param_index(name) {
             p.plant[i] *= 1.0 + e / 100.0;
+        } else if let Some(v) = p.sensing.value_mut(name, &names, dt) {
+            *v *= 1.0 + e / 100.0;
+            if crate::sensing::in_whole_steps(name) {
+                let least = if *name == "sensors.rate" { 1.0 } else { 0.0 };
+                *v = (*v / dt).round().max(least) * dt;
+            }
         }
     }
     p
@@ -95,7 +129,8 @@ pub fn robustness_grid(
     let cells = run_cases(n * n, progress, Split::Cases, |c| {
         let (i, j) = (c % n, c / n);
         let (x, y) = (axis(n, opts.span_percent, i), axis(n, opts.span_percent, j));
-        let p = perturbed(preset, &[&opts.x, &opts.y], &[x, y]);
+        let mut p = perturbed(preset, &[&opts.x, &opts.y], &[x, y]);
+        case_seed(&mut p, c);
         GridCell {
             i,
             j,
@@ -158,7 +193,8 @@ pub fn monte_carlo(
         .collect();
     let names: Vec<&str> = params.iter().map(String::as_str).collect();
     run_cases(samples, progress, Split::Cases, |c| {
-        let p = perturbed(preset, &names, &draws[c]);
+        let mut p = perturbed(preset, &names, &draws[c]);
+        case_seed(&mut p, c);
         Sample {
             errors: draws[c].clone(),
             result: run_case(&p, p.simulation.duration),

@@ -185,6 +185,66 @@ impl SensingConfig {
     }
 }
 
+impl SensingConfig {
+    /// The numeric settings a study may vary on this preset (its tables that are set):
+    /// `sensors.rate`, `sensors.delay`, `sensors.<quantity>.resolution` and `.noise` of
+    /// each measured quantity, `actuator.lag`, `actuator.delay`, `actuator.resolution`.
+    pub fn study_keys(&self, state_names: &[String]) -> Vec<String> {
+        let mut keys = Vec::new();
+        if let Some(s) = &self.sensors {
+            keys.extend(["sensors.rate".to_string(), "sensors.delay".to_string()]);
+            for i in s.measured() {
+                for f in ["resolution", "noise"] {
+                    keys.push(format!("sensors.{}.{f}", state_names[i]));
+                }
+            }
+        }
+        if self.actuator.is_some() {
+            for f in ["lag", "delay", "resolution"] {
+                keys.push(format!("actuator.{f}"));
+            }
+        }
+        keys
+    }
+
+    /// The value of a numeric setting `key` (see [`Self::study_keys`]) on a run of plant
+    /// step `dt`, to change in place; `None` if this preset has no such setting.
+    pub fn value_mut(&mut self, key: &str, state_names: &[String], dt: f64) -> Option<&mut f64> {
+        let parts: Vec<&str> = key.split('.').collect();
+        match parts.as_slice() {
+            ["sensors", "rate"] => {
+                let s = self.sensors.as_mut()?;
+                Some(s.rate.get_or_insert(dt))
+            }
+            ["sensors", "delay"] => Some(&mut self.sensors.as_mut()?.delay),
+            ["sensors", q, f] => {
+                let i = state_names.iter().position(|n| n == q)?;
+                let c = self.sensors.as_mut()?.channels[i].as_mut()?;
+                match *f {
+                    "resolution" => Some(&mut c.resolution),
+                    "noise" => Some(&mut c.noise),
+                    _ => None,
+                }
+            }
+            ["actuator", f] => {
+                let a = self.actuator.as_mut()?;
+                match *f {
+                    "lag" => Some(&mut a.lag),
+                    "delay" => Some(&mut a.delay),
+                    "resolution" => Some(&mut a.resolution),
+                    _ => None,
+                }
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Is `key` a setting counted in whole plant steps (a delay or a sample period)?
+pub fn in_whole_steps(key: &str) -> bool {
+    matches!(key, "sensors.rate" | "sensors.delay" | "actuator.delay")
+}
+
 /// Whole plant steps in `s` seconds (the validation has checked it is whole).
 pub fn steps(s: f64, dt: f64) -> u64 {
     ((s / dt).round() as u64).min(MAX_STEPS)

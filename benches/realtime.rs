@@ -321,7 +321,7 @@ fn worker_max() {
     let mut sim_time = 0.0;
     while wall0.elapsed().as_secs_f64() < 10.0 {
         if let Some(b) = link.poll() {
-            history.extend(&b.run.samples);
+            history.extend(&b.run.samples, &b.run.seen);
             history.extend_section(&b.run.section);
             sim_time = b.time;
             link.recycle(b.run.samples);
@@ -332,7 +332,7 @@ fn worker_max() {
     link.send(Command::Pause);
     let latency = loop {
         if let Some(b) = link.poll() {
-            history.extend(&b.run.samples);
+            history.extend(&b.run.samples, &b.run.seen);
             if !b.playing {
                 break click.elapsed().as_secs_f64();
             }

@@ -546,6 +546,10 @@ impl AnalysisTab {
                             for p in analysis::parameters(preset) {
                                 ui.selectable_value(v, p.to_string(), p);
                             }
+                            // With sensors or an actuator, their settings are axes too.
+                            for p in analysis::sensing_parameters(preset) {
+                                ui.selectable_value(v, p.clone(), p);
+                            }
                         })
                         .response
                         .labelled_by(l.id);

@@ -1994,6 +1994,25 @@ fn the_exported_trajectory_has_the_measured_and_estimated_columns_of_the_run_fil
         let c = r[9] / count;
         assert!((c - c.round()).abs() < 1e-6, "{}", r[9]);
     }
+    // With an actuator, the command too: the input lags behind it.
+    let lagging = Preset::load("ecp505-encoders", &["actuator.lag=0.02".to_string()]).unwrap();
+    let mut a = PendulabApp::headless(lagging, "lagging");
+    a.advance(0.3);
+    let (t, _) = a.run.csv_files();
+    let t = String::from_utf8(t).unwrap();
+    assert!(t
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with(",theta_dot_est,force_cmd"));
+    let row: Vec<f64> = t
+        .lines()
+        .nth(100)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_ne!(row[5], row[14], "the input lags its command");
     // Without sensing the file is the machine's columns only (as before).
     let mut plain = app("ecp505-stabilize");
     plain.advance(0.2);

@@ -34,6 +34,8 @@ pub enum Channel {
     Estimate(usize),
     /// The measurement in hand of a state entry, with sensing set.
     Measured(usize),
+    /// The controller's command before the actuator, with sensing set.
+    Command,
 }
 
 /// One channel's samples and its min/max pyramid (level k holds buckets of 2^k samples).
@@ -174,7 +176,7 @@ impl History {
             t: Vec::new(),
             // The machine's channels, then the estimate's and the measurement's (empty
             // until a run with sensing fills them).
-            series: vec![Series::default(); 3 * n_state + 3],
+            series: vec![Series::default(); 3 * n_state + 4],
             n_state,
             section: Vec::new(),
             capacity: capacity.max(16),
@@ -203,6 +205,7 @@ impl History {
             Channel::Push => self.n_state + 2,
             Channel::Estimate(i) => self.n_state + 3 + i.min(self.n_state - 1),
             Channel::Measured(i) => 2 * self.n_state + 3 + i.min(self.n_state - 1),
+            Channel::Command => 3 * self.n_state + 3,
         }
     }
 
@@ -248,6 +251,8 @@ impl History {
                 self.series[n + 3 + i].extend(past.iter().copied());
                 self.series[2 * n + 3 + i].extend(past);
             }
+            let inputs = self.series[n].values.clone();
+            self.series[3 * n + 3].extend(inputs);
         }
         let tracking = self.has_seen() || !seen.is_empty();
         // Plots never see a non-finite value.
@@ -277,6 +282,11 @@ impl History {
                     self.series[n + 3 + i].extend(est.into_iter().map(finite_or_zero));
                     self.series[2 * n + 3 + i].extend(meas.into_iter().map(finite_or_zero));
                 }
+                let cmd: Vec<f64> = kept_at
+                    .iter()
+                    .map(|&k| seen.get(offset + k).map_or(now[k].input, |s| s.command))
+                    .collect();
+                self.series[3 * n + 3].extend(cmd.into_iter().map(finite_or_zero));
             }
             self.t.extend(kept.iter().map(|s| s.t));
             for i in 0..n {

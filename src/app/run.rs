@@ -424,18 +424,11 @@ impl Run {
         let m = p.machine;
         let h = &self.main.history;
         let mut traj = Row::default();
-        // With sensing, the measured and estimated columns of `pendulab run`'s file (the
-        // history keeps no command: no `_cmd` column).
+        // With sensing, the measured, estimated and command columns of `pendulab run`'s.
         let layout = pendulab_lab::records::TrajectoryLayout::of(p);
         let seen = h.has_seen() && layout.estimate;
         let mut text = if seen {
-            let names: Vec<&str> = layout
-                .names()
-                .iter()
-                .map(String::as_str)
-                .filter(|n| !n.ends_with("_cmd"))
-                .collect();
-            names.join(",").into_bytes()
+            layout.header().into_bytes()
         } else {
             trajectory_header(m).into_bytes()
         };
@@ -450,7 +443,8 @@ impl Run {
             if seen {
                 let measured = layout.measured.iter().map(|&j| Channel::Measured(j));
                 let estimate = (0..layout.n_state).map(Channel::Estimate);
-                for c in measured.chain(estimate) {
+                let command = layout.command.then_some(Channel::Command);
+                for c in measured.chain(estimate).chain(command) {
                     traj.sep();
                     traj.float(h.value(c, i));
                 }

@@ -80,7 +80,8 @@ impl Screen {
             .spawn()
             .expect("the app starts");
         self.children.push(child);
-        let deadline = Instant::now() + Duration::from_secs(60);
+        // Generous: a loaded 2-core machine has taken more than a minute (seen in CI).
+        let deadline = Instant::now() + Duration::from_secs(180);
         loop {
             let id = self.run("xdotool", &["search", "--name", "^pendulab$"]);
             if let Some(id) = id.lines().next() {

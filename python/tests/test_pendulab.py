@@ -495,3 +495,19 @@ def test_a_stepped_simulation_shows_its_measurement_and_estimate():
     plain = pendulab.Simulation("ecp505-stabilize")
     plain.step(5)
     assert plain.measurement is None and plain.estimate is None
+
+
+def test_a_python_controller_receives_the_estimate_the_built_in_one_would_use():
+    seen = []
+
+    def f(t, x):
+        seen.append(x.copy())
+        return 0.0
+
+    r = pendulab.run("ecp505-encoders", duration=0.05, controller=f, no_timing=True)
+    est = np.column_stack([r.trajectory[n + "_est"] for n in ["s", "s_dot", "theta", "theta_dot"]])
+    assert len(seen) >= len(est) - 1
+    for k in range(len(est) - 1):
+        assert np.array_equal(seen[k], est[k]), k
+    # Not the truth: the encoders' counts and the filter's velocities.
+    assert not np.array_equal(seen[5], np.array([r.trajectory[n][5] for n in ["s", "s_dot", "theta", "theta_dot"]]))

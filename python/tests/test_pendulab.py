@@ -19,6 +19,15 @@ def cli(*args):
     return subprocess.run([BIN, *args], capture_output=True, text=True)
 
 
+def cli_run(preset, sets, duration, out):
+    """`pendulab run PRESET --set ... --duration D --no-timing --out OUT`, which must succeed."""
+    args = ["run", preset, "--duration", str(duration), "--no-timing", "--out", str(out)]
+    for s in sets:
+        args += ["--set", s]
+    done = cli(*args)
+    assert done.returncode == 0, done.stderr
+
+
 def csv_columns(path):
     lines = pathlib.Path(path).read_text().splitlines()
     head = lines[0].split(",")
@@ -28,11 +37,7 @@ def csv_columns(path):
 
 def test_a_run_is_the_command_lines_files_byte_for_byte(tmp_path):
     sets = ["controller.tau_c=0.4", "plant.m2=1.7"]
-    args = ["run", "ecp505-stabilize", "--duration", "3", "--no-timing", "--out", str(tmp_path / "cli")]
-    for s in sets:
-        args += ["--set", s]
-    done = cli(*args)
-    assert done.returncode == 0, done.stderr
+    cli_run("ecp505-stabilize", sets, 3, tmp_path / "cli")
     r = pendulab.run("ecp505-stabilize", set=sets, duration=3, no_timing=True, out=tmp_path / "py")
     for name in ["trajectory.csv", "section.csv", "summary.json"]:
         want = (tmp_path / "cli" / name).read_bytes()
@@ -466,11 +471,7 @@ def test_the_stub_and_py_typed_are_installed_and_name_what_the_extension_has():
 
 def test_a_run_with_sensors_has_the_measured_and_estimated_columns_of_the_files(tmp_path):
     sets = ["actuator.lag=0.005", "sensors.seed=3"]
-    args = ["run", "ecp505-encoders", "--duration", "2", "--no-timing", "--out", str(tmp_path / "cli")]
-    for s in sets:
-        args += ["--set", s]
-    done = cli(*args)
-    assert done.returncode == 0, done.stderr
+    cli_run("ecp505-encoders", sets, 2, tmp_path / "cli")
     r = pendulab.run("ecp505-encoders", set=sets, duration=2, no_timing=True)
     for name in ["trajectory.csv", "section.csv", "summary.json"]:
         assert r.files[name] == (tmp_path / "cli" / name).read_bytes(), name

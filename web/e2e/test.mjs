@@ -98,6 +98,22 @@ function pendulab(...args) {
   return execFileSync(bin, args, { encoding: "utf8", env: { ...process.env, PENDULAB_WEB_URL: "" } });
 }
 
+// The row of `trajectory.csv` (its lines) at the page's time, checked to hold the page's
+// state bit for bit.
+function sameState(rows, s) {
+  const row = rows
+    .slice(1)
+    .map((r) => r.split(",").map(Number))
+    .find((r) => r[0] === s.t);
+  check(row, `no row of trajectory.csv at t = ${s.t}`);
+  const x = row.slice(1, 1 + s.x.length);
+  check(
+    x.every((v, i) => Object.is(v, s.x[i])),
+    `page x = ${JSON.stringify(s.x)}\nrun   x = ${JSON.stringify(x)} at t = ${s.t}`,
+  );
+  return row;
+}
+
 // A PNG (8-bit RGB or RGBA, not interlaced, as Chromium writes them) to pixels.
 function decodePng(buf) {
   let pos = 8, w = 0, h = 0, bpp = 0;
@@ -227,18 +243,9 @@ test("a #toml=...&until=T link holds bitwise the state `pendulab run` gives at T
   const header = rows[0].split(",");
   const page = await open(link.slice(base.length));
   const s = await until(page, `the run to reach ${T} s`, (s) => !s.playing && s.t >= T, 60_000);
-  const row = rows
-    .slice(1)
-    .map((r) => r.split(",").map(Number))
-    .find((r) => r[0] === s.t);
-  check(row, `no row of trajectory.csv at t = ${s.t}`);
+  sameState(rows, s);
   const cols = header.slice(1, 1 + s.x.length);
   check(cols.join() === "s,s_dot,theta,theta_dot", `columns ${cols}`);
-  const x = row.slice(1, 1 + s.x.length);
-  check(
-    x.every((v, i) => Object.is(v, s.x[i])),
-    `page x = ${JSON.stringify(s.x)}\nrun   x = ${JSON.stringify(x)} at t = ${s.t}`,
-  );
   check(s.preset === "link", `label ${s.preset}`);
   await page.close();
 });
@@ -308,16 +315,7 @@ test("a link with sensors and an estimator holds bitwise the state `pendulab run
   check(rows[0].includes("theta_meas") && rows[0].includes("theta_dot_est"), `header ${rows[0]}`);
   const page = await open(`#preset=ecp505-encoders&set=sensors.seed%3D3&until=${T}`);
   const s = await until(page, `the run to reach ${T} s`, (s) => !s.playing && s.t >= T, 60_000);
-  const row = rows
-    .slice(1)
-    .map((r) => r.split(",").map(Number))
-    .find((r) => r[0] === s.t);
-  check(row, `no row of trajectory.csv at t = ${s.t}`);
-  const x = row.slice(1, 1 + s.x.length);
-  check(
-    x.every((v, i) => Object.is(v, s.x[i])),
-    `page x = ${JSON.stringify(s.x)}\nrun   x = ${JSON.stringify(x)} at t = ${s.t}`,
-  );
+  sameState(rows, s);
   check(JSON.stringify(s.modified) === JSON.stringify(["sensors.seed = 3"]), `modified ${JSON.stringify(s.modified)}`);
   await page.close();
 });

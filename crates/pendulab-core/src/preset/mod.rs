@@ -30,13 +30,13 @@ use crate::family::{self, TrajectoryFamily};
 use crate::machine::{self, CoordKind, MachineSpec, SwingDefaults};
 use crate::model::{Model, State, MAX_DOF, MAX_ETA};
 use crate::sensing::estimator::Prior;
-use crate::sensing::{Actuator, Estimator, EstimatorKind, SensingConfig, Sensors};
+use crate::sensing::{Actuator, Estimator, EstimatorConfig, EstimatorKind, SensingConfig, Sensors};
 use crate::simulation::{BoundKind, Limits, SectionRule, SensingLoop, Setup, Simulation};
+use thiserror::Error;
 
 /// A filter's prior variance on every state entry before its first sample: wide
 /// against any sensor's noise, so the first samples decide.
 pub const PRIOR_VARIANCE: f64 = 1.0;
-use thiserror::Error;
 
 /// Everything that can be wrong with a preset.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -635,7 +635,9 @@ impl Preset {
                 &config,
                 n,
                 dt,
-                s.estimator.as_ref().map_or(50.0, |e| e.cutoff),
+                s.estimator
+                    .as_ref()
+                    .map_or(EstimatorConfig::default().cutoff, |e| e.cutoff),
             ),
             EstimatorKind::Kalman | EstimatorKind::Ekf => {
                 let x_f = self.lqr_target_state();

@@ -93,7 +93,6 @@ struct Filter {
     qd: [f64; STATE_LEN],
     /// Measurement variances (0 where not measured).
     r: [f64; STATE_LEN],
-    prior: Prior,
 }
 
 impl Filter {
@@ -218,7 +217,7 @@ impl Estimator {
     /// Backward differences through a low-pass of `cutoff` Hz on a machine of `n` state
     /// entries.
     pub fn difference(sensors: &SensorsConfig, n: usize, dt: f64, cutoff: f64) -> Self {
-        let every = sensors.rate.map_or(1, |r| steps(r, dt)).max(1);
+        let every = sensors.every(dt);
         let mut rates = [false; STATE_LEN];
         for (i, r) in rates.iter_mut().enumerate() {
             *r = sensors.measures(i);
@@ -260,7 +259,7 @@ impl Estimator {
             qd[i] = process_noise[i] * process_noise[i] * dt;
             r[i] = sensors.channels[i].map_or(0.0, |c| c.variance());
         }
-        let every = sensors.rate.map_or(1, |r| steps(r, dt)).max(1);
+        let every = sensors.every(dt);
         let keep = (steps(sensors.delay, dt) + every) as usize + 2;
         let kind = if linear.is_some() {
             EstimatorKind::Kalman
@@ -276,7 +275,6 @@ impl Estimator {
             instant: 0,
             qd,
             r,
-            prior,
         }));
         Self::with(kind, inner, keep)
     }
@@ -364,24 +362,11 @@ impl Estimator {
         self.inputs.push_back(u);
     }
 
-    /// The latest estimate.
-    pub fn current(&self) -> &State {
-        &self.now
-    }
-
     /// A filter's estimate and covariance at the instant of the last sample it used,
     /// and that instant (plant steps).
     pub fn filter_state(&self) -> Option<(State, StateMatrix, u64)> {
         match &self.inner {
             Inner::Filter(f) => Some((f.x, f.p, f.instant)),
-            _ => None,
-        }
-    }
-
-    /// A filter's prior.
-    pub fn prior(&self) -> Option<Prior> {
-        match &self.inner {
-            Inner::Filter(f) => Some(f.prior),
             _ => None,
         }
     }

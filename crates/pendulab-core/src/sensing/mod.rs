@@ -95,6 +95,11 @@ impl SensorsConfig {
         self.channels.get(i).is_some_and(|c| c.is_some())
     }
 
+    /// The sample period in plant steps of `dt` (one at least).
+    pub fn every(&self, dt: f64) -> u64 {
+        self.rate.map_or(1, |r| steps(r, dt)).max(1)
+    }
+
     /// The state entries measured, in CSV order.
     pub fn measured(&self) -> impl Iterator<Item = usize> + '_ {
         (0..STATE_LEN).filter(|&i| self.measures(i))
@@ -272,7 +277,7 @@ impl Sensors {
     /// Sensors fitted at plant step `start` with the machine at `state` (a change made
     /// during a run): sample instants count from `start`.
     pub fn from_step(config: SensorsConfig, dt: f64, state: &State, start: u64) -> Self {
-        let every = config.rate.map_or(1, |r| steps(r, dt)).max(1);
+        let every = config.every(dt);
         let delay = steps(config.delay, dt);
         let mut rng = Rng::new(config.seed);
         let current = Self::sample(&config, state, &mut rng);

@@ -11,6 +11,8 @@ pub mod inspect;
 pub mod lesson;
 pub mod link;
 pub mod merge;
+#[cfg(unix)]
+pub mod pil;
 pub mod record;
 pub mod run;
 pub mod screenshot;
@@ -52,6 +54,9 @@ pub enum Command {
     Lesson(lesson::LessonArgs),
     /// Combine the parts of a study computed with `analyze ... --shard I/N` into its files.
     Merge(merge::MergeArgs),
+    /// Processor in the loop: the plant here, the controller on a board (QEMU's mps2-an386, or a serial port); writes what `run` writes.
+    #[cfg(unix)]
+    Pil(pil::PilArgs),
     /// Print the web app's link that opens a preset with overrides (as the app's Copy link).
     Link(link::LinkArgs),
     /// List the shipped presets, by machine.
@@ -221,6 +226,8 @@ pub fn main() -> ExitCode {
         Some(Command::Lesson(args)) => lesson::run(args),
         Some(Command::Inspect(args)) => inspect::run(args),
         Some(Command::Merge(args)) => merge::run(args),
+        #[cfg(unix)]
+        Some(Command::Pil(args)) => pil::run(args),
         Some(Command::Presets) => {
             presets();
             Ok(())

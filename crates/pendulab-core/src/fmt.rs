@@ -2,6 +2,8 @@
 //! scientific form when very large or very small (`1e300`, `5e-324`), so a message never
 //! carries hundreds of digits.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 /// `v` as a person reads it: `0.25`, `-3`, `1.5e300`, `5e-324`, `NaN`, `inf`.
 pub fn number(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {

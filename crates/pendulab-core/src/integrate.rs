@@ -1,5 +1,7 @@
 //! Fixed-step explicit integration.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use nalgebra::SVector;
 
 /// One classical Runge-Kutta (RK4) step of `x' = f(x)` over `h`; `f` is autonomous

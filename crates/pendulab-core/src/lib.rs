@@ -19,28 +19,57 @@
 //! - [`preset`]: the TOML preset schema, its validation and the shipped presets;
 //! - [`analysis`]: the stability and robustness studies.
 
+//! Without the `std` feature the crate is the controller alone (no presets, simulation
+//! or analyses): what a board runs, with the same code the desktop runs
+//! ([`onboard`], [`link`]).
+
+#![cfg_attr(not(feature = "std"), no_std)]
 // Index loops mirror the maths (p_i, S_ij) more plainly than iterator chains here.
 #![allow(clippy::needless_range_loop)]
 
+extern crate alloc;
+
+/// What `std`'s prelude gives, for the modules a board builds too.
+#[allow(unused_imports)]
+mod prelude {
+    #[cfg(not(feature = "std"))]
+    pub use crate::math::F64Ext;
+    pub use alloc::borrow::ToOwned;
+    pub use alloc::boxed::Box;
+    pub use alloc::string::{String, ToString};
+    pub use alloc::vec::Vec;
+    pub use alloc::{format, vec};
+}
+
+#[cfg(feature = "std")]
 pub mod analysis;
 pub mod control;
+#[cfg(feature = "std")]
 pub mod disturbance;
 pub mod family;
 pub mod fmt;
 pub mod integrate;
+pub mod limits;
+pub mod link;
 pub mod machine;
 pub mod math;
 pub mod model;
+pub mod onboard;
+#[cfg(feature = "std")]
 pub mod preset;
 pub mod real;
 pub mod rng;
 pub mod sensing;
+#[cfg(feature = "std")]
 pub mod simulation;
+#[cfg(feature = "std")]
 pub mod stats;
 
 pub use control::{Controller, DecisionReport, Nmpc, NmpcConfig, SolveStatus, Target};
 pub use family::{HermiteBump, RefPoint, TrajectoryFamily};
 pub use machine::MachineSpec;
 pub use model::{Ecp505, Ecp505Params, Model, State, UnderactuatedSystem, Vec2};
+#[cfg(feature = "std")]
 pub use preset::{Preset, PresetError};
+#[cfg(feature = "std")]
 pub use simulation::{Limits, Records, RunStatus, SectionPoint, Simulation, TrajectorySample};

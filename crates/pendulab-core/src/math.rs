@@ -3,6 +3,8 @@
 //! (WebAssembly, whose standard library uses this same code) equals the command line's
 //! bit for bit, which a platform's own `libm` (glibc's) would not guarantee.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 /// `(sin x, cos x)`.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
@@ -37,6 +39,105 @@ pub fn exp(x: f64) -> f64 {
 #[inline]
 pub fn powf(x: f64, y: f64) -> f64 {
     libm::pow(x, y)
+}
+
+/// `std`'s methods of `f64` that `core` lacks, for a build without `std`: each gives the
+/// bits `std`'s gives (correctly rounded operations, or `libm` where `std` calls the
+/// platform's, which the controller's code does not use: it calls [`sin`], [`cos`]...).
+#[cfg(not(feature = "std"))]
+pub trait F64Ext {
+    /// Square root (correctly rounded, as `std`'s).
+    fn sqrt(self) -> f64;
+    /// Round half away from zero.
+    fn round(self) -> f64;
+    /// Largest integer not above.
+    fn floor(self) -> f64;
+    /// Smallest integer not below.
+    fn ceil(self) -> f64;
+    /// `self^n` by repeated multiplication (as `std`'s for the small `n` used here).
+    fn powi(self, n: i32) -> f64;
+    /// The least non-negative remainder.
+    fn rem_euclid(self, rhs: f64) -> f64;
+    /// `(sin, cos)` (drawing only).
+    fn sin_cos(self) -> (f64, f64);
+    /// `sin` (drawing only).
+    fn sin(self) -> f64;
+    /// `cos` (drawing only).
+    fn cos(self) -> f64;
+    /// `e^x`.
+    fn exp(self) -> f64;
+    /// Natural logarithm.
+    fn ln(self) -> f64;
+    /// `sqrt(x^2 + y^2)`.
+    fn hypot(self, y: f64) -> f64;
+    /// `atan2(self, x)`.
+    fn atan2(self, x: f64) -> f64;
+}
+
+#[cfg(not(feature = "std"))]
+impl F64Ext for f64 {
+    fn sqrt(self) -> f64 {
+        libm::sqrt(self)
+    }
+    fn round(self) -> f64 {
+        libm::round(self)
+    }
+    fn floor(self) -> f64 {
+        libm::floor(self)
+    }
+    fn ceil(self) -> f64 {
+        libm::ceil(self)
+    }
+    fn powi(self, n: i32) -> f64 {
+        // LLVM's powi: square-and-multiply over the bits of |n|.
+        let mut base = self;
+        let mut e = n.unsigned_abs();
+        let mut r = 1.0;
+        loop {
+            if e & 1 == 1 {
+                r *= base;
+            }
+            e >>= 1;
+            if e == 0 {
+                break;
+            }
+            base *= base;
+        }
+        if n < 0 {
+            1.0 / r
+        } else {
+            r
+        }
+    }
+    fn rem_euclid(self, rhs: f64) -> f64 {
+        let r = self % rhs;
+        if r < 0.0 {
+            r + rhs.abs()
+        } else {
+            r
+        }
+    }
+    fn sin_cos(self) -> (f64, f64) {
+        libm::sincos(self)
+    }
+    fn sin(self) -> f64 {
+        libm::sin(self)
+    }
+    fn cos(self) -> f64 {
+        libm::cos(self)
+    }
+    fn exp(self) -> f64 {
+        libm::exp(self)
+    }
+    fn ln(self) -> f64 {
+        libm::log(self)
+    }
+    fn hypot(self, y: f64) -> f64 {
+        libm::hypot(self, y)
+    }
+    fn atan2(self, x: f64) -> f64 {
+        libm::atan2(self, x)
+    }
 }
 
 #[cfg(test)]

@@ -2,7 +2,9 @@
 //! carry `K` partial derivatives along, so a machine's `M(q)` and `h(q, q')` give their
 //! exact Jacobians without hand-derived formulas or finite differences.
 
-use std::ops::{Add, Div, Mul, Neg, Sub};
+#[allow(unused_imports)]
+use crate::prelude::*;
+use core::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A scalar the equations of motion can be evaluated in.
 ///

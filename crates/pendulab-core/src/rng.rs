@@ -1,6 +1,8 @@
 //! A small seeded random generator (xoshiro256++ seeded by SplitMix64) with Gaussian
 //! draws, so noise is reproducible across platforms and crate versions.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 /// Deterministic pseudo-random generator for disturbances and Monte-Carlo samples.
 #[derive(Clone, Debug)]
 pub struct Rng {

@@ -6,58 +6,12 @@ use crate::control::{q_norm, wrap_angle, Controller, DecisionReport, Mode, NmpcC
 use crate::disturbance::{Disturbance, DisturbanceKind, Disturbances};
 use crate::family::TrajectoryFamily;
 use crate::model::{eta, Model, State, Vec3, MAX_ETA, MAX_UNACTUATED, STATE_LEN};
+use crate::onboard::{Act, Reading};
 use crate::sensing::{Actuator, Estimator, Seen, Sensors};
 use crate::stats;
 use std::collections::VecDeque;
 
-/// What the actuated coordinate's limit bounds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BoundKind {
-    /// `|q_a|` (a stroke or a track).
-    Stroke,
-    /// `|q_a'|` (a wheel's speed).
-    Speed,
-}
-
-/// The limit on the actuated coordinate.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ActuatedBound {
-    /// Position or speed.
-    pub kind: BoundKind,
-    /// The limit's name (`slide_limit`, `track_limit`, `speed_limit`): the status of a
-    /// run that reaches it.
-    pub name: &'static str,
-    /// The bound.
-    pub value: f64,
-}
-
-/// Physical limits of the machine.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Limits {
-    /// The actuated coordinate's limit, if any: reaching it ends the run.
-    pub actuated: Option<ActuatedBound>,
-    /// The input `|u| <= input` is saturated there.
-    pub input: f64,
-    /// The run counts as fallen beyond `|q_na| > angle` on an unactuated angle.
-    pub angle: f64,
-    /// Does the angle limit end the run (off when a controller may swing through)?
-    pub angles_bounded: bool,
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Self {
-            actuated: Some(ActuatedBound {
-                kind: BoundKind::Stroke,
-                name: "slide_limit",
-                value: 0.15,
-            }),
-            input: 10.0,
-            angle: 1.0,
-            angles_bounded: true,
-        }
-    }
-}
+pub use crate::limits::{ActuatedBound, BoundKind, Limits};
 
 /// How a run stands or ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -385,6 +339,14 @@ pub struct CapturedDecision {
     pub iterates: Vec<crate::control::Iterate>,
 }
 
+/// A controller elsewhere (a board over a serial link): handed each plant step's
+/// reading, it answers what [`Onboard::step`](crate::onboard::Onboard::step) answers.
+/// `Err` ends the run (the remote keeps the reason).
+pub trait RemoteControl: Send {
+    /// The controller's answer to this step's reading.
+    fn step(&mut self, reading: &Reading) -> Result<Act, ()>;
+}
+
 /// A controller change waiting for the next decision instant.
 enum PendingController {
     /// New NMPC settings (its plan and warm start carry over).
@@ -431,6 +393,7 @@ pub struct Simulation {
     sensing: Option<Box<SensingLoop>>,
     seen: Option<Seen>,
     estimation: EstimationStats,
+    remote: Option<Box<dyn RemoteControl>>,
 }
 
 impl Simulation {
@@ -488,6 +451,7 @@ impl Simulation {
             sensing: setup.sensing.map(Box::new),
             seen: None,
             estimation: EstimationStats::default(),
+            remote: None,
         }
     }
 
@@ -508,6 +472,12 @@ impl Simulation {
         if self.sensing.is_none() {
             self.seen = None;
         }
+    }
+
+    /// Hand the controller's side of every later step to `remote` (a board): this
+    /// simulation's own controller then only sets the decision period.
+    pub fn set_remote(&mut self, remote: Box<dyn RemoteControl>) {
+        self.remote = Some(remote);
     }
 
     /// The estimate's error so far (with sensing set).
@@ -682,16 +652,48 @@ impl Simulation {
             return;
         }
         let step = self.step_index;
+        let arrived = self
+            .sensing
+            .as_deref_mut()
+            .and_then(|s| s.sensors.as_mut())
+            .is_some_and(|x| x.step(step, &self.state));
+        // A remote controller does the controller's side of this step at once.
+        let remote = match self.remote.as_mut() {
+            None => None,
+            Some(r) => {
+                let sample = self.sensing.as_deref().and_then(|s| s.sensors.as_ref());
+                let mut x = [0.0; STATE_LEN];
+                x.copy_from_slice(sample.map_or(&self.state, |s| s.measurement()).as_slice());
+                let reading = Reading {
+                    k: step,
+                    t,
+                    x,
+                    instant: sample.map_or(step, |s| s.instant()),
+                    sampled: sample.is_some(),
+                    arrived,
+                    due: step == self.next_decision,
+                };
+                match r.step(&reading) {
+                    Ok(act) => Some(act),
+                    Err(()) => {
+                        self.end(RunStatus::Diverged {
+                            t,
+                            reason: "the link to the controller's board failed",
+                        });
+                        return;
+                    }
+                }
+            }
+        };
         let believed = match self.sensing.as_deref_mut() {
             None => self.state,
             Some(s) => {
-                let arrived = s
-                    .sensors
-                    .as_mut()
-                    .is_some_and(|x| x.step(step, &self.state));
-                let est = s
-                    .estimator
-                    .estimate(step, &self.state, s.sensors.as_ref(), arrived);
+                let est = match &remote {
+                    Some(a) => State::from(a.estimate),
+                    None => s
+                        .estimator
+                        .estimate(step, &self.state, s.sensors.as_ref(), arrived),
+                };
                 self.estimation.add(&est, &self.state);
                 est
             }
@@ -700,7 +702,11 @@ impl Simulation {
             .disturbances
             .measure(&believed, t, 2 * self.plant.dof());
 
-        if let Some(to) = self.controller.update(&measured) {
+        let switched = match &remote {
+            Some(a) => a.switched,
+            None => self.controller.update(&measured),
+        };
+        if let Some(to) = switched {
             self.switch_count += 1;
             if self.switches.len() < MAX_SWITCHES {
                 self.switches.push(Switch { t, to });
@@ -751,7 +757,10 @@ impl Simulation {
                 let index = (n.decisions() % n.config().targets.len() as u64) as usize;
                 n.decision_traced(&seen, index)
             });
-            let decision = self.controller.decide(&measured, t);
+            let decision = match &remote {
+                Some(a) => a.decision,
+                None => self.controller.decide(&measured, t),
+            };
             if let (Some((report, iterates)), Some(_)) = (traced, decision) {
                 self.captured = Some(CapturedDecision {
                     k,
@@ -795,7 +804,10 @@ impl Simulation {
             self.next_decision = self.step_index + self.steps_per_decision();
         }
 
-        let demand = self.controller.input(&measured, t);
+        let demand = match &remote {
+            Some(a) => a.demand,
+            None => self.controller.input(&measured, t),
+        };
         if !demand.is_finite() {
             self.end(RunStatus::Diverged {
                 t,
@@ -807,11 +819,15 @@ impl Simulation {
         let applied = match self.sensing.as_deref_mut() {
             None => demand,
             Some(s) => {
-                let mut command = demand.clamp(-lim, lim);
-                if let Some(a) = &s.actuator {
-                    command = a.quantise(command).clamp(-lim, lim);
-                }
-                s.estimator.applied(command);
+                let command = match &remote {
+                    Some(a) => a.command,
+                    None => {
+                        let dac = s.actuator.as_ref().map(|a| a.resolution());
+                        let c = crate::onboard::command(demand, lim, dac);
+                        s.estimator.applied(c);
+                        c
+                    }
+                };
                 let u = s.actuator.as_mut().map_or(command, |a| a.step(command));
                 self.seen = Some(Seen {
                     measured: s.sensors.as_ref().map_or(self.state, |x| *x.measurement()),
@@ -824,10 +840,11 @@ impl Simulation {
         let input = (applied + self.disturbances.force_noise(t)).clamp(-lim, lim);
         let push = self.disturbances.torque(t) + self.user_torque;
         if out.wants_trajectory() {
-            let reference = self
-                .controller
-                .reference(t)
-                .map_or(self.state[0], |r| r.pos);
+            let reference = match &remote {
+                Some(a) => a.reference,
+                None => self.controller.reference(t).map(|r| r.pos),
+            }
+            .unwrap_or(self.state[0]);
             out.sample(&TrajectorySample {
                 t,
                 state: self.state,

@@ -20,6 +20,8 @@ pub mod lesson;
 pub mod link;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod output;
+#[cfg(unix)]
+pub mod pil;
 pub mod records;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod run;

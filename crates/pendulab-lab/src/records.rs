@@ -289,6 +289,18 @@ pub fn summary_json(
     warnings: &[String],
     opts: OutputOptions,
 ) -> Vec<u8> {
+    summary_json_with(summary, m, preset_name, warnings, opts, Vec::new())
+}
+
+/// [`summary_json`] with `extra` fields at the end (a board's `mcu`).
+pub fn summary_json_with(
+    summary: &Summary,
+    m: &MachineSpec,
+    preset_name: &str,
+    warnings: &[String],
+    opts: OutputOptions,
+    extra: Vec<(String, serde_json::Value)>,
+) -> Vec<u8> {
     use serde_json::{json, Map, Value};
     let finite = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
     let mut o = Map::new();
@@ -371,6 +383,7 @@ pub fn summary_json(
     o.insert("warnings".into(), json!(warnings));
     o.insert("machine".into(), json!(m.id));
     o.insert("preset".into(), json!(preset_name));
+    o.extend(extra);
     let mut text = serde_json::to_vec_pretty(&Value::Object(o)).expect("a summary serialises");
     text.push(b'\n');
     text

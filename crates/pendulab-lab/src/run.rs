@@ -61,6 +61,37 @@ pub fn simulate_files_with(
     also: &mut dyn RecordSink,
     progress: impl FnMut(f64) -> bool,
 ) -> Result<Summary> {
+    let setup = |sim: &mut pendulab_core::Simulation| {
+        if let Some(c) = controller {
+            sim.controller = c;
+        }
+    };
+    simulate_files_custom(
+        set,
+        prefix,
+        preset,
+        setup,
+        |_| Ok(Vec::new()),
+        opts,
+        also,
+        progress,
+    )
+}
+
+/// [`simulate_files`] with `setup` applied to the simulation before it runs (another
+/// controller, a board's) and the fields `more` gives after it appended to
+/// `summary.json`; an error from `more` leaves the set uncommitted.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_files_custom(
+    set: &mut ResultSet,
+    prefix: &str,
+    preset: &Preset,
+    setup: impl FnOnce(&mut pendulab_core::Simulation),
+    more: impl FnOnce(&pendulab_core::Simulation) -> Result<Vec<(String, serde_json::Value)>>,
+    opts: OutputOptions,
+    also: &mut dyn RecordSink,
+    progress: impl FnMut(f64) -> bool,
+) -> Result<Summary> {
     let m = preset.machine;
     let np = preset.output_params();
     let name = |f: &str| {
@@ -81,15 +112,21 @@ pub fn simulate_files_with(
     let layout = crate::records::TrajectoryLayout::of(preset);
     let mut sink = CsvSink::new(m, layout, np, opts, files, paths);
     let mut sim = preset.build();
-    if let Some(c) = controller {
-        sim.controller = c;
-    }
+    setup(&mut sim);
     sim.run_to_end(&mut Tee(&mut sink, also), progress);
     sink.finish()?;
     let summary = Summary::new(&sim, preset.simulation.tolerance);
+    let extra = more(&sim)?;
     set.write(
         &name("summary.json"),
-        &summary_json(&summary, m, &preset.name, &preset.target_warnings(), opts),
+        &crate::records::summary_json_with(
+            &summary,
+            m,
+            &preset.name,
+            &preset.target_warnings(),
+            opts,
+            extra,
+        ),
     )?;
     Ok(summary)
 }

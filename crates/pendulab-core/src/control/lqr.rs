@@ -9,6 +9,8 @@
 //! once when a controller is built, never in a hot path.
 
 use crate::model::{linearisation_at, Model, State, Vec3, STATE_LEN};
+#[allow(unused_imports)]
+use crate::prelude::*;
 use nalgebra::DMatrix;
 
 /// A solved Riccati equation.
@@ -46,8 +48,8 @@ pub struct LqrError {
     pub why: String,
 }
 
-impl std::fmt::Display for LqrError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl core::fmt::Display for LqrError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(&self.why)
     }
 }
@@ -263,7 +265,7 @@ pub fn solve_care(
 }
 
 /// The LQR controller of a machine at an equilibrium.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Lqr {
     /// The gain on the state (CSV order; entries past `2 dof` are zero).
     pub k: [f64; STATE_LEN],

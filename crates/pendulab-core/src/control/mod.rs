@@ -2,6 +2,8 @@
 //! compared with (the LQR of the linearisation, energy swing-up with a catch), and
 //! "none" (open loop).
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 mod lqr;
 mod nmpc;
 mod swing_up;

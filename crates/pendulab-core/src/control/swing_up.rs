@@ -21,10 +21,12 @@
 use super::{Controller, DecisionReport, Target};
 use crate::family::RefPoint;
 use crate::model::{Model, State, MAX_DOF, MAX_ETA};
-use std::f64::consts::{PI, TAU};
+#[allow(unused_imports)]
+use crate::prelude::*;
+use core::f64::consts::{PI, TAU};
 
 /// What the catch does with the actuated coordinate.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum CatchActuated {
     /// The catch controller brings it back to its target from wherever it is (a cart
     /// on its track, a wheel's speed).
@@ -38,7 +40,7 @@ pub enum CatchActuated {
 }
 
 /// Settings of the swing-up law.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SwingUpConfig {
     /// Energy gain `k` (dimensionless: per unit of the relative energy error).
     pub gain: f64,
@@ -71,7 +73,7 @@ pub struct SwingUpConfig {
 }
 
 /// Which controller is in charge.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Mode {
     /// The energy law.
     Swing,

@@ -15,6 +15,8 @@
 
 use super::{Basis, RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::model::Vec2;
+#[allow(unused_imports)]
+use crate::prelude::*;
 
 /// The `hermite-bump` family with `np` in `1..=4`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

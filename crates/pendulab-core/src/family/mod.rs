@@ -5,6 +5,8 @@
 //! for every `p` in the parameter box. Its second derivative is the reference input
 //! `v_ref` of the linearised actuated dynamics `q_a'' = v`.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 mod hermite_bump;
 
 pub use hermite_bump::HermiteBump;

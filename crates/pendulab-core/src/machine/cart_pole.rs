@@ -1,5 +1,7 @@
 //! The cart-pole (OpenAI gym CartPole-v1, after Barto, Sutton & Anderson 1983).
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::draw::{along, DrawInput, Role, Scene, Shape, View};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,

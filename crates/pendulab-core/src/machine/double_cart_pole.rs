@@ -1,5 +1,7 @@
 //! The double inverted pendulum on a cart (A. Bogdanov, OGI report CSE-04-006, 2004).
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::cart_pole::draw_cart;
 use super::draw::{DrawInput, Scene};
 use super::{

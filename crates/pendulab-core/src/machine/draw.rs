@@ -2,6 +2,8 @@
 //! shapes in metres (y up), which any front end can paint. The core knows no GUI; the
 //! app maps [`Role`]s to colours and metres to pixels.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 /// What a shape is, so a front end can colour it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
@@ -125,7 +127,7 @@ pub struct DrawInput<'a> {
     /// The plant's physical parameters, in the order of the description.
     pub params: &'a [f64],
     /// The limits in force.
-    pub limits: &'a crate::simulation::Limits,
+    pub limits: &'a crate::limits::Limits,
     /// The state.
     pub x: &'a crate::model::State,
     /// The input applied (N or N m).
@@ -165,9 +167,9 @@ pub fn torque_arc(input: &DrawInput<'_>, c: [f64; 2], r: f64) -> Option<Shape> {
     (f.abs() > 1e-3).then(|| Shape::Arc {
         c,
         r,
-        start: std::f64::consts::FRAC_PI_2,
+        start: core::f64::consts::FRAC_PI_2,
         // Positive torque turns the angle positive, i.e. clockwise on screen.
-        sweep: -f * 1.5 * std::f64::consts::PI,
+        sweep: -f * 1.5 * core::f64::consts::PI,
         role: input.input_role(),
     })
 }

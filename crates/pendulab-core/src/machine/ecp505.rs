@@ -1,5 +1,7 @@
 //! The ECP 505 inverted pendulum (`shared/ecp505-model.md`).
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::draw::{along, DrawInput, Role, Scene, Shape, View};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,

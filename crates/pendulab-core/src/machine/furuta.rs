@@ -1,5 +1,7 @@
 //! The Furuta (rotary) pendulum, Quanser QUBE-Servo 2.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::draw::{DrawInput, Role, Scene, Shape, View};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
@@ -106,7 +108,7 @@ fn draw(d: &DrawInput<'_>) -> Scene {
     });
     let ring: Vec<[f64; 2]> = (0..=48)
         .map(|k| {
-            let a = k as f64 / 48.0 * std::f64::consts::TAU;
+            let a = k as f64 / 48.0 * core::f64::consts::TAU;
             project([p.lr * a.cos(), p.lr * a.sin(), 0.0])
         })
         .collect();

@@ -8,12 +8,14 @@
 //! presets in `presets/`: the build script makes each file a module, each description a
 //! line of [`MACHINES`] and each preset a shipped one.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 pub mod draw;
 
 use crate::control::{NmpcConfig, NmpcControl};
 use crate::family::TrajectoryFamily;
+use crate::limits::{ActuatedBound, BoundKind, Limits};
 use crate::model::{Model, UnderactuatedSystem};
-use crate::simulation::{ActuatedBound, BoundKind, Limits};
 
 pub use draw::{DrawInput, Role, Scene, Shape, View};
 
@@ -170,7 +172,7 @@ impl Param {
             "angle_limit",
             "rad",
             default,
-            (0.0, true, std::f64::consts::PI),
+            (0.0, true, core::f64::consts::PI),
             "The run counts as fallen when an unactuated angle passes this.",
         )
     }
@@ -223,10 +225,29 @@ pub trait FromParams: UnderactuatedSystem {
     fn from_params(values: &[f64]) -> Self;
 }
 
+/// A model that can be rebuilt with other parameters (an NMPC's live change).
+pub trait Rebuild: Sized {
+    /// The same machine with these parameters.
+    fn rebuilt(&self, values: &[f64]) -> Self;
+}
+
+impl<M: FromParams> Rebuild for M {
+    fn rebuilt(&self, values: &[f64]) -> Self {
+        M::from_params(values)
+    }
+}
+
+impl Rebuild for crate::model::DynModel {
+    fn rebuilt(&self, values: &[f64]) -> Self {
+        crate::model::DynModel::rebuilt(self, values)
+    }
+}
+
 fn build_model<M: FromParams>(values: &[f64]) -> Box<dyn Model> {
     Box::new(M::from_params(values))
 }
 
+#[cfg(feature = "std")]
 fn build_nmpc<M: FromParams>(
     values: &[f64],
     family: Box<dyn TrajectoryFamily>,
@@ -236,7 +257,7 @@ fn build_nmpc<M: FromParams>(
     // with them (an analysis builds thousands, one per starting state).
     let key = format!(
         "{} {:?} {} {} {:?}",
-        std::any::type_name::<M>(),
+        core::any::type_name::<M>(),
         values.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
         family.name(),
         family.n_params(),
@@ -247,6 +268,24 @@ fn build_nmpc<M: FromParams>(
         family,
         config,
         key,
+    ))
+}
+
+/// Without `std` (a board), the NMPC over the machine behind [`DynModel`]: one instance
+/// of the controller's code for every machine, so the flash holds it once.
+///
+/// [`DynModel`]: crate::model::DynModel
+#[cfg(not(feature = "std"))]
+fn build_nmpc<M: FromParams>(
+    values: &[f64],
+    family: Box<dyn TrajectoryFamily>,
+    config: NmpcConfig,
+) -> Box<dyn NmpcControl> {
+    Box::new(crate::control::Nmpc::with_cached_linearisation(
+        crate::model::DynModel::new(build_model::<M>, values),
+        family,
+        config,
+        String::new(),
     ))
 }
 
@@ -321,8 +360,8 @@ pub struct SwingDefaults {
     pub actuated: crate::control::CatchActuated,
 }
 
-impl std::fmt::Debug for MachineSpec {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl core::fmt::Debug for MachineSpec {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         write!(f, "MachineSpec({})", self.id)
     }
 }

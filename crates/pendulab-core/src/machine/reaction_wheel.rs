@@ -1,5 +1,7 @@
 //! The reaction-wheel pendulum (nominal values in the range of the 1-D Cubli).
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::draw::{along, torque_arc, DrawInput, Role, Scene, Shape, View};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
@@ -120,7 +122,7 @@ fn draw(d: &DrawInput<'_>) -> Scene {
         role: Role::Actuated,
     });
     for k in 0..4 {
-        let a = phi + psi + k as f64 * std::f64::consts::FRAC_PI_2;
+        let a = phi + psi + k as f64 * core::f64::consts::FRAC_PI_2;
         shapes.push(Shape::Line {
             a: axis,
             b: along(axis, a, rw),

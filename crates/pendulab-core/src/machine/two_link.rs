@@ -1,5 +1,7 @@
 //! The acrobot and the pendubot: two links in a vertical plane.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::draw::{along, torque_arc, DrawInput, Role, Scene, Shape, View};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,

@@ -1,6 +1,8 @@
 //! The cart-pole (OpenAI gym CartPole-v1 after Barto, Sutton & Anderson 1983): a cart
 //! on a track, `x`, pushed by `F`, carrying a uniform pole, `theta`, hinged on it.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::{Equations, UnderactuatedSystem, MAX_DOF};
 use crate::real::Real;
 
@@ -52,6 +54,6 @@ impl UnderactuatedSystem for CartPole {
     }
 
     fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
-        self.mp * self.g * self.l * q[1].cos()
+        self.mp * self.g * self.l * crate::math::cos(q[1])
     }
 }

@@ -2,6 +2,8 @@
 //! a cart `x` pushed by `F` carrying two uniform links in a chain, with absolute angles
 //! `theta1`, `theta2` from the vertical. Two degrees of under-actuation.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::{Equations, UnderactuatedSystem, MAX_DOF};
 use crate::real::Real;
 
@@ -75,6 +77,6 @@ impl UnderactuatedSystem for DoubleCartPole {
 
     fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
         let [_, d2, d3, ..] = self.d;
-        d2 * self.g * q[1].cos() + d3 * self.g * q[2].cos()
+        d2 * self.g * crate::math::cos(q[1]) + d3 * self.g * crate::math::cos(q[2])
     }
 }

@@ -1,6 +1,8 @@
 //! The ECP 505 inverted pendulum: a pendulum balanced by a rod sliding on its top
 //! (`shared/ecp505-model.md`), `q = (s, theta)`.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::{Equations, Pfl, PflJacobian, State, TrigAnchor, UnderactuatedSystem, Vec3, MAX_DOF};
 use crate::real::Real;
 

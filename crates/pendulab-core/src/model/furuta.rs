@@ -1,6 +1,8 @@
 //! The Furuta (rotary) pendulum, Quanser QUBE-Servo 2: a horizontal arm, `theta`, driven
 //! by a motor, and a pendulum, `alpha`, hinged at the arm's tip.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::{Equations, UnderactuatedSystem, MAX_DOF};
 use crate::real::Real;
 
@@ -65,6 +67,6 @@ impl UnderactuatedSystem for Furuta {
     }
 
     fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
-        self.constants().3 * q[1].cos()
+        self.constants().3 * crate::math::cos(q[1])
     }
 }

@@ -15,6 +15,8 @@
 //! with closed forms (tests check they agree). Front ends use the object-safe
 //! [`Model`], implemented for every system.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 // The model files as modules, each re-exported (written by the build script: a machine's
 // model is its file, listed nowhere else).
 include!(concat!(env!("OUT_DIR"), "/models.rs"));
@@ -505,8 +507,95 @@ pub trait Model: Send + Sync {
     }
 }
 
+/// A model behind one dynamic call per method, with a way to rebuild it from new
+/// parameters: the NMPC over it is one instance of its code for every machine (a
+/// board's flash holds one, not seven), with the same bits as over the machine itself.
+pub struct DynModel {
+    inner: Box<dyn Model>,
+    build: fn(&[f64]) -> Box<dyn Model>,
+}
+
+impl DynModel {
+    /// `build(values)`, remembering `build`.
+    pub fn new(build: fn(&[f64]) -> Box<dyn Model>, values: &[f64]) -> Self {
+        Self {
+            inner: build(values),
+            build,
+        }
+    }
+
+    /// The same machine with other parameters.
+    pub fn rebuilt(&self, values: &[f64]) -> Self {
+        Self::new(self.build, values)
+    }
+}
+
+// Every method forwards, the provided ones too: the machine's own overrides are used.
+impl Model for DynModel {
+    fn dof(&self) -> usize {
+        self.inner.dof()
+    }
+    fn mass_matrix(&self, x: &State) -> Mat3 {
+        self.inner.mass_matrix(x)
+    }
+    fn bias(&self, x: &State) -> Vec3 {
+        self.inner.bias(x)
+    }
+    fn potential_energy(&self, x: &State) -> f64 {
+        self.inner.potential_energy(x)
+    }
+    fn acceleration(&self, x: &State, u: f64, ext: &Vec3) -> Vec3 {
+        self.inner.acceleration(x, u, ext)
+    }
+    fn pfl(&self, x: &State, v: f64) -> Pfl {
+        self.inner.pfl(x, v)
+    }
+    fn pfl_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.inner.pfl_jacobian(x, v)
+    }
+    fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.inner.pfl_z_jacobian(x, v)
+    }
+    fn pfl_jacobian_along(
+        &self,
+        x: &State,
+        v: f64,
+        node: bool,
+        trig: &mut TrigAnchor,
+    ) -> PflJacobian {
+        self.inner.pfl_jacobian_along(x, v, node, trig)
+    }
+    fn clone_box(&self) -> Box<dyn Model> {
+        self.inner.clone_box()
+    }
+    fn linearisation_exact(
+        &self,
+        x: &State,
+        u: f64,
+    ) -> (SMatrix<f64, STATE_LEN, STATE_LEN>, State) {
+        self.inner.linearisation_exact(x, u)
+    }
+    fn kinetic_energy(&self, x: &State) -> f64 {
+        self.inner.kinetic_energy(x)
+    }
+    fn energy(&self, x: &State) -> f64 {
+        self.inner.energy(x)
+    }
+    fn step(&self, x: &State, u: f64, ext: &Vec3, dt: f64) -> State {
+        self.inner.step(x, u, ext, dt)
+    }
+    fn derivative(&self, x: &State, u: f64, ext: &Vec3) -> State {
+        self.inner.derivative(x, u, ext)
+    }
+    fn pfl_input(&self, x: &State, v: f64) -> f64 {
+        self.inner.pfl_input(x, v)
+    }
+}
+
 impl<S: UnderactuatedSystem> Model for S {
-    #[inline]
+    // Always inlined: a constant, so code sized by it (the prediction's dispatch) keeps
+    // only this machine's arms, also where the build optimises for size (a board).
+    #[inline(always)]
     fn dof(&self) -> usize {
         S::DOF
     }

@@ -2,6 +2,8 @@
 //! Gajamohan et al., IROS 2012): a body on a pivot, `phi`, carrying a wheel spun by a
 //! motor on the body; `psi` is the wheel's angle relative to the body (actuated, cyclic).
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::{Equations, UnderactuatedSystem, MAX_DOF};
 use crate::real::Real;
 
@@ -66,6 +68,6 @@ impl UnderactuatedSystem for ReactionWheel {
     }
 
     fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
-        self.mgl() * q[1].cos()
+        self.mgl() * crate::math::cos(q[1])
     }
 }

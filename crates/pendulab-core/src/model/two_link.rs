@@ -2,6 +2,8 @@
 //! angle relative to link 1. The acrobot is actuated at the elbow (`q = (q2, q1)`), the
 //! pendubot at the shoulder (`q = (q1, q2)`).
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 use super::{Equations, UnderactuatedSystem, MAX_DOF};
 use crate::real::Real;
 
@@ -72,7 +74,8 @@ impl TwoLinkParams {
     /// `V(q1, q2)`.
     fn native_potential(&self, q1: f64, q2: f64) -> f64 {
         let p = self;
-        (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * q1.cos() + p.m2 * p.g * p.lc2 * (q1 + q2).cos()
+        (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * crate::math::cos(q1)
+            + p.m2 * p.g * p.lc2 * crate::math::cos(q1 + q2)
     }
 }
 

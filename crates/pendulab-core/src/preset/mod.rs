@@ -24,13 +24,15 @@ pub use overrides::{apply_override, split_list, variant_label};
 pub use schema::{CatchKind, ControllerConfig, ControllerKind, SimulationConfig};
 pub use shipped::{shipped, ShippedPreset, SHIPPED};
 
-use crate::control::{Controller, Lqr, NmpcConfig, SwingUp, SwingUpConfig, Target};
+use crate::control::{Controller, Lqr, NmpcConfig, SwingUpConfig, Target};
 use crate::disturbance::Disturbance;
 use crate::family::{self, TrajectoryFamily};
 use crate::machine::{self, CoordKind, MachineSpec, SwingDefaults};
 use crate::model::{Model, State, MAX_DOF, MAX_ETA};
-use crate::sensing::estimator::Prior;
-use crate::sensing::{Actuator, Estimator, EstimatorConfig, EstimatorKind, SensingConfig, Sensors};
+use crate::onboard::{
+    ControllerSettings, EstimatorSettings, SensingSettings, Settings as OnboardSettings,
+};
+use crate::sensing::{Actuator, EstimatorConfig, EstimatorKind, SensingConfig, Sensors};
 use crate::simulation::{BoundKind, Limits, SectionRule, SensingLoop, Setup, Simulation};
 use thiserror::Error;
 
@@ -539,46 +541,102 @@ impl Preset {
             .expect("validated presets name a known family and np")
     }
 
-    /// The NMPC over the controller's model (the preset must be valid).
-    fn build_nmpc(&self) -> Controller {
-        Controller::Nmpc((self.machine.builders.nmpc)(
-            &self.model_params(),
-            self.family(),
-            self.nmpc_config(),
-        ))
-    }
-
-    /// The LQR as a controller (the preset must be valid).
-    fn lqr_controller(&self) -> Controller {
-        Controller::Lqr {
-            lqr: Box::new(
-                self.build_lqr()
-                    .expect("validated presets have an LQR at their target"),
-            ),
+    /// The controller as a board is sent it (the preset must be valid): the desktop
+    /// builds its own from the same settings ([`Preset::build_controller`]).
+    pub fn controller_settings(&self) -> ControllerSettings {
+        let nmpc = || ControllerSettings::Nmpc {
+            config: self.nmpc_config(),
+            family: self.controller.family.clone(),
+        };
+        let lqr = || ControllerSettings::Lqr {
+            lqr: self
+                .build_lqr()
+                .expect("validated presets have an LQR at their target"),
             tau_c: self.controller.tau_c,
+        };
+        match self.controller.kind {
+            ControllerKind::None => ControllerSettings::None {
+                tau_c: self.controller.tau_c,
+            },
+            ControllerKind::Nmpc => nmpc(),
+            ControllerKind::Lqr => lqr(),
+            ControllerKind::SwingUp => ControllerSettings::SwingUp {
+                config: self.swing_config(),
+                catch: Box::new(match self.controller.catch {
+                    CatchKind::Nmpc => nmpc(),
+                    CatchKind::Lqr => lqr(),
+                }),
+            },
         }
     }
 
     /// The controller (the preset must be valid).
     pub fn build_controller(&self) -> Controller {
-        match self.controller.kind {
-            ControllerKind::None => Controller::None {
-                tau_c: self.controller.tau_c,
-            },
-            ControllerKind::Nmpc => self.build_nmpc(),
-            ControllerKind::Lqr => self.lqr_controller(),
-            ControllerKind::SwingUp => {
-                let catch = match self.controller.catch {
-                    CatchKind::Nmpc => self.build_nmpc(),
-                    CatchKind::Lqr => self.lqr_controller(),
-                };
-                Controller::SwingUp(Box::new(SwingUp::new(
-                    self.controller_model(),
-                    self.swing_config(),
-                    catch,
-                )))
-            }
+        self.controller_settings()
+            .build(self.machine, &self.model_params())
+            .expect("validated presets name a known family and np")
+    }
+
+    /// Everything a board needs to run this preset's controller (the preset must be
+    /// valid).
+    pub fn onboard_settings(&self) -> OnboardSettings {
+        OnboardSettings {
+            machine: self.machine.id.to_string(),
+            model: self.model_params(),
+            controller: self.controller_settings(),
+            sensing: self.sensing_settings(),
+            input_limit: self.limits().input,
+            dt: self.simulation.dt,
         }
+    }
+
+    /// The controller's side of the sensing settings (the preset must be valid).
+    pub fn sensing_settings(&self) -> Option<SensingSettings> {
+        let s = &self.sensing;
+        if !s.is_set() {
+            return None;
+        }
+        let dt = self.simulation.dt;
+        let n = 2 * self.machine.dof();
+        let kind = s.estimator_kind();
+        let estimator = match kind {
+            EstimatorKind::Exact => EstimatorSettings::Exact,
+            EstimatorKind::Difference => EstimatorSettings::Difference {
+                cutoff: s
+                    .estimator
+                    .as_ref()
+                    .map_or(EstimatorConfig::default().cutoff, |e| e.cutoff),
+            },
+            EstimatorKind::Kalman | EstimatorKind::Ekf => {
+                let x_f = self.lqr_target_state();
+                let linear_at = (kind == EstimatorKind::Kalman).then(|| {
+                    let model = self.controller_model();
+                    let u_f = crate::control::equilibrium_input(model.as_ref(), &x_f).expect(
+                        "validated presets have an equilibrium at a Kalman filter's target",
+                    );
+                    (x_f.into(), u_f)
+                });
+                let mut variance = [0.0; crate::model::STATE_LEN];
+                for v in variance.iter_mut().take(n) {
+                    *v = PRIOR_VARIANCE;
+                }
+                EstimatorSettings::Filter {
+                    linear_at,
+                    process_noise: s.process_noise(n),
+                    prior_mean: x_f.into(),
+                    prior_variance: variance,
+                }
+            }
+        };
+        Some(SensingSettings {
+            sensors: s.sensors,
+            estimator,
+            command_delay: s
+                .actuator
+                .as_ref()
+                .map(|a| crate::sensing::steps(a.delay, dt)),
+            dac: s.actuator.as_ref().map(|a| a.resolution),
+        })
     }
 
     /// How the section is scored.
@@ -624,50 +682,13 @@ impl Preset {
             return None;
         }
         let dt = self.simulation.dt;
-        let n = 2 * self.machine.dof();
         let sensors = s.sensors.map(|c| Sensors::from_step(c, dt, state, step));
         let actuator = s.actuator.as_ref().map(|a| Actuator::new(a, dt));
-        let config = s.sensors.unwrap_or_default();
-        let kind = s.estimator_kind();
-        let mut estimator = match kind {
-            EstimatorKind::Exact => Estimator::exact(),
-            EstimatorKind::Difference => Estimator::difference(
-                &config,
-                n,
-                dt,
-                s.estimator
-                    .as_ref()
-                    .map_or(EstimatorConfig::default().cutoff, |e| e.cutoff),
-            ),
-            EstimatorKind::Kalman | EstimatorKind::Ekf => {
-                let x_f = self.lqr_target_state();
-                let model = self.controller_model();
-                let linear = (kind == EstimatorKind::Kalman).then(|| {
-                    let u_f = crate::control::equilibrium_input(model.as_ref(), &x_f).expect(
-                        "validated presets have an equilibrium at a Kalman filter's target",
-                    );
-                    (x_f, u_f)
-                });
-                let mut variance = [0.0; crate::model::STATE_LEN];
-                for v in variance.iter_mut().take(n) {
-                    *v = PRIOR_VARIANCE;
-                }
-                Estimator::filter(
-                    model,
-                    linear,
-                    &config,
-                    dt,
-                    &s.process_noise(n),
-                    Prior {
-                        mean: x_f,
-                        variance,
-                    },
-                )
-            }
-        };
-        if let Some(a) = &s.actuator {
-            estimator = estimator.with_command_delay(crate::sensing::steps(a.delay, dt));
-        }
+        let estimator = self.sensing_settings().expect("set above").build_estimator(
+            self.machine,
+            &self.model_params(),
+            dt,
+        );
         Some(SensingLoop {
             sensors,
             actuator,

@@ -16,14 +16,16 @@
 
 use super::{steps, DelayLine, Sensors, SensorsConfig};
 use crate::model::{Model, State, Vec3, STATE_LEN};
+#[allow(unused_imports)]
+use crate::prelude::*;
+use alloc::collections::VecDeque;
 use nalgebra::SMatrix;
-use std::collections::VecDeque;
 
 /// A state-sized square matrix (a covariance, a transition).
 pub type StateMatrix = SMatrix<f64, STATE_LEN, STATE_LEN>;
 
 /// Which estimator (`estimator.kind`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum EstimatorKind {
     /// The true state.
     #[default]
@@ -165,7 +167,7 @@ impl Difference {
                 let alpha = if gap == self.every {
                     self.alpha
                 } else {
-                    1.0 - crate::math::exp(-2.0 * std::f64::consts::PI * self.cutoff * period)
+                    1.0 - crate::math::exp(-2.0 * core::f64::consts::PI * self.cutoff * period)
                 };
                 est[2 * c + 1] += alpha * (raw - est[2 * c + 1]);
             }
@@ -227,7 +229,7 @@ impl Estimator {
             n,
             dt,
             cutoff,
-            alpha: 1.0 - crate::math::exp(-2.0 * std::f64::consts::PI * cutoff * period),
+            alpha: 1.0 - crate::math::exp(-2.0 * core::f64::consts::PI * cutoff * period),
             every,
             rates,
             previous: None,
@@ -301,15 +303,26 @@ impl Estimator {
         sensors: Option<&Sensors>,
         arrived: bool,
     ) -> State {
+        let sample = sensors.map(|s| (s.measurement(), s.instant()));
+        self.estimate_from(k, truth, sample, arrived)
+    }
+
+    /// [`Estimator::estimate`] from the sensors' last sample and its instant (what a
+    /// board is sent), `None` without sensors.
+    pub fn estimate_from(
+        &mut self,
+        k: u64,
+        truth: &State,
+        sample: Option<(&State, u64)>,
+        arrived: bool,
+    ) -> State {
         let started = self.started;
         let fresh = arrived || !started;
         self.started = true;
-        let Some(sensors) = sensors else {
+        let Some((z, j)) = sample else {
             self.now = *truth;
             return self.now;
         };
-        let z = sensors.measurement();
-        let j = sensors.instant();
         let inputs = &self.inputs;
         let now = match &mut self.inner {
             Inner::Exact => *truth,

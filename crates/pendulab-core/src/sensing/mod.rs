@@ -10,20 +10,22 @@
 //! controller has a reading of the initial state); a sample is the true value plus
 //! noise, then quantised to `resolution * round(value / resolution)`.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 pub mod estimator;
 
 pub use estimator::{Estimator, EstimatorKind};
 
 use crate::model::{State, STATE_LEN};
 use crate::rng::Rng;
-use std::collections::VecDeque;
+use alloc::collections::VecDeque;
 
 /// Most plant steps a sensor or actuator delay, or a sample period, may span (its
 /// buffers are sized once, up front).
 pub const MAX_STEPS: u64 = 100_000;
 
 /// One measured quantity (a coordinate, or a coordinate's rate).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Channel {
     /// Quantisation step in the quantity's unit (0: none).
     pub resolution: f64,
@@ -66,7 +68,7 @@ pub fn quantise(v: f64, resolution: f64) -> f64 {
 }
 
 /// `[sensors]`: how the state is measured.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SensorsConfig {
     /// Sample period (s; `None`: every plant step).
     pub rate: Option<f64>,
@@ -403,6 +405,11 @@ impl Actuator {
             },
             output: 0.0,
         }
+    }
+
+    /// The DAC's resolution (0: none).
+    pub fn resolution(&self) -> f64 {
+        self.resolution
     }
 
     /// The command as the DAC gives it.

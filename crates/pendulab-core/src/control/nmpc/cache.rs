@@ -1,14 +1,36 @@
 //! What a controller's settings fix, computed once per process for every controller
 //! built with them: an analysis builds thousands, one per starting state.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
+#[cfg(feature = "std")]
 use std::sync::Mutex;
 
 /// A small map from a settings key to what they fix, remembering the last computed.
+#[cfg(feature = "std")]
 pub(super) struct SettingsCache<V> {
     entries: Mutex<Vec<(String, V)>>,
     len: usize,
 }
 
+/// Without `std` (a board builds one controller) nothing is remembered.
+#[cfg(not(feature = "std"))]
+pub(super) struct SettingsCache<V>(core::marker::PhantomData<fn() -> V>);
+
+#[cfg(not(feature = "std"))]
+impl<V> SettingsCache<V> {
+    /// A cache that remembers nothing.
+    pub(super) const fn new(_len: usize) -> Self {
+        Self(core::marker::PhantomData)
+    }
+
+    /// `compute()`.
+    pub(super) fn get_or_compute(&self, _key: String, compute: impl FnOnce() -> V) -> V {
+        compute()
+    }
+}
+
+#[cfg(feature = "std")]
 impl<V: Clone> SettingsCache<V> {
     /// A cache remembering the last `len` settings.
     pub(super) const fn new(len: usize) -> Self {
@@ -41,7 +63,7 @@ impl<V: Clone> SettingsCache<V> {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "std"))]
 mod tests {
     use super::SettingsCache;
 

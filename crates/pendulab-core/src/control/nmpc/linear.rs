@@ -14,8 +14,10 @@ use super::Nmpc;
 use crate::control::Target;
 use crate::family::MAX_PARAMS;
 use crate::model::{Eta, Model, State, MAX_ETA, STATE_LEN};
+#[allow(unused_imports)]
+use crate::prelude::*;
+use alloc::sync::Arc;
 use nalgebra::SMatrix;
-use std::sync::Arc;
 
 /// Linearisations computed before, by settings.
 pub(super) static CACHE: SettingsCache<Vec<Option<SectionLinear>>> = SettingsCache::new(16);

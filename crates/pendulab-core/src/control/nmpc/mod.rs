@@ -13,6 +13,8 @@
 //! `optimizer` is the loop with its stopping rules and status. Everything lives in
 //! fixed-size arrays: a decision allocates nothing.
 
+#[allow(unused_imports)]
+use crate::prelude::*;
 mod cache;
 mod linear;
 mod optimizer;
@@ -25,15 +27,18 @@ pub use prediction::Prediction;
 
 use crate::control::Target;
 use crate::family::{Basis, RefPoint, TrajectoryFamily, MAX_PARAMS};
-use crate::machine::FromParams;
+use crate::machine::Rebuild;
 use crate::model::{xi, Model, Pfl, State, Vec2, Vec3, MAX_ETA};
+#[cfg(feature = "std")]
+use alloc::sync::Arc;
+#[cfg(feature = "std")]
 use cache::SettingsCache;
 use optimizer::Trace;
-use std::sync::Arc;
+#[cfg(feature = "std")]
 use web_time::Instant;
 
 /// Settings of the NMPC (the `[controller]` table of a preset, resolved on a machine).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NmpcConfig {
     /// Decision period `tau_c` (s).
     pub tau_c: f64,
@@ -94,7 +99,7 @@ impl Default for NmpcConfig {
 }
 
 /// How a decision's optimisation ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum SolveStatus {
     /// The step or the projected gradient fell below tolerance.
     Converged,
@@ -107,7 +112,7 @@ pub enum SolveStatus {
 }
 
 /// What one decision did.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DecisionReport {
     /// The chosen parameters `p_k` (entries past `n_params` are zero).
     pub p: [f64; MAX_PARAMS],
@@ -196,6 +201,9 @@ pub struct Nmpc<M: Model> {
     /// (`tau = j h / 2`), tabulated once per setting; empty when the family has no
     /// linear structure or the table would be large.
     pub(crate) grid: Vec<Basis>,
+    /// Entries the grid has, stored or not (without `std` none is stored).
+    #[cfg(not(feature = "std"))]
+    grid_len: usize,
     /// The section map's linearisation at each target (see [`SectionLinear`]).
     linear: Vec<Option<SectionLinear>>,
     /// The family's basis on the plant's half-step grid over one interval, for the
@@ -207,9 +215,19 @@ pub struct Nmpc<M: Model> {
 /// reference on every plant step at those times (`dt / 2` with zero-order-hold
 /// compensation). Empty when the family has no basis, `tau_c` is not a whole number of
 /// plant steps, or the table would pass [`MAX_TRACK`] entries.
+///
+/// Without `std` (a board, whose RAM holds no such table: 500 KB for `tau_c = 1.3 s`)
+/// the table is not stored: entry `j` is computed when read, by the same call that
+/// would have filled it, so the reference has the same bits.
 #[derive(Clone)]
 struct TrackingTable {
+    #[cfg(feature = "std")]
     basis: Arc<[Basis]>,
+    /// Entries (0: none, the reference is evaluated at `tau` directly).
+    len: usize,
+    /// The entries' times are `j dt / 2`.
+    #[cfg(not(feature = "std"))]
+    dt: f64,
     /// `2 / dt`: half steps per second.
     per_second: f64,
 }
@@ -218,6 +236,7 @@ struct TrackingTable {
 const MAX_TRACK: usize = 8193;
 
 /// Tracking tables computed before, by settings.
+#[cfg(feature = "std")]
 static TRACK_CACHE: SettingsCache<Arc<[Basis]>> = SettingsCache::new(8);
 
 /// The tracking table of `family` under `config`, shared by controllers with the same
@@ -227,6 +246,26 @@ fn tracking_table(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Trackin
     let steps = (tau_c / dt).round();
     let whole = steps >= 1.0 && (steps * dt - tau_c).abs() <= 1e-9 * tau_c;
     // Sized in floating point first: a huge `tau_c / dt` must not overflow the count.
+    #[cfg(not(feature = "std"))]
+    {
+        let n = 2 * steps as usize + 1;
+        let len = if whole && 2.0 * steps < MAX_TRACK as f64 {
+            // As the stored table: empty if any entry has no basis.
+            if (0..n).all(|j| family.basis(tau_c, j as f64 * 0.5 * dt).is_some()) {
+                n
+            } else {
+                0
+            }
+        } else {
+            0
+        };
+        TrackingTable {
+            len,
+            dt,
+            per_second: 2.0 / dt,
+        }
+    }
+    #[cfg(feature = "std")]
     let basis: Arc<[Basis]> = if whole && 2.0 * steps < MAX_TRACK as f64 {
         let n = 2 * steps as usize + 1;
         let key = format!(
@@ -245,16 +284,44 @@ fn tracking_table(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Trackin
     } else {
         Arc::from([])
     };
+    #[cfg(feature = "std")]
     TrackingTable {
+        len: basis.len(),
         basis,
         per_second: 2.0 / dt,
+    }
+}
+
+impl TrackingTable {
+    /// Entry `j`, if the table has it.
+    #[inline]
+    fn get(&self, family: &dyn TrajectoryFamily, tau_c: f64, j: usize) -> Option<Basis> {
+        if j >= self.len {
+            return None;
+        }
+        #[cfg(feature = "std")]
+        {
+            let _ = (family, tau_c);
+            self.basis.get(j).copied()
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            family.basis(tau_c, j as f64 * 0.5 * self.dt)
+        }
     }
 }
 
 /// Most entries of the tabulated family basis (4097: 2048 prediction steps).
 const MAX_GRID: usize = 4097;
 
+/// Without `std` (a board's RAM) no table: [`grid_len`] says whether there would be.
+#[cfg(not(feature = "std"))]
+fn tabulate(_family: &dyn TrajectoryFamily, _config: &NmpcConfig) -> Vec<Basis> {
+    Vec::new()
+}
+
 /// The family's basis at the prediction's RK4 times, if it has one.
+#[cfg(feature = "std")]
 fn tabulate(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Vec<Basis> {
     let n = config.prediction_steps.max(1);
     if 2 * n + 1 > MAX_GRID {
@@ -277,6 +344,30 @@ fn tabulate(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Vec<Basis> {
         }
     }
     grid
+}
+
+/// The number of entries the table of the family's basis would have.
+#[cfg(not(feature = "std"))]
+fn grid_len(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> usize {
+    let n = config.prediction_steps.max(1);
+    if 2 * n + 1 > MAX_GRID {
+        return 0;
+    }
+    let h = config.tau_c / n as f64;
+    let all = (0..=2 * n).all(|j| {
+        let i = (j.max(1) - 1) / 2;
+        let tau = match j {
+            0 => 0.0,
+            _ if j % 2 == 1 => i as f64 * h + 0.5 * h,
+            _ => i as f64 * h + h,
+        };
+        family.basis(config.tau_c, tau).is_some()
+    });
+    if all {
+        2 * n + 1
+    } else {
+        0
+    }
 }
 
 impl<M: Model> Nmpc<M> {
@@ -305,6 +396,8 @@ impl<M: Model> Nmpc<M> {
     fn unlinearised(model: M, family: Box<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
         Self {
             grid: tabulate(family.as_ref(), &config),
+            #[cfg(not(feature = "std"))]
+            grid_len: grid_len(family.as_ref(), &config),
             track: tracking_table(family.as_ref(), &config),
             linear: Vec::new(),
             anchors: vec![None; config.targets.len()],
@@ -332,6 +425,7 @@ impl<M: Model> Nmpc<M> {
     }
 
     /// Entries of `eta` on this controller's model.
+    #[inline(always)]
     pub fn n_eta(&self) -> usize {
         2 * (self.model.dof() - 1)
     }
@@ -419,11 +513,17 @@ impl<M: Model> Nmpc<M> {
 
     /// Take the decision at `t_k = t` from the measured state `x` and start tracking it.
     pub fn decide(&mut self, x: &State, t: f64) -> DecisionReport {
+        #[cfg(feature = "std")]
         let start = Instant::now();
         let target_index = self.next_target();
         let target = self.config.targets[target_index];
+        #[cfg_attr(not(feature = "std"), allow(unused_mut))]
         let (mut report, pred) = self.solve(x, target_index);
-        report.solve_us = start.elapsed().as_secs_f64() * 1e6;
+        // A board times its decisions itself (instructions, not a clock).
+        #[cfg(feature = "std")]
+        {
+            report.solve_us = start.elapsed().as_secs_f64() * 1e6;
+        }
         if report.is_finite() && pred.sensitivity.iter().all(|v| v.is_finite()) {
             self.anchors[target_index] = Some(Anchor {
                 x: *x,
@@ -452,7 +552,7 @@ impl<M: Model> Nmpc<M> {
         // The nearest half step (`tau >= 0`; a cast, not `round`, which is a libm call).
         let j = (at + 0.5) as usize;
         if (at - j as f64).abs() <= 1e-6 {
-            if let Some(b) = self.track.basis.get(j) {
+            if let Some(b) = self.track.get(self.family.as_ref(), self.config.tau_c, j) {
                 return b.value(&self.plan.xi0, &self.plan.xi_f, &self.plan.p[..np]);
             }
         }
@@ -548,7 +648,7 @@ pub trait NmpcControl: Send {
     );
 }
 
-impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
+impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
     fn config(&self) -> &NmpcConfig {
         &self.config
     }
@@ -603,9 +703,13 @@ impl<M: Model + FromParams> NmpcControl for Nmpc<M> {
         family: Box<dyn TrajectoryFamily>,
     ) {
         if let Some(v) = model_params {
-            self.model = M::from_params(v);
+            self.model = self.model.rebuilt(v);
         }
         self.grid = tabulate(family.as_ref(), &config);
+        #[cfg(not(feature = "std"))]
+        {
+            self.grid_len = grid_len(family.as_ref(), &config);
+        }
         self.track = tracking_table(family.as_ref(), &config);
         // Past decisions describe the old settings' section map: forget them.
         self.anchors = vec![None; config.targets.len()];
@@ -629,7 +733,7 @@ mod tests {
                 dt,
                 ..NmpcConfig::default()
             };
-            tracking_table(&fam, &config).basis.len()
+            tracking_table(&fam, &config).len
         };
         assert_eq!(len(0.5, 0.001), 1001);
         assert_eq!(

@@ -8,6 +8,8 @@ use super::{DecisionReport, Iterate, Nmpc, Prediction, SolveStatus};
 use crate::control::Target;
 use crate::family::MAX_PARAMS;
 use crate::model::{Model, State, MAX_ETA};
+#[allow(unused_imports)]
+use crate::prelude::*;
 
 /// The optimiser stops when its next step is below `rtol |p| + STEP_ATOL`. The scalar
 /// method (np = 1) uses `STEP_RTOL_SCALAR` on a smooth cost: `J` is then nearly quadratic

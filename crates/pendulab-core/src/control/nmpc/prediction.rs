@@ -11,6 +11,8 @@ use super::Nmpc;
 use crate::control::Target;
 use crate::family::{RefPoint, MAX_PARAMS};
 use crate::model::{xi, Eta, Model, PflJacobian, State, TrigAnchor, Vec2, MAX_ETA};
+#[allow(unused_imports)]
+use crate::prelude::*;
 use nalgebra::{SMatrix, SVector};
 
 /// Parameter-space vectors.
@@ -169,7 +171,9 @@ impl<M: Model> Nmpc<M> {
     }
 
     /// The prediction with an augmented state of `NA = NE (1 + NP)` entries: `eta`, then
-    /// the columns `d eta / dp_k`.
+    /// the columns `d eta / dp_k`. Never inlined: each size keeps its own frame, so the
+    /// dispatch's stack is one size's, not all eight's (a board's 64 KiB).
+    #[inline(never)]
     fn predict_sized<const NE: usize, const NP: usize, const NA: usize>(
         &self,
         x: &State,
@@ -314,7 +318,17 @@ impl<M: Model> Nmpc<M> {
         p: &[f64],
         d: &mut [RefPoint; MAX_PARAMS],
     ) -> RefPoint {
-        match self.grid.get(j) {
+        let _ = j;
+        #[cfg(feature = "std")]
+        let basis = self.grid.get(j).copied();
+        // A board keeps no table: the entry is computed here, as `tabulate` would have.
+        #[cfg(not(feature = "std"))]
+        let basis = if self.grid_len > 0 {
+            self.family.basis(self.config.tau_c, tau)
+        } else {
+            None
+        };
+        match basis {
             Some(b) => b.eval(xi0, xi_f, p, d),
             None => self
                 .family

@@ -1,0 +1,430 @@
+//! The controller's side of the loop, as a board runs it: the settings the desktop
+//! derives from a preset and sends ([`Settings`]), the controller and estimator built
+//! from them ([`Settings::build`]), and one plant step of the controller's work
+//! ([`Onboard::step`]: estimate, decide when due, the input, the command through the
+//! DAC). The desktop builds its controllers through the same [`Settings`], so a board
+//! and the desktop run the same code on the same numbers.
+//!
+//! The messages of the serial link ([`crate::link`] frames them) are [`ToBoard`] and
+//! [`FromBoard`], encoded with `postcard`.
+
+#[allow(unused_imports)]
+use crate::prelude::*;
+
+use crate::control::{Controller, DecisionReport, Lqr, Mode, NmpcConfig, SwingUp, SwingUpConfig};
+use crate::machine::{self, MachineSpec};
+use crate::model::{State, STATE_LEN};
+use crate::sensing::estimator::Prior;
+use crate::sensing::{quantise, Estimator, SensorsConfig};
+use serde::{Deserialize, Serialize};
+
+/// The link's version: a board answers [`FromBoard::Hello`] with it.
+pub const VERSION: u32 = 1;
+
+/// A controller as the desktop sends it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ControllerSettings {
+    /// `u = 0`, the section marked every `tau_c`.
+    None {
+        /// Section period (s).
+        tau_c: f64,
+    },
+    /// The NMPC.
+    Nmpc {
+        /// Its settings.
+        config: NmpcConfig,
+        /// The family's name (`controller.family`).
+        family: String,
+    },
+    /// The LQR, designed on the desktop (its gain is what a board needs).
+    Lqr {
+        /// The regulator.
+        lqr: Lqr,
+        /// Section period (s).
+        tau_c: f64,
+    },
+    /// Swing-up, then a catch controller.
+    SwingUp {
+        /// Its settings.
+        config: SwingUpConfig,
+        /// The catch controller.
+        catch: Box<ControllerSettings>,
+    },
+}
+
+/// An estimator as the desktop sends it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum EstimatorSettings {
+    /// The measurement as it is (a sensor for every entry, or none).
+    Exact,
+    /// Backward differences through a low-pass of `cutoff` Hz.
+    Difference {
+        /// Cutoff (Hz).
+        cutoff: f64,
+    },
+    /// A Kalman filter (linearised at `linear_at`) or, without it, the EKF.
+    Filter {
+        /// `(x_f, u_f)` for the linear filter.
+        linear_at: Option<([f64; STATE_LEN], f64)>,
+        /// Process noise per entry (per `sqrt(s)`).
+        process_noise: [f64; STATE_LEN],
+        /// The prior's mean.
+        prior_mean: [f64; STATE_LEN],
+        /// The prior's variance per entry.
+        prior_variance: [f64; STATE_LEN],
+    },
+}
+
+/// What the controller side of the sensing loop needs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SensingSettings {
+    /// The sensors (none: the estimator is handed the true state).
+    pub sensors: Option<SensorsConfig>,
+    /// The estimator.
+    pub estimator: EstimatorSettings,
+    /// The actuator's known delay (plant steps), if there is an actuator.
+    pub command_delay: Option<u64>,
+    /// The DAC's resolution (0: none), if there is an actuator.
+    pub dac: Option<f64>,
+}
+
+/// Everything a board needs to run a preset's controller.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// The machine's id (`plant.machine`).
+    pub machine: String,
+    /// The controller's model parameters (the description's order).
+    pub model: Vec<f64>,
+    /// The controller.
+    pub controller: ControllerSettings,
+    /// Sensors, actuator and estimator, if the preset has them.
+    pub sensing: Option<SensingSettings>,
+    /// The input limit.
+    pub input_limit: f64,
+    /// The plant step (s).
+    pub dt: f64,
+}
+
+/// Why settings do not build.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    /// No machine has this id.
+    #[error("machine {0:?} is not one this build knows")]
+    Machine(String),
+    /// The model has the wrong number of parameters.
+    #[error("the model of {machine} takes {want} parameters, the settings give {got}")]
+    Params {
+        /// The machine.
+        machine: &'static str,
+        /// Its parameter count.
+        want: usize,
+        /// The settings'.
+        got: usize,
+    },
+    /// No family has this name and size.
+    #[error("family {0:?} with these parameters is not one this build knows")]
+    Family(String),
+}
+
+impl ControllerSettings {
+    /// The controller over `machine` with model parameters `model`.
+    pub fn build(
+        &self,
+        machine: &'static MachineSpec,
+        model: &[f64],
+    ) -> Result<Controller, SettingsError> {
+        Ok(match self {
+            Self::None { tau_c } => Controller::None { tau_c: *tau_c },
+            Self::Nmpc { config, family } => {
+                let f = crate::family::by_name(family, config.n_params)
+                    .ok_or_else(|| SettingsError::Family(family.clone()))?;
+                Controller::Nmpc((machine.builders.nmpc)(model, f, config.clone()))
+            }
+            Self::Lqr { lqr, tau_c } => Controller::Lqr {
+                lqr: Box::new(lqr.clone()),
+                tau_c: *tau_c,
+            },
+            Self::SwingUp { config, catch } => Controller::SwingUp(Box::new(SwingUp::new(
+                machine.model(model),
+                config.clone(),
+                catch.build(machine, model)?,
+            ))),
+        })
+    }
+}
+
+impl SensingSettings {
+    /// The estimator over `machine` with model parameters `model` and plant step `dt`.
+    pub fn build_estimator(
+        &self,
+        machine: &'static MachineSpec,
+        model: &[f64],
+        dt: f64,
+    ) -> Estimator {
+        let config = self.sensors.unwrap_or_default();
+        let n = 2 * machine.dof();
+        let estimator = match &self.estimator {
+            EstimatorSettings::Exact => Estimator::exact(),
+            EstimatorSettings::Difference { cutoff } => {
+                Estimator::difference(&config, n, dt, *cutoff)
+            }
+            EstimatorSettings::Filter {
+                linear_at,
+                process_noise,
+                prior_mean,
+                prior_variance,
+            } => Estimator::filter(
+                machine.model(model),
+                linear_at.map(|(x, u)| (State::from(x), u)),
+                &config,
+                dt,
+                process_noise,
+                Prior {
+                    mean: State::from(*prior_mean),
+                    variance: *prior_variance,
+                },
+            ),
+        };
+        match self.command_delay {
+            Some(d) => estimator.with_command_delay(d),
+            None => estimator,
+        }
+    }
+}
+
+impl Settings {
+    /// The machine these settings name.
+    pub fn machine(&self) -> Result<&'static MachineSpec, SettingsError> {
+        let m = machine::by_id(&self.machine)
+            .ok_or_else(|| SettingsError::Machine(self.machine.clone()))?;
+        if m.params.len() != self.model.len() {
+            return Err(SettingsError::Params {
+                machine: m.id,
+                want: m.params.len(),
+                got: self.model.len(),
+            });
+        }
+        Ok(m)
+    }
+
+    /// The controller side these settings describe.
+    pub fn build(&self) -> Result<Onboard, SettingsError> {
+        let m = self.machine()?;
+        let controller = self.controller.build(m, &self.model)?;
+        let estimator = self
+            .sensing
+            .as_ref()
+            .map(|s| s.build_estimator(m, &self.model, self.dt));
+        Ok(Onboard {
+            controller,
+            estimator,
+            dac: self.sensing.as_ref().and_then(|s| s.dac),
+            input_limit: self.input_limit,
+        })
+    }
+}
+
+/// What the controller is handed at a plant step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Reading {
+    /// Plant step `k` (from the run's start).
+    pub k: u64,
+    /// Time (s).
+    pub t: f64,
+    /// The sensors' last sample, or the true state without sensors (CSV order).
+    pub x: [f64; STATE_LEN],
+    /// The plant step the sample was taken at (with sensors).
+    pub instant: u64,
+    /// Is `x` a sensors' sample (else the true state)?
+    pub sampled: bool,
+    /// Did a sample arrive at this step?
+    pub arrived: bool,
+    /// Is this step a decision instant (the run's schedule)?
+    pub due: bool,
+}
+
+/// What the controller answers at a plant step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Act {
+    /// The state the controller believes (its estimate).
+    pub estimate: [f64; STATE_LEN],
+    /// A swing-up's change of mode at this step.
+    pub switched: Option<Mode>,
+    /// Was this step a decision instant (`due`, or a catch that starts here)?
+    pub decided: bool,
+    /// The NMPC's decision, if it took one.
+    pub decision: Option<DecisionReport>,
+    /// The input asked for (before saturation; not finite if the controller failed).
+    pub demand: f64,
+    /// The command sent (after the limit and the DAC): with sensing only, else `demand`.
+    pub command: f64,
+    /// The tracked reference for `q_a`, if the controller tracks one.
+    pub reference: Option<f64>,
+}
+
+/// The controller side of the loop at run time.
+pub struct Onboard {
+    /// The controller.
+    pub controller: Controller,
+    /// The estimator (with sensing).
+    pub estimator: Option<Estimator>,
+    dac: Option<f64>,
+    input_limit: f64,
+}
+
+/// The command the controller sends for `demand`: within the limit, through the DAC
+/// (`resolution > 0`) and within the limit again.
+#[inline]
+pub fn command(demand: f64, limit: f64, dac: Option<f64>) -> f64 {
+    let c = demand.clamp(-limit, limit);
+    match dac {
+        Some(r) => quantise(c, r).clamp(-limit, limit),
+        None => c,
+    }
+}
+
+impl Onboard {
+    /// One plant step of the controller's work, in the order a simulation does it.
+    /// `clock` is read just before and after a decision (a board's instruction
+    /// counter); the second value returned is the difference.
+    pub fn step(&mut self, r: &Reading, clock: &mut dyn FnMut() -> u64) -> (Act, u64) {
+        let x = State::from(r.x);
+        let believed = match &mut self.estimator {
+            None => x,
+            Some(e) => e.estimate_from(r.k, &x, r.sampled.then_some((&x, r.instant)), r.arrived),
+        };
+        let switched = self.controller.update(&believed);
+        let decided = r.due || switched == Some(Mode::Catch);
+        let mut ticks = 0;
+        let decision = if decided {
+            let start = clock();
+            let d = self.controller.decide(&believed, r.t);
+            ticks = clock().wrapping_sub(start);
+            d
+        } else {
+            None
+        };
+        let demand = self.controller.input(&believed, r.t);
+        let command = match &mut self.estimator {
+            Some(e) if demand.is_finite() => {
+                let c = command(demand, self.input_limit, self.dac);
+                e.applied(c);
+                c
+            }
+            _ => demand,
+        };
+        let reference = self.controller.reference(r.t).map(|p| p.pos);
+        let mut estimate = [0.0; STATE_LEN];
+        estimate.copy_from_slice(believed.as_slice());
+        (
+            Act {
+                estimate,
+                switched,
+                decided,
+                decision,
+                demand,
+                command,
+                reference,
+            },
+            ticks,
+        )
+    }
+}
+
+/// A message from the desktop to a board.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ToBoard {
+    /// Who are you? (answered by [`FromBoard::Hello`]).
+    Hello,
+    /// The settings of the run (answered by [`FromBoard::Ready`] or an error).
+    Settings(Settings),
+    /// A plant step (answered by [`FromBoard::Act`]).
+    Step(Reading),
+    /// The run is over (answered by [`FromBoard::Done`]).
+    Finish,
+}
+
+/// A message from a board to the desktop.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum FromBoard {
+    /// The board's name and the link's version.
+    Hello {
+        /// The board (`mps2-an386`).
+        board: String,
+        /// [`VERSION`].
+        version: u32,
+    },
+    /// The controller is built.
+    Ready,
+    /// A step's answer and what it cost.
+    Act {
+        /// The answer.
+        act: Act,
+        /// Instructions of the whole step (receiving and answering excluded).
+        instructions: u64,
+        /// Instructions of the decision (0 without one).
+        decision_instructions: u64,
+    },
+    /// The run's end, with the board's memory.
+    Done {
+        /// The stack's high-water mark (bytes).
+        stack_bytes: u32,
+        /// Flash used (bytes).
+        flash_bytes: u32,
+        /// RAM used by static data, the setup arena included (bytes).
+        ram_bytes: u32,
+        /// Bytes of the setup arena the controller took.
+        heap_bytes: u32,
+    },
+    /// Something went wrong on the board.
+    Error(String),
+}
+
+/// [`FromBoard::Error`]`(text)` in `postcard`'s encoding, written into `out` without
+/// allocating (a board's panic handler sends it); the text is cut to fit. Returns the
+/// bytes written.
+pub fn encode_error(text: &str, out: &mut [u8]) -> usize {
+    // The variant's index, then the string's length (a varint) and its bytes.
+    const ERROR_VARIANT: u8 = 4;
+    if out.len() < 4 {
+        return 0;
+    }
+    let mut n = text.len().min(out.len() - 4).min(16_383);
+    while !text.is_char_boundary(n) {
+        n -= 1;
+    }
+    out[0] = ERROR_VARIANT;
+    let mut at = 1;
+    if n < 128 {
+        out[1] = n as u8;
+        at += 1;
+    } else {
+        out[1] = (n as u8 & 0x7F) | 0x80;
+        out[2] = (n >> 7) as u8;
+        at += 2;
+    }
+    out[at..at + n].copy_from_slice(&text.as_bytes()[..n]);
+    at + n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_error_encoded_by_hand_is_postcards() {
+        for text in ["", "short", &"a long text ".repeat(30), "ünïcödé cut"] {
+            let mut buf = [0u8; 300];
+            let n = encode_error(text, &mut buf);
+            let back: FromBoard = postcard::from_bytes(&buf[..n]).unwrap();
+            let FromBoard::Error(got) = back else {
+                panic!("not an error: {back:?}")
+            };
+            assert!(text.starts_with(&got) && (got == text || n == 300 || got.len() + 4 >= 296));
+            assert_eq!(
+                postcard::to_allocvec(&FromBoard::Error(got.clone())).unwrap(),
+                &buf[..n]
+            );
+        }
+    }
+}

@@ -1,0 +1,484 @@
+//! Processor in the loop: the plant (and the sensors) here, the controller on a board
+//! (QEMU's `mps2-an386` started here, or a real board at a serial port), one framed
+//! exchange per plant step ([`pendulab_core::link`], [`pendulab_core::onboard`]).
+//!
+//! Every wait for the board is bounded: a lost, late or corrupt frame ends the run with
+//! a message saying which, the files written so far stay whole, and QEMU is stopped.
+
+use pendulab_core::link::{encode_into, Decoder, FrameError};
+use pendulab_core::onboard::{Act, FromBoard, Reading, Settings, ToBoard, VERSION};
+use pendulab_core::simulation::RemoteControl;
+use std::io::{self, Read, Write};
+use std::os::unix::io::AsRawFd;
+use std::os::unix::net::UnixStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The clock a board's instruction counts are read against in the README's shares: one
+/// cycle per instruction at this rate (Hz).
+pub const REFERENCE_HZ: f64 = 168e6;
+
+/// What went wrong between the desktop and the board.
+#[derive(Debug, thiserror::Error)]
+pub enum PilError {
+    /// No answer within the bounded wait.
+    #[error("the board did not answer {what} within {waited:.1} s (lost or late frame; --wait sets the bound)")]
+    Timeout {
+        /// What was asked.
+        what: &'static str,
+        /// How long it was waited for (s).
+        waited: f64,
+    },
+    /// A frame arrived corrupt.
+    #[error("a frame from the board was corrupt while waiting for {what}: {error}")]
+    Corrupt {
+        /// What was asked.
+        what: &'static str,
+        /// How.
+        error: FrameError,
+    },
+    /// A frame's payload was no message.
+    #[error("the board's answer to {what} is no message of link version {VERSION}: {why}")]
+    Decode {
+        /// What was asked.
+        what: &'static str,
+        /// Why.
+        why: String,
+    },
+    /// The board answered with something else than asked for.
+    #[error("the board answered {what} with {got}")]
+    Unexpected {
+        /// What was asked.
+        what: &'static str,
+        /// What came.
+        got: String,
+    },
+    /// The board reported an error.
+    #[error("the board reported: {0}")]
+    Board(String),
+    /// The board speaks another version of the link.
+    #[error("the board {board} speaks link version {version}; this desktop speaks {VERSION}")]
+    Version {
+        /// The board.
+        board: String,
+        /// Its version.
+        version: u32,
+    },
+    /// The line closed.
+    #[error("the line to the board closed while waiting for {what}")]
+    Closed {
+        /// What was asked.
+        what: &'static str,
+    },
+    /// The line failed.
+    #[error("the line to the board failed: {0}")]
+    Io(#[from] io::Error),
+    /// QEMU could not be started or stopped early.
+    #[error("{0}")]
+    Qemu(String),
+}
+
+/// The byte line to a board: QEMU's serial socket, or a serial port.
+pub enum Line {
+    /// A socket (QEMU's `-serial unix:...`).
+    Socket(UnixStream),
+    /// A serial port or pseudo-terminal (raw mode, 115200 8N1).
+    Port(std::fs::File),
+}
+
+impl Line {
+    /// Open a serial port (a real board's, or a pseudo-terminal) in raw mode.
+    pub fn port(path: &Path) -> Result<Self, PilError> {
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(path)
+            .map_err(|e| {
+                PilError::Io(io::Error::new(
+                    e.kind(),
+                    format!("--port {}: {e}", path.display()),
+                ))
+            })?;
+        let fd = file.as_raw_fd();
+        // SAFETY: termios calls on a file this function owns; a file that is no terminal
+        // (tcgetattr fails) is used as it is.
+        unsafe {
+            let mut t: libc::termios = std::mem::zeroed();
+            if libc::tcgetattr(fd, &mut t) == 0 {
+                libc::cfmakeraw(&mut t);
+                libc::cfsetispeed(&mut t, libc::B115200);
+                libc::cfsetospeed(&mut t, libc::B115200);
+                t.c_cflag |= libc::CLOCAL | libc::CREAD;
+                t.c_cc[libc::VMIN] = 1;
+                t.c_cc[libc::VTIME] = 0;
+                libc::tcsetattr(fd, libc::TCSANOW, &t);
+            }
+        }
+        Ok(Self::Port(file))
+    }
+
+    fn write_all(&mut self, bytes: &[u8]) -> io::Result<()> {
+        match self {
+            Self::Socket(s) => s.write_all(bytes),
+            Self::Port(f) => f.write_all(bytes),
+        }
+    }
+
+    /// Read what is there, waiting at most `wait`: `Ok(None)` when nothing came.
+    fn read_within(&mut self, buf: &mut [u8], wait: Duration) -> io::Result<Option<usize>> {
+        let wait = wait.max(Duration::from_millis(1));
+        match self {
+            Self::Socket(s) => {
+                s.set_read_timeout(Some(wait))?;
+                match s.read(buf) {
+                    Ok(n) => Ok(Some(n)),
+                    Err(e)
+                        if matches!(
+                            e.kind(),
+                            io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                        ) =>
+                    {
+                        Ok(None)
+                    }
+                    Err(e) => Err(e),
+                }
+            }
+            Self::Port(f) => {
+                let mut p = libc::pollfd {
+                    fd: f.as_raw_fd(),
+                    events: libc::POLLIN,
+                    revents: 0,
+                };
+                let ms = wait.as_millis().min(i32::MAX as u128) as i32;
+                // SAFETY: one pollfd of an open file.
+                let r = unsafe { libc::poll(&mut p, 1, ms) };
+                if r < 0 {
+                    let e = io::Error::last_os_error();
+                    return if e.kind() == io::ErrorKind::Interrupted {
+                        Ok(None)
+                    } else {
+                        Err(e)
+                    };
+                }
+                if r == 0 {
+                    return Ok(None);
+                }
+                if p.revents & libc::POLLIN == 0 && p.revents & (libc::POLLHUP | libc::POLLERR) != 0
+                {
+                    return Ok(Some(0));
+                }
+                f.read(buf).map(Some)
+            }
+        }
+    }
+}
+
+/// A board at the end of a line, spoken to in frames.
+pub struct Board {
+    line: Line,
+    decoder: Decoder,
+    wait: Duration,
+    pending: Vec<u8>,
+    at: usize,
+    out: Vec<u8>,
+    /// The board's name (from its hello).
+    pub name: String,
+}
+
+impl Board {
+    /// Greet the board on `line`; every later answer is waited for at most `wait`.
+    pub fn connect(line: Line, wait: Duration) -> Result<Self, PilError> {
+        let mut b = Self {
+            line,
+            decoder: Decoder::new(),
+            wait,
+            pending: vec![0; 4096],
+            at: 0,
+            out: Vec::with_capacity(4096),
+            name: String::new(),
+        };
+        b.pending.truncate(0);
+        match b.request(&ToBoard::Hello, "the hello")? {
+            FromBoard::Hello { board, version } if version == VERSION => b.name = board,
+            FromBoard::Hello { board, version } => {
+                return Err(PilError::Version { board, version })
+            }
+            other => return Err(unexpected("the hello", &other)),
+        }
+        Ok(b)
+    }
+
+    /// Send the run's settings; the board builds its controller.
+    pub fn start(&mut self, settings: Settings) -> Result<(), PilError> {
+        match self.request(&ToBoard::Settings(settings), "the settings")? {
+            FromBoard::Ready => Ok(()),
+            other => Err(unexpected("the settings", &other)),
+        }
+    }
+
+    fn send(&mut self, message: &ToBoard) -> Result<(), PilError> {
+        let payload = postcard::to_allocvec(message).map_err(|e| PilError::Decode {
+            what: "a message to the board",
+            why: e.to_string(),
+        })?;
+        self.out.clear();
+        encode_into(&payload, &mut self.out).map_err(|error| PilError::Corrupt {
+            what: "a message to the board",
+            error,
+        })?;
+        self.line.write_all(&self.out)?;
+        Ok(())
+    }
+
+    /// One message from the board, waited for at most the bound.
+    fn receive(&mut self, what: &'static str) -> Result<FromBoard, PilError> {
+        let deadline = Instant::now() + self.wait;
+        loop {
+            while self.at < self.pending.len() {
+                let b = self.pending[self.at];
+                self.at += 1;
+                match self.decoder.push(b) {
+                    Ok(Some(n)) => {
+                        let m: FromBoard = postcard::from_bytes(&self.decoder.payload()[..n])
+                            .map_err(|e| PilError::Decode {
+                                what,
+                                why: e.to_string(),
+                            })?;
+                        return match m {
+                            FromBoard::Error(text) => Err(PilError::Board(text)),
+                            m => Ok(m),
+                        };
+                    }
+                    Ok(None) => {}
+                    Err(error) => return Err(PilError::Corrupt { what, error }),
+                }
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Err(PilError::Timeout {
+                    what,
+                    waited: self.wait.as_secs_f64(),
+                });
+            }
+            self.pending.resize(4096, 0);
+            let got = self.line.read_within(&mut self.pending, deadline - now);
+            match got {
+                Ok(Some(0)) => {
+                    self.pending.clear();
+                    return Err(PilError::Closed { what });
+                }
+                Ok(Some(n)) => self.pending.truncate(n),
+                Ok(None) => self.pending.clear(),
+                Err(e) => {
+                    self.pending.clear();
+                    return Err(e.into());
+                }
+            }
+            self.at = 0;
+        }
+    }
+
+    fn request(&mut self, message: &ToBoard, what: &'static str) -> Result<FromBoard, PilError> {
+        self.send(message)?;
+        self.receive(what)
+    }
+
+    /// One plant step: the reading out, the answer and its instruction counts back.
+    pub fn step(&mut self, reading: &Reading) -> Result<(Act, u64, u64), PilError> {
+        match self.request(&ToBoard::Step(*reading), "a step")? {
+            FromBoard::Act {
+                act,
+                instructions,
+                decision_instructions,
+            } => Ok((act, instructions, decision_instructions)),
+            other => Err(unexpected("a step", &other)),
+        }
+    }
+
+    /// End the run: the board's memory figures.
+    pub fn finish(&mut self) -> Result<Memory, PilError> {
+        match self.request(&ToBoard::Finish, "the end of the run")? {
+            FromBoard::Done {
+                stack_bytes,
+                flash_bytes,
+                ram_bytes,
+                heap_bytes,
+            } => Ok(Memory {
+                stack_bytes,
+                flash_bytes,
+                ram_bytes,
+                heap_bytes,
+            }),
+            other => Err(unexpected("the end of the run", &other)),
+        }
+    }
+}
+
+fn unexpected(what: &'static str, got: &FromBoard) -> PilError {
+    let mut got = format!("{got:?}");
+    got.truncate(120);
+    PilError::Unexpected { what, got }
+}
+
+/// A board's memory, as it reports it at the end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Memory {
+    /// Stack high-water mark (bytes).
+    pub stack_bytes: u32,
+    /// Flash used (bytes).
+    pub flash_bytes: u32,
+    /// RAM used: static data (the setup arena included) and the stack (bytes).
+    pub ram_bytes: u32,
+    /// Of the arena, what the controller took (bytes).
+    pub heap_bytes: u32,
+}
+
+/// What a processor-in-the-loop run measured.
+#[derive(Debug, Default)]
+pub struct Record {
+    /// Instructions of each plant step's controller work.
+    pub steps: Vec<u64>,
+    /// Instructions of each decision.
+    pub decisions: Vec<u64>,
+    /// Why the link failed, if it did.
+    pub error: Option<PilError>,
+}
+
+/// The board as a simulation's controller, sharing what it measures.
+pub struct BoardControl {
+    /// The board and the record.
+    pub shared: Arc<Mutex<(Board, Record)>>,
+}
+
+impl RemoteControl for BoardControl {
+    fn step(&mut self, reading: &Reading) -> Result<Act, ()> {
+        let mut guard = self.shared.lock().unwrap_or_else(|e| e.into_inner());
+        let (board, record) = &mut *guard;
+        match board.step(reading) {
+            Ok((mut act, instructions, decision)) => {
+                record.steps.push(instructions);
+                if let Some(d) = act.decision.as_mut() {
+                    record.decisions.push(decision);
+                    // The decision's time on a 168 MHz core at one cycle per instruction.
+                    d.solve_us = decision as f64 / REFERENCE_HZ * 1e6;
+                }
+                Ok(act)
+            }
+            Err(e) => {
+                record.error = Some(e);
+                Err(())
+            }
+        }
+    }
+}
+
+/// QEMU running the firmware, its serial line on a socket; stopped when dropped.
+pub struct Qemu {
+    child: Child,
+    dir: PathBuf,
+}
+
+impl Qemu {
+    /// Start `qemu` (the `qemu-system-arm` binary) on `firmware` (the ELF) and connect
+    /// to its serial line, waiting at most `wait`.
+    pub fn start(qemu: &Path, firmware: &Path, wait: Duration) -> Result<(Self, Line), PilError> {
+        static COUNT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("pendulab-pil-{}-{n}", std::process::id()));
+        std::fs::create_dir_all(&dir)?;
+        let sock = dir.join("serial");
+        let child = Command::new(qemu)
+            .args([
+                "-M",
+                "mps2-an386",
+                "-nodefaults",
+                "-display",
+                "none",
+                "-monitor",
+                "none",
+            ])
+            .args(["-icount", "shift=0"])
+            .arg("-kernel")
+            .arg(firmware)
+            .arg("-serial")
+            .arg(format!("unix:{},server=on,wait=on", sock.display()))
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|e| {
+                PilError::Qemu(format!(
+                    "--qemu {}: {e} (install qemu-system-arm, or name its path)",
+                    qemu.display()
+                ))
+            });
+        let child = match child {
+            Ok(c) => c,
+            Err(e) => {
+                let _ = std::fs::remove_dir_all(&dir);
+                return Err(e);
+            }
+        };
+        let mut q = Self { child, dir };
+        let deadline = Instant::now() + wait;
+        loop {
+            if let Ok(s) = UnixStream::connect(&sock) {
+                return Ok((q, Line::Socket(s)));
+            }
+            if let Ok(Some(status)) = q.child.try_wait() {
+                let mut text = String::new();
+                if let Some(mut e) = q.child.stderr.take() {
+                    let _ = e.read_to_string(&mut text);
+                }
+                return Err(PilError::Qemu(format!(
+                    "QEMU ended at once ({status}): {}",
+                    text.trim()
+                )));
+            }
+            if Instant::now() >= deadline {
+                return Err(PilError::Qemu(format!(
+                    "QEMU's serial line did not open within {:.1} s",
+                    wait.as_secs_f64()
+                )));
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Qemu {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// The median and the largest of `v` (0 for none).
+pub fn median_max(v: &[u64]) -> (u64, u64) {
+    if v.is_empty() {
+        return (0, 0);
+    }
+    let mut s = v.to_vec();
+    s.sort_unstable();
+    (s[s.len() / 2], s[s.len() - 1])
+}
+
+/// The firmware's ELF: `PENDULAB_FIRMWARE`, else where `firmware/build.sh` puts it
+/// below the current folder or any folder above this program.
+pub fn default_firmware() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("PENDULAB_FIRMWARE") {
+        return Some(PathBuf::from(p));
+    }
+    let rel = Path::new("firmware/target/thumbv7em-none-eabihf/release/pendulab-firmware");
+    let mut places = vec![std::env::current_dir().ok()?];
+    if let Ok(exe) = std::env::current_exe() {
+        places.extend(exe.ancestors().skip(1).map(Path::to_path_buf));
+    }
+    places
+        .into_iter()
+        .map(|d| d.join(rel))
+        .find(|p| p.is_file())
+}

@@ -1,0 +1,182 @@
+//! `pendulab pil`: processor in the loop. The plant (and the sensors) here, the
+//! controller on a board: QEMU's `mps2-an386` running `firmware/` (started and stopped
+//! here), or a board at a serial port. Writes what `pendulab run` writes, and
+//! `summary.json` gains `mcu`.
+
+use super::PresetArgs;
+use anyhow::{Context, Result};
+use clap::Args;
+use pendulab_core::disturbance::DisturbanceKind;
+use pendulab_core::simulation::Discard;
+use pendulab_lab::input::{escape, parse_positive, shown_path, BadInput};
+use pendulab_lab::output::{OutputOptions, ResultSet};
+use pendulab_lab::pil::{
+    default_firmware, median_max, Board, BoardControl, Line, Qemu, Record, REFERENCE_HZ,
+};
+use pendulab_lab::run::simulate_files_custom;
+use serde_json::json;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// Arguments of `pendulab pil`.
+#[derive(Args, Debug)]
+pub struct PilArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
+    /// Simulated duration in seconds (overrides simulation.duration).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub duration: Option<String>,
+    /// Output folder.
+    #[arg(long, default_value = "out", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Write decision times as 0 so repeated runs give byte-identical files.
+    #[arg(long)]
+    pub no_timing: bool,
+    /// The QEMU to run the firmware in (default: `qemu-system-arm` on the PATH).
+    #[arg(long, value_name = "PATH", conflicts_with = "port")]
+    pub qemu: Option<PathBuf>,
+    /// A board at this serial port (or pseudo-terminal) instead of QEMU.
+    #[arg(long, value_name = "PATH")]
+    pub port: Option<PathBuf>,
+    /// The firmware's ELF for QEMU (default: where `firmware/build.sh` puts it).
+    #[arg(long, value_name = "PATH", conflicts_with = "port")]
+    pub firmware: Option<PathBuf>,
+    /// The longest wait for any answer of the board, in seconds.
+    #[arg(long, value_name = "SECONDS", default_value = "10")]
+    pub wait: String,
+}
+
+/// `pendulab pil`.
+pub fn run(args: PilArgs) -> Result<()> {
+    let mut extra = Vec::new();
+    if let Some(d) = &args.duration {
+        let d = parse_positive("--duration", d)?;
+        extra.push(format!("simulation.duration={d:?}"));
+    }
+    let wait = parse_positive("--wait", &args.wait)?;
+    if wait > 3600.0 {
+        return Err(BadInput(format!("--wait {wait}: at most 3600 seconds")).into());
+    }
+    let wait = Duration::from_secs_f64(wait);
+    let preset = args.preset.load(&extra)?;
+    if preset
+        .disturbances
+        .iter()
+        .any(|d| d.kind == DisturbanceKind::SensorNoise)
+    {
+        return Err(BadInput(format!(
+            "{}: a sensor-noise disturbance is drawn between the estimator and the controller, which run on the board; give the noise to [sensors] instead (sensors.<quantity>.noise)",
+            escape(&preset.name)
+        ))
+        .into());
+    }
+    for w in preset.target_warnings() {
+        eprintln!("warning: {}", escape(&w));
+    }
+
+    // The board: QEMU started here (stopped when `_qemu` drops), or a serial port.
+    let (_qemu, line) = match &args.port {
+        Some(port) => (None, Line::port(port)?),
+        None => {
+            let firmware = match args.firmware.clone().or_else(default_firmware) {
+                Some(f) if f.is_file() => f,
+                Some(f) => {
+                    return Err(BadInput(format!(
+                        "--firmware {}: no such file; build it with firmware/build.sh",
+                        shown_path(&f)
+                    ))
+                    .into())
+                }
+                None => {
+                    return Err(BadInput(
+                        "no firmware found: build it with firmware/build.sh (or name it with --firmware PATH)"
+                            .into(),
+                    )
+                    .into())
+                }
+            };
+            let qemu = args
+                .qemu
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("qemu-system-arm"));
+            let (q, line) = Qemu::start(&qemu, &firmware, wait)?;
+            (Some(q), line)
+        }
+    };
+    let mut board = Board::connect(line, wait).context("pil: greeting the board")?;
+    board
+        .start(preset.onboard_settings())
+        .context("pil: sending the settings")?;
+    let name = board.name.clone();
+    let shared = Arc::new(Mutex::new((board, Record::default())));
+    let control = BoardControl {
+        shared: Arc::clone(&shared),
+    };
+
+    let opts = OutputOptions {
+        no_timing: args.no_timing,
+        every: 1,
+    };
+    let mut set = ResultSet::new(&args.out)?;
+    let mut failure = None;
+    let summary = simulate_files_custom(
+        &mut set,
+        "",
+        &preset,
+        |sim| sim.set_remote(Box::new(control)),
+        |_| {
+            let mut guard = shared.lock().unwrap_or_else(|e| e.into_inner());
+            let (board, record) = &mut *guard;
+            let memory = match record.error.take() {
+                Some(e) => {
+                    failure = Some(e);
+                    None
+                }
+                None => Some(board.finish()?),
+            };
+            let (step_med, step_max) = median_max(&record.steps);
+            let (dec_med, dec_max) = median_max(&record.decisions);
+            let mut mcu = json!({
+                "board": name,
+                "instructions_per_step": {"median": step_med, "max": step_max},
+                "instructions_per_decision": {"median": dec_med, "max": dec_max},
+                "reference_hz": REFERENCE_HZ,
+            });
+            if let Some(m) = memory {
+                let o = mcu.as_object_mut().expect("an object");
+                o.insert("flash_bytes".into(), json!(m.flash_bytes));
+                o.insert("ram_bytes".into(), json!(m.ram_bytes));
+                o.insert("stack_bytes".into(), json!(m.stack_bytes));
+                o.insert("heap_bytes".into(), json!(m.heap_bytes));
+            }
+            Ok(vec![("mcu".to_string(), mcu)])
+        },
+        opts,
+        &mut Discard,
+        |_| true,
+    )?;
+    set.commit()?;
+    if let Some(e) = failure {
+        return Err(anyhow::anyhow!(
+            "pil: {e}; the run stopped at t = {:.3} s and the files in {} hold it up to there",
+            summary.final_time,
+            args.out.display()
+        ));
+    }
+    let guard = shared.lock().unwrap_or_else(|e| e.into_inner());
+    let (step_med, _) = median_max(&guard.1.steps);
+    let (dec_med, _) = median_max(&guard.1.decisions);
+    eprintln!(
+        "{} on {}: {} after {:.3} s, {} decisions, {} instructions per step and {} per decision (medians); wrote {}",
+        escape(&preset.name),
+        name,
+        summary.status,
+        summary.final_time,
+        summary.decisions,
+        step_med,
+        dec_med,
+        args.out.display()
+    );
+    Ok(())
+}

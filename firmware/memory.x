@@ -1,8 +1,16 @@
-/* QEMU's mps2-an386 (Cortex-M4F): the code memory at 0, the data memory at 0x20000000.
-   The board has 4 MB of each; the firmware is held to 256 KiB of flash and 64 KiB of
-   RAM (the stack included), as a small microcontroller would give it. */
+/* QEMU's mps2-an386 (Cortex-M4F): code memory at 0, data memory at 0x20000000. The
+   board has 4 MB of each; the firmware is held to 256 KiB of flash and 64 KiB of RAM,
+   the stack included, as a small microcontroller would give it.
+
+   The stack is placed below the static data, at the start of RAM: one that overflows
+   leaves RAM (a fault the desktop sees as a board that stopped answering) instead of
+   overwriting the controller. */
 MEMORY
 {
   FLASH : ORIGIN = 0x00000000, LENGTH = 256K
-  RAM   : ORIGIN = 0x20000000, LENGTH = 1M
+  STACK : ORIGIN = 0x20000000, LENGTH = 26K
+  RAM   : ORIGIN = 0x20006800, LENGTH = 38K
 }
+
+_stack_start = ORIGIN(STACK) + LENGTH(STACK);
+_stack_end = ORIGIN(STACK);

@@ -99,7 +99,7 @@ impl Clock {
 
 // ---- The setup arena ----
 
-const ARENA_BYTES: usize = 400 * 1024;
+const ARENA_BYTES: usize = 34 * 1024;
 
 /// Blocks given back that were not the last one, kept for reuse (best fit, whole).
 const FREE_SLOTS: usize = 64;
@@ -233,7 +233,7 @@ extern "C" {
     static __sdata: u8;
     static __edata: u8;
     static __ebss: u8;
-    static __sheap: u8;
+    static _stack_end: u8;
     static _stack_start: u8;
 }
 
@@ -248,9 +248,9 @@ fn addr(s: &u8) -> usize {
 fn paint_stack() {
     let here = 0u32;
     let sp = &here as *const u32 as usize;
-    // SAFETY: the region between the static data and the live stack is unused RAM.
+    // SAFETY: the stack's region below the live frame is unused.
     unsafe {
-        let mut p = (addr(&__sheap) + 3) & !3;
+        let mut p = addr(&_stack_end);
         while p + 256 < sp {
             (p as *mut u32).write_volatile(PAINT);
             p += 4;
@@ -263,7 +263,7 @@ fn stack_high_water() -> u32 {
     // SAFETY: reads of the painted region.
     unsafe {
         let top = addr(&_stack_start);
-        let mut p = (addr(&__sheap) + 3) & !3;
+        let mut p = addr(&_stack_end);
         while p < top && (p as *const u32).read_volatile() == PAINT {
             p += 4;
         }

@@ -82,8 +82,8 @@ pub enum PilError {
 
 /// The byte line to a board: QEMU's serial socket, or a serial port.
 pub enum Line {
-    /// A socket (QEMU's `-serial unix:...`).
-    Socket(UnixStream),
+    /// A socket (QEMU's `-serial unix:...`) and its read timeout in force.
+    Socket(UnixStream, Option<Duration>),
     /// A serial port or pseudo-terminal (raw mode, 115200 8N1).
     Port(std::fs::File),
 }
@@ -121,7 +121,7 @@ impl Line {
 
     fn write_all(&mut self, bytes: &[u8]) -> io::Result<()> {
         match self {
-            Self::Socket(s) => s.write_all(bytes),
+            Self::Socket(s, _) => s.write_all(bytes),
             Self::Port(f) => f.write_all(bytes),
         }
     }
@@ -130,8 +130,12 @@ impl Line {
     fn read_within(&mut self, buf: &mut [u8], wait: Duration) -> io::Result<Option<usize>> {
         let wait = wait.max(Duration::from_millis(1));
         match self {
-            Self::Socket(s) => {
-                s.set_read_timeout(Some(wait))?;
+            Self::Socket(s, set) => {
+                // Set again only when it changes by more than a millisecond (a syscall).
+                if set.is_none_or(|w| w.abs_diff(wait) > Duration::from_millis(1)) {
+                    s.set_read_timeout(Some(wait))?;
+                    *set = Some(wait);
+                }
                 match s.read(buf) {
                     Ok(n) => Ok(Some(n)),
                     Err(e)
@@ -425,7 +429,7 @@ impl Qemu {
         let deadline = Instant::now() + wait;
         loop {
             if let Ok(s) = UnixStream::connect(&sock) {
-                return Ok((q, Line::Socket(s)));
+                return Ok((q, Line::Socket(s, None)));
             }
             if let Ok(Some(status)) = q.child.try_wait() {
                 let mut text = String::new();

@@ -1,0 +1,302 @@
+//! `pendulab pil`: the controller on the Cortex-M4 of QEMU's `mps2-an386` decides as the
+//! desktop does, bit for bit, and a board that stops answering ends the run with a
+//! clear message within the bounded wait, files whole.
+//!
+//! Needs `qemu-system-arm` and the firmware (`firmware/build.sh`): `.ci/run` installs
+//! and builds both before the tests; without them these tests fail and say so.
+
+mod common;
+
+use common::{bin, json, stabilize_presets, stderr};
+use pendulab_core::link::{encode_into, Decoder};
+use pendulab_core::onboard::{FromBoard, Onboard, ToBoard};
+use std::io::{Read, Write};
+use std::os::unix::io::FromRawFd;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+fn firmware() -> PathBuf {
+    let f = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("firmware/target/thumbv7em-none-eabihf/release/pendulab-firmware");
+    assert!(
+        f.is_file(),
+        "{} is missing: build it with firmware/build.sh (and install qemu-system-arm)",
+        f.display()
+    );
+    f
+}
+
+/// The presets run on the board: every machine's stabilising preset, and the ones with
+/// sensors and an estimator (encoders with the EKF, a Kalman filter, an IMU).
+fn presets() -> Vec<&'static str> {
+    let mut v = stabilize_presets();
+    v.extend(["ecp505-encoders", "cart-pole-noisy", "reaction-wheel-imu"]);
+    v
+}
+
+#[test]
+fn the_board_gives_the_desktops_trajectory_bit_for_bit() {
+    let elf = firmware();
+    let dir = tempfile::tempdir().unwrap();
+    for name in presets() {
+        let run = dir.path().join(format!("{name}-run"));
+        let pil = dir.path().join(format!("{name}-pil"));
+        let common = ["--duration", "3", "--no-timing", "--out"];
+        let o = bin()
+            .args(["run", name])
+            .args(common)
+            .arg(&run)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let start = Instant::now();
+        let o = bin()
+            .args(["pil", name])
+            .args(common)
+            .arg(&pil)
+            .arg("--firmware")
+            .arg(&elf)
+            .output()
+            .unwrap();
+        let wall = start.elapsed();
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        for file in ["trajectory.csv", "section.csv"] {
+            let a = std::fs::read(run.join(file)).unwrap();
+            let b = std::fs::read(pil.join(file)).unwrap();
+            assert!(a == b, "{name}: {file} differs between run and pil");
+        }
+        let s = json(&pil.join("summary.json"));
+        let r = json(&run.join("summary.json"));
+        assert_eq!(s["status"], r["status"], "{name}");
+        assert_eq!(s["final_state"], r["final_state"], "{name}");
+        let mcu = &s["mcu"];
+        assert_eq!(mcu["board"], "mps2-an386", "{name}");
+        let n = |k: &str, f: &str| mcu[k][f].as_u64().unwrap();
+        let (step, step_max) = (
+            n("instructions_per_step", "median"),
+            n("instructions_per_step", "max"),
+        );
+        assert!(step > 1_000 && step <= step_max, "{name}: {mcu}");
+        let decisions = s["decisions"].as_u64().unwrap();
+        if decisions > 0 {
+            let dec = n("instructions_per_decision", "median");
+            // A decision integrates `prediction_steps` RK4 steps per prediction, several
+            // times: more than a plant step's work (its tracking, and an estimator's).
+            assert!(dec > step && dec <= step_max, "{name}: {mcu}");
+        }
+        let b = |k: &str| mcu[k].as_u64().unwrap();
+        assert!(
+            b("flash_bytes") > 50_000 && b("flash_bytes") <= 256 * 1024,
+            "{name}: {mcu}"
+        );
+        assert!(
+            b("stack_bytes") > 1_000 && b("ram_bytes") <= 64 * 1024,
+            "{name}: {mcu}"
+        );
+        assert!(
+            b("ram_bytes") > b("stack_bytes") + b("heap_bytes"),
+            "{name}: {mcu}"
+        );
+        eprintln!("{name}: {step} instructions per step, {wall:.1?} wall");
+    }
+}
+
+/// A pseudo-terminal pair: (the board's end, the path of the desktop's end).
+fn pty() -> (std::fs::File, PathBuf) {
+    let (mut master, mut slave) = (0, 0);
+    // SAFETY: openpty fills two descriptors this test then owns.
+    let r = unsafe {
+        libc::openpty(
+            &mut master,
+            &mut slave,
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            std::ptr::null(),
+        )
+    };
+    assert_eq!(r, 0, "openpty");
+    let path = std::fs::read_link(format!("/proc/self/fd/{slave}")).unwrap();
+    // SAFETY: the master descriptor is ours; the slave is reopened by path by the child.
+    let board = unsafe { std::fs::File::from_raw_fd(master) };
+    // SAFETY: as above; keeping it open keeps the pair alive until the child opens it.
+    let _keep = unsafe { std::fs::File::from_raw_fd(slave) };
+    std::mem::forget(_keep);
+    (board, path)
+}
+
+/// The next message the desktop sent.
+fn read_message(port: &mut std::fs::File, decoder: &mut Decoder) -> ToBoard {
+    let mut b = [0u8; 1];
+    loop {
+        port.read_exact(&mut b).unwrap();
+        if let Some(n) = decoder.push(b[0]).unwrap() {
+            return postcard::from_bytes(&decoder.payload()[..n]).unwrap();
+        }
+    }
+}
+
+fn write_message(port: &mut std::fs::File, m: &FromBoard) {
+    let mut out = Vec::new();
+    encode_into(&postcard::to_allocvec(m).unwrap(), &mut out).unwrap();
+    port.write_all(&out).unwrap();
+}
+
+#[test]
+fn a_board_that_stops_answering_ends_the_run_within_the_wait_files_whole() {
+    let (mut port, path) = pty();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut child = bin()
+        .args([
+            "pil",
+            "ecp505-stabilize",
+            "--no-timing",
+            "--wait",
+            "1",
+            "--port",
+        ])
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Play the board over the pty for 250 steps, then fall silent.
+    let mut decoder = Decoder::new();
+    let mut board: Option<Onboard> = None;
+    let answered = 250;
+    let mut steps = 0;
+    let silent_at;
+    loop {
+        match read_message(&mut port, &mut decoder) {
+            ToBoard::Hello => write_message(
+                &mut port,
+                &FromBoard::Hello {
+                    board: "a test's board".into(),
+                    version: pendulab_core::onboard::VERSION,
+                },
+            ),
+            ToBoard::Settings(s) => {
+                board = Some(s.build().unwrap());
+                write_message(&mut port, &FromBoard::Ready);
+            }
+            ToBoard::Step(r) => {
+                if steps == answered {
+                    silent_at = Instant::now();
+                    break;
+                }
+                let (act, _) = board.as_mut().unwrap().step(&r, &mut || 0);
+                write_message(
+                    &mut port,
+                    &FromBoard::Act {
+                        act,
+                        instructions: 1,
+                        decision_instructions: 0,
+                    },
+                );
+                steps += 1;
+            }
+            ToBoard::Finish => panic!("the run cannot have ended"),
+        }
+    }
+    let status = child.wait().unwrap();
+    let waited = silent_at.elapsed();
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("did not answer a step within 1.0 s") && err.contains("t = 0.250 s"),
+        "{err}"
+    );
+    assert!(waited < Duration::from_secs(5), "waited {waited:?}");
+    // Whole files: every step the board answered, and a summary that says why it ended.
+    let trajectory = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert_eq!(
+        trajectory.lines().count(),
+        1 + answered,
+        "{trajectory:.200}"
+    );
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["status"], "diverged");
+    assert_eq!(s["reason"], "the link to the controller's board failed");
+    assert!(
+        s["mcu"]["flash_bytes"].is_null(),
+        "no memory figures from a silent board"
+    );
+}
+
+/// The pids of QEMUs whose command line mentions `needle`.
+fn qemus_with(needle: &str) -> Vec<i32> {
+    let mut v = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else {
+            continue;
+        };
+        let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+        let cmd = String::from_utf8_lossy(&cmd);
+        if cmd.contains("qemu-system-arm") && cmd.contains(needle) {
+            v.push(pid);
+        }
+    }
+    v
+}
+
+#[test]
+fn a_stopped_qemu_ends_the_run_within_the_wait_and_is_stopped() {
+    let elf = firmware();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let child = bin()
+        .args([
+            "pil",
+            "ecp505-stabilize",
+            "--duration",
+            "60",
+            "--wait",
+            "2",
+            "--out",
+        ])
+        .arg(&out)
+        .arg("--firmware")
+        .arg(&elf)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let needle = format!("pendulab-pil-{}-", child.id());
+    // Wait for its QEMU, let it run a moment, then freeze it.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let pid = loop {
+        if let Some(&p) = qemus_with(&needle).first() {
+            break p;
+        }
+        assert!(Instant::now() < deadline, "QEMU did not start");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    std::thread::sleep(Duration::from_millis(1500));
+    // SAFETY: a signal to a process this test's child started.
+    unsafe { libc::kill(pid, libc::SIGSTOP) };
+    let frozen = Instant::now();
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("did not answer a step within 2.0 s"), "{err}");
+    assert!(
+        frozen.elapsed() < Duration::from_secs(8),
+        "{:?}",
+        frozen.elapsed()
+    );
+    assert!(qemus_with(&needle).is_empty(), "QEMU was left running");
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["status"], "diverged");
+    let t = s["final_time"].as_f64().unwrap();
+    let rows = std::fs::read_to_string(out.join("trajectory.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(t > 0.0 && t < 60.0 && rows > 1, "t = {t}, {rows} rows");
+}

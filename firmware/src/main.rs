@@ -140,14 +140,9 @@ impl Arena {
         if end == base + self.top.load(Ordering::Relaxed) {
             // The last block: lower the top, and past any free blocks that end there.
             let mut top = ptr;
-            loop {
-                match free.iter().position(|&(p, n)| n > 0 && p + n == top) {
-                    Some(i) => {
-                        top = free[i].0;
-                        free[i] = (0, 0);
-                    }
-                    None => break,
-                }
+            while let Some(i) = free.iter().position(|&(p, n)| n > 0 && p + n == top) {
+                top = free[i].0;
+                free[i] = (0, 0);
             }
             self.top.store(top - base, Ordering::Relaxed);
             end = 0;

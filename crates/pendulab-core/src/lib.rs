@@ -19,6 +19,7 @@
 //! - [`preset`]: the TOML preset schema, its validation and the shipped presets;
 //! - [`analysis`]: the stability and robustness studies.
 
+//!
 //! Without the `std` feature the crate is the controller alone (no presets, simulation
 //! or analyses): what a board runs, with the same code the desktop runs
 //! ([`onboard`], [`link`]).

@@ -332,6 +332,9 @@ impl Onboard {
 }
 
 /// A message from the desktop to a board.
+// Messages live on the stack for one exchange: boxing the large one would allocate on
+// a board, where the run may not.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum ToBoard {
     /// Who are you? (answered by [`FromBoard::Hello`]).
@@ -345,6 +348,7 @@ pub enum ToBoard {
 }
 
 /// A message from a board to the desktop.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum FromBoard {
     /// The board's name and the link's version.

@@ -344,8 +344,12 @@ pub struct CapturedDecision {
 /// `Err` ends the run (the remote keeps the reason).
 pub trait RemoteControl: Send {
     /// The controller's answer to this step's reading.
-    fn step(&mut self, reading: &Reading) -> Result<Act, ()>;
+    fn step(&mut self, reading: &Reading) -> Result<Act, RemoteFailed>;
 }
+
+/// A remote controller gave no answer (it keeps the reason).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RemoteFailed;
 
 /// A controller change waiting for the next decision instant.
 enum PendingController {
@@ -675,7 +679,7 @@ impl Simulation {
                 };
                 match r.step(&reading) {
                     Ok(act) => Some(act),
-                    Err(()) => {
+                    Err(RemoteFailed) => {
                         self.end(RunStatus::Diverged {
                             t,
                             reason: "the link to the controller's board failed",

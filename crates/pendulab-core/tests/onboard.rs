@@ -5,7 +5,7 @@
 use pendulab_core::link::{encode_into, Decoder};
 use pendulab_core::onboard::{Act, FromBoard, Onboard, Reading, ToBoard};
 use pendulab_core::preset::shipped;
-use pendulab_core::simulation::{Records, RemoteControl};
+use pendulab_core::simulation::{Records, RemoteControl, RemoteFailed};
 use pendulab_core::Preset;
 
 /// A board in this process: every message framed, decoded and answered.
@@ -30,7 +30,7 @@ fn through_the_link<T: serde::Serialize + serde::de::DeserializeOwned>(
 }
 
 impl RemoteControl for Loopback {
-    fn step(&mut self, reading: &Reading) -> Result<Act, ()> {
+    fn step(&mut self, reading: &Reading) -> Result<Act, RemoteFailed> {
         let ToBoard::Step(r) = through_the_link(&mut self.decoder, &ToBoard::Step(*reading)) else {
             panic!("a step")
         };

@@ -7,7 +7,7 @@
 
 use pendulab_core::link::{encode_into, Decoder, FrameError};
 use pendulab_core::onboard::{Act, FromBoard, Reading, Settings, ToBoard, VERSION};
-use pendulab_core::simulation::RemoteControl;
+use pendulab_core::simulation::{RemoteControl, RemoteFailed};
 use std::io::{self, Read, Write};
 use std::os::unix::io::AsRawFd;
 use std::os::unix::net::UnixStream;
@@ -357,7 +357,7 @@ pub struct BoardControl {
 }
 
 impl RemoteControl for BoardControl {
-    fn step(&mut self, reading: &Reading) -> Result<Act, ()> {
+    fn step(&mut self, reading: &Reading) -> Result<Act, RemoteFailed> {
         let mut guard = self.shared.lock().unwrap_or_else(|e| e.into_inner());
         let (board, record) = &mut *guard;
         match board.step(reading) {
@@ -372,7 +372,7 @@ impl RemoteControl for BoardControl {
             }
             Err(e) => {
                 record.error = Some(e);
-                Err(())
+                Err(RemoteFailed)
             }
         }
     }

@@ -6,4 +6,6 @@ fn main() {
     std::fs::copy("memory.x", out.join("memory.x")).unwrap();
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=memory.x");
+    // The board the firmware names itself (firmware/build.sh sets it).
+    println!("cargo:rerun-if-env-changed=PENDULAB_BOARD");
 }

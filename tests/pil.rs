@@ -15,12 +15,11 @@ use std::os::unix::io::FromRawFd;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-fn firmware() -> PathBuf {
-    let f = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("firmware/target/thumbv7em-none-eabihf/release/pendulab-firmware");
+fn firmware(board: &str) -> PathBuf {
+    let f = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(pendulab_lab::pil::firmware_path(board));
     assert!(
         f.is_file(),
-        "{} is missing: build it with firmware/build.sh (and install qemu-system-arm)",
+        "{} is missing: build it with firmware/build.sh {board} (and install qemu-system-arm)",
         f.display()
     );
     f
@@ -36,9 +35,28 @@ fn presets() -> Vec<&'static str> {
 
 #[test]
 fn the_board_gives_the_desktops_trajectory_bit_for_bit() {
-    let elf = firmware();
+    for_each_preset("mps2-an386", &presets());
+}
+
+#[test]
+fn a_cortex_m7_with_a_double_precision_fpu_gives_the_same_bits_in_fewer_instructions() {
+    // The same presets on both boards: the same files, and hardware f64 costs far less.
+    let names = ["ecp505-stabilize", "reaction-wheel-imu"];
+    let m4 = for_each_preset("mps2-an386", &names);
+    let m7 = for_each_preset("mps2-an500", &names);
+    for ((a, sa), (b, sb)) in m4.iter().zip(&m7) {
+        assert!(a == b, "the boards' trajectories differ");
+        assert!(sb * 4 < *sa, "M7 {sb} vs M4 {sa} instructions per step");
+    }
+}
+
+/// Runs each preset with `run` and on `board` and checks them; gives the board's
+/// `trajectory.csv` and median instructions per step.
+fn for_each_preset(board: &str, names: &[&str]) -> Vec<(Vec<u8>, u64)> {
+    let elf = firmware(board);
     let dir = tempfile::tempdir().unwrap();
-    for name in presets() {
+    let mut kept = Vec::new();
+    for &name in names {
         let run = dir.path().join(format!("{name}-run"));
         let pil = dir.path().join(format!("{name}-pil"));
         let common = ["--duration", "3", "--no-timing", "--out"];
@@ -56,6 +74,7 @@ fn the_board_gives_the_desktops_trajectory_bit_for_bit() {
             .arg(&pil)
             .arg("--firmware")
             .arg(&elf)
+            .args(["--board", board])
             .output()
             .unwrap();
         let wall = start.elapsed();
@@ -70,7 +89,7 @@ fn the_board_gives_the_desktops_trajectory_bit_for_bit() {
         assert_eq!(s["status"], r["status"], "{name}");
         assert_eq!(s["final_state"], r["final_state"], "{name}");
         let mcu = &s["mcu"];
-        assert_eq!(mcu["board"], "mps2-an386", "{name}");
+        assert_eq!(mcu["board"], board, "{name}");
         let n = |k: &str, f: &str| mcu[k][f].as_u64().unwrap();
         let (step, step_max) = (
             n("instructions_per_step", "median"),
@@ -97,8 +116,10 @@ fn the_board_gives_the_desktops_trajectory_bit_for_bit() {
             b("ram_bytes") > b("stack_bytes") + b("heap_bytes"),
             "{name}: {mcu}"
         );
-        eprintln!("{name}: {step} instructions per step, {wall:.1?} wall");
+        eprintln!("{name} on {board}: {step} instructions per step, {wall:.1?} wall");
+        kept.push((std::fs::read(pil.join("trajectory.csv")).unwrap(), step));
     }
+    kept
 }
 
 /// A pseudo-terminal pair: (the board's end, the path of the desktop's end).
@@ -248,7 +269,7 @@ fn qemus_with(needle: &str) -> Vec<i32> {
 
 #[test]
 fn a_stopped_qemu_ends_the_run_within_the_wait_and_is_stopped() {
-    let elf = firmware();
+    let elf = firmware("mps2-an386");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let child = bin()

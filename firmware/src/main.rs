@@ -1,5 +1,6 @@
-//! pendulab's controller on a Cortex-M4F board: QEMU's `mps2-an386` (the CMSDK UART 0
-//! is the serial line, SysTick counts the time).
+//! pendulab's controller on a Cortex-M board: QEMU's `mps2-an386` (a Cortex-M4F) or
+//! `mps2-an500` (a Cortex-M7 with a double-precision FPU). The CMSDK UART 0 is the serial
+//! line, SysTick counts the time.
 //!
 //! The board holds no preset: the desktop sends the settings of a run, the board builds
 //! the controller from them (`pendulab_core::onboard`, the code the desktop runs), then
@@ -24,8 +25,11 @@ use cortex_m_rt::entry;
 use pendulab_core::link::{Crc32, Decoder, SYNC};
 use pendulab_core::onboard::{self, FromBoard, Onboard, ToBoard};
 
-/// The board's name, as the desktop reports it.
-const BOARD: &str = "mps2-an386";
+/// The board's name, as the desktop reports it (`firmware/build.sh BOARD` sets it).
+const BOARD: &str = match option_env!("PENDULAB_BOARD") {
+    Some(b) => b,
+    None => "mps2-an386",
+};
 
 // ---- The serial line: CMSDK APB UART 0 ----
 

@@ -11,7 +11,8 @@ use pendulab_core::simulation::Discard;
 use pendulab_lab::input::{escape, parse_positive, shown_path, BadInput};
 use pendulab_lab::output::{OutputOptions, ResultSet};
 use pendulab_lab::pil::{
-    default_firmware, median_max, Board, BoardControl, Line, Qemu, Record, REFERENCE_HZ,
+    default_firmware, firmware_path, median_max, Board, BoardControl, Line, Qemu, Record, BOARDS,
+    REFERENCE_HZ,
 };
 use pendulab_lab::run::simulate_files_custom;
 use serde_json::json;
@@ -39,9 +40,17 @@ pub struct PilArgs {
     /// A board at this serial port (or pseudo-terminal) instead of QEMU.
     #[arg(long, value_name = "PATH")]
     pub port: Option<PathBuf>,
-    /// The firmware's ELF for QEMU (default: where `firmware/build.sh` puts it).
+    /// The firmware's ELF for QEMU (default: where `firmware/build.sh BOARD` puts it).
     #[arg(long, value_name = "PATH", conflicts_with = "port")]
     pub firmware: Option<PathBuf>,
+    /// QEMU's board: mps2-an386 (Cortex-M4F) or mps2-an500 (Cortex-M7, double-precision FPU).
+    #[arg(
+        long,
+        value_name = "BOARD",
+        default_value = "mps2-an386",
+        conflicts_with = "port"
+    )]
+    pub board: String,
     /// The longest wait for any answer of the board, in seconds.
     #[arg(long, value_name = "SECONDS", default_value = "10")]
     pub wait: String,
@@ -59,6 +68,14 @@ pub fn run(args: PilArgs) -> Result<()> {
         return Err(BadInput(format!("--wait {wait}: at most 3600 seconds")).into());
     }
     let wait = Duration::from_secs_f64(wait);
+    if !BOARDS.contains(&args.board.as_str()) {
+        return Err(BadInput(format!(
+            "--board {}: one of {}",
+            escape(&args.board),
+            BOARDS.join(", ")
+        ))
+        .into());
+    }
     let preset = args.preset.load(&extra)?;
     if preset
         .disturbances
@@ -79,20 +96,27 @@ pub fn run(args: PilArgs) -> Result<()> {
     let (_qemu, line) = match &args.port {
         Some(port) => (None, Line::port(port)?),
         None => {
-            let firmware = match args.firmware.clone().or_else(default_firmware) {
+            let firmware = match args
+                .firmware
+                .clone()
+                .or_else(|| default_firmware(&args.board))
+            {
                 Some(f) if f.is_file() => f,
                 Some(f) => {
                     return Err(BadInput(format!(
-                        "--firmware {}: no such file; build it with firmware/build.sh",
-                        shown_path(&f)
+                        "--firmware {}: no such file; build it with firmware/build.sh {}",
+                        shown_path(&f),
+                        args.board
                     ))
                     .into())
                 }
                 None => {
-                    return Err(BadInput(
-                        "no firmware found: build it with firmware/build.sh (or name it with --firmware PATH)"
-                            .into(),
-                    )
+                    return Err(BadInput(format!(
+                        "no firmware for {} found at {}: build it with firmware/build.sh {} (or name it with --firmware PATH)",
+                        args.board,
+                        firmware_path(&args.board).display(),
+                        args.board
+                    ))
                     .into())
                 }
             };
@@ -100,11 +124,21 @@ pub fn run(args: PilArgs) -> Result<()> {
                 .qemu
                 .clone()
                 .unwrap_or_else(|| PathBuf::from("qemu-system-arm"));
-            let (q, line) = Qemu::start(&qemu, &firmware, wait)?;
+            let (q, line) = Qemu::start(&qemu, &args.board, &firmware, wait)?;
             (Some(q), line)
         }
     };
     let mut board = Board::connect(line, wait).context("pil: greeting the board")?;
+    if args.port.is_none() && board.name != args.board {
+        return Err(BadInput(format!(
+            "--board {}: the firmware was built for {}; build it with firmware/build.sh {} (or give --board {})",
+            args.board,
+            escape(&board.name),
+            args.board,
+            escape(&board.name)
+        ))
+        .into());
+    }
     board
         .start(preset.onboard_settings())
         .context("pil: sending the settings")?;

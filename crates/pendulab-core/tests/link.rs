@@ -30,10 +30,8 @@ proptest! {
     #[test]
     fn random_bytes_give_errors_or_nothing_never_a_panic(bytes in proptest::collection::vec(any::<u8>(), 0..5000)) {
         let mut d = Decoder::new();
-        for r in decode(&mut d, &bytes) {
-            if let Ok(p) = r {
-                prop_assert!(p.len() <= MAX_PAYLOAD);
-            }
+        for p in decode(&mut d, &bytes).into_iter().flatten() {
+            prop_assert!(p.len() <= MAX_PAYLOAD);
         }
     }
 
@@ -50,7 +48,8 @@ proptest! {
         bytes.extend(frame(&payload));
         let good: Vec<_> = decode(&mut d, &bytes).into_iter().filter_map(Result::ok).collect();
         prop_assert!(good.last() == Some(&payload), "{:?}", good.last().map(|p| p.len()));
-        prop_assert!(good.iter().all(|p| *p == payload || noise.len() > 0));
+        // Random noise that passes for a frame (a CRC-32 match) is not expected.
+        prop_assert!(good.iter().all(|p| *p == payload));
     }
 
     #[test]

@@ -385,9 +385,14 @@ pub struct Qemu {
 }
 
 impl Qemu {
-    /// Start `qemu` (the `qemu-system-arm` binary) on `firmware` (the ELF) and connect
-    /// to its serial line, waiting at most `wait`.
-    pub fn start(qemu: &Path, firmware: &Path, wait: Duration) -> Result<(Self, Line), PilError> {
+    /// Start `qemu` (the `qemu-system-arm` binary) as `board` (one of [`BOARDS`]) on
+    /// `firmware` (the ELF) and connect to its serial line, waiting at most `wait`.
+    pub fn start(
+        qemu: &Path,
+        board: &str,
+        firmware: &Path,
+        wait: Duration,
+    ) -> Result<(Self, Line), PilError> {
         static COUNT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
         let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let dir = std::env::temp_dir().join(format!("pendulab-pil-{}-{n}", std::process::id()));
@@ -396,7 +401,7 @@ impl Qemu {
         let child = Command::new(qemu)
             .args([
                 "-M",
-                "mps2-an386",
+                board,
                 "-nodefaults",
                 "-display",
                 "none",
@@ -470,19 +475,30 @@ pub fn median_max(v: &[u64]) -> (u64, u64) {
     (s[s.len() / 2], s[s.len() - 1])
 }
 
-/// The firmware's ELF: `PENDULAB_FIRMWARE`, else where `firmware/build.sh` puts it
-/// below the current folder or any folder above this program.
-pub fn default_firmware() -> Option<PathBuf> {
+/// The QEMU boards the firmware is built for (`firmware/build.sh BOARD`): a Cortex-M4F
+/// (f64 in software) and a Cortex-M7 with a double-precision FPU.
+pub const BOARDS: [&str; 2] = ["mps2-an386", "mps2-an500"];
+
+/// Where `firmware/build.sh BOARD` puts the firmware, below the repository.
+pub fn firmware_path(board: &str) -> PathBuf {
+    Path::new("firmware/target")
+        .join(board)
+        .join("thumbv7em-none-eabihf/release/pendulab-firmware")
+}
+
+/// The firmware's ELF for `board`: `PENDULAB_FIRMWARE`, else where `firmware/build.sh`
+/// puts it below the current folder or any folder above this program.
+pub fn default_firmware(board: &str) -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("PENDULAB_FIRMWARE") {
         return Some(PathBuf::from(p));
     }
-    let rel = Path::new("firmware/target/thumbv7em-none-eabihf/release/pendulab-firmware");
+    let rel = firmware_path(board);
     let mut places = vec![std::env::current_dir().ok()?];
     if let Ok(exe) = std::env::current_exe() {
         places.extend(exe.ancestors().skip(1).map(Path::to_path_buf));
     }
     places
         .into_iter()
-        .map(|d| d.join(rel))
+        .map(|d| d.join(&rel))
         .find(|p| p.is_file())
 }

@@ -68,7 +68,12 @@ proptest! {
         let after: Vec<u8> = (0..copies).flat_map(|_| frame(b"next")).collect();
         let next: Vec<_> = decode(&mut d, &after).into_iter().filter_map(Result::ok).collect();
         prop_assert!(next.last().map(Vec::as_slice) == Some(&b"next"[..]));
-        prop_assert!(next.iter().all(|p| p == b"next"), "a wrong payload was accepted");
+        // The cut frame itself reads back when the next frame's first byte happens to be
+        // the one cut off (its CRC's last byte is 0xA5): then it is whole and right.
+        prop_assert!(
+            next.iter().all(|p| p == b"next" || *p == payload),
+            "a wrong payload was accepted"
+        );
     }
 
     #[test]

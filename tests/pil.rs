@@ -321,3 +321,56 @@ fn a_stopped_qemu_ends_the_run_within_the_wait_and_is_stopped() {
         .count();
     assert!(t > 0.0 && t < 60.0 && rows > 1, "t = {t}, {rows} rows");
 }
+
+#[test]
+fn refusals_name_the_flag_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &["--board", "mps2-an999"],
+            "--board mps2-an999: one of mps2-an386, mps2-an500",
+        ),
+        (
+            &["--firmware", "/no/such/elf"],
+            "--firmware /no/such/elf: no such file; build it with firmware/build.sh mps2-an386",
+        ),
+        (&["--wait", "0"], "--wait"),
+        (&["--port", "/no/such/port"], "--port /no/such/port"),
+    ];
+    for (args, says) in cases {
+        let o = bin()
+            .args(["pil", "ecp505-stabilize", "--out"])
+            .arg(&out)
+            .args(args)
+            .output()
+            .unwrap();
+        let err = stderr(&o);
+        assert!(!o.status.success() && err.contains(says), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    // A sensor-noise disturbance is drawn between the estimator and the controller.
+    let noisy = dir.path().join("noisy.toml");
+    let text = pendulab_core::preset::shipped::shipped("ecp505-stabilize")
+        .unwrap()
+        .text;
+    std::fs::write(
+        &noisy,
+        format!("{text}\n[[disturbance]]\nkind = \"sensor_noise\"\nmagnitude = 0.001\n"),
+    )
+    .unwrap();
+    let o = bin()
+        .arg("pil")
+        .arg(&noisy)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert!(
+        !o.status.success() && err.contains("sensors.<quantity>.noise"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}

@@ -83,7 +83,7 @@ pub fn run(args: PilArgs) -> Result<()> {
         .any(|d| d.kind == DisturbanceKind::SensorNoise)
     {
         return Err(BadInput(format!(
-            "{}: a sensor-noise disturbance is drawn between the estimator and the controller, which run on the board; give the noise to [sensors] instead (sensors.<quantity>.noise)",
+            "{}: a sensor_noise disturbance is drawn between the estimator and the controller, which run on the board; give the noise to [sensors] instead (sensors.<quantity>.noise)",
             escape(&preset.name)
         ))
         .into());
@@ -103,8 +103,14 @@ pub fn run(args: PilArgs) -> Result<()> {
             {
                 Some(f) if f.is_file() => f,
                 Some(f) => {
+                    // Named by the flag, or else by the environment.
+                    let source = if args.firmware.is_some() {
+                        "--firmware"
+                    } else {
+                        "PENDULAB_FIRMWARE ="
+                    };
                     return Err(BadInput(format!(
-                        "--firmware {}: no such file; build it with firmware/build.sh {}",
+                        "{source} {}: no such file; build it with firmware/build.sh {}",
                         shown_path(&f),
                         args.board
                     ))

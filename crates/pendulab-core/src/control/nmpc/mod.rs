@@ -330,15 +330,7 @@ fn tabulate(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Vec<Basis> {
     let h = config.tau_c / n as f64;
     let mut grid = Vec::with_capacity(2 * n + 1);
     for j in 0..=2 * n {
-        // The times exactly as the prediction forms them: step i's middle is
-        // i h + h / 2 and its end i h + h.
-        let i = (j.max(1) - 1) / 2;
-        let tau = match j {
-            0 => 0.0,
-            _ if j % 2 == 1 => i as f64 * h + 0.5 * h,
-            _ => i as f64 * h + h,
-        };
-        match family.basis(config.tau_c, tau) {
+        match family.basis(config.tau_c, grid_tau(j, h)) {
             Some(b) => grid.push(b),
             None => return Vec::new(),
         }
@@ -354,19 +346,23 @@ fn grid_len(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> usize {
         return 0;
     }
     let h = config.tau_c / n as f64;
-    let all = (0..=2 * n).all(|j| {
-        let i = (j.max(1) - 1) / 2;
-        let tau = match j {
-            0 => 0.0,
-            _ if j % 2 == 1 => i as f64 * h + 0.5 * h,
-            _ => i as f64 * h + h,
-        };
-        family.basis(config.tau_c, tau).is_some()
-    });
+    let all = (0..=2 * n).all(|j| family.basis(config.tau_c, grid_tau(j, h)).is_some());
     if all {
         2 * n + 1
     } else {
         0
+    }
+}
+
+/// The prediction's RK4 time `j` (step `h`), exactly as the prediction forms it: step
+/// `i`'s middle is `i h + h / 2` and its end `i h + h`.
+#[inline]
+fn grid_tau(j: usize, h: f64) -> f64 {
+    let i = (j.max(1) - 1) / 2;
+    match j {
+        0 => 0.0,
+        _ if j % 2 == 1 => i as f64 * h + 0.5 * h,
+        _ => i as f64 * h + h,
     }
 }
 

@@ -47,8 +47,10 @@ impl Screen {
             .stderr(Stdio::null())
             .spawn()
             .expect("Xvfb starts");
+        // Listening, not merely there: a socket left by an earlier run's killed server
+        // exists before this one takes its place.
         let deadline = Instant::now() + Duration::from_secs(10);
-        while !Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() {
+        while std::os::unix::net::UnixStream::connect(format!("/tmp/.X11-unix/X{n}")).is_err() {
             assert!(Instant::now() < deadline, "Xvfb did not come up");
             std::thread::sleep(Duration::from_millis(50));
         }

@@ -2,8 +2,8 @@
 //! desktop does, bit for bit, and a board that stops answering ends the run with a
 //! clear message within the bounded wait, files whole.
 //!
-//! Needs `qemu-system-arm` and the firmware (`firmware/build.sh`): `.ci/run` installs
-//! and builds both before the tests; without them these tests fail and say so.
+//! Needs `qemu-system-arm` and the `thumbv7em-none-eabihf` standard library (`.ci/run`
+//! installs both); the firmware is built with `firmware/build.sh` when it is missing.
 
 mod common;
 
@@ -15,8 +15,21 @@ use std::os::unix::io::FromRawFd;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// The firmware for `board`, built with `firmware/build.sh` if it is not there yet.
 fn firmware(board: &str) -> PathBuf {
-    let f = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(pendulab_lab::pil::firmware_path(board));
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let f = root.join(pendulab_lab::pil::firmware_path(board));
+    if !f.is_file() {
+        let o = std::process::Command::new(root.join("firmware/build.sh"))
+            .arg(board)
+            .output()
+            .expect("firmware/build.sh runs");
+        assert!(
+            o.status.success(),
+            "firmware/build.sh {board}: {}",
+            stderr(&o)
+        );
+    }
     assert!(
         f.is_file(),
         "{} is missing: build it with firmware/build.sh {board} (and install qemu-system-arm)",

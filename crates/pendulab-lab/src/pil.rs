@@ -198,12 +198,11 @@ impl Board {
             line,
             decoder: Decoder::new(),
             wait,
-            pending: vec![0; 4096],
+            pending: Vec::with_capacity(4096),
             at: 0,
             out: Vec::with_capacity(4096),
             name: String::new(),
         };
-        b.pending.truncate(0);
         match b.request(&ToBoard::Hello, "the hello")? {
             FromBoard::Hello { board, version } if version == VERSION => b.name = board,
             FromBoard::Hello { board, version } => {

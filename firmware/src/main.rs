@@ -22,7 +22,7 @@ use core::fmt::Write as _;
 use core::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use cortex_m_rt::entry;
-use pendulab_core::link::{Crc32, Decoder, SYNC};
+use pendulab_core::link::{Crc32, Decoder, BOOT, SYNC};
 use pendulab_core::onboard::{self, FromBoard, Onboard, ToBoard};
 
 /// The board's name, as the desktop reports it (`firmware/build.sh BOARD` sets it).
@@ -347,6 +347,8 @@ static mut DECODER: Decoder = Decoder::new();
 #[entry]
 fn main() -> ! {
     uart_init();
+    // Listening now: say so (a desktop waits for it before its first frame).
+    uart_write(&[BOOT]);
     systick_init();
     paint_stack();
     let mut clock = Clock { last: 0, total: 0 };

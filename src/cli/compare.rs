@@ -4,18 +4,17 @@
 //! angle and the input of all of them, overlaid), committed as one set.
 
 use super::run::progress_bar;
-use super::PresetArgs;
+use super::{PresetArgs, RunOutput};
 use anyhow::Result;
 use clap::Args;
 use pendulab_core::control::wrap_angle;
 use pendulab_core::machine::MachineSpec;
 use pendulab_core::preset::{split_list, variant_label, Preset};
 use pendulab_core::simulation::{RecordSink, SectionPoint, Summary, TrajectorySample};
-use pendulab_lab::input::{escape, parse_positive, shown, BadInput};
+use pendulab_lab::input::{escape, shown, BadInput};
 use pendulab_lab::output::run_files::Row;
 use pendulab_lab::output::{OutputOptions, ResultSet};
 use pendulab_lab::run::simulate_files;
-use std::path::PathBuf;
 
 /// Arguments of `pendulab compare`.
 #[derive(Args, Debug)]
@@ -26,15 +25,8 @@ pub struct CompareArgs {
     /// or `model.*`, comma-separated, e.g. `--with controller.kind=lqr`. Repeat for more.
     #[arg(long = "with", value_name = "KEY=VALUE[,KEY=VALUE]", required = true)]
     pub with: Vec<String>,
-    /// Simulated duration in seconds (overrides simulation.duration).
-    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
-    pub duration: Option<String>,
-    /// Output folder.
-    #[arg(long, default_value = "out", value_name = "DIR")]
-    pub out: PathBuf,
-    /// Write decision times as 0 so repeated runs give byte-identical files.
-    #[arg(long)]
-    pub no_timing: bool,
+    #[command(flatten)]
+    pub output: RunOutput,
 }
 
 /// A few thousand points of the first unactuated angle and the input, for the plot.
@@ -264,20 +256,16 @@ fn plot_png(
 
 /// `pendulab compare`.
 pub fn run(args: CompareArgs) -> Result<()> {
-    let mut extra = Vec::new();
-    if let Some(d) = &args.duration {
-        let d = parse_positive("--duration", d)?;
-        extra.push(format!("simulation.duration={d:?}"));
-    }
+    let extra = args.output.sets()?;
     let base = args.preset.load(&extra)?;
     let list = entries(&base, &args.with)?;
     let m = base.machine;
     let opts = OutputOptions {
-        no_timing: args.no_timing,
+        no_timing: args.output.no_timing,
         every: 1,
     };
     let steps = (base.simulation.duration / base.simulation.dt).round() as u64;
-    let mut set = ResultSet::new(&args.out)?;
+    let mut set = ResultSet::new(&args.output.out)?;
     let mut table = comparison_header(m);
     table.push('\n');
     let mut traces = Vec::new();
@@ -292,7 +280,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
             true
         })?;
         wrap |= !e.preset.limits().angles_bounded;
-        table.push_str(&comparison_row(e, &summary, args.no_timing));
+        table.push_str(&comparison_row(e, &summary, args.output.no_timing));
         eprintln!(
             "{}: {}, converged: {}, max |{}| {:.4}, energy {:.4}",
             escape(&e.label),
@@ -312,7 +300,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
         "compared {} controllers on {}; wrote {}",
         list.len(),
         escape(&base.name),
-        args.out.display()
+        args.output.out.display()
     );
     Ok(())
 }

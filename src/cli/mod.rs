@@ -102,6 +102,32 @@ impl PresetArgs {
     }
 }
 
+/// How long a run is and where its files go (`run`, `compare`, `pil`).
+#[derive(Args, Debug, Clone)]
+pub struct RunOutput {
+    /// Simulated duration in seconds (overrides simulation.duration).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub duration: Option<String>,
+    /// Output folder.
+    #[arg(long, default_value = "out", value_name = "DIR")]
+    pub out: std::path::PathBuf,
+    /// Write decision times as 0 so repeated runs give byte-identical files.
+    #[arg(long)]
+    pub no_timing: bool,
+}
+
+impl RunOutput {
+    /// The overrides `--duration` stands for (validated).
+    pub fn sets(&self) -> anyhow::Result<Vec<String>> {
+        let mut extra = Vec::new();
+        if let Some(d) = &self.duration {
+            let d = pendulab_lab::input::parse_positive("--duration", d)?;
+            extra.push(format!("simulation.duration={d:?}"));
+        }
+        Ok(extra)
+    }
+}
+
 /// A second controller beside the preset's (the app's *Compare with...*).
 #[derive(Args, Debug, Clone, Default)]
 pub struct WithArg {

@@ -3,7 +3,7 @@
 //! here), or a board at a serial port. Writes what `pendulab run` writes, and
 //! `summary.json` gains `mcu`.
 
-use super::PresetArgs;
+use super::{PresetArgs, RunOutput};
 use anyhow::{Context, Result};
 use clap::Args;
 use pendulab_core::disturbance::DisturbanceKind;
@@ -25,15 +25,8 @@ use std::time::Duration;
 pub struct PilArgs {
     #[command(flatten)]
     pub preset: PresetArgs,
-    /// Simulated duration in seconds (overrides simulation.duration).
-    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
-    pub duration: Option<String>,
-    /// Output folder.
-    #[arg(long, default_value = "out", value_name = "DIR")]
-    pub out: PathBuf,
-    /// Write decision times as 0 so repeated runs give byte-identical files.
-    #[arg(long)]
-    pub no_timing: bool,
+    #[command(flatten)]
+    pub output: RunOutput,
     /// The QEMU to run the firmware in (default: `qemu-system-arm` on the PATH).
     #[arg(long, value_name = "PATH", conflicts_with = "port")]
     pub qemu: Option<PathBuf>,
@@ -58,11 +51,7 @@ pub struct PilArgs {
 
 /// `pendulab pil`.
 pub fn run(args: PilArgs) -> Result<()> {
-    let mut extra = Vec::new();
-    if let Some(d) = &args.duration {
-        let d = parse_positive("--duration", d)?;
-        extra.push(format!("simulation.duration={d:?}"));
-    }
+    let extra = args.output.sets()?;
     let wait = parse_positive("--wait", &args.wait)?;
     if wait > 3600.0 {
         return Err(BadInput(format!("--wait {wait}: at most 3600 seconds")).into());
@@ -155,10 +144,10 @@ pub fn run(args: PilArgs) -> Result<()> {
     };
 
     let opts = OutputOptions {
-        no_timing: args.no_timing,
+        no_timing: args.output.no_timing,
         every: 1,
     };
-    let mut set = ResultSet::new(&args.out)?;
+    let mut set = ResultSet::new(&args.output.out)?;
     let mut failure = None;
     let summary = simulate_files_custom(
         &mut set,
@@ -201,7 +190,7 @@ pub fn run(args: PilArgs) -> Result<()> {
         return Err(anyhow::anyhow!(
             "pil: {e}; the run stopped at t = {:.3} s and the files in {} hold it up to there",
             summary.final_time,
-            args.out.display()
+            args.output.out.display()
         ));
     }
     let guard = shared.lock().unwrap_or_else(|e| e.into_inner());
@@ -216,7 +205,7 @@ pub fn run(args: PilArgs) -> Result<()> {
         summary.decisions,
         step_med,
         dec_med,
-        args.out.display()
+        args.output.out.display()
     );
     Ok(())
 }

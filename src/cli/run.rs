@@ -2,15 +2,14 @@
 //! their temporary files while it goes, then `summary.json`, and commit the three
 //! together.
 
-use super::PresetArgs;
+use super::{PresetArgs, RunOutput};
 use anyhow::Result;
 use clap::Args;
 use pendulab_core::simulation::Discard;
-use pendulab_lab::input::{escape, parse_positive, BadInput};
+use pendulab_lab::input::{escape, BadInput};
 use pendulab_lab::output::run_files::{estimate_bytes, free_space, human};
 use pendulab_lab::output::{OutputOptions, ResultSet};
 use pendulab_lab::run::simulate_files;
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 /// Arguments of `pendulab run`.
@@ -18,15 +17,8 @@ use std::time::{Duration, Instant};
 pub struct RunArgs {
     #[command(flatten)]
     pub preset: PresetArgs,
-    /// Simulated duration in seconds (overrides simulation.duration).
-    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
-    pub duration: Option<String>,
-    /// Output folder.
-    #[arg(long, default_value = "out", value_name = "DIR")]
-    pub out: PathBuf,
-    /// Write decision times as 0 so repeated runs give byte-identical files.
-    #[arg(long)]
-    pub no_timing: bool,
+    #[command(flatten)]
+    pub output: RunOutput,
     /// Write every Nth plant step of the trajectory (the section is always whole).
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub every: Option<String>,
@@ -69,11 +61,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         .map(parse_every)
         .transpose()?
         .unwrap_or(1);
-    let mut extra = Vec::new();
-    if let Some(d) = &args.duration {
-        let d = parse_positive("--duration", d)?;
-        extra.push(format!("simulation.duration={d:?}"));
-    }
+    let extra = args.output.sets()?;
     let preset = args.preset.load(&extra)?;
     for w in preset.target_warnings() {
         eprintln!("warning: {}", escape(&w));
@@ -83,12 +71,12 @@ pub fn run(args: RunArgs) -> Result<()> {
     let steps = (preset.simulation.duration / preset.simulation.dt).round() as u64;
     let decisions = (preset.simulation.duration / preset.controller.tau_c).ceil() as u64;
     let need = estimate_bytes(steps, decisions, m, np, every);
-    if let Some(free) = free_space(&args.out) {
+    if let Some(free) = free_space(&args.output.out) {
         if need > free {
             let suggest = (need / (free / 2).max(1)).max(2) * every;
             return Err(BadInput(format!(
                 "--out {}: the run would write about {} but the folder has {} free; write fewer trajectory rows with --every N (e.g. --every {suggest})",
-                pendulab_lab::input::shown_path(&args.out),
+                pendulab_lab::input::shown_path(&args.output.out),
                 human(need),
                 human(free)
             ))
@@ -97,10 +85,10 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
 
     let opts = OutputOptions {
-        no_timing: args.no_timing,
+        no_timing: args.output.no_timing,
         every,
     };
-    let mut set = ResultSet::new(&args.out)?;
+    let mut set = ResultSet::new(&args.output.out)?;
     let bar = progress_bar();
     let start = Instant::now();
     let mut shown = false;
@@ -125,13 +113,13 @@ pub fn run(args: RunArgs) -> Result<()> {
             .unwrap_or_default(),
         summary.final_time,
         summary.decisions,
-        if args.no_timing {
+        if args.output.no_timing {
             0.0
         } else {
             summary.decision_us_median
         },
         summary.converged,
-        args.out.display()
+        args.output.out.display()
     );
     Ok(())
 }

@@ -7,12 +7,18 @@
 //! [`crate::onboard`] for the messages). The decoder skips bytes until a sync pair, so a
 //! reader may join a stream mid-frame; a frame whose length passes [`MAX_PAYLOAD`] or
 //! whose CRC differs is an error, never a panic.
+//!
+//! A board writes one [`BOOT`] byte when its UART listens, before any frame; a reader
+//! may wait for it or ignore it (the decoder skips it like any byte outside a frame).
 
 #[allow(unused_imports)]
 use crate::prelude::*;
 
 /// The two bytes that open a frame.
 pub const SYNC: [u8; 2] = [0xA5, 0x5A];
+
+/// The byte a board writes once when it starts listening (not a sync byte).
+pub const BOOT: u8 = 0x00;
 
 /// The largest payload a frame may carry (bytes).
 pub const MAX_PAYLOAD: usize = 2048;

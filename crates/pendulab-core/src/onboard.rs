@@ -19,7 +19,7 @@ use crate::sensing::{quantise, Estimator, SensorsConfig};
 use serde::{Deserialize, Serialize};
 
 /// The link's version: a board answers [`FromBoard::Hello`] with it.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// A controller as the desktop sends it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -232,6 +232,7 @@ pub struct Reading {
     /// Time (s).
     pub t: f64,
     /// The sensors' last sample, or the true state without sensors (CSV order).
+    #[serde(with = "trimmed")]
     pub x: [f64; STATE_LEN],
     /// The plant step the sample was taken at (with sensors).
     pub instant: u64,
@@ -246,7 +247,9 @@ pub struct Reading {
 /// What the controller answers at a plant step.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Act {
-    /// The state the controller believes (its estimate).
+    /// The state the controller believes, with an estimator (zeros without one: it
+    /// believes the reading).
+    #[serde(with = "trimmed")]
     pub estimate: [f64; STATE_LEN],
     /// A swing-up's change of mode at this step.
     pub switched: Option<Mode>,
@@ -315,7 +318,9 @@ impl Onboard {
         };
         let reference = self.controller.reference(r.t).map(|p| p.pos);
         let mut estimate = [0.0; STATE_LEN];
-        estimate.copy_from_slice(believed.as_slice());
+        if self.estimator.is_some() {
+            estimate.copy_from_slice(believed.as_slice());
+        }
         (
             Act {
                 estimate,
@@ -328,6 +333,55 @@ impl Onboard {
             },
             ticks,
         )
+    }
+}
+
+/// A state on the link: its entries up to the last that is not `+0.0` (a length, then
+/// the entries), so a machine with fewer coordinates than the largest sends fewer bytes
+/// (the link's time is mostly bytes). Decoded, the rest are `+0.0` again: the same bits.
+mod trimmed {
+    use super::STATE_LEN;
+    use serde::de::{Error, SeqAccess, Visitor};
+    use serde::ser::SerializeSeq;
+    use serde::{Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[f64; STATE_LEN], s: S) -> Result<S::Ok, S::Error> {
+        let n = v
+            .iter()
+            .rposition(|x| x.to_bits() != 0)
+            .map_or(0, |i| i + 1);
+        let mut seq = s.serialize_seq(Some(n))?;
+        for x in &v[..n] {
+            seq.serialize_element(x)?;
+        }
+        seq.end()
+    }
+
+    struct Entries;
+
+    impl<'de> Visitor<'de> for Entries {
+        type Value = [f64; STATE_LEN];
+
+        fn expecting(&self, f: &mut core::fmt::Formatter) -> core::fmt::Result {
+            write!(f, "at most {STATE_LEN} numbers")
+        }
+
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+            let mut v = [0.0; STATE_LEN];
+            let mut n = 0;
+            while let Some(x) = seq.next_element::<f64>()? {
+                if n == STATE_LEN {
+                    return Err(A::Error::invalid_length(n + 1, &self));
+                }
+                v[n] = x;
+                n += 1;
+            }
+            Ok(v)
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; STATE_LEN], D::Error> {
+        d.deserialize_seq(Entries)
     }
 }
 
@@ -430,5 +484,50 @@ mod tests {
                 &buf[..n]
             );
         }
+    }
+
+    fn reading(x: [f64; STATE_LEN]) -> ToBoard {
+        ToBoard::Step(Reading {
+            k: 7,
+            t: 0.007,
+            x,
+            instant: 7,
+            sampled: false,
+            arrived: false,
+            due: true,
+        })
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn a_state_crosses_the_link_bit_for_bit(
+            bits in proptest::array::uniform6(proptest::prop_oneof![
+                proptest::num::u64::ANY,
+                proptest::strategy::Just(0u64),
+                proptest::strategy::Just((-0.0f64).to_bits()),
+            ])
+        ) {
+            let x = bits.map(f64::from_bits);
+            let bytes = postcard::to_allocvec(&reading(x)).unwrap();
+            let ToBoard::Step(back) = postcard::from_bytes::<ToBoard>(&bytes).unwrap() else {
+                panic!("not a step")
+            };
+            proptest::prop_assert_eq!(back.x.map(f64::to_bits), bits);
+            // Only the trailing +0.0 entries are left out.
+            let kept = bits.iter().rposition(|&b| b != 0).map_or(0, |i| i + 1);
+            let full = postcard::to_allocvec(&reading([1.0; STATE_LEN])).unwrap();
+            proptest::prop_assert_eq!(full.len() - bytes.len(), 8 * (STATE_LEN - kept));
+        }
+    }
+
+    #[test]
+    fn a_state_of_too_many_entries_is_refused() {
+        let mut bytes = postcard::to_allocvec(&reading([1.0; STATE_LEN])).unwrap();
+        // The length prefix follows the variant, k and t: make it one more, add an entry.
+        let at = 1 + 1 + 8;
+        assert_eq!(bytes[at] as usize, STATE_LEN);
+        bytes[at] += 1;
+        bytes.splice(at + 1..at + 1, 2.0f64.to_le_bytes());
+        assert!(postcard::from_bytes::<ToBoard>(&bytes).is_err());
     }
 }

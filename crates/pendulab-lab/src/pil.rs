@@ -5,7 +5,7 @@
 //! Every wait for the board is bounded: a lost, late or corrupt frame ends the run with
 //! a message saying which, the files written so far stay whole, and QEMU is stopped.
 
-use pendulab_core::link::{encode_into, Decoder, FrameError};
+use pendulab_core::link::{encode_into, Decoder, FrameError, BOOT};
 use pendulab_core::onboard::{Act, FromBoard, Reading, Settings, ToBoard, VERSION};
 use pendulab_core::simulation::{RemoteControl, RemoteFailed};
 use std::io::{self, Read, Write};
@@ -82,8 +82,15 @@ pub enum PilError {
 
 /// The byte line to a board: QEMU's serial socket, or a serial port.
 pub enum Line {
-    /// A socket (QEMU's `-serial unix:...`) and its read timeout in force.
-    Socket(UnixStream, Option<Duration>),
+    /// QEMU's serial line: a socket through QEMU's character multiplexer (`mux=on`), its
+    /// read timeout in force, and a buffer for the escaped bytes.
+    ///
+    /// The multiplexer buffers what arrives while the board's one-byte UART is full and
+    /// hands the next byte over as the board reads one, so a frame crosses in about a
+    /// fifth of the time it takes when QEMU's main loop delivers each byte (measured: a
+    /// 3 s run of `ecp505-stabilize` took 13.3 s that way, 4.7 s this way). Its escape
+    /// byte, 0x01, is sent twice to pass through as data.
+    Qemu(UnixStream, Option<Duration>, Vec<u8>),
     /// A serial port or pseudo-terminal (raw mode, 115200 8N1).
     Port(std::fs::File),
 }
@@ -121,7 +128,16 @@ impl Line {
 
     fn write_all(&mut self, bytes: &[u8]) -> io::Result<()> {
         match self {
-            Self::Socket(s, _) => s.write_all(bytes),
+            Self::Qemu(s, _, escaped) => {
+                escaped.clear();
+                for &b in bytes {
+                    escaped.push(b);
+                    if b == QEMU_ESCAPE {
+                        escaped.push(b);
+                    }
+                }
+                s.write_all(escaped)
+            }
             Self::Port(f) => f.write_all(bytes),
         }
     }
@@ -130,7 +146,7 @@ impl Line {
     fn read_within(&mut self, buf: &mut [u8], wait: Duration) -> io::Result<Option<usize>> {
         let wait = wait.max(Duration::from_millis(1));
         match self {
-            Self::Socket(s, set) => {
+            Self::Qemu(s, set, _) => {
                 // Set again only when it changes by more than a millisecond (a syscall).
                 if set.is_none_or(|w| w.abs_diff(wait) > Duration::from_millis(1)) {
                     s.set_read_timeout(Some(wait))?;
@@ -178,6 +194,9 @@ impl Line {
         }
     }
 }
+
+/// QEMU's multiplexer's escape byte (Ctrl-A): doubled, it passes as data.
+const QEMU_ESCAPE: u8 = 0x01;
 
 /// A board at the end of a line, spoken to in frames.
 pub struct Board {
@@ -410,8 +429,12 @@ impl Qemu {
             .args(["-icount", "shift=0"])
             .arg("-kernel")
             .arg(firmware)
-            .arg("-serial")
-            .arg(format!("unix:{},server=on,wait=on", sock.display()))
+            .arg("-chardev")
+            .arg(format!(
+                "socket,id=line,path={},server=on,wait=on,mux=on",
+                sock.display()
+            ))
+            .args(["-serial", "chardev:line"])
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
@@ -433,7 +456,9 @@ impl Qemu {
         let deadline = Instant::now() + wait;
         loop {
             if let Ok(s) = UnixStream::connect(&sock) {
-                return Ok((q, Line::Socket(s, None)));
+                let mut line = Line::Qemu(s, None, Vec::new());
+                await_boot(&mut line, deadline)?;
+                return Ok((q, line));
             }
             if let Ok(Some(status)) = q.child.try_wait() {
                 let mut text = String::new();
@@ -452,6 +477,39 @@ impl Qemu {
                 )));
             }
             std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+/// Wait for the board's boot byte: QEMU's multiplexer holds, until the board reads its
+/// UART, whatever arrives before the board has enabled it, so nothing is sent before the
+/// board says it listens.
+fn await_boot(line: &mut Line, deadline: Instant) -> Result<(), PilError> {
+    let mut byte = [0u8; 1];
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match line.read_within(&mut byte, left)? {
+            Some(1) if byte[0] == BOOT => return Ok(()),
+            Some(1) => {
+                return Err(PilError::Qemu(format!(
+                    "the firmware began with byte {:#04x}, not its boot byte {BOOT:#04x} \
+                     (a firmware of another version? firmware/build.sh builds this one's)",
+                    byte[0]
+                )));
+            }
+            Some(_) => {
+                return Err(PilError::Qemu(
+                    "QEMU closed the serial line before the firmware started".into(),
+                ));
+            }
+            None if left.is_zero() => {
+                return Err(PilError::Qemu(
+                    "the firmware did not start within the wait (no boot byte; a \
+                     firmware of another version? firmware/build.sh builds this one's)"
+                        .into(),
+                ));
+            }
+            None => {}
         }
     }
 }
@@ -500,4 +558,70 @@ pub fn default_firmware(board: &str) -> Option<PathBuf> {
         .into_iter()
         .map(|d| d.join(&rel))
         .find(|p| p.is_file())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn qemu_pair() -> (Line, UnixStream) {
+        let (a, b) = UnixStream::pair().unwrap();
+        (Line::Qemu(a, None, Vec::new()), b)
+    }
+
+    #[test]
+    fn the_multiplexers_escape_byte_is_sent_twice_and_nothing_else_changes() {
+        let (mut line, mut far) = qemu_pair();
+        let bytes: Vec<u8> = (0..=255u8).chain([1, 1, 0, 1]).collect();
+        line.write_all(&bytes).unwrap();
+        drop(line);
+        let mut got = Vec::new();
+        far.read_to_end(&mut got).unwrap();
+        // Undo the doubling: what QEMU's multiplexer hands the board.
+        let mut back = Vec::new();
+        let mut i = 0;
+        while i < got.len() {
+            if got[i] == QEMU_ESCAPE {
+                assert_eq!(got.get(i + 1), Some(&QEMU_ESCAPE), "a lone escape at {i}");
+                i += 1;
+            }
+            back.push(got[i]);
+            i += 1;
+        }
+        assert_eq!(back, bytes);
+        assert_eq!(got.len(), bytes.len() + 4);
+    }
+
+    #[test]
+    fn the_boot_byte_is_awaited_and_anything_else_is_a_clear_error() {
+        let (mut line, mut far) = qemu_pair();
+        far.write_all(&[BOOT, 0xA5]).unwrap();
+        await_boot(&mut line, Instant::now() + Duration::from_secs(5)).unwrap();
+
+        let (mut line, mut far) = qemu_pair();
+        far.write_all(&[0xA5]).unwrap();
+        let e = await_boot(&mut line, Instant::now() + Duration::from_secs(5)).unwrap_err();
+        assert!(
+            e.to_string().contains("byte 0xa5, not its boot byte 0x00"),
+            "{e}"
+        );
+
+        let (mut line, far) = qemu_pair();
+        drop(far);
+        let e = await_boot(&mut line, Instant::now() + Duration::from_secs(5)).unwrap_err();
+        assert!(e.to_string().contains("closed the serial line"), "{e}");
+
+        let (mut line, _far) = qemu_pair();
+        let start = Instant::now();
+        let e = await_boot(&mut line, start + Duration::from_millis(200)).unwrap_err();
+        assert!(
+            e.to_string().contains("did not start within the wait"),
+            "{e}"
+        );
+        let took = start.elapsed();
+        assert!(
+            took >= Duration::from_millis(200) && took < Duration::from_secs(3),
+            "{took:?}"
+        );
+    }
 }

@@ -228,6 +228,11 @@ struct TrackingTable {
     /// The entries' times are `j dt / 2`.
     #[cfg(not(feature = "std"))]
     dt: f64,
+    /// The last entry computed at an even and at an odd `j`: a plant step reads its
+    /// entry twice (the input, then the reference it reports) and with zero-order-hold
+    /// compensation the next one between, so two slots make the second read free.
+    #[cfg(not(feature = "std"))]
+    recent: core::cell::RefCell<[(usize, Basis); 2]>,
     /// `2 / dt`: half steps per second.
     per_second: f64,
 }
@@ -262,6 +267,7 @@ fn tracking_table(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Trackin
         TrackingTable {
             len,
             dt,
+            recent: core::cell::RefCell::new([(usize::MAX, Basis::default()); 2]),
             per_second: 2.0 / dt,
         }
     }
@@ -293,20 +299,35 @@ fn tracking_table(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Trackin
 }
 
 impl TrackingTable {
-    /// Entry `j`, if the table has it.
+    /// The reference from `xi0` to `xi_f` with parameters `p` at entry `j`, if the table
+    /// has it.
     #[inline]
-    fn get(&self, family: &dyn TrajectoryFamily, tau_c: f64, j: usize) -> Option<Basis> {
+    fn value(
+        &self,
+        family: &dyn TrajectoryFamily,
+        tau_c: f64,
+        j: usize,
+        (xi0, xi_f, p): (&Vec2, &Vec2, &[f64]),
+    ) -> Option<RefPoint> {
         if j >= self.len {
             return None;
         }
         #[cfg(feature = "std")]
         {
             let _ = (family, tau_c);
-            self.basis.get(j).copied()
+            self.basis.get(j).map(|b| b.value(xi0, xi_f, p))
         }
         #[cfg(not(feature = "std"))]
         {
-            family.basis(tau_c, j as f64 * 0.5 * self.dt)
+            // Read in place: a basis is 200 bytes, whose copies cost a Cortex-M7 more
+            // than the reuse saves it.
+            let mut recent = self.recent.borrow_mut();
+            let slot = &mut recent[j & 1];
+            if slot.0 != j {
+                slot.1 = family.basis(tau_c, j as f64 * 0.5 * self.dt)?;
+                slot.0 = j;
+            }
+            Some(slot.1.value(xi0, xi_f, p))
         }
     }
 }
@@ -548,8 +569,12 @@ impl<M: Model> Nmpc<M> {
         // The nearest half step (`tau >= 0`; a cast, not `round`, which is a libm call).
         let j = (at + 0.5) as usize;
         if (at - j as f64).abs() <= 1e-6 {
-            if let Some(b) = self.track.get(self.family.as_ref(), self.config.tau_c, j) {
-                return b.value(&self.plan.xi0, &self.plan.xi_f, &self.plan.p[..np]);
+            let plan = (&self.plan.xi0, &self.plan.xi_f, &self.plan.p[..np]);
+            if let Some(r) = self
+                .track
+                .value(self.family.as_ref(), self.config.tau_c, j, plan)
+            {
+                return r;
             }
         }
         self.family.eval(

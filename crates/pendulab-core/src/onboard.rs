@@ -307,7 +307,7 @@ impl Onboard {
         } else {
             None
         };
-        let demand = self.controller.input(&believed, r.t);
+        let (demand, reference) = self.controller.input_and_reference(&believed, r.t);
         let command = match &mut self.estimator {
             Some(e) if demand.is_finite() => {
                 let c = command(demand, self.input_limit, self.dac);
@@ -316,7 +316,7 @@ impl Onboard {
             }
             _ => demand,
         };
-        let reference = self.controller.reference(r.t).map(|p| p.pos);
+        let reference = reference.map(|p| p.pos);
         let mut estimate = [0.0; STATE_LEN];
         if self.estimator.is_some() {
             estimate.copy_from_slice(believed.as_slice());

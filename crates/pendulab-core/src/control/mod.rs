@@ -185,6 +185,18 @@ impl Controller {
         }
     }
 
+    /// [`Controller::input`] and [`Controller::reference`] at `t` together (the NMPC's
+    /// reference computed once).
+    pub fn input_and_reference(&self, x: &State, t: f64) -> (f64, Option<RefPoint>) {
+        match self {
+            Self::Nmpc(n) => {
+                let (u, r) = n.input_tracking(x, t);
+                (u, Some(r))
+            }
+            _ => (self.input(x, t), self.reference(t)),
+        }
+    }
+
     /// The current reference for `q_a` at `t`, if the controller tracks one.
     pub fn reference(&self, t: f64) -> Option<RefPoint> {
         match self {

@@ -23,6 +23,9 @@ pub struct Furuta {
     pub friction_pendulum: f64,
     /// Gravity (m/s^2).
     pub g: f64,
+    /// `(a0, Ja, k, mgl)`, computed once (the same expressions, so the same bits; a board
+    /// pays for every f64 operation, and these have four divisions).
+    constants: (f64, f64, f64, f64),
 }
 
 impl Furuta {
@@ -36,16 +39,24 @@ impl Furuta {
             friction_arm: v[4],
             friction_pendulum: v[5],
             g: v[6],
+            constants: (0.0, 0.0, 0.0, 0.0),
         }
+        .derive()
     }
 
-    /// `(a0, Ja, k, mgl)` of the notes.
-    fn constants(&self) -> (f64, f64, f64, f64) {
+    /// With its constants.
+    fn derive(mut self) -> Self {
         let a0 = self.mr * self.lr * self.lr / 12.0 + self.mp * self.lr * self.lr;
         let ja = self.mp * self.lp * self.lp / 12.0 + self.mp * self.lp * self.lp / 4.0;
         let k = self.mp * self.lr * self.lp / 2.0;
         let mgl = self.mp * self.g * self.lp / 2.0;
-        (a0, ja, k, mgl)
+        self.constants = (a0, ja, k, mgl);
+        self
+    }
+
+    /// `(a0, Ja, k, mgl)` of the notes.
+    fn constants(&self) -> (f64, f64, f64, f64) {
+        self.constants
     }
 }
 

@@ -32,6 +32,24 @@ pub struct TwoLinkParams {
     pub b2: f64,
     /// Gravity (m/s^2).
     pub g: f64,
+    /// The products of parameters the equations use, computed once (a board pays some
+    /// 70 instructions for each f64 operation; the same expressions, so the same bits).
+    derived: Derived,
+}
+
+/// Parameter products of [`TwoLinkParams::native`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Derived {
+    /// `m2 l1 lc2`.
+    k: f64,
+    /// `2 m2 l1 lc2`.
+    k2: f64,
+    /// `i1 + i2 + m2 l1^2`.
+    m11: f64,
+    /// `(m1 lc1 + m2 l1) g`.
+    g1: f64,
+    /// `m2 g lc2`.
+    g2: f64,
 }
 
 impl TwoLinkParams {
@@ -49,25 +67,43 @@ impl TwoLinkParams {
             b1: v[8],
             b2: v[9],
             g: v[10],
+            derived: Derived {
+                k: 0.0,
+                k2: 0.0,
+                m11: 0.0,
+                g1: 0.0,
+                g2: 0.0,
+            },
         }
+        .derive()
+    }
+
+    /// With its parameter products.
+    fn derive(mut self) -> Self {
+        let p = self;
+        let k = p.m2 * p.l1 * p.lc2;
+        self.derived = Derived {
+            k,
+            k2: 2.0 * k,
+            m11: p.i1 + p.i2 + p.m2 * p.l1 * p.l1,
+            g1: (p.m1 * p.lc1 + p.m2 * p.l1) * p.g,
+            g2: p.m2 * p.g * p.lc2,
+        };
+        self
     }
 
     /// `M` and `h` in the native order `(q1, q2)`.
     fn native<T: Real>(&self, q1: T, q2: T, w1: T, w2: T) -> ([[T; 2]; 2], [T; 2]) {
         let p = self;
-        let k = p.m2 * p.l1 * p.lc2;
+        let Derived { k, k2, m11, g1, g2 } = p.derived;
         let (s2, c2) = q2.sin_cos();
         let s1 = q1.sin();
         let s12 = (q1 + q2).sin();
-        let m11 = c2 * (2.0 * k) + (p.i1 + p.i2 + p.m2 * p.l1 * p.l1);
+        let m11 = c2 * k2 + m11;
         let m12 = c2 * k + p.i2;
         let m22 = T::cst(p.i2);
-        let h1 = -(s2 * w1 * w2 * (2.0 * k))
-            - s2 * w2 * w2 * k
-            - s1 * ((p.m1 * p.lc1 + p.m2 * p.l1) * p.g)
-            - s12 * (p.m2 * p.g * p.lc2)
-            + w1 * p.b1;
-        let h2 = s2 * w1 * w1 * k - s12 * (p.m2 * p.g * p.lc2) + w2 * p.b2;
+        let h1 = -(s2 * w1 * w2 * k2) - s2 * w2 * w2 * k - s1 * g1 - s12 * g2 + w1 * p.b1;
+        let h2 = s2 * w1 * w1 * k - s12 * g2 + w2 * p.b2;
         ([[m11, m12], [m12, m22]], [h1, h2])
     }
 

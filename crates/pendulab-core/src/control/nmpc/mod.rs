@@ -588,21 +588,27 @@ impl<M: Model> Nmpc<M> {
 
     /// The PFL that tracks the reference from `x` at `t`, with the actuated acceleration
     /// `v` it asks for.
-    fn tracking(&self, x: &State, t: f64) -> (Pfl, f64) {
+    fn tracking(&self, x: &State, t: f64) -> (Pfl, f64, RefPoint) {
         let r = self.reference(t);
         let c = &self.config;
         let v = r.acc + c.kd * (r.vel - x[1]) + c.kp * (r.pos - x[0]);
-        (self.model.pfl(x, v), v)
+        (self.model.pfl(x, v), v, r)
     }
 
     /// The tracking input at `t` for the measured state `x`, before saturation. With
     /// zero-order-hold compensation it is computed at the state the model predicts half
     /// a plant step ahead, the middle of the step it is held over.
     pub fn input(&self, x: &State, t: f64) -> f64 {
-        let (pfl, v) = self.tracking(x, t);
+        self.input_tracking(x, t).0
+    }
+
+    /// [`Nmpc::input`] and the reference at `t` it tracks ([`Nmpc::reference`]`(t)`,
+    /// computed once: a board pays for each evaluation of the family).
+    pub fn input_tracking(&self, x: &State, t: f64) -> (f64, RefPoint) {
+        let (pfl, v, r) = self.tracking(x, t);
         let u = pfl.u;
         if !self.config.zoh_compensation || !u.is_finite() {
-            return u;
+            return (u, r);
         }
         let half = 0.5 * self.config.dt;
         let lim = self.config.input_limit;
@@ -624,7 +630,7 @@ impl<M: Model> Nmpc<M> {
             mid[2 * j] += half * x[2 * j + 1];
             mid[2 * j + 1] += half * a[j];
         }
-        self.tracking(&mid, t + half).0.u
+        (self.tracking(&mid, t + half).0.u, r)
     }
 }
 
@@ -640,6 +646,8 @@ pub trait NmpcControl: Send {
     fn reference(&self, t: f64) -> RefPoint;
     /// The tracking input at `t` (before saturation).
     fn input(&self, x: &State, t: f64) -> f64;
+    /// The tracking input at `t` and the reference it tracks (see [`Nmpc::input_tracking`]).
+    fn input_tracking(&self, x: &State, t: f64) -> (f64, RefPoint);
     /// One prediction (see [`Nmpc::predict`]).
     fn predict(&self, x: &State, target: &Target, p: &[f64]) -> Prediction;
     /// One optimisation (see [`Nmpc::optimize`]).
@@ -684,6 +692,9 @@ impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
     }
     fn input(&self, x: &State, t: f64) -> f64 {
         Nmpc::input(self, x, t)
+    }
+    fn input_tracking(&self, x: &State, t: f64) -> (f64, RefPoint) {
+        Nmpc::input_tracking(self, x, t)
     }
     fn predict(&self, x: &State, target: &Target, p: &[f64]) -> Prediction {
         Nmpc::predict(self, x, target, p)

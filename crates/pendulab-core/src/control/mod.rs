@@ -186,13 +186,14 @@ impl Controller {
     }
 
     /// [`Controller::input`] and [`Controller::reference`] at `t` together (the NMPC's
-    /// reference computed once).
+    /// reference computed once: a board pays for each evaluation of the family).
     pub fn input_and_reference(&self, x: &State, t: f64) -> (f64, Option<RefPoint>) {
         match self {
             Self::Nmpc(n) => {
                 let (u, r) = n.input_tracking(x, t);
                 (u, Some(r))
             }
+            Self::SwingUp(s) => s.input_and_reference(x, t),
             _ => (self.input(x, t), self.reference(t)),
         }
     }

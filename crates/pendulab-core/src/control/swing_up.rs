@@ -304,12 +304,27 @@ impl SwingUp {
     /// The catch controller's reference while caught (in the plant's turns).
     pub fn reference(&self, t: f64) -> Option<RefPoint> {
         match self.mode {
-            Mode::Catch => self.catch.reference(t).map(|mut r| {
-                r.pos += self.offset[0];
-                r
-            }),
+            Mode::Catch => self.catch.reference(t).map(|r| self.in_plant_turns(r)),
             Mode::Swing => None,
         }
+    }
+
+    /// [`SwingUp::input`] and [`SwingUp::reference`] together (the catch's reference
+    /// computed once).
+    pub fn input_and_reference(&self, x: &State, t: f64) -> (f64, Option<RefPoint>) {
+        match self.mode {
+            Mode::Catch => {
+                let (u, r) = self.catch.input_and_reference(&self.view(x), t);
+                (u, r.map(|r| self.in_plant_turns(r)))
+            }
+            Mode::Swing => (self.input(x, t), None),
+        }
+    }
+
+    /// A reference of the catch controller's view in the plant's turns.
+    fn in_plant_turns(&self, mut r: RefPoint) -> RefPoint {
+        r.pos += self.offset[0];
+        r
     }
 }
 

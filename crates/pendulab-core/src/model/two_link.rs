@@ -38,7 +38,7 @@ pub struct TwoLinkParams {
 }
 
 /// Parameter products of [`TwoLinkParams::native`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct Derived {
     /// `m2 l1 lc2`.
     k: f64,
@@ -67,13 +67,7 @@ impl TwoLinkParams {
             b1: v[8],
             b2: v[9],
             g: v[10],
-            derived: Derived {
-                k: 0.0,
-                k2: 0.0,
-                m11: 0.0,
-                g1: 0.0,
-                g2: 0.0,
-            },
+            derived: Derived::default(),
         }
         .derive()
     }

@@ -228,11 +228,6 @@ struct TrackingTable {
     /// The entries' times are `j dt / 2`.
     #[cfg(not(feature = "std"))]
     dt: f64,
-    /// The last entry computed at an even and at an odd `j`: a plant step reads its
-    /// entry twice (the input, then the reference it reports) and with zero-order-hold
-    /// compensation the next one between, so two slots make the second read free.
-    #[cfg(not(feature = "std"))]
-    recent: core::cell::RefCell<[(usize, Basis); 2]>,
     /// `2 / dt`: half steps per second.
     per_second: f64,
 }
@@ -267,7 +262,6 @@ fn tracking_table(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Trackin
         TrackingTable {
             len,
             dt,
-            recent: core::cell::RefCell::new([(usize::MAX, Basis::default()); 2]),
             per_second: 2.0 / dt,
         }
     }
@@ -319,15 +313,9 @@ impl TrackingTable {
         }
         #[cfg(not(feature = "std"))]
         {
-            // Read in place: a basis is 200 bytes, whose copies cost a Cortex-M7 more
-            // than the reuse saves it.
-            let mut recent = self.recent.borrow_mut();
-            let slot = &mut recent[j & 1];
-            if slot.0 != j {
-                slot.1 = family.basis(tau_c, j as f64 * 0.5 * self.dt)?;
-                slot.0 = j;
-            }
-            Some(slot.1.value(xi0, xi_f, p))
+            family
+                .basis(tau_c, j as f64 * 0.5 * self.dt)
+                .map(|b| b.value(xi0, xi_f, p))
         }
     }
 }

@@ -16,6 +16,8 @@
 
 extern crate alloc;
 
+mod float;
+
 use core::alloc::{GlobalAlloc, Layout};
 use core::cell::UnsafeCell;
 use core::fmt::Write as _;

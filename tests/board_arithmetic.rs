@@ -1,0 +1,120 @@
+//! The Cortex-M4F's f64 arithmetic (`firmware/src/float.rs`: `+`, `-` and `*` in Thumb-2
+//! assembly, compiler-builtins' code for what they do not handle) gives the desktop
+//! hardware's IEEE 754 results bit for bit.
+//!
+//! The board runs `float-check` in QEMU, over the pairs of `firmware/src/cases.rs`
+//! (random bits, cancellation, alignment shifts, exact ties, rounding carries, the edges
+//! of the normal range, zeros, subnormals, infinities, NaNs), and sends a hash of each
+//! operation's results per block; the desktop computes the same pairs with its own
+//! hardware. Needs `qemu-system-arm` and the `thumbv7em-none-eabihf` standard library.
+
+#[path = "../firmware/src/cases.rs"]
+#[allow(dead_code)]
+mod cases;
+
+use std::io::Read;
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+/// The seed `float-check` starts from.
+const SEED: u64 = 0x5EED_F10A_7C4E_C4ED;
+
+/// Blocks compared: 1,000 x 256 pairs, each added, subtracted and multiplied.
+const BLOCKS: usize = 1_000;
+
+fn float_check() -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let f = root.join("firmware/target/mps2-an386/thumbv7em-none-eabihf/release/float-check");
+    if !f.is_file() {
+        let o = Command::new(root.join("firmware/build.sh"))
+            .output()
+            .expect("firmware/build.sh runs");
+        assert!(
+            o.status.success(),
+            "firmware/build.sh: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    assert!(f.is_file(), "{} is missing: firmware/build.sh", f.display());
+    f
+}
+
+/// The desktop's hashes of the first `blocks` blocks.
+fn desktop(blocks: usize) -> Vec<[u64; 3]> {
+    let mut c = cases::Cases::new(SEED);
+    (0..blocks)
+        .map(|_| {
+            let mut h = [cases::HASH_START; 3];
+            for _ in 0..cases::BLOCK {
+                let (a, b) = c.next_pair();
+                let (a, b) = (f64::from_bits(a), f64::from_bits(b));
+                h[0] = cases::mix(h[0], (a + b).to_bits());
+                h[1] = cases::mix(h[1], (a - b).to_bits());
+                h[2] = cases::mix(h[2], (a * b).to_bits());
+            }
+            h
+        })
+        .collect()
+}
+
+#[test]
+fn the_boards_f64_sums_differences_and_products_are_the_desktops() {
+    let mut qemu = Command::new("qemu-system-arm")
+        .args(["-M", "mps2-an386", "-display", "none", "-monitor", "none"])
+        .args(["-serial", "stdio", "-icount", "shift=0", "-kernel"])
+        .arg(float_check())
+        .stdout(Stdio::piped())
+        .stdin(Stdio::null())
+        .spawn()
+        .expect("qemu-system-arm runs (apt-get install qemu-system-arm)");
+    let mut bytes = vec![0u8; BLOCKS * 24];
+    let read = qemu.stdout.as_mut().unwrap().read_exact(&mut bytes);
+    let _ = qemu.kill();
+    let _ = qemu.wait();
+    read.expect("the board sent every block");
+    let want = desktop(BLOCKS);
+    let names = ["a + b", "a - b", "a * b"];
+    let mut wrong = Vec::new();
+    for (i, w) in want.iter().enumerate() {
+        for (k, name) in names.iter().enumerate() {
+            let at = (i * 3 + k) * 8;
+            let got = u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
+            if got != w[k] {
+                wrong.push(format!(
+                    "block {i} (pairs {}..{}), {name}",
+                    i as u64 * cases::BLOCK,
+                    (i as u64 + 1) * cases::BLOCK
+                ));
+            }
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "{} of {} blocks differ: {}",
+        wrong.len(),
+        BLOCKS * 3,
+        wrong[..wrong.len().min(12)].join("; ")
+    );
+}
+
+/// The check can fail: a desktop that rounds one kind of pair differently is caught.
+#[test]
+fn a_one_ulp_difference_changes_the_blocks_hash() {
+    let mut c = cases::Cases::new(SEED);
+    let (a, b) = c.next_pair();
+    let r = (f64::from_bits(a) * f64::from_bits(b)).to_bits();
+    assert_ne!(
+        cases::mix(cases::HASH_START, r),
+        cases::mix(cases::HASH_START, r ^ 1)
+    );
+    // NaNs of different bits count the same; a NaN is not a number.
+    let nan = f64::NAN.to_bits();
+    assert_eq!(
+        cases::mix(cases::HASH_START, nan),
+        cases::mix(cases::HASH_START, nan | 1 | (1 << 63))
+    );
+    assert_ne!(
+        cases::mix(cases::HASH_START, nan),
+        cases::mix(cases::HASH_START, f64::INFINITY.to_bits())
+    );
+}

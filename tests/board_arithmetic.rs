@@ -15,12 +15,13 @@ mod cases;
 use std::io::Read;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
+use std::time::Duration;
 
 /// The seed `float-check` starts from.
 const SEED: u64 = 0x5EED_F10A_7C4E_C4ED;
 
-/// Blocks compared: 1,000 x 256 pairs, each added, subtracted and multiplied.
-const BLOCKS: usize = 1_000;
+/// Blocks compared: 4,000 x 256 pairs, each added, subtracted and multiplied.
+const BLOCKS: usize = 4_000;
 
 fn float_check() -> PathBuf {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -40,25 +41,17 @@ fn float_check() -> PathBuf {
 }
 
 /// The desktop's hashes of the first `blocks` blocks.
-fn desktop(blocks: usize) -> Vec<[u64; 3]> {
+fn desktop(blocks: usize) -> Vec<[u64; 4]> {
     let mut c = cases::Cases::new(SEED);
+    let source = cases::source();
+    let mut destination = [0u64; cases::COPY_WORDS];
     (0..blocks)
-        .map(|_| {
-            let mut h = [cases::HASH_START; 3];
-            for _ in 0..cases::BLOCK {
-                let (a, b) = c.next_pair();
-                let (a, b) = (f64::from_bits(a), f64::from_bits(b));
-                h[0] = cases::mix(h[0], (a + b).to_bits());
-                h[1] = cases::mix(h[1], (a - b).to_bits());
-                h[2] = cases::mix(h[2], (a * b).to_bits());
-            }
-            h
-        })
+        .map(|_| cases::block(&mut c, &source, &mut destination))
         .collect()
 }
 
 #[test]
-fn the_boards_f64_sums_differences_and_products_are_the_desktops() {
+fn the_boards_f64_sums_differences_products_and_copies_are_the_desktops() {
     let mut qemu = Command::new("qemu-system-arm")
         .args(["-M", "mps2-an386", "-display", "none", "-monitor", "none"])
         .args(["-serial", "stdio", "-icount", "shift=0", "-kernel"])
@@ -67,24 +60,31 @@ fn the_boards_f64_sums_differences_and_products_are_the_desktops() {
         .stdin(Stdio::null())
         .spawn()
         .expect("qemu-system-arm runs (apt-get install qemu-system-arm)");
-    let mut bytes = vec![0u8; BLOCKS * 24];
-    let read = qemu.stdout.as_mut().unwrap().read_exact(&mut bytes);
+    // Read on a thread, so that a board which stops (a copy that runs wild) fails the
+    // test within the wait instead of hanging it.
+    let mut out = qemu.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut bytes = vec![0u8; BLOCKS * 32];
+        let _ = tx.send(out.read_exact(&mut bytes).map(|()| bytes));
+    });
+    let got = rx.recv_timeout(Duration::from_secs(120));
     let _ = qemu.kill();
     let _ = qemu.wait();
-    read.expect("the board sent every block");
+    let bytes = match got {
+        Ok(Ok(b)) => b,
+        Ok(Err(e)) => panic!("the board's line ended early: {e}"),
+        Err(_) => panic!("the board sent fewer than {BLOCKS} blocks within 120 s"),
+    };
     let want = desktop(BLOCKS);
-    let names = ["a + b", "a - b", "a * b"];
+    let names = ["a + b", "a - b", "a * b", "memcpy"];
     let mut wrong = Vec::new();
     for (i, w) in want.iter().enumerate() {
         for (k, name) in names.iter().enumerate() {
-            let at = (i * 3 + k) * 8;
+            let at = (i * 4 + k) * 8;
             let got = u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
             if got != w[k] {
-                wrong.push(format!(
-                    "block {i} (pairs {}..{}), {name}",
-                    i as u64 * cases::BLOCK,
-                    (i as u64 + 1) * cases::BLOCK
-                ));
+                wrong.push(format!("block {i}, {name}"));
             }
         }
     }
@@ -92,7 +92,7 @@ fn the_boards_f64_sums_differences_and_products_are_the_desktops() {
         wrong.is_empty(),
         "{} of {} blocks differ: {}",
         wrong.len(),
-        BLOCKS * 3,
+        BLOCKS * 4,
         wrong[..wrong.len().min(12)].join("; ")
     );
 }
@@ -108,13 +108,11 @@ fn a_one_ulp_difference_changes_the_blocks_hash() {
         cases::mix(cases::HASH_START, r ^ 1)
     );
     // NaNs of different bits count the same; a NaN is not a number.
-    let nan = f64::NAN.to_bits();
-    assert_eq!(
-        cases::mix(cases::HASH_START, nan),
-        cases::mix(cases::HASH_START, nan | 1 | (1 << 63))
-    );
-    assert_ne!(
-        cases::mix(cases::HASH_START, nan),
-        cases::mix(cases::HASH_START, f64::INFINITY.to_bits())
-    );
+    let nan = f64::NAN;
+    let other = f64::from_bits(nan.to_bits() | 1 | (1 << 63));
+    assert_eq!(cases::result(nan), cases::result(other));
+    assert_ne!(cases::result(nan), cases::result(f64::INFINITY));
+    // A copy one element short or long changes the words it hashes.
+    let (size, to, n) = (4, 3, 5);
+    assert!(cases::words_touched(size, to, n) * 8 > (to + n) * size);
 }

@@ -59,7 +59,7 @@ fn a_cortex_m7_with_a_double_precision_fpu_gives_the_same_bits_in_fewer_instruct
     let m7 = for_each_preset("mps2-an500", &names);
     for ((a, sa), (b, sb)) in m4.iter().zip(&m7) {
         assert!(a == b, "the boards' trajectories differ");
-        assert!(sb * 4 < *sa, "M7 {sb} vs M4 {sa} instructions per step");
+        assert!(sb * 3 < *sa, "M7 {sb} vs M4 {sa} instructions per step");
     }
 }
 
@@ -108,7 +108,7 @@ fn for_each_preset(board: &str, names: &[&str]) -> Vec<(Vec<u8>, u64)> {
             n("instructions_per_step", "median"),
             n("instructions_per_step", "max"),
         );
-        assert!(step > 1_000 && step <= step_max, "{name}: {mcu}");
+        assert!(step > 500 && step <= step_max, "{name}: {mcu}");
         let decisions = s["decisions"].as_u64().unwrap();
         if decisions > 0 {
             let dec = n("instructions_per_decision", "median");

@@ -142,11 +142,20 @@ impl Cases {
     }
 }
 
-/// One result into a block's hash (FNV-1a over its bytes); every NaN counts as one,
-/// since the desktop's hardware and compiler-builtins choose different NaN bits.
-pub fn mix(hash: u64, bits: u64) -> u64 {
+/// A result as the hash takes it: every NaN counts as one, since the desktop's hardware
+/// and compiler-builtins choose different NaN bits (and a NaN is not a number to compare).
+pub fn result(x: f64) -> u64 {
+    let bits = x.to_bits();
     let nan = bits & 0x7FF0_0000_0000_0000 == 0x7FF0_0000_0000_0000 && bits << 12 != 0;
-    let bits = if nan { 0x7FF8_0000_0000_0000 } else { bits };
+    if nan {
+        0x7FF8_0000_0000_0000
+    } else {
+        bits
+    }
+}
+
+/// One word into a hash (FNV-1a over its bytes).
+pub fn mix(hash: u64, bits: u64) -> u64 {
     let mut h = hash;
     for byte in bits.to_le_bytes() {
         h = (h ^ byte as u64).wrapping_mul(0x0000_0100_0000_01B3);
@@ -159,3 +168,85 @@ pub const HASH_START: u64 = 0xCBF2_9CE4_8422_2325;
 
 /// Results per block: the board sends one hash per block and operation.
 pub const BLOCK: u64 = 256;
+
+/// Copies checked per block: `memcpy` of 1-, 4- and 8-byte elements.
+pub const COPIES: u64 = 8;
+
+/// The copies' buffers, in 8-byte words: room for 7 + 24 elements of 8 bytes, and more.
+pub const COPY_WORDS: usize = 40;
+
+/// The words copies read from.
+pub fn source() -> [u64; COPY_WORDS] {
+    core::array::from_fn(|i| (i as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
+/// The words a copy's destination holds before it.
+pub const FILL: u64 = 0xEEEE_EEEE_EEEE_EEEE;
+
+/// One copy, from the pair's bits: the element size (1, 4 or 8 bytes), the source's and
+/// the destination's offset in elements (0..8) and the number of elements (0..=24).
+pub fn copy_of(a: u64, b: u64) -> (usize, usize, usize, usize) {
+    let size = [1, 4, 8][(a % 3) as usize];
+    (
+        size,
+        (a >> 8) as usize % 8,
+        (a >> 16) as usize % 8,
+        (b % 25) as usize,
+    )
+}
+
+/// The destination's words a copy may change, and one past them (a copy that runs long
+/// shows in it).
+pub fn words_touched(size: usize, to: usize, n: usize) -> usize {
+    ((to + n) * size).div_ceil(8) + 1
+}
+
+/// One block: `COPIES` copies, then `BLOCK` pairs added, subtracted and multiplied, with
+/// the arithmetic and `memcpy` of whatever this is compiled for. The hashes of the sums,
+/// the differences, the products and the copies' destinations.
+pub fn block(
+    cases: &mut Cases,
+    source: &[u64; COPY_WORDS],
+    destination: &mut [u64; COPY_WORDS],
+) -> [u64; 4] {
+    use core::hint::black_box;
+    let mut h = [HASH_START; 4];
+    for _ in 0..COPIES {
+        let (a, b) = cases.next_pair();
+        let (size, from, to, n) = copy_of(a, b);
+        destination.fill(FILL);
+        // SAFETY: `copy_of` keeps both ranges inside the buffers, aligned to `size`.
+        unsafe {
+            let s = (source.as_ptr() as *const u8).add(from * size);
+            let d = (destination.as_mut_ptr() as *mut u8).add(to * size);
+            copy(size, s, d, black_box(n));
+        }
+        for &w in &destination[..words_touched(size, to, n)] {
+            h[3] = mix(h[3], w);
+        }
+    }
+    for _ in 0..BLOCK {
+        let (a, b) = cases.next_pair();
+        let (a, b) = (black_box(f64::from_bits(a)), black_box(f64::from_bits(b)));
+        h[0] = mix(h[0], result(black_box(a + b)));
+        h[1] = mix(h[1], result(black_box(a - b)));
+        h[2] = mix(h[2], result(black_box(a * b)));
+    }
+    h
+}
+
+/// `n` elements of `size` bytes from `s` to `d`, as the compiler calls `memcpy` for them
+/// (on the board: `__aeabi_memcpy`, `__aeabi_memcpy4`, `__aeabi_memcpy8`).
+///
+/// # Safety
+/// Both ranges lie in their buffers, do not overlap and are aligned to `size`.
+#[inline(never)]
+unsafe fn copy(size: usize, s: *const u8, d: *mut u8, n: usize) {
+    unsafe {
+        match size {
+            8 => core::ptr::copy_nonoverlapping(s as *const u64, d as *mut u64, n),
+            4 => core::ptr::copy_nonoverlapping(s as *const u32, d as *mut u32, n),
+            _ => core::ptr::copy_nonoverlapping(s, d, n),
+        }
+    }
+}

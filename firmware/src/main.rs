@@ -17,6 +17,7 @@
 extern crate alloc;
 
 mod float;
+mod copy;
 
 use core::alloc::{GlobalAlloc, Layout};
 use core::cell::UnsafeCell;

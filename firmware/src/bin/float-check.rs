@@ -1,17 +1,19 @@
-//! The board's f64 arithmetic, for `tests/board_arithmetic.rs`: computes `a + b`, `a - b`
-//! and `a * b` on `cases.rs`'s operands and writes, for each block of them, the hash of
-//! each operation's results to UART 0 (24 bytes a block, little-endian), for ever.
-//! The desktop computes the same hashes with its hardware and compares.
+//! The board's f64 arithmetic and copies, for `tests/board_arithmetic.rs`: computes `a + b`,
+//! `a - b` and `a * b` on `cases.rs`'s operands, and copies (`memcpy`) of its choosing, and
+//! writes, for each block of them, the hash of each operation's results and of the copies'
+//! destinations to UART 0 (32 bytes a block, little-endian), for ever. The desktop
+//! computes the same hashes and compares.
 
 #![no_std]
 #![no_main]
 
 #[path = "../cases.rs"]
 mod cases;
+#[path = "../copy.rs"]
+mod copy;
 #[path = "../float.rs"]
 mod float;
 
-use core::hint::black_box;
 use cortex_m_rt::entry;
 
 const UART_DATA: *mut u32 = 0x4000_4000 as *mut u32;
@@ -40,16 +42,10 @@ fn main() -> ! {
         UART_CTRL.write_volatile(0b01); // TX
     }
     let mut cases = cases::Cases::new(SEED);
+    let source = cases::source();
+    let mut destination = [0u64; cases::COPY_WORDS];
     loop {
-        let mut h = [cases::HASH_START; 3];
-        for _ in 0..cases::BLOCK {
-            let (a, b) = cases.next_pair();
-            let (a, b) = (black_box(f64::from_bits(a)), black_box(f64::from_bits(b)));
-            h[0] = cases::mix(h[0], black_box(a + b).to_bits());
-            h[1] = cases::mix(h[1], black_box(a - b).to_bits());
-            h[2] = cases::mix(h[2], black_box(a * b).to_bits());
-        }
-        for x in h {
+        for x in cases::block(&mut cases, &source, &mut destination) {
             write(&x.to_le_bytes());
         }
     }

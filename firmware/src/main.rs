@@ -16,8 +16,8 @@
 
 extern crate alloc;
 
-mod float;
 mod copy;
+mod float;
 
 use core::alloc::{GlobalAlloc, Layout};
 use core::cell::UnsafeCell;

@@ -24,19 +24,12 @@ __aeabi_memcpy:
     orr     r3, r0, r1
     tst     r3, #3
     beq     __aeabi_memcpy4
+    @ Not both aligned: all of it a byte at a time, by the aligned copy's tail.
     mov     r12, r0
-    cbz     r2, 2f
-1:
-    ldrb    r3, [r1], #1
-    strb    r3, [r12], #1
-    subs    r2, r2, #1
-    bne     1b
-2:
-    bx      lr
+    b       .Lcopy_bytes
     .size memcpy, . - memcpy
     .size __aeabi_memcpy, . - __aeabi_memcpy
 
-    .section .text.__aeabi_memcpy4,"ax",%progbits
     .global __aeabi_memcpy4
     .global __aeabi_memcpy8
     .type __aeabi_memcpy4,%function
@@ -66,7 +59,8 @@ __aeabi_memcpy8:
     bhs     3b
 4:
     adds    r2, r2, #4
-    beq     6f
+.Lcopy_bytes:
+    cbz     r2, 6f
 5:
     ldrb    r3, [r1], #1
     strb    r3, [r12], #1

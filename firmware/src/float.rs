@@ -20,6 +20,21 @@ core::arch::global_asm!(
     .syntax unified
     .thumb
 
+    @ Saves r4-r9 and lr; r4, r5 = the biased exponents of a (r1:r0) and b (r3:r2);
+    @ r12 = 2046. Branches to `special` unless both are normal (exponent 1..=2046).
+    .macro  both_normal_or special
+    push    {{r4-r9, lr}}
+    ubfx    r4, r1, #20, #11
+    ubfx    r5, r3, #20, #11
+    movw    r12, #2046
+    sub     r6, r4, #1
+    cmp     r6, r12
+    bhs     \special
+    sub     r6, r5, #1
+    cmp     r6, r12
+    bhs     \special
+    .endm
+
     .section .text.__aeabi_dsub,"ax",%progbits
     .global __aeabi_dsub
     .type __aeabi_dsub,%function
@@ -36,16 +51,7 @@ __aeabi_dsub:
     .thumb_func
 __aeabi_dadd:
     @ a = r1:r0, b = r3:r2 (high:low words); the result in r1:r0.
-    push    {{r4-r9, lr}}
-    ubfx    r4, r1, #20, #11
-    ubfx    r5, r3, #20, #11
-    movw    r12, #2046
-    sub     r6, r4, #1
-    cmp     r6, r12
-    bhs     .Ladd_special
-    sub     r6, r5, #1
-    cmp     r6, r12
-    bhs     .Ladd_special
+    both_normal_or .Ladd_special
     @ Both normal. Order them so that |a| >= |b| (a NaN cannot reach here, so the
     @ slow path may see them swapped: it is commutative on everything else).
     bic     r6, r1, #0x80000000
@@ -213,16 +219,7 @@ __aeabi_dadd:
     .thumb_func
 __aeabi_dmul:
     @ a = r1:r0, b = r3:r2; the result in r1:r0. r0-r3 are kept for the slow path.
-    push    {{r4-r9, lr}}
-    ubfx    r4, r1, #20, #11
-    ubfx    r5, r3, #20, #11
-    movw    r12, #2046
-    sub     r6, r4, #1
-    cmp     r6, r12
-    bhs     .Lmul_special
-    sub     r6, r5, #1
-    cmp     r6, r12
-    bhs     .Lmul_special
+    both_normal_or .Lmul_special
     @ The significands with their implicit bit, shifted left by 11 (leading bit at 63).
     lsl     r4, r1, #11
     orr     r4, r4, r0, lsr #21

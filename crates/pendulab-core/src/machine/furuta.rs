@@ -82,15 +82,15 @@ fn draw(d: &DrawInput<'_>) -> Scene {
     let (theta, alpha) = (d.x[0], d.x[2]);
     let (st, ct) = theta.sin_cos();
     let (sa, ca) = alpha.sin_cos();
-    let tip = [p.lr * ct, p.lr * st, 0.0];
+    let tip = [p.lr() * ct, p.lr() * st, 0.0];
     let tangent = [-st, ct, 0.0];
     let bob = [
-        tip[0] + p.lp * sa * tangent[0],
-        tip[1] + p.lp * sa * tangent[1],
-        p.lp * ca,
+        tip[0] + p.lp() * sa * tangent[0],
+        tip[1] + p.lp() * sa * tangent[1],
+        p.lp() * ca,
     ];
-    let r = p.lr + p.lp;
-    let base_h = 0.6 * p.lp;
+    let r = p.lr() + p.lp();
+    let base_h = 0.6 * p.lp();
     let mut shapes = Vec::new();
     // The motor housing under the arm, and the arm's sweep circle.
     shapes.push(Shape::Polygon {
@@ -103,46 +103,46 @@ fn draw(d: &DrawInput<'_>) -> Scene {
     shapes.push(Shape::Line {
         a: project([0.0, 0.0, -base_h]),
         b: project([0.0, 0.0, 0.0]),
-        width: 0.12 * p.lr,
+        width: 0.12 * p.lr(),
         role: Role::Frame,
     });
     let ring: Vec<[f64; 2]> = (0..=48)
         .map(|k| {
             let a = k as f64 / 48.0 * core::f64::consts::TAU;
-            project([p.lr * a.cos(), p.lr * a.sin(), 0.0])
+            project([p.lr() * a.cos(), p.lr() * a.sin(), 0.0])
         })
         .collect();
     for w in ring.windows(2) {
         shapes.push(Shape::Line {
             a: w[0],
             b: w[1],
-            width: 0.01 * p.lr,
+            width: 0.01 * p.lr(),
             role: Role::Track,
         });
     }
     if let Some(rf) = d.reference {
         shapes.push(Shape::Line {
             a: project([0.0, 0.0, 0.0]),
-            b: project([p.lr * rf.cos(), p.lr * rf.sin(), 0.0]),
-            width: 0.03 * p.lr,
+            b: project([p.lr() * rf.cos(), p.lr() * rf.sin(), 0.0]),
+            width: 0.03 * p.lr(),
             role: Role::Reference,
         });
     }
     shapes.push(Shape::Line {
         a: project([0.0, 0.0, 0.0]),
         b: project(tip),
-        width: 0.16 * p.lr,
+        width: 0.16 * p.lr(),
         role: Role::Actuated,
     });
     shapes.push(Shape::Line {
         a: project(tip),
         b: project(bob),
-        width: 0.12 * p.lr,
+        width: 0.12 * p.lr(),
         role: Role::Link,
     });
     shapes.push(Shape::Circle {
         c: project(tip),
-        r: 0.07 * p.lr,
+        r: 0.07 * p.lr(),
         filled: true,
         role: Role::Joint,
     });
@@ -150,7 +150,7 @@ fn draw(d: &DrawInput<'_>) -> Scene {
     if f.abs() > 1e-3 {
         // The torque as an arrow along the arm's tangent at half its length.
         let mid = [0.5 * tip[0], 0.5 * tip[1], 0.0];
-        let len = 0.8 * p.lr * f;
+        let len = 0.8 * p.lr() * f;
         let head = project([mid[0] + len * tangent[0], mid[1] + len * tangent[1], 0.0]);
         let from = project(mid);
         shapes.push(Shape::Arrow {
@@ -165,7 +165,7 @@ fn draw(d: &DrawInput<'_>) -> Scene {
         text: "pendulum, alpha (unactuated)".into(),
         role: Role::Label,
     });
-    let t2 = project([-0.7 * p.lr * ct, -0.7 * p.lr * st, -0.3 * base_h]);
+    let t2 = project([-0.7 * p.lr() * ct, -0.7 * p.lr() * st, -0.3 * base_h]);
     shapes.push(Shape::Text {
         at: [t2[0], t2[1] - 0.1 * r],
         text: "arm, theta (actuated by tau)".into(),

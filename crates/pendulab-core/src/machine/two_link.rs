@@ -50,18 +50,18 @@ const PENDUBOT_PARAMS: [Param; 11] = params([
 
 fn check(v: &[f64]) -> Result<(), String> {
     let p = TwoLinkParams::from_values(v);
-    if p.i1 < p.m1 * p.lc1 * p.lc1 {
+    if p.i1() < p.m1() * p.lc1() * p.lc1() {
         return Err(format!(
             "i1 = {} is below m1 lc1^2 = {}: the inertia about the shoulder includes the mass at lc1",
-            p.i1,
-            p.m1 * p.lc1 * p.lc1
+            p.i1(),
+            p.m1() * p.lc1() * p.lc1()
         ));
     }
-    if p.i2 < p.m2 * p.lc2 * p.lc2 {
+    if p.i2() < p.m2() * p.lc2() * p.lc2() {
         return Err(format!(
             "i2 = {} is below m2 lc2^2 = {}: the inertia about the elbow includes the mass at lc2",
-            p.i2,
-            p.m2 * p.lc2 * p.lc2
+            p.i2(),
+            p.m2() * p.lc2() * p.lc2()
         ));
     }
     Ok(())
@@ -147,9 +147,9 @@ pub const PENDUBOT: MachineSpec = MachineSpec {
 fn draw_links(d: &DrawInput<'_>, q1: f64, q2: f64, elbow_actuated: bool) -> Scene {
     let p = TwoLinkParams::from_values(d.params);
     let o = [0.0, 0.0];
-    let elbow = along(o, q1, p.l1);
-    let hand = along(elbow, q1 + q2, p.l2);
-    let reach = p.l1 + p.l2;
+    let elbow = along(o, q1, p.l1());
+    let hand = along(elbow, q1 + q2, p.l2());
+    let reach = p.l1() + p.l2();
     let w = 0.03 * reach;
     let mut shapes = vec![Shape::Polygon {
         points: vec![
@@ -163,9 +163,9 @@ fn draw_links(d: &DrawInput<'_>, q1: f64, q2: f64, elbow_actuated: bool) -> Scen
     if let Some(r) = d.reference {
         // The actuated joint's reference angle as a ghost of the link it turns.
         let (a, b) = if elbow_actuated {
-            (elbow, along(elbow, q1 + r, p.l2))
+            (elbow, along(elbow, q1 + r, p.l2()))
         } else {
-            (o, along(o, r, p.l1))
+            (o, along(o, r, p.l1()))
         };
         shapes.push(Shape::Line {
             a,
@@ -195,13 +195,13 @@ fn draw_links(d: &DrawInput<'_>, q1: f64, q2: f64, elbow_actuated: bool) -> Scen
         },
     });
     shapes.push(Shape::Circle {
-        c: along(o, q1, p.lc1),
+        c: along(o, q1, p.lc1()),
         r: 0.8 * w,
         filled: true,
         role: Role::Weight,
     });
     shapes.push(Shape::Circle {
-        c: along(elbow, q1 + q2, p.lc2),
+        c: along(elbow, q1 + q2, p.lc2()),
         r: 0.8 * w,
         filled: true,
         role: Role::Weight,

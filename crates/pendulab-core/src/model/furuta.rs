@@ -6,29 +6,37 @@ use crate::prelude::*;
 use super::{Equations, UnderactuatedSystem, MAX_DOF};
 use crate::real::Real;
 
-/// Parameters of the Furuta pendulum.
+/// Parameters of the Furuta pendulum, built by [`Furuta::from_values`] and read-only after
+/// (its constants are computed from them once).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Furuta {
     /// Arm mass (kg).
-    pub mr: f64,
+    mr: f64,
     /// Arm length (m).
-    pub lr: f64,
+    lr: f64,
     /// Pendulum mass (kg).
-    pub mp: f64,
+    mp: f64,
     /// Pendulum length (m), centre of mass at half length.
-    pub lp: f64,
+    lp: f64,
     /// Viscous friction on the arm (N m s).
-    pub friction_arm: f64,
+    friction_arm: f64,
     /// Viscous friction on the pendulum hinge (N m s).
-    pub friction_pendulum: f64,
+    friction_pendulum: f64,
     /// Gravity (m/s^2).
-    pub g: f64,
+    g: f64,
     /// `(a0, Ja, k, mgl)`, computed once (the same expressions, so the same bits; a board
     /// pays for every f64 operation, and these have four divisions).
     constants: (f64, f64, f64, f64),
 }
 
 impl Furuta {
+    parameter_getters!(
+        /// Arm length (m).
+        lr,
+        /// Pendulum length (m).
+        lp,
+    );
+
     /// The parameters in the order of the machine description.
     pub fn from_values(v: &[f64]) -> Self {
         Self {

@@ -17,6 +17,15 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
+/// Read-only accessors `pub fn name(&self) -> f64` for parameter fields a model keeps
+/// private because constants derived from them at construction would go stale if they
+/// were changed.
+macro_rules! parameter_getters {
+    ($($(#[$doc:meta])* $name:ident),* $(,)?) => {
+        $($(#[$doc])* #[inline] pub fn $name(&self) -> f64 { self.$name })*
+    };
+}
+
 // The model files as modules, each re-exported (written by the build script: a machine's
 // model is its file, listed nowhere else).
 include!(concat!(env!("OUT_DIR"), "/models.rs"));

@@ -7,31 +7,32 @@ use crate::prelude::*;
 use super::{Equations, UnderactuatedSystem, MAX_DOF};
 use crate::real::Real;
 
-/// Parameters of a two-link arm.
+/// Parameters of a two-link arm, built by [`TwoLinkParams::from_values`] and read-only
+/// after (its parameter products are computed from them once).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TwoLinkParams {
-    /// Link masses (kg).
-    pub m1: f64,
+    /// Link 1 mass (kg).
+    m1: f64,
     /// Link 2 mass (kg).
-    pub m2: f64,
+    m2: f64,
     /// Length of link 1 (m).
-    pub l1: f64,
+    l1: f64,
     /// Length of link 2 (m; drawing only).
-    pub l2: f64,
+    l2: f64,
     /// Shoulder to link 1's centre of mass (m).
-    pub lc1: f64,
+    lc1: f64,
     /// Elbow to link 2's centre of mass (m).
-    pub lc2: f64,
+    lc2: f64,
     /// Inertia of link 1 about the shoulder (kg m^2).
-    pub i1: f64,
+    i1: f64,
     /// Inertia of link 2 about the elbow (kg m^2).
-    pub i2: f64,
+    i2: f64,
     /// Viscous friction at the shoulder (N m s).
-    pub b1: f64,
+    b1: f64,
     /// Viscous friction at the elbow (N m s).
-    pub b2: f64,
+    b2: f64,
     /// Gravity (m/s^2).
-    pub g: f64,
+    g: f64,
     /// The products of parameters the equations use, computed once (a board pays some
     /// 70 instructions for each f64 operation; the same expressions, so the same bits).
     derived: Derived,
@@ -53,6 +54,25 @@ struct Derived {
 }
 
 impl TwoLinkParams {
+    parameter_getters!(
+        /// Link 1 mass (kg).
+        m1,
+        /// Link 2 mass (kg).
+        m2,
+        /// Length of link 1 (m).
+        l1,
+        /// Length of link 2 (m).
+        l2,
+        /// Shoulder to link 1's centre of mass (m).
+        lc1,
+        /// Elbow to link 2's centre of mass (m).
+        lc2,
+        /// Inertia of link 1 about the shoulder (kg m^2).
+        i1,
+        /// Inertia of link 2 about the elbow (kg m^2).
+        i2,
+    );
+
     /// The parameters in the order of the machine description.
     pub fn from_values(v: &[f64]) -> Self {
         Self {

@@ -84,7 +84,7 @@ fn draw(d: &DrawInput<'_>) -> Scene {
     let p = DoubleCartPole::from_values(d.params);
     draw_cart(
         d,
-        &[(p.l1, d.x[2]), (p.l2, d.x[4])],
+        &[(p.l1(), d.x[2]), (p.l2(), d.x[4])],
         ["theta1 (unactuated)", "theta2 (unactuated)"],
     )
 }

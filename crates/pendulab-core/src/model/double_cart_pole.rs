@@ -7,25 +7,34 @@ use crate::prelude::*;
 use super::{Equations, UnderactuatedSystem, MAX_DOF};
 use crate::real::Real;
 
-/// Parameters of the double cart-pole.
+/// Parameters of the double cart-pole, built by [`DoubleCartPole::from_values`] and
+/// read-only after (its parameter products are computed from them once).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DoubleCartPole {
     /// Cart mass (kg).
-    pub m0: f64,
+    m0: f64,
     /// Lower link mass (kg).
-    pub m1: f64,
+    m1: f64,
     /// Upper link mass (kg).
-    pub m2: f64,
+    m2: f64,
     /// Lower link length (m), centre of mass at half length.
-    pub l1: f64,
+    l1: f64,
     /// Upper link length (m), centre of mass at half length.
-    pub l2: f64,
+    l2: f64,
     /// Gravity (m/s^2).
-    pub g: f64,
+    g: f64,
+    /// The parameter products the equations use, computed once.
     d: [f64; 6],
 }
 
 impl DoubleCartPole {
+    parameter_getters!(
+        /// Lower link length (m).
+        l1,
+        /// Upper link length (m).
+        l2,
+    );
+
     /// The parameters in the order of the machine description.
     pub fn from_values(v: &[f64]) -> Self {
         let (m0, m1, m2, l1, l2, g) = (v[0], v[1], v[2], v[3], v[4], v[5]);

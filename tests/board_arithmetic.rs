@@ -8,6 +8,8 @@
 //! operation's results per block; the desktop computes the same pairs with its own
 //! hardware. Needs `qemu-system-arm` and the `thumbv7em-none-eabihf` standard library.
 
+mod common;
+
 #[path = "../firmware/src/cases.rs"]
 #[allow(dead_code)]
 mod cases;
@@ -24,20 +26,7 @@ const SEED: u64 = 0x5EED_F10A_7C4E_C4ED;
 const BLOCKS: usize = 4_000;
 
 fn float_check() -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let f = root.join("firmware/target/mps2-an386/thumbv7em-none-eabihf/release/float-check");
-    if !f.is_file() {
-        let o = Command::new(root.join("firmware/build.sh"))
-            .output()
-            .expect("firmware/build.sh runs");
-        assert!(
-            o.status.success(),
-            "firmware/build.sh: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    }
-    assert!(f.is_file(), "{} is missing: firmware/build.sh", f.display());
-    f
+    common::firmware_binary("mps2-an386", "float-check")
 }
 
 /// The desktop's hashes of the first `blocks` blocks.

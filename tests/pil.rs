@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{bin, json, stabilize_presets, stderr};
+use common::{bin, firmware_binary, json, stabilize_presets, stderr};
 use pendulab_core::link::{encode_into, Decoder};
 use pendulab_core::onboard::{FromBoard, Onboard, ToBoard};
 use std::io::{Read, Write};
@@ -17,25 +17,7 @@ use std::time::{Duration, Instant};
 
 /// The firmware for `board`, built with `firmware/build.sh` if it is not there yet.
 fn firmware(board: &str) -> PathBuf {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let f = root.join(pendulab_lab::pil::firmware_path(board));
-    if !f.is_file() {
-        let o = std::process::Command::new(root.join("firmware/build.sh"))
-            .arg(board)
-            .output()
-            .expect("firmware/build.sh runs");
-        assert!(
-            o.status.success(),
-            "firmware/build.sh {board}: {}",
-            stderr(&o)
-        );
-    }
-    assert!(
-        f.is_file(),
-        "{} is missing: build it with firmware/build.sh {board} (and install qemu-system-arm)",
-        f.display()
-    );
-    f
+    firmware_binary(board, "pendulab-firmware")
 }
 
 /// The presets run on the board: every machine's stabilising preset, and the ones with

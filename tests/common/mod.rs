@@ -5,7 +5,7 @@
 
 use pendulab_core::machine::MachineSpec;
 use pendulab_core::preset::{Preset, SHIPPED};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The `pendulab` binary, ready to be given arguments.
@@ -96,4 +96,30 @@ pub fn stabilize_presets() -> Vec<&'static str> {
         .iter()
         .map(|m| m.default_preset)
         .collect()
+}
+
+/// The firmware's ELF `binary` for `board` (`pendulab-firmware`, `float-check`), built
+/// with `firmware/build.sh` if it is not there yet.
+pub fn firmware_binary(board: &str, binary: &str) -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let f = root
+        .join(pendulab_lab::pil::firmware_path(board))
+        .with_file_name(binary);
+    if !f.is_file() {
+        let o = Command::new(root.join("firmware/build.sh"))
+            .arg(board)
+            .output()
+            .expect("firmware/build.sh runs");
+        assert!(
+            o.status.success(),
+            "firmware/build.sh {board}: {}",
+            stderr(&o)
+        );
+    }
+    assert!(
+        f.is_file(),
+        "{} is missing: build it with firmware/build.sh {board} (and install qemu-system-arm)",
+        f.display()
+    );
+    f
 }

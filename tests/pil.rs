@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{bin, firmware_binary, json, stabilize_presets, stderr};
+use common::{bin, firmware_binary, json, rows, stabilize_presets, stderr};
 use pendulab_core::link::{encode_into, Decoder};
 use pendulab_core::onboard::{FromBoard, Onboard, ToBoard};
 use std::io::{Read, Write};
@@ -91,12 +91,37 @@ fn for_each_preset(board: &str, names: &[&str]) -> Vec<(Vec<u8>, u64)> {
             n("instructions_per_step", "max"),
         );
         assert!(step > 500 && step <= step_max, "{name}: {mcu}");
+        // The shares it prints: the counts over dt and tau_c as the run files give them
+        // (the second row's time of each), at the summary's reference clock.
+        let err = stderr(&o);
+        let hz = mcu["reference_hz"].as_f64().unwrap();
+        let second_time = |file: &str, column: usize| -> f64 {
+            let text = std::fs::read_to_string(pil.join(file)).unwrap();
+            rows(&text)[2][column].parse().unwrap()
+        };
+        let share = |count: u64, period: f64| 100.0 * count as f64 / (period * hz);
+        let dt = second_time("trajectory.csv", 0);
+        let line = format!(
+            "per plant step: {step} instructions (median), {:.1} % of dt",
+            share(step, dt)
+        );
+        assert!(err.contains(&line), "{name}: {line:?} not in {err}");
         let decisions = s["decisions"].as_u64().unwrap();
         if decisions > 0 {
             let dec = n("instructions_per_decision", "median");
+            let dec_max = n("instructions_per_decision", "max");
             // A decision integrates `prediction_steps` RK4 steps per prediction, several
             // times: more than a plant step's work (its tracking, and an estimator's).
             assert!(dec > step && dec <= step_max, "{name}: {mcu}");
+            let tau_c = second_time("section.csv", 1);
+            let line = format!(
+                "per decision: {dec} instructions (median) and {dec_max} (max), {:.1} % and {:.1} % of tau_c",
+                share(dec, tau_c),
+                share(dec_max, tau_c)
+            );
+            assert!(err.contains(&line), "{name}: {line:?} not in {err}");
+        } else {
+            assert!(!err.contains("per decision"), "{name}: {err}");
         }
         let b = |k: &str| mcu[k].as_u64().unwrap();
         assert!(

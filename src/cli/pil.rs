@@ -11,8 +11,8 @@ use pendulab_core::simulation::Discard;
 use pendulab_lab::input::{escape, parse_positive, shown_path, BadInput};
 use pendulab_lab::output::{OutputOptions, ResultSet};
 use pendulab_lab::pil::{
-    default_firmware, firmware_path, median_max, Board, BoardControl, Line, Qemu, Record, BOARDS,
-    REFERENCE_HZ,
+    default_firmware, firmware_path, median_max, share_percent, Board, BoardControl, Line, Qemu,
+    Record, BOARDS, REFERENCE_HZ,
 };
 use pendulab_lab::run::simulate_files_custom;
 use serde_json::json;
@@ -195,17 +195,28 @@ pub fn run(args: PilArgs) -> Result<()> {
     }
     let guard = shared.lock().unwrap_or_else(|e| e.into_inner());
     let (step_med, _) = median_max(&guard.1.steps);
-    let (dec_med, _) = median_max(&guard.1.decisions);
+    let (dec_med, dec_max) = median_max(&guard.1.decisions);
     eprintln!(
-        "{} on {}: {} after {:.3} s, {} decisions, {} instructions per step and {} per decision (medians); wrote {}",
+        "{} on {}: {} after {:.3} s, {} decisions; wrote {}",
         escape(&preset.name),
         name,
         summary.status,
         summary.final_time,
         summary.decisions,
-        step_med,
-        dec_med,
         args.output.out.display()
     );
+    let (dt, tau_c) = (preset.simulation.dt, preset.controller.tau_c);
+    eprintln!(
+        "  per plant step: {step_med} instructions (median), {:.1} % of dt = {dt} s at {} MHz, one cycle per instruction",
+        share_percent(step_med, dt),
+        REFERENCE_HZ / 1e6
+    );
+    if summary.decisions > 0 {
+        eprintln!(
+            "  per decision: {dec_med} instructions (median) and {dec_max} (max), {:.1} % and {:.1} % of tau_c = {tau_c} s",
+            share_percent(dec_med, tau_c),
+            share_percent(dec_max, tau_c)
+        );
+    }
     Ok(())
 }

@@ -522,6 +522,12 @@ impl Drop for Qemu {
     }
 }
 
+/// `instructions` as a share of `period` seconds, in percent, at [`REFERENCE_HZ`] and one
+/// cycle per instruction.
+pub fn share_percent(instructions: u64, period: f64) -> f64 {
+    100.0 * instructions as f64 / (period * REFERENCE_HZ)
+}
+
 /// The median and the largest of `v` (0 for none).
 pub fn median_max(v: &[u64]) -> (u64, u64) {
     if v.is_empty() {

@@ -19,9 +19,6 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-/// The seed `float-check` starts from.
-const SEED: u64 = 0x5EED_F10A_7C4E_C4ED;
-
 /// Blocks compared: 4,000 x 256 pairs, each added, subtracted and multiplied.
 const BLOCKS: usize = 4_000;
 
@@ -31,7 +28,7 @@ fn float_check() -> PathBuf {
 
 /// The desktop's hashes of the first `blocks` blocks.
 fn desktop(blocks: usize) -> Vec<[u64; 4]> {
-    let mut c = cases::Cases::new(SEED);
+    let mut c = cases::Cases::new(cases::SEED);
     let source = cases::source();
     let mut destination = [0u64; cases::COPY_WORDS];
     (0..blocks)
@@ -89,7 +86,7 @@ fn the_boards_f64_sums_differences_products_and_copies_are_the_desktops() {
 /// The check can fail: a desktop that rounds one kind of pair differently is caught.
 #[test]
 fn a_one_ulp_difference_changes_the_blocks_hash() {
-    let mut c = cases::Cases::new(SEED);
+    let mut c = cases::Cases::new(cases::SEED);
     let (a, b) = c.next_pair();
     let r = (f64::from_bits(a) * f64::from_bits(b)).to_bits();
     assert_ne!(

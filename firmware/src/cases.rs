@@ -12,6 +12,9 @@ pub struct Cases {
     index: u64,
 }
 
+/// The seed `float-check` and the desktop both start from.
+pub const SEED: u64 = 0x5EED_F10A_7C4E_C4ED;
+
 /// How many kinds of pair `Cases` cycles through.
 pub const KINDS: u64 = 11;
 

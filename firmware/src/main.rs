@@ -18,6 +18,7 @@ extern crate alloc;
 
 mod copy;
 mod float;
+mod uart;
 
 use core::alloc::{GlobalAlloc, Layout};
 use core::cell::UnsafeCell;
@@ -33,40 +34,6 @@ const BOARD: &str = match option_env!("PENDULAB_BOARD") {
     Some(b) => b,
     None => "mps2-an386",
 };
-
-// ---- The serial line: CMSDK APB UART 0 ----
-
-const UART0: usize = 0x4000_4000;
-const UART_DATA: *mut u32 = UART0 as *mut u32;
-const UART_STATE: *mut u32 = (UART0 + 0x04) as *mut u32;
-const UART_CTRL: *mut u32 = (UART0 + 0x08) as *mut u32;
-const UART_BAUDDIV: *mut u32 = (UART0 + 0x10) as *mut u32;
-
-fn uart_init() {
-    // SAFETY: the UART's registers, this board's fixed addresses.
-    unsafe {
-        UART_BAUDDIV.write_volatile(16);
-        UART_CTRL.write_volatile(0b11); // TX and RX enabled
-    }
-}
-
-fn uart_write(bytes: &[u8]) {
-    for &b in bytes {
-        // SAFETY: as above.
-        unsafe {
-            while UART_STATE.read_volatile() & 1 != 0 {}
-            UART_DATA.write_volatile(b as u32);
-        }
-    }
-}
-
-fn uart_read() -> u8 {
-    // SAFETY: as above.
-    unsafe {
-        while UART_STATE.read_volatile() & 2 == 0 {}
-        UART_DATA.read_volatile() as u8
-    }
-}
 
 // ---- Time: SysTick on the processor clock ----
 
@@ -285,10 +252,10 @@ fn send_payload(payload: &[u8]) {
     let mut crc = Crc32::default();
     crc.update(&len);
     crc.update(payload);
-    uart_write(&SYNC);
-    uart_write(&len);
-    uart_write(payload);
-    uart_write(&crc.finish().to_le_bytes());
+    uart::write(&SYNC);
+    uart::write(&len);
+    uart::write(payload);
+    uart::write(&crc.finish().to_le_bytes());
 }
 
 fn send(message: &FromBoard) {
@@ -349,9 +316,9 @@ static mut DECODER: Decoder = Decoder::new();
 
 #[entry]
 fn main() -> ! {
-    uart_init();
+    uart::init();
     // Listening now: say so (a desktop waits for it before its first frame).
-    uart_write(&[BOOT]);
+    uart::write(&[BOOT]);
     systick_init();
     paint_stack();
     let mut clock = Clock { last: 0, total: 0 };
@@ -361,7 +328,7 @@ fn main() -> ! {
     let mut board: Option<Onboard> = None;
     loop {
         let n = loop {
-            match decoder.push(uart_read()) {
+            match decoder.push(uart::read()) {
                 Ok(Some(n)) => break n,
                 Ok(None) => {}
                 Err(_) => send_error("a frame from the desktop was corrupt"),

@@ -13,40 +13,21 @@ mod cases;
 mod copy;
 #[path = "../float.rs"]
 mod float;
+#[path = "../uart.rs"]
+#[allow(dead_code)]
+mod uart;
 
 use cortex_m_rt::entry;
 
-const UART_DATA: *mut u32 = 0x4000_4000 as *mut u32;
-const UART_STATE: *mut u32 = 0x4000_4004 as *mut u32;
-const UART_CTRL: *mut u32 = 0x4000_4008 as *mut u32;
-const UART_BAUDDIV: *mut u32 = 0x4000_4010 as *mut u32;
-
-fn write(bytes: &[u8]) {
-    for &b in bytes {
-        // SAFETY: the CMSDK UART's registers, this board's fixed addresses.
-        unsafe {
-            while UART_STATE.read_volatile() & 1 != 0 {}
-            UART_DATA.write_volatile(b as u32);
-        }
-    }
-}
-
-/// The seed both sides start from.
-const SEED: u64 = 0x5EED_F10A_7C4E_C4ED;
-
 #[entry]
 fn main() -> ! {
-    // SAFETY: as above.
-    unsafe {
-        UART_BAUDDIV.write_volatile(16);
-        UART_CTRL.write_volatile(0b01); // TX
-    }
-    let mut cases = cases::Cases::new(SEED);
+    uart::init();
+    let mut cases = cases::Cases::new(cases::SEED);
     let source = cases::source();
     let mut destination = [0u64; cases::COPY_WORDS];
     loop {
         for x in cases::block(&mut cases, &source, &mut destination) {
-            write(&x.to_le_bytes());
+            uart::write(&x.to_le_bytes());
         }
     }
 }

@@ -7,16 +7,10 @@ use crate::prelude::*;
 use super::{Equations, UnderactuatedSystem, MAX_DOF};
 use crate::real::Real;
 
-/// Parameters of the double cart-pole, built by [`DoubleCartPole::from_values`] and
-/// read-only after (its parameter products are computed from them once).
+/// The double cart-pole: its lengths, gravity and the parameter products of its equations,
+/// built by [`DoubleCartPole::from_values`] and read-only after.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DoubleCartPole {
-    /// Cart mass (kg).
-    m0: f64,
-    /// Lower link mass (kg).
-    m1: f64,
-    /// Upper link mass (kg).
-    m2: f64,
     /// Lower link length (m), centre of mass at half length.
     l1: f64,
     /// Upper link length (m), centre of mass at half length.
@@ -46,15 +40,7 @@ impl DoubleCartPole {
             m2 * l1 * l2 / 2.0,
             m2 * l2 * l2 / 4.0 + m2 * l2 * l2 / 12.0,
         ];
-        Self {
-            m0,
-            m1,
-            m2,
-            l1,
-            l2,
-            g,
-            d,
-        }
+        Self { l1, l2, g, d }
     }
 }
 

@@ -149,6 +149,8 @@ pub fn run(args: PilArgs) -> Result<()> {
     };
     let mut set = ResultSet::new(&args.output.out)?;
     let mut failure = None;
+    // The medians and maxima, for the summary and the terminal.
+    let mut counts = ((0, 0), (0, 0));
     let summary = simulate_files_custom(
         &mut set,
         "",
@@ -164,8 +166,8 @@ pub fn run(args: PilArgs) -> Result<()> {
                 }
                 None => Some(board.finish()?),
             };
-            let (step_med, step_max) = median_max(&record.steps);
-            let (dec_med, dec_max) = median_max(&record.decisions);
+            counts = (median_max(&record.steps), median_max(&record.decisions));
+            let ((step_med, step_max), (dec_med, dec_max)) = counts;
             let mut mcu = json!({
                 "board": name,
                 "instructions_per_step": {"median": step_med, "max": step_max},
@@ -193,9 +195,7 @@ pub fn run(args: PilArgs) -> Result<()> {
             args.output.out.display()
         ));
     }
-    let guard = shared.lock().unwrap_or_else(|e| e.into_inner());
-    let (step_med, _) = median_max(&guard.1.steps);
-    let (dec_med, dec_max) = median_max(&guard.1.decisions);
+    let ((step_med, _), (dec_med, dec_max)) = counts;
     eprintln!(
         "{} on {}: {} after {:.3} s, {} decisions; wrote {}",
         escape(&preset.name),

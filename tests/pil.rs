@@ -20,11 +20,17 @@ fn firmware(board: &str) -> PathBuf {
     firmware_binary(board, "pendulab-firmware")
 }
 
-/// The presets run on the board: every machine's stabilising preset, and the ones with
-/// sensors and an estimator (encoders with the EKF, a Kalman filter, an IMU).
+/// The presets run on the board: every machine's stabilising preset, the ones with
+/// sensors and an estimator (encoders with the EKF, a Kalman filter, an IMU), and the
+/// paper's limit cycle (two targets, each with its own linearisation in the arena).
 fn presets() -> Vec<&'static str> {
     let mut v = stabilize_presets();
-    v.extend(["ecp505-encoders", "cart-pole-noisy", "reaction-wheel-imu"]);
+    v.extend([
+        "ecp505-encoders",
+        "cart-pole-noisy",
+        "reaction-wheel-imu",
+        "ecp505-limit-cycle",
+    ]);
     v
 }
 

@@ -53,6 +53,15 @@ struct LimitLinear {
     dp: [[f64; MAX_PARAMS]; 3],
 }
 
+impl LimitLinear {
+    /// All zeros.
+    const ZERO: Self = Self {
+        value: [0.0; 3],
+        dx: [[0.0; STATE_LEN]; 3],
+        dp: [[0.0; MAX_PARAMS]; 3],
+    };
+}
+
 /// The state of a target: its `xi_f` and `eta_f`.
 fn target_state(t: &Target) -> State {
     let mut x = State::zeros();
@@ -82,27 +91,36 @@ impl<M: Model> Nmpc<M> {
     fn linearise_section(&self, x_ref: &State, target: &Target) -> Option<SectionLinear> {
         let np = self.family.n_params();
         let zeros = [0.0; MAX_PARAMS];
-        let (at, nodes) = self.predict_traced(x_ref, target, &zeros[..np]);
-        let mut limits: Vec<LimitLinear> = nodes
-            .iter()
-            .map(|n| LimitLinear {
-                value: n.value,
-                dx: [[0.0; STATE_LEN]; 3],
-                dp: n.dp,
-            })
-            .collect();
+        // Memory is a board's (its setup arena holds the limit cycle's two targets): the
+        // nodes go straight into their shared slice, and the differenced predictions keep
+        // only the values, in buffers reused for every entry.
+        let count = self.config.prediction_steps.max(1) + 1;
+        let mut limits: Arc<[LimitLinear]> = (0..count).map(|_| LimitLinear::ZERO).collect();
+        let nodes = Arc::get_mut(&mut limits).expect("a slice just collected has no other owner");
+        let mut filled = 0;
+        let at = self.predict_each(x_ref, target, &zeros[..np], &mut |n| {
+            if let Some(l) = nodes.get_mut(filled) {
+                l.value = n.value;
+                l.dp = n.dp;
+            }
+            filled += 1;
+        });
+        debug_assert_eq!(filled, count, "a prediction has prediction_steps + 1 nodes");
+        let (mut tp, mut tm) = (Vec::with_capacity(count), Vec::with_capacity(count));
         let mut a = SMatrix::<f64, MAX_ETA, STATE_LEN>::zeros();
         for j in 0..2 * self.model.dof() {
             let h = 1e-6 * (1.0 + x_ref[j].abs());
             let (mut xp, mut xm) = (*x_ref, *x_ref);
             xp[j] += h;
             xm[j] -= h;
-            let (fp, tp) = self.predict_traced(&xp, target, &zeros[..np]);
-            let (fm, tm) = self.predict_traced(&xm, target, &zeros[..np]);
+            tp.clear();
+            tm.clear();
+            let fp = self.predict_each(&xp, target, &zeros[..np], &mut |n| tp.push(n.value));
+            let fm = self.predict_each(&xm, target, &zeros[..np], &mut |n| tm.push(n.value));
             a.set_column(j, &((fp.eta - fm.eta) / (2.0 * h)));
-            for (l, (up, um)) in limits.iter_mut().zip(tp.iter().zip(&tm)) {
+            for (l, (up, um)) in nodes.iter_mut().zip(tp.iter().zip(&tm)) {
                 for c in 0..3 {
-                    l.dx[c][j] = (up.value[c] - um.value[c]) / (2.0 * h);
+                    l.dx[c][j] = (up[c] - um[c]) / (2.0 * h);
                 }
             }
         }
@@ -119,12 +137,12 @@ impl<M: Model> Nmpc<M> {
             }))
             .all(|v| v.is_finite());
         let envelope = envelope(&limits);
-        finite.then(|| SectionLinear {
+        finite.then_some(SectionLinear {
             x_ref: *x_ref,
             f0: at.eta,
             a,
             b: at.sensitivity,
-            limits: limits.into(),
+            limits,
             envelope,
         })
     }
@@ -205,11 +223,7 @@ pub struct FirstIterate {
 
 /// Per limited quantity, the largest `|value|`, `|dx_j|` and `|dp_k|` over `nodes`.
 fn envelope(nodes: &[LimitLinear]) -> LimitLinear {
-    let mut e = LimitLinear {
-        value: [0.0; 3],
-        dx: [[0.0; STATE_LEN]; 3],
-        dp: [[0.0; MAX_PARAMS]; 3],
-    };
+    let mut e = LimitLinear::ZERO;
     for l in nodes {
         for c in 0..3 {
             e.value[c] = e.value[c].max(l.value[c].abs());

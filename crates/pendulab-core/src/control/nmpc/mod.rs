@@ -490,19 +490,17 @@ impl<M: Model> Nmpc<M> {
         target: &Target,
         p: &[f64],
     ) -> (Prediction, Vec<PathNode>) {
-        let (pred, nodes) = self.predict_traced(x, target, p);
         let h = self.config.tau_c / self.config.prediction_steps.max(1) as f64;
-        let path = nodes
-            .iter()
-            .enumerate()
-            .map(|(i, n)| PathNode {
-                tau: i as f64 * h,
+        let mut path = Vec::with_capacity(self.config.prediction_steps.max(1) + 1);
+        let pred = self.predict_each(x, target, p, &mut |n| {
+            path.push(PathNode {
+                tau: path.len() as f64 * h,
                 q_a_ref: n.value[0],
                 q_a_ref_vel: n.value[1],
                 input: n.value[2],
                 eta: n.eta,
             })
-            .collect();
+        });
         (pred, path)
     }
 

@@ -136,17 +136,17 @@ impl<M: Model> Nmpc<M> {
         self.predict_dispatch(x, target, p, weight, None)
     }
 
-    /// [`Self::predict`], also recording the limited quantities at every node (for the
-    /// section map's linearisation; not a hot path).
-    pub(super) fn predict_traced(
+    /// [`Self::predict`], also handing `each` the limited quantities at every node, in
+    /// order (`prediction_steps + 1` of them; for the section map's linearisation and the
+    /// inspector's path, not a hot path).
+    pub(super) fn predict_each(
         &self,
         x: &State,
         target: &Target,
         p: &[f64],
-    ) -> (Prediction, Vec<LimitNode>) {
-        let mut nodes = Vec::with_capacity(self.config.prediction_steps.max(1) + 1);
-        let pred = self.predict_dispatch(x, target, p, 1.0, Some(&mut nodes));
-        (pred, nodes)
+        each: &mut dyn FnMut(&LimitNode),
+    ) -> Prediction {
+        self.predict_dispatch(x, target, p, 1.0, Some(each))
     }
 
     /// The prediction sized for this machine and family.
@@ -156,7 +156,7 @@ impl<M: Model> Nmpc<M> {
         target: &Target,
         p: &[f64],
         weight: f64,
-        trace: Option<&mut Vec<LimitNode>>,
+        trace: Option<&mut dyn FnMut(&LimitNode)>,
     ) -> Prediction {
         match (self.n_eta(), self.family.n_params()) {
             (2, 1) => self.predict_sized::<2, 1, 4>(x, target, p, weight, trace),
@@ -180,7 +180,7 @@ impl<M: Model> Nmpc<M> {
         target: &Target,
         p: &[f64],
         weight: f64,
-        mut trace: Option<&mut Vec<LimitNode>>,
+        mut trace: Option<&mut dyn FnMut(&LimitNode)>,
     ) -> Prediction {
         let cfg = &self.config;
         let n = cfg.prediction_steps.max(1);
@@ -375,15 +375,15 @@ impl<M: Model> Nmpc<M> {
     /// Add the actuated-limit and input residuals of one node of the prediction (and,
     /// with `trace`, record its limited quantities).
     #[inline]
-    fn constrain<const NE: usize, const NP: usize, const NA: usize>(
+    fn constrain<'s, const NE: usize, const NP: usize, const NA: usize>(
         lim: &mut LimitResiduals,
         node: Node<'_, NA>,
         limits: &[Option<(f64, f64)>; 3],
         weight: f64,
-        trace: Option<&mut Vec<LimitNode>>,
+        trace: Option<&mut (dyn FnMut(&LimitNode) + 's)>,
     ) {
         if let Some(t) = trace {
-            t.push(limit_node::<NE, NP, NA>(&node));
+            t(&limit_node::<NE, NP, NA>(&node));
         }
         let Node { r, d, y, j } = node;
         lim.max_abs_qa = lim.max_abs_qa.max(r.pos.abs());

@@ -400,3 +400,52 @@ fn refusals_name_the_flag_and_write_nothing() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn a_controller_too_big_for_the_board_is_reported_with_what_its_size_comes_from() {
+    // Twenty-two targets' linearisations (41 nodes each) do not fit the setup arena; the
+    // board says so, and the desktop adds the fields the size comes from, with its sum.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let elf = firmware("mps2-an386");
+    let o = bin()
+        .args(["pil", "reaction-wheel-speed", "--out"])
+        .arg(&out)
+        .arg("--firmware")
+        .arg(&elf)
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{err}");
+    let targets = shipped_targets("reaction-wheel-speed");
+    let says = format!(
+        "{targets} targets (controller.targets) x 41 nodes (controller.prediction_steps + 1) x 264 bytes = {} bytes",
+        targets * 41 * 264
+    );
+    assert!(
+        err.contains("memory allocation") && err.contains(&says),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.join("trajectory.csv").exists(), "{err}");
+    // The same preset with two targets fits, and runs.
+    let o = bin()
+        .args(["pil", "reaction-wheel-speed", "--duration", "0.6", "--out"])
+        .arg(&out)
+        .arg("--firmware")
+        .arg(&elf)
+        .args([
+            "--set",
+            "controller.targets=[{xi_f = [0.0, 30.0], eta_f = [0.0, 0.0]}, {xi_f = [0.0, 0.0], eta_f = [0.0, 0.0]}]",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// How many targets a shipped preset has.
+fn shipped_targets(name: &str) -> usize {
+    let text = pendulab_core::preset::shipped::shipped(name).unwrap().text;
+    let v: toml::Value = toml::from_str(text).unwrap();
+    v["controller"]["targets"].as_array().unwrap().len()
+}

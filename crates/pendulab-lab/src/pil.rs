@@ -6,7 +6,9 @@
 //! a message saying which, the files written so far stay whole, and QEMU is stopped.
 
 use pendulab_core::link::{encode_into, Decoder, FrameError, BOOT};
-use pendulab_core::onboard::{Act, FromBoard, Reading, Settings, ToBoard, VERSION};
+use pendulab_core::onboard::{
+    Act, ControllerSettings, FromBoard, Reading, Settings, ToBoard, VERSION,
+};
 use pendulab_core::simulation::{RemoteControl, RemoteFailed};
 use std::io::{self, Read, Write};
 use std::os::unix::io::AsRawFd;
@@ -232,11 +234,20 @@ impl Board {
         Ok(b)
     }
 
-    /// Send the run's settings; the board builds its controller.
+    /// Send the run's settings; the board builds its controller. A controller that
+    /// does not fit the board's memory is reported with what its size comes from.
     pub fn start(&mut self, settings: Settings) -> Result<(), PilError> {
-        match self.request(&ToBoard::Settings(settings), "the settings")? {
-            FromBoard::Ready => Ok(()),
-            other => Err(unexpected("the settings", &other)),
+        let hint = memory_hint(&settings);
+        match self.request(&ToBoard::Settings(settings), "the settings") {
+            Ok(FromBoard::Ready) => Ok(()),
+            Ok(other) => Err(unexpected("the settings", &other)),
+            Err(PilError::Board(text)) if text.contains("memory allocation") => {
+                Err(PilError::Board(match hint {
+                    Some(h) => format!("{text}; {h}"),
+                    None => text,
+                }))
+            }
+            Err(e) => Err(e),
         }
     }
 
@@ -336,6 +347,30 @@ impl Board {
             other => Err(unexpected("the end of the run", &other)),
         }
     }
+}
+
+/// What the NMPC's memory on a board comes from: the section map's linearisation at
+/// each target (`None` without an NMPC).
+fn memory_hint(settings: &Settings) -> Option<String> {
+    let config = match &settings.controller {
+        ControllerSettings::Nmpc { config, .. } => config,
+        ControllerSettings::SwingUp { catch, .. } => match catch.as_ref() {
+            ControllerSettings::Nmpc { config, .. } => config,
+            _ => return None,
+        },
+        _ => return None,
+    };
+    let targets = config.targets.len();
+    let nodes = config.linearisation_nodes();
+    let bytes = config.linearisation_bytes();
+    Some(format!(
+        "the NMPC keeps a linearisation of the section map for each target: {targets} \
+         target{} (controller.targets) x {nodes} nodes (controller.prediction_steps + 1) x {} \
+         bytes = {bytes} bytes of the board's setup arena; fewer targets or prediction steps \
+         need less",
+        if targets == 1 { "" } else { "s" },
+        bytes / (targets * nodes).max(1)
+    ))
 }
 
 fn unexpected(what: &'static str, got: &FromBoard) -> PilError {

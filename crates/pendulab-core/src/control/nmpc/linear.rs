@@ -62,6 +62,19 @@ impl LimitLinear {
     };
 }
 
+impl crate::control::NmpcConfig {
+    /// Bytes the section map's linearisations keep: a slice of `prediction_steps + 1`
+    /// nodes per target (what a board's setup arena must hold beside the rest).
+    pub fn linearisation_bytes(&self) -> usize {
+        self.targets.len() * self.linearisation_nodes() * core::mem::size_of::<LimitLinear>()
+    }
+
+    /// Nodes of one target's linearisation: the prediction's `prediction_steps + 1`.
+    pub fn linearisation_nodes(&self) -> usize {
+        self.prediction_steps.max(1) + 1
+    }
+}
+
 /// The state of a target: its `xi_f` and `eta_f`.
 fn target_state(t: &Target) -> State {
     let mut x = State::zeros();
@@ -94,7 +107,7 @@ impl<M: Model> Nmpc<M> {
         // Memory is a board's (its setup arena holds the limit cycle's two targets): the
         // nodes go straight into their shared slice, and the differenced predictions keep
         // only the values, in buffers reused for every entry.
-        let count = self.config.prediction_steps.max(1) + 1;
+        let count = self.config.linearisation_nodes();
         let mut limits: Arc<[LimitLinear]> = (0..count).map(|_| LimitLinear::ZERO).collect();
         let nodes = Arc::get_mut(&mut limits).expect("a slice just collected has no other owner");
         let mut filled = 0;

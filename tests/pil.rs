@@ -7,9 +7,10 @@
 
 mod common;
 
-use common::{bin, firmware_binary, json, rows, stabilize_presets, stderr};
+use common::{bin, firmware_binary, json, stabilize_presets, stderr};
 use pendulab_core::link::{encode_into, Decoder};
 use pendulab_core::onboard::{FromBoard, Onboard, ToBoard};
+use pendulab_core::preset::shipped::SHIPPED;
 use std::io::{Read, Write};
 use std::os::unix::io::FromRawFd;
 use std::path::PathBuf;
@@ -20,19 +21,24 @@ fn firmware(board: &str) -> PathBuf {
     firmware_binary(board, "pendulab-firmware")
 }
 
-/// The presets run on the board: every machine's stabilising preset, the ones with
-/// sensors and an estimator (encoders with the EKF, a Kalman filter, an IMU), and the
-/// paper's limit cycle (two targets, each with its own linearisation in the arena).
+/// The presets run on the board: every shipped preset (each machine's stabilising one,
+/// the swing-ups, the sensors with their estimators, the limit cycle, model error,
+/// disturbances, the plant on its own) but the one whose 22 targets do not fit its
+/// memory (see `a_controller_too_big_for_the_board_is_reported_...`).
 fn presets() -> Vec<&'static str> {
-    let mut v = stabilize_presets();
-    v.extend([
-        "ecp505-encoders",
-        "cart-pole-noisy",
-        "reaction-wheel-imu",
-        "ecp505-limit-cycle",
-    ]);
+    let v: Vec<&str> = SHIPPED
+        .iter()
+        .map(|p| p.name)
+        .filter(|&n| n != TOO_BIG)
+        .collect();
+    for m in stabilize_presets() {
+        assert!(v.contains(&m), "{m} is not shipped");
+    }
     v
 }
+
+/// The shipped preset too big for the board.
+const TOO_BIG: &str = "reaction-wheel-speed";
 
 #[test]
 fn the_board_gives_the_desktops_trajectory_bit_for_bit() {
@@ -96,17 +102,17 @@ fn for_each_preset(board: &str, names: &[&str]) -> Vec<(Vec<u8>, u64)> {
             n("instructions_per_step", "median"),
             n("instructions_per_step", "max"),
         );
-        assert!(step > 500 && step <= step_max, "{name}: {mcu}");
-        // The shares it prints: the counts over dt and tau_c as the run files give them
-        // (the second row's time of each), at the summary's reference clock.
+        // A controller's step costs more than 500 instructions (the M7's ECP 505 step is
+        // 1,120); without one, a step is the board's bookkeeping of the link.
+        let floor = if s["controller"] == "none" { 100 } else { 500 };
+        assert!(step > floor && step <= step_max, "{name}: {mcu}");
+        // The shares it prints: the counts over dt and tau_c as the preset gives them, at
+        // the summary's reference clock.
         let err = stderr(&o);
         let hz = mcu["reference_hz"].as_f64().unwrap();
-        let second_time = |file: &str, column: usize| -> f64 {
-            let text = std::fs::read_to_string(pil.join(file)).unwrap();
-            rows(&text)[2][column].parse().unwrap()
-        };
+        let preset = pendulab_core::Preset::load(name, &[]).unwrap();
         let share = |count: u64, period: f64| 100.0 * count as f64 / (period * hz);
-        let dt = second_time("trajectory.csv", 0);
+        let dt = preset.simulation.dt;
         let line = format!(
             "per plant step: {step} instructions (median), {:.1} % of dt",
             share(step, dt)
@@ -119,7 +125,7 @@ fn for_each_preset(board: &str, names: &[&str]) -> Vec<(Vec<u8>, u64)> {
             // A decision integrates `prediction_steps` RK4 steps per prediction, several
             // times: more than a plant step's work (its tracking, and an estimator's).
             assert!(dec > step && dec <= step_max, "{name}: {mcu}");
-            let tau_c = second_time("section.csv", 1);
+            let tau_c = preset.controller.tau_c;
             let line = format!(
                 "per decision: {dec} instructions (median) and {dec_max} (max), {:.1} % and {:.1} % of tau_c",
                 share(dec, tau_c),
@@ -409,7 +415,7 @@ fn a_controller_too_big_for_the_board_is_reported_with_what_its_size_comes_from(
     let out = dir.path().join("out");
     let elf = firmware("mps2-an386");
     let o = bin()
-        .args(["pil", "reaction-wheel-speed", "--out"])
+        .args(["pil", TOO_BIG, "--out"])
         .arg(&out)
         .arg("--firmware")
         .arg(&elf)
@@ -417,7 +423,7 @@ fn a_controller_too_big_for_the_board_is_reported_with_what_its_size_comes_from(
         .unwrap();
     let err = stderr(&o);
     assert!(!o.status.success(), "{err}");
-    let targets = shipped_targets("reaction-wheel-speed");
+    let targets = shipped_targets(TOO_BIG);
     let says = format!(
         "{targets} targets (controller.targets) x 41 nodes (controller.prediction_steps + 1) x 264 bytes = {} bytes",
         targets * 41 * 264
@@ -430,7 +436,7 @@ fn a_controller_too_big_for_the_board_is_reported_with_what_its_size_comes_from(
     assert!(!out.join("trajectory.csv").exists(), "{err}");
     // The same preset with two targets fits, and runs.
     let o = bin()
-        .args(["pil", "reaction-wheel-speed", "--duration", "0.6", "--out"])
+        .args(["pil", TOO_BIG, "--duration", "0.6", "--out"])
         .arg(&out)
         .arg("--firmware")
         .arg(&elf)

@@ -67,6 +67,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     angle_limit: Param::angle_limit(1.0),
     check: |_| Ok(()),
     builders: Builders::of::<CartPole>(),
+    #[cfg(feature = "std")]
     draw,
     default_preset: "cart-pole-stabilize",
     robustness_axes: ["mp", "l"],

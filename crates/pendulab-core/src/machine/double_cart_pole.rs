@@ -73,6 +73,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     angle_limit: Param::angle_limit(1.0),
     check: |_| Ok(()),
     builders: Builders::of::<DoubleCartPole>(),
+    #[cfg(feature = "std")]
     draw,
     default_preset: "double-cart-pole-stabilize",
     robustness_axes: ["m1", "m2"],

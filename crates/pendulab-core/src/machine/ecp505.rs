@@ -75,6 +75,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     angle_limit: Param::angle_limit(1.0),
     check: |_| Ok(()),
     builders: Builders::of::<Ecp505>(),
+    #[cfg(feature = "std")]
     draw,
     default_preset: "ecp505-stabilize",
     robustness_axes: ["m2", "lc"],

@@ -62,6 +62,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     angle_limit: Param::angle_limit(1.0),
     check: |_| Ok(()),
     builders: Builders::of::<Furuta>(),
+    #[cfg(feature = "std")]
     draw,
     default_preset: "furuta-stabilize",
     robustness_axes: ["mp", "lp"],

@@ -8,6 +8,10 @@
 //! presets in `presets/`: the build script makes each file a module, each description a
 //! line of [`MACHINES`] and each preset a shipped one.
 
+// Without `std` a description's drawing is left out of its spec (a board's flash holds no
+// pictures), so the drawing functions are unused there.
+#![cfg_attr(not(feature = "std"), allow(dead_code))]
+
 #[allow(unused_imports)]
 use crate::prelude::*;
 pub mod draw;
@@ -330,7 +334,8 @@ pub struct MachineSpec {
     pub check: fn(&[f64]) -> Result<(), String>,
     /// Models and controller.
     pub builders: Builders,
-    /// The picture at one instant.
+    /// The picture at one instant (not on a board, which draws nothing).
+    #[cfg(feature = "std")]
     pub draw: fn(&DrawInput<'_>) -> Scene,
     /// The shipped preset the app loads when this machine is picked.
     pub default_preset: &'static str,

@@ -80,6 +80,7 @@ pub const SPEC: MachineSpec = MachineSpec {
         Ok(())
     },
     builders: Builders::of::<ReactionWheel>(),
+    #[cfg(feature = "std")]
     draw,
     default_preset: "reaction-wheel-stabilize",
     robustness_axes: ["mw", "jb"],

@@ -107,6 +107,7 @@ pub const ACROBOT: MachineSpec = MachineSpec {
     angle_limit: Param::angle_limit(1.0),
     check,
     builders: Builders::of::<Acrobot>(),
+    #[cfg(feature = "std")]
     draw: draw_acrobot,
     default_preset: "acrobot-stabilize",
     robustness_axes: ["m2", "lc2"],
@@ -136,6 +137,7 @@ pub const PENDUBOT: MachineSpec = MachineSpec {
     angle_limit: Param::angle_limit(1.0),
     check,
     builders: Builders::of::<Pendubot>(),
+    #[cfg(feature = "std")]
     draw: draw_pendubot,
     default_preset: "pendubot-stabilize",
     robustness_axes: ["m2", "lc2"],

@@ -73,10 +73,12 @@ impl Clock {
 
 // ---- The setup arena ----
 
-/// The arena's size: the limit cycle's two targets take 25,900 bytes (each target's
-/// section-map linearisation 10.8 KB); the other 36 KiB of RAM hold the stack (32 KiB,
-/// the double cart-pole's reaches 24,100 bytes) and the rest of the static data.
-const ARENA_BYTES: usize = 28 * 1024;
+/// The arena's size: a target's section-map linearisation takes 10.8 KB and the
+/// prediction's table of the family's basis 15.5 KB, so one target keeps its table
+/// (28,956 bytes at most, with an estimator) and the limit cycle's two (25,900) compute
+/// it instead. The other 32 KiB of RAM hold the stack (28 KiB: the double cart-pole's
+/// reaches 24,100 bytes) and the rest of the static data.
+const ARENA_BYTES: usize = 32 * 1024;
 
 /// Blocks given back that were not the last one, kept for reuse (best fit, whole).
 const FREE_SLOTS: usize = 64;
@@ -391,8 +393,10 @@ fn start(settings: onboard::Settings, board: &mut Option<Onboard>) {
         return;
     }
     match settings.build() {
-        Ok(b) => {
+        Ok(mut b) => {
             drop(settings);
+            // What the arena has left holds the prediction's tables where they fit.
+            b.keep_tables();
             *board = Some(b);
             ARENA.frozen.store(true, Ordering::Relaxed);
             send(&FromBoard::Ready);

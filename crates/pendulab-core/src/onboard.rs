@@ -287,6 +287,14 @@ pub fn command(demand: f64, limit: f64, dac: Option<f64>) -> f64 {
 }
 
 impl Onboard {
+    /// Keep the NMPC's prediction tables if memory allows (see
+    /// [`NmpcControl::keep_tables`]): a board calls it once built, before its run.
+    ///
+    /// [`NmpcControl::keep_tables`]: crate::control::NmpcControl::keep_tables
+    pub fn keep_tables(&mut self) -> bool {
+        self.controller.nmpc_mut().is_some_and(|n| n.keep_tables())
+    }
+
     /// One plant step of the controller's work, in the order a simulation does it.
     /// `clock` is read just before and after a decision (a board's instruction
     /// counter); the second value returned is the difference.

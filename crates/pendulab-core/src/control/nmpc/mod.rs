@@ -201,7 +201,8 @@ pub struct Nmpc<M: Model> {
     /// (`tau = j h / 2`), tabulated once per setting; empty when the family has no
     /// linear structure or the table would be large.
     pub(crate) grid: Vec<Basis>,
-    /// Entries the grid has, stored or not (without `std` none is stored).
+    /// Entries the grid has, stored or not (without `std` it is stored only when
+    /// [`NmpcControl::keep_tables`] finds the room).
     #[cfg(not(feature = "std"))]
     grid_len: usize,
     /// The section map's linearisation at each target (see [`SectionLinear`]).
@@ -661,6 +662,10 @@ pub trait NmpcControl: Send {
         config: NmpcConfig,
         family: Box<dyn TrajectoryFamily>,
     );
+    /// Keep the family's basis on the prediction's grid if memory allows, and say whether
+    /// it is kept. With `std` it always is; a board computes it for every prediction
+    /// unless its setup arena has room left (the same bits either way).
+    fn keep_tables(&mut self) -> bool;
 }
 
 impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
@@ -734,6 +739,27 @@ impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
         self.config = config;
         self.family = family;
         self.linear = self.linearise_targets();
+    }
+    #[cfg(feature = "std")]
+    fn keep_tables(&mut self) -> bool {
+        !self.grid.is_empty()
+    }
+    #[cfg(not(feature = "std"))]
+    fn keep_tables(&mut self) -> bool {
+        if self.grid.len() == self.grid_len {
+            return self.grid_len > 0;
+        }
+        let mut grid = Vec::new();
+        if grid.try_reserve_exact(self.grid_len).is_err() {
+            return false;
+        }
+        let h = self.config.tau_c / self.config.prediction_steps.max(1) as f64;
+        // `grid_len > 0` says every entry exists.
+        grid.extend(
+            (0..self.grid_len).filter_map(|j| self.family.basis(self.config.tau_c, grid_tau(j, h))),
+        );
+        self.grid = grid;
+        self.grid.len() == self.grid_len
     }
 }
 

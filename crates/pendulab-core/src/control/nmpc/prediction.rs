@@ -321,12 +321,13 @@ impl<M: Model> Nmpc<M> {
         let _ = j;
         #[cfg(feature = "std")]
         let basis = self.grid.get(j).copied();
-        // A board keeps no table: the entry is computed here, as `tabulate` would have.
+        // A board keeps the table only where its memory allows: else the entry is
+        // computed here, as `tabulate` would have.
         #[cfg(not(feature = "std"))]
-        let basis = if self.grid_len > 0 {
-            self.family.basis(self.config.tau_c, tau)
-        } else {
-            None
+        let basis = match self.grid.get(j) {
+            Some(b) => Some(*b),
+            None if self.grid_len > 0 => self.family.basis(self.config.tau_c, tau),
+            None => None,
         };
         match basis {
             Some(b) => b.eval(xi0, xi_f, p, d),

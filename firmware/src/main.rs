@@ -396,7 +396,7 @@ fn start(settings: onboard::Settings, board: &mut Option<Onboard>) {
         Ok(mut b) => {
             drop(settings);
             // What the arena has left holds the prediction's tables where they fit.
-            b.keep_tables();
+            b.keep_prediction_table();
             *board = Some(b);
             ARENA.frozen.store(true, Ordering::Relaxed);
             send(&FromBoard::Ready);

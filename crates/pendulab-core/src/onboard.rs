@@ -287,12 +287,14 @@ pub fn command(demand: f64, limit: f64, dac: Option<f64>) -> f64 {
 }
 
 impl Onboard {
-    /// Keep the NMPC's prediction tables if memory allows (see
-    /// [`NmpcControl::keep_tables`]): a board calls it once built, before its run.
+    /// Keep the NMPC's prediction table if memory allows (see
+    /// [`NmpcControl::keep_prediction_table`]): a board calls it once built, before its run.
     ///
-    /// [`NmpcControl::keep_tables`]: crate::control::NmpcControl::keep_tables
-    pub fn keep_tables(&mut self) -> bool {
-        self.controller.nmpc_mut().is_some_and(|n| n.keep_tables())
+    /// [`NmpcControl::keep_prediction_table`]: crate::control::NmpcControl::keep_prediction_table
+    pub fn keep_prediction_table(&mut self) -> bool {
+        self.controller
+            .nmpc_mut()
+            .is_some_and(|n| n.keep_prediction_table())
     }
 
     /// One plant step of the controller's work, in the order a simulation does it.

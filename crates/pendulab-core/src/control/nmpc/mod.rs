@@ -202,7 +202,7 @@ pub struct Nmpc<M: Model> {
     /// linear structure or the table would be large.
     pub(crate) grid: Vec<Basis>,
     /// Entries the grid has, stored or not (without `std` it is stored only when
-    /// [`NmpcControl::keep_tables`] finds the room).
+    /// [`NmpcControl::keep_prediction_table`] finds the room).
     #[cfg(not(feature = "std"))]
     grid_len: usize,
     /// The section map's linearisation at each target (see [`SectionLinear`]).
@@ -665,7 +665,7 @@ pub trait NmpcControl: Send {
     /// Keep the family's basis on the prediction's grid if memory allows, and say whether
     /// it is kept. With `std` it always is; a board computes it for every prediction
     /// unless its setup arena has room left (the same bits either way).
-    fn keep_tables(&mut self) -> bool;
+    fn keep_prediction_table(&mut self) -> bool;
 }
 
 impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
@@ -741,11 +741,11 @@ impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
         self.linear = self.linearise_targets();
     }
     #[cfg(feature = "std")]
-    fn keep_tables(&mut self) -> bool {
+    fn keep_prediction_table(&mut self) -> bool {
         !self.grid.is_empty()
     }
     #[cfg(not(feature = "std"))]
-    fn keep_tables(&mut self) -> bool {
+    fn keep_prediction_table(&mut self) -> bool {
         if self.grid.len() == self.grid_len {
             return self.grid_len > 0;
         }

@@ -333,14 +333,12 @@ fn tabulate(_family: &dyn TrajectoryFamily, _config: &NmpcConfig) -> Vec<Basis> 
 /// The family's basis at the prediction's RK4 times, if it has one.
 #[cfg(feature = "std")]
 fn tabulate(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Vec<Basis> {
-    let n = config.prediction_steps.max(1);
-    if 2 * n + 1 > MAX_GRID {
+    let Some(taus) = grid_taus(config) else {
         return Vec::new();
-    }
-    let h = config.tau_c / n as f64;
-    let mut grid = Vec::with_capacity(2 * n + 1);
-    for j in 0..=2 * n {
-        match family.basis(config.tau_c, grid_tau(j, h)) {
+    };
+    let mut grid = Vec::with_capacity(taus.len());
+    for tau in taus {
+        match family.basis(config.tau_c, tau) {
             Some(b) => grid.push(b),
             None => return Vec::new(),
         }
@@ -351,17 +349,23 @@ fn tabulate(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Vec<Basis> {
 /// The number of entries the table of the family's basis would have.
 #[cfg(not(feature = "std"))]
 fn grid_len(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> usize {
-    let n = config.prediction_steps.max(1);
-    if 2 * n + 1 > MAX_GRID {
+    let Some(mut taus) = grid_taus(config) else {
         return 0;
-    }
-    let h = config.tau_c / n as f64;
-    let all = (0..=2 * n).all(|j| family.basis(config.tau_c, grid_tau(j, h)).is_some());
-    if all {
-        2 * n + 1
+    };
+    let len = taus.len();
+    if taus.all(|tau| family.basis(config.tau_c, tau).is_some()) {
+        len
     } else {
         0
     }
+}
+
+/// The prediction's RK4 times the table of the family's basis is taken at (`None` if
+/// it would pass [`MAX_GRID`] entries).
+fn grid_taus(config: &NmpcConfig) -> Option<impl ExactSizeIterator<Item = f64>> {
+    let n = config.prediction_steps.max(1);
+    let h = config.tau_c / n as f64;
+    (2 * n < MAX_GRID).then(|| (0..2 * n + 1).map(move |j| grid_tau(j, h)))
 }
 
 /// The prediction's RK4 time `j` (step `h`), exactly as the prediction forms it: step
@@ -749,15 +753,15 @@ impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
         if self.grid.len() == self.grid_len {
             return self.grid_len > 0;
         }
+        let Some(taus) = grid_taus(&self.config) else {
+            return false;
+        };
         let mut grid = Vec::new();
         if grid.try_reserve_exact(self.grid_len).is_err() {
             return false;
         }
-        let h = self.config.tau_c / self.config.prediction_steps.max(1) as f64;
         // `grid_len > 0` says every entry exists.
-        grid.extend(
-            (0..self.grid_len).filter_map(|j| self.family.basis(self.config.tau_c, grid_tau(j, h))),
-        );
+        grid.extend(taus.filter_map(|tau| self.family.basis(self.config.tau_c, tau)));
         self.grid = grid;
         self.grid.len() == self.grid_len
     }

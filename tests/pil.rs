@@ -10,9 +10,8 @@ mod common;
 use common::{bin, firmware_binary, json, stabilize_presets, stderr};
 use pendulab_core::family::Basis;
 use pendulab_core::link::{encode_into, Decoder};
-use pendulab_core::onboard::{ControllerSettings, FromBoard, Onboard, ToBoard};
+use pendulab_core::onboard::{FromBoard, Onboard, ToBoard};
 use pendulab_core::preset::shipped::SHIPPED;
-use pendulab_core::NmpcConfig;
 use std::io::{Read, Write};
 use std::os::unix::io::FromRawFd;
 use std::path::PathBuf;
@@ -37,18 +36,6 @@ fn presets() -> Vec<&'static str> {
         assert!(v.contains(&m), "{m} is not shipped");
     }
     v
-}
-
-/// The NMPC's settings a preset sends a board, if it has an NMPC (its own or a catch).
-fn nmpc_config(preset: &pendulab_core::Preset) -> Option<NmpcConfig> {
-    match preset.onboard_settings().controller {
-        ControllerSettings::Nmpc { config, .. } => Some(config),
-        ControllerSettings::SwingUp { catch, .. } => match *catch {
-            ControllerSettings::Nmpc { config, .. } => Some(config),
-            _ => None,
-        },
-        _ => None,
-    }
 }
 
 /// The shipped preset too big for the board.
@@ -165,7 +152,7 @@ fn for_each_preset(board: &str, names: &[&str]) -> Vec<(Vec<u8>, u64)> {
         // The arena holds each target's linearisation and, where room is left, the
         // prediction's table of the family's basis (one target has it; the limit cycle's
         // two leave no room, and its decisions compute it, with the same bits).
-        if let Some(config) = nmpc_config(&preset) {
+        if let Some(config) = preset.onboard_settings().controller.nmpc_config() {
             let linear = config.linearisation_bytes() as u64;
             let table = ((2 * config.prediction_steps + 1) * size_of::<Basis>()) as u64;
             let heap = b("heap_bytes");

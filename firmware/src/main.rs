@@ -395,7 +395,7 @@ fn start(settings: onboard::Settings, board: &mut Option<Onboard>) {
     match settings.build() {
         Ok(mut b) => {
             drop(settings);
-            // What the arena has left holds the prediction's tables where they fit.
+            // What the arena has left holds the prediction's table where it fits.
             b.keep_prediction_table();
             *board = Some(b);
             ARENA.frozen.store(true, Ordering::Relaxed);

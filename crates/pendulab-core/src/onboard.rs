@@ -127,6 +127,15 @@ pub enum SettingsError {
 }
 
 impl ControllerSettings {
+    /// The NMPC's settings, if this is one or catches with one.
+    pub fn nmpc_config(&self) -> Option<&NmpcConfig> {
+        match self {
+            Self::Nmpc { config, .. } => Some(config),
+            Self::SwingUp { catch, .. } => catch.nmpc_config(),
+            Self::None { .. } | Self::Lqr { .. } => None,
+        }
+    }
+
     /// The controller over `machine` with model parameters `model`.
     pub fn build(
         &self,

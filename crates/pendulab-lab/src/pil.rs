@@ -6,10 +6,9 @@
 //! a message saying which, the files written so far stay whole, and QEMU is stopped.
 
 use pendulab_core::link::{encode_into, Decoder, FrameError, BOOT};
-use pendulab_core::onboard::{
-    Act, ControllerSettings, FromBoard, Reading, Settings, ToBoard, VERSION,
-};
+use pendulab_core::onboard::{Act, FromBoard, Reading, Settings, ToBoard, VERSION};
 use pendulab_core::simulation::{RemoteControl, RemoteFailed};
+use pendulab_core::NmpcConfig;
 use std::io::{self, Read, Write};
 use std::os::unix::io::AsRawFd;
 use std::os::unix::net::UnixStream;
@@ -237,12 +236,15 @@ impl Board {
     /// Send the run's settings; the board builds its controller. A controller that
     /// does not fit the board's memory is reported with what its size comes from.
     pub fn start(&mut self, settings: Settings) -> Result<(), PilError> {
-        let hint = memory_hint(&settings);
-        match self.request(&ToBoard::Settings(settings), "the settings") {
+        let message = ToBoard::Settings(settings);
+        match self.request(&message, "the settings") {
             Ok(FromBoard::Ready) => Ok(()),
             Ok(other) => Err(unexpected("the settings", &other)),
             Err(PilError::Board(text)) if text.contains("memory allocation") => {
-                Err(PilError::Board(match hint {
+                let ToBoard::Settings(settings) = &message else {
+                    unreachable!("the message sent is the settings")
+                };
+                Err(PilError::Board(match memory_hint(settings) {
                     Some(h) => format!("{text}; {h}"),
                     None => text,
                 }))
@@ -352,24 +354,17 @@ impl Board {
 /// What the NMPC's memory on a board comes from: the section map's linearisation at
 /// each target (`None` without an NMPC).
 fn memory_hint(settings: &Settings) -> Option<String> {
-    let config = match &settings.controller {
-        ControllerSettings::Nmpc { config, .. } => config,
-        ControllerSettings::SwingUp { catch, .. } => match catch.as_ref() {
-            ControllerSettings::Nmpc { config, .. } => config,
-            _ => return None,
-        },
-        _ => return None,
-    };
+    let config = settings.controller.nmpc_config()?;
     let targets = config.targets.len();
-    let nodes = config.linearisation_nodes();
-    let bytes = config.linearisation_bytes();
     Some(format!(
         "the NMPC keeps a linearisation of the section map for each target: {targets} \
-         target{} (controller.targets) x {nodes} nodes (controller.prediction_steps + 1) x {} \
-         bytes = {bytes} bytes of the board's setup arena; fewer targets or prediction steps \
+         target{} (controller.targets) x {} nodes (controller.prediction_steps + 1) x {} \
+         bytes = {} bytes of the board's setup arena; fewer targets or prediction steps \
          need less",
         if targets == 1 { "" } else { "s" },
-        bytes / (targets * nodes).max(1)
+        config.linearisation_nodes(),
+        NmpcConfig::LINEARISATION_NODE_BYTES,
+        config.linearisation_bytes()
     ))
 }
 

@@ -63,10 +63,13 @@ impl LimitLinear {
 }
 
 impl crate::control::NmpcConfig {
+    /// Bytes one node of a target's linearisation keeps.
+    pub const LINEARISATION_NODE_BYTES: usize = core::mem::size_of::<LimitLinear>();
+
     /// Bytes the section map's linearisations keep: a slice of `prediction_steps + 1`
     /// nodes per target (what a board's setup arena must hold beside the rest).
     pub fn linearisation_bytes(&self) -> usize {
-        self.targets.len() * self.linearisation_nodes() * core::mem::size_of::<LimitLinear>()
+        self.targets.len() * self.linearisation_nodes() * Self::LINEARISATION_NODE_BYTES
     }
 
     /// Nodes of one target's linearisation: the prediction's `prediction_steps + 1`.

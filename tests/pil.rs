@@ -371,6 +371,51 @@ fn a_stopped_qemu_ends_the_run_within_the_wait_and_is_stopped() {
 }
 
 #[test]
+fn an_interrupted_run_stops_its_qemu_and_leaves_nothing() {
+    // SIGINT (Ctrl+C) and SIGTERM end `pil` as they end every command, and its QEMU and
+    // QEMU's folder go with it: the handler exits without running destructors.
+    let elf = firmware("mps2-an386");
+    let dir = tempfile::tempdir().unwrap();
+    for signal in [libc::SIGINT, libc::SIGTERM] {
+        let out = dir.path().join(format!("out-{signal}"));
+        let child = bin()
+            .args(["pil", "ecp505-stabilize", "--duration", "60", "--out"])
+            .arg(&out)
+            .arg("--firmware")
+            .arg(&elf)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let needle = format!("pendulab-pil-{}-", child.id());
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while qemus_with(&needle).is_empty() {
+            assert!(Instant::now() < deadline, "QEMU did not start");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        std::thread::sleep(Duration::from_millis(500));
+        // SAFETY: a signal to this test's own child.
+        unsafe { libc::kill(child.id() as libc::pid_t, signal) };
+        let o = child.wait_with_output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(130), "{err}");
+        assert!(err.contains("interrupted"), "{err}");
+        // Killed, QEMU is reaped by init: give it a moment to leave the process table.
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while !qemus_with(&needle).is_empty() {
+            assert!(Instant::now() < deadline, "QEMU was left running");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let left: Vec<_> = std::fs::read_dir(std::env::temp_dir())
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with(&needle))
+            .collect();
+        assert!(left.is_empty(), "QEMU's folder was left: {left:?}");
+        assert!(!out.exists(), "{}", out.display());
+    }
+}
+
+#[test]
 fn refusals_name_the_flag_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");

@@ -5,6 +5,7 @@
 //! Every wait for the board is bounded: a lost, late or corrupt frame ends the run with
 //! a message saying which, the files written so far stay whole, and QEMU is stopped.
 
+use crate::output::atomic;
 use pendulab_core::link::{encode_into, Decoder, FrameError, BOOT};
 use pendulab_core::onboard::{Act, FromBoard, Reading, Settings, ToBoard, VERSION};
 use pendulab_core::simulation::{RemoteControl, RemoteFailed};
@@ -445,6 +446,8 @@ impl Qemu {
         let n = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let dir = std::env::temp_dir().join(format!("pendulab-pil-{}-{n}", std::process::id()));
         std::fs::create_dir_all(&dir)?;
+        // An interrupt (SIGINT, SIGTERM) stops QEMU and removes its folder too.
+        atomic::register(&dir);
         let sock = dir.join("serial");
         let child = Command::new(qemu)
             .args([
@@ -479,9 +482,11 @@ impl Qemu {
             Ok(c) => c,
             Err(e) => {
                 let _ = std::fs::remove_dir_all(&dir);
+                atomic::unregister(&dir);
                 return Err(e);
             }
         };
+        atomic::register_child(child.id());
         let mut q = Self { child, dir };
         let deadline = Instant::now() + wait;
         loop {
@@ -546,9 +551,11 @@ fn await_boot(line: &mut Line, deadline: Instant) -> Result<(), PilError> {
 
 impl Drop for Qemu {
     fn drop(&mut self) {
+        atomic::unregister_child(self.child.id());
         let _ = self.child.kill();
         let _ = self.child.wait();
         let _ = std::fs::remove_dir_all(&self.dir);
+        atomic::unregister(&self.dir);
     }
 }
 

@@ -36,6 +36,9 @@ static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 /// destinations swapped in so far.
 static SWAPPED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 static SEQUENCE: AtomicU64 = AtomicU64::new(0);
+/// Child processes of this process (a board's QEMU), killed by the signal handler
+/// before the temporary files go (`process::exit` runs no destructor).
+static CHILDREN: Mutex<Vec<u32>> = Mutex::new(Vec::new());
 
 /// What an interrupted process does before it exits: removes its temporary files and
 /// folders, then hands `exit` the line that says what was written, still holding the
@@ -46,6 +49,11 @@ pub fn on_interrupt(exit: impl FnOnce(&str)) {
     let swapped = SWAPPED.lock().unwrap_or_else(|e| e.into_inner());
     // Holding the lock keeps a file from being created after the sweep.
     let temps = TEMPS.lock().unwrap_or_else(|e| e.into_inner());
+    #[cfg(unix)]
+    for &pid in CHILDREN.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+        // SAFETY: a signal to a child this process started and has not reaped.
+        unsafe { libc::kill(pid as libc::pid_t, libc::SIGKILL) };
+    }
     for t in temps.iter() {
         remove_any(t);
     }
@@ -73,14 +81,29 @@ fn remove_any(p: &Path) {
     }
 }
 
-fn register(path: &Path) {
+/// Kill child `pid` if the process is interrupted (until [`unregister_child`]).
+pub(crate) fn register_child(pid: u32) {
+    CHILDREN.lock().unwrap_or_else(|e| e.into_inner()).push(pid);
+}
+
+/// Before the child is reaped: its pid may be another process's after.
+pub(crate) fn unregister_child(pid: u32) {
+    CHILDREN
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .retain(|&p| p != pid);
+}
+
+/// Remove `path` if the process is interrupted (until [`unregister`]).
+pub(crate) fn register(path: &Path) {
     TEMPS
         .lock()
         .unwrap_or_else(|e| e.into_inner())
         .push(path.to_path_buf());
 }
 
-fn unregister(path: &Path) {
+/// `path` is gone or kept: no longer the signal handler's to remove.
+pub(crate) fn unregister(path: &Path) {
     TEMPS
         .lock()
         .unwrap_or_else(|e| e.into_inner())

@@ -2,7 +2,10 @@
 //! were redesigned: `tests/run_files.hashes` holds the size and FNV-1a of each
 //! `trajectory.csv`, `section.csv` and `summary.json` of `pendulab run PRESET
 //! --no-timing`, made with the binary of main before the redesign (by an independent
-//! implementation of the hash). A change of numbers fails here, naming the file.
+//! implementation of the hash) and made again only where numbers were meant to change
+//! (issue 30: the swing-up's energy through `libm`; the tracking law's reference from the
+//! interval's polynomial, which moves every NMPC run in its last digits). A change of
+//! numbers fails here, naming the file.
 
 mod common;
 

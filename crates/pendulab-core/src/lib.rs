@@ -67,7 +67,7 @@ pub mod simulation;
 pub mod stats;
 
 pub use control::{Controller, DecisionReport, Nmpc, NmpcConfig, SolveStatus, Target};
-pub use family::{HermiteBump, RefPoint, TrajectoryFamily};
+pub use family::{HermiteBump, Polynomial, RefPoint, TrajectoryFamily};
 pub use machine::MachineSpec;
 pub use model::{Ecp505, Ecp505Params, Model, State, UnderactuatedSystem, Vec2};
 #[cfg(feature = "std")]

@@ -473,8 +473,9 @@ fn impulse_disturbances_are_rejected() {
 
 #[test]
 fn the_tracked_reference_is_the_familys_on_and_off_the_plant_grid() {
-    // On the plant's half-step grid the reference comes from a table of the family's
-    // basis, elsewhere from the family itself: both are the family's reference.
+    // The tracking law reads the interval's polynomial in x = 2 tau / tau_c - 1 at any
+    // time, on the plant's half-step grid or not, and holds its end past tau_c: it is
+    // the family's reference.
     use pendulab_core::family::TrajectoryFamily;
     for np in [1, 2, 4] {
         let mut ctl = nmpc(np, 40);
@@ -484,7 +485,7 @@ fn the_tracked_reference_is_the_familys_on_and_off_the_plant_grid() {
         let fam = HermiteBump::new(np).unwrap();
         let (xi0, xi_f) = (Vec2::new(x[0], x[1]), Vec2::zeros());
         let steps = (tau_c / dt).round() as usize;
-        for j in (0..=2 * steps).step_by(7).chain([2 * steps]) {
+        for j in (0..=2 * steps).step_by(7).chain([2 * steps, 2 * steps + 3]) {
             for off in [0.0, 0.123] {
                 let tau = (j as f64 + off) * 0.5 * dt;
                 let got = ctl.reference(t0 + tau);

@@ -94,6 +94,45 @@ proptest! {
     }
 }
 
+proptest! {
+    #[test]
+    fn the_intervals_polynomial_is_the_family_itself(
+        np in 1usize..=4,
+        p in prop::array::uniform4(-1.0..1.0f64),
+        s0 in -0.2..0.2f64, sd0 in -2.0..2.0f64,
+        sf in -0.2..0.2f64, sdf in -2.0..2.0f64,
+        tau_c in 0.05..3.0f64, o in 0.0..=1.0f64,
+    ) {
+        // The tracking law's per-step polynomial in x = 2 o - 1 against the family's
+        // own evaluation in o: coefficients derived by hand, checked here everywhere.
+        let fam = HermiteBump::new(np).unwrap();
+        let (xi0, xi_f) = (Vec2::new(s0, sd0), Vec2::new(sf, sdf));
+        let poly = fam.polynomial(&xi0, &xi_f, &p[..np], tau_c).expect("hermite-bump is one");
+        let tau = o * tau_c;
+        let (a, b) = (fam.eval(&xi0, &xi_f, &p[..np], tau_c, tau), poly.at(tau));
+        let scale = (1.0 + sd0.abs() + sdf.abs() + 4.0 / tau_c) / (tau_c * tau_c);
+        for (a, b) in [(a.pos, b.pos), (a.vel, b.vel), (a.acc, b.acc)] {
+            prop_assert!(close(a, b, 10.0 * scale), "{a} vs {b}");
+        }
+        // Past np the bumps' coefficients are not read: a longer p changes nothing.
+        let all = fam.polynomial(&xi0, &xi_f, &p, tau_c).unwrap();
+        prop_assert_eq!(all, poly);
+    }
+}
+
+#[test]
+fn a_polynomial_that_is_one_everywhere_has_no_rate() {
+    // The Hermite join from (1, 0) to (1, 0) with p = 0 is the constant 1: its
+    // coefficients (1/2 + 1/2 at x^0, -3/4 + 3/4 at x^1, ...) cancel exactly.
+    let fam = HermiteBump::new(4).unwrap();
+    let one = Vec2::new(1.0, 0.0);
+    let poly = fam.polynomial(&one, &one, &[0.0; 4], 0.7).unwrap();
+    for tau in [0.0, 0.1, 0.35, 0.7] {
+        let r = poly.at(tau);
+        assert_eq!((r.pos, r.vel, r.acc), (1.0, 0.0, 0.0), "tau = {tau}");
+    }
+}
+
 #[test]
 fn bumps_are_independent_shapes_of_unit_size() {
     // Each bump alone: the first three have peak magnitude near 1, the fourth (b P3 as

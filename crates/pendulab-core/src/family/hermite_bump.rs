@@ -13,10 +13,30 @@
 //! polynomial in `x` (scaled to `3x^2 - 1`); the fourth is `b P3(x)` as in the machine
 //! notes, so the bumps alternate even and odd with one more sign change each.
 
-use super::{Basis, RefPoint, TrajectoryFamily, MAX_PARAMS};
+use super::{Basis, Polynomial, RefPoint, TrajectoryFamily, MAX_DEGREE, MAX_PARAMS};
 use crate::model::Vec2;
 #[allow(unused_imports)]
 use crate::prelude::*;
+
+/// The Hermite cubics for `(a, b, c, d) = (q0, tau_c q0', qf, tau_c qf')` in
+/// `x = 2 o - 1`, coefficients of `x^0` first: `(2 - 3x + x^3) / 4`,
+/// `(1 - x - x^2 + x^3) / 8`, `(2 + 3x - x^3) / 4` and `(-1 - x + x^2 + x^3) / 8`.
+const JOIN_IN_X: [[f64; MAX_DEGREE + 1]; 4] = [
+    [0.5, -0.75, 0.0, 0.25, 0.0, 0.0, 0.0, 0.0],
+    [0.125, -0.125, -0.125, 0.125, 0.0, 0.0, 0.0, 0.0],
+    [0.5, 0.75, 0.0, -0.25, 0.0, 0.0, 0.0, 0.0],
+    [-0.125, -0.125, 0.125, 0.125, 0.0, 0.0, 0.0, 0.0],
+];
+
+/// The bumps in `x`: `b = 16 o^2 (1 - o)^2 = (1 - x^2)^2`, so `b`, `3 b x`,
+/// `b (3 x^2 - 1) = -1 + 5x^2 - 7x^4 + 3x^6` and `b (5 x^3 - 3 x) / 2 =
+/// (-3x + 11x^3 - 13x^5 + 5x^7) / 2`.
+const BUMPS_IN_X: [[f64; MAX_DEGREE + 1]; MAX_PARAMS] = [
+    [1.0, 0.0, -2.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+    [0.0, 3.0, 0.0, -6.0, 0.0, 3.0, 0.0, 0.0],
+    [-1.0, 0.0, 5.0, 0.0, -7.0, 0.0, 3.0, 0.0],
+    [0.0, -1.5, 0.0, 5.5, 0.0, -6.5, 0.0, 2.5],
+];
 
 /// The `hermite-bump` family with `np` in `1..=4`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -170,6 +190,21 @@ impl TrajectoryFamily for HermiteBump {
             };
         }
         Some(out)
+    }
+
+    fn polynomial(&self, xi0: &Vec2, xi_f: &Vec2, p: &[f64], tau_c: f64) -> Option<Polynomial> {
+        let ends = [xi0[0], tau_c * xi0[1], xi_f[0], tau_c * xi_f[1]];
+        let n = self.n_params.min(p.len());
+        let mut pos = [0.0; MAX_DEGREE + 1];
+        for (k, c) in pos.iter_mut().enumerate() {
+            for (e, join) in ends.iter().zip(&JOIN_IN_X) {
+                *c += e * join[k];
+            }
+            for (pi, bump) in p[..n].iter().zip(&BUMPS_IN_X) {
+                *c += pi * bump[k];
+            }
+        }
+        Some(Polynomial::new(tau_c, pos))
     }
 
     fn eval_with_sensitivity(

@@ -73,6 +73,63 @@ impl Basis {
     }
 }
 
+/// Highest power of a family's [`Polynomial`] (degree 7: the fourth bump of
+/// [`HermiteBump`]).
+pub const MAX_DEGREE: usize = 7;
+
+/// One interval's reference as polynomials in `x = 2 tau / tau_c - 1` (the interval
+/// mapped to `[-1, 1]`): the tracking law reads it on every plant step, and three Horner
+/// sums with no division cost a board a fifth of what the family's own evaluation does.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Polynomial {
+    /// `2 / tau_c`: `x = tau scale - 1`.
+    scale: f64,
+    /// `s_ref`'s coefficients, of `x^0` first.
+    pos: [f64; MAX_DEGREE + 1],
+    /// `s_ref'`'s (per second: each derivative in `tau` is one in `x` times `scale`).
+    vel: [f64; MAX_DEGREE],
+    /// `s_ref''`'s.
+    acc: [f64; MAX_DEGREE - 1],
+}
+
+impl Polynomial {
+    /// The reference over `[0, tau_c]` whose position is `sum_k pos[k] x^k`.
+    pub fn new(tau_c: f64, pos: [f64; MAX_DEGREE + 1]) -> Self {
+        let scale = 2.0 / tau_c;
+        let mut vel = [0.0; MAX_DEGREE];
+        for (k, v) in vel.iter_mut().enumerate() {
+            *v = (k + 1) as f64 * scale * pos[k + 1];
+        }
+        let mut acc = [0.0; MAX_DEGREE - 1];
+        for (k, a) in acc.iter_mut().enumerate() {
+            *a = (k + 1) as f64 * scale * vel[k + 1];
+        }
+        Self {
+            scale,
+            pos,
+            vel,
+            acc,
+        }
+    }
+
+    /// The reference at `tau` into the interval.
+    #[inline]
+    pub fn at(&self, tau: f64) -> RefPoint {
+        let x = tau * self.scale - 1.0;
+        RefPoint {
+            pos: horner(&self.pos, x),
+            vel: horner(&self.vel, x),
+            acc: horner(&self.acc, x),
+        }
+    }
+}
+
+/// `sum_k c[k] x^k`.
+#[inline(always)]
+fn horner(c: &[f64], x: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, ck| acc * x + ck)
+}
+
 /// A P-family of admissible trajectories for a one-actuator system.
 pub trait TrajectoryFamily: Send + Sync {
     /// The family's name as used in presets, e.g. "hermite-bump".
@@ -88,6 +145,13 @@ pub trait TrajectoryFamily: Send + Sync {
     /// in `p` (then the NMPC tabulates it once per setting and its predictions call no
     /// family at all). `None` by default.
     fn basis(&self, _tau_c: f64, _tau: f64) -> Option<Basis> {
+        None
+    }
+
+    /// The reference from `xi0` to `xi_f` with parameters `p` over the whole interval as
+    /// a [`Polynomial`], if it is one. `None` by default (the tracking law then calls
+    /// [`TrajectoryFamily::eval`] on every plant step).
+    fn polynomial(&self, _xi0: &Vec2, _xi_f: &Vec2, _p: &[f64], _tau_c: f64) -> Option<Polynomial> {
         None
     }
 

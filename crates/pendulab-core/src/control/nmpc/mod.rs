@@ -26,13 +26,9 @@ pub use linear::{FirstIterate, SectionLinear};
 pub use prediction::Prediction;
 
 use crate::control::Target;
-use crate::family::{Basis, RefPoint, TrajectoryFamily, MAX_PARAMS};
+use crate::family::{Basis, Polynomial, RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::machine::Rebuild;
 use crate::model::{xi, Model, Pfl, State, Vec2, Vec3, MAX_ETA};
-#[cfg(feature = "std")]
-use alloc::sync::Arc;
-#[cfg(feature = "std")]
-use cache::SettingsCache;
 use optimizer::Trace;
 #[cfg(feature = "std")]
 use web_time::Instant;
@@ -182,6 +178,9 @@ struct Plan {
     xi0: Vec2,
     xi_f: Vec2,
     p: [f64; MAX_PARAMS],
+    /// The reference over the interval, if the family is a polynomial (the tracking law
+    /// reads it on every plant step; else it evaluates the family).
+    polynomial: Option<Polynomial>,
 }
 
 /// The low-dimensional NMPC over a controller model `M`.
@@ -207,118 +206,6 @@ pub struct Nmpc<M: Model> {
     grid_len: usize,
     /// The section map's linearisation at each target (see [`SectionLinear`]).
     linear: Vec<Option<SectionLinear>>,
-    /// The family's basis on the plant's half-step grid over one interval, for the
-    /// tracking law's reference (see [`tracking_table`]).
-    track: TrackingTable,
-}
-
-/// The family's basis at `tau = j dt / 2` over one interval: the tracking law reads the
-/// reference on every plant step at those times (`dt / 2` with zero-order-hold
-/// compensation). Empty when the family has no basis, `tau_c` is not a whole number of
-/// plant steps, or the table would pass [`MAX_TRACK`] entries.
-///
-/// Without `std` (a board, whose RAM holds no such table: 500 KB for `tau_c = 1.3 s`)
-/// the table is not stored: entry `j` is computed when read, by the same call that
-/// would have filled it, so the reference has the same bits.
-#[derive(Clone)]
-struct TrackingTable {
-    #[cfg(feature = "std")]
-    basis: Arc<[Basis]>,
-    /// Entries (0: none, the reference is evaluated at `tau` directly).
-    len: usize,
-    /// The entries' times are `j dt / 2`.
-    #[cfg(not(feature = "std"))]
-    dt: f64,
-    /// `2 / dt`: half steps per second.
-    per_second: f64,
-}
-
-/// Most entries of a tracking table (8193, 1.5 MB: 4096 plant steps per interval).
-const MAX_TRACK: usize = 8193;
-
-/// Tracking tables computed before, by settings.
-#[cfg(feature = "std")]
-static TRACK_CACHE: SettingsCache<Arc<[Basis]>> = SettingsCache::new(8);
-
-/// The tracking table of `family` under `config`, shared by controllers with the same
-/// family, `tau_c` and `dt`.
-fn tracking_table(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> TrackingTable {
-    let (tau_c, dt) = (config.tau_c, config.dt);
-    let steps = (tau_c / dt).round();
-    let whole = steps >= 1.0 && (steps * dt - tau_c).abs() <= 1e-9 * tau_c;
-    // Sized in floating point first: a huge `tau_c / dt` must not overflow the count.
-    #[cfg(not(feature = "std"))]
-    {
-        let n = 2 * steps as usize + 1;
-        let len = if whole && 2.0 * steps < MAX_TRACK as f64 {
-            // As the stored table: empty if any entry has no basis.
-            if (0..n).all(|j| family.basis(tau_c, j as f64 * 0.5 * dt).is_some()) {
-                n
-            } else {
-                0
-            }
-        } else {
-            0
-        };
-        TrackingTable {
-            len,
-            dt,
-            per_second: 2.0 / dt,
-        }
-    }
-    #[cfg(feature = "std")]
-    let basis: Arc<[Basis]> = if whole && 2.0 * steps < MAX_TRACK as f64 {
-        let n = 2 * steps as usize + 1;
-        let key = format!(
-            "{} {} {:x} {:x}",
-            family.name(),
-            family.n_params(),
-            tau_c.to_bits(),
-            dt.to_bits()
-        );
-        TRACK_CACHE.get_or_compute(key, || {
-            let table: Option<Vec<Basis>> = (0..n)
-                .map(|j| family.basis(tau_c, j as f64 * 0.5 * dt))
-                .collect();
-            table.unwrap_or_default().into()
-        })
-    } else {
-        Arc::from([])
-    };
-    #[cfg(feature = "std")]
-    TrackingTable {
-        len: basis.len(),
-        basis,
-        per_second: 2.0 / dt,
-    }
-}
-
-impl TrackingTable {
-    /// The reference from `xi0` to `xi_f` with parameters `p` at entry `j`, if the table
-    /// has it.
-    #[inline]
-    fn value(
-        &self,
-        family: &dyn TrajectoryFamily,
-        tau_c: f64,
-        j: usize,
-        (xi0, xi_f, p): (&Vec2, &Vec2, &[f64]),
-    ) -> Option<RefPoint> {
-        if j >= self.len {
-            return None;
-        }
-        #[cfg(feature = "std")]
-        {
-            let _ = (family, tau_c);
-            self.basis.get(j).map(|b| b.value(xi0, xi_f, p))
-        }
-        #[cfg(not(feature = "std"))]
-        {
-            family
-                .basis(tau_c, j as f64 * 0.5 * self.dt)
-                .map(|b| b.value(xi0, xi_f, p))
-        }
-    }
 }
 
 /// Most entries of the tabulated family basis (4097: 2048 prediction steps).
@@ -408,7 +295,6 @@ impl<M: Model> Nmpc<M> {
             grid: tabulate(family.as_ref(), &config),
             #[cfg(not(feature = "std"))]
             grid_len: grid_len(family.as_ref(), &config),
-            track: tracking_table(family.as_ref(), &config),
             linear: Vec::new(),
             anchors: vec![None; config.targets.len()],
             model,
@@ -419,6 +305,7 @@ impl<M: Model> Nmpc<M> {
                 xi0: Vec2::zeros(),
                 xi_f: Vec2::zeros(),
                 p: [0.0; MAX_PARAMS],
+                polynomial: None,
             },
             decisions: 0,
         }
@@ -541,11 +428,16 @@ impl<M: Model> Nmpc<M> {
             });
         }
         let xi0 = xi(x);
+        let xi_f = self.end_of_interval(&xi0, &target);
+        let np = self.family.n_params();
         self.plan = Plan {
             t0: t,
             xi0,
-            xi_f: self.end_of_interval(&xi0, &target),
+            xi_f,
             p: report.p,
+            polynomial: self
+                .family
+                .polynomial(&xi0, &xi_f, &report.p[..np], self.config.tau_c),
         };
         self.decisions += 1;
         report
@@ -553,21 +445,11 @@ impl<M: Model> Nmpc<M> {
 
     /// The reference in force at time `t` (held at its end past `t_k + tau_c`).
     pub fn reference(&self, t: f64) -> RefPoint {
-        let np = self.family.n_params();
         let tau = (t - self.plan.t0).clamp(0.0, self.config.tau_c);
-        // On the plant's half-step grid (every call of a simulation) from the table.
-        let at = tau * self.track.per_second;
-        // The nearest half step (`tau >= 0`; a cast, not `round`, which is a libm call).
-        let j = (at + 0.5) as usize;
-        if (at - j as f64).abs() <= 1e-6 {
-            let plan = (&self.plan.xi0, &self.plan.xi_f, &self.plan.p[..np]);
-            if let Some(r) = self
-                .track
-                .value(self.family.as_ref(), self.config.tau_c, j, plan)
-            {
-                return r;
-            }
+        if let Some(poly) = &self.plan.polynomial {
+            return poly.at(tau);
         }
+        let np = self.family.n_params();
         self.family.eval(
             &self.plan.xi0,
             &self.plan.xi_f,
@@ -737,7 +619,6 @@ impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
         {
             self.grid_len = grid_len(family.as_ref(), &config);
         }
-        self.track = tracking_table(family.as_ref(), &config);
         // Past decisions describe the old settings' section map: forget them.
         self.anchors = vec![None; config.targets.len()];
         self.config = config;
@@ -764,36 +645,5 @@ impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
         grid.extend(taus.filter_map(|tau| self.family.basis(self.config.tau_c, tau)));
         self.grid = grid;
         self.grid.len() == self.grid_len
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::{tracking_table, NmpcConfig, MAX_TRACK};
-    use crate::family::HermiteBump;
-
-    #[test]
-    fn a_tracking_table_is_built_only_for_a_whole_number_of_steps_within_its_size() {
-        let fam = HermiteBump::new(2).unwrap();
-        let len = |tau_c: f64, dt: f64| {
-            let config = NmpcConfig {
-                tau_c,
-                dt,
-                ..NmpcConfig::default()
-            };
-            tracking_table(&fam, &config).len
-        };
-        assert_eq!(len(0.5, 0.001), 1001);
-        assert_eq!(
-            len(0.5, 0.0003),
-            0,
-            "0.5 s is not a whole number of 0.3 ms steps"
-        );
-        assert_eq!(len(4.096, 0.001), MAX_TRACK);
-        assert_eq!(len(4.097, 0.001), 0, "past the size");
-        // Degenerate steps give no table (and no overflow).
-        for dt in [0.0, f64::NAN, 1e-300, 1.0] {
-            assert_eq!(len(0.5, dt), 0, "dt = {dt}");
-        }
     }
 }

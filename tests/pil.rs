@@ -119,6 +119,16 @@ fn for_each_preset(board: &str, names: &[&str]) -> Vec<(Vec<u8>, u64)> {
             share(step, dt)
         );
         assert!(err.contains(&line), "{name}: {line:?} not in {err}");
+        // The slowest step less its decision: the tracking's worst case (a converged state
+        // is cheaper: libm's sine returns tiny angles as they are), below the step that
+        // decides.
+        let besides = n("instructions_per_step", "max_besides_decision");
+        assert!(step <= besides && besides <= step_max, "{name}: {mcu}");
+        let line = format!(
+            "the most a plant step took besides its decision: {besides} instructions, {:.1} % of dt",
+            share(besides, dt)
+        );
+        assert!(err.contains(&line), "{name}: {line:?} not in {err}");
         let decisions = s["decisions"].as_u64().unwrap();
         if decisions > 0 {
             let dec = n("instructions_per_decision", "median");

@@ -151,6 +151,7 @@ pub fn run(args: PilArgs) -> Result<()> {
     let mut failure = None;
     // The medians and maxima, for the summary and the terminal.
     let mut counts = ((0, 0), (0, 0));
+    let mut besides = 0;
     let summary = simulate_files_custom(
         &mut set,
         "",
@@ -167,10 +168,15 @@ pub fn run(args: PilArgs) -> Result<()> {
                 None => Some(board.finish()?),
             };
             counts = (median_max(&record.steps), median_max(&record.decisions));
+            besides = median_max(&record.besides_decisions).1;
             let ((step_med, step_max), (dec_med, dec_max)) = counts;
             let mut mcu = json!({
                 "board": name,
-                "instructions_per_step": {"median": step_med, "max": step_max},
+                "instructions_per_step": {
+                    "median": step_med,
+                    "max": step_max,
+                    "max_besides_decision": besides,
+                },
                 "instructions_per_decision": {"median": dec_med, "max": dec_max},
                 "reference_hz": REFERENCE_HZ,
             });
@@ -210,6 +216,10 @@ pub fn run(args: PilArgs) -> Result<()> {
         "  per plant step: {step_med} instructions (median), {:.1} % of dt = {dt} s at {} MHz, one cycle per instruction",
         share_percent(step_med, dt),
         REFERENCE_HZ / 1e6
+    );
+    eprintln!(
+        "  the most a plant step took besides its decision: {besides} instructions, {:.1} % of dt",
+        share_percent(besides, dt)
     );
     if summary.decisions > 0 {
         eprintln!(

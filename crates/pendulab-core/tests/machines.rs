@@ -343,7 +343,16 @@ proptest! {
 
     #[test]
     fn pfl_jacobians_match_central_differences((m, x) in any_machine().prop_flat_map(|m| (Just(m), any_state_of(m))), v in -20.0..20.0f64) {
-        let model = nominal(m.id);
+        // With friction on every joint (most machines' nominal has none), so that a rate
+        // the equations use has a derivative to find (a machine's `UNUSED` claims skip
+        // lanes: a wrong one shows here as a zero column).
+        let mut values = m.default_plant()[..m.params.len()].to_vec();
+        for (value, param) in values.iter_mut().zip(m.params) {
+            if param.name.starts_with("friction") {
+                *value += 0.1;
+            }
+        }
+        let model = m.model(&values);
         let j = model.pfl_jacobian(&x, v);
         let p = model.pfl(&x, v);
         prop_assert!((j.u - p.u).abs() <= 1e-9 * (1.0 + p.u.abs()));

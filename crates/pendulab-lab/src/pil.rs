@@ -393,6 +393,8 @@ pub struct Memory {
 pub struct Record {
     /// Instructions of each plant step's controller work.
     pub steps: Vec<u64>,
+    /// The same less the step's decision, if it took one (its estimate and input alone).
+    pub besides_decisions: Vec<u64>,
     /// Instructions of each decision.
     pub decisions: Vec<u64>,
     /// Why the link failed, if it did.
@@ -412,6 +414,9 @@ impl RemoteControl for BoardControl {
         match board.step(reading) {
             Ok((mut act, instructions, decision)) => {
                 record.steps.push(instructions);
+                record
+                    .besides_decisions
+                    .push(instructions.saturating_sub(decision));
                 if let Some(d) = act.decision.as_mut() {
                     record.decisions.push(decision);
                     // The decision's time on a 168 MHz core at one cycle per instruction.

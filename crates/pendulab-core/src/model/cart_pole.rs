@@ -3,7 +3,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, UnderactuatedSystem, MAX_DOF};
+use super::{Equations, UnderactuatedSystem, Unused, MAX_DOF};
 use crate::real::Real;
 
 /// Parameters of the cart-pole.
@@ -39,6 +39,12 @@ impl CartPole {
 
 impl UnderactuatedSystem for CartPole {
     const DOF: usize = 2;
+    // The track is level: the cart's position does not appear (its speed does, through
+    // friction_x).
+    const UNUSED: Unused = Unused {
+        q_a: true,
+        q_a_rate: false,
+    };
 
     fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
         let p = self;

@@ -4,7 +4,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, UnderactuatedSystem, MAX_DOF};
+use super::{Equations, UnderactuatedSystem, Unused, MAX_DOF};
 use crate::real::Real;
 
 /// The double cart-pole: its lengths, gravity and the parameter products of its equations,
@@ -46,6 +46,12 @@ impl DoubleCartPole {
 
 impl UnderactuatedSystem for DoubleCartPole {
     const DOF: usize = 3;
+    // The track is level and frictionless: neither the cart's position nor its speed
+    // appears.
+    const UNUSED: Unused = Unused {
+        q_a: true,
+        q_a_rate: true,
+    };
 
     fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
         let [d1, d2, d3, d4, d5, d6] = self.d;

@@ -3,7 +3,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, UnderactuatedSystem, MAX_DOF};
+use super::{Equations, UnderactuatedSystem, Unused, MAX_DOF};
 use crate::real::Real;
 
 /// Parameters of the Furuta pendulum, built by [`Furuta::from_values`] and read-only after
@@ -70,6 +70,11 @@ impl Furuta {
 
 impl UnderactuatedSystem for Furuta {
     const DOF: usize = 2;
+    // The arm turns about a vertical axis: its angle does not appear (its speed does).
+    const UNUSED: Unused = Unused {
+        q_a: true,
+        q_a_rate: false,
+    };
 
     fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
         let (a0, ja, k, mgl) = self.constants();

@@ -205,6 +205,16 @@ fn small_sin_cos(d: f64) -> (f64, f64) {
     (s, c)
 }
 
+/// Which of the actuated coordinate and its rate a machine's `M(q)` and `h(q, q')` do
+/// not depend on ([`UnderactuatedSystem::UNUSED`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Unused {
+    /// `q_a` (a cart's position on a level track, a wheel's or a Furuta arm's angle).
+    pub q_a: bool,
+    /// `q_a'` (no friction on it and no Coriolis term of it).
+    pub q_a_rate: bool,
+}
+
 /// The equations of one machine: the part a machine file writes.
 pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
     /// Degrees of freedom (2 or 3).
@@ -212,6 +222,15 @@ pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
 
     /// `M(q)` and `h(q, q')`, in order `(q_a, q_na)`.
     fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T>;
+
+    /// Which of `q_a` and `q_a'` the equations leave out: their dual-number Jacobians
+    /// seed no lane for those (a third fewer lanes on the double cart-pole), whose
+    /// columns are zero. A wrong claim gives a zero column where the derivative is not,
+    /// which `tests/machines.rs`'s comparison with central differences finds.
+    const UNUSED: Unused = Unused {
+        q_a: false,
+        q_a_rate: false,
+    };
 
     /// Potential energy `V(q)`.
     fn potential(&self, q: &[f64; MAX_DOF]) -> f64;
@@ -355,10 +374,51 @@ pub fn generic_pfl<S: UnderactuatedSystem>(s: &S, x: &State, v: f64) -> Pfl {
 /// The PFL and the exact Jacobian of `Z` by dual numbers (the default of
 /// [`UnderactuatedSystem::linearise_with_jacobian`]).
 pub fn generic_pfl_jacobian<S: UnderactuatedSystem>(s: &S, x: &State, v: f64) -> PflJacobian {
-    if S::DOF == 2 {
-        pfl_jacobian_lanes::<S, 4>(s, x, v)
+    // One lane per coordinate and rate the equations use (a constant per machine: one
+    // arm survives).
+    match 2 * S::DOF - S::UNUSED.q_a as usize - S::UNUSED.q_a_rate as usize {
+        2 => pfl_jacobian_lanes::<S, 2>(s, x, v),
+        3 => pfl_jacobian_lanes::<S, 3>(s, x, v),
+        4 => pfl_jacobian_lanes::<S, 4>(s, x, v),
+        5 => pfl_jacobian_lanes::<S, 5>(s, x, v),
+        _ => pfl_jacobian_lanes::<S, 6>(s, x, v),
+    }
+}
+
+/// The state entry of the dual numbers' lane `lane` when the lanes are the coordinates
+/// then the rates the equations use (`n` degrees of freedom).
+#[inline(always)]
+const fn lane_column(lane: usize, n: usize, unused: Unused) -> usize {
+    let coords = n - unused.q_a as usize;
+    if lane < coords {
+        2 * (lane + unused.q_a as usize)
     } else {
-        pfl_jacobian_lanes::<S, 6>(s, x, v)
+        2 * (lane - coords + unused.q_a_rate as usize) + 1
+    }
+}
+
+/// The lane that `split`'s entry `i` (coordinates `0..n`, then rates) is seeded in, if any.
+#[inline(always)]
+const fn entry_lane(i: usize, n: usize, unused: Unused) -> Option<usize> {
+    let coords = n - unused.q_a as usize;
+    if i < n {
+        if unused.q_a {
+            if i == 0 {
+                None
+            } else {
+                Some(i - 1)
+            }
+        } else {
+            Some(i)
+        }
+    } else if unused.q_a_rate {
+        if i == n {
+            None
+        } else {
+            Some(coords + i - n - 1)
+        }
+    } else {
+        Some(coords + i - n)
     }
 }
 
@@ -369,7 +429,10 @@ fn pfl_jacobian_lanes<S: UnderactuatedSystem, const K: usize>(
 ) -> PflJacobian {
     let n = S::DOF;
     let nu = n - 1;
-    let [q, qd] = split::<Dual<K>>(x, n, Dual::seed);
+    let [q, qd] = split::<Dual<K>>(x, n, |v, i| match entry_lane(i, n, S::UNUSED) {
+        Some(lane) => Dual::seed(v, lane),
+        None => Dual::cst(v),
+    });
     let e = s.equations(&q, &qd);
     let m = e.m.map(|row| row.map(|d| d.re));
     let h = e.h.map(|d| d.re);
@@ -383,7 +446,8 @@ fn pfl_jacobian_lanes<S: UnderactuatedSystem, const K: usize>(
     }
     out.u = u;
     // d(M_ua v + M_uu Z + h_u)/d lane = 0 gives M_uu dZ = -(dM_ua v + dM_uu Z + dh_u).
-    for lane in 0..2 * n {
+    // The columns of the unused entries stay zero.
+    for lane in 0..K {
         let mut r = [0.0; MAX_DOF];
         for i in 0..nu {
             let row = &e.m[i + 1];
@@ -394,11 +458,7 @@ fn pfl_jacobian_lanes<S: UnderactuatedSystem, const K: usize>(
             r[i] = acc;
         }
         let dz = solve_small(&muu, &r, nu);
-        let col = if lane < n {
-            2 * lane
-        } else {
-            2 * (lane - n) + 1
-        };
+        let col = lane_column(lane, n, S::UNUSED);
         for i in 0..nu {
             out.dz_dx[i][col] = -dz[i];
         }
@@ -414,12 +474,8 @@ fn pfl_jacobian_lanes<S: UnderactuatedSystem, const K: usize>(
         out.du_dv += m[0][i + 1] * out.dz_dv[i];
     }
     // Psi = M_aa v + M_au Z + h_a, differentiated along each lane.
-    for lane in 0..2 * n {
-        let col = if lane < n {
-            2 * lane
-        } else {
-            2 * (lane - n) + 1
-        };
+    for lane in 0..K {
+        let col = lane_column(lane, n, S::UNUSED);
         let row = &e.m[0];
         let mut acc = row[0].du[lane] * v + e.h[0].du[lane];
         for i in 0..nu {

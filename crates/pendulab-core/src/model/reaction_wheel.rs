@@ -4,7 +4,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, UnderactuatedSystem, MAX_DOF};
+use super::{Equations, UnderactuatedSystem, Unused, MAX_DOF};
 use crate::real::Real;
 
 /// Parameters of the reaction-wheel pendulum.
@@ -54,6 +54,12 @@ impl ReactionWheel {
 
 impl UnderactuatedSystem for ReactionWheel {
     const DOF: usize = 2;
+    // The wheel is balanced: its angle does not appear (its speed does, through
+    // friction_wheel).
+    const UNUSED: Unused = Unused {
+        q_a: true,
+        q_a_rate: false,
+    };
 
     fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
         let j0 = self.jb + self.mw * self.l * self.l;

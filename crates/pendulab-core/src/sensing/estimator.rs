@@ -86,6 +86,9 @@ struct Linear {
 struct Filter {
     model: Box<dyn Model>,
     linear: Option<Linear>,
+    /// The state's entries, `2 dof`: the matrices' leading `n x n` block is all the
+    /// filter reads and writes (the rest stays zero).
+    n: usize,
     dt: f64,
     /// Estimate at the instant of the last sample used.
     x: State,
@@ -100,43 +103,118 @@ struct Filter {
 impl Filter {
     fn propagate(&self, x: &State, u: f64) -> State {
         match &self.linear {
-            Some(l) => l.x_f + l.ad * (x - l.x_f) + l.bd * (u - l.u_f),
+            Some(l) => {
+                let n = self.n;
+                let dx: [f64; STATE_LEN] =
+                    core::array::from_fn(|j| if j < n { x[j] - l.x_f[j] } else { 0.0 });
+                let du = u - l.u_f;
+                let mut out = l.x_f;
+                for i in 0..n {
+                    let mut acc = 0.0;
+                    for j in 0..n {
+                        acc += l.ad[(i, j)] * dx[j];
+                    }
+                    out[i] = (out[i] + acc) + l.bd[i] * du;
+                }
+                out
+            }
             None => self.model.step(x, u, &Vec3::zeros(), self.dt),
         }
     }
 
     fn predict(&mut self, u: f64) {
+        let n = self.n;
         let f = match &self.linear {
             Some(l) => l.ad,
             None => step_jacobian(self.model.as_ref(), &self.x, u, self.dt),
         };
         self.x = self.propagate(&self.x, u);
-        let mut p = f * self.p * f.transpose();
-        for i in 0..STATE_LEN {
-            p[(i, i)] += self.qd[i];
+        // F P F^T is symmetric: its upper triangle from (F P) F^T, mirrored.
+        let fp = mul_block(&f, &self.p, n);
+        for i in 0..n {
+            for j in i..n {
+                let mut acc = 0.0;
+                for k in 0..n {
+                    acc += fp[(i, k)] * f[(j, k)];
+                }
+                self.p[(i, j)] = acc;
+                self.p[(j, i)] = acc;
+            }
+            self.p[(i, i)] += self.qd[i];
         }
-        self.p = p;
     }
 
     fn update(&mut self, z: &State) {
-        for i in 0..STATE_LEN {
+        let n = self.n;
+        for i in 0..n {
             let r = self.r[i];
             if r == 0.0 {
                 continue;
             }
             let s = self.p[(i, i)] + r;
-            let k = self.p.column(i) / s;
-            let y = z[i] - self.x[i];
-            self.x += k * y;
-            // Joseph form: stays symmetric positive semi-definite whatever the gain.
-            let mut a = StateMatrix::identity();
-            for row in 0..STATE_LEN {
-                a[(row, i)] -= k[row];
+            let mut k = State::zeros();
+            for row in 0..n {
+                k[row] = self.p[(row, i)] / s;
             }
-            self.p = a * self.p * a.transpose() + (k * k.transpose()) * r;
+            let y = z[i] - self.x[i];
+            for row in 0..n {
+                self.x[row] += k[row] * y;
+            }
+            // Joseph form, (I - k e_i^T) P (I - k e_i^T)^T + r k k^T: stays symmetric
+            // positive semi-definite whatever the gain. Its factors differ from the
+            // identity in one column, so each product is a rank-one change (n^2, not
+            // n^3): first rows, A P = P - k P_i., then columns,
+            // (A P) A^T + r k k^T = A P + (r k - (A P)_.i) k^T, whose upper triangle is
+            // mirrored (the result is symmetric).
+            let pi: [f64; STATE_LEN] = core::array::from_fn(|c| self.p[(i, c)]);
+            // Only the entries read below: the upper triangle and column i.
+            let mut ap = self.p;
+            for row in 0..n {
+                for c in row..n {
+                    ap[(row, c)] -= k[row] * pi[c];
+                }
+                if row > i {
+                    ap[(row, i)] -= k[row] * pi[i];
+                }
+            }
+            let w: [f64; STATE_LEN] = core::array::from_fn(|row| r * k[row] - ap[(row, i)]);
+            for row in 0..n {
+                for c in row..n {
+                    let v = ap[(row, c)] + w[row] * k[c];
+                    self.p[(row, c)] = v;
+                    self.p[(c, row)] = v;
+                }
+            }
         }
-        self.p = (self.p + self.p.transpose()) * 0.5;
     }
+}
+
+/// `a b` on the leading `n x n` block, the rest zero: a 2-DOF machine's filter works on
+/// 4 x 4 of its 6 x 6 storage, 64 products where the whole would take 216.
+fn mul_block(a: &StateMatrix, b: &StateMatrix, n: usize) -> StateMatrix {
+    let mut c = StateMatrix::zeros();
+    for j in 0..n {
+        for i in 0..n {
+            let mut acc = 0.0;
+            for k in 0..n {
+                acc += a[(i, k)] * b[(k, j)];
+            }
+            c[(i, j)] = acc;
+        }
+    }
+    c
+}
+
+/// `I + a s` on the leading `n x n` block (the rest zero).
+fn eye_plus(a: &StateMatrix, s: f64, n: usize) -> StateMatrix {
+    let mut c = StateMatrix::zeros();
+    for j in 0..n {
+        for i in 0..n {
+            c[(i, j)] = a[(i, j)] * s;
+        }
+        c[(j, j)] += 1.0;
+    }
+    c
 }
 
 /// The `difference` estimator's memory.
@@ -271,9 +349,16 @@ impl Estimator {
         let inner = Inner::Filter(Box::new(Filter {
             model,
             linear,
+            n,
             dt,
             x: prior.mean,
-            p: StateMatrix::from_diagonal(&State::from(prior.variance)),
+            p: StateMatrix::from_fn(|i, j| {
+                if i == j && i < n {
+                    prior.variance[i]
+                } else {
+                    0.0
+                }
+            }),
             instant: 0,
             qd,
             r,
@@ -400,23 +485,31 @@ fn input_at(inputs: &VecDeque<f64>, i: u64, k: u64) -> f64 {
 
 /// The exact Jacobian of one RK4 step of `model` at `(x, u)`: the stages' Jacobians
 /// chained, each stage's `A` exact (dual numbers).
+///
+/// On the leading `2 dof` block: past it the matrix is zero.
 pub fn step_jacobian(model: &dyn Model, x: &State, u: f64, dt: f64) -> StateMatrix {
+    let n = 2 * model.dof();
     let ext = Vec3::zeros();
-    let eye = StateMatrix::identity();
     let (a1, _) = model.linearisation_exact(x, u);
     let k1 = model.derivative(x, u, &ext);
     let x2 = x + k1 * (0.5 * dt);
     let (a2, _) = model.linearisation_exact(&x2, u);
-    let j2 = a2 * (eye + a1 * (0.5 * dt));
+    let j2 = mul_block(&a2, &eye_plus(&a1, 0.5 * dt, n), n);
     let k2 = model.derivative(&x2, u, &ext);
     let x3 = x + k2 * (0.5 * dt);
     let (a3, _) = model.linearisation_exact(&x3, u);
-    let j3 = a3 * (eye + j2 * (0.5 * dt));
+    let j3 = mul_block(&a3, &eye_plus(&j2, 0.5 * dt, n), n);
     let k3 = model.derivative(&x3, u, &ext);
     let x4 = x + k3 * dt;
     let (a4, _) = model.linearisation_exact(&x4, u);
-    let j4 = a4 * (eye + j3 * dt);
-    eye + (a1 + j2 * 2.0 + j3 * 2.0 + j4) * (dt / 6.0)
+    let j4 = mul_block(&a4, &eye_plus(&j3, dt, n), n);
+    let mut sum = StateMatrix::zeros();
+    for j in 0..n {
+        for i in 0..n {
+            sum[(i, j)] = a1[(i, j)] + j2[(i, j)] * 2.0 + j3[(i, j)] * 2.0 + j4[(i, j)];
+        }
+    }
+    eye_plus(&sum, dt / 6.0, n)
 }
 
 /// `Ad = exp(A dt)` and `Bd = (integral_0^dt exp(A s) ds) B`: Taylor series on a step

@@ -838,3 +838,33 @@ pub fn linearisation_at(
     let b = (model.derivative(x, u + h, &ext) - model.derivative(x, u - h, &ext)) / (2.0 * h);
     (a, b)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{entry_lane, lane_column, Unused};
+
+    #[test]
+    fn the_lanes_are_the_used_entries_in_order_and_name_their_columns() {
+        for n in [2, 3] {
+            for (q_a, q_a_rate) in [(false, false), (true, false), (false, true), (true, true)] {
+                let unused = Unused { q_a, q_a_rate };
+                // split's entries: coordinates 0..n (state column 2j), then rates (2j + 1).
+                let column = |i: usize| if i < n { 2 * i } else { 2 * (i - n) + 1 };
+                let mut lanes = 0;
+                for i in 0..2 * n {
+                    let skipped = (i == 0 && q_a) || (i == n && q_a_rate);
+                    match entry_lane(i, n, unused) {
+                        None => assert!(skipped, "n {n}, {unused:?}: entry {i}"),
+                        Some(lane) => {
+                            assert!(!skipped, "n {n}, {unused:?}: entry {i}");
+                            assert_eq!(lane, lanes, "n {n}, {unused:?}: lanes in entry order");
+                            assert_eq!(lane_column(lane, n, unused), column(i));
+                            lanes += 1;
+                        }
+                    }
+                }
+                assert_eq!(lanes, 2 * n - q_a as usize - q_a_rate as usize);
+            }
+        }
+    }
+}

@@ -472,6 +472,45 @@ fn impulse_disturbances_are_rejected() {
 }
 
 #[test]
+fn a_live_change_of_tau_c_leaves_the_reference_in_force_its_own_end() {
+    // The GUI replaces the settings between decisions: until the next one, the plan in
+    // force is the old interval's, held at its end past it (not its polynomial carried
+    // on past x = 1, nor the same plan stretched over the new tau_c).
+    use pendulab_core::control::NmpcControl;
+    let mut ctl = nmpc(2, 40);
+    let (t0, tau_c) = (1.0, ctl.config.tau_c);
+    let x = state(&[0.02, -0.1, 0.05, 0.3]);
+    ctl.decide(&x, t0);
+    let end = ctl.reference(t0 + tau_c);
+    let config = NmpcConfig {
+        tau_c: 2.0 * tau_c,
+        ..ctl.config.clone()
+    };
+    NmpcControl::replace(
+        &mut ctl,
+        None,
+        config,
+        Box::new(HermiteBump::new(2).unwrap()),
+    );
+    for tau in [0.5 * tau_c, tau_c] {
+        let mut fresh = nmpc(2, 40);
+        fresh.decide(&x, t0);
+        assert_eq!(
+            ctl.reference(t0 + tau),
+            fresh.reference(t0 + tau),
+            "tau {tau}"
+        );
+    }
+    for tau in [1.2 * tau_c, 1.9 * tau_c] {
+        assert_eq!(
+            ctl.reference(t0 + tau),
+            end,
+            "held at the old end at tau {tau}"
+        );
+    }
+}
+
+#[test]
 fn the_tracked_reference_is_the_familys_on_and_off_the_plant_grid() {
     // The tracking law reads the interval's polynomial in x = 2 tau / tau_c - 1 at any
     // time, on the plant's half-step grid or not, and holds its end past tau_c: it is

@@ -178,6 +178,9 @@ struct Plan {
     xi0: Vec2,
     xi_f: Vec2,
     p: [f64; MAX_PARAMS],
+    /// The interval's length when it was decided (settings changed live apply from the
+    /// next decision: the reference in force keeps its own end).
+    tau_c: f64,
     /// The reference over the interval, if the family is a polynomial (the tracking law
     /// reads it on every plant step; else it evaluates the family).
     polynomial: Option<Polynomial>,
@@ -291,6 +294,7 @@ impl<M: Model> Nmpc<M> {
 
     /// The controller before its linearisation is known.
     fn unlinearised(model: M, family: Box<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
+        let tau_c = config.tau_c;
         Self {
             grid: tabulate(family.as_ref(), &config),
             #[cfg(not(feature = "std"))]
@@ -305,6 +309,7 @@ impl<M: Model> Nmpc<M> {
                 xi0: Vec2::zeros(),
                 xi_f: Vec2::zeros(),
                 p: [0.0; MAX_PARAMS],
+                tau_c,
                 polynomial: None,
             },
             decisions: 0,
@@ -435,6 +440,7 @@ impl<M: Model> Nmpc<M> {
             xi0,
             xi_f,
             p: report.p,
+            tau_c: self.config.tau_c,
             polynomial: self
                 .family
                 .polynomial(&xi0, &xi_f, &report.p[..np], self.config.tau_c),
@@ -445,7 +451,7 @@ impl<M: Model> Nmpc<M> {
 
     /// The reference in force at time `t` (held at its end past `t_k + tau_c`).
     pub fn reference(&self, t: f64) -> RefPoint {
-        let tau = (t - self.plan.t0).clamp(0.0, self.config.tau_c);
+        let tau = (t - self.plan.t0).clamp(0.0, self.plan.tau_c);
         if let Some(poly) = &self.plan.polynomial {
             return poly.at(tau);
         }
@@ -454,7 +460,7 @@ impl<M: Model> Nmpc<M> {
             &self.plan.xi0,
             &self.plan.xi_f,
             &self.plan.p[..np],
-            self.config.tau_c,
+            self.plan.tau_c,
             tau,
         )
     }

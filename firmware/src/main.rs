@@ -75,9 +75,10 @@ impl Clock {
 
 /// The arena's size: a target's section-map linearisation takes 10.8 KB and the
 /// prediction's table of the family's basis 15.5 KB, so one target keeps its table
-/// (28,956 bytes at most, with an estimator) and the limit cycle's two (25,900) compute
-/// it instead. The other 32 KiB of RAM hold the stack (28 KiB: the double cart-pole's
-/// reaches 24,100 bytes) and the rest of the static data.
+/// (with an estimator, up to 29 KB of the 32) and the limit cycle's two compute it
+/// instead; the README's table gives each preset's figure. The other 32 KiB of RAM hold
+/// the stack (28 KiB; the double cart-pole's, the deepest, stays under 22 KB) and the
+/// rest of the static data.
 const ARENA_BYTES: usize = 32 * 1024;
 
 /// Blocks given back that were not the last one, kept for reuse (best fit, whole).

@@ -400,25 +400,16 @@ const fn lane_column(lane: usize, n: usize, unused: Unused) -> usize {
 /// The lane that `split`'s entry `i` (coordinates `0..n`, then rates) is seeded in, if any.
 #[inline(always)]
 const fn entry_lane(i: usize, n: usize, unused: Unused) -> Option<usize> {
-    let coords = n - unused.q_a as usize;
-    if i < n {
-        if unused.q_a {
-            if i == 0 {
-                None
-            } else {
-                Some(i - 1)
-            }
-        } else {
-            Some(i)
-        }
-    } else if unused.q_a_rate {
-        if i == n {
-            None
-        } else {
-            Some(coords + i - n - 1)
-        }
+    // Coordinate or rate `j`; the lanes of the coordinates the equations use come first.
+    let (j, skip, before) = if i < n {
+        (i, unused.q_a, 0)
     } else {
-        Some(coords + i - n)
+        (i - n, unused.q_a_rate, n - unused.q_a as usize)
+    };
+    if skip && j == 0 {
+        None
+    } else {
+        Some(before + j - skip as usize)
     }
 }
 

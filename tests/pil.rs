@@ -325,6 +325,18 @@ fn qemus_with(needle: &str) -> Vec<i32> {
     v
 }
 
+/// The QEMU a run with `needle` in its folder's name started, once it has (30 s at most).
+fn started_qemu(needle: &str) -> i32 {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        if let Some(&p) = qemus_with(needle).first() {
+            return p;
+        }
+        assert!(Instant::now() < deadline, "QEMU did not start");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 #[test]
 fn a_stopped_qemu_ends_the_run_within_the_wait_and_is_stopped() {
     let elf = firmware("mps2-an386");
@@ -348,14 +360,7 @@ fn a_stopped_qemu_ends_the_run_within_the_wait_and_is_stopped() {
         .unwrap();
     let needle = format!("pendulab-pil-{}-", child.id());
     // Wait for its QEMU, let it run a moment, then freeze it.
-    let deadline = Instant::now() + Duration::from_secs(30);
-    let pid = loop {
-        if let Some(&p) = qemus_with(&needle).first() {
-            break p;
-        }
-        assert!(Instant::now() < deadline, "QEMU did not start");
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let pid = started_qemu(&needle);
     std::thread::sleep(Duration::from_millis(1500));
     // SAFETY: a signal to a process this test's child started.
     unsafe { libc::kill(pid, libc::SIGSTOP) };
@@ -397,11 +402,7 @@ fn an_interrupted_run_stops_its_qemu_and_leaves_nothing() {
             .spawn()
             .unwrap();
         let needle = format!("pendulab-pil-{}-", child.id());
-        let deadline = Instant::now() + Duration::from_secs(30);
-        while qemus_with(&needle).is_empty() {
-            assert!(Instant::now() < deadline, "QEMU did not start");
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        started_qemu(&needle);
         std::thread::sleep(Duration::from_millis(500));
         // SAFETY: a signal to this test's own child.
         unsafe { libc::kill(child.id() as libc::pid_t, signal) };

@@ -67,7 +67,7 @@ proptest! {
 
 proptest! {
     #[test]
-    fn the_tabulated_basis_gives_the_family_itself(
+    fn the_tabulated_basis_and_the_intervals_polynomial_give_the_family_itself(
         np in 1usize..=4,
         p in prop::array::uniform4(-1.0..1.0f64),
         s0 in -0.2..0.2f64, sd0 in -2.0..2.0f64,
@@ -91,27 +91,11 @@ proptest! {
             prop_assert!(close(d1[k].vel, d2[k].vel, scale));
             prop_assert!(close(d1[k].acc, d2[k].acc, scale));
         }
-    }
-}
-
-proptest! {
-    #[test]
-    fn the_intervals_polynomial_is_the_family_itself(
-        np in 1usize..=4,
-        p in prop::array::uniform4(-1.0..1.0f64),
-        s0 in -0.2..0.2f64, sd0 in -2.0..2.0f64,
-        sf in -0.2..0.2f64, sdf in -2.0..2.0f64,
-        tau_c in 0.05..3.0f64, o in 0.0..=1.0f64,
-    ) {
         // The tracking law's per-step polynomial in x = 2 o - 1 against the family's
         // own evaluation in o: coefficients derived by hand, checked here everywhere.
-        let fam = HermiteBump::new(np).unwrap();
-        let (xi0, xi_f) = (Vec2::new(s0, sd0), Vec2::new(sf, sdf));
         let poly = fam.polynomial(&xi0, &xi_f, &p[..np], tau_c).expect("hermite-bump is one");
-        let tau = o * tau_c;
-        let (a, b) = (fam.eval(&xi0, &xi_f, &p[..np], tau_c, tau), poly.at(tau));
-        let scale = (1.0 + sd0.abs() + sdf.abs() + 4.0 / tau_c) / (tau_c * tau_c);
-        for (a, b) in [(a.pos, b.pos), (a.vel, b.vel), (a.acc, b.acc)] {
+        let r3 = poly.at(tau);
+        for (a, b) in [(r1.pos, r3.pos), (r1.vel, r3.vel), (r1.acc, r3.acc)] {
             prop_assert!(close(a, b, 10.0 * scale), "{a} vs {b}");
         }
         // Past np the bumps' coefficients are not read: a longer p changes nothing.

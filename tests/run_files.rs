@@ -4,7 +4,10 @@
 //! --no-timing`, made with the binary of main before the redesign (by an independent
 //! implementation of the hash) and made again only where numbers were meant to change
 //! (issue 30: the swing-up's energy through `libm`; the tracking law's reference from the
-//! interval's polynomial, which moves every NMPC run in its last digits). A change of
+//! interval's polynomial, which moves every NMPC run in its last digits; every machine's
+//! sines and cosines carried along its integrations and to the state half a step ahead,
+//! `model::Trig`, which moves the six machines besides the ECP 505 by at most 4e-10 in
+//! their 3 s runs). A change of
 //! numbers fails here, naming the file.
 
 mod common;

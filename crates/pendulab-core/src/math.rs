@@ -11,6 +11,14 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     libm::sincos(x)
 }
 
+/// `|x| <= bound` for a `bound >= 0`, by the bits (false for a NaN): a float comparison is
+/// a library call on a board without a double-precision FPU, this is two integer ones.
+#[inline(always)]
+pub fn abs_le(x: f64, bound: f64) -> bool {
+    // Non-negative doubles order as their bit patterns do.
+    (x.to_bits() & !(1 << 63)) <= bound.to_bits()
+}
+
 /// `sin x`.
 #[inline]
 pub fn sin(x: f64) -> f64 {
@@ -143,6 +151,29 @@ impl F64Ext for f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        #[test]
+        fn abs_le_is_the_float_comparison(
+            x in proptest::prop_oneof![
+                proptest::num::f64::ANY,
+                proptest::strategy::Just(-0.0),
+                proptest::strategy::Just(f64::NAN),
+                proptest::strategy::Just(f64::NEG_INFINITY),
+                proptest::strategy::Just(0.03),
+                proptest::strategy::Just(-0.03),
+            ],
+            bound in proptest::prop_oneof![
+                0.0..1e3f64,
+                proptest::strategy::Just(0.0),
+                proptest::strategy::Just(0.03),
+                proptest::strategy::Just(f64::INFINITY),
+                proptest::strategy::Just(f64::MIN_POSITIVE / 4.0),
+            ],
+        ) {
+            proptest::prop_assert_eq!(abs_le(x, bound), x.abs() <= bound, "{} {}", x, bound);
+        }
+    }
 
     #[test]
     fn agree_with_the_platform_to_an_ulp_or_two() {

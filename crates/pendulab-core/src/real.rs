@@ -28,6 +28,13 @@ pub trait Real:
     fn re(self) -> f64;
     /// `(sin x, cos x)`.
     fn sin_cos(self) -> (Self, Self);
+    /// `(sin x, cos x)` given `(sin, cos)` of the value (the derivatives by the chain rule).
+    fn with_sin_cos(self, sin_cos: (f64, f64)) -> (Self, Self);
+    /// `(sin x, cos x)` of the machine's angle number `i`, taken from `trig`.
+    #[inline(always)]
+    fn sin_cos_of(self, i: usize, trig: &mut crate::model::Trig) -> (Self, Self) {
+        self.with_sin_cos(trig.sin_cos_outlined(i, self.re()))
+    }
     /// `sin x`.
     fn sin(self) -> Self {
         self.sin_cos().0
@@ -52,6 +59,10 @@ impl Real for f64 {
         // The same bits on every target (crate::math). An inlined polynomial was tried
         // and is slower where the result feeds a dependent chain (every RK4 stage).
         crate::math::sin_cos(self)
+    }
+    #[inline(always)]
+    fn with_sin_cos(self, sin_cos: (f64, f64)) -> (Self, Self) {
+        sin_cos
     }
 }
 
@@ -97,7 +108,10 @@ impl<const K: usize> Real for Dual<K> {
     }
     #[inline]
     fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = crate::math::sin_cos(self.re);
+        self.with_sin_cos(crate::math::sin_cos(self.re))
+    }
+    #[inline(always)]
+    fn with_sin_cos(self, (s, c): (f64, f64)) -> (Self, Self) {
         (self.map(s, c), self.map(c, -s))
     }
 }

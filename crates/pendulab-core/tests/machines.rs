@@ -6,7 +6,7 @@ use pendulab_core::integrate::rk4_step;
 use pendulab_core::machine::{by_id, MachineSpec, MACHINES};
 use pendulab_core::model::{
     generic_acceleration, generic_pfl_jacobian, linearisation, state, Ecp505, Ecp505Params, Model,
-    State, Vec3, STATE_LEN,
+    State, Trig, Vec3, STATE_LEN,
 };
 use proptest::prelude::*;
 
@@ -388,10 +388,10 @@ proptest! {
         let model = Ecp505::new(Ecp505Params { m1, lc, friction_theta: ft, friction_s: 0.2, ..Ecp505Params::NOMINAL });
         let ext = Vec3::new(0.1, -0.2, 0.0);
         let a = model.acceleration(&x, u, &ext);
-        let b = generic_acceleration(&model, &x, u, &ext);
+        let b = generic_acceleration(&model, &x, u, &ext, &mut Trig::exact());
         prop_assert!((a - b).norm() <= 1e-9 * (1.0 + a.norm()));
         let ja = model.pfl_jacobian(&x, v);
-        let jb = generic_pfl_jacobian(&model, &x, v);
+        let jb = generic_pfl_jacobian(&model, &x, v, &mut Trig::exact());
         prop_assert!((ja.z[0] - jb.z[0]).abs() <= 1e-9 * (1.0 + ja.z[0].abs()));
         prop_assert!((ja.u - jb.u).abs() <= 1e-9 * (1.0 + ja.u.abs()));
         for i in 0..4 {
@@ -440,9 +440,72 @@ fn the_trig_anchor_matches_sin_cos_to_an_ulp_along_a_chain_of_nodes() {
 }
 
 #[test]
+fn the_equations_along_an_integration_match_the_exact_ones_on_every_machine() {
+    // A prediction's nodes advance every angle's anchor and its stages are near them; the
+    // tracking input's half step ahead is near the measured state. Walk each machine's
+    // state through nodes and stages as an RK4 prediction of h = 12.5 ms does (offsets
+    // within the anchor's reach, a jump past it now and then), and compare the PFL and
+    // its Jacobian with the exact ones, entry by entry.
+    let close = |a: f64, b: f64, what: &str| {
+        assert!(
+            (a - b).abs() <= 1e-13 * (1.0 + b.abs()),
+            "{what}: {a} vs {b}"
+        );
+    };
+    for m in MACHINES {
+        let model = nominal(m.id);
+        let n = 2 * m.dof();
+        let mut trig = Trig::anchored();
+        let mut x = tilted(m);
+        // The first node's angles are computed exactly: the same bits.
+        let first = model.pfl_jacobian_along(&x, 0.3, true, &mut trig);
+        assert_eq!(first, model.pfl_jacobian(&x, 0.3), "{}", m.id);
+        for i in 0..400 {
+            let node = i % 4 == 0;
+            for k in 0..n {
+                let jump = if i % 61 == 0 { 0.2 } else { 0.0 };
+                x[k] += 0.004 * ((i * (k + 3)) as f64 * 0.37).sin() + jump;
+            }
+            let v = 0.5 * (i as f64 * 0.21).cos();
+            let (got, want) = (
+                model.pfl_jacobian_along(&x, v, node, &mut trig),
+                model.pfl_jacobian(&x, v),
+            );
+            let what = |s: &str| format!("{} {s} at {i}", m.id);
+            for c in 0..m.dof() - 1 {
+                close(got.z[c], want.z[c], &what("Z"));
+                close(got.dz_dv[c], want.dz_dv[c], &what("dZ/dv"));
+                for k in 0..n {
+                    close(
+                        got.dz_dx[c][k],
+                        want.dz_dx[c][k],
+                        &what(&format!("dZ/dx{k}")),
+                    );
+                }
+            }
+            if node {
+                close(got.u, want.u, &what("u"));
+                for k in 0..n {
+                    close(got.du_dx[k], want.du_dx[k], &what(&format!("du/dx{k}")));
+                }
+            }
+            let (p, e) = (model.pfl_at_stage(&x, v, node, &mut trig), model.pfl(&x, v));
+            close(p.u, e.u, &what("u at a stage"));
+            close(p.z[0], e.z[0], &what("Z at a stage"));
+        }
+        // Exact is exact: the same bits as the plain calls.
+        let mut exact = Trig::exact();
+        assert_eq!(
+            model.pfl_at_stage(&x, 0.1, false, &mut exact),
+            model.pfl(&x, 0.1)
+        );
+    }
+}
+
+#[test]
 fn a_plant_step_is_the_rk4_step_of_the_derivative_on_every_machine() {
-    // Model::step runs the stages statically (the ECP 505 with its sine and cosine
-    // carried from the first stage): the same step to rounding.
+    // Model::step runs the stages statically, the angles' sines and cosines carried from
+    // the first stage: the same step to rounding.
     for m in MACHINES {
         let model = nominal(m.id);
         let mut x = tilted(m);

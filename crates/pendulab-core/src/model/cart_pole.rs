@@ -3,7 +3,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, UnderactuatedSystem, Unused, MAX_DOF};
+use super::{Equations, Trig, UnderactuatedSystem, Unused, MAX_DOF};
 use crate::real::Real;
 
 /// Parameters of the cart-pole.
@@ -46,9 +46,14 @@ impl UnderactuatedSystem for CartPole {
         q_a_rate: false,
     };
 
-    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
+    fn equations<T: Real>(
+        &self,
+        q: &[T; MAX_DOF],
+        qd: &[T; MAX_DOF],
+        trig: &mut Trig,
+    ) -> Equations<T> {
         let p = self;
-        let (sn, cs) = q[1].sin_cos();
+        let (sn, cs) = q[1].sin_cos_of(0, trig);
         let mut e = Equations::zero();
         e.m[0][0] = T::cst(p.mc + p.mp);
         e.m[0][1] = cs * (p.mp * p.l);

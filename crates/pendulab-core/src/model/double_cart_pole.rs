@@ -4,7 +4,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, UnderactuatedSystem, Unused, MAX_DOF};
+use super::{Equations, Trig, UnderactuatedSystem, Unused, MAX_DOF};
 use crate::real::Real;
 
 /// The double cart-pole: its lengths, gravity and the parameter products of its equations,
@@ -53,12 +53,17 @@ impl UnderactuatedSystem for DoubleCartPole {
         q_a_rate: true,
     };
 
-    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
+    fn equations<T: Real>(
+        &self,
+        q: &[T; MAX_DOF],
+        qd: &[T; MAX_DOF],
+        trig: &mut Trig,
+    ) -> Equations<T> {
         let [d1, d2, d3, d4, d5, d6] = self.d;
         let g = self.g;
-        let (s1, c1) = q[1].sin_cos();
-        let (s2, c2) = q[2].sin_cos();
-        let (s12, c12) = (q[1] - q[2]).sin_cos();
+        let (s1, c1) = q[1].sin_cos_of(0, trig);
+        let (s2, c2) = q[2].sin_cos_of(1, trig);
+        let (s12, c12) = (q[1] - q[2]).sin_cos_of(2, trig);
         let (w1, w2) = (qd[1], qd[2]);
         let mut e = Equations::zero();
         e.m[0][0] = T::cst(d1);

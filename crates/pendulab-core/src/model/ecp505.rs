@@ -3,7 +3,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, Pfl, PflJacobian, State, TrigAnchor, UnderactuatedSystem, Vec3, MAX_DOF};
+use super::{Equations, Pfl, PflJacobian, State, Trig, UnderactuatedSystem, Vec3, MAX_DOF};
 use crate::real::Real;
 
 /// Physical parameters of the ECP 505 (see `shared/ecp505-model.md`, section 4).
@@ -137,11 +137,16 @@ impl Ecp505 {
 impl UnderactuatedSystem for Ecp505 {
     const DOF: usize = 2;
 
-    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
+    fn equations<T: Real>(
+        &self,
+        q: &[T; MAX_DOF],
+        qd: &[T; MAX_DOF],
+        trig: &mut Trig,
+    ) -> Equations<T> {
         let p = &self.params;
         let (s, th) = (q[0], q[1]);
         let (sd, td) = (qd[0], qd[1]);
-        let (sn, cs) = th.sin_cos();
+        let (sn, cs) = th.sin_cos_of(0, trig);
         let mut e = Equations::zero();
         e.m[0][0] = T::cst(p.m1);
         e.m[0][1] = T::cst(p.m1 * p.l0);
@@ -173,23 +178,19 @@ impl UnderactuatedSystem for Ecp505 {
         u: f64,
         ext: &Vec3,
         node: bool,
-        trig: &mut TrigAnchor,
+        trig: &mut Trig,
     ) -> Vec3 {
-        self.accelerations_sc(x, u, ext, trig.at_stage(x[2], node))
+        self.accelerations_sc(x, u, ext, trig.at_stage(node).sin_cos(0, x[2]))
     }
 
     #[inline]
     fn linearise(&self, x: &State, v: f64) -> Pfl {
-        let (p, k) = (&self.params, &self.k);
-        let (s, sd, th, td) = (x[0], x[1], x[2], x[3]);
-        let (sn, cs) = crate::math::sin_cos(th);
-        let num = k.ag * sn + k.m1g * s * cs
-            - 2.0 * p.m1 * s * sd * td
-            - p.friction_theta * td
-            - k.m1l0 * v;
-        let z = num / (k.j00 + p.m1 * s * s);
-        let u = p.m1 * v + k.m1l0 * z - p.m1 * s * td * td - k.m1g * sn + p.friction_s * sd;
-        Pfl { z: [z, 0.0], u }
+        self.linearise_sc(x, v, crate::math::sin_cos(x[2]))
+    }
+
+    #[inline(always)]
+    fn linearise_at_stage(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> Pfl {
+        self.linearise_sc(x, v, trig.at_stage(node).sin_cos(0, x[2]))
     }
 
     #[inline]
@@ -203,8 +204,8 @@ impl UnderactuatedSystem for Ecp505 {
     }
 
     #[inline(always)]
-    fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut TrigAnchor) -> PflJacobian {
-        let sc = trig.at_stage(x[2], node);
+    fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
+        let sc = trig.at_stage(node).sin_cos(0, x[2]);
         if node {
             self.full_jacobian(x, v, sc)
         } else {
@@ -214,6 +215,20 @@ impl UnderactuatedSystem for Ecp505 {
 }
 
 impl Ecp505 {
+    /// The PFL with `(sin, cos)` of `theta` given.
+    #[inline(always)]
+    fn linearise_sc(&self, x: &State, v: f64, (sn, cs): (f64, f64)) -> Pfl {
+        let (p, k) = (&self.params, &self.k);
+        let (s, sd, td) = (x[0], x[1], x[3]);
+        let num = k.ag * sn + k.m1g * s * cs
+            - 2.0 * p.m1 * s * sd * td
+            - p.friction_theta * td
+            - k.m1l0 * v;
+        let z = num / (k.j00 + p.m1 * s * s);
+        let u = p.m1 * v + k.m1l0 * z - p.m1 * s * td * td - k.m1g * sn + p.friction_s * sd;
+        Pfl { z: [z, 0.0], u }
+    }
+
     /// The accelerations with `(sin, cos)` of `theta` given.
     #[inline(always)]
     fn accelerations_sc(&self, x: &State, u: f64, ext: &Vec3, (sn, cs): (f64, f64)) -> Vec3 {

@@ -3,7 +3,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, UnderactuatedSystem, Unused, MAX_DOF};
+use super::{Equations, Trig, UnderactuatedSystem, Unused, MAX_DOF};
 use crate::real::Real;
 
 /// Parameters of the Furuta pendulum, built by [`Furuta::from_values`] and read-only after
@@ -76,9 +76,14 @@ impl UnderactuatedSystem for Furuta {
         q_a_rate: false,
     };
 
-    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
+    fn equations<T: Real>(
+        &self,
+        q: &[T; MAX_DOF],
+        qd: &[T; MAX_DOF],
+        trig: &mut Trig,
+    ) -> Equations<T> {
         let (a0, ja, k, mgl) = self.constants();
-        let (s, c) = q[1].sin_cos();
+        let (s, c) = q[1].sin_cos_of(0, trig);
         let (td, ad) = (qd[0], qd[1]);
         let mut e = Equations::zero();
         e.m[0][0] = s * s * ja + a0;

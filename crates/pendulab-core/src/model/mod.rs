@@ -30,6 +30,7 @@ macro_rules! parameter_getters {
 // model is its file, listed nowhere else).
 include!(concat!(env!("OUT_DIR"), "/models.rs"));
 
+use crate::math::abs_le;
 use crate::real::{Dual, Real};
 use nalgebra::{SMatrix, SVector};
 
@@ -142,11 +143,15 @@ impl TrigAnchor {
     /// Nodes advanced by the addition formula before an exact re-anchoring.
     pub const CHAIN: u32 = 8;
 
+    /// Angles of at most this take `sin_cos`, which returns `(angle, 1)` for them in a few
+    /// instructions (libm's threshold is `2^-27 sqrt 2`), cheaper than the series.
+    pub const EXACT_BELOW: f64 = 1e-8;
+
     /// `(sin, cos)` of `angle`, from the anchor when it is near.
     #[inline(always)]
     pub fn near(&self, angle: f64) -> (f64, f64) {
         let d = angle - self.angle;
-        if self.valid && d.abs() <= Self::REACH {
+        if self.valid && abs_le(d, Self::REACH) && !abs_le(angle, Self::EXACT_BELOW) {
             let (sd, cd) = small_sin_cos(d);
             (self.sin * cd + self.cos * sd, self.cos * cd - self.sin * sd)
         } else {
@@ -169,7 +174,7 @@ impl TrigAnchor {
     #[inline(always)]
     pub fn advance(&mut self, angle: f64) -> (f64, f64) {
         let d = angle - self.angle;
-        let (s, c) = if self.valid && self.chained < Self::CHAIN && d.abs() <= Self::REACH {
+        let (s, c) = if self.valid && self.chained < Self::CHAIN && abs_le(d, Self::REACH) {
             self.chained += 1;
             self.near(angle)
         } else {
@@ -193,7 +198,7 @@ impl TrigAnchor {
 #[inline(always)]
 fn small_sin_cos(d: f64) -> (f64, f64) {
     let d2 = d * d;
-    if d.abs() <= TrigAnchor::TINY {
+    if abs_le(d, TrigAnchor::TINY) {
         return (
             d - d * d2 * (1.0 / 6.0),
             (1.0 - d2 * 0.5) + d2 * d2 * (1.0 / 24.0),
@@ -203,6 +208,86 @@ fn small_sin_cos(d: f64) -> (f64, f64) {
     let s = d * ((1.0 - d2 * (1.0 / 6.0)) + d4 * (1.0 / 120.0 - d2 * (1.0 / 5040.0)));
     let c = (1.0 - d2 * 0.5) + d4 * ((1.0 / 24.0 - d2 * (1.0 / 720.0)) + d4 * (1.0 / 40320.0));
     (s, c)
+}
+
+/// Most angles whose sines and cosines a machine's equations take (the double
+/// cart-pole's `theta1`, `theta2` and `theta1 - theta2`; a two-link arm's `q1`, `q2` and
+/// `q1 + q2`).
+pub const MAX_ANGLES: usize = 3;
+
+/// How an evaluation of the equations gets its sines and cosines.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+enum TrigStage {
+    /// `sin_cos` each time (every evaluation that is not part of an integration).
+    #[default]
+    Exact,
+    /// The first stage of an RK4 step: each angle advances its anchor.
+    Node,
+    /// A later stage: each angle is near its anchor.
+    Near,
+}
+
+/// The sines and cosines of a machine's angles (numbered by the machine, at most
+/// [`MAX_ANGLES`]) as its equations take them: exactly, or, along an RK4 integration,
+/// from one [`TrigAnchor`] per angle, so that most stages need no `sin_cos`. One place
+/// for every machine: the plant's steps, the prediction's stages and the input's
+/// half-step-ahead evaluation all carry one.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Trig {
+    anchors: [TrigAnchor; MAX_ANGLES],
+    stage: TrigStage,
+}
+
+impl Trig {
+    /// `sin_cos` every time.
+    #[inline(always)]
+    pub fn exact() -> Self {
+        Self::default()
+    }
+
+    /// Anchors to carry along an integration, none set yet: the first node's angles are
+    /// computed exactly and become the anchors.
+    #[inline(always)]
+    pub fn anchored() -> Self {
+        Self {
+            stage: TrigStage::Node,
+            ..Self::default()
+        }
+    }
+
+    /// The next evaluation is an RK4 node (`node`: the angles advance their anchors) or
+    /// a later stage (the angles are near them). Ignored by [`Trig::exact`].
+    #[inline(always)]
+    pub fn at_stage(&mut self, node: bool) -> &mut Self {
+        if self.stage != TrigStage::Exact {
+            self.stage = if node {
+                TrigStage::Node
+            } else {
+                TrigStage::Near
+            };
+        }
+        self
+    }
+
+    /// `(sin, cos)` of `angle`, the machine's angle number `i`, inlined (a machine's
+    /// hand-written closed forms: the ECP 505's).
+    #[inline(always)]
+    pub fn sin_cos(&mut self, i: usize, angle: f64) -> (f64, f64) {
+        match self.stage {
+            TrigStage::Exact => crate::math::sin_cos(angle),
+            TrigStage::Node => self.anchors[i].advance(angle),
+            TrigStage::Near => self.anchors[i].near(angle),
+        }
+    }
+
+    /// [`Trig::sin_cos`] out of line, as the equations written once for every scalar
+    /// take it ([`Real::sin_cos_of`]): inlined into each machine's equations at each
+    /// lane count it made the predictions slower (up to 60 % on the reaction wheel, on the
+    /// desktop) and a board's firmware too large for its flash.
+    #[inline(never)]
+    pub fn sin_cos_outlined(&mut self, i: usize, angle: f64) -> (f64, f64) {
+        self.sin_cos(i, angle)
+    }
 }
 
 /// Which of the actuated coordinate and its rate a machine's `M(q)` and `h(q, q')` do
@@ -220,8 +305,15 @@ pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
     /// Degrees of freedom (2 or 3).
     const DOF: usize;
 
-    /// `M(q)` and `h(q, q')`, in order `(q_a, q_na)`.
-    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T>;
+    /// `M(q)` and `h(q, q')`, in order `(q_a, q_na)`, with the sines and cosines of the
+    /// machine's angles from `trig` ([`Real::sin_cos_of`]: angle `i` is the machine's
+    /// own numbering, below [`MAX_ANGLES`]).
+    fn equations<T: Real>(
+        &self,
+        q: &[T; MAX_DOF],
+        qd: &[T; MAX_DOF],
+        trig: &mut Trig,
+    ) -> Equations<T>;
 
     /// Which of `q_a` and `q_a'` the equations leave out: their dual-number Jacobians
     /// seed no lane for those (a third fewer lanes on the double cart-pole), whose
@@ -237,32 +329,38 @@ pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
 
     /// Accelerations under input `u` and external generalised forces `ext`.
     fn accelerations(&self, x: &State, u: f64, ext: &Vec3) -> Vec3 {
-        generic_acceleration(self, x, u, ext)
+        generic_acceleration(self, x, u, ext, &mut Trig::exact())
     }
 
     /// [`Self::accelerations`] at an RK4 stage of a plant step: at its first stage
-    /// (`node`) the angle anchors `trig`, at the others it is near it (a machine with
-    /// one angle may use it to skip `sin_cos`; ignored by default).
+    /// (`node`) the angles anchor `trig`, at the others they are near it.
     #[inline(always)]
     fn accelerations_along(
         &self,
         x: &State,
         u: f64,
         ext: &Vec3,
-        _node: bool,
-        _trig: &mut TrigAnchor,
+        node: bool,
+        trig: &mut Trig,
     ) -> Vec3 {
-        self.accelerations(x, u, ext)
+        generic_acceleration(self, x, u, ext, trig.at_stage(node))
     }
 
     /// The partial feedback linearisation at `x` for `q_a'' = v`.
     fn linearise(&self, x: &State, v: f64) -> Pfl {
-        generic_pfl(self, x, v)
+        generic_pfl(self, x, v, &mut Trig::exact())
+    }
+
+    /// [`Self::linearise`] with the angles of `trig` at an RK4 node (`node`) or near one
+    /// (the tracking input half a plant step ahead of the measured state).
+    #[inline(always)]
+    fn linearise_at_stage(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> Pfl {
+        generic_pfl(self, x, v, trig.at_stage(node))
     }
 
     /// [`Self::linearise`] with the Jacobian of `Z` (the NMPC's prediction calls this).
     fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        generic_pfl_jacobian(self, x, v)
+        generic_pfl_jacobian(self, x, v, &mut Trig::exact())
     }
 
     /// `Z` and its Jacobian only; the input's fields may be left zero (the prediction's
@@ -272,19 +370,13 @@ pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
         self.linearise_with_jacobian(x, v)
     }
 
-    /// The Jacobian a prediction's RK4 stage needs: at a node (`node`, whose angle
-    /// advances `trig`) [`Self::linearise_with_jacobian`], elsewhere (near `trig`)
+    /// The Jacobian a prediction's RK4 stage needs: at a node (`node`, whose angles
+    /// advance `trig`) [`Self::linearise_with_jacobian`], elsewhere (near `trig`)
     /// [`Self::linearise_z_jacobian`]. By default the whole Jacobian everywhere, from one
     /// call site so that the generic code is inlined once.
     #[inline(always)]
-    fn linearise_along(
-        &self,
-        x: &State,
-        v: f64,
-        _node: bool,
-        _trig: &mut TrigAnchor,
-    ) -> PflJacobian {
-        self.linearise_with_jacobian(x, v)
+    fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
+        generic_pfl_jacobian(self, x, v, trig.at_stage(node))
     }
 }
 
@@ -323,10 +415,16 @@ pub fn solve_small(a: &[[f64; MAX_DOF]; MAX_DOF], b: &[f64; MAX_DOF], n: usize) 
 }
 
 /// Accelerations from `M` and `h` (the default of [`UnderactuatedSystem::accelerations`]).
-pub fn generic_acceleration<S: UnderactuatedSystem>(s: &S, x: &State, u: f64, ext: &Vec3) -> Vec3 {
+pub fn generic_acceleration<S: UnderactuatedSystem>(
+    s: &S,
+    x: &State,
+    u: f64,
+    ext: &Vec3,
+    trig: &mut Trig,
+) -> Vec3 {
     let n = S::DOF;
     let [q, qd] = split::<f64>(x, n, |v, _| v);
-    let e = s.equations(&q, &qd);
+    let e = s.equations(&q, &qd, trig);
     let mut rhs = [0.0; MAX_DOF];
     for i in 0..n {
         rhs[i] = ext[i] - e.h[i];
@@ -356,10 +454,10 @@ fn unactuated_block(
 }
 
 /// The PFL from `M` and `h` (the default of [`UnderactuatedSystem::linearise`]).
-pub fn generic_pfl<S: UnderactuatedSystem>(s: &S, x: &State, v: f64) -> Pfl {
+pub fn generic_pfl<S: UnderactuatedSystem>(s: &S, x: &State, v: f64, trig: &mut Trig) -> Pfl {
     let n = S::DOF;
     let [q, qd] = split::<f64>(x, n, |v, _| v);
-    let e = s.equations(&q, &qd);
+    let e = s.equations(&q, &qd, trig);
     let (muu, rhs) = unactuated_block(&e.m, &e.h, v, n);
     let y = solve_small(&muu, &rhs, n - 1);
     let mut z = [0.0; MAX_UNACTUATED];
@@ -373,15 +471,20 @@ pub fn generic_pfl<S: UnderactuatedSystem>(s: &S, x: &State, v: f64) -> Pfl {
 
 /// The PFL and the exact Jacobian of `Z` by dual numbers (the default of
 /// [`UnderactuatedSystem::linearise_with_jacobian`]).
-pub fn generic_pfl_jacobian<S: UnderactuatedSystem>(s: &S, x: &State, v: f64) -> PflJacobian {
+pub fn generic_pfl_jacobian<S: UnderactuatedSystem>(
+    s: &S,
+    x: &State,
+    v: f64,
+    trig: &mut Trig,
+) -> PflJacobian {
     // One lane per coordinate and rate the equations use (a constant per machine: one
     // arm survives).
     match 2 * S::DOF - S::UNUSED.q_a as usize - S::UNUSED.q_a_rate as usize {
-        2 => pfl_jacobian_lanes::<S, 2>(s, x, v),
-        3 => pfl_jacobian_lanes::<S, 3>(s, x, v),
-        4 => pfl_jacobian_lanes::<S, 4>(s, x, v),
-        5 => pfl_jacobian_lanes::<S, 5>(s, x, v),
-        _ => pfl_jacobian_lanes::<S, 6>(s, x, v),
+        2 => pfl_jacobian_lanes::<S, 2>(s, x, v, trig),
+        3 => pfl_jacobian_lanes::<S, 3>(s, x, v, trig),
+        4 => pfl_jacobian_lanes::<S, 4>(s, x, v, trig),
+        5 => pfl_jacobian_lanes::<S, 5>(s, x, v, trig),
+        _ => pfl_jacobian_lanes::<S, 6>(s, x, v, trig),
     }
 }
 
@@ -417,6 +520,7 @@ fn pfl_jacobian_lanes<S: UnderactuatedSystem, const K: usize>(
     s: &S,
     x: &State,
     v: f64,
+    trig: &mut Trig,
 ) -> PflJacobian {
     let n = S::DOF;
     let nu = n - 1;
@@ -424,7 +528,7 @@ fn pfl_jacobian_lanes<S: UnderactuatedSystem, const K: usize>(
         Some(lane) => Dual::seed(v, lane),
         None => Dual::cst(v),
     });
-    let e = s.equations(&q, &qd);
+    let e = s.equations(&q, &qd, trig);
     let m = e.m.map(|row| row.map(|d| d.re));
     let h = e.h.map(|d| d.re);
     let (muu, rhs) = unactuated_block(&m, &h, v, n);
@@ -497,15 +601,14 @@ pub trait Model: Send + Sync {
     fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         self.pfl_jacobian(x, v)
     }
+    /// The PFL at an RK4 node or near one (see [`UnderactuatedSystem::linearise_at_stage`]).
+    fn pfl_at_stage(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> Pfl {
+        let _ = (node, trig);
+        self.pfl(x, v)
+    }
     /// The Jacobian of a prediction's RK4 stage (see
     /// [`UnderactuatedSystem::linearise_along`]).
-    fn pfl_jacobian_along(
-        &self,
-        x: &State,
-        v: f64,
-        node: bool,
-        trig: &mut TrigAnchor,
-    ) -> PflJacobian {
+    fn pfl_jacobian_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
         let _ = trig;
         if node {
             self.pfl_jacobian(x, v)
@@ -612,13 +715,10 @@ impl Model for DynModel {
     fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         self.inner.pfl_z_jacobian(x, v)
     }
-    fn pfl_jacobian_along(
-        &self,
-        x: &State,
-        v: f64,
-        node: bool,
-        trig: &mut TrigAnchor,
-    ) -> PflJacobian {
+    fn pfl_at_stage(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> Pfl {
+        self.inner.pfl_at_stage(x, v, node, trig)
+    }
+    fn pfl_jacobian_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
         self.inner.pfl_jacobian_along(x, v, node, trig)
     }
     fn clone_box(&self) -> Box<dyn Model> {
@@ -658,7 +758,7 @@ impl<S: UnderactuatedSystem> Model for S {
 
     fn mass_matrix(&self, x: &State) -> Mat3 {
         let [q, qd] = split::<f64>(x, S::DOF, |v, _| v);
-        let e = self.equations(&q, &qd);
+        let e = self.equations(&q, &qd, &mut Trig::exact());
         Mat3::from_fn(|i, j| {
             if i < S::DOF && j < S::DOF {
                 e.m[i][j]
@@ -672,7 +772,7 @@ impl<S: UnderactuatedSystem> Model for S {
 
     fn bias(&self, x: &State) -> Vec3 {
         let [q, qd] = split::<f64>(x, S::DOF, |v, _| v);
-        let e = self.equations(&q, &qd);
+        let e = self.equations(&q, &qd, &mut Trig::exact());
         Vec3::from_fn(|i, _| if i < S::DOF { e.h[i] } else { 0.0 })
     }
 
@@ -689,7 +789,7 @@ impl<S: UnderactuatedSystem> Model for S {
     fn step(&self, x: &State, u: f64, ext: &Vec3, dt: f64) -> State {
         // The first stage anchors the angle's sine and cosine exactly; the others are
         // within dt |angle'| of it.
-        let mut trig = TrigAnchor::default();
+        let mut trig = Trig::anchored();
         let mut first = true;
         crate::integrate::rk4_step(x, dt, |y| {
             let a = self.accelerations_along(y, u, ext, first, &mut trig);
@@ -718,14 +818,13 @@ impl<S: UnderactuatedSystem> Model for S {
         self.linearise_z_jacobian(x, v)
     }
 
+    #[inline]
+    fn pfl_at_stage(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> Pfl {
+        self.linearise_at_stage(x, v, node, trig)
+    }
+
     #[inline(always)]
-    fn pfl_jacobian_along(
-        &self,
-        x: &State,
-        v: f64,
-        node: bool,
-        trig: &mut TrigAnchor,
-    ) -> PflJacobian {
+    fn pfl_jacobian_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
         self.linearise_along(x, v, node, trig)
     }
 
@@ -764,7 +863,7 @@ pub fn exact_linearisation<S: UnderactuatedSystem>(
         q[j] = Dual::seed(x[2 * j], 2 * j);
         qd[j] = Dual::seed(x[2 * j + 1], 2 * j + 1);
     }
-    let e = s.equations(&q, &qd);
+    let e = s.equations(&q, &qd, &mut Trig::exact());
     let mut m = [[0.0; MAX_DOF]; MAX_DOF];
     let mut rhs = [0.0; MAX_DOF];
     for i in 0..n {

@@ -4,7 +4,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, UnderactuatedSystem, Unused, MAX_DOF};
+use super::{Equations, Trig, UnderactuatedSystem, Unused, MAX_DOF};
 use crate::real::Real;
 
 /// Parameters of the reaction-wheel pendulum.
@@ -61,7 +61,12 @@ impl UnderactuatedSystem for ReactionWheel {
         q_a_rate: false,
     };
 
-    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
+    fn equations<T: Real>(
+        &self,
+        q: &[T; MAX_DOF],
+        qd: &[T; MAX_DOF],
+        trig: &mut Trig,
+    ) -> Equations<T> {
         let j0 = self.jb + self.mw * self.l * self.l;
         let mut e = Equations::zero();
         e.m[0][0] = T::cst(self.jw);
@@ -69,7 +74,7 @@ impl UnderactuatedSystem for ReactionWheel {
         e.m[1][0] = T::cst(self.jw);
         e.m[1][1] = T::cst(j0 + self.jw);
         e.h[0] = qd[0] * self.friction_wheel;
-        e.h[1] = -(q[1].sin() * self.mgl()) + qd[1] * self.friction_body;
+        e.h[1] = -(q[1].sin_cos_of(0, trig).0 * self.mgl()) + qd[1] * self.friction_body;
         e
     }
 

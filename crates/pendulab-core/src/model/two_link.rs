@@ -4,7 +4,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, UnderactuatedSystem, MAX_DOF};
+use super::{Equations, Trig, UnderactuatedSystem, MAX_DOF};
 use crate::real::Real;
 
 /// Parameters of a two-link arm, built by [`TwoLinkParams::from_values`] and read-only
@@ -107,12 +107,17 @@ impl TwoLinkParams {
     }
 
     /// `M` and `h` in the native order `(q1, q2)`.
-    fn native<T: Real>(&self, q1: T, q2: T, w1: T, w2: T) -> ([[T; 2]; 2], [T; 2]) {
+    /// Angles (`trig`'s numbering): `q1`, `q2`, `q1 + q2`.
+    fn native<T: Real>(
+        &self,
+        [q1, q2, w1, w2]: [T; 4],
+        trig: &mut Trig,
+    ) -> ([[T; 2]; 2], [T; 2]) {
         let p = self;
         let Derived { k, k2, m11, g1, g2 } = p.derived;
-        let (s2, c2) = q2.sin_cos();
-        let s1 = q1.sin();
-        let s12 = (q1 + q2).sin();
+        let (s2, c2) = q2.sin_cos_of(1, trig);
+        let s1 = q1.sin_cos_of(0, trig).0;
+        let s12 = (q1 + q2).sin_cos_of(2, trig).0;
         let m11 = c2 * k2 + m11;
         let m12 = c2 * k + p.i2;
         let m22 = T::cst(p.i2);
@@ -140,9 +145,14 @@ pub struct Pendubot(pub TwoLinkParams);
 impl UnderactuatedSystem for Acrobot {
     const DOF: usize = 2;
 
-    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
+    fn equations<T: Real>(
+        &self,
+        q: &[T; MAX_DOF],
+        qd: &[T; MAX_DOF],
+        trig: &mut Trig,
+    ) -> Equations<T> {
         // Our order is (q2, q1): swap rows and columns of the native form.
-        let (m, h) = self.0.native(q[1], q[0], qd[1], qd[0]);
+        let (m, h) = self.0.native([q[1], q[0], qd[1], qd[0]], trig);
         let mut e = Equations::zero();
         e.m[0][0] = m[1][1];
         e.m[0][1] = m[1][0];
@@ -161,8 +171,13 @@ impl UnderactuatedSystem for Acrobot {
 impl UnderactuatedSystem for Pendubot {
     const DOF: usize = 2;
 
-    fn equations<T: Real>(&self, q: &[T; MAX_DOF], qd: &[T; MAX_DOF]) -> Equations<T> {
-        let (m, h) = self.0.native(q[0], q[1], qd[0], qd[1]);
+    fn equations<T: Real>(
+        &self,
+        q: &[T; MAX_DOF],
+        qd: &[T; MAX_DOF],
+        trig: &mut Trig,
+    ) -> Equations<T> {
+        let (m, h) = self.0.native([q[0], q[1], qd[0], qd[1]], trig);
         let mut e = Equations::zero();
         e.m[0][0] = m[0][0];
         e.m[0][1] = m[0][1];

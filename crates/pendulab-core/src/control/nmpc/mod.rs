@@ -28,7 +28,7 @@ pub use prediction::Prediction;
 use crate::control::Target;
 use crate::family::{Basis, Polynomial, RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::machine::Rebuild;
-use crate::model::{xi, Model, Pfl, State, Vec2, Vec3, MAX_ETA};
+use crate::model::{xi, Model, Pfl, State, Trig, Vec2, Vec3, MAX_ETA};
 use optimizer::Trace;
 #[cfg(feature = "std")]
 use web_time::Instant;
@@ -467,11 +467,13 @@ impl<M: Model> Nmpc<M> {
 
     /// The PFL that tracks the reference from `x` at `t`, with the actuated acceleration
     /// `v` it asks for.
-    fn tracking(&self, x: &State, t: f64) -> (Pfl, f64, RefPoint) {
+    /// The angles' sines and cosines come from `trig` at an RK4 node (`node`) or near one.
+    #[inline]
+    fn tracking(&self, x: &State, t: f64, node: bool, trig: &mut Trig) -> (Pfl, f64, RefPoint) {
         let r = self.reference(t);
         let c = &self.config;
         let v = r.acc + c.kd * (r.vel - x[1]) + c.kp * (r.pos - x[0]);
-        (self.model.pfl(x, v), v, r)
+        (self.model.pfl_at_stage(x, v, node, trig), v, r)
     }
 
     /// The tracking input at `t` for the measured state `x`, before saturation. With
@@ -484,7 +486,10 @@ impl<M: Model> Nmpc<M> {
     /// [`Nmpc::input`] and the reference at `t` it tracks ([`Nmpc::reference`]`(t)`,
     /// computed once: a board pays for each evaluation of the family).
     pub fn input_tracking(&self, x: &State, t: f64) -> (f64, RefPoint) {
-        let (pfl, v, r) = self.tracking(x, t);
+        // The measured state's angles (exact) anchor those of the state half a step
+        // ahead, which are within dt |angle'| / 2 of them.
+        let mut trig = Trig::anchored();
+        let (pfl, v, r) = self.tracking(x, t, true, &mut trig);
         let u = pfl.u;
         if !self.config.zoh_compensation || !u.is_finite() {
             return (u, r);
@@ -509,7 +514,7 @@ impl<M: Model> Nmpc<M> {
             mid[2 * j] += half * x[2 * j + 1];
             mid[2 * j + 1] += half * a[j];
         }
-        (self.tracking(&mid, t + half).0.u, r)
+        (self.tracking(&mid, t + half, false, &mut trig).0.u, r)
     }
 }
 

@@ -10,7 +10,7 @@
 use super::Nmpc;
 use crate::control::Target;
 use crate::family::{RefPoint, MAX_PARAMS};
-use crate::model::{xi, Eta, Model, PflJacobian, State, TrigAnchor, Vec2, MAX_ETA};
+use crate::model::{xi, Eta, Model, PflJacobian, State, Trig, Vec2, MAX_ETA};
 #[allow(unused_imports)]
 use crate::prelude::*;
 use nalgebra::{SMatrix, SVector};
@@ -206,8 +206,8 @@ impl<M: Model> Nmpc<M> {
         };
         let mut d0 = [RefPoint::default(); MAX_PARAMS];
         let mut r0 = self.reference_at(0, 0.0, &xi0, &xi_f, p, &mut d0);
-        // Sines and cosines carried from node to stage (see `TrigAnchor`).
-        let mut trig = TrigAnchor::default();
+        // Sines and cosines carried from node to stage (see `Trig`).
+        let mut trig = Trig::anchored();
 
         for i in 0..n {
             let tau = i as f64 * h;
@@ -348,7 +348,7 @@ impl<M: Model> Nmpc<M> {
         r: &RefPoint,
         d: &[RefPoint; MAX_PARAMS],
         node: bool,
-        trig: &mut TrigAnchor,
+        trig: &mut Trig,
     ) -> (SVector<f64, NA>, PflJacobian) {
         let j = self.model.pfl_jacobian_along(xs, r.acc, node, trig);
         let mut dy = SVector::<f64, NA>::zeros();

@@ -215,18 +215,6 @@ fn small_sin_cos(d: f64) -> (f64, f64) {
 /// `q1 + q2`).
 pub const MAX_ANGLES: usize = 3;
 
-/// How an evaluation of the equations gets its sines and cosines.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-enum TrigStage {
-    /// `sin_cos` each time (every evaluation that is not part of an integration).
-    #[default]
-    Exact,
-    /// The first stage of an RK4 step: each angle advances its anchor.
-    Node,
-    /// A later stage: each angle is near its anchor.
-    Near,
-}
-
 /// The sines and cosines of a machine's angles (numbered by the machine, at most
 /// [`MAX_ANGLES`]) as its equations take them: exactly, or, along an RK4 integration,
 /// from one [`TrigAnchor`] per angle, so that most stages need no `sin_cos`. One place
@@ -234,15 +222,22 @@ enum TrigStage {
 /// half-step-ahead evaluation all carry one.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Trig {
-    anchors: [TrigAnchor; MAX_ANGLES],
-    stage: TrigStage,
+    // None: `sin_cos` each time (a tag to set, not 100 bytes: most evaluations are exact).
+    anchors: Option<Anchors>,
+}
+
+/// The anchors of an integration, and whether the next evaluation is a node.
+#[derive(Clone, Copy, Debug, Default)]
+struct Anchors {
+    at: [TrigAnchor; MAX_ANGLES],
+    node: bool,
 }
 
 impl Trig {
-    /// `sin_cos` every time.
+    /// `sin_cos` every time (every evaluation that is not part of an integration).
     #[inline(always)]
     pub fn exact() -> Self {
-        Self::default()
+        Self { anchors: None }
     }
 
     /// Anchors to carry along an integration, none set yet: the first node's angles are
@@ -250,8 +245,10 @@ impl Trig {
     #[inline(always)]
     pub fn anchored() -> Self {
         Self {
-            stage: TrigStage::Node,
-            ..Self::default()
+            anchors: Some(Anchors {
+                node: true,
+                ..Anchors::default()
+            }),
         }
     }
 
@@ -259,12 +256,8 @@ impl Trig {
     /// a later stage (the angles are near them). Ignored by [`Trig::exact`].
     #[inline(always)]
     pub fn at_stage(&mut self, node: bool) -> &mut Self {
-        if self.stage != TrigStage::Exact {
-            self.stage = if node {
-                TrigStage::Node
-            } else {
-                TrigStage::Near
-            };
+        if let Some(a) = &mut self.anchors {
+            a.node = node;
         }
         self
     }
@@ -273,10 +266,10 @@ impl Trig {
     /// hand-written closed forms: the ECP 505's).
     #[inline(always)]
     pub fn sin_cos(&mut self, i: usize, angle: f64) -> (f64, f64) {
-        match self.stage {
-            TrigStage::Exact => crate::math::sin_cos(angle),
-            TrigStage::Node => self.anchors[i].advance(angle),
-            TrigStage::Near => self.anchors[i].near(angle),
+        match &mut self.anchors {
+            None => crate::math::sin_cos(angle),
+            Some(a) if a.node => a.at[i].advance(angle),
+            Some(a) => a.at[i].near(angle),
         }
     }
 

@@ -7,7 +7,8 @@
 //! interval's polynomial, which moves every NMPC run in its last digits; every machine's
 //! sines and cosines carried along its integrations and to the state half a step ahead,
 //! `model::Trig`, which moves the six machines besides the ECP 505 by at most 4e-10 in
-//! their 3 s runs). A change of
+//! their 3 s runs; the 3 x 3 solve by LDL^T instead of a pivoted LU, which moves the
+//! double cart-pole's presets by at most 4.3e-10 N of their 80 N). A change of
 //! numbers fails here, naming the file.
 
 mod common;

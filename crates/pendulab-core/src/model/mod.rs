@@ -151,22 +151,16 @@ impl TrigAnchor {
     #[inline(always)]
     pub fn near(&self, angle: f64) -> (f64, f64) {
         let d = angle - self.angle;
+        // The anchor's own angle again (the accelerations of a saturated input at the
+        // state whose PFL set it): its values, as the series would give them.
+        if self.valid && d.to_bits() == 0 {
+            return (self.sin, self.cos);
+        }
         if self.valid && abs_le(d, Self::REACH) && !abs_le(angle, Self::EXACT_BELOW) {
             let (sd, cd) = small_sin_cos(d);
             (self.sin * cd + self.cos * sd, self.cos * cd - self.sin * sd)
         } else {
             crate::math::sin_cos(angle)
-        }
-    }
-
-    /// `(sin, cos)` of `angle` at an RK4 stage: a node (`node`) advances the anchor, the
-    /// other stages are near it.
-    #[inline(always)]
-    pub fn at_stage(&mut self, angle: f64, node: bool) -> (f64, f64) {
-        if node {
-            self.advance(angle)
-        } else {
-            self.near(angle)
         }
     }
 
@@ -399,10 +393,23 @@ pub fn solve_small(a: &[[f64; MAX_DOF]; MAX_DOF], b: &[f64; MAX_DOF], n: usize) 
             ]
         }
         _ => {
-            let m = Mat3::from_fn(|i, j| a[i][j]);
-            let rhs = Vec3::from_column_slice(b);
-            let y = m.lu().solve(&rhs).unwrap_or(Vec3::repeat(f64::NAN));
-            [y[0], y[1], y[2]]
+            // LDL^T of the lower triangle, without pivoting: backward stable for an SPD
+            // matrix (every mass matrix), and on a board a third of a pivoted LU's
+            // instructions. A zero pivot gives infinities and NaNs, as a singular LU did.
+            let inv0 = 1.0 / a[0][0];
+            let l10 = a[1][0] * inv0;
+            let l20 = a[2][0] * inv0;
+            let d1 = a[1][1] - l10 * a[1][0];
+            let inv1 = 1.0 / d1;
+            let l21 = (a[2][1] - l20 * a[1][0]) * inv1;
+            let inv2 = 1.0 / (a[2][2] - l20 * a[2][0] - l21 * l21 * d1);
+            // L z = b, then D w = z and L^T y = w.
+            let z1 = b[1] - l10 * b[0];
+            let z2 = b[2] - l20 * b[0] - l21 * z1;
+            let y2 = z2 * inv2;
+            let y1 = z1 * inv1 - l21 * y2;
+            let y0 = b[0] * inv0 - l10 * y1 - l20 * y2;
+            [y0, y1, y2]
         }
     }
 }
@@ -594,6 +601,19 @@ pub trait Model: Send + Sync {
     fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         self.pfl_jacobian(x, v)
     }
+    /// The accelerations at an RK4 node or near one (see
+    /// [`UnderactuatedSystem::accelerations_along`]).
+    fn acceleration_at_stage(
+        &self,
+        x: &State,
+        u: f64,
+        ext: &Vec3,
+        node: bool,
+        trig: &mut Trig,
+    ) -> Vec3 {
+        let _ = (node, trig);
+        self.acceleration(x, u, ext)
+    }
     /// The PFL at an RK4 node or near one (see [`UnderactuatedSystem::linearise_at_stage`]).
     fn pfl_at_stage(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> Pfl {
         let _ = (node, trig);
@@ -708,6 +728,16 @@ impl Model for DynModel {
     fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         self.inner.pfl_z_jacobian(x, v)
     }
+    fn acceleration_at_stage(
+        &self,
+        x: &State,
+        u: f64,
+        ext: &Vec3,
+        node: bool,
+        trig: &mut Trig,
+    ) -> Vec3 {
+        self.inner.acceleration_at_stage(x, u, ext, node, trig)
+    }
     fn pfl_at_stage(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> Pfl {
         self.inner.pfl_at_stage(x, v, node, trig)
     }
@@ -809,6 +839,18 @@ impl<S: UnderactuatedSystem> Model for S {
     #[inline]
     fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
         self.linearise_z_jacobian(x, v)
+    }
+
+    #[inline]
+    fn acceleration_at_stage(
+        &self,
+        x: &State,
+        u: f64,
+        ext: &Vec3,
+        node: bool,
+        trig: &mut Trig,
+    ) -> Vec3 {
+        self.accelerations_along(x, u, ext, node, trig)
     }
 
     #[inline]
@@ -924,7 +966,35 @@ pub fn linearisation_at(
 
 #[cfg(test)]
 mod tests {
-    use super::{entry_lane, lane_column, Unused};
+    use super::{entry_lane, lane_column, solve_small, Mat3, Unused, Vec3, MAX_DOF};
+
+    proptest::proptest! {
+        #[test]
+        fn the_three_by_three_solve_is_the_pivoted_lus_on_spd_matrices(
+            g in proptest::array::uniform9(-1.0..1.0f64),
+            shift in 1e-3..10.0f64,
+            b in proptest::array::uniform3(-100.0..100.0f64),
+        ) {
+            // A = G G^T + shift I is SPD, with condition numbers up to about 1e4.
+            let gm = Mat3::from_row_slice(&g);
+            let a = gm * gm.transpose() + Mat3::identity() * shift;
+            let mut rows = [[0.0; MAX_DOF]; MAX_DOF];
+            for (i, row) in rows.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v = a[(i, j)];
+                }
+            }
+            let y = solve_small(&rows, &b, 3);
+            let want = a.lu().solve(&Vec3::from_column_slice(&b)).unwrap();
+            let scale = want.norm().max(1e-300);
+            for i in 0..3 {
+                proptest::prop_assert!((y[i] - want[i]).abs() <= 1e-10 * scale, "{:?} vs {:?}", y, want);
+            }
+            // And its residual is at rounding level.
+            let r = a * Vec3::from_column_slice(&y) - Vec3::from_column_slice(&b);
+            proptest::prop_assert!(r.norm() <= 1e-12 * (a.norm() * scale + Vec3::from_column_slice(&b).norm()));
+        }
+    }
 
     #[test]
     fn the_lanes_are_the_used_entries_in_order_and_name_their_columns() {

@@ -506,8 +506,14 @@ impl<M: Model> Nmpc<M> {
             }
             a
         } else {
-            self.model
-                .acceleration(x, u.clamp(-lim, lim), &Vec3::zeros())
+            // At x again: the anchors' own angles.
+            self.model.acceleration_at_stage(
+                x,
+                u.clamp(-lim, lim),
+                &Vec3::zeros(),
+                false,
+                &mut trig,
+            )
         };
         let mut mid = *x;
         for j in 0..self.model.dof() {

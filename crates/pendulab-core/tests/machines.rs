@@ -5,8 +5,8 @@ use nalgebra::{DMatrix, SMatrix};
 use pendulab_core::integrate::rk4_step;
 use pendulab_core::machine::{by_id, MachineSpec, MACHINES};
 use pendulab_core::model::{
-    generic_acceleration, generic_pfl_jacobian, linearisation, state, Ecp505, Ecp505Params, Model,
-    State, Trig, Vec3, STATE_LEN,
+    generic_acceleration, generic_pfl_jacobian, linearisation, state, Ecp505, Ecp505Params, Furuta,
+    Model, Pendubot, PflJacobian, State, Trig, TwoLinkParams, UnderactuatedSystem, Vec3, STATE_LEN,
 };
 use proptest::prelude::*;
 
@@ -384,6 +384,34 @@ proptest! {
     }
 
     #[test]
+    fn the_furuta_and_pendubot_closed_forms_agree_with_the_dual_numbers(
+        xf in any_state_of(by_id("furuta").unwrap()),
+        xp in any_state_of(by_id("pendubot").unwrap()),
+        v in -50.0..50.0f64,
+        scale in 0.5..2.0f64,
+        friction in 0.0..0.05f64,
+    ) {
+        // Parameters away from the nominal ones (every mass and length scaled, friction on
+        // each joint), so that a term dropped or misplaced shows.
+        let params = |id: &str| -> Vec<f64> {
+            let m = by_id(id).unwrap();
+            m.params.iter().map(|p| {
+                if p.name.starts_with("friction") || p.name == "b1" || p.name == "b2" {
+                    friction + 0.01
+                } else if p.name == "g" {
+                    p.default
+                } else {
+                    p.default * scale
+                }
+            }).collect()
+        };
+        let furuta = Furuta::from_values(&params("furuta"));
+        let pendubot = Pendubot(TwoLinkParams::from_values(&params("pendubot")));
+        check_closed_forms(&furuta, &xf, v)?;
+        check_closed_forms(&pendubot, &xp, v)?;
+    }
+
+    #[test]
     fn ecp505_closed_forms_agree_with_the_generic_lagrangian(x in any_state_of(by_id("ecp505").unwrap()), u in -10.0..10.0f64, v in -50.0..50.0f64, m1 in 0.05..1.0f64, lc in -0.1..0.1f64, ft in 0.0..0.05f64) {
         let model = Ecp505::new(Ecp505Params { m1, lc, friction_theta: ft, friction_s: 0.2, ..Ecp505Params::NOMINAL });
         let ext = Vec3::new(0.1, -0.2, 0.0);
@@ -401,6 +429,47 @@ proptest! {
         prop_assert!((ja.dz_dv[0] - jb.dz_dv[0]).abs() <= 1e-12);
         prop_assert!((ja.du_dv - jb.du_dv).abs() <= 1e-12);
     }
+}
+
+/// A machine's closed-form PFL Jacobian (`Model::pfl_jacobian`, and the `Z`-only one)
+/// entry by entry against its equations in dual numbers.
+fn check_closed_forms<S: UnderactuatedSystem>(
+    model: &S,
+    x: &State,
+    v: f64,
+) -> Result<(), TestCaseError> {
+    let got: PflJacobian = Model::pfl_jacobian(model, x, v);
+    let z_only = Model::pfl_z_jacobian(model, x, v);
+    let want = generic_pfl_jacobian(model, x, v, &mut Trig::exact());
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+    let n = 2 * S::DOF;
+    prop_assert!(
+        close(got.z[0], want.z[0]),
+        "Z: {} vs {}",
+        got.z[0],
+        want.z[0]
+    );
+    prop_assert!(close(got.u, want.u), "u: {} vs {}", got.u, want.u);
+    prop_assert!(close(got.dz_dv[0], want.dz_dv[0]) && close(got.du_dv, want.du_dv));
+    for i in 0..n {
+        prop_assert!(
+            close(got.dz_dx[0][i], want.dz_dx[0][i]),
+            "dZ/dx{}: {} vs {}",
+            i,
+            got.dz_dx[0][i],
+            want.dz_dx[0][i]
+        );
+        prop_assert!(
+            close(got.du_dx[i], want.du_dx[i]),
+            "du/dx{}: {} vs {}",
+            i,
+            got.du_dx[i],
+            want.du_dx[i]
+        );
+        prop_assert_eq!(z_only.dz_dx[0][i].to_bits(), got.dz_dx[0][i].to_bits());
+    }
+    prop_assert_eq!(z_only.z[0].to_bits(), got.z[0].to_bits());
+    Ok(())
 }
 
 #[test]

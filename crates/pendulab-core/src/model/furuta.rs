@@ -3,7 +3,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, Trig, UnderactuatedSystem, Unused, MAX_DOF};
+use super::{Equations, PflJacobian, State, Trig, UnderactuatedSystem, Unused, MAX_DOF};
 use crate::real::Real;
 
 /// Parameters of the Furuta pendulum, built by [`Furuta::from_values`] and read-only after
@@ -66,6 +66,47 @@ impl Furuta {
     fn constants(&self) -> (f64, f64, f64, f64) {
         self.constants
     }
+
+    /// `Z` and its Jacobian with `(sin, cos)` of `alpha` given, in closed form: the
+    /// pendulum's row `c k theta'' + Ja alpha'' + h_1 = 0` has a constant `M_uu = Ja`, so
+    /// `Z = s c theta'^2 + (mgl s - c k v - fp alpha') / Ja` (a fifth of the dual numbers'
+    /// arithmetic; `tests/machines.rs` holds them to those).
+    #[inline(always)]
+    fn z_jacobian(&self, x: &State, v: f64, (s, c): (f64, f64)) -> PflJacobian {
+        let (_, ja, k, mgl) = self.constants;
+        let (td, ad) = (x[1], x[3]);
+        let inv = 1.0 / ja;
+        let (sc, td2) = (s * c, td * td);
+        let fp = self.friction_pendulum * inv;
+        let mut out = PflJacobian::default();
+        out.z[0] = sc * td2 + (mgl * s - k * c * v) * inv - fp * ad;
+        out.dz_dx[0][1] = 2.0 * sc * td;
+        out.dz_dx[0][2] = (c * c - s * s) * td2 + (mgl * c + k * s * v) * inv;
+        out.dz_dx[0][3] = -fp;
+        out.dz_dv[0] = -(k * c) * inv;
+        out
+    }
+
+    /// [`Self::z_jacobian`] with the input `u = M_aa v + M_au Z + h_a` and its Jacobian.
+    #[inline(always)]
+    fn full_jacobian(&self, x: &State, v: f64, (s, c): (f64, f64)) -> PflJacobian {
+        let (a0, ja, k, _) = self.constants;
+        let (td, ad) = (x[1], x[3]);
+        let fa = self.friction_arm;
+        let mut out = self.z_jacobian(x, v, (s, c));
+        let z = out.z[0];
+        let (sc, ck, ja2) = (s * c, c * k, 2.0 * ja);
+        let m00 = s * s * ja + a0;
+        out.u = m00 * v + ck * z + ja2 * sc * td * ad - k * s * ad * ad + fa * td;
+        out.du_dx[1] = ck * out.dz_dx[0][1] + ja2 * sc * ad + fa;
+        out.du_dx[2] = ja2 * sc * v - k * s * z
+            + ck * out.dz_dx[0][2]
+            + ja2 * (c * c - s * s) * td * ad
+            - k * c * ad * ad;
+        out.du_dx[3] = ck * out.dz_dx[0][3] + ja2 * sc * td - 2.0 * k * s * ad;
+        out.du_dv = m00 + ck * out.dz_dv[0];
+        out
+    }
 }
 
 impl UnderactuatedSystem for Furuta {
@@ -97,5 +138,25 @@ impl UnderactuatedSystem for Furuta {
 
     fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
         self.constants().3 * crate::math::cos(q[1])
+    }
+
+    #[inline]
+    fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.z_jacobian(x, v, crate::math::sin_cos(x[2]))
+    }
+
+    #[inline]
+    fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.full_jacobian(x, v, crate::math::sin_cos(x[2]))
+    }
+
+    #[inline(always)]
+    fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
+        let sc = trig.at_stage(node).sin_cos_outlined(0, x[2]);
+        if node {
+            self.full_jacobian(x, v, sc)
+        } else {
+            self.z_jacobian(x, v, sc)
+        }
     }
 }

@@ -4,7 +4,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, Trig, UnderactuatedSystem, MAX_DOF};
+use super::{Equations, PflJacobian, State, Trig, UnderactuatedSystem, MAX_DOF};
 use crate::real::Real;
 
 /// Parameters of a two-link arm, built by [`TwoLinkParams::from_values`] and read-only
@@ -126,6 +126,50 @@ impl TwoLinkParams {
         ([[m11, m12], [m12, m22]], [h1, h2])
     }
 
+    /// The pendubot's `Z` (the elbow's `q2''`) and its Jacobian in closed form, in its
+    /// state order `(q1, q1', q2, q2')`, with `(sin, cos)` of `q1`, `q2` and `q1 + q2`
+    /// given: the elbow's row `m12 v + i2 Z + h2 = 0` has the constant `M_uu = i2`
+    /// (`tests/machines.rs` holds them to the dual numbers'). With `full`, also the input
+    /// `u = m11 v + m12 Z + h1` and its Jacobian.
+    #[inline]
+    fn pendubot_jacobian(
+        &self,
+        x: &State,
+        v: f64,
+        [(s1, c1), (s2, c2), (s12, c12)]: [(f64, f64); 3],
+        full: bool,
+    ) -> PflJacobian {
+        let p = self;
+        let Derived { k, k2, m11, g1, g2 } = p.derived;
+        let (w1, w2) = (x[1], x[3]);
+        let inv = 1.0 / p.i2;
+        let m12 = c2 * k + p.i2;
+        let w1s = w1 * w1;
+        let mut out = PflJacobian::default();
+        let z = (s12 * g2 - m12 * v - s2 * w1s * k - w2 * p.b2) * inv;
+        out.z[0] = z;
+        out.dz_dx[0][0] = c12 * g2 * inv;
+        out.dz_dx[0][1] = -(2.0 * s2 * w1 * k) * inv;
+        out.dz_dx[0][2] = (s2 * k * v - c2 * w1s * k + c12 * g2) * inv;
+        out.dz_dx[0][3] = -p.b2 * inv;
+        out.dz_dv[0] = -m12 * inv;
+        if full {
+            let m11 = c2 * k2 + m11;
+            let w2s = w2 * w2;
+            out.u = m11 * v + m12 * z - s2 * w1 * w2 * k2 - s2 * w2s * k - s1 * g1 - s12 * g2
+                + w1 * p.b1;
+            out.du_dx[0] = m12 * out.dz_dx[0][0] - c1 * g1 - c12 * g2;
+            out.du_dx[1] = m12 * out.dz_dx[0][1] - s2 * w2 * k2 + p.b1;
+            out.du_dx[2] = m12 * out.dz_dx[0][2] - s2 * k2 * v - s2 * k * z
+                - c2 * w1 * w2 * k2
+                - c2 * w2s * k
+                - c12 * g2;
+            out.du_dx[3] = m12 * out.dz_dx[0][3] - s2 * w1 * k2 - 2.0 * s2 * w2 * k;
+            out.du_dv = m11 + m12 * out.dz_dv[0];
+        }
+        out
+    }
+
     /// `V(q1, q2)`.
     fn native_potential(&self, q1: f64, q2: f64) -> f64 {
         let p = self;
@@ -190,5 +234,35 @@ impl UnderactuatedSystem for Pendubot {
 
     fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
         self.0.native_potential(q[0], q[1])
+    }
+
+    #[inline]
+    fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.jacobian(x, v, &mut Trig::exact(), false)
+    }
+
+    #[inline]
+    fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.jacobian(x, v, &mut Trig::exact(), true)
+    }
+
+    #[inline(always)]
+    fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
+        self.jacobian(x, v, trig.at_stage(node), node)
+    }
+}
+
+impl Pendubot {
+    /// The closed-form Jacobian with the angles' sines and cosines from `trig` (the
+    /// numbering of [`TwoLinkParams::native`]).
+    #[inline(always)]
+    fn jacobian(&self, x: &State, v: f64, trig: &mut Trig, full: bool) -> PflJacobian {
+        // Out of line: three anchors inlined at each call site would not fit a board.
+        let sc = [
+            trig.sin_cos_outlined(0, x[0]),
+            trig.sin_cos_outlined(1, x[2]),
+            trig.sin_cos_outlined(2, x[0] + x[2]),
+        ];
+        self.0.pendubot_jacobian(x, v, sc, full)
     }
 }

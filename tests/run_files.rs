@@ -8,8 +8,9 @@
 //! sines and cosines carried along its integrations and to the state half a step ahead,
 //! `model::Trig`, which moves the six machines besides the ECP 505 by at most 4e-10 in
 //! their 3 s runs; the 3 x 3 solve by LDL^T instead of a pivoted LU, which moves the
-//! double cart-pole's presets by at most 4.3e-10 N of their 80 N; the Furuta pendulum's
-//! and the pendubot's PFL Jacobians in closed form, by at most 1.1e-11). A change of
+//! double cart-pole's presets by at most 4.3e-10 N of their 80 N; the Furuta pendulum's,
+//! the pendubot's and the double cart-pole's PFL Jacobians in closed form, by at most
+//! 1.1e-11 and 3.8e-10 N). A change of
 //! numbers fails here, naming the file.
 
 mod common;

@@ -5,8 +5,9 @@ use nalgebra::{DMatrix, SMatrix};
 use pendulab_core::integrate::rk4_step;
 use pendulab_core::machine::{by_id, MachineSpec, MACHINES};
 use pendulab_core::model::{
-    generic_acceleration, generic_pfl_jacobian, linearisation, state, Ecp505, Ecp505Params, Furuta,
-    Model, Pendubot, PflJacobian, State, Trig, TwoLinkParams, UnderactuatedSystem, Vec3, STATE_LEN,
+    generic_acceleration, generic_pfl_jacobian, linearisation, state, DoubleCartPole, Ecp505,
+    Ecp505Params, Furuta, Model, Pendubot, PflJacobian, State, Trig, TwoLinkParams,
+    UnderactuatedSystem, Vec3, STATE_LEN,
 };
 use proptest::prelude::*;
 
@@ -384,9 +385,10 @@ proptest! {
     }
 
     #[test]
-    fn the_furuta_and_pendubot_closed_forms_agree_with_the_dual_numbers(
+    fn the_closed_forms_agree_with_the_dual_numbers(
         xf in any_state_of(by_id("furuta").unwrap()),
         xp in any_state_of(by_id("pendubot").unwrap()),
+        xd in any_state_of(by_id("double-cart-pole").unwrap()),
         v in -50.0..50.0f64,
         scale in 0.5..2.0f64,
         friction in 0.0..0.05f64,
@@ -409,6 +411,7 @@ proptest! {
         let pendubot = Pendubot(TwoLinkParams::from_values(&params("pendubot")));
         check_closed_forms(&furuta, &xf, v)?;
         check_closed_forms(&pendubot, &xp, v)?;
+        check_closed_forms(&DoubleCartPole::from_values(&params("double-cart-pole")), &xd, v)?;
     }
 
     #[test]
@@ -443,22 +446,14 @@ fn check_closed_forms<S: UnderactuatedSystem>(
     let want = generic_pfl_jacobian(model, x, v, &mut Trig::exact());
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
     let n = 2 * S::DOF;
-    prop_assert!(
-        close(got.z[0], want.z[0]),
-        "Z: {} vs {}",
-        got.z[0],
-        want.z[0]
-    );
     prop_assert!(close(got.u, want.u), "u: {} vs {}", got.u, want.u);
-    prop_assert!(close(got.dz_dv[0], want.dz_dv[0]) && close(got.du_dv, want.du_dv));
+    prop_assert!(
+        close(got.du_dv, want.du_dv),
+        "du/dv: {} vs {}",
+        got.du_dv,
+        want.du_dv
+    );
     for i in 0..n {
-        prop_assert!(
-            close(got.dz_dx[0][i], want.dz_dx[0][i]),
-            "dZ/dx{}: {} vs {}",
-            i,
-            got.dz_dx[0][i],
-            want.dz_dx[0][i]
-        );
         prop_assert!(
             close(got.du_dx[i], want.du_dx[i]),
             "du/dx{}: {} vs {}",
@@ -466,9 +461,35 @@ fn check_closed_forms<S: UnderactuatedSystem>(
             got.du_dx[i],
             want.du_dx[i]
         );
-        prop_assert_eq!(z_only.dz_dx[0][i].to_bits(), got.dz_dx[0][i].to_bits());
     }
-    prop_assert_eq!(z_only.z[0].to_bits(), got.z[0].to_bits());
+    for c in 0..S::DOF - 1 {
+        prop_assert!(
+            close(got.z[c], want.z[c]),
+            "Z{}: {} vs {}",
+            c,
+            got.z[c],
+            want.z[c]
+        );
+        prop_assert!(
+            close(got.dz_dv[c], want.dz_dv[c]),
+            "dZ{}/dv: {} vs {}",
+            c,
+            got.dz_dv[c],
+            want.dz_dv[c]
+        );
+        for i in 0..n {
+            prop_assert!(
+                close(got.dz_dx[c][i], want.dz_dx[c][i]),
+                "dZ{}/dx{}: {} vs {}",
+                c,
+                i,
+                got.dz_dx[c][i],
+                want.dz_dx[c][i]
+            );
+            prop_assert_eq!(z_only.dz_dx[c][i].to_bits(), got.dz_dx[c][i].to_bits());
+        }
+        prop_assert_eq!(z_only.z[c].to_bits(), got.z[c].to_bits());
+    }
     Ok(())
 }
 

@@ -4,7 +4,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
-use super::{Equations, Trig, UnderactuatedSystem, Unused, MAX_DOF};
+use super::{Equations, PflJacobian, State, Trig, UnderactuatedSystem, Unused, MAX_DOF};
 use crate::real::Real;
 
 /// The double cart-pole: its lengths, gravity and the parameter products of its equations,
@@ -41,6 +41,65 @@ impl DoubleCartPole {
             m2 * l2 * l2 / 4.0 + m2 * l2 * l2 / 12.0,
         ];
         Self { l1, l2, g, d }
+    }
+}
+
+impl DoubleCartPole {
+    /// `Z` (the links' `theta1''`, `theta2''`) and its Jacobian in closed form, with the
+    /// sines and cosines of `theta1` and `theta2` from `trig`: the links'
+    /// rows `M_ua v + M_uu Z + h_u = 0` with `M_uu = [[d4, e], [e, d6]]`, `e = c12 d5`,
+    /// solved by its determinant, and each derivative from `M_uu dZ = dr - dM_uu Z`
+    /// (`tests/machines.rs` holds them to the dual numbers'). With `full`, also the input
+    /// `u = d1 v + M_au Z + h_a` and its Jacobian.
+    #[inline]
+    fn jacobian(&self, x: &State, v: f64, trig: &mut Trig, full: bool) -> PflJacobian {
+        let [d1, d2, d3, d4, d5, d6] = self.d;
+        let g = self.g;
+        let (s1, c1) = trig.sin_cos_outlined(0, x[2]);
+        let (s2, c2) = trig.sin_cos_outlined(1, x[4]);
+        // The difference's by the subtraction formula: four products, not a third anchor.
+        let (s12, c12) = (s1 * c2 - c1 * s2, c1 * c2 + s1 * s2);
+        let (w1, w2) = (x[3], x[5]);
+        let e = c12 * d5;
+        let inv_det = 1.0 / (d4 * d6 - e * e);
+        let solve = |r1: f64, r2: f64| ((d6 * r1 - e * r2) * inv_det, (d4 * r2 - e * r1) * inv_det);
+        let (a1, a2) = (c1 * d2, c2 * d3);
+        let (w1s, w2s) = (w1 * w1, w2 * w2);
+        let (z1, z2) = solve(
+            s1 * (d2 * g) - a1 * v - s12 * w2s * d5,
+            s2 * (d3 * g) - a2 * v + s12 * w1s * d5,
+        );
+        // d e / d theta1 = -f, d e / d theta2 = f.
+        let f = s12 * d5;
+        let t1 = solve(
+            s1 * d2 * v - c12 * w2s * d5 + c1 * d2 * g + f * z2,
+            c12 * w1s * d5 + f * z1,
+        );
+        let t2 = solve(
+            c12 * w2s * d5 - f * z2,
+            s2 * d3 * v - c12 * w1s * d5 + c2 * d3 * g - f * z1,
+        );
+        let r1 = solve(0.0, 2.0 * s12 * w1 * d5);
+        let r2 = solve(-2.0 * s12 * w2 * d5, 0.0);
+        let dv = solve(-a1, -a2);
+        let mut out = PflJacobian {
+            z: [z1, z2],
+            dz_dv: [dv.0, dv.1],
+            ..PflJacobian::default()
+        };
+        for (col, d) in [(2, t1), (3, r1), (4, t2), (5, r2)] {
+            out.dz_dx[0][col] = d.0;
+            out.dz_dx[1][col] = d.1;
+        }
+        if full {
+            out.u = d1 * v + a1 * z1 + a2 * z2 - s1 * w1s * d2 - s2 * w2s * d3;
+            out.du_dx[2] = a1 * t1.0 + a2 * t1.1 - s1 * d2 * z1 - c1 * w1s * d2;
+            out.du_dx[3] = a1 * r1.0 + a2 * r1.1 - 2.0 * s1 * w1 * d2;
+            out.du_dx[4] = a1 * t2.0 + a2 * t2.1 - s2 * d3 * z2 - c2 * w2s * d3;
+            out.du_dx[5] = a1 * r2.0 + a2 * r2.1 - 2.0 * s2 * w2 * d3;
+            out.du_dv = d1 + a1 * dv.0 + a2 * dv.1;
+        }
+        out
     }
 }
 
@@ -84,5 +143,20 @@ impl UnderactuatedSystem for DoubleCartPole {
     fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
         let [_, d2, d3, ..] = self.d;
         d2 * self.g * crate::math::cos(q[1]) + d3 * self.g * crate::math::cos(q[2])
+    }
+
+    #[inline]
+    fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.jacobian(x, v, &mut Trig::exact(), false)
+    }
+
+    #[inline]
+    fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
+        self.jacobian(x, v, &mut Trig::exact(), true)
+    }
+
+    #[inline(always)]
+    fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
+        self.jacobian(x, v, trig.at_stage(node), node)
     }
 }

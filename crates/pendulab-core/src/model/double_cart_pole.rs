@@ -44,7 +44,49 @@ impl DoubleCartPole {
     }
 }
 
-impl DoubleCartPole {
+
+impl UnderactuatedSystem for DoubleCartPole {
+    const DOF: usize = 3;
+    // The track is level and frictionless: neither the cart's position nor its speed
+    // appears.
+    const UNUSED: Unused = Unused {
+        q_a: true,
+        q_a_rate: true,
+    };
+
+    fn equations<T: Real>(
+        &self,
+        q: &[T; MAX_DOF],
+        qd: &[T; MAX_DOF],
+        trig: &mut Trig,
+    ) -> Equations<T> {
+        let [d1, d2, d3, d4, d5, d6] = self.d;
+        let g = self.g;
+        let (s1, c1) = q[1].sin_cos_of(0, trig);
+        let (s2, c2) = q[2].sin_cos_of(1, trig);
+        let (s12, c12) = (q[1] - q[2]).sin_cos_of(2, trig);
+        let (w1, w2) = (qd[1], qd[2]);
+        let mut e = Equations::zero();
+        e.m[0][0] = T::cst(d1);
+        e.m[0][1] = c1 * d2;
+        e.m[0][2] = c2 * d3;
+        e.m[1][0] = e.m[0][1];
+        e.m[1][1] = T::cst(d4);
+        e.m[1][2] = c12 * d5;
+        e.m[2][0] = e.m[0][2];
+        e.m[2][1] = e.m[1][2];
+        e.m[2][2] = T::cst(d6);
+        e.h[0] = -(s1 * w1 * w1 * d2) - s2 * w2 * w2 * d3;
+        e.h[1] = s12 * w2 * w2 * d5 - s1 * (d2 * g);
+        e.h[2] = -(s12 * w1 * w1 * d5) - s2 * (d3 * g);
+        e
+    }
+
+    fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
+        let [_, d2, d3, ..] = self.d;
+        d2 * self.g * crate::math::cos(q[1]) + d3 * self.g * crate::math::cos(q[2])
+    }
+
     /// `Z` (the links' `theta1''`, `theta2''`) and its Jacobian in closed form, with the
     /// sines and cosines of `theta1` and `theta2` from `trig`: the links'
     /// rows `M_ua v + M_uu Z + h_u = 0` with `M_uu = [[d4, e], [e, d6]]`, `e = c12 d5`,
@@ -52,7 +94,7 @@ impl DoubleCartPole {
     /// (`tests/machines.rs` holds them to the dual numbers'). With `full`, also the input
     /// `u = d1 v + M_au Z + h_a` and its Jacobian.
     #[inline]
-    fn jacobian(&self, x: &State, v: f64, trig: &mut Trig, full: bool) -> PflJacobian {
+    fn pfl_jacobian_by(&self, x: &State, v: f64, trig: &mut Trig, full: bool) -> PflJacobian {
         let [d1, d2, d3, d4, d5, d6] = self.d;
         let g = self.g;
         let (s1, c1) = trig.sin_cos_outlined(0, x[2]);
@@ -100,63 +142,5 @@ impl DoubleCartPole {
             out.du_dv = d1 + a1 * dv.0 + a2 * dv.1;
         }
         out
-    }
-}
-
-impl UnderactuatedSystem for DoubleCartPole {
-    const DOF: usize = 3;
-    // The track is level and frictionless: neither the cart's position nor its speed
-    // appears.
-    const UNUSED: Unused = Unused {
-        q_a: true,
-        q_a_rate: true,
-    };
-
-    fn equations<T: Real>(
-        &self,
-        q: &[T; MAX_DOF],
-        qd: &[T; MAX_DOF],
-        trig: &mut Trig,
-    ) -> Equations<T> {
-        let [d1, d2, d3, d4, d5, d6] = self.d;
-        let g = self.g;
-        let (s1, c1) = q[1].sin_cos_of(0, trig);
-        let (s2, c2) = q[2].sin_cos_of(1, trig);
-        let (s12, c12) = (q[1] - q[2]).sin_cos_of(2, trig);
-        let (w1, w2) = (qd[1], qd[2]);
-        let mut e = Equations::zero();
-        e.m[0][0] = T::cst(d1);
-        e.m[0][1] = c1 * d2;
-        e.m[0][2] = c2 * d3;
-        e.m[1][0] = e.m[0][1];
-        e.m[1][1] = T::cst(d4);
-        e.m[1][2] = c12 * d5;
-        e.m[2][0] = e.m[0][2];
-        e.m[2][1] = e.m[1][2];
-        e.m[2][2] = T::cst(d6);
-        e.h[0] = -(s1 * w1 * w1 * d2) - s2 * w2 * w2 * d3;
-        e.h[1] = s12 * w2 * w2 * d5 - s1 * (d2 * g);
-        e.h[2] = -(s12 * w1 * w1 * d5) - s2 * (d3 * g);
-        e
-    }
-
-    fn potential(&self, q: &[f64; MAX_DOF]) -> f64 {
-        let [_, d2, d3, ..] = self.d;
-        d2 * self.g * crate::math::cos(q[1]) + d3 * self.g * crate::math::cos(q[2])
-    }
-
-    #[inline]
-    fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        self.jacobian(x, v, &mut Trig::exact(), false)
-    }
-
-    #[inline]
-    fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        self.jacobian(x, v, &mut Trig::exact(), true)
-    }
-
-    #[inline(always)]
-    fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
-        self.jacobian(x, v, trig.at_stage(node), node)
     }
 }

@@ -140,20 +140,10 @@ impl UnderactuatedSystem for Furuta {
         self.constants().3 * crate::math::cos(q[1])
     }
 
-    #[inline]
-    fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        self.z_jacobian(x, v, crate::math::sin_cos(x[2]))
-    }
-
-    #[inline]
-    fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        self.full_jacobian(x, v, crate::math::sin_cos(x[2]))
-    }
-
     #[inline(always)]
-    fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
-        let sc = trig.at_stage(node).sin_cos_outlined(0, x[2]);
-        if node {
+    fn pfl_jacobian_by(&self, x: &State, v: f64, trig: &mut Trig, full: bool) -> PflJacobian {
+        let sc = trig.sin_cos_outlined(0, x[2]);
+        if full {
             self.full_jacobian(x, v, sc)
         } else {
             self.z_jacobian(x, v, sc)

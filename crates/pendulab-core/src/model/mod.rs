@@ -345,25 +345,15 @@ pub trait UnderactuatedSystem: Clone + Send + Sync + 'static {
         generic_pfl(self, x, v, trig.at_stage(node))
     }
 
-    /// [`Self::linearise`] with the Jacobian of `Z` (the NMPC's prediction calls this).
-    fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        generic_pfl_jacobian(self, x, v, &mut Trig::exact())
-    }
-
-    /// `Z` and its Jacobian only; the input's fields may be left zero (the prediction's
-    /// inner RK4 stages need no more). By default the whole [`Self::linearise_with_jacobian`].
-    #[inline]
-    fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        self.linearise_with_jacobian(x, v)
-    }
-
-    /// The Jacobian a prediction's RK4 stage needs: at a node (`node`, whose angles
-    /// advance `trig`) [`Self::linearise_with_jacobian`], elsewhere (near `trig`)
-    /// [`Self::linearise_z_jacobian`]. By default the whole Jacobian everywhere, from one
-    /// call site so that the generic code is inlined once.
+    /// The PFL's Jacobian with the sines and cosines of `trig`: with `full`, the PFL and
+    /// the Jacobians of `Z` and of the input; without, `Z` and its Jacobian only (the
+    /// input's fields may be left zero: the prediction's inner RK4 stages need no more).
+    /// The one hook for a machine's closed form (`tests/machines.rs` holds each to the
+    /// dual numbers); by default the dual numbers' whole Jacobian whatever `full`.
     #[inline(always)]
-    fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
-        generic_pfl_jacobian(self, x, v, trig.at_stage(node))
+    fn pfl_jacobian_by(&self, x: &State, v: f64, trig: &mut Trig, full: bool) -> PflJacobian {
+        let _ = full;
+        generic_pfl_jacobian(self, x, v, trig)
     }
 }
 
@@ -470,7 +460,7 @@ pub fn generic_pfl<S: UnderactuatedSystem>(s: &S, x: &State, v: f64, trig: &mut 
 }
 
 /// The PFL and the exact Jacobian of `Z` by dual numbers (the default of
-/// [`UnderactuatedSystem::linearise_with_jacobian`]).
+/// [`UnderactuatedSystem::pfl_jacobian_by`]).
 pub fn generic_pfl_jacobian<S: UnderactuatedSystem>(
     s: &S,
     x: &State,
@@ -619,8 +609,9 @@ pub trait Model: Send + Sync {
         let _ = (node, trig);
         self.pfl(x, v)
     }
-    /// The Jacobian of a prediction's RK4 stage (see
-    /// [`UnderactuatedSystem::linearise_along`]).
+    /// The Jacobian of a prediction's RK4 stage: at a node (whose angles advance `trig`)
+    /// the whole, elsewhere (near `trig`) `Z`'s (see
+    /// [`UnderactuatedSystem::pfl_jacobian_by`]).
     fn pfl_jacobian_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
         let _ = trig;
         if node {
@@ -833,12 +824,12 @@ impl<S: UnderactuatedSystem> Model for S {
 
     #[inline]
     fn pfl_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        self.linearise_with_jacobian(x, v)
+        self.pfl_jacobian_by(x, v, &mut Trig::exact(), true)
     }
 
     #[inline]
     fn pfl_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        self.linearise_z_jacobian(x, v)
+        self.pfl_jacobian_by(x, v, &mut Trig::exact(), false)
     }
 
     #[inline]
@@ -860,7 +851,8 @@ impl<S: UnderactuatedSystem> Model for S {
 
     #[inline(always)]
     fn pfl_jacobian_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
-        self.linearise_along(x, v, node, trig)
+        // At a node the whole Jacobian (the input is constrained there), `Z`'s elsewhere.
+        self.pfl_jacobian_by(x, v, trig.at_stage(node), node)
     }
 
     fn linearisation_exact(

@@ -236,28 +236,10 @@ impl UnderactuatedSystem for Pendubot {
         self.0.native_potential(q[0], q[1])
     }
 
-    #[inline]
-    fn linearise_z_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        self.jacobian(x, v, &mut Trig::exact(), false)
-    }
-
-    #[inline]
-    fn linearise_with_jacobian(&self, x: &State, v: f64) -> PflJacobian {
-        self.jacobian(x, v, &mut Trig::exact(), true)
-    }
-
     #[inline(always)]
-    fn linearise_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
-        self.jacobian(x, v, trig.at_stage(node), node)
-    }
-}
-
-impl Pendubot {
-    /// The closed-form Jacobian with the angles' sines and cosines from `trig` (the
-    /// numbering of [`TwoLinkParams::native`]).
-    #[inline(always)]
-    fn jacobian(&self, x: &State, v: f64, trig: &mut Trig, full: bool) -> PflJacobian {
-        // Out of line: three anchors inlined at each call site would not fit a board.
+    fn pfl_jacobian_by(&self, x: &State, v: f64, trig: &mut Trig, full: bool) -> PflJacobian {
+        // The numbering of `TwoLinkParams::native`; out of line: three anchors inlined at
+        // each call site would not fit a board.
         let sc = [
             trig.sin_cos_outlined(0, x[0]),
             trig.sin_cos_outlined(1, x[2]),

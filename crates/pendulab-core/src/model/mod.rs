@@ -620,6 +620,14 @@ pub trait Model: Send + Sync {
             self.pfl_z_jacobian(x, v)
         }
     }
+    /// Which of `q_a` and `q_a'` the equations leave out
+    /// ([`UnderactuatedSystem::UNUSED`]): the Jacobians' columns of those are zero.
+    fn unused(&self) -> Unused {
+        Unused {
+            q_a: false,
+            q_a_rate: false,
+        }
+    }
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn Model>;
     /// The exact linearisation `A = d x'/d x`, `B = d x'/d u` at `(x, u)`, from the
@@ -698,6 +706,9 @@ impl Model for DynModel {
     fn dof(&self) -> usize {
         self.inner.dof()
     }
+    fn unused(&self) -> Unused {
+        self.inner.unused()
+    }
     fn mass_matrix(&self, x: &State) -> Mat3 {
         self.inner.mass_matrix(x)
     }
@@ -768,6 +779,11 @@ impl<S: UnderactuatedSystem> Model for S {
     #[inline(always)]
     fn dof(&self) -> usize {
         S::DOF
+    }
+
+    #[inline(always)]
+    fn unused(&self) -> Unused {
+        S::UNUSED
     }
 
     fn mass_matrix(&self, x: &State) -> Mat3 {

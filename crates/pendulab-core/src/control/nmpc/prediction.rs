@@ -351,6 +351,7 @@ impl<M: Model> Nmpc<M> {
         trig: &mut Trig,
     ) -> (SVector<f64, NA>, PflJacobian) {
         let j = self.model.pfl_jacobian_along(xs, r.acc, node, trig);
+        let unused = self.model.unused();
         let mut dy = SVector::<f64, NA>::zeros();
         for c in 0..NE / 2 {
             dy[2 * c] = ys[2 * c + 1];
@@ -364,10 +365,16 @@ impl<M: Model> Nmpc<M> {
                 for e in 0..NE {
                     acc += j.dz_dx[c][2 + e] * ys[base + e];
                 }
-                dy[base + 2 * c + 1] = acc
-                    + j.dz_dx[c][0] * d[k].pos
-                    + j.dz_dx[c][1] * d[k].vel
-                    + j.dz_dv[c] * d[k].acc;
+                // The column of a coordinate the equations leave out is zero: its product
+                // would add a zero to a sum that is never -0 (it starts at +0), so leaving
+                // it out keeps the bits (on a board, two f64 operations in software each).
+                if !unused.q_a {
+                    acc += j.dz_dx[c][0] * d[k].pos;
+                }
+                if !unused.q_a_rate {
+                    acc += j.dz_dx[c][1] * d[k].vel;
+                }
+                dy[base + 2 * c + 1] = acc + j.dz_dv[c] * d[k].acc;
             }
         }
         (dy, j)

@@ -10,8 +10,8 @@
 //! their 3 s runs; the 3 x 3 solve by LDL^T instead of a pivoted LU, which moves the
 //! double cart-pole's presets by at most 4.3e-10 N of their 80 N; the Furuta pendulum's,
 //! the pendubot's and the double cart-pole's PFL Jacobians in closed form, by at most
-//! 1.1e-11 and 3.8e-10 N). A change of
-//! numbers fails here, naming the file.
+//! 1.1e-11 and 3.8e-10 N; the double cart-pole's closed form with each product formed
+//! once, by at most 4.0e-10 N). A change of numbers fails here, naming the file.
 
 mod common;
 

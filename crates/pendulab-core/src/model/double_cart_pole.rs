@@ -19,6 +19,8 @@ pub struct DoubleCartPole {
     g: f64,
     /// The parameter products the equations use, computed once.
     d: [f64; 6],
+    /// The closed-form Jacobian's: `d4 d6`, `d2 g`, `d3 g`.
+    k: [f64; 3],
 }
 
 impl DoubleCartPole {
@@ -40,7 +42,8 @@ impl DoubleCartPole {
             m2 * l1 * l2 / 2.0,
             m2 * l2 * l2 / 4.0 + m2 * l2 * l2 / 12.0,
         ];
-        Self { l1, l2, g, d }
+        let k = [d[3] * d[5], d[1] * g, d[2] * g];
+        Self { l1, l2, g, d, k }
     }
 }
 
@@ -96,33 +99,31 @@ impl UnderactuatedSystem for DoubleCartPole {
     #[inline]
     fn pfl_jacobian_by(&self, x: &State, v: f64, trig: &mut Trig, full: bool) -> PflJacobian {
         let [d1, d2, d3, d4, d5, d6] = self.d;
-        let g = self.g;
+        let [d4d6, d2g, d3g] = self.k;
         let (s1, c1) = trig.sin_cos_outlined(0, x[2]);
         let (s2, c2) = trig.sin_cos_outlined(1, x[4]);
         // The difference's by the subtraction formula: four products, not a third anchor.
         let (s12, c12) = (s1 * c2 - c1 * s2, c1 * c2 + s1 * s2);
         let (w1, w2) = (x[3], x[5]);
-        let e = c12 * d5;
-        let inv_det = 1.0 / (d4 * d6 - e * e);
-        let solve = |r1: f64, r2: f64| ((d6 * r1 - e * r2) * inv_det, (d4 * r2 - e * r1) * inv_det);
+        // M_uu's off-diagonal e = c12 d5 and its derivative f = s12 d5 (d e / d theta1 =
+        // -f, d e / d theta2 = f), and each product with them, formed once: on a board
+        // every f64 operation is a call into software.
+        let (e, f) = (c12 * d5, s12 * d5);
+        let inv_det = 1.0 / (d4d6 - e * e);
+        // M_uu^-1 = [[d6, -e], [-e, d4]] / det, its entries formed once.
+        let (m11, m12, m22) = (d6 * inv_det, e * inv_det, d4 * inv_det);
+        let solve = |r1: f64, r2: f64| (m11 * r1 - m12 * r2, m22 * r2 - m12 * r1);
         let (a1, a2) = (c1 * d2, c2 * d3);
+        let (b1, b2) = (s1 * d2, s2 * d3);
         let (w1s, w2s) = (w1 * w1, w2 * w2);
-        let (z1, z2) = solve(
-            s1 * (d2 * g) - a1 * v - s12 * w2s * d5,
-            s2 * (d3 * g) - a2 * v + s12 * w1s * d5,
-        );
-        // d e / d theta1 = -f, d e / d theta2 = f.
-        let f = s12 * d5;
-        let t1 = solve(
-            s1 * d2 * v - c12 * w2s * d5 + c1 * d2 * g + f * z2,
-            c12 * w1s * d5 + f * z1,
-        );
-        let t2 = solve(
-            c12 * w2s * d5 - f * z2,
-            s2 * d3 * v - c12 * w1s * d5 + c2 * d3 * g - f * z1,
-        );
-        let r1 = solve(0.0, 2.0 * s12 * w1 * d5);
-        let r2 = solve(-2.0 * s12 * w2 * d5, 0.0);
+        let (ew1s, ew2s, fw1s, fw2s) = (e * w1s, e * w2s, f * w1s, f * w2s);
+        let (z1, z2) = solve(s1 * d2g - a1 * v - fw2s, s2 * d3g - a2 * v + fw1s);
+        let t1 = solve(b1 * v - ew2s + c1 * d2g + f * z2, ew1s + f * z1);
+        let t2 = solve(ew2s - f * z2, b2 * v - ew1s + c2 * d3g - f * z1);
+        // The rates enter through the Coriolis terms alone: one side of each is zero.
+        let (fw1, fw2) = (2.0 * f * w1, 2.0 * f * w2);
+        let r1 = (-(m12 * fw1), m22 * fw1);
+        let r2 = (-(m11 * fw2), m12 * fw2);
         let dv = solve(-a1, -a2);
         let mut out = PflJacobian {
             z: [z1, z2],
@@ -134,11 +135,11 @@ impl UnderactuatedSystem for DoubleCartPole {
             out.dz_dx[1][col] = d.1;
         }
         if full {
-            out.u = d1 * v + a1 * z1 + a2 * z2 - s1 * w1s * d2 - s2 * w2s * d3;
-            out.du_dx[2] = a1 * t1.0 + a2 * t1.1 - s1 * d2 * z1 - c1 * w1s * d2;
-            out.du_dx[3] = a1 * r1.0 + a2 * r1.1 - 2.0 * s1 * w1 * d2;
-            out.du_dx[4] = a1 * t2.0 + a2 * t2.1 - s2 * d3 * z2 - c2 * w2s * d3;
-            out.du_dx[5] = a1 * r2.0 + a2 * r2.1 - 2.0 * s2 * w2 * d3;
+            out.u = d1 * v + a1 * z1 + a2 * z2 - b1 * w1s - b2 * w2s;
+            out.du_dx[2] = a1 * t1.0 + a2 * t1.1 - b1 * z1 - a1 * w1s;
+            out.du_dx[3] = a1 * r1.0 + a2 * r1.1 - 2.0 * b1 * w1;
+            out.du_dx[4] = a1 * t2.0 + a2 * t2.1 - b2 * z2 - a2 * w2s;
+            out.du_dx[5] = a1 * r2.0 + a2 * r2.1 - 2.0 * b2 * w2;
             out.du_dv = d1 + a1 * dv.0 + a2 * dv.1;
         }
         out

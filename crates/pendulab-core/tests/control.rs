@@ -84,8 +84,14 @@ fn prediction_matches_the_plant_under_exact_tracking() {
 
 #[test]
 fn sensitivities_match_finite_differences() {
+    // The sensitivities are integrated in single precision: each of the 4 n RK4 stages
+    // rounds to f32, so they hold to about 4 n f32 epsilons (with a factor 2 of room);
+    // the finite differences of the double-precision eta are exact to far less.
+    let steps = 40;
+    // (Measured: 1.5e-6 at most, of 3.8e-5.)
+    let tolerance = 2.0 * 4.0 * steps as f64 * f64::from(f32::EPSILON);
     for np in 1..=3 {
-        let ctl = nmpc(np, 40);
+        let ctl = nmpc(np, steps);
         let x0 = state(&[0.01, 0.05, 0.15, -0.3]);
         let p = [0.03, -0.02, 0.01];
         let pred = ctl.predict(&x0, &Target::ORIGIN, &p[..np]);
@@ -99,8 +105,9 @@ fn sensitivities_match_finite_differences() {
             let fd = (a - b) / (2.0 * h);
             for r in 0..2 {
                 let s = pred.sensitivity[(r, k)];
+                let error = (s - fd[r]).abs() / (1.0 + s.abs());
                 assert!(
-                    (s - fd[r]).abs() < 1e-6 * (1.0 + s.abs()),
+                    error < tolerance,
                     "np {np} d eta{r}/dp{k}: {s} vs {}",
                     fd[r]
                 );

@@ -3,9 +3,17 @@
 //! The unactuated state `eta` is integrated with RK4 along the family's reference,
 //! `eta' = (q_na', Z(xi_ref, eta, v_ref))`, together with `S = d eta / dp`,
 //! `S' = dF/deta S + dF/dxi d xi_ref/dp + dF/dv d v_ref/dp`, so one prediction gives the
-//! cost, its gradient and its Gauss-Newton Hessian. The augmented state is sized at
-//! compile time to `NE (1 + NP)` entries for `NE` entries of eta and `NP` parameters,
-//! so no lane of the integration is wasted on either machine size.
+//! cost, its gradient and its Gauss-Newton Hessian. `eta` has `NE` entries and `S`
+//! `NS = NE NP` for `NP` parameters, sized at compile time, so no lane of the
+//! integration is wasted on either machine size.
+//!
+//! `S` is integrated in single precision ([`Sens`]), `eta`, the cost and the limits in
+//! double. `S` only steers the optimiser (the gradient and the Gauss-Newton Hessian, and
+//! the inputs' sensitivities at violated limits): an error of a few parts in a million
+//! in it moves the minimiser the optimiser stops at by as little, while the prediction
+//! it is judged by stays exact. On a board with a single-precision FPU (the Cortex-M4F)
+//! this is most of a decision's f64 arithmetic, which it would otherwise do in software:
+//! a third of the double cart-pole's decision.
 
 use super::Nmpc;
 use crate::control::Target;
@@ -17,6 +25,9 @@ use nalgebra::{SMatrix, SVector};
 
 /// Parameter-space vectors.
 pub(super) type PVec = SVector<f64, MAX_PARAMS>;
+/// The precision the sensitivities `S = d eta / dp` are integrated in (see the module's
+/// documentation).
+pub type Sens = f32;
 /// Parameter-space matrices.
 pub(super) type PMat = SMatrix<f64, MAX_PARAMS, MAX_PARAMS>;
 
@@ -107,13 +118,15 @@ impl LimitResiduals {
     }
 }
 
-/// One node of the prediction: the reference, its sensitivities, the augmented state
-/// and the model's linearisation there.
+/// One node of the prediction: the reference, its sensitivities, `eta`, its
+/// sensitivities (column `k`'s entries at `NE k..NE (k + 1)`) and the model's
+/// linearisation there.
 #[derive(Clone, Copy)]
-struct Node<'a, const NA: usize> {
+struct Node<'a, const NE: usize, const NS: usize> {
     r: &'a RefPoint,
     d: &'a [RefPoint; MAX_PARAMS],
-    y: &'a SVector<f64, NA>,
+    eta: &'a SVector<f64, NE>,
+    s: &'a SVector<Sens, NS>,
     j: &'a PflJacobian,
 }
 
@@ -159,22 +172,22 @@ impl<M: Model> Nmpc<M> {
         trace: Option<&mut dyn FnMut(&LimitNode)>,
     ) -> Prediction {
         match (self.n_eta(), self.family.n_params()) {
-            (2, 1) => self.predict_sized::<2, 1, 4>(x, target, p, weight, trace),
-            (2, 2) => self.predict_sized::<2, 2, 6>(x, target, p, weight, trace),
-            (2, 3) => self.predict_sized::<2, 3, 8>(x, target, p, weight, trace),
-            (2, _) => self.predict_sized::<2, 4, 10>(x, target, p, weight, trace),
-            (_, 1) => self.predict_sized::<4, 1, 8>(x, target, p, weight, trace),
-            (_, 2) => self.predict_sized::<4, 2, 12>(x, target, p, weight, trace),
-            (_, 3) => self.predict_sized::<4, 3, 16>(x, target, p, weight, trace),
-            (_, _) => self.predict_sized::<4, 4, 20>(x, target, p, weight, trace),
+            (2, 1) => self.predict_sized::<2, 1, 2>(x, target, p, weight, trace),
+            (2, 2) => self.predict_sized::<2, 2, 4>(x, target, p, weight, trace),
+            (2, 3) => self.predict_sized::<2, 3, 6>(x, target, p, weight, trace),
+            (2, _) => self.predict_sized::<2, 4, 8>(x, target, p, weight, trace),
+            (_, 1) => self.predict_sized::<4, 1, 4>(x, target, p, weight, trace),
+            (_, 2) => self.predict_sized::<4, 2, 8>(x, target, p, weight, trace),
+            (_, 3) => self.predict_sized::<4, 3, 12>(x, target, p, weight, trace),
+            (_, _) => self.predict_sized::<4, 4, 16>(x, target, p, weight, trace),
         }
     }
 
-    /// The prediction with an augmented state of `NA = NE (1 + NP)` entries: `eta`, then
-    /// the columns `d eta / dp_k`. Never inlined: each size keeps its own frame, so the
-    /// dispatch's stack is one size's, not all eight's (a board's 64 KiB).
+    /// The prediction of `eta` (`NE` entries) with its sensitivities (`NS = NE NP`: column
+    /// `k`'s entries at `NE k..NE (k + 1)`). Never inlined: each size keeps its own frame,
+    /// so the dispatch's stack is one size's, not all eight's (a board's 64 KiB).
     #[inline(never)]
-    fn predict_sized<const NE: usize, const NP: usize, const NA: usize>(
+    fn predict_sized<const NE: usize, const NP: usize, const NS: usize>(
         &self,
         x: &State,
         target: &Target,
@@ -185,22 +198,25 @@ impl<M: Model> Nmpc<M> {
         let cfg = &self.config;
         let n = cfg.prediction_steps.max(1);
         let h = cfg.tau_c / n as f64;
+        // The sensitivities' steps, each rounded once from the double one.
+        let (h_s, half_h_s, sixth_h_s) = (h as Sens, (0.5 * h) as Sens, (h / 6.0) as Sens);
         let xi0 = xi(x);
         let xi_f = self.end_of_interval(&xi0, target);
 
-        let mut y = SVector::<f64, NA>::zeros();
+        let mut eta = SVector::<f64, NE>::zeros();
         for i in 0..NE {
-            y[i] = x[2 + i];
+            eta[i] = x[2 + i];
         }
+        let mut s = SVector::<Sens, NS>::zeros();
         let mut lim = LimitResiduals::new();
         let limits = self.limit_bounds();
         let p = &p[..NP];
-        let at = |r: &RefPoint, ys: &SVector<f64, NA>| {
+        let at = |r: &RefPoint, e: &SVector<f64, NE>| {
             let mut xs = State::zeros();
             xs[0] = r.pos;
             xs[1] = r.vel;
             for i in 0..NE {
-                xs[2 + i] = ys[i];
+                xs[2 + i] = e[i];
             }
             xs
         };
@@ -218,49 +234,62 @@ impl<M: Model> Nmpc<M> {
 
             // RK4 with its node stage (which also gives the input for the limits) apart
             // from a loop over the three inner ones.
-            let y_node = y;
-            let (k1, j_node) =
-                self.stage::<NE, NP, NA>(&at(&r0, &y), &y, &r0, &d0, true, &mut trig);
-            let mut sum = k1;
-            let mut ys = y + k1 * (0.5 * h);
-            for s in 1..4 {
-                let (r, d) = if s < 3 { (&rmid, &dmid) } else { (&r1, &d1) };
-                let (k, _) = self.stage::<NE, NP, NA>(&at(r, &ys), &ys, r, d, false, &mut trig);
-                if s < 3 {
+            let (eta_node, s_node) = (eta, s);
+            let (k1, ks1, j_node) =
+                self.stage::<NE, NP, NS>(&at(&r0, &eta), &eta, &s, &r0, &d0, true, &mut trig);
+            let (mut sum, mut sum_s) = (k1, ks1);
+            let mut eta_s = eta + k1 * (0.5 * h);
+            let mut s_s = s + ks1 * half_h_s;
+            for st in 1..4 {
+                let (r, d) = if st < 3 { (&rmid, &dmid) } else { (&r1, &d1) };
+                let (k, ks, _) =
+                    self.stage::<NE, NP, NS>(&at(r, &eta_s), &eta_s, &s_s, r, d, false, &mut trig);
+                if st < 3 {
                     sum += k * 2.0;
-                    ys = y + k * if s == 1 { 0.5 * h } else { h };
+                    sum_s += ks * 2.0;
+                    let (f, f_s) = if st == 1 {
+                        (0.5 * h, half_h_s)
+                    } else {
+                        (h, h_s)
+                    };
+                    eta_s = eta + k * f;
+                    s_s = s + ks * f_s;
                 } else {
                     sum += k;
+                    sum_s += ks;
                 }
             }
-            y += sum * (h / 6.0);
+            eta += sum * (h / 6.0);
+            s += sum_s * sixth_h_s;
             let node = Node {
                 r: &r0,
                 d: &d0,
-                y: &y_node,
+                eta: &eta_node,
+                s: &s_node,
                 j: &j_node,
             };
-            Self::constrain::<NE, NP, NA>(&mut lim, node, &limits, weight, trace.as_deref_mut());
+            Self::constrain::<NE, NP, NS>(&mut lim, node, &limits, weight, trace.as_deref_mut());
             r0 = r1;
             d0 = d1;
         }
         let j_end = self
             .model
-            .pfl_jacobian_along(&at(&r0, &y), r0.acc, true, &mut trig);
+            .pfl_jacobian_along(&at(&r0, &eta), r0.acc, true, &mut trig);
         let node = Node {
             r: &r0,
             d: &d0,
-            y: &y,
+            eta: &eta,
+            s: &s,
             j: &j_end,
         };
-        Self::constrain::<NE, NP, NA>(&mut lim, node, &limits, weight, trace);
+        Self::constrain::<NE, NP, NS>(&mut lim, node, &limits, weight, trace);
 
         let mut eta_end = Eta::zeros();
         let mut sens = SMatrix::<f64, MAX_ETA, MAX_PARAMS>::zeros();
         for i in 0..NE {
-            eta_end[i] = y[i];
+            eta_end[i] = eta[i];
             for k in 0..NP {
-                sens[(i, k)] = y[NE + k * NE + i];
+                sens[(i, k)] = f64::from(s[k * NE + i]);
             }
         }
         let r = eta_end - target.eta();
@@ -337,63 +366,80 @@ impl<M: Model> Nmpc<M> {
         }
     }
 
-    /// The augmented state's derivative at one RK4 stage: `eta' = (q_na', Z)` and the
-    /// sensitivity columns' `S' = dF/deta S + dF/dxi d xi_ref/dp + dF/dv d v_ref/dp`.
+    /// The derivatives at one RK4 stage: `eta' = (q_na', Z)` and the sensitivity columns'
+    /// `S' = dF/deta S + dF/dxi d xi_ref/dp + dF/dv d v_ref/dp`, the latter in [`Sens`].
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn stage<const NE: usize, const NP: usize, const NA: usize>(
+    fn stage<const NE: usize, const NP: usize, const NS: usize>(
         &self,
         xs: &State,
-        ys: &SVector<f64, NA>,
+        eta: &SVector<f64, NE>,
+        s: &SVector<Sens, NS>,
         r: &RefPoint,
         d: &[RefPoint; MAX_PARAMS],
         node: bool,
         trig: &mut Trig,
-    ) -> (SVector<f64, NA>, PflJacobian) {
+    ) -> (SVector<f64, NE>, SVector<Sens, NS>, PflJacobian) {
         let j = self.model.pfl_jacobian_along(xs, r.acc, node, trig);
         let unused = self.model.unused();
-        let mut dy = SVector::<f64, NA>::zeros();
+        let mut de = SVector::<f64, NE>::zeros();
         for c in 0..NE / 2 {
-            dy[2 * c] = ys[2 * c + 1];
-            dy[2 * c + 1] = j.z[c];
+            de[2 * c] = eta[2 * c + 1];
+            de[2 * c + 1] = j.z[c];
         }
+        // The linearisation's rows, each entry rounded once. A coordinate the equations
+        // leave out has a zero column: it is skipped (on a board each rounding of a
+        // double is a call into software).
+        let mut a = [[0.0 as Sens; 6]; 2];
+        let mut a_v = [0.0 as Sens; 2];
+        for c in 0..NE / 2 {
+            for e in 0..NE {
+                a[c][2 + e] = j.dz_dx[c][2 + e] as Sens;
+            }
+            if !unused.q_a {
+                a[c][0] = j.dz_dx[c][0] as Sens;
+            }
+            if !unused.q_a_rate {
+                a[c][1] = j.dz_dx[c][1] as Sens;
+            }
+            a_v[c] = j.dz_dv[c] as Sens;
+        }
+        let mut ds = SVector::<Sens, NS>::zeros();
         for k in 0..NP {
-            let base = NE + k * NE;
+            let base = k * NE;
+            let (d_pos, d_vel, d_acc) = (d[k].pos as Sens, d[k].vel as Sens, d[k].acc as Sens);
             for c in 0..NE / 2 {
-                dy[base + 2 * c] = ys[base + 2 * c + 1];
+                ds[base + 2 * c] = s[base + 2 * c + 1];
                 let mut acc = 0.0;
                 for e in 0..NE {
-                    acc += j.dz_dx[c][2 + e] * ys[base + e];
+                    acc += a[c][2 + e] * s[base + e];
                 }
-                // The column of a coordinate the equations leave out is zero: its product
-                // would add a zero to a sum that is never -0 (it starts at +0), so leaving
-                // it out keeps the bits (on a board, two f64 operations in software each).
                 if !unused.q_a {
-                    acc += j.dz_dx[c][0] * d[k].pos;
+                    acc += a[c][0] * d_pos;
                 }
                 if !unused.q_a_rate {
-                    acc += j.dz_dx[c][1] * d[k].vel;
+                    acc += a[c][1] * d_vel;
                 }
-                dy[base + 2 * c + 1] = acc + j.dz_dv[c] * d[k].acc;
+                ds[base + 2 * c + 1] = acc + a_v[c] * d_acc;
             }
         }
-        (dy, j)
+        (de, ds, j)
     }
 
     /// Add the actuated-limit and input residuals of one node of the prediction (and,
     /// with `trace`, record its limited quantities).
     #[inline]
-    fn constrain<'s, const NE: usize, const NP: usize, const NA: usize>(
+    fn constrain<'s, const NE: usize, const NP: usize, const NS: usize>(
         lim: &mut LimitResiduals,
-        node: Node<'_, NA>,
+        node: Node<'_, NE, NS>,
         limits: &[Option<(f64, f64)>; 3],
         weight: f64,
         trace: Option<&mut (dyn FnMut(&LimitNode) + 's)>,
     ) {
         if let Some(t) = trace {
-            t(&limit_node::<NE, NP, NA>(&node));
+            t(&limit_node::<NE, NP, NS>(&node));
         }
-        let Node { r, d, y, j } = node;
+        let Node { r, d, s, j, .. } = node;
         lim.max_abs_qa = lim.max_abs_qa.max(r.pos.abs());
         if let Some((bound, w)) = limits[0] {
             lim.residual(r.pos, bound, w * weight, &d.map(|dk| dk.pos), NP);
@@ -404,7 +450,7 @@ impl<M: Model> Nmpc<M> {
         lim.max_abs_input = lim.max_abs_input.max(j.u.abs());
         if let Some((bound, w)) = limits[2] {
             if j.u.abs() > bound {
-                let du = input_sensitivity::<NE, NP, NA>(j, d, y);
+                let du = input_sensitivity::<NE, NP, NS>(j, d, s);
                 lim.residual(j.u, bound, w * weight, &du, NP);
             }
         }
@@ -436,17 +482,19 @@ pub(super) struct LimitNode {
 }
 
 /// A node's limited quantities.
-fn limit_node<const NE: usize, const NP: usize, const NA: usize>(node: &Node<'_, NA>) -> LimitNode {
-    let Node { r, d, y, j } = *node;
+fn limit_node<const NE: usize, const NP: usize, const NS: usize>(
+    node: &Node<'_, NE, NS>,
+) -> LimitNode {
+    let Node { r, d, eta: e, s, j } = *node;
     let mut eta = [0.0; MAX_ETA];
-    eta[..NE].copy_from_slice(&y.as_slice()[..NE]);
+    eta[..NE].copy_from_slice(e.as_slice());
     LimitNode {
         value: [r.pos, r.vel, j.u],
         eta,
         dp: [
             d.map(|dk| dk.pos),
             d.map(|dk| dk.vel),
-            input_sensitivity::<NE, NP, NA>(j, d, y),
+            input_sensitivity::<NE, NP, NS>(j, d, s),
         ],
     }
 }
@@ -454,16 +502,16 @@ fn limit_node<const NE: usize, const NP: usize, const NA: usize>(node: &Node<'_,
 /// `du/dp` at a node: through the reference (`q_a`, `q_a'`, `v`) and through eta's
 /// sensitivities.
 #[inline]
-fn input_sensitivity<const NE: usize, const NP: usize, const NA: usize>(
+fn input_sensitivity<const NE: usize, const NP: usize, const NS: usize>(
     j: &PflJacobian,
     d: &[RefPoint; MAX_PARAMS],
-    y: &SVector<f64, NA>,
+    s: &SVector<Sens, NS>,
 ) -> [f64; MAX_PARAMS] {
     let mut du = [0.0; MAX_PARAMS];
     for (k, duk) in du.iter_mut().enumerate().take(NP) {
         let mut acc = j.du_dx[0] * d[k].pos + j.du_dx[1] * d[k].vel + j.du_dv * d[k].acc;
         for e in 0..NE {
-            acc += j.du_dx[2 + e] * y[NE + k * NE + e];
+            acc += j.du_dx[2 + e] * f64::from(s[k * NE + e]);
         }
         *duk = acc;
     }

@@ -11,11 +11,9 @@
 //! double cart-pole's presets by at most 4.3e-10 N of their 80 N; the Furuta pendulum's,
 //! the pendubot's and the double cart-pole's PFL Jacobians in closed form, by at most
 //! 1.1e-11 and 3.8e-10 N; the double cart-pole's closed form with each product formed
-//! once, by at most 4.0e-10 N; the prediction's sensitivities in single precision, which
-//! moves every NMPC run by about a part in a million of its largest value (the double
-//! cart-pole's force by 1.5e-3 N of its 98 N), noisy runs with quantised sensors more
-//! (their state, status and convergence the same). A change of numbers fails here,
-//! naming the file.
+//! once, by at most 4.0e-10 N; the sensitivities of its `np = 4` predictions in single
+//! precision, by at most 1.5e-3 N of its 98 N, its status, convergence, settling time
+//! and decisions the same). A change of numbers fails here, naming the file.
 
 mod common;
 

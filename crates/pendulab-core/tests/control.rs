@@ -7,7 +7,7 @@ use common::run;
 use pendulab_core::control::{Controller, Nmpc, NmpcConfig, Target};
 use pendulab_core::family::HermiteBump;
 use pendulab_core::integrate::rk4_step;
-use pendulab_core::model::{state, Ecp505, Model, State, Vec2, Vec3};
+use pendulab_core::model::{state, DoubleCartPole, Ecp505, Model, State, Vec2, Vec3};
 use pendulab_core::preset::Preset;
 use pendulab_core::simulation::{Records, RunStatus};
 
@@ -84,14 +84,8 @@ fn prediction_matches_the_plant_under_exact_tracking() {
 
 #[test]
 fn sensitivities_match_finite_differences() {
-    // The sensitivities are integrated in single precision: each of the 4 n RK4 stages
-    // rounds to f32, so they hold to about 4 n f32 epsilons (with a factor 2 of room);
-    // the finite differences of the double-precision eta are exact to far less.
-    let steps = 40;
-    // (Measured: 1.5e-6 at most, of 3.8e-5.)
-    let tolerance = 2.0 * 4.0 * steps as f64 * f64::from(f32::EPSILON);
     for np in 1..=3 {
-        let ctl = nmpc(np, steps);
+        let ctl = nmpc(np, 40);
         let x0 = state(&[0.01, 0.05, 0.15, -0.3]);
         let p = [0.03, -0.02, 0.01];
         let pred = ctl.predict(&x0, &Target::ORIGIN, &p[..np]);
@@ -105,15 +99,66 @@ fn sensitivities_match_finite_differences() {
             let fd = (a - b) / (2.0 * h);
             for r in 0..2 {
                 let s = pred.sensitivity[(r, k)];
-                let error = (s - fd[r]).abs() / (1.0 + s.abs());
                 assert!(
-                    error < tolerance,
+                    (s - fd[r]).abs() < 1e-6 * (1.0 + s.abs()),
                     "np {np} d eta{r}/dp{k}: {s} vs {}",
                     fd[r]
                 );
             }
         }
     }
+}
+
+/// The double cart-pole at `np = 4` (16 sensitivity entries) integrates its
+/// sensitivities in single precision: they hold to the finite differences of its
+/// double-precision eta within 4 n f32 epsilons (each of the 4 n RK4 stages rounds once,
+/// a factor 2 of room), while a term wrong or left out would be off by far more; and eta
+/// itself is the double-precision prediction's (the same bits whatever `p`'s step).
+#[test]
+fn the_double_cart_poles_single_precision_sensitivities_match_finite_differences() {
+    let machine = pendulab_core::machine::by_id("double-cart-pole").unwrap();
+    let values: Vec<f64> = machine.params.iter().map(|p| p.default).collect();
+    let steps = 40;
+    let ctl = Nmpc::new(
+        DoubleCartPole::from_values(&values),
+        Box::new(HermiteBump::new(4).unwrap()),
+        NmpcConfig {
+            tau_c: 0.5,
+            n_params: 4,
+            p_bound: 1.0,
+            q: [1.0, 0.01, 1.0, 0.01],
+            targets: vec![Target::origin(4)],
+            stroke_limit: None,
+            input_limit: 1e6,
+            prediction_steps: steps,
+            ..NmpcConfig::default()
+        },
+    );
+    let x0 = state(&[0.01, -0.05, 0.05, 0.1, -0.02, 0.2]);
+    let p = [0.03, -0.02, 0.01, 0.05];
+    let pred = ctl.predict(&x0, &Target::origin(4), &p);
+    let tolerance = 2.0 * 4.0 * steps as f64 * f64::from(f32::EPSILON);
+    let mut worst: f64 = 0.0;
+    for k in 0..4 {
+        let h = 1e-6;
+        let mut pp = p;
+        pp[k] += h;
+        let a = ctl.predict(&x0, &Target::origin(4), &pp).eta;
+        pp[k] -= 2.0 * h;
+        let b = ctl.predict(&x0, &Target::origin(4), &pp).eta;
+        let fd = (a - b) / (2.0 * h);
+        for r in 0..4 {
+            let s = pred.sensitivity[(r, k)];
+            let error = (s - fd[r]).abs() / (1.0 + s.abs());
+            worst = worst.max(error);
+            assert!(error < tolerance, "d eta{r}/dp{k}: {s} vs {}", fd[r]);
+        }
+    }
+    // Single precision is what it is: some entry is off by more than a double's rounding.
+    assert!(
+        worst > 1e-12,
+        "the sensitivities are double precision: {worst:e}"
+    );
 }
 
 /// Deterministic pseudo-random states near the upright.

@@ -7,13 +7,17 @@
 //! `NS = NE NP` for `NP` parameters, sized at compile time, so no lane of the
 //! integration is wasted on either machine size.
 //!
-//! `S` is integrated in single precision ([`Sens`]), `eta`, the cost and the limits in
-//! double. `S` only steers the optimiser (the gradient and the Gauss-Newton Hessian, and
-//! the inputs' sensitivities at violated limits): an error of a few parts in a million
-//! in it moves the minimiser the optimiser stops at by as little, while the prediction
-//! it is judged by stays exact. On a board with a single-precision FPU (the Cortex-M4F)
-//! this is most of a decision's f64 arithmetic, which it would otherwise do in software:
-//! a third of the double cart-pole's decision.
+//! With 8 entries of `S` or more (the double cart-pole from `np = 2`, every machine at
+//! `np = 4`) `S` is integrated in single precision ([`Precision`]), `eta`, the cost and
+//! the limits in double. `S` only steers the optimiser (the gradient and the Gauss-Newton
+//! Hessian, and the inputs' sensitivities at violated limits): an error of a few parts in
+//! a million in it moves the minimiser the optimiser stops at by as little, while the
+//! prediction it is judged by stays exact. On a board with a single-precision FPU (the
+//! Cortex-M4F) that is most of such a decision's f64 arithmetic, which it would otherwise
+//! do in software: a third of the double cart-pole's. Fewer entries stay double: there
+//! the roundings of the linearisation to single precision would cost the desktop more
+//! than the narrower arithmetic saves (a tenth to a fifth of a prediction, measured), and
+//! the board's decisions are cheap already.
 
 use super::Nmpc;
 use crate::control::Target;
@@ -25,9 +29,36 @@ use nalgebra::{SMatrix, SVector};
 
 /// Parameter-space vectors.
 pub(super) type PVec = SVector<f64, MAX_PARAMS>;
-/// The precision the sensitivities `S = d eta / dp` are integrated in (see the module's
-/// documentation).
-pub type Sens = f32;
+/// A precision the sensitivities `S = d eta / dp` are integrated in: `f64`, or `f32`
+/// for the larger predictions (see the module's documentation).
+pub trait Precision: nalgebra::RealField + Copy {
+    /// `x` rounded to this precision.
+    fn of(x: f64) -> Self;
+    /// `self` in double precision (exactly).
+    fn wide(self) -> f64;
+}
+
+impl Precision for f64 {
+    #[inline(always)]
+    fn of(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn wide(self) -> f64 {
+        self
+    }
+}
+
+impl Precision for f32 {
+    #[inline(always)]
+    fn of(x: f64) -> Self {
+        x as f32
+    }
+    #[inline(always)]
+    fn wide(self) -> f64 {
+        f64::from(self)
+    }
+}
 /// Parameter-space matrices.
 pub(super) type PMat = SMatrix<f64, MAX_PARAMS, MAX_PARAMS>;
 
@@ -122,11 +153,11 @@ impl LimitResiduals {
 /// sensitivities (column `k`'s entries at `NE k..NE (k + 1)`) and the model's
 /// linearisation there.
 #[derive(Clone, Copy)]
-struct Node<'a, const NE: usize, const NS: usize> {
+struct Node<'a, const NE: usize, const NS: usize, T: Precision> {
     r: &'a RefPoint,
     d: &'a [RefPoint; MAX_PARAMS],
     eta: &'a SVector<f64, NE>,
-    s: &'a SVector<Sens, NS>,
+    s: &'a SVector<T, NS>,
     j: &'a PflJacobian,
 }
 
@@ -172,22 +203,22 @@ impl<M: Model> Nmpc<M> {
         trace: Option<&mut dyn FnMut(&LimitNode)>,
     ) -> Prediction {
         match (self.n_eta(), self.family.n_params()) {
-            (2, 1) => self.predict_sized::<2, 1, 2>(x, target, p, weight, trace),
-            (2, 2) => self.predict_sized::<2, 2, 4>(x, target, p, weight, trace),
-            (2, 3) => self.predict_sized::<2, 3, 6>(x, target, p, weight, trace),
-            (2, _) => self.predict_sized::<2, 4, 8>(x, target, p, weight, trace),
-            (_, 1) => self.predict_sized::<4, 1, 4>(x, target, p, weight, trace),
-            (_, 2) => self.predict_sized::<4, 2, 8>(x, target, p, weight, trace),
-            (_, 3) => self.predict_sized::<4, 3, 12>(x, target, p, weight, trace),
-            (_, _) => self.predict_sized::<4, 4, 16>(x, target, p, weight, trace),
+            (2, 1) => self.predict_sized::<2, 1, 2, f64>(x, target, p, weight, trace),
+            (2, 2) => self.predict_sized::<2, 2, 4, f64>(x, target, p, weight, trace),
+            (2, 3) => self.predict_sized::<2, 3, 6, f64>(x, target, p, weight, trace),
+            (2, _) => self.predict_sized::<2, 4, 8, f32>(x, target, p, weight, trace),
+            (_, 1) => self.predict_sized::<4, 1, 4, f64>(x, target, p, weight, trace),
+            (_, 2) => self.predict_sized::<4, 2, 8, f32>(x, target, p, weight, trace),
+            (_, 3) => self.predict_sized::<4, 3, 12, f32>(x, target, p, weight, trace),
+            (_, _) => self.predict_sized::<4, 4, 16, f32>(x, target, p, weight, trace),
         }
     }
 
     /// The prediction of `eta` (`NE` entries) with its sensitivities (`NS = NE NP`: column
-    /// `k`'s entries at `NE k..NE (k + 1)`). Never inlined: each size keeps its own frame,
+    /// `k`'s entries at `NE k..NE (k + 1)`) in precision `T`. Never inlined: each size keeps its own frame,
     /// so the dispatch's stack is one size's, not all eight's (a board's 64 KiB).
     #[inline(never)]
-    fn predict_sized<const NE: usize, const NP: usize, const NS: usize>(
+    fn predict_sized<const NE: usize, const NP: usize, const NS: usize, T: Precision>(
         &self,
         x: &State,
         target: &Target,
@@ -199,7 +230,8 @@ impl<M: Model> Nmpc<M> {
         let n = cfg.prediction_steps.max(1);
         let h = cfg.tau_c / n as f64;
         // The sensitivities' steps, each rounded once from the double one.
-        let (h_s, half_h_s, sixth_h_s) = (h as Sens, (0.5 * h) as Sens, (h / 6.0) as Sens);
+        let (h_s, half_h_s, sixth_h_s) = (T::of(h), T::of(0.5 * h), T::of(h / 6.0));
+        let two = T::of(2.0);
         let xi0 = xi(x);
         let xi_f = self.end_of_interval(&xi0, target);
 
@@ -207,7 +239,7 @@ impl<M: Model> Nmpc<M> {
         for i in 0..NE {
             eta[i] = x[2 + i];
         }
-        let mut s = SVector::<Sens, NS>::zeros();
+        let mut s = SVector::<T, NS>::zeros();
         let mut lim = LimitResiduals::new();
         let limits = self.limit_bounds();
         let p = &p[..NP];
@@ -236,17 +268,24 @@ impl<M: Model> Nmpc<M> {
             // from a loop over the three inner ones.
             let (eta_node, s_node) = (eta, s);
             let (k1, ks1, j_node) =
-                self.stage::<NE, NP, NS>(&at(&r0, &eta), &eta, &s, &r0, &d0, true, &mut trig);
+                self.stage::<NE, NP, NS, T>(&at(&r0, &eta), &eta, &s, &r0, &d0, true, &mut trig);
             let (mut sum, mut sum_s) = (k1, ks1);
             let mut eta_s = eta + k1 * (0.5 * h);
             let mut s_s = s + ks1 * half_h_s;
             for st in 1..4 {
                 let (r, d) = if st < 3 { (&rmid, &dmid) } else { (&r1, &d1) };
-                let (k, ks, _) =
-                    self.stage::<NE, NP, NS>(&at(r, &eta_s), &eta_s, &s_s, r, d, false, &mut trig);
+                let (k, ks, _) = self.stage::<NE, NP, NS, T>(
+                    &at(r, &eta_s),
+                    &eta_s,
+                    &s_s,
+                    r,
+                    d,
+                    false,
+                    &mut trig,
+                );
                 if st < 3 {
                     sum += k * 2.0;
-                    sum_s += ks * 2.0;
+                    sum_s += ks * two;
                     let (f, f_s) = if st == 1 {
                         (0.5 * h, half_h_s)
                     } else {
@@ -268,7 +307,7 @@ impl<M: Model> Nmpc<M> {
                 s: &s_node,
                 j: &j_node,
             };
-            Self::constrain::<NE, NP, NS>(&mut lim, node, &limits, weight, trace.as_deref_mut());
+            Self::constrain::<NE, NP, NS, T>(&mut lim, node, &limits, weight, trace.as_deref_mut());
             r0 = r1;
             d0 = d1;
         }
@@ -282,14 +321,14 @@ impl<M: Model> Nmpc<M> {
             s: &s,
             j: &j_end,
         };
-        Self::constrain::<NE, NP, NS>(&mut lim, node, &limits, weight, trace);
+        Self::constrain::<NE, NP, NS, T>(&mut lim, node, &limits, weight, trace);
 
         let mut eta_end = Eta::zeros();
         let mut sens = SMatrix::<f64, MAX_ETA, MAX_PARAMS>::zeros();
         for i in 0..NE {
             eta_end[i] = eta[i];
             for k in 0..NP {
-                sens[(i, k)] = f64::from(s[k * NE + i]);
+                sens[(i, k)] = s[k * NE + i].wide();
             }
         }
         let r = eta_end - target.eta();
@@ -367,19 +406,19 @@ impl<M: Model> Nmpc<M> {
     }
 
     /// The derivatives at one RK4 stage: `eta' = (q_na', Z)` and the sensitivity columns'
-    /// `S' = dF/deta S + dF/dxi d xi_ref/dp + dF/dv d v_ref/dp`, the latter in [`Sens`].
+    /// `S' = dF/deta S + dF/dxi d xi_ref/dp + dF/dv d v_ref/dp`, the latter in `T`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn stage<const NE: usize, const NP: usize, const NS: usize>(
+    fn stage<const NE: usize, const NP: usize, const NS: usize, T: Precision>(
         &self,
         xs: &State,
         eta: &SVector<f64, NE>,
-        s: &SVector<Sens, NS>,
+        s: &SVector<T, NS>,
         r: &RefPoint,
         d: &[RefPoint; MAX_PARAMS],
         node: bool,
         trig: &mut Trig,
-    ) -> (SVector<f64, NE>, SVector<Sens, NS>, PflJacobian) {
+    ) -> (SVector<f64, NE>, SVector<T, NS>, PflJacobian) {
         let j = self.model.pfl_jacobian_along(xs, r.acc, node, trig);
         let unused = self.model.unused();
         let mut de = SVector::<f64, NE>::zeros();
@@ -387,30 +426,31 @@ impl<M: Model> Nmpc<M> {
             de[2 * c] = eta[2 * c + 1];
             de[2 * c + 1] = j.z[c];
         }
-        // The linearisation's rows, each entry rounded once. A coordinate the equations
-        // leave out has a zero column: it is skipped (on a board each rounding of a
-        // double is a call into software).
-        let mut a = [[0.0 as Sens; 6]; 2];
-        let mut a_v = [0.0 as Sens; 2];
+        // The linearisation's rows, each entry rounded once to `T`. A coordinate the
+        // equations leave out has a zero column: it is skipped, its products would add a
+        // zero to a sum that is never -0 (it starts at +0), so the bits are the same (on a
+        // board each f64 operation and each rounding is a call into software).
+        let mut a = [[T::zero(); 6]; 2];
+        let mut a_v = [T::zero(); 2];
         for c in 0..NE / 2 {
             for e in 0..NE {
-                a[c][2 + e] = j.dz_dx[c][2 + e] as Sens;
+                a[c][2 + e] = T::of(j.dz_dx[c][2 + e]);
             }
             if !unused.q_a {
-                a[c][0] = j.dz_dx[c][0] as Sens;
+                a[c][0] = T::of(j.dz_dx[c][0]);
             }
             if !unused.q_a_rate {
-                a[c][1] = j.dz_dx[c][1] as Sens;
+                a[c][1] = T::of(j.dz_dx[c][1]);
             }
-            a_v[c] = j.dz_dv[c] as Sens;
+            a_v[c] = T::of(j.dz_dv[c]);
         }
-        let mut ds = SVector::<Sens, NS>::zeros();
+        let mut ds = SVector::<T, NS>::zeros();
         for k in 0..NP {
             let base = k * NE;
-            let (d_pos, d_vel, d_acc) = (d[k].pos as Sens, d[k].vel as Sens, d[k].acc as Sens);
+            let (d_pos, d_vel, d_acc) = (T::of(d[k].pos), T::of(d[k].vel), T::of(d[k].acc));
             for c in 0..NE / 2 {
                 ds[base + 2 * c] = s[base + 2 * c + 1];
-                let mut acc = 0.0;
+                let mut acc = T::zero();
                 for e in 0..NE {
                     acc += a[c][2 + e] * s[base + e];
                 }
@@ -429,15 +469,15 @@ impl<M: Model> Nmpc<M> {
     /// Add the actuated-limit and input residuals of one node of the prediction (and,
     /// with `trace`, record its limited quantities).
     #[inline]
-    fn constrain<'s, const NE: usize, const NP: usize, const NS: usize>(
+    fn constrain<'s, const NE: usize, const NP: usize, const NS: usize, T: Precision>(
         lim: &mut LimitResiduals,
-        node: Node<'_, NE, NS>,
+        node: Node<'_, NE, NS, T>,
         limits: &[Option<(f64, f64)>; 3],
         weight: f64,
         trace: Option<&mut (dyn FnMut(&LimitNode) + 's)>,
     ) {
         if let Some(t) = trace {
-            t(&limit_node::<NE, NP, NS>(&node));
+            t(&limit_node::<NE, NP, NS, T>(&node));
         }
         let Node { r, d, s, j, .. } = node;
         lim.max_abs_qa = lim.max_abs_qa.max(r.pos.abs());
@@ -450,7 +490,7 @@ impl<M: Model> Nmpc<M> {
         lim.max_abs_input = lim.max_abs_input.max(j.u.abs());
         if let Some((bound, w)) = limits[2] {
             if j.u.abs() > bound {
-                let du = input_sensitivity::<NE, NP, NS>(j, d, s);
+                let du = input_sensitivity::<NE, NP, NS, T>(j, d, s);
                 lim.residual(j.u, bound, w * weight, &du, NP);
             }
         }
@@ -482,8 +522,8 @@ pub(super) struct LimitNode {
 }
 
 /// A node's limited quantities.
-fn limit_node<const NE: usize, const NP: usize, const NS: usize>(
-    node: &Node<'_, NE, NS>,
+fn limit_node<const NE: usize, const NP: usize, const NS: usize, T: Precision>(
+    node: &Node<'_, NE, NS, T>,
 ) -> LimitNode {
     let Node { r, d, eta: e, s, j } = *node;
     let mut eta = [0.0; MAX_ETA];
@@ -494,7 +534,7 @@ fn limit_node<const NE: usize, const NP: usize, const NS: usize>(
         dp: [
             d.map(|dk| dk.pos),
             d.map(|dk| dk.vel),
-            input_sensitivity::<NE, NP, NS>(j, d, s),
+            input_sensitivity::<NE, NP, NS, T>(j, d, s),
         ],
     }
 }
@@ -502,16 +542,16 @@ fn limit_node<const NE: usize, const NP: usize, const NS: usize>(
 /// `du/dp` at a node: through the reference (`q_a`, `q_a'`, `v`) and through eta's
 /// sensitivities.
 #[inline]
-fn input_sensitivity<const NE: usize, const NP: usize, const NS: usize>(
+fn input_sensitivity<const NE: usize, const NP: usize, const NS: usize, T: Precision>(
     j: &PflJacobian,
     d: &[RefPoint; MAX_PARAMS],
-    s: &SVector<Sens, NS>,
+    s: &SVector<T, NS>,
 ) -> [f64; MAX_PARAMS] {
     let mut du = [0.0; MAX_PARAMS];
     for (k, duk) in du.iter_mut().enumerate().take(NP) {
         let mut acc = j.du_dx[0] * d[k].pos + j.du_dx[1] * d[k].vel + j.du_dv * d[k].acc;
         for e in 0..NE {
-            acc += j.du_dx[2 + e] * f64::from(s[k * NE + e]);
+            acc += j.du_dx[2 + e] * s[k * NE + e].wide();
         }
         *duk = acc;
     }

@@ -47,7 +47,6 @@ impl DoubleCartPole {
     }
 }
 
-
 impl UnderactuatedSystem for DoubleCartPole {
     const DOF: usize = 3;
     // The track is level and frictionless: neither the cart's position nor its speed

@@ -22,13 +22,16 @@
 use super::Nmpc;
 use crate::control::Target;
 use crate::family::{RefPoint, MAX_PARAMS};
-use crate::model::{xi, Eta, Model, PflJacobian, State, Trig, Vec2, MAX_ETA};
+use crate::model::{xi, Eta, Model, PflJacobian, State, Trig, Unused, Vec2, MAX_ETA};
 #[allow(unused_imports)]
 use crate::prelude::*;
 use nalgebra::{SMatrix, SVector};
 
 /// Parameter-space vectors.
 pub(super) type PVec = SVector<f64, MAX_PARAMS>;
+/// Parameter-space matrices.
+pub(super) type PMat = SMatrix<f64, MAX_PARAMS, MAX_PARAMS>;
+
 /// A precision the sensitivities `S = d eta / dp` are integrated in: `f64`, or `f32`
 /// for the larger predictions (see the module's documentation).
 pub trait Precision: nalgebra::RealField + Copy {
@@ -59,8 +62,6 @@ impl Precision for f32 {
         f64::from(self)
     }
 }
-/// Parameter-space matrices.
-pub(super) type PMat = SMatrix<f64, MAX_PARAMS, MAX_PARAMS>;
 
 /// Weight of the stroke and speed residuals, per unit of excess relative to the limit
 /// (1e4 per metre on the ECP 505's 0.15 m slide).
@@ -215,8 +216,9 @@ impl<M: Model> Nmpc<M> {
     }
 
     /// The prediction of `eta` (`NE` entries) with its sensitivities (`NS = NE NP`: column
-    /// `k`'s entries at `NE k..NE (k + 1)`) in precision `T`. Never inlined: each size keeps its own frame,
-    /// so the dispatch's stack is one size's, not all eight's (a board's 64 KiB).
+    /// `k`'s entries at `NE k..NE (k + 1)`) in precision `T`. Never inlined: each size
+    /// keeps its own frame, so the dispatch's stack is one size's, not all eight's (a
+    /// board's 64 KiB).
     #[inline(never)]
     fn predict_sized<const NE: usize, const NP: usize, const NS: usize, T: Precision>(
         &self,
@@ -240,6 +242,8 @@ impl<M: Model> Nmpc<M> {
             eta[i] = x[2 + i];
         }
         let mut s = SVector::<T, NS>::zeros();
+        // Once per prediction: on a board the model is behind a dynamic call.
+        let unused = self.model.unused();
         let mut lim = LimitResiduals::new();
         let limits = self.limit_bounds();
         let p = &p[..NP];
@@ -267,8 +271,16 @@ impl<M: Model> Nmpc<M> {
             // RK4 with its node stage (which also gives the input for the limits) apart
             // from a loop over the three inner ones.
             let (eta_node, s_node) = (eta, s);
-            let (k1, ks1, j_node) =
-                self.stage::<NE, NP, NS, T>(&at(&r0, &eta), &eta, &s, &r0, &d0, true, &mut trig);
+            let (k1, ks1, j_node) = self.stage::<NE, NP, NS, T>(
+                &at(&r0, &eta),
+                &eta,
+                &s,
+                &r0,
+                &d0,
+                unused,
+                true,
+                &mut trig,
+            );
             let (mut sum, mut sum_s) = (k1, ks1);
             let mut eta_s = eta + k1 * (0.5 * h);
             let mut s_s = s + ks1 * half_h_s;
@@ -280,6 +292,7 @@ impl<M: Model> Nmpc<M> {
                     &s_s,
                     r,
                     d,
+                    unused,
                     false,
                     &mut trig,
                 );
@@ -416,11 +429,11 @@ impl<M: Model> Nmpc<M> {
         s: &SVector<T, NS>,
         r: &RefPoint,
         d: &[RefPoint; MAX_PARAMS],
+        unused: Unused,
         node: bool,
         trig: &mut Trig,
     ) -> (SVector<f64, NE>, SVector<T, NS>, PflJacobian) {
         let j = self.model.pfl_jacobian_along(xs, r.acc, node, trig);
-        let unused = self.model.unused();
         let mut de = SVector::<f64, NE>::zeros();
         for c in 0..NE / 2 {
             de[2 * c] = eta[2 * c + 1];

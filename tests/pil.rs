@@ -156,7 +156,7 @@ fn for_each_preset(board: &str, names: &[&str]) -> Vec<(Vec<u8>, u64)> {
             "{name}: {mcu}"
         );
         assert!(
-            b("ram_bytes") > b("stack_bytes") + b("heap_bytes"),
+            b("ram_bytes") > b("stack_bytes") + b("region_bytes"),
             "{name}: {mcu}"
         );
         // The arena holds each target's linearisation and, where room is left, the
@@ -165,7 +165,7 @@ fn for_each_preset(board: &str, names: &[&str]) -> Vec<(Vec<u8>, u64)> {
         if let Some(config) = preset.onboard_settings().controller.nmpc_config() {
             let linear = config.linearisation_bytes() as u64;
             let table = ((2 * config.prediction_steps + 1) * size_of::<Basis>()) as u64;
-            let heap = b("heap_bytes");
+            let heap = b("region_bytes");
             match name {
                 "ecp505-stabilize" => assert!(heap >= linear + table, "{name}: {mcu}"),
                 "ecp505-limit-cycle" => {

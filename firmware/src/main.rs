@@ -7,27 +7,29 @@
 //! answers every plant step's reading with the input, what it believes and what the
 //! step cost. The link is `pendulab_core::link`'s frames; the README describes it.
 //!
-//! Memory: the controller is built in a small arena (the settings' tables), which is
-//! frozen once it is built: an allocation during the run is a failure the desktop is
-//! told of, so the run's steps provably allocate nothing.
+//! Memory: no heap and no allocator. The settings decode into fixed-capacity values;
+//! the controller's objects and tables are placed once in a static region
+//! (`pendulab_core::store`), which is sealed before the first step: a placement during
+//! the run is a failure the desktop is told of, so the run's steps provably place nothing.
 
 #![no_std]
 #![no_main]
-
-extern crate alloc;
 
 mod copy;
 mod float;
 mod uart;
 
-use core::alloc::{GlobalAlloc, Layout};
-use core::cell::UnsafeCell;
 use core::fmt::Write as _;
-use core::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use core::mem::MaybeUninit;
+use core::sync::atomic::{AtomicUsize, Ordering};
 
 use cortex_m_rt::entry;
 use pendulab_core::link::{Crc32, Decoder, BOOT, SYNC};
-use pendulab_core::onboard::{self, FromBoard, Onboard, ToBoard};
+use pendulab_core::onboard::{self, FromBoard, Incoming, Onboard};
+use pendulab_core::store;
+
+/// Bytes of the region the controller took.
+static REGION_USED: AtomicUsize = AtomicUsize::new(0);
 
 /// The board's name, as the desktop reports it (`firmware/build.sh BOARD` sets it).
 const BOARD: &str = match option_env!("PENDULAB_BOARD") {
@@ -71,135 +73,17 @@ impl Clock {
     }
 }
 
-// ---- The setup arena ----
+// ---- The controller's region ----
 
-/// The arena's size: a target's section-map linearisation takes 10.8 KB and the
-/// prediction's table of the family's basis 15.5 KB, so one target keeps its table
-/// (with an estimator, up to 29 KB of the 32) and the limit cycle's two compute it
-/// instead; the README's table gives each preset's figure. The other 32 KiB of RAM hold
-/// the stack (28 KiB; the double cart-pole's, the deepest, stays under 22 KB) and the
-/// rest of the static data.
-const ARENA_BYTES: usize = 32 * 1024;
+/// The region the controller is placed in (`pendulab_core::store`): a target's
+/// section-map linearisation takes 10.8 KB and the prediction's table of the family's
+/// basis 15.5 KB, so one target keeps its table (with an estimator, up to 29 KB of the
+/// 32) and the limit cycle's two compute it instead; the README's table gives each
+/// preset's figure. The other 32 KiB of RAM hold the stack (28 KiB; the deepest, the
+/// acrobot's, stays under 22 KB) and the rest of the static data. There is no heap.
+const REGION_BYTES: usize = 32 * 1024;
 
-/// Blocks given back that were not the last one, kept for reuse (best fit, whole).
-const FREE_SLOTS: usize = 64;
-
-struct Arena {
-    bytes: UnsafeCell<[u8; ARENA_BYTES]>,
-    top: AtomicUsize,
-    frozen: AtomicBool,
-    free: UnsafeCell<[(usize, usize); FREE_SLOTS]>,
-}
-
-// SAFETY: one core, no interrupts use it.
-unsafe impl Sync for Arena {}
-
-impl Arena {
-    /// A free block of at least `size` bytes aligned to `align`, taken off the list.
-    fn reuse(&self, size: usize, align: usize) -> Option<*mut u8> {
-        // SAFETY: one thread uses the list.
-        let free = unsafe { &mut *self.free.get() };
-        let mut best: Option<usize> = None;
-        for (i, &(p, n)) in free.iter().enumerate() {
-            if n >= size && p % align == 0 && best.is_none_or(|b| free[b].1 > n) {
-                best = Some(i);
-            }
-        }
-        best.map(|i| {
-            let p = free[i].0;
-            free[i] = (0, 0);
-            p as *mut u8
-        })
-    }
-
-    fn give_back(&self, ptr: usize, size: usize) {
-        let base = self.bytes.get() as usize;
-        // SAFETY: one thread uses the list.
-        let free = unsafe { &mut *self.free.get() };
-        let mut end = ptr + size;
-        if end == base + self.top.load(Ordering::Relaxed) {
-            // The last block: lower the top, and past any free blocks that end there.
-            let mut top = ptr;
-            while let Some(i) = free.iter().position(|&(p, n)| n > 0 && p + n == top) {
-                top = free[i].0;
-                free[i] = (0, 0);
-            }
-            self.top.store(top - base, Ordering::Relaxed);
-            end = 0;
-        }
-        if end != 0 {
-            if let Some(slot) = free.iter_mut().find(|s| s.1 == 0) {
-                *slot = (ptr, size);
-            }
-        }
-    }
-}
-
-// SAFETY: blocks are disjoint slices of the arena, aligned as asked; a block given back
-// is the top's again or kept whole for a later block that fits it.
-unsafe impl GlobalAlloc for Arena {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if self.frozen.load(Ordering::Relaxed) {
-            return core::ptr::null_mut();
-        }
-        if let Some(p) = self.reuse(layout.size(), layout.align()) {
-            return p;
-        }
-        let base = self.bytes.get() as usize;
-        let top = self.top.load(Ordering::Relaxed);
-        let start = (base + top + layout.align() - 1) & !(layout.align() - 1);
-        let end = start + layout.size();
-        if end > base + ARENA_BYTES {
-            return core::ptr::null_mut();
-        }
-        self.top.store(end - base, Ordering::Relaxed);
-        let peak = ARENA_PEAK.load(Ordering::Relaxed).max(end - base);
-        ARENA_PEAK.store(peak, Ordering::Relaxed);
-        start as *mut u8
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        // The last block grows (or shrinks) in place: a growing vector wastes nothing.
-        let base = self.bytes.get() as usize;
-        let top = self.top.load(Ordering::Relaxed);
-        if !self.frozen.load(Ordering::Relaxed)
-            && ptr as usize + layout.size() == base + top
-            && ptr as usize + new_size <= base + ARENA_BYTES
-        {
-            let end = ptr as usize + new_size - base;
-            self.top.store(end, Ordering::Relaxed);
-            ARENA_PEAK.store(
-                ARENA_PEAK.load(Ordering::Relaxed).max(end),
-                Ordering::Relaxed,
-            );
-            return ptr;
-        }
-        // SAFETY: the layout is valid for `new_size` (GlobalAlloc's contract).
-        let new =
-            unsafe { self.alloc(Layout::from_size_align_unchecked(new_size, layout.align())) };
-        if !new.is_null() {
-            // SAFETY: both blocks are live and at least this long.
-            unsafe { core::ptr::copy_nonoverlapping(ptr, new, layout.size().min(new_size)) };
-            unsafe { self.dealloc(ptr, layout) };
-        }
-        new
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        self.give_back(ptr as usize, layout.size());
-    }
-}
-
-#[global_allocator]
-static ARENA: Arena = Arena {
-    bytes: UnsafeCell::new([0; ARENA_BYTES]),
-    top: AtomicUsize::new(0),
-    frozen: AtomicBool::new(false),
-    free: UnsafeCell::new([(0, 0); FREE_SLOTS]),
-};
-
-/// The most the arena held.
-static ARENA_PEAK: AtomicUsize = AtomicUsize::new(0);
+static mut REGION: [MaybeUninit<u8>; REGION_BYTES] = [MaybeUninit::uninit(); REGION_BYTES];
 
 // ---- Memory figures from the linker's symbols ----
 
@@ -306,9 +190,9 @@ fn panic(info: &core::panic::PanicInfo) -> ! {
     };
     let _ = write!(
         t,
-        "the board stopped: {} (setup arena: {} of {ARENA_BYTES} bytes at most)",
+        "the board stopped: {} (controller's region: {} of {REGION_BYTES} bytes)",
         info.message(),
-        ARENA_PEAK.load(Ordering::Relaxed)
+        store::used()
     );
     let text = core::str::from_utf8(&t.buf[..t.len]).unwrap_or("the board stopped");
     send_error(text);
@@ -326,6 +210,8 @@ fn main() -> ! {
     // Listening now: say so (a desktop waits for it before its first frame).
     uart::write(&[BOOT]);
     systick_init();
+    // SAFETY: the region is handed over once, here, and used through the store alone.
+    store::provide(unsafe { &mut *core::ptr::addr_of_mut!(REGION) });
     paint_stack();
     let mut clock = Clock { last: 0, total: 0 };
     clock.now();
@@ -347,27 +233,24 @@ fn main() -> ! {
 /// Answer one message (its own frame: the messages' frames do not pile up in main's).
 #[inline(never)]
 fn handle(payload: &[u8], board: &mut Option<Onboard>, clock: &mut Clock) {
-    let message: ToBoard = match postcard::from_bytes(payload) {
-        Ok(m) => m,
-        Err(_) => {
-            send_error("a message from the desktop did not decode");
-            return;
-        }
+    let Ok(message) = onboard::incoming(payload) else {
+        send_error("a message from the desktop did not decode");
+        return;
     };
     match message {
-        ToBoard::Hello => send(&FromBoard::Hello {
-            board: BOARD.into(),
+        Incoming::Hello => send(&FromBoard::Hello {
+            board: store::text_of(BOARD),
             version: onboard::VERSION,
         }),
-        ToBoard::Settings(settings) => start(settings, board),
-        ToBoard::Step(reading) => {
+        Incoming::Settings(bytes) => start(bytes, board),
+        Incoming::Step(reading) => {
             let Some(b) = board.as_mut() else {
                 send_error("a step before the settings");
                 return;
             };
             step(b, &reading, clock);
         }
-        ToBoard::Finish => {
+        Incoming::Finish => {
             // SAFETY: addresses of the linker's symbols.
             let (flash, ram) = unsafe {
                 (
@@ -380,26 +263,29 @@ fn handle(payload: &[u8], board: &mut Option<Onboard>, clock: &mut Clock) {
                 stack_bytes: stack,
                 flash_bytes: flash as u32,
                 ram_bytes: ram as u32 + stack,
-                heap_bytes: ARENA_PEAK.load(Ordering::Relaxed) as u32,
+                region_bytes: REGION_USED.load(Ordering::Relaxed) as u32,
             });
         }
     }
 }
 
-/// Build the controller from the settings, then freeze the arena.
+/// Build the controller from the settings, then seal the region.
 #[inline(never)]
-fn start(settings: onboard::Settings, board: &mut Option<Onboard>) {
+fn start(bytes: &[u8], board: &mut Option<Onboard>) {
     if board.is_some() {
         send_error("the board runs one set of settings per start");
         return;
     }
+    let Ok(settings) = onboard::decode_settings(bytes) else {
+        send_error("a message from the desktop did not decode");
+        return;
+    };
     match settings.build() {
         Ok(mut b) => {
-            drop(settings);
-            // What the arena has left holds the prediction's table where it fits.
+            // What the region has left holds the prediction's table where it fits.
             b.keep_prediction_table();
             *board = Some(b);
-            ARENA.frozen.store(true, Ordering::Relaxed);
+            REGION_USED.store(store::seal(), Ordering::Relaxed);
             send(&FromBoard::Ready);
         }
         Err(e) => {

@@ -77,6 +77,11 @@ pub fn run(args: PilArgs) -> Result<()> {
         ))
         .into());
     }
+    // A board holds its settings in fixed-capacity values: say which field is too long
+    // before any board is started.
+    if let Err(why) = preset.onboard_settings().fits_board() {
+        return Err(BadInput(format!("{}: {why}", escape(&preset.name))).into());
+    }
     for w in preset.target_warnings() {
         eprintln!("warning: {}", escape(&w));
     }
@@ -185,7 +190,7 @@ pub fn run(args: PilArgs) -> Result<()> {
                 o.insert("flash_bytes".into(), json!(m.flash_bytes));
                 o.insert("ram_bytes".into(), json!(m.ram_bytes));
                 o.insert("stack_bytes".into(), json!(m.stack_bytes));
-                o.insert("heap_bytes".into(), json!(m.heap_bytes));
+                o.insert("region_bytes".into(), json!(m.region_bytes));
             }
             Ok(vec![("mcu".to_string(), mcu)])
         },

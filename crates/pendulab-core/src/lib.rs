@@ -28,18 +28,12 @@
 // Index loops mirror the maths (p_i, S_ij) more plainly than iterator chains here.
 #![allow(clippy::needless_range_loop)]
 
-extern crate alloc;
-
-/// What `std`'s prelude gives, for the modules a board builds too.
+/// What `std`'s prelude gives that `core`'s does not, for the modules a board builds
+/// too (a board has no heap: [`store`] holds what the controller owns).
 #[allow(unused_imports)]
 mod prelude {
     #[cfg(not(feature = "std"))]
     pub use crate::math::F64Ext;
-    pub use alloc::borrow::ToOwned;
-    pub use alloc::boxed::Box;
-    pub use alloc::string::{String, ToString};
-    pub use alloc::vec::Vec;
-    pub use alloc::{format, vec};
 }
 
 #[cfg(feature = "std")]
@@ -48,6 +42,7 @@ pub mod control;
 #[cfg(feature = "std")]
 pub mod disturbance;
 pub mod family;
+#[cfg(feature = "std")]
 pub mod fmt;
 pub mod integrate;
 pub mod limits;
@@ -65,6 +60,7 @@ pub mod sensing;
 pub mod simulation;
 #[cfg(feature = "std")]
 pub mod stats;
+pub mod store;
 
 pub use control::{Controller, DecisionReport, Nmpc, NmpcConfig, SolveStatus, Target};
 pub use family::{HermiteBump, Polynomial, RefPoint, TrajectoryFamily};

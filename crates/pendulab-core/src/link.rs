@@ -93,6 +93,7 @@ pub enum FrameError {
     },
 }
 
+#[cfg(feature = "std")]
 /// `payload` framed, appended to `out` (`Err` if it is too long).
 pub fn encode_into(payload: &[u8], out: &mut Vec<u8>) -> Result<(), FrameError> {
     if payload.len() > MAX_PAYLOAD {

@@ -16,10 +16,14 @@ use crate::machine::{self, MachineSpec};
 use crate::model::{State, STATE_LEN};
 use crate::sensing::estimator::Prior;
 use crate::sensing::{quantise, Estimator, SensorsConfig};
+use crate::store::{own, text_of, Seq, Text};
 use serde::{Deserialize, Serialize};
 
+/// Most model parameters a board's settings hold (a machine has at most 11).
+pub const BOARD_PARAMS: usize = 16;
+
 /// The link's version: a board answers [`FromBoard::Hello`] with it.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// A controller as the desktop sends it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -34,7 +38,7 @@ pub enum ControllerSettings {
         /// Its settings.
         config: NmpcConfig,
         /// The family's name (`controller.family`).
-        family: String,
+        family: Text,
     },
     /// The LQR, designed on the desktop (its gain is what a board needs).
     Lqr {
@@ -48,7 +52,26 @@ pub enum ControllerSettings {
         /// Its settings.
         config: SwingUpConfig,
         /// The catch controller.
-        catch: Box<ControllerSettings>,
+        catch: CatchSettings,
+    },
+}
+
+/// A swing-up's catch controller as the desktop sends it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum CatchSettings {
+    /// The NMPC.
+    Nmpc {
+        /// Its settings.
+        config: NmpcConfig,
+        /// The family's name (`controller.family`).
+        family: Text,
+    },
+    /// The LQR, designed on the desktop.
+    Lqr {
+        /// The regulator.
+        lqr: Lqr,
+        /// Section period (s).
+        tau_c: f64,
     },
 }
 
@@ -92,9 +115,9 @@ pub struct SensingSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
     /// The machine's id (`plant.machine`).
-    pub machine: String,
+    pub machine: Text,
     /// The controller's model parameters (the description's order).
-    pub model: Vec<f64>,
+    pub model: Seq<f64, BOARD_PARAMS>,
     /// The controller.
     pub controller: ControllerSettings,
     /// Sensors, actuator and estimator, if the preset has them.
@@ -110,7 +133,7 @@ pub struct Settings {
 pub enum SettingsError {
     /// No machine has this id.
     #[error("machine {0:?} is not one this build knows")]
-    Machine(String),
+    Machine(Text),
     /// The model has the wrong number of parameters.
     #[error("the model of {machine} takes {want} parameters, the settings give {got}")]
     Params {
@@ -123,16 +146,19 @@ pub enum SettingsError {
     },
     /// No family has this name and size.
     #[error("family {0:?} with these parameters is not one this build knows")]
-    Family(String),
+    Family(Text),
 }
 
 impl ControllerSettings {
     /// The NMPC's settings, if this is one or catches with one.
     pub fn nmpc_config(&self) -> Option<&NmpcConfig> {
         match self {
-            Self::Nmpc { config, .. } => Some(config),
-            Self::SwingUp { catch, .. } => catch.nmpc_config(),
-            Self::None { .. } | Self::Lqr { .. } => None,
+            Self::Nmpc { config, .. }
+            | Self::SwingUp {
+                catch: CatchSettings::Nmpc { config, .. },
+                ..
+            } => Some(config),
+            Self::None { .. } | Self::Lqr { .. } | Self::SwingUp { .. } => None,
         }
     }
 
@@ -144,22 +170,43 @@ impl ControllerSettings {
     ) -> Result<Controller, SettingsError> {
         Ok(match self {
             Self::None { tau_c } => Controller::None { tau_c: *tau_c },
-            Self::Nmpc { config, family } => {
-                let f = crate::family::by_name(family, config.n_params)
-                    .ok_or_else(|| SettingsError::Family(family.clone()))?;
-                Controller::Nmpc((machine.builders.nmpc)(model, f, config.clone()))
-            }
+            Self::Nmpc { config, family } => nmpc(machine, model, config, family)?,
             Self::Lqr { lqr, tau_c } => Controller::Lqr {
-                lqr: Box::new(lqr.clone()),
+                lqr: own(lqr.clone()),
                 tau_c: *tau_c,
             },
-            Self::SwingUp { config, catch } => Controller::SwingUp(Box::new(SwingUp::new(
-                machine.model(model),
-                config.clone(),
-                catch.build(machine, model)?,
-            ))),
+            Self::SwingUp { config, catch } => {
+                let catch = match catch {
+                    CatchSettings::Nmpc { config, family } => nmpc(machine, model, config, family)?,
+                    CatchSettings::Lqr { lqr, tau_c } => Controller::Lqr {
+                        lqr: own(lqr.clone()),
+                        tau_c: *tau_c,
+                    },
+                };
+                Controller::SwingUp(own(SwingUp::new(
+                    machine.model(model),
+                    config.clone(),
+                    catch,
+                )))
+            }
         })
     }
+}
+
+/// The NMPC over `machine` with model parameters `model`.
+fn nmpc(
+    machine: &'static MachineSpec,
+    model: &[f64],
+    config: &NmpcConfig,
+    family: &str,
+) -> Result<Controller, SettingsError> {
+    let f = crate::family::by_name(family, config.n_params)
+        .ok_or_else(|| SettingsError::Family(text_of(family)))?;
+    Ok(Controller::Nmpc((machine.builders.nmpc)(
+        model,
+        f,
+        config.clone(),
+    )))
 }
 
 impl SensingSettings {
@@ -214,6 +261,43 @@ impl Settings {
             });
         }
         Ok(m)
+    }
+
+    /// Does a board take these settings? Its sequences and names have fixed capacities
+    /// ([`crate::store`]); `Err` names the field, its length and the board's rule.
+    #[cfg(feature = "std")]
+    pub fn fits_board(&self) -> Result<(), String> {
+        use crate::control::BOARD_TARGETS;
+        use crate::store::TEXT_CAPACITY;
+        let too_long = |field: &str, what: &str, n: usize, most: usize| {
+            Err(format!("{field}: {n} {what}; a board takes at most {most}"))
+        };
+        if self.machine.len() > TEXT_CAPACITY {
+            return too_long("plant.machine", "bytes", self.machine.len(), TEXT_CAPACITY);
+        }
+        if self.model.len() > BOARD_PARAMS {
+            return too_long("[model]", "parameters", self.model.len(), BOARD_PARAMS);
+        }
+        let (nmpc, family) = match &self.controller {
+            ControllerSettings::Nmpc { config, family }
+            | ControllerSettings::SwingUp {
+                catch: CatchSettings::Nmpc { config, family },
+                ..
+            } => (Some(config), Some(family)),
+            _ => (None, None),
+        };
+        if let Some(f) = family.filter(|f| f.len() > TEXT_CAPACITY) {
+            return too_long("controller.family", "bytes", f.len(), TEXT_CAPACITY);
+        }
+        if let Some(c) = nmpc.filter(|c| c.targets.len() > BOARD_TARGETS) {
+            return too_long(
+                "controller.targets",
+                "targets",
+                c.targets.len(),
+                BOARD_TARGETS,
+            );
+        }
+        Ok(())
     }
 
     /// The controller side these settings describe.
@@ -420,6 +504,41 @@ pub enum ToBoard {
     Finish,
 }
 
+/// A [`ToBoard`] as a board reads it: by its variant, with the settings left encoded
+/// (a board decodes them in a frame of their own, so the steps' frames stay small).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Incoming<'a> {
+    /// [`ToBoard::Hello`].
+    Hello,
+    /// [`ToBoard::Settings`], still encoded (decode with [`decode_settings`]).
+    Settings(&'a [u8]),
+    /// [`ToBoard::Step`].
+    Step(Reading),
+    /// [`ToBoard::Finish`].
+    Finish,
+}
+
+/// `payload`, a [`ToBoard`] in `postcard`'s encoding (its variant's index, then the
+/// variant's content), read by its variant.
+pub fn incoming(payload: &[u8]) -> Result<Incoming<'_>, postcard::Error> {
+    // The variants' indices, in ToBoard's order (a varint: one byte below 128).
+    let (&tag, rest) = payload
+        .split_first()
+        .ok_or(postcard::Error::DeserializeUnexpectedEnd)?;
+    match tag {
+        0 => Ok(Incoming::Hello),
+        1 => Ok(Incoming::Settings(rest)),
+        2 => postcard::from_bytes(rest).map(Incoming::Step),
+        3 => Ok(Incoming::Finish),
+        _ => Err(postcard::Error::DeserializeBadEnum),
+    }
+}
+
+/// The settings of an [`Incoming::Settings`].
+pub fn decode_settings(bytes: &[u8]) -> Result<Settings, postcard::Error> {
+    postcard::from_bytes(bytes)
+}
+
 /// A message from a board to the desktop.
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -427,7 +546,7 @@ pub enum FromBoard {
     /// The board's name and the link's version.
     Hello {
         /// The board (`mps2-an386`).
-        board: String,
+        board: Text,
         /// [`VERSION`].
         version: u32,
     },
@@ -448,13 +567,13 @@ pub enum FromBoard {
         stack_bytes: u32,
         /// Flash used (bytes).
         flash_bytes: u32,
-        /// RAM used by static data, the setup arena included (bytes).
+        /// RAM used by static data, the controller's region included (bytes).
         ram_bytes: u32,
-        /// Bytes of the setup arena the controller took.
-        heap_bytes: u32,
+        /// Bytes of the region the controller was placed in (see [`crate::store`]).
+        region_bytes: u32,
     },
     /// Something went wrong on the board.
-    Error(String),
+    Error(Text),
 }
 
 /// [`FromBoard::Error`]`(text)` in `postcard`'s encoding, written into `out` without
@@ -537,6 +656,38 @@ mod tests {
             let full = postcard::to_allocvec(&reading([1.0; STATE_LEN])).unwrap();
             proptest::prop_assert_eq!(full.len() - bytes.len(), 8 * (STATE_LEN - kept));
         }
+    }
+
+    #[test]
+    fn a_message_read_by_its_variant_is_the_message() {
+        let preset = crate::preset::Preset::load("ecp505-limit-cycle", &[]).unwrap();
+        let settings = preset.onboard_settings();
+        let step = Reading {
+            k: 3,
+            t: 0.003,
+            x: [0.1, -0.2, 0.3, 0.0, 0.0, 0.0],
+            instant: 2,
+            sampled: true,
+            arrived: false,
+            due: true,
+        };
+        let bytes = |m: &ToBoard| postcard::to_allocvec(m).unwrap();
+        assert_eq!(incoming(&bytes(&ToBoard::Hello)), Ok(Incoming::Hello));
+        assert_eq!(incoming(&bytes(&ToBoard::Finish)), Ok(Incoming::Finish));
+        assert_eq!(
+            incoming(&bytes(&ToBoard::Step(step))),
+            Ok(Incoming::Step(step))
+        );
+        let encoded = bytes(&ToBoard::Settings(settings.clone()));
+        let Ok(Incoming::Settings(rest)) = incoming(&encoded) else {
+            panic!("not the settings")
+        };
+        assert_eq!(decode_settings(rest).unwrap(), settings);
+        // Nothing, an unknown variant and a cut step are errors.
+        assert!(incoming(&[]).is_err());
+        assert!(incoming(&[4]).is_err());
+        let cut = bytes(&ToBoard::Step(step));
+        assert!(incoming(&cut[..cut.len() - 1]).is_err());
     }
 
     #[test]

@@ -241,7 +241,7 @@ impl Board {
         match self.request(&message, "the settings") {
             Ok(FromBoard::Ready) => Ok(()),
             Ok(other) => Err(unexpected("the settings", &other)),
-            Err(PilError::Board(text)) if text.contains("memory allocation") => {
+            Err(PilError::Board(text)) if text.contains("memory is full") => {
                 let ToBoard::Settings(settings) = &message else {
                     unreachable!("the message sent is the settings")
                 };
@@ -340,12 +340,12 @@ impl Board {
                 stack_bytes,
                 flash_bytes,
                 ram_bytes,
-                heap_bytes,
+                region_bytes,
             } => Ok(Memory {
                 stack_bytes,
                 flash_bytes,
                 ram_bytes,
-                heap_bytes,
+                region_bytes,
             }),
             other => Err(unexpected("the end of the run", &other)),
         }
@@ -360,7 +360,7 @@ fn memory_hint(settings: &Settings) -> Option<String> {
     Some(format!(
         "the NMPC keeps a linearisation of the section map for each target: {targets} \
          target{} (controller.targets) x {} nodes (controller.prediction_steps + 1) x {} \
-         bytes = {} bytes of the board's setup arena; fewer targets or prediction steps \
+         bytes = {} bytes of the board's region; fewer targets or prediction steps \
          need less",
         if targets == 1 { "" } else { "s" },
         config.linearisation_nodes(),
@@ -382,10 +382,10 @@ pub struct Memory {
     pub stack_bytes: u32,
     /// Flash used (bytes).
     pub flash_bytes: u32,
-    /// RAM used: static data (the setup arena included) and the stack (bytes).
+    /// RAM used: static data (the controller's region included) and the stack (bytes).
     pub ram_bytes: u32,
-    /// Of the arena, what the controller took (bytes).
-    pub heap_bytes: u32,
+    /// Of the region, what the controller took (bytes).
+    pub region_bytes: u32,
 }
 
 /// What a processor-in-the-loop run measured.

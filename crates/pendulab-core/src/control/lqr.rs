@@ -8,12 +8,17 @@
 //! residual to rounding level. Sizes are at most 6, so dense matrices are cheap; this runs
 //! once when a controller is built, never in a hot path.
 
-use crate::model::{linearisation_at, Model, State, Vec3, STATE_LEN};
+#[cfg(feature = "std")]
+use crate::model::{linearisation_at, Model, Vec3};
+use crate::model::{State, STATE_LEN};
 #[allow(unused_imports)]
 use crate::prelude::*;
+use crate::store::Seq;
+#[cfg(feature = "std")]
 use nalgebra::DMatrix;
 
 /// A solved Riccati equation.
+#[cfg(feature = "std")]
 #[derive(Clone, Debug)]
 pub struct Riccati {
     /// The stabilising solution `P` (symmetric).
@@ -26,6 +31,7 @@ pub struct Riccati {
 
 /// Most sweeps of the QR algorithm (nalgebra's default is unbounded: a matrix of
 /// non-finite or wildly scaled entries never converges, and the process hung).
+#[cfg(feature = "std")]
 const MAX_QR_SWEEPS: usize = 10_000;
 
 /// Which setting a failed Riccati solve is due to.
@@ -40,6 +46,7 @@ pub enum LqrCause {
 }
 
 /// A Riccati equation that cannot be solved, with the setting that causes it.
+#[cfg(feature = "std")]
 #[derive(Clone, Debug, PartialEq)]
 pub struct LqrError {
     /// The setting to change.
@@ -48,12 +55,14 @@ pub struct LqrError {
     pub why: String,
 }
 
+#[cfg(feature = "std")]
 impl core::fmt::Display for LqrError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(&self.why)
     }
 }
 
+#[cfg(feature = "std")]
 fn fail(cause: LqrCause, why: impl Into<String>) -> LqrError {
     LqrError {
         cause,
@@ -61,6 +70,7 @@ fn fail(cause: LqrCause, why: impl Into<String>) -> LqrError {
     }
 }
 
+#[cfg(feature = "std")]
 /// The eigenvalues of a square matrix, sorted by real part; `None` if its entries are
 /// not finite or the QR algorithm does not converge within its bound of sweeps.
 pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<(f64, f64)>> {
@@ -77,12 +87,14 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<(f64, f64)>> {
     Some(e)
 }
 
+#[cfg(feature = "std")]
 fn norm1(m: &DMatrix<f64>) -> f64 {
     (0..m.ncols())
         .map(|j| m.column(j).iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, f64::max)
 }
 
+#[cfg(feature = "std")]
 /// The matrix sign function by the scaled Newton iteration.
 fn sign(h: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let n = h.nrows() as f64;
@@ -108,6 +120,7 @@ fn sign(h: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     Some(z)
 }
 
+#[cfg(feature = "std")]
 /// Solve `A^T X + X A + C = 0` exactly (Kronecker form).
 fn lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let n = a.nrows();
@@ -130,6 +143,7 @@ fn lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     Some((&x + x.transpose()) * 0.5)
 }
 
+#[cfg(feature = "std")]
 /// The residual of the Riccati equation for `P`.
 fn residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: f64, p: &DMatrix<f64>) -> f64 {
     let res = a.transpose() * p + p * a - p * b * b.transpose() * p / r + q;
@@ -138,8 +152,10 @@ fn residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: f64, p: &DM
 
 /// Largest ratio of `|B R^-1 B^T|` to the rest of the Hamiltonian that leaves its sign
 /// function accurate in double precision.
+#[cfg(feature = "std")]
 const MAX_INPUT_DOMINANCE: f64 = 1e13;
 
+#[cfg(feature = "std")]
 /// Solve the continuous-time algebraic Riccati equation for `(A, B, Q, r)`; `Err` names
 /// why there is no stabilising solution and which weight causes it. Every iteration is
 /// bounded, so no weight, however extreme, keeps it from returning.
@@ -276,12 +292,13 @@ pub struct Lqr {
     /// Entries of the state.
     pub n: usize,
     /// Eigenvalues of the closed-loop linearisation `A - B K`.
-    pub eigenvalues: Vec<(f64, f64)>,
+    pub eigenvalues: Seq<(f64, f64), STATE_LEN>,
     /// The Riccati equation's relative residual.
     pub residual: f64,
 }
 
 impl Lqr {
+    #[cfg(feature = "std")]
     /// The LQR of `model` at `x_f` (an equilibrium) with `Q = diag(q)` (CSV order) and
     /// `R = r`. With `cyclic` the actuated position is left out: only its rate matters
     /// (a wheel), so its gain is zero and its drift is no unstabilisable mode.
@@ -326,6 +343,7 @@ impl Lqr {
     }
 }
 
+#[cfg(feature = "std")]
 /// The input that holds `x_f` still, if `x_f` is an equilibrium (its accelerations then
 /// vanish); `Err` says why not.
 pub fn equilibrium_input(model: &dyn Model, x_f: &State) -> Result<f64, String> {

@@ -8,14 +8,18 @@ mod lqr;
 mod nmpc;
 mod swing_up;
 
-pub use lqr::{eigenvalues, equilibrium_input, solve_care, Lqr, LqrCause, LqrError, Riccati};
+#[cfg(feature = "std")]
+pub use lqr::{eigenvalues, equilibrium_input, solve_care, LqrError, Riccati};
+pub use lqr::{Lqr, LqrCause};
 pub use nmpc::{
     DecisionReport, Iterate, Nmpc, NmpcConfig, NmpcControl, PathNode, Prediction, SolveStatus,
+    BOARD_TARGETS,
 };
 pub use swing_up::{wrap_angle, CatchActuated, Mode, SwingUp, SwingUpConfig};
 
 use crate::family::RefPoint;
 use crate::model::{Eta, State, Vec2, MAX_ETA};
+use crate::store::{seq_of, Own, Seq};
 use serde::{Deserialize, Serialize};
 
 /// One target of the sequence: the sub-states to reach at the end of an interval.
@@ -35,17 +39,28 @@ pub struct Target {
 #[serde(deny_unknown_fields)]
 struct TargetToml {
     xi_f: [f64; 2],
-    eta_f: Vec<f64>,
+    eta_f: Seq<f64, MAX_ETA>,
+}
+
+/// A target's `eta_f` of the wrong length (its length).
+#[derive(Debug)]
+pub struct EtaLength(usize);
+
+impl core::fmt::Display for EtaLength {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "eta_f has {} entries; it needs one per entry of eta (2 with one unactuated coordinate, 4 with two)",
+            self.0
+        )
+    }
 }
 
 impl TryFrom<TargetToml> for Target {
-    type Error = String;
-    fn try_from(t: TargetToml) -> Result<Self, String> {
+    type Error = EtaLength;
+    fn try_from(t: TargetToml) -> Result<Self, EtaLength> {
         if !matches!(t.eta_f.len(), 2 | 4) {
-            return Err(format!(
-                "eta_f has {} entries; it needs one per entry of eta (2 with one unactuated coordinate, 4 with two)",
-                t.eta_f.len()
-            ));
+            return Err(EtaLength(t.eta_f.len()));
         }
         let mut eta_f = [0.0; MAX_ETA];
         eta_f[..t.eta_f.len()].copy_from_slice(&t.eta_f);
@@ -61,7 +76,7 @@ impl From<Target> for TargetToml {
     fn from(t: Target) -> Self {
         Self {
             xi_f: t.xi_f,
-            eta_f: t.eta_f[..t.n_eta].to_vec(),
+            eta_f: seq_of(&t.eta_f[..t.n_eta]),
         }
     }
 }
@@ -105,21 +120,21 @@ pub enum Controller {
         tau_c: f64,
     },
     /// The paper's low-dimensional NMPC.
-    Nmpc(Box<dyn NmpcControl>),
+    Nmpc(Own<dyn NmpcControl>),
     /// `u = u_f - K (x - x_f)`; the section is still marked every `tau_c`.
     Lqr {
         /// The regulator.
-        lqr: Box<Lqr>,
+        lqr: Own<Lqr>,
         /// Section period (s).
         tau_c: f64,
     },
     /// Energy swing-up, then a catch controller.
-    SwingUp(Box<SwingUp>),
+    SwingUp(Own<SwingUp>),
     /// A controller from outside pendulab (a Python callable): asked for the input once
     /// per plant step; the section is still marked every `tau_c`.
     External {
         /// The controller.
-        control: Box<dyn ExternalControl>,
+        control: Own<dyn ExternalControl>,
         /// Section period (s).
         tau_c: f64,
     },

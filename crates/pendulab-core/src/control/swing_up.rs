@@ -23,6 +23,7 @@ use crate::family::RefPoint;
 use crate::model::{Model, State, MAX_DOF, MAX_ETA};
 #[allow(unused_imports)]
 use crate::prelude::*;
+use crate::store::{own, Own};
 use core::f64::consts::{PI, TAU};
 
 /// What the catch does with the actuated coordinate.
@@ -94,11 +95,11 @@ impl Mode {
 /// The swing-up controller.
 pub struct SwingUp {
     /// The controller's own model.
-    pub model: Box<dyn Model>,
+    pub model: Own<dyn Model>,
     /// Settings.
     pub config: SwingUpConfig,
     /// The controller that balances once caught (NMPC or LQR).
-    pub catch: Box<Controller>,
+    pub catch: Own<Controller>,
     mode: Mode,
     /// Whole turns taken off each coordinate while caught, fixed at the catch so the
     /// catch controller sees a continuous state.
@@ -119,7 +120,7 @@ pub fn wrap_angle(d: f64) -> f64 {
 
 impl SwingUp {
     /// The law over `model`, catching with `catch`.
-    pub fn new(model: Box<dyn Model>, config: SwingUpConfig, catch: Controller) -> Self {
+    pub fn new(model: Own<dyn Model>, config: SwingUpConfig, catch: Controller) -> Self {
         let dof = model.dof();
         let mut up = State::zeros();
         up[0] = config.target.xi_f[0];
@@ -135,7 +136,7 @@ impl SwingUp {
         Self {
             model,
             config,
-            catch: Box::new(catch),
+            catch: own(catch),
             mode: Mode::Swing,
             offset: State::zeros(),
             e_up,

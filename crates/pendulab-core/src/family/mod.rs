@@ -187,13 +187,15 @@ pub trait TrajectoryFamily: Send + Sync {
     }
 }
 
+use crate::store::{own_as, Own};
+
 /// The families a preset can name.
 pub const FAMILY_NAMES: &[&str] = &["hermite-bump"];
 
 /// The family of the given name with `n_params` free parameters, if it exists.
-pub fn by_name(name: &str, n_params: usize) -> Option<Box<dyn TrajectoryFamily>> {
+pub fn by_name(name: &str, n_params: usize) -> Option<Own<dyn TrajectoryFamily>> {
     match name {
-        "hermite-bump" => HermiteBump::new(n_params).map(|f| Box::new(f) as _),
+        "hermite-bump" => HermiteBump::new(n_params).map(|f| own_as!(f, dyn TrajectoryFamily)),
         _ => None,
     }
 }

@@ -2,6 +2,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
+#[cfg(feature = "std")]
 use super::draw::{along, DrawInput, Role, Scene, Shape, View};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
@@ -65,6 +66,7 @@ pub const SPEC: MachineSpec = MachineSpec {
         "Largest force on the cart: F is saturated there.",
     ),
     angle_limit: Param::angle_limit(1.0),
+    #[cfg(feature = "std")]
     check: |_| Ok(()),
     builders: Builders::of::<CartPole>(),
     #[cfg(feature = "std")]
@@ -75,6 +77,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     swing_up: Some(SwingDefaults { gain: 5.0, accel: 8.0, kp: 2.0, kd: 2.0, catch_region: 0.5, actuated: crate::control::CatchActuated::Return }),
 };
 
+#[cfg(feature = "std")]
 /// Draw a cart on its track with a chain of links (angles absolute, from upright).
 pub(super) fn draw_cart(d: &DrawInput<'_>, links: &[(f64, f64)], names: [&str; 2]) -> Scene {
     let track = d.limits.actuated.map_or(1.0, |b| b.value);
@@ -168,6 +171,7 @@ pub(super) fn draw_cart(d: &DrawInput<'_>, links: &[(f64, f64)], names: [&str; 2
     }
 }
 
+#[cfg(feature = "std")]
 fn draw(d: &DrawInput<'_>) -> Scene {
     let p = CartPole::from_values(d.params);
     draw_cart(d, &[(2.0 * p.l, d.x[2])], ["pole, theta (unactuated)", ""])

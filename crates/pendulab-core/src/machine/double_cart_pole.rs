@@ -2,7 +2,9 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
+#[cfg(feature = "std")]
 use super::cart_pole::draw_cart;
+#[cfg(feature = "std")]
 use super::draw::{DrawInput, Scene};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
@@ -71,6 +73,7 @@ pub const SPEC: MachineSpec = MachineSpec {
         "Largest force on the cart: F is saturated there.",
     ),
     angle_limit: Param::angle_limit(1.0),
+    #[cfg(feature = "std")]
     check: |_| Ok(()),
     builders: Builders::of::<DoubleCartPole>(),
     #[cfg(feature = "std")]
@@ -81,6 +84,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     swing_up: None,
 };
 
+#[cfg(feature = "std")]
 fn draw(d: &DrawInput<'_>) -> Scene {
     let p = DoubleCartPole::from_values(d.params);
     draw_cart(

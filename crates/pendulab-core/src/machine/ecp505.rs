@@ -2,6 +2,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
+#[cfg(feature = "std")]
 use super::draw::{along, DrawInput, Role, Scene, Shape, View};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
@@ -73,6 +74,7 @@ pub const SPEC: MachineSpec = MachineSpec {
         "Largest force of the actuator: F is saturated there.",
     ),
     angle_limit: Param::angle_limit(1.0),
+    #[cfg(feature = "std")]
     check: |_| Ok(()),
     builders: Builders::of::<Ecp505>(),
     #[cfg(feature = "std")]
@@ -83,9 +85,11 @@ pub const SPEC: MachineSpec = MachineSpec {
     swing_up: None,
 };
 
+#[cfg(feature = "std")]
 /// Drawn length of the sliding rod (m): the real rod is longer than its travel.
 const ROD_LENGTH: f64 = 0.24;
 
+#[cfg(feature = "std")]
 fn draw(d: &DrawInput<'_>) -> Scene {
     let p = Ecp505Params::from_values(d.params);
     let slide = d.limits.actuated.map_or(0.15, |b| b.value);

@@ -2,6 +2,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
+#[cfg(feature = "std")]
 use super::draw::{DrawInput, Role, Scene, Shape, View};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
@@ -60,6 +61,7 @@ pub const SPEC: MachineSpec = MachineSpec {
         "Largest motor torque: tau is saturated there.",
     ),
     angle_limit: Param::angle_limit(1.0),
+    #[cfg(feature = "std")]
     check: |_| Ok(()),
     builders: Builders::of::<Furuta>(),
     #[cfg(feature = "std")]
@@ -70,6 +72,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     swing_up: Some(SwingDefaults { gain: 5.0, accel: 1000.0, kp: 0.0, kd: 0.0, catch_region: 0.5, actuated: crate::control::CatchActuated::HoldWhereCaught }),
 };
 
+#[cfg(feature = "std")]
 /// Oblique projection of `(x, y, z)` (z up): seen from 30 degrees in azimuth, 20 up.
 fn project(p: [f64; 3]) -> [f64; 2] {
     let (sa, ca) = (30f64.to_radians()).sin_cos();
@@ -78,6 +81,7 @@ fn project(p: [f64; 3]) -> [f64; 2] {
     [p[0] * ca - p[1] * sa, p[2] * ce + depth * se]
 }
 
+#[cfg(feature = "std")]
 fn draw(d: &DrawInput<'_>) -> Scene {
     let p = Furuta::from_values(d.params);
     let (theta, alpha) = (d.x[0], d.x[2]);

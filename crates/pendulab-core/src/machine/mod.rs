@@ -14,13 +14,16 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
+#[cfg(feature = "std")]
 pub mod draw;
 
 use crate::control::{NmpcConfig, NmpcControl};
 use crate::family::TrajectoryFamily;
 use crate::limits::{ActuatedBound, BoundKind, Limits};
 use crate::model::{Model, UnderactuatedSystem};
+use crate::store::{own_as, Own};
 
+#[cfg(feature = "std")]
 pub use draw::{DrawInput, Role, Scene, Shape, View};
 
 // The description files as modules, and `MACHINES` (written by the build script).
@@ -31,6 +34,7 @@ pub fn by_id(id: &str) -> Option<&'static MachineSpec> {
     MACHINES.iter().copied().find(|m| m.id == id)
 }
 
+#[cfg(feature = "std")]
 /// The ids of every machine, comma-separated (for messages).
 pub fn ids() -> String {
     MACHINES.iter().map(|m| m.id).collect::<Vec<_>>().join(", ")
@@ -181,6 +185,7 @@ impl Param {
         )
     }
 
+    #[cfg(feature = "std")]
     /// The range as people read it, e.g. `(0, 1e4] kg`.
     pub fn range_text(&self) -> String {
         format!(
@@ -212,13 +217,13 @@ pub enum ActuatedLimit {
 }
 
 /// Builds an NMPC over a model with these parameters.
-pub type NmpcBuilder = fn(&[f64], Box<dyn TrajectoryFamily>, NmpcConfig) -> Box<dyn NmpcControl>;
+pub type NmpcBuilder = fn(&[f64], Own<dyn TrajectoryFamily>, NmpcConfig) -> Own<dyn NmpcControl>;
 
 /// Build the machine's models and controller (generic code, one instance per machine).
 #[derive(Clone, Copy)]
 pub struct Builders {
     /// The model with these physical parameters.
-    pub model: fn(&[f64]) -> Box<dyn Model>,
+    pub model: fn(&[f64]) -> Own<dyn Model>,
     /// The NMPC over a model with these parameters.
     pub nmpc: NmpcBuilder,
 }
@@ -247,16 +252,16 @@ impl Rebuild for crate::model::DynModel {
     }
 }
 
-fn build_model<M: FromParams>(values: &[f64]) -> Box<dyn Model> {
-    Box::new(M::from_params(values))
+fn build_model<M: FromParams>(values: &[f64]) -> Own<dyn Model> {
+    own_as!(M::from_params(values), dyn Model)
 }
 
 #[cfg(feature = "std")]
 fn build_nmpc<M: FromParams>(
     values: &[f64],
-    family: Box<dyn TrajectoryFamily>,
+    family: Own<dyn TrajectoryFamily>,
     config: NmpcConfig,
-) -> Box<dyn NmpcControl> {
+) -> Own<dyn NmpcControl> {
     // The settings fix the section map's linearisation: shared by every controller built
     // with them (an analysis builds thousands, one per starting state).
     let key = format!(
@@ -267,12 +272,15 @@ fn build_nmpc<M: FromParams>(
         family.n_params(),
         config
     );
-    Box::new(crate::control::Nmpc::with_cached_linearisation(
-        M::from_params(values),
-        family,
-        config,
-        key,
-    ))
+    own_as!(
+        crate::control::Nmpc::with_cached_linearisation(
+            M::from_params(values),
+            family,
+            config,
+            key
+        ),
+        dyn NmpcControl
+    )
 }
 
 /// Without `std` (a board), the NMPC over the machine behind [`DynModel`]: one instance
@@ -282,15 +290,17 @@ fn build_nmpc<M: FromParams>(
 #[cfg(not(feature = "std"))]
 fn build_nmpc<M: FromParams>(
     values: &[f64],
-    family: Box<dyn TrajectoryFamily>,
+    family: Own<dyn TrajectoryFamily>,
     config: NmpcConfig,
-) -> Box<dyn NmpcControl> {
-    Box::new(crate::control::Nmpc::with_cached_linearisation(
-        crate::model::DynModel::new(build_model::<M>, values),
-        family,
-        config,
-        String::new(),
-    ))
+) -> Own<dyn NmpcControl> {
+    own_as!(
+        crate::control::Nmpc::new(
+            crate::model::DynModel::new(build_model::<M>, values),
+            family,
+            config
+        ),
+        dyn NmpcControl
+    )
 }
 
 impl Builders {
@@ -330,7 +340,9 @@ pub struct MachineSpec {
     pub input_limit: Param,
     /// Fall angle on the unactuated angles.
     pub angle_limit: Param,
-    /// Rules between parameters (beyond each one's range), on physical values.
+    /// Rules between parameters (beyond each one's range), on physical values (the
+    /// desktop checks them; a board takes checked settings).
+    #[cfg(feature = "std")]
     pub check: fn(&[f64]) -> Result<(), String>,
     /// Models and controller.
     pub builders: Builders,
@@ -398,6 +410,7 @@ impl MachineSpec {
         &self.coordinates[1..]
     }
 
+    #[cfg(feature = "std")]
     /// Every `[plant]` field: the physical parameters, then the limits.
     pub fn plant_fields(&self) -> Vec<Param> {
         let mut v = self.params.to_vec();
@@ -410,11 +423,13 @@ impl MachineSpec {
         v
     }
 
+    #[cfg(feature = "std")]
     /// The nominal `[plant]` values, in [`Self::plant_fields`] order.
     pub fn default_plant(&self) -> Vec<f64> {
         self.plant_fields().iter().map(|p| p.default).collect()
     }
 
+    #[cfg(feature = "std")]
     /// Index of a `[plant]` field.
     pub fn plant_index(&self, name: &str) -> Option<usize> {
         self.plant_fields().iter().position(|p| p.name == name)
@@ -455,6 +470,7 @@ impl MachineSpec {
         }
     }
 
+    #[cfg(feature = "std")]
     /// State column names in CSV order: `q_a, q_a_dot, q_na1, q_na1_dot, ...`.
     pub fn state_names(&self) -> Vec<String> {
         self.coordinates
@@ -473,13 +489,14 @@ impl MachineSpec {
         }
     }
 
+    #[cfg(feature = "std")]
     /// `eta` entry names in CSV order.
     pub fn eta_names(&self) -> Vec<String> {
         self.state_names().split_off(2)
     }
 
     /// The model with these physical parameters.
-    pub fn model(&self, params: &[f64]) -> Box<dyn Model> {
+    pub fn model(&self, params: &[f64]) -> Own<dyn Model> {
         (self.builders.model)(params)
     }
 
@@ -488,6 +505,7 @@ impl MachineSpec {
         self.swing_up.is_some()
     }
 
+    #[cfg(feature = "std")]
     /// The ids of the machines that can swing up, comma-separated (for messages).
     pub fn swing_up_ids() -> String {
         MACHINES

@@ -2,6 +2,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
+#[cfg(feature = "std")]
 use super::draw::{along, torque_arc, DrawInput, Role, Scene, Shape, View};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
@@ -68,6 +69,7 @@ pub const SPEC: MachineSpec = MachineSpec {
         "Largest motor torque: tau is saturated there.",
     ),
     angle_limit: Param::angle_limit(1.0),
+    #[cfg(feature = "std")]
     check: |v| {
         let p = ReactionWheel::from_values(v);
         if p.jb < p.mb * p.lb * p.lb {
@@ -88,6 +90,7 @@ pub const SPEC: MachineSpec = MachineSpec {
     swing_up: Some(SwingDefaults { gain: 5.0, accel: 200.0, kp: 0.0, kd: 0.2, catch_region: 0.5, actuated: crate::control::CatchActuated::Return }),
 };
 
+#[cfg(feature = "std")]
 fn draw(d: &DrawInput<'_>) -> Scene {
     let p = ReactionWheel::from_values(d.params);
     let (psi, phi) = (d.x[0], d.x[2]);

@@ -2,6 +2,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
+#[cfg(feature = "std")]
 use super::draw::{along, torque_arc, DrawInput, Role, Scene, Shape, View};
 use super::{
     ActuatedLimit, Builders, CoordKind, Coordinate, FromParams, Input, MachineSpec, Param,
@@ -48,6 +49,7 @@ const PENDUBOT_PARAMS: [Param; 11] = params([
     0.5234602, 0.6255677, 0.2, 0.3, 0.2, 0.2556931, 0.0318872, 0.0508698, 0.0, 0.0, 9.81,
 ]);
 
+#[cfg(feature = "std")]
 fn check(v: &[f64]) -> Result<(), String> {
     let p = TwoLinkParams::from_values(v);
     if p.i1() < p.m1() * p.lc1() * p.lc1() {
@@ -105,6 +107,7 @@ pub const ACROBOT: MachineSpec = MachineSpec {
         "Largest elbow torque: tau is saturated there.",
     ),
     angle_limit: Param::angle_limit(1.0),
+    #[cfg(feature = "std")]
     check,
     builders: Builders::of::<Acrobot>(),
     #[cfg(feature = "std")]
@@ -135,6 +138,7 @@ pub const PENDUBOT: MachineSpec = MachineSpec {
         "Largest shoulder torque: tau is saturated there.",
     ),
     angle_limit: Param::angle_limit(1.0),
+    #[cfg(feature = "std")]
     check,
     builders: Builders::of::<Pendubot>(),
     #[cfg(feature = "std")]
@@ -145,6 +149,7 @@ pub const PENDUBOT: MachineSpec = MachineSpec {
     swing_up: Some(SwingDefaults { gain: 5.0, accel: 60.0, kp: 20.0, kd: 5.0, catch_region: 0.5, actuated: crate::control::CatchActuated::PartOfUpright }),
 };
 
+#[cfg(feature = "std")]
 /// Draw the two links; `elbow_actuated` marks which joint has the motor.
 fn draw_links(d: &DrawInput<'_>, q1: f64, q2: f64, elbow_actuated: bool) -> Scene {
     let p = TwoLinkParams::from_values(d.params);
@@ -254,10 +259,12 @@ fn draw_links(d: &DrawInput<'_>, q1: f64, q2: f64, elbow_actuated: bool) -> Scen
     }
 }
 
+#[cfg(feature = "std")]
 fn draw_acrobot(d: &DrawInput<'_>) -> Scene {
     draw_links(d, d.x[2], d.x[0], true)
 }
 
+#[cfg(feature = "std")]
 fn draw_pendubot(d: &DrawInput<'_>) -> Scene {
     draw_links(d, d.x[0], d.x[2], false)
 }

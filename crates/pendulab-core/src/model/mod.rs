@@ -32,6 +32,7 @@ include!(concat!(env!("OUT_DIR"), "/models.rs"));
 
 use crate::math::abs_le;
 use crate::real::{Dual, Real};
+use crate::store::{own_as, Own};
 use nalgebra::{SMatrix, SVector};
 
 /// Most degrees of freedom of any machine.
@@ -628,8 +629,8 @@ pub trait Model: Send + Sync {
             q_a_rate: false,
         }
     }
-    /// A boxed copy.
-    fn clone_box(&self) -> Box<dyn Model>;
+    /// An owned copy.
+    fn clone_box(&self) -> Own<dyn Model>;
     /// The exact linearisation `A = d x'/d x`, `B = d x'/d u` at `(x, u)`, from the
     /// equations evaluated in dual numbers (zero past `2 dof`).
     fn linearisation_exact(&self, x: &State, u: f64)
@@ -682,13 +683,13 @@ pub trait Model: Send + Sync {
 /// parameters: the NMPC over it is one instance of its code for every machine (a
 /// board's flash holds one, not seven), with the same bits as over the machine itself.
 pub struct DynModel {
-    inner: Box<dyn Model>,
-    build: fn(&[f64]) -> Box<dyn Model>,
+    inner: Own<dyn Model>,
+    build: fn(&[f64]) -> Own<dyn Model>,
 }
 
 impl DynModel {
     /// `build(values)`, remembering `build`.
-    pub fn new(build: fn(&[f64]) -> Box<dyn Model>, values: &[f64]) -> Self {
+    pub fn new(build: fn(&[f64]) -> Own<dyn Model>, values: &[f64]) -> Self {
         Self {
             inner: build(values),
             build,
@@ -746,7 +747,7 @@ impl Model for DynModel {
     fn pfl_jacobian_along(&self, x: &State, v: f64, node: bool, trig: &mut Trig) -> PflJacobian {
         self.inner.pfl_jacobian_along(x, v, node, trig)
     }
-    fn clone_box(&self) -> Box<dyn Model> {
+    fn clone_box(&self) -> Own<dyn Model> {
         self.inner.clone_box()
     }
     fn linearisation_exact(
@@ -879,12 +880,12 @@ impl<S: UnderactuatedSystem> Model for S {
         exact_linearisation(self, x, u)
     }
 
-    fn clone_box(&self) -> Box<dyn Model> {
-        Box::new(self.clone())
+    fn clone_box(&self) -> Own<dyn Model> {
+        own_as!(self.clone(), dyn Model)
     }
 }
 
-impl Clone for Box<dyn Model> {
+impl Clone for Own<dyn Model> {
     fn clone(&self) -> Self {
         self.clone_box()
     }

@@ -30,7 +30,8 @@ use crate::family::{self, TrajectoryFamily};
 use crate::machine::{self, CoordKind, MachineSpec, SwingDefaults};
 use crate::model::{Model, State, MAX_DOF, MAX_ETA};
 use crate::onboard::{
-    ControllerSettings, EstimatorSettings, SensingSettings, Settings as OnboardSettings,
+    CatchSettings, ControllerSettings, EstimatorSettings, SensingSettings,
+    Settings as OnboardSettings,
 };
 use crate::sensing::{Actuator, EstimatorConfig, EstimatorKind, SensingConfig, Sensors};
 use crate::simulation::{BoundKind, Limits, SectionRule, SensingLoop, Setup, Simulation};
@@ -544,28 +545,28 @@ impl Preset {
     /// The controller as a board is sent it (the preset must be valid): the desktop
     /// builds its own from the same settings ([`Preset::build_controller`]).
     pub fn controller_settings(&self) -> ControllerSettings {
-        let nmpc = || ControllerSettings::Nmpc {
-            config: self.nmpc_config(),
-            family: self.controller.family.clone(),
+        let family = || self.controller.family.clone();
+        let lqr = || {
+            self.build_lqr()
+                .expect("validated presets have an LQR at their target")
         };
-        let lqr = || ControllerSettings::Lqr {
-            lqr: self
-                .build_lqr()
-                .expect("validated presets have an LQR at their target"),
-            tau_c: self.controller.tau_c,
-        };
+        let tau_c = self.controller.tau_c;
         match self.controller.kind {
-            ControllerKind::None => ControllerSettings::None {
-                tau_c: self.controller.tau_c,
+            ControllerKind::None => ControllerSettings::None { tau_c },
+            ControllerKind::Nmpc => ControllerSettings::Nmpc {
+                config: self.nmpc_config(),
+                family: family(),
             },
-            ControllerKind::Nmpc => nmpc(),
-            ControllerKind::Lqr => lqr(),
+            ControllerKind::Lqr => ControllerSettings::Lqr { lqr: lqr(), tau_c },
             ControllerKind::SwingUp => ControllerSettings::SwingUp {
                 config: self.swing_config(),
-                catch: Box::new(match self.controller.catch {
-                    CatchKind::Nmpc => nmpc(),
-                    CatchKind::Lqr => lqr(),
-                }),
+                catch: match self.controller.catch {
+                    CatchKind::Nmpc => CatchSettings::Nmpc {
+                        config: self.nmpc_config(),
+                        family: family(),
+                    },
+                    CatchKind::Lqr => CatchSettings::Lqr { lqr: lqr(), tau_c },
+                },
             },
         }
     }

@@ -14,11 +14,13 @@
 //! sensor delay, and any actuator delay, with the commands they saw applied. Nothing
 //! here allocates once built.
 
-use super::{steps, DelayLine, Sensors, SensorsConfig};
+#[cfg(feature = "std")]
+use super::Sensors;
+use super::{steps, DelayLine, SensorsConfig};
 use crate::model::{Model, State, Vec3, STATE_LEN};
 #[allow(unused_imports)]
 use crate::prelude::*;
-use alloc::collections::VecDeque;
+use crate::store::{own, Own, Ring};
 use nalgebra::SMatrix;
 
 /// A state-sized square matrix (a covariance, a transition).
@@ -84,7 +86,7 @@ struct Linear {
 /// A Kalman or extended Kalman filter.
 #[derive(Clone)]
 struct Filter {
-    model: Box<dyn Model>,
+    model: Own<dyn Model>,
     linear: Option<Linear>,
     /// The state's entries, `2 dof`: the matrices' leading `n x n` block is all the
     /// filter reads and writes (the rest stays zero).
@@ -259,7 +261,7 @@ impl Difference {
 enum Inner {
     Exact,
     Difference(Difference),
-    Filter(Box<Filter>),
+    Filter(Own<Filter>),
 }
 
 /// An estimator at run time (see the module's text).
@@ -268,7 +270,7 @@ pub struct Estimator {
     kind: EstimatorKind,
     inner: Inner,
     /// The inputs assumed over the last plant steps, oldest first.
-    inputs: VecDeque<f64>,
+    inputs: Ring<f64>,
     keep: usize,
     /// The known actuator delay between a command and its input.
     command_delay: DelayLine,
@@ -281,7 +283,7 @@ impl Estimator {
         Self {
             kind,
             inner,
-            inputs: VecDeque::with_capacity(keep + 1),
+            inputs: Ring::with_capacity(keep),
             keep,
             command_delay: DelayLine::new(0, 0.0),
             now: State::zeros(),
@@ -320,7 +322,7 @@ impl Estimator {
     /// at that equilibrium, `None` for the EKF. `process_noise` is the standard
     /// deviation per `sqrt(s)` of a white noise on each state entry's rate.
     pub fn filter(
-        model: Box<dyn Model>,
+        model: Own<dyn Model>,
         linear_at: Option<(State, f64)>,
         sensors: &SensorsConfig,
         dt: f64,
@@ -346,7 +348,7 @@ impl Estimator {
         } else {
             EstimatorKind::Ekf
         };
-        let inner = Inner::Filter(Box::new(Filter {
+        let inner = Inner::Filter(own(Filter {
             model,
             linear,
             n,
@@ -370,7 +372,7 @@ impl Estimator {
     pub fn with_command_delay(mut self, delay: u64) -> Self {
         self.command_delay = DelayLine::new(delay, 0.0);
         self.keep += delay as usize;
-        self.inputs = VecDeque::with_capacity(self.keep + 1);
+        self.inputs = Ring::with_capacity(self.keep);
         self
     }
 
@@ -379,6 +381,7 @@ impl Estimator {
         self.kind
     }
 
+    #[cfg(feature = "std")]
     /// The estimate at plant step `k`: `truth` is the true state (the exact estimator's
     /// answer), `sensors` the measurements, `arrived` whether a sample arrived now.
     pub fn estimate(
@@ -473,7 +476,7 @@ impl Estimator {
 /// The input assumed over plant step `i`, asked at step `k` (`i < k`; 0 before the
 /// start).
 #[inline]
-fn input_at(inputs: &VecDeque<f64>, i: u64, k: u64) -> f64 {
+fn input_at(inputs: &Ring<f64>, i: u64, k: u64) -> f64 {
     let back = (k - i) as usize;
     let len = inputs.len();
     if back == 0 || back > len {

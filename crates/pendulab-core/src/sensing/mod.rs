@@ -18,7 +18,9 @@ pub use estimator::{Estimator, EstimatorKind};
 
 use crate::model::{State, STATE_LEN};
 use crate::rng::Rng;
-use alloc::collections::VecDeque;
+use crate::store::Ring;
+#[cfg(feature = "std")]
+use std::collections::VecDeque;
 
 /// Most plant steps a sensor or actuator delay, or a sample period, may span (its
 /// buffers are sized once, up front).
@@ -120,6 +122,7 @@ pub struct ActuatorConfig {
 }
 
 /// `[estimator]`: how the controller's state is made from the measurements.
+#[cfg(feature = "std")]
 #[derive(Clone, Debug, PartialEq)]
 pub struct EstimatorConfig {
     /// Which estimator.
@@ -131,6 +134,7 @@ pub struct EstimatorConfig {
     pub process_noise: Vec<f64>,
 }
 
+#[cfg(feature = "std")]
 impl Default for EstimatorConfig {
     fn default() -> Self {
         Self {
@@ -146,6 +150,7 @@ impl Default for EstimatorConfig {
 pub const DEFAULT_PROCESS_NOISE: [f64; 2] = [0.3, 0.3];
 
 /// The sensors, actuator and estimator of a preset (each absent when not set).
+#[cfg(feature = "std")]
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SensingConfig {
     /// `[sensors]`.
@@ -156,6 +161,7 @@ pub struct SensingConfig {
     pub estimator: Option<EstimatorConfig>,
 }
 
+#[cfg(feature = "std")]
 impl SensingConfig {
     /// Is anything set (then the files gain their measured, estimated and command
     /// columns)?
@@ -192,7 +198,9 @@ impl SensingConfig {
     }
 }
 
+#[cfg(feature = "std")]
 impl SensingConfig {
+    #[cfg(feature = "std")]
     /// The numeric settings a study may vary on this preset (its tables that are set):
     /// `sensors.rate`, `sensors.delay`, `sensors.<quantity>.resolution` and `.noise` of
     /// each measured quantity, `actuator.lag`, `actuator.delay`, `actuator.resolution`.
@@ -214,6 +222,7 @@ impl SensingConfig {
         keys
     }
 
+    #[cfg(feature = "std")]
     /// The value of a numeric setting `key` (see [`Self::study_keys`]) on a run of plant
     /// step `dt`, to change in place; `None` if this preset has no such setting.
     pub fn value_mut(&mut self, key: &str, state_names: &[String], dt: f64) -> Option<&mut f64> {
@@ -257,7 +266,9 @@ pub fn steps(s: f64, dt: f64) -> u64 {
     ((s / dt).round() as u64).min(MAX_STEPS)
 }
 
-/// The sensors at run time: samples taken, held back by the delay, delivered.
+/// The sensors at run time: samples taken, held back by the delay, delivered (the
+/// plant's side: not on a board).
+#[cfg(feature = "std")]
 #[derive(Clone, Debug)]
 pub struct Sensors {
     config: SensorsConfig,
@@ -270,6 +281,7 @@ pub struct Sensors {
     start: u64,
 }
 
+#[cfg(feature = "std")]
 impl Sensors {
     /// Sensors on a run of plant step `dt` from state `initial` at its first step.
     pub fn new(config: SensorsConfig, dt: f64, initial: &State) -> Self {
@@ -356,7 +368,7 @@ impl Sensors {
 #[derive(Clone, Debug)]
 pub struct DelayLine {
     steps: usize,
-    line: VecDeque<f64>,
+    line: Ring<f64>,
     before: f64,
 }
 
@@ -365,7 +377,7 @@ impl DelayLine {
     pub fn new(steps: u64, before: f64) -> Self {
         Self {
             steps: steps as usize,
-            line: VecDeque::with_capacity(steps as usize + 1),
+            line: Ring::with_capacity(steps as usize + 1),
             before,
         }
     }

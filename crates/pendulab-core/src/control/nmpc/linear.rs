@@ -8,6 +8,7 @@
 //! the limits held is a least-squares solve, and where a limit binds a few steps of an
 //! active-set method, at no prediction.
 
+#[cfg(feature = "std")]
 use super::cache::SettingsCache;
 use super::prediction::{PMat, PVec};
 use super::Nmpc;
@@ -16,11 +17,39 @@ use crate::family::MAX_PARAMS;
 use crate::model::{Eta, Model, State, MAX_ETA, STATE_LEN};
 #[allow(unused_imports)]
 use crate::prelude::*;
-use alloc::sync::Arc;
+use crate::store::{list_from_fn, List};
 use nalgebra::SMatrix;
+#[cfg(feature = "std")]
+use std::sync::Arc;
 
 /// Linearisations computed before, by settings.
-pub(super) static CACHE: SettingsCache<Vec<Option<SectionLinear>>> = SettingsCache::new(16);
+#[cfg(feature = "std")]
+pub(super) static CACHE: SettingsCache<List<Option<SectionLinear>>> = SettingsCache::new(16);
+
+/// The nodes' linearisations: shared by the controllers a cache entry serves (with
+/// `std`), a table of the board's region (without).
+#[cfg(feature = "std")]
+type Nodes = Arc<[LimitLinear]>;
+#[cfg(not(feature = "std"))]
+type Nodes = List<LimitLinear>;
+
+/// `count` zero nodes, and the same to fill in.
+#[cfg(feature = "std")]
+fn zero_nodes(count: usize) -> Nodes {
+    (0..count).map(|_| LimitLinear::ZERO).collect()
+}
+#[cfg(not(feature = "std"))]
+fn zero_nodes(count: usize) -> Nodes {
+    list_from_fn(count, |_| LimitLinear::ZERO)
+}
+#[cfg(feature = "std")]
+fn nodes_mut(n: &mut Nodes) -> &mut [LimitLinear] {
+    Arc::get_mut(n).expect("a slice just collected has no other owner")
+}
+#[cfg(not(feature = "std"))]
+fn nodes_mut(n: &mut Nodes) -> &mut [LimitLinear] {
+    n
+}
 
 /// The section map's linearisation for one target.
 #[derive(Clone, Debug, PartialEq)]
@@ -34,7 +63,7 @@ pub struct SectionLinear {
     /// `d eta(t_{k+1}) / dp` at `p = 0`.
     pub b: SMatrix<f64, MAX_ETA, MAX_PARAMS>,
     /// The limited quantities' linearisation at every node of the prediction.
-    limits: Arc<[LimitLinear]>,
+    limits: Nodes,
     /// Per limited quantity, the largest `|value|`, `|dx_j|` and `|dp_k|` over the nodes:
     /// a bound on the quantity's model that settles most decisions without visiting
     /// every node.
@@ -92,15 +121,13 @@ fn target_state(t: &Target) -> State {
 impl<M: Model> Nmpc<M> {
     /// The linearisation of every target's interval (`None` where a prediction is not
     /// finite there).
-    pub(super) fn linearise_targets(&self) -> Vec<Option<SectionLinear>> {
+    pub(super) fn linearise_targets(&self) -> List<Option<SectionLinear>> {
         let targets = &self.config.targets;
         let m = targets.len();
-        (0..m)
-            .map(|k| {
-                let from = target_state(&targets[(k + m - 1) % m]);
-                self.linearise_section(&from, &targets[k])
-            })
-            .collect()
+        list_from_fn(m, |k| {
+            let from = target_state(&targets[(k + m - 1) % m]);
+            self.linearise_section(&from, &targets[k])
+        })
     }
 
     /// The section map's linearisation from `x_ref` towards `target`.
@@ -108,11 +135,11 @@ impl<M: Model> Nmpc<M> {
         let np = self.family.n_params();
         let zeros = [0.0; MAX_PARAMS];
         // Memory is a board's (its setup arena holds the limit cycle's two targets): the
-        // nodes go straight into their shared slice, and the differenced predictions keep
-        // only the values, in buffers reused for every entry.
+        // nodes go straight into their slice, and the differenced predictions write their
+        // values into it (the plus side, then the difference with the minus side).
         let count = self.config.linearisation_nodes();
-        let mut limits: Arc<[LimitLinear]> = (0..count).map(|_| LimitLinear::ZERO).collect();
-        let nodes = Arc::get_mut(&mut limits).expect("a slice just collected has no other owner");
+        let mut limits = zero_nodes(count);
+        let nodes = nodes_mut(&mut limits);
         let mut filled = 0;
         let at = self.predict_each(x_ref, target, &zeros[..np], &mut |n| {
             if let Some(l) = nodes.get_mut(filled) {
@@ -122,23 +149,31 @@ impl<M: Model> Nmpc<M> {
             filled += 1;
         });
         debug_assert_eq!(filled, count, "a prediction has prediction_steps + 1 nodes");
-        let (mut tp, mut tm) = (Vec::with_capacity(count), Vec::with_capacity(count));
         let mut a = SMatrix::<f64, MAX_ETA, STATE_LEN>::zeros();
         for j in 0..2 * self.model.dof() {
             let h = 1e-6 * (1.0 + x_ref[j].abs());
             let (mut xp, mut xm) = (*x_ref, *x_ref);
             xp[j] += h;
             xm[j] -= h;
-            tp.clear();
-            tm.clear();
-            let fp = self.predict_each(&xp, target, &zeros[..np], &mut |n| tp.push(n.value));
-            let fm = self.predict_each(&xm, target, &zeros[..np], &mut |n| tm.push(n.value));
-            a.set_column(j, &((fp.eta - fm.eta) / (2.0 * h)));
-            for (l, (up, um)) in nodes.iter_mut().zip(tp.iter().zip(&tm)) {
-                for c in 0..3 {
-                    l.dx[c][j] = (up[c] - um[c]) / (2.0 * h);
+            let mut i = 0;
+            let fp = self.predict_each(&xp, target, &zeros[..np], &mut |n| {
+                if let Some(l) = nodes.get_mut(i) {
+                    for c in 0..3 {
+                        l.dx[c][j] = n.value[c];
+                    }
                 }
-            }
+                i += 1;
+            });
+            let mut i = 0;
+            let fm = self.predict_each(&xm, target, &zeros[..np], &mut |n| {
+                if let Some(l) = nodes.get_mut(i) {
+                    for c in 0..3 {
+                        l.dx[c][j] = (l.dx[c][j] - n.value[c]) / (2.0 * h);
+                    }
+                }
+                i += 1;
+            });
+            a.set_column(j, &((fp.eta - fm.eta) / (2.0 * h)));
         }
         let finite = at
             .eta

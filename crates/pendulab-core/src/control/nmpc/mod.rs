@@ -15,6 +15,7 @@
 
 #[allow(unused_imports)]
 use crate::prelude::*;
+#[cfg(feature = "std")]
 mod cache;
 mod linear;
 mod optimizer;
@@ -29,9 +30,15 @@ use crate::control::Target;
 use crate::family::{Basis, Polynomial, RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::machine::Rebuild;
 use crate::model::{xi, Model, Pfl, State, Trig, Vec2, Vec3, MAX_ETA};
+use crate::store::{list_from_fn, try_list, List, Own};
+use crate::store::{seq_of, Seq};
 use optimizer::Trace;
 #[cfg(feature = "std")]
 use web_time::Instant;
+
+/// Most targets a board's NMPC takes (its settings hold them inline; the desktop's take
+/// any number). The region's room for their linearisations is the tighter bound.
+pub const BOARD_TARGETS: usize = 8;
 
 /// Settings of the NMPC (the `[controller]` table of a preset, resolved on a machine).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -45,7 +52,7 @@ pub struct NmpcConfig {
     /// Diagonal of the weight `Q` on `eta - eta_f`, one entry per entry of eta (CSV order).
     pub q: [f64; MAX_ETA],
     /// Target sequence `(xi_f, eta_f)_1..m`, one per interval, cycled.
-    pub targets: Vec<Target>,
+    pub targets: Seq<Target, BOARD_TARGETS>,
     /// Tracking stiffness `kp` (1/s^2).
     pub kp: f64,
     /// Tracking damping `kd` (1/s).
@@ -78,7 +85,7 @@ impl Default for NmpcConfig {
             n_params: 1,
             p_bound: 0.3,
             q: [1.0, 0.1, 0.0, 0.0],
-            targets: vec![Target::ORIGIN],
+            targets: seq_of(&[Target::ORIGIN]),
             kp: 400.0,
             kd: 40.0,
             prediction_steps: 40,
@@ -191,24 +198,24 @@ pub struct Nmpc<M: Model> {
     /// The controller's own model of the plant.
     pub model: M,
     /// The trajectory family.
-    pub family: Box<dyn TrajectoryFamily>,
+    pub family: Own<dyn TrajectoryFamily>,
     /// Settings.
     pub config: NmpcConfig,
     plan: Plan,
     decisions: u64,
     /// The last decision towards each target (a limit cycle's decisions repeat per
     /// target, not from one interval to the next).
-    anchors: Vec<Option<Anchor>>,
+    anchors: List<Option<Anchor>>,
     /// The family's basis at the prediction's `2 prediction_steps + 1` RK4 times
     /// (`tau = j h / 2`), tabulated once per setting; empty when the family has no
     /// linear structure or the table would be large.
-    pub(crate) grid: Vec<Basis>,
+    pub(crate) grid: List<Basis>,
     /// Entries the grid has, stored or not (without `std` it is stored only when
     /// [`NmpcControl::keep_prediction_table`] finds the room).
     #[cfg(not(feature = "std"))]
     grid_len: usize,
     /// The section map's linearisation at each target (see [`SectionLinear`]).
-    linear: Vec<Option<SectionLinear>>,
+    linear: List<Option<SectionLinear>>,
 }
 
 /// Most entries of the tabulated family basis (4097: 2048 prediction steps).
@@ -216,24 +223,18 @@ const MAX_GRID: usize = 4097;
 
 /// Without `std` (a board's RAM) no table: [`grid_len`] says whether there would be.
 #[cfg(not(feature = "std"))]
-fn tabulate(_family: &dyn TrajectoryFamily, _config: &NmpcConfig) -> Vec<Basis> {
-    Vec::new()
+fn tabulate(_family: &dyn TrajectoryFamily, _config: &NmpcConfig) -> List<Basis> {
+    List::new()
 }
 
 /// The family's basis at the prediction's RK4 times, if it has one.
 #[cfg(feature = "std")]
-fn tabulate(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Vec<Basis> {
+fn tabulate(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> List<Basis> {
     let Some(taus) = grid_taus(config) else {
-        return Vec::new();
+        return List::new();
     };
-    let mut grid = Vec::with_capacity(taus.len());
-    for tau in taus {
-        match family.basis(config.tau_c, tau) {
-            Some(b) => grid.push(b),
-            None => return Vec::new(),
-        }
-    }
-    grid
+    let taus: Vec<f64> = taus.collect();
+    try_list(taus.len(), |j| family.basis(config.tau_c, taus[j])).unwrap_or_default()
 }
 
 /// The number of entries the table of the family's basis would have.
@@ -272,7 +273,7 @@ fn grid_tau(j: usize, h: f64) -> f64 {
 
 impl<M: Model> Nmpc<M> {
     /// A controller over `model` with `family` and `config` (validated by the preset layer).
-    pub fn new(model: M, family: Box<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
+    pub fn new(model: M, family: Own<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
         let mut nmpc = Self::unlinearised(model, family, config);
         nmpc.linear = nmpc.linearise_targets();
         nmpc
@@ -281,9 +282,10 @@ impl<M: Model> Nmpc<M> {
     /// [`Self::new`], taking the section map's linearisation from a process-wide cache
     /// when controllers with the same settings (`key` names the model, its parameters,
     /// the family and the config) were built before.
+    #[cfg(feature = "std")]
     pub fn with_cached_linearisation(
         model: M,
-        family: Box<dyn TrajectoryFamily>,
+        family: Own<dyn TrajectoryFamily>,
         config: NmpcConfig,
         key: String,
     ) -> Self {
@@ -293,14 +295,14 @@ impl<M: Model> Nmpc<M> {
     }
 
     /// The controller before its linearisation is known.
-    fn unlinearised(model: M, family: Box<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
+    fn unlinearised(model: M, family: Own<dyn TrajectoryFamily>, config: NmpcConfig) -> Self {
         let tau_c = config.tau_c;
         Self {
             grid: tabulate(family.as_ref(), &config),
             #[cfg(not(feature = "std"))]
             grid_len: grid_len(family.as_ref(), &config),
-            linear: Vec::new(),
-            anchors: vec![None; config.targets.len()],
+            linear: List::new(),
+            anchors: list_from_fn(config.targets.len(), |_| None),
             model,
             family,
             config,
@@ -373,14 +375,18 @@ impl<M: Model> Nmpc<M> {
 
     /// [`Self::decision`] with every prediction the optimiser made, in order (as many
     /// as the report's `evaluations`).
+    #[cfg(feature = "std")]
     pub fn decision_traced(&self, x: &State, index: usize) -> (DecisionReport, Vec<Iterate>) {
         let mut list = Vec::with_capacity(2 * self.config.max_iterations + 2);
-        let report = self.solve_traced(x, index, &mut Trace(Some(&mut list))).0;
+        let report = self
+            .solve_traced(x, index, &mut Trace(Some(&mut |i| list.push(i))))
+            .0;
         (report, list)
     }
 
     /// The prediction from `x` towards `target` for `p`, with its path: the reference,
     /// the model's input and `eta` at every RK4 node (`prediction_steps + 1` of them).
+    #[cfg(feature = "std")]
     pub fn prediction_path(
         &self,
         x: &State,
@@ -548,8 +554,10 @@ pub trait NmpcControl: Send {
     /// The decision `decide` would take, without taking it (see [`Nmpc::decision`]).
     fn decision(&self, x: &State, index: usize) -> DecisionReport;
     /// The same with the optimiser's predictions (see [`Nmpc::decision_traced`]).
+    #[cfg(feature = "std")]
     fn decision_traced(&self, x: &State, index: usize) -> (DecisionReport, Vec<Iterate>);
     /// One prediction with its path (see [`Nmpc::prediction_path`]).
+    #[cfg(feature = "std")]
     fn prediction_path(&self, x: &State, target: &Target, p: &[f64])
         -> (Prediction, Vec<PathNode>);
     /// A family member's reference (see [`Nmpc::member_reference`]).
@@ -563,7 +571,7 @@ pub trait NmpcControl: Send {
         &mut self,
         model_params: Option<&[f64]>,
         config: NmpcConfig,
-        family: Box<dyn TrajectoryFamily>,
+        family: Own<dyn TrajectoryFamily>,
     );
     /// Keep the family's basis on the prediction's grid if memory allows, and say whether
     /// it is kept. With `std` it always is; a board computes it for every prediction
@@ -602,9 +610,11 @@ impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
     fn decision(&self, x: &State, index: usize) -> DecisionReport {
         Nmpc::decision(self, x, index)
     }
+    #[cfg(feature = "std")]
     fn decision_traced(&self, x: &State, index: usize) -> (DecisionReport, Vec<Iterate>) {
         Nmpc::decision_traced(self, x, index)
     }
+    #[cfg(feature = "std")]
     fn prediction_path(
         &self,
         x: &State,
@@ -626,7 +636,7 @@ impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
         &mut self,
         model_params: Option<&[f64]>,
         config: NmpcConfig,
-        family: Box<dyn TrajectoryFamily>,
+        family: Own<dyn TrajectoryFamily>,
     ) {
         if let Some(v) = model_params {
             self.model = self.model.rebuilt(v);
@@ -637,7 +647,7 @@ impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
             self.grid_len = grid_len(family.as_ref(), &config);
         }
         // Past decisions describe the old settings' section map: forget them.
-        self.anchors = vec![None; config.targets.len()];
+        self.anchors = list_from_fn(config.targets.len(), |_| None);
         self.config = config;
         self.family = family;
         self.linear = self.linearise_targets();
@@ -651,16 +661,17 @@ impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
         if self.grid.len() == self.grid_len {
             return self.grid_len > 0;
         }
-        let Some(taus) = grid_taus(&self.config) else {
+        let Some(mut taus) = grid_taus(&self.config) else {
             return false;
         };
-        let mut grid = Vec::new();
-        if grid.try_reserve_exact(self.grid_len).is_err() {
-            return false;
+        // `grid_len > 0` says every entry exists; no room leaves the region as it was.
+        let (family, tau_c) = (&self.family, self.config.tau_c);
+        match try_list(self.grid_len, |_| family.basis(tau_c, taus.next()?)) {
+            Some(grid) => {
+                self.grid = grid;
+                self.grid.len() == self.grid_len
+            }
+            None => false,
         }
-        // `grid_len > 0` says every entry exists.
-        grid.extend(taus.filter_map(|tau| self.family.basis(self.config.tau_c, tau)));
-        self.grid = grid;
-        self.grid.len() == self.grid_len
     }
 }

@@ -80,18 +80,18 @@ struct StageResult {
 
 /// Where a decision's predictions are recorded (nowhere in a simulation's decisions:
 /// the inspector's alone pay for the list).
-pub(super) struct Trace<'a>(pub Option<&'a mut Vec<Iterate>>);
+pub(super) struct Trace<'a>(pub Option<&'a mut dyn FnMut(Iterate)>);
 
 impl Trace<'_> {
     /// Record the prediction at `p` made at penalty weight `weight`, its cost and penalty
     /// restated at the final weight (every penalty term scales by the weight squared).
     #[inline]
     fn record(&mut self, p: &[f64], pred: &Prediction, weight: f64) {
-        if let Some(list) = self.0.as_deref_mut() {
+        if let Some(record) = self.0.as_deref_mut() {
             let mut at = [0.0; MAX_PARAMS];
             at[..p.len()].copy_from_slice(p);
             let penalty = pred.penalty / (weight * weight);
-            list.push(Iterate {
+            record(Iterate {
                 p: at,
                 cost: pred.cost - pred.penalty + penalty,
                 penalty,

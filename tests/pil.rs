@@ -8,6 +8,7 @@
 mod common;
 
 use common::{bin, firmware_binary, json, stabilize_presets, stderr};
+use pendulab_core::control::BOARD_TARGETS;
 use pendulab_core::family::Basis;
 use pendulab_core::link::{encode_into, Decoder};
 use pendulab_core::onboard::{FromBoard, Onboard, ToBoard};
@@ -25,7 +26,7 @@ fn firmware(board: &str) -> PathBuf {
 /// The presets run on the board: every shipped preset (each machine's stabilising one,
 /// the swing-ups, the sensors with their estimators, the limit cycle, model error,
 /// disturbances, the plant on its own) but the one whose 22 targets do not fit its
-/// memory (see `a_controller_too_big_for_the_board_is_reported_...`).
+/// settings' capacity (see `a_controller_too_big_for_the_board_is_reported_...`).
 fn presets() -> Vec<&'static str> {
     let v: Vec<&str> = SHIPPED
         .iter()
@@ -159,19 +160,19 @@ fn for_each_preset(board: &str, names: &[&str]) -> Vec<(Vec<u8>, u64)> {
             b("ram_bytes") > b("stack_bytes") + b("region_bytes"),
             "{name}: {mcu}"
         );
-        // The arena holds each target's linearisation and, where room is left, the
+        // The region holds each target's linearisation and, where room is left, the
         // prediction's table of the family's basis (one target has it; the limit cycle's
         // two leave no room, and its decisions compute it, with the same bits).
         if let Some(config) = preset.onboard_settings().controller.nmpc_config() {
             let linear = config.linearisation_bytes() as u64;
             let table = ((2 * config.prediction_steps + 1) * size_of::<Basis>()) as u64;
-            let heap = b("region_bytes");
+            let region = b("region_bytes");
             match name {
-                "ecp505-stabilize" => assert!(heap >= linear + table, "{name}: {mcu}"),
+                "ecp505-stabilize" => assert!(region >= linear + table, "{name}: {mcu}"),
                 "ecp505-limit-cycle" => {
-                    assert!(heap >= linear && heap < linear + table, "{name}: {mcu}")
+                    assert!(region >= linear && region < linear + table, "{name}: {mcu}")
                 }
-                _ => assert!(heap >= linear, "{name}: {mcu}"),
+                _ => assert!(region >= linear, "{name}: {mcu}"),
             }
         }
         eprintln!("{name} on {board}: {step} instructions per step, {wall:.1?} wall");
@@ -481,44 +482,73 @@ fn refusals_name_the_flag_and_write_nothing() {
 
 #[test]
 fn a_controller_too_big_for_the_board_is_reported_with_what_its_size_comes_from() {
-    // Twenty-two targets' linearisations (41 nodes each) do not fit the setup arena; the
-    // board says so, and the desktop adds the fields the size comes from, with its sum.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let elf = firmware("mps2-an386");
-    let o = bin()
-        .args(["pil", TOO_BIG, "--out"])
-        .arg(&out)
-        .arg("--firmware")
-        .arg(&elf)
-        .output()
-        .unwrap();
+    let pil = |set: &[&str]| {
+        let mut c = bin();
+        c.args(["pil", TOO_BIG, "--duration", "0.6", "--out"])
+            .arg(&out)
+            .arg("--firmware")
+            .arg(&elf);
+        for s in set {
+            c.args(["--set", s]);
+        }
+        c.output().unwrap()
+    };
+    // Twenty-two targets pass the board's capacity for its settings: the desktop says so
+    // before it starts a board.
+    let o = pil(&[]);
     let err = stderr(&o);
     assert!(!o.status.success(), "{err}");
     let targets = shipped_targets(TOO_BIG);
-    let says = format!(
-        "{targets} targets (controller.targets) x 41 nodes (controller.prediction_steps + 1) x 264 bytes = {} bytes",
-        targets * 41 * 264
-    );
     assert!(
-        err.contains("memory allocation") && err.contains(&says),
+        err.contains(&format!(
+            "controller.targets: {targets} targets; a board takes at most {BOARD_TARGETS}"
+        )),
         "{err}"
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(!out.join("trajectory.csv").exists(), "{err}");
-    // The same preset with two targets fits, and runs.
-    let o = bin()
-        .args(["pil", TOO_BIG, "--duration", "0.6", "--out"])
-        .arg(&out)
-        .arg("--firmware")
-        .arg(&elf)
-        .args([
-            "--set",
-            "controller.targets=[{xi_f = [0.0, 30.0], eta_f = [0.0, 0.0]}, {xi_f = [0.0, 0.0], eta_f = [0.0, 0.0]}]",
-        ])
-        .output()
-        .unwrap();
+    // Six targets fit the settings but not the region: six linearisations (41 nodes each)
+    // take 65 KB of its 32 KiB. The board says so, and the desktop adds the fields the
+    // size comes from, with its sum.
+    let target = |v: f64| format!("{{xi_f = [0.0, {v:.1}], eta_f = [0.0, 0.0]}}");
+    let six: Vec<String> = [0.0, 30.0, 60.0, 90.0, 60.0, 30.0].map(target).into();
+    let o = pil(&[&format!("controller.targets=[{}]", six.join(", "))]);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{err}");
+    let says = format!(
+        "6 targets (controller.targets) x 41 nodes (controller.prediction_steps + 1) x 264 bytes = {} bytes",
+        6 * 41 * 264
+    );
+    assert!(
+        err.contains("the controller's memory is full") && err.contains(&says),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.join("trajectory.csv").exists(), "{err}");
+    // Two targets fit, and run.
+    let two = format!("controller.targets=[{}, {}]", target(30.0), target(0.0));
+    let o = pil(&[&two]);
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn the_firmware_has_no_allocator() {
+    // Its symbols are there (the store's placement among them), and none of an
+    // allocator or of the `alloc` crate: nothing on the board can allocate.
+    for board in ["mps2-an386", "mps2-an500"] {
+        let elf = std::fs::read(firmware(board)).unwrap();
+        let has = |s: &str| elf.windows(s.len()).any(|w| w == s.as_bytes());
+        assert!(
+            has("pendulab_core5store3imp5place"),
+            "{board}: no symbols to read"
+        );
+        for name in ["__rust_alloc", "__rg_alloc", "__rdl_alloc", "_ZN5alloc"] {
+            assert!(!has(name), "{board}: the firmware links {name}");
+        }
+    }
 }
 
 /// How many targets a shipped preset has.

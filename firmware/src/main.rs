@@ -188,12 +188,8 @@ fn panic(info: &core::panic::PanicInfo) -> ! {
         buf: [0; 256],
         len: 0,
     };
-    let _ = write!(
-        t,
-        "the board stopped: {} (controller's region: {} of {REGION_BYTES} bytes)",
-        info.message(),
-        store::used()
-    );
+    // A full region says how full (pendulab_core::store's message).
+    let _ = write!(t, "the board stopped: {}", info.message());
     let text = core::str::from_utf8(&t.buf[..t.len]).unwrap_or("the board stopped");
     send_error(text);
     loop {

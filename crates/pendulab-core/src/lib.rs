@@ -22,7 +22,8 @@
 //!
 //! Without the `std` feature the crate is the controller alone (no presets, simulation
 //! or analyses): what a board runs, with the same code the desktop runs
-//! ([`onboard`], [`link`]).
+//! ([`onboard`], [`link`]), and no heap: [`store`] holds what the controller owns (the
+//! heap with `std`, a static region a board hands in without).
 
 #![cfg_attr(not(feature = "std"), no_std)]
 // Index loops mirror the maths (p_i, S_ij) more plainly than iterator chains here.

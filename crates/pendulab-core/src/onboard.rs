@@ -57,6 +57,9 @@ pub enum ControllerSettings {
 }
 
 /// A swing-up's catch controller as the desktop sends it.
+// Settings live while a controller is built: boxing the large variant would allocate,
+// which a board cannot.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum CatchSettings {
     /// The NMPC.

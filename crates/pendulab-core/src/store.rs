@@ -57,9 +57,10 @@ mod imp {
 
 #[cfg(not(feature = "std"))]
 mod imp {
+    use super::Region;
     use super::{Bounded, Str, TEXT_CAPACITY};
     use core::cell::UnsafeCell;
-    use core::mem::{align_of, size_of, MaybeUninit};
+    use core::mem::{size_of, MaybeUninit};
     use core::ops::{Deref, DerefMut};
 
     /// A sequence in the settings, at most `N` entries on a board.
@@ -67,25 +68,12 @@ mod imp {
     /// A name in the settings, at most [`TEXT_CAPACITY`] bytes on a board.
     pub type Text = Str<TEXT_CAPACITY>;
 
-    /// The region: its bounds, how much is placed, and whether it is sealed.
-    struct Region {
-        start: usize,
-        end: usize,
-        top: usize,
-        sealed: bool,
-    }
-
     struct Cell(UnsafeCell<Region>);
 
     // SAFETY: a board has one thread and no interrupt builds a controller.
     unsafe impl Sync for Cell {}
 
-    static REGION: Cell = Cell(UnsafeCell::new(Region {
-        start: 0,
-        end: 0,
-        top: 0,
-        sealed: false,
-    }));
+    static REGION: Cell = Cell(UnsafeCell::new(Region::EMPTY));
 
     fn region() -> &'static mut Region {
         // SAFETY: one thread; no reference to the region outlives a call here.
@@ -95,39 +83,21 @@ mod imp {
     /// Hand the region in: the controller's objects and tables are placed in `memory`.
     /// Once per start, before the controller is built.
     pub fn provide(memory: &'static mut [MaybeUninit<u8>]) {
-        let r = region();
-        r.start = memory.as_mut_ptr() as usize;
-        r.end = r.start + memory.len();
-        r.top = r.start;
-        r.sealed = false;
+        *region() = Region::new(memory);
     }
 
     /// End placement: from now on a placement is a panic. Returns the bytes placed.
     pub fn seal() -> usize {
-        let r = region();
-        r.sealed = true;
-        r.top - r.start
+        region().seal()
     }
 
     /// Bytes placed so far.
     pub fn used() -> usize {
-        let r = region();
-        r.top - r.start
+        region().used()
     }
 
-    /// Room for `n` values of `T`, reserved, or `None` (sealed, or not enough left).
     fn reserve<T>(n: usize) -> Option<*mut T> {
-        let r = region();
-        if r.sealed {
-            return None;
-        }
-        let at = (r.top + align_of::<T>() - 1) & !(align_of::<T>() - 1);
-        let end = at.checked_add(size_of::<T>().checked_mul(n)?)?;
-        if end > r.end {
-            return None;
-        }
-        r.top = end;
-        Some(at as *mut T)
+        region().reserve::<T>(n)
     }
 
     #[cold]
@@ -138,8 +108,8 @@ mod imp {
         }
         panic!(
             "the controller's memory is full ({} of {} bytes placed, {bytes} more asked for)",
-            r.top - r.start,
-            r.end - r.start
+            r.used(),
+            r.len()
         )
     }
 
@@ -273,15 +243,15 @@ mod imp {
         if n == 0 {
             return Some(List::new());
         }
-        let before = region().top;
+        let before = region().used();
         let p = reserve::<T>(n)?;
         for i in 0..n {
             match f(i) {
                 // SAFETY: entry `i` of the room reserved for `n`.
                 Some(v) => unsafe { p.add(i).write(v) },
                 None => {
-                    // The entries written are `Copy`-like tables: forgetting them is fine.
-                    region().top = before;
+                    // The entries written are tables of numbers: forgetting them is fine.
+                    region().rewind(before);
                     return None;
                 }
             }
@@ -325,6 +295,76 @@ pub use imp::*;
 
 /// Most bytes of a name in the settings a board takes (a machine's id, a family's name).
 pub const TEXT_CAPACITY: usize = 64;
+
+/// A region of memory that values are placed in once, in order, and never freed (a
+/// board's: see the module's text). It hands out aligned room; the placing is [`Own`]'s
+/// and [`List`]'s.
+#[cfg_attr(feature = "std", allow(dead_code))]
+struct Region {
+    start: usize,
+    end: usize,
+    top: usize,
+    sealed: bool,
+}
+
+#[cfg_attr(feature = "std", allow(dead_code))]
+impl Region {
+    /// No memory: every reservation fails.
+    const EMPTY: Self = Self {
+        start: 0,
+        end: 0,
+        top: 0,
+        sealed: false,
+    };
+
+    /// The region over `memory`.
+    fn new(memory: &'static mut [MaybeUninit<u8>]) -> Self {
+        let start = memory.as_mut_ptr() as usize;
+        Self {
+            start,
+            end: start + memory.len(),
+            top: start,
+            sealed: false,
+        }
+    }
+
+    /// Bytes it spans.
+    fn len(&self) -> usize {
+        self.end - self.start
+    }
+
+    /// Bytes reserved so far (alignment padding included).
+    fn used(&self) -> usize {
+        self.top - self.start
+    }
+
+    /// End reservations; the bytes reserved.
+    fn seal(&mut self) -> usize {
+        self.sealed = true;
+        self.used()
+    }
+
+    /// Give back everything reserved after the first `used` bytes.
+    fn rewind(&mut self, used: usize) {
+        self.top = self.start + used.min(self.used());
+    }
+
+    /// Room for `n` values of `T`, aligned for `T`, or `None` (sealed, or not enough
+    /// left: then nothing is reserved).
+    fn reserve<T>(&mut self, n: usize) -> Option<*mut T> {
+        if self.sealed {
+            return None;
+        }
+        let align = core::mem::align_of::<T>();
+        let at = self.top.checked_add(align - 1)? & !(align - 1);
+        let end = at.checked_add(core::mem::size_of::<T>().checked_mul(n)?)?;
+        if end > self.end {
+            return None;
+        }
+        self.top = end;
+        Some(at as *mut T)
+    }
+}
 
 /// `v`, owned as the trait object `$t` (`Box<dyn ..>` with `std`; placed on a board).
 macro_rules! own_as {
@@ -442,7 +482,7 @@ impl<'de, T: Copy + serde::Deserialize<'de>, const N: usize> serde::Deserialize<
 
 /// At most `N` bytes of UTF-8, held inline: a board's names in the settings. It crosses
 /// the link as a `String` does.
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct Str<const N: usize>(Bounded<u8, N>);
 
 impl<const N: usize> Str<N> {
@@ -617,5 +657,124 @@ impl<T: Copy> Clone for Ring<T> {
 impl<T: Copy + core::fmt::Debug> core::fmt::Debug for Ring<T> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use std::collections::VecDeque;
+
+    fn region(bytes: usize) -> Region {
+        Region::new(Box::leak(
+            vec![MaybeUninit::uninit(); bytes].into_boxed_slice(),
+        ))
+    }
+
+    #[test]
+    fn a_region_hands_out_aligned_disjoint_room_until_it_is_full_or_sealed() {
+        let mut r = region(100);
+        let a = r.reserve::<u8>(3).unwrap() as usize;
+        let b = r.reserve::<f64>(2).unwrap() as usize;
+        assert_eq!(b % 8, 0);
+        assert!(
+            b >= a + 3 && b - (a + 3) < 8,
+            "padding only to the alignment"
+        );
+        assert_eq!(r.used(), b + 16 - r.start);
+        // Not enough left: nothing reserved.
+        let used = r.used();
+        assert!(r.reserve::<f64>(100).is_none());
+        assert!(r.reserve::<u8>(usize::MAX).is_none());
+        assert_eq!(r.used(), used);
+        // The rest, exactly.
+        let left = r.len() - r.used();
+        assert!(r.reserve::<u8>(left).is_some());
+        assert!(r.reserve::<u8>(1).is_none());
+        r.rewind(used);
+        assert_eq!(r.used(), used);
+        assert_eq!(r.seal(), used);
+        assert!(r.reserve::<u8>(1).is_none(), "sealed");
+        let mut empty = Region::EMPTY;
+        assert!(empty.reserve::<u8>(1).is_none());
+    }
+
+    proptest! {
+        #[test]
+        fn a_bounded_sequence_crosses_the_link_as_a_vec_does(
+            v in proptest::collection::vec(any::<f64>(), 0..=8)
+        ) {
+            let b: Bounded<f64, 8> = v.iter().fold(Bounded::new(), |mut b, &x| {
+                b.push(x).unwrap();
+                b
+            });
+            let bytes = postcard::to_allocvec(&b).unwrap();
+            prop_assert_eq!(&bytes, &postcard::to_allocvec(&v).unwrap());
+            let back: Bounded<f64, 8> = postcard::from_bytes(&bytes).unwrap();
+            prop_assert_eq!(
+                back.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            );
+        }
+
+        #[test]
+        fn a_name_crosses_the_link_as_a_string_does(s in "\\PC{0,20}") {
+            let bytes = postcard::to_allocvec(&s).unwrap();
+            let name: Str<80> = postcard::from_bytes(&bytes).unwrap();
+            prop_assert_eq!(&*name, s.as_str());
+            prop_assert_eq!(postcard::to_allocvec(&name).unwrap(), bytes);
+            // Cut to fit, at a character boundary.
+            let cut = Str::<5>::cut(&s);
+            prop_assert!(s.starts_with(&*cut) && cut.len() <= 5);
+            let next = s[cut.len()..].chars().next().map(|c| cut.len() + c.len_utf8());
+            prop_assert!(next.is_none_or(|n| n > 5), "the longest prefix that fits");
+        }
+
+        #[test]
+        fn a_ring_within_its_capacity_is_a_queue(
+            ops in proptest::collection::vec(proptest::option::of(any::<i32>()), 0..200),
+            cap in 1usize..12
+        ) {
+            // Pushes only while there is room, as its users do (they pop first).
+            let mut ring = Ring::<i32>::with_capacity(cap);
+            let mut queue = VecDeque::new();
+            for op in ops {
+                match op {
+                    Some(v) if queue.len() < cap => {
+                        ring.push_back(v);
+                        queue.push_back(v);
+                    }
+                    Some(_) => {}
+                    None => prop_assert_eq!(ring.pop_front(), queue.pop_front()),
+                }
+                prop_assert_eq!(ring.len(), queue.len());
+                prop_assert_eq!(ring.front(), queue.front());
+                prop_assert_eq!(ring.back(), queue.back());
+                for i in 0..queue.len() {
+                    prop_assert_eq!(ring[i], queue[i]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn too_many_entries_or_bytes_do_not_decode() {
+        let bytes = postcard::to_allocvec(&vec![1.0f64; 9]).unwrap();
+        assert!(postcard::from_bytes::<Bounded<f64, 8>>(&bytes).is_err());
+        let bytes = postcard::to_allocvec(&"x".repeat(6)).unwrap();
+        assert!(postcard::from_bytes::<Str<5>>(&bytes).is_err());
+        let mut b = Bounded::<u8, 1>::new();
+        assert_eq!(b.push(1), Ok(()));
+        assert_eq!(b.push(2), Err(2));
+    }
+
+    #[test]
+    fn a_full_ring_drops_its_oldest() {
+        let mut r = Ring::<u8>::with_capacity(2);
+        for v in 1..=3 {
+            r.push_back(v);
+        }
+        assert_eq!(r.iter().copied().collect::<Vec<_>>(), [2, 3]);
     }
 }

@@ -96,7 +96,7 @@ impl crate::control::NmpcConfig {
     pub const LINEARISATION_NODE_BYTES: usize = core::mem::size_of::<LimitLinear>();
 
     /// Bytes the section map's linearisations keep: a slice of `prediction_steps + 1`
-    /// nodes per target (what a board's setup arena must hold beside the rest).
+    /// nodes per target (what a board's region must hold beside the rest).
     pub fn linearisation_bytes(&self) -> usize {
         self.targets.len() * self.linearisation_nodes() * Self::LINEARISATION_NODE_BYTES
     }
@@ -134,7 +134,7 @@ impl<M: Model> Nmpc<M> {
     fn linearise_section(&self, x_ref: &State, target: &Target) -> Option<SectionLinear> {
         let np = self.family.n_params();
         let zeros = [0.0; MAX_PARAMS];
-        // Memory is a board's (its setup arena holds the limit cycle's two targets): the
+        // Memory is a board's (its region holds the limit cycle's two targets): the
         // nodes go straight into their slice, and the differenced predictions write their
         // values into it (the plus side, then the difference with the minus side).
         let count = self.config.linearisation_nodes();

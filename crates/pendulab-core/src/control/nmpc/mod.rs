@@ -30,8 +30,7 @@ use crate::control::Target;
 use crate::family::{Basis, Polynomial, RefPoint, TrajectoryFamily, MAX_PARAMS};
 use crate::machine::Rebuild;
 use crate::model::{xi, Model, Pfl, State, Trig, Vec2, Vec3, MAX_ETA};
-use crate::store::{list_from_fn, try_list, List, Own};
-use crate::store::{seq_of, Seq};
+use crate::store::{list_from_fn, seq_of, try_list, List, Own, Seq};
 use optimizer::Trace;
 #[cfg(feature = "std")]
 use web_time::Instant;
@@ -233,8 +232,8 @@ fn tabulate(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> List<Basis> {
     let Some(taus) = grid_taus(config) else {
         return List::new();
     };
-    let taus: Vec<f64> = taus.collect();
-    try_list(taus.len(), |j| family.basis(config.tau_c, taus[j])).unwrap_or_default()
+    let mut taus = taus;
+    try_list(taus.len(), |_| family.basis(config.tau_c, taus.next()?)).unwrap_or_default()
 }
 
 /// The number of entries the table of the family's basis would have.
@@ -575,7 +574,7 @@ pub trait NmpcControl: Send {
     );
     /// Keep the family's basis on the prediction's grid if memory allows, and say whether
     /// it is kept. With `std` it always is; a board computes it for every prediction
-    /// unless its setup arena has room left (the same bits either way).
+    /// unless its region has room left (the same bits either way).
     fn keep_prediction_table(&mut self) -> bool;
 }
 

@@ -326,9 +326,12 @@ def test_settings_describe_every_field_a_preset_writes_and_the_docstring_lists_t
         assert s["help"] and s["range"] and s["default"]
 
 
-def _interrupt_after(call, wait=1.5, set_up=""):
+def _interrupt_after(call, wait=0.3, set_up=""):
     """Run `call` in a fresh interpreter, send it SIGINT after `wait` s from outside (as
-    Ctrl+C does), and return what it printed and how long the interrupt took."""
+    Ctrl+C does), and return what it printed and how long the interrupt took. The wait
+    falls inside every call below on any build: a release build of the package takes
+    0.8 s for the shortest (the 5000 s run) and 1.3 s for the basin, which at a wait of
+    1.5 s had finished before the signal."""
     import signal
     import sys
     import time

@@ -16,7 +16,7 @@ use crate::machine::{self, MachineSpec};
 use crate::model::{State, STATE_LEN};
 use crate::sensing::estimator::Prior;
 use crate::sensing::{quantise, Estimator, SensorsConfig};
-use crate::store::{own, text_of, Seq, Text};
+use crate::store::{own, Seq, Text};
 use serde::{Deserialize, Serialize};
 
 /// Most model parameters a board's settings hold (a machine has at most 11).
@@ -34,19 +34,9 @@ pub enum ControllerSettings {
         tau_c: f64,
     },
     /// The NMPC.
-    Nmpc {
-        /// Its settings.
-        config: NmpcConfig,
-        /// The family's name (`controller.family`).
-        family: Text,
-    },
-    /// The LQR, designed on the desktop (its gain is what a board needs).
-    Lqr {
-        /// The regulator.
-        lqr: Lqr,
-        /// Section period (s).
-        tau_c: f64,
-    },
+    Nmpc(NmpcSettings),
+    /// The LQR.
+    Lqr(LqrSettings),
     /// Swing-up, then a catch controller.
     SwingUp {
         /// Its settings.
@@ -63,19 +53,54 @@ pub enum ControllerSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum CatchSettings {
     /// The NMPC.
-    Nmpc {
-        /// Its settings.
-        config: NmpcConfig,
-        /// The family's name (`controller.family`).
-        family: Text,
-    },
-    /// The LQR, designed on the desktop.
-    Lqr {
-        /// The regulator.
-        lqr: Lqr,
-        /// Section period (s).
-        tau_c: f64,
-    },
+    Nmpc(NmpcSettings),
+    /// The LQR.
+    Lqr(LqrSettings),
+}
+
+/// The NMPC as the desktop sends it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NmpcSettings {
+    /// Its settings.
+    pub config: NmpcConfig,
+    /// The family's name (`controller.family`).
+    pub family: Text,
+}
+
+/// The LQR as the desktop sends it, designed there (its gain is what a board needs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LqrSettings {
+    /// The regulator.
+    pub lqr: Lqr,
+    /// Section period (s).
+    pub tau_c: f64,
+}
+
+impl NmpcSettings {
+    /// The NMPC over `machine` with model parameters `model`.
+    fn build(
+        &self,
+        machine: &'static MachineSpec,
+        model: &[f64],
+    ) -> Result<Controller, SettingsError> {
+        let f = crate::family::by_name(&self.family, self.config.n_params)
+            .ok_or_else(|| SettingsError::Family(self.family.clone()))?;
+        Ok(Controller::Nmpc((machine.builders.nmpc)(
+            model,
+            f,
+            self.config.clone(),
+        )))
+    }
+}
+
+impl LqrSettings {
+    /// The regulator as a controller.
+    fn build(&self) -> Controller {
+        Controller::Lqr {
+            lqr: own(self.lqr.clone()),
+            tau_c: self.tau_c,
+        }
+    }
 }
 
 /// An estimator as the desktop sends it.
@@ -153,16 +178,21 @@ pub enum SettingsError {
 }
 
 impl ControllerSettings {
+    /// The NMPC, if this is one or catches with one.
+    pub fn nmpc(&self) -> Option<&NmpcSettings> {
+        match self {
+            Self::Nmpc(n)
+            | Self::SwingUp {
+                catch: CatchSettings::Nmpc(n),
+                ..
+            } => Some(n),
+            Self::None { .. } | Self::Lqr(_) | Self::SwingUp { .. } => None,
+        }
+    }
+
     /// The NMPC's settings, if this is one or catches with one.
     pub fn nmpc_config(&self) -> Option<&NmpcConfig> {
-        match self {
-            Self::Nmpc { config, .. }
-            | Self::SwingUp {
-                catch: CatchSettings::Nmpc { config, .. },
-                ..
-            } => Some(config),
-            Self::None { .. } | Self::Lqr { .. } | Self::SwingUp { .. } => None,
-        }
+        self.nmpc().map(|n| &n.config)
     }
 
     /// The controller over `machine` with model parameters `model`.
@@ -173,18 +203,12 @@ impl ControllerSettings {
     ) -> Result<Controller, SettingsError> {
         Ok(match self {
             Self::None { tau_c } => Controller::None { tau_c: *tau_c },
-            Self::Nmpc { config, family } => nmpc(machine, model, config, family)?,
-            Self::Lqr { lqr, tau_c } => Controller::Lqr {
-                lqr: own(lqr.clone()),
-                tau_c: *tau_c,
-            },
+            Self::Nmpc(n) => n.build(machine, model)?,
+            Self::Lqr(l) => l.build(),
             Self::SwingUp { config, catch } => {
                 let catch = match catch {
-                    CatchSettings::Nmpc { config, family } => nmpc(machine, model, config, family)?,
-                    CatchSettings::Lqr { lqr, tau_c } => Controller::Lqr {
-                        lqr: own(lqr.clone()),
-                        tau_c: *tau_c,
-                    },
+                    CatchSettings::Nmpc(n) => n.build(machine, model)?,
+                    CatchSettings::Lqr(l) => l.build(),
                 };
                 Controller::SwingUp(own(SwingUp::new(
                     machine.model(model),
@@ -194,22 +218,6 @@ impl ControllerSettings {
             }
         })
     }
-}
-
-/// The NMPC over `machine` with model parameters `model`.
-fn nmpc(
-    machine: &'static MachineSpec,
-    model: &[f64],
-    config: &NmpcConfig,
-    family: &str,
-) -> Result<Controller, SettingsError> {
-    let f = crate::family::by_name(family, config.n_params)
-        .ok_or_else(|| SettingsError::Family(text_of(family)))?;
-    Ok(Controller::Nmpc((machine.builders.nmpc)(
-        model,
-        f,
-        config.clone(),
-    )))
 }
 
 impl SensingSettings {
@@ -281,24 +289,14 @@ impl Settings {
         if self.model.len() > BOARD_PARAMS {
             return too_long("[model]", "parameters", self.model.len(), BOARD_PARAMS);
         }
-        let (nmpc, family) = match &self.controller {
-            ControllerSettings::Nmpc { config, family }
-            | ControllerSettings::SwingUp {
-                catch: CatchSettings::Nmpc { config, family },
-                ..
-            } => (Some(config), Some(family)),
-            _ => (None, None),
-        };
-        if let Some(f) = family.filter(|f| f.len() > TEXT_CAPACITY) {
-            return too_long("controller.family", "bytes", f.len(), TEXT_CAPACITY);
-        }
-        if let Some(c) = nmpc.filter(|c| c.targets.len() > BOARD_TARGETS) {
-            return too_long(
-                "controller.targets",
-                "targets",
-                c.targets.len(),
-                BOARD_TARGETS,
-            );
+        if let Some(n) = self.controller.nmpc() {
+            if n.family.len() > TEXT_CAPACITY {
+                return too_long("controller.family", "bytes", n.family.len(), TEXT_CAPACITY);
+            }
+            let targets = n.config.targets.len();
+            if targets > BOARD_TARGETS {
+                return too_long("controller.targets", "targets", targets, BOARD_TARGETS);
+            }
         }
         Ok(())
     }

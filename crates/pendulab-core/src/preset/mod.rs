@@ -30,8 +30,8 @@ use crate::family::{self, TrajectoryFamily};
 use crate::machine::{self, CoordKind, MachineSpec, SwingDefaults};
 use crate::model::{Model, State, MAX_DOF, MAX_ETA};
 use crate::onboard::{
-    CatchSettings, ControllerSettings, EstimatorSettings, SensingSettings,
-    Settings as OnboardSettings,
+    CatchSettings, ControllerSettings, EstimatorSettings, LqrSettings, NmpcSettings,
+    SensingSettings, Settings as OnboardSettings,
 };
 use crate::sensing::{Actuator, EstimatorConfig, EstimatorKind, SensingConfig, Sensors};
 use crate::simulation::{BoundKind, Limits, SectionRule, SensingLoop, Setup, Simulation};
@@ -545,27 +545,27 @@ impl Preset {
     /// The controller as a board is sent it (the preset must be valid): the desktop
     /// builds its own from the same settings ([`Preset::build_controller`]).
     pub fn controller_settings(&self) -> ControllerSettings {
-        let family = || self.controller.family.clone();
-        let lqr = || {
-            self.build_lqr()
-                .expect("validated presets have an LQR at their target")
+        let nmpc = || NmpcSettings {
+            config: self.nmpc_config(),
+            family: self.controller.family.clone(),
         };
-        let tau_c = self.controller.tau_c;
+        let lqr = || LqrSettings {
+            lqr: self
+                .build_lqr()
+                .expect("validated presets have an LQR at their target"),
+            tau_c: self.controller.tau_c,
+        };
         match self.controller.kind {
-            ControllerKind::None => ControllerSettings::None { tau_c },
-            ControllerKind::Nmpc => ControllerSettings::Nmpc {
-                config: self.nmpc_config(),
-                family: family(),
+            ControllerKind::None => ControllerSettings::None {
+                tau_c: self.controller.tau_c,
             },
-            ControllerKind::Lqr => ControllerSettings::Lqr { lqr: lqr(), tau_c },
+            ControllerKind::Nmpc => ControllerSettings::Nmpc(nmpc()),
+            ControllerKind::Lqr => ControllerSettings::Lqr(lqr()),
             ControllerKind::SwingUp => ControllerSettings::SwingUp {
                 config: self.swing_config(),
                 catch: match self.controller.catch {
-                    CatchKind::Nmpc => CatchSettings::Nmpc {
-                        config: self.nmpc_config(),
-                        family: family(),
-                    },
-                    CatchKind::Lqr => CatchSettings::Lqr { lqr: lqr(), tau_c },
+                    CatchKind::Nmpc => CatchSettings::Nmpc(nmpc()),
+                    CatchKind::Lqr => CatchSettings::Lqr(lqr()),
                 },
             },
         }

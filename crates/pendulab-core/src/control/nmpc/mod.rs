@@ -229,11 +229,15 @@ fn tabulate(_family: &dyn TrajectoryFamily, _config: &NmpcConfig) -> List<Basis>
 /// The family's basis at the prediction's RK4 times, if it has one.
 #[cfg(feature = "std")]
 fn tabulate(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> List<Basis> {
-    let Some(taus) = grid_taus(config) else {
-        return List::new();
-    };
-    let mut taus = taus;
-    try_list(taus.len(), |_| family.basis(config.tau_c, taus.next()?)).unwrap_or_default()
+    basis_table(family, config).unwrap_or_default()
+}
+
+/// The table of the family's basis at the prediction's RK4 times: `None` if the family
+/// has no basis there, the table would pass [`MAX_GRID`] entries, or (on a board) the
+/// region has no room for it, which leaves the region as it was.
+fn basis_table(family: &dyn TrajectoryFamily, config: &NmpcConfig) -> Option<List<Basis>> {
+    let mut taus = grid_taus(config)?;
+    try_list(taus.len(), |_| family.basis(config.tau_c, taus.next()?))
 }
 
 /// The number of entries the table of the family's basis would have.
@@ -660,12 +664,7 @@ impl<M: Model + Rebuild> NmpcControl for Nmpc<M> {
         if self.grid.len() == self.grid_len {
             return self.grid_len > 0;
         }
-        let Some(mut taus) = grid_taus(&self.config) else {
-            return false;
-        };
-        // `grid_len > 0` says every entry exists; no room leaves the region as it was.
-        let (family, tau_c) = (&self.family, self.config.tau_c);
-        match try_list(self.grid_len, |_| family.basis(tau_c, taus.next()?)) {
+        match basis_table(self.family.as_ref(), &self.config) {
             Some(grid) => {
                 self.grid = grid;
                 self.grid.len() == self.grid_len
